@@ -1,0 +1,57 @@
+cmake_minimum_required(VERSION 3.25)
+project(throwbench VERSION 0.1.0 LANGUAGES C CXX)
+
+# Planning throwing motions for a planar mobile manipulator, and comparing NLP solvers on it.
+# Layout: problem/ (model, OCP, transcription, scenarios), integrators/, backends/, bench/ (executables),
+# tests/ (mirrors the source folders), reports/ (rendering scripts).
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(THROWBENCH_WERROR "Treat warnings as errors" OFF)
+option(THROWBENCH_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(THROWBENCH_TESTS "Build the tests" ON)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(THROWBENCH_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(THROWBENCH_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# ---- dependencies: Debian packages only (scripts/deps.sh installs them) ----
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+find_package(NLopt REQUIRED)
+find_package(SUNDIALS REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(benchmark REQUIRED)
+include(cmake/SuiteSparse.cmake)
+
+add_compile_definitions(THROWBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Eigen's AutoDiff module emits these on nested scalars; they are not ours to fix.
+add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wno-deprecated-enum-enum-conversion>)
+
+add_subdirectory(problem)
+add_subdirectory(integrators)
+add_subdirectory(backends)
+add_subdirectory(bench)
+
+if(THROWBENCH_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  find_package(mujoco REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()

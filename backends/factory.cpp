@@ -1,0 +1,16 @@
+#include "backends/factory.hpp"
+
+#include <stdexcept>
+
+namespace tb {
+
+std::vector<std::string> solver_names() { return {"ipopt", "slsqp", "sqp"}; }
+
+std::unique_ptr<Solver> create_solver(const std::string& name) {
+  if (name == "ipopt") return make_ipopt_solver();
+  if (name == "slsqp") return make_slsqp_solver();
+  if (name == "sqp") return make_sqp_solver();
+  throw std::invalid_argument("--backend: unknown backend '" + name + "' (known: ipopt, slsqp, sqp)");
+}
+
+}  // namespace tb

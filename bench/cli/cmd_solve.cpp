@@ -1,0 +1,11 @@
+// Placeholder until this command lands.
+#include <cstdio>
+
+#include "bench/cli/commands.hpp"
+
+namespace tb::cli {
+int run_solve(const std::vector<std::string>&) {
+  std::fprintf(stderr, "throwbench: this command is not available yet\n");
+  return 2;
+}
+}  // namespace tb::cli

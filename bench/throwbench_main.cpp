@@ -1,0 +1,44 @@
+// throwbench: plans throwing motions for a planar mobile manipulator and compares NLP solvers on them.
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "bench/cli/commands.hpp"
+
+namespace {
+
+const char* kUsage =
+    "usage: throwbench <command> [options]   (throwbench <command> --help for its options)\n"
+    "\n"
+    "commands:\n"
+    "  model      evaluate the robot model at one state and input, print JSON\n"
+    "  solve      solve one scenario (an approach's pipeline of NLPs) with one backend, write CSV/JSON\n"
+    "  suite      run a benchmark matrix (scenarios x backends x integrators x settings), write runs.csv\n"
+    "  max-range  largest reachable goal of a scenario, cold and warm-started\n";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fputs(kUsage, stderr);
+    return 2;
+  }
+  const std::string cmd = argv[1];
+  std::vector<std::string> args(argv + 2, argv + argc);
+  try {
+    if (cmd == "model") return tb::cli::run_model(args);
+    if (cmd == "solve") return tb::cli::run_solve(args);
+    if (cmd == "suite") return tb::cli::run_suite(args);
+    if (cmd == "max-range") return tb::cli::run_max_range(args);
+    if (cmd == "-h" || cmd == "--help" || cmd == "help") {
+      std::fputs(kUsage, stdout);
+      return 0;
+    }
+    std::fprintf(stderr, "throwbench: unknown command '%s' (known: model, solve, suite, max-range)\n", cmd.c_str());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "throwbench %s: %s\n", cmd.c_str(), e.what());
+    return 2;
+  }
+}

@@ -1,0 +1,10 @@
+# Debian's SuiteSparse 5.x ships no CMake config: find the components we use by hand.
+find_path(SUITESPARSE_INCLUDE_DIR NAMES cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+set(_ss_targets)
+foreach(_c cholmod ldl umfpack klu amd colamd camd ccolamd suitesparseconfig)
+  find_library(SUITESPARSE_${_c}_LIBRARY NAMES ${_c} REQUIRED)
+  list(APPEND _ss_targets ${SUITESPARSE_${_c}_LIBRARY})
+endforeach()
+add_library(throwbench_suitesparse INTERFACE)
+target_include_directories(throwbench_suitesparse INTERFACE ${SUITESPARSE_INCLUDE_DIR})
+target_link_libraries(throwbench_suitesparse INTERFACE ${_ss_targets})
