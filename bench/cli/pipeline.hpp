@@ -1,0 +1,59 @@
+// Runs an approach's pipeline of NLPs (spec section 7) with one backend and one integrator, each NLP
+// handing its result to the next, and assembles the whole motion. Shared by `solve`, `suite` and `max-range`.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "backends/kkt.hpp"
+#include "backends/solver.hpp"
+#include "integrators/integrator.hpp"
+#include "problem/scenario.hpp"
+#include "problem/transcription.hpp"
+#include "problem/validation.hpp"
+
+namespace tb {
+
+/// How one run is solved; defaults are the suite's defaults.
+struct RunConfig {
+  std::string backend = "ipopt";     ///< "ipopt", "slsqp", "sqp"
+  std::string integrator = "rk4";    ///< "rk4", "cvodes"
+  IntegratorOptions integrator_options;
+  SolverOptions solver;              ///< tol, max_iter, time_limit_s (per NLP), hessian mode
+  std::optional<double> goal;        ///< overrides the scenario's goal
+  /// Warm start: the solutions (primal, and multipliers when present) of a previous run of the same
+  /// scenario, one per NLP of the pipeline, in order. Empty = cold start.
+  std::vector<SolveSummary> warm_start;
+};
+
+/// One NLP of a pipeline.
+struct NlpRun {
+  std::string nlp;          ///< "(14)", "(18)", "(20)", "(22)", "(24)", "(26)"
+  int num_variables = 0, num_constraints = 0;
+  SolveSummary summary;     ///< the backend's own report
+  KktMeasure verified;      ///< measure_kkt at the returned point with least-squares multipliers
+  IntegratorStats integrator_stats;
+  Trajectory trajectory;    ///< this NLP's knots
+};
+
+struct PipelineResult {
+  Scenario scenario;        ///< with the goal actually used
+  RunConfig config;
+  std::vector<NlpRun> nlps;
+  Termination status = Termination::kUnknown;  ///< first non-success status, or success
+  Trajectory motion;        ///< the whole motion, knots 0..N_t+N_s (throwing then stopping)
+  int release_index = 0;    ///< release knot k = N_t in `motion`
+  Ballistic<double> release;  ///< release position/velocity, flight time, landing x
+  double range = 0;         ///< x_land - x0
+  Validation validation;    ///< re-simulation with CVODES at rtol 1e-10
+  double wall_s = 0, cpu_s = 0;  ///< sums over the NLPs
+};
+
+/// Runs the scenario's pipeline. Never throws for a failed solve (that is a status); throws
+/// std::invalid_argument for bad configuration (unknown backend/integrator, invalid options).
+/// If an NLP fails, later NLPs are not attempted (status of the first failure), but the
+/// result still carries what was solved.
+PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config);
+
+}  // namespace tb
