@@ -1,0 +1,105 @@
+// A benchmark matrix (bench/matrices/*.toml): which scenarios, backends, integrators and settings the
+// suite crosses, and the list of runs it expands into.
+//
+// Keys (all at the top level; anything else is rejected naming the key):
+//   name              string, default the file's stem
+//   description       string, free text
+//   scenarios         array of scenario names or files (required, non-empty)
+//   backends          array of "ipopt", "slsqp", "sqp" (required, non-empty)
+//   integrators       array of "rk4", "cvodes"                      (default ["rk4"])
+//   hessian           array of "exact", "quasi-newton"              (default ["exact"])
+//   tol               array of tiers "low" (1e-4), "default" (1e-6), "high" (1e-9) or positive numbers
+//                                                                   (default ["default"])
+//   warm_start        array of "cold", "warm"                       (default ["cold"])
+//   goals             array of goals x_goal [m]; empty = each scenario's own goal
+//   repeat            repetitions of every run, interleaved (repeat r of every run before r + 1), default 1
+//   timeout_s         hard wall-clock limit of one run [s], default 600 (the solver's own limit is the same)
+//   max_iter          iteration limit per NLP, default 3000
+//   warm_goal_offset  a warm run starts from the solution at goal + this offset [m], default -0.1
+//   [sweep]           horizon sweep for scaling: delta = [...] and/or T_t = [...] (the cross product);
+//                     each value replaces the scenario's, so include the base value to keep it
+//   [[exclude]]       tables with any of scenario, backend, integrator, hessian, tol, warm_start: a run
+//                     matching every key given is dropped (e.g. dense SLSQP on the large sweeps)
+//
+// Normalisation: a run whose integrator has no second derivatives (cvodes) or whose backend builds its
+// own quasi-Newton Hessian (slsqp) is recorded with hessian "quasi-newton"; duplicates that this
+// creates are dropped.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace tb::suite {
+
+/// A tolerance tier: a name for tables and run ids, and the value given to SolverOptions::tol.
+struct TolTier {
+  std::string name;  ///< "low", "default", "high", or the number as written (e.g. "1e-08")
+  double tol = 1e-6;
+};
+
+/// Parses "low" | "default" | "high"; throws std::invalid_argument naming the value otherwise.
+TolTier tol_tier(const std::string& name);
+
+/// A horizon variant of a scenario (empty = the scenario as its file states it).
+struct Variant {
+  std::optional<double> delta;  ///< interval length [s]
+  std::optional<double> T_t;    ///< throwing time [s]
+  bool empty() const { return !delta && !T_t; }
+  /// "" or e.g. "delta=0.0125", "T_t=2", "delta=0.05,T_t=2" (appended to the scenario column as "@...").
+  std::string label() const;
+};
+
+struct Exclude {
+  std::optional<std::string> scenario, backend, integrator, hessian, tol, warm_start;
+};
+
+struct Matrix {
+  std::string name;
+  std::string description;
+  std::string source;  ///< the file it was read from
+  std::string text;    ///< the file's text (recorded in meta.json)
+  std::vector<std::string> scenarios;
+  std::vector<std::string> backends;
+  std::vector<std::string> integrators{"rk4"};
+  std::vector<std::string> hessian{"exact"};
+  std::vector<TolTier> tols{TolTier{"default", 1e-6}};
+  std::vector<bool> warm_start{false};
+  std::vector<double> goals;
+  std::vector<Variant> variants{Variant{}};
+  int repeat = 1;
+  double timeout_s = 600;
+  int max_iter = 3000;
+  double warm_goal_offset = -0.1;
+  std::vector<Exclude> excludes;
+};
+
+/// One run of the suite: one scenario (variant, goal) solved once by one backend with one setting.
+struct RunSpec {
+  std::string run_id;       ///< unique and stable: the folder name under runs/ and the key --resume uses
+  std::string scenario;     ///< scenario name or file as the matrix gives it
+  Variant variant;
+  std::optional<double> goal;  ///< overrides the scenario's goal
+  std::string backend, integrator, hessian;
+  TolTier tol;
+  bool warm_start = false;
+  int repeat = 1;           ///< 1-based
+  /// The scenario column: scenario, plus "@" and the variant label when there is one.
+  std::string scenario_label() const;
+};
+
+/// Parses a matrix text; throws std::invalid_argument("<source>: <key>: <reason>") for a syntax error,
+/// an unknown or missing key, a value of the wrong type, an unknown backend/integrator/hessian/tier/start,
+/// a non-positive number where one must be positive, or a matrix that expands to no run.
+Matrix parse_matrix(std::string_view text, const std::string& source);
+
+/// Reads a matrix file: a path, or the name of one in bench/matrices/ ("quick" -> bench/matrices/quick.toml).
+Matrix load_matrix(const std::string& name_or_path);
+
+/// The matrix's runs in execution order: repetition r of every configuration before repetition r + 1
+/// (so timings of different backends interleave), configurations in the order scenario, variant, goal,
+/// integrator, hessian, tol, warm_start, backend. `repeat` > 0 overrides the matrix's repeat.
+std::vector<RunSpec> expand_runs(const Matrix& m, int repeat = 0);
+
+}  // namespace tb::suite

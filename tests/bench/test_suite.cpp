@@ -1,0 +1,345 @@
+// The suite's scheduler and files (bench/cli/suite_*.cpp) with stand-in runs: columns of runs.csv,
+// --resume, the hard timeout, crashes, objective_gap, malformed matrices.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "bench/cli/suite_csv.hpp"
+#include "bench/cli/suite_matrix.hpp"
+#include "bench/cli/suite_runner.hpp"
+
+namespace tb::suite {
+namespace {
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+
+// The documented columns (README "runs.csv"), spelled out here independently of the code.
+const std::vector<std::string> kDocumented = {
+    "run_id", "scenario", "approach", "nlp", "goal", "backend", "integrator", "hessian", "tol", "warm_start",
+    "repeat", "status", "success", "iterations", "objective", "primal_inf", "dual_inf", "wall_s", "cpu_s",
+    "f_evals", "grad_evals", "con_evals", "jac_evals", "hess_evals", "landing_error_m", "min_margin_knots",
+    "min_margin_fine", "max_bound_violation", "final_speed", "t_eval_s", "t_linalg_s", "rhs_evals", "sens_evals",
+    "objective_gap", "solver_says_success"};
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("tb_test_suite_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+// A stand-in for pipeline_run: the JSON shape of output_results' summary_json for one NLP "(26)".
+// The objective depends on the backend; "slsqp" returns a point whose verified primal infeasibility is
+// 1e-3 although it says success (the case verified success exists for).
+Json fake_result(const RunSpec& run, const std::string& marker_file) {
+  if (!marker_file.empty()) {
+    std::ofstream(marker_file, std::ios::app) << run.run_id << "\n";
+  }
+  const bool bad = run.backend == "slsqp";
+  const double f = run.backend == "ipopt" ? 100.0 : run.backend == "sqp" ? 100.5 : 90.0;
+  Json nlp = {{"nlp", "(26)"},          {"status", "success"}, {"solver_says_success", true}, {"iterations", 12},
+              {"objective", f},         {"primal_inf", 1e-9},  {"dual_inf", 1e-9},            {"wall_s", 0.25},
+              {"cpu_s", 0.24},          {"t_eval_s", 0.1},     {"t_linalg_s", 0.05},          {"f_evals", 13},
+              {"grad_evals", 13},       {"con_evals", 14},     {"jac_evals", 13},             {"hess_evals", 12},
+              {"rhs_evals", 1000},      {"sens_evals", 500},
+              {"verified", {{"primal_inf", bad ? 1e-3 : 2e-9}, {"bound_violation", 0.0}, {"dual_inf", 3e-8}}}};
+  return Json{{"scenario", run.scenario}, {"approach", 2}, {"goal", 13.0}, {"status", "success"},
+              {"nlps", Json::array({nlp})}, {"motion_cost", f},
+              {"validation", {{"landing_error_m", 0.004}, {"min_margin_knots", 12.5}, {"min_margin_fine", 11.0},
+                              {"max_bound_violation", 0.0}, {"final_speed", 1e-6}}},
+              {"history", Json::array({Json::array({"(26)", "0", "120", "1", "10", "0"}),
+                                       Json::array({"(26)", "1", "110", "0.1", "1", "1"})})}};
+}
+
+ScenarioInfo fake_describe(const RunSpec&) { return ScenarioInfo{2, 13.0}; }
+
+Matrix two_run_matrix() {
+  return parse_matrix(
+      "scenarios = [\"paper-a2\"]\n"
+      "backends = [\"ipopt\", \"sqp\"]\n"
+      "timeout_s = 30\n",
+      "two.toml");
+}
+
+SuiteOptions quiet_options(const fs::path& out) {
+  SuiteOptions o;
+  o.out_dir = out.string();
+  o.progress = false;
+  return o;
+}
+
+TEST(SuiteCsv, TwoRunMatrixWritesExactlyTheDocumentedColumns) {
+  const fs::path out = fresh_dir("columns");
+  const Matrix m = two_run_matrix();
+  ASSERT_EQ(expand_runs(m).size(), 2u);
+  const SuiteTotals t = run_suite_matrix(
+      m, quiet_options(out), [](const RunSpec& r, const Matrix&, const std::string&) { return fake_result(r, ""); },
+      fake_describe);
+  EXPECT_EQ(t.ran, 2);
+  EXPECT_EQ(t.succeeded, 2);
+
+  std::ifstream in(out / "runs.csv");
+  std::string header;
+  std::getline(in, header);
+  std::string expected;
+  for (const auto& c : kDocumented) expected += (expected.empty() ? "" : ",") + c;
+  EXPECT_EQ(header, expected);
+
+  const CsvTable runs = read_csv((out / "runs.csv").string());
+  ASSERT_EQ(runs.rows.size(), 4u);  // per run: the NLP "(26)" and the overall row
+  for (const auto& r : runs.rows) EXPECT_EQ(r.size(), kDocumented.size());
+  EXPECT_EQ(runs.rows[0][runs.column("nlp")], "(26)");
+  EXPECT_EQ(runs.rows[1][runs.column("nlp")], "all");
+  EXPECT_EQ(runs.rows[1][runs.column("run_id")], "paper-a2_ipopt_rk4_exact_default_cold_r1");
+  EXPECT_EQ(runs.rows[3][runs.column("run_id")], "paper-a2_sqp_rk4_exact_default_cold_r1");
+  EXPECT_EQ(runs.rows[1][runs.column("success")], "1");
+  EXPECT_EQ(runs.rows[1][runs.column("status")], "success");
+  EXPECT_EQ(runs.rows[1][runs.column("landing_error_m")], "0.004");
+  EXPECT_EQ(runs.rows[0][runs.column("primal_inf")], "2e-09");  // the verified figure, not the solver's 1e-9
+  EXPECT_EQ(runs.rows[1][runs.column("tol")], "1e-06");
+  // objective_gap against the best verified objective (ipopt's 100): sqp's 100.5 is 0.5 / 100 off.
+  EXPECT_EQ(runs.rows[1][runs.column("objective_gap")], "0");
+  EXPECT_EQ(runs.rows[3][runs.column("objective_gap")], "0.005");
+
+  const CsvTable hist = read_csv((out / "history.csv").string());
+  EXPECT_EQ(hist.header, history_columns());
+  ASSERT_EQ(hist.rows.size(), 4u);
+  EXPECT_EQ(hist.rows[0][0], "paper-a2_ipopt_rk4_exact_default_cold_r1");
+  EXPECT_EQ(hist.rows[1][hist.column("primal_inf")], "0.1");
+
+  EXPECT_TRUE(fs::exists(out / "meta.json"));
+  Json meta;
+  std::ifstream(out / "meta.json") >> meta;
+  EXPECT_EQ(meta["matrix"]["backends"], Json::array({"ipopt", "sqp"}));
+  EXPECT_GT(meta["cores"].get<int>(), 0);
+  EXPECT_FALSE(meta["libraries"]["ipopt"].get<std::string>().empty());
+  fs::remove_all(out);
+}
+
+TEST(SuiteCsv, VerifiedSuccessIgnoresTheSolversWord) {
+  const fs::path out = fresh_dir("verified");
+  const Matrix m = parse_matrix("scenarios = [\"paper-a2\"]\nbackends = [\"ipopt\", \"slsqp\"]\n", "m.toml");
+  run_suite_matrix(
+      m, quiet_options(out), [](const RunSpec& r, const Matrix&, const std::string&) { return fake_result(r, ""); },
+      fake_describe);
+  const CsvTable runs = read_csv((out / "runs.csv").string());
+  ASSERT_EQ(runs.rows.size(), 4u);
+  const auto& slsqp_all = runs.rows[3];
+  EXPECT_EQ(slsqp_all[runs.column("backend")], "slsqp");
+  EXPECT_EQ(slsqp_all[runs.column("hessian")], "quasi-newton");  // SLSQP's own BFGS, whatever the matrix says
+  EXPECT_EQ(slsqp_all[runs.column("solver_says_success")], "1");
+  EXPECT_EQ(slsqp_all[runs.column("success")], "0");
+  // Its lower objective (90) is not verified, so the best stays ipopt's 100: gap 0.1.
+  EXPECT_EQ(slsqp_all[runs.column("objective_gap")], "0.1");
+  fs::remove_all(out);
+}
+
+TEST(SuiteRunner, ResumeSkipsCompletedRuns) {
+  const fs::path out = fresh_dir("resume");
+  const std::string marker = (out / "calls.txt").string();
+  const Matrix m = two_run_matrix();
+  auto fn = [&](const RunSpec& r, const Matrix&, const std::string&) { return fake_result(r, marker); };
+  run_suite_matrix(m, quiet_options(out), fn, fake_describe);
+
+  // Without --resume an existing runs.csv is refused.
+  EXPECT_THROW(run_suite_matrix(m, quiet_options(out), fn, fake_describe), std::invalid_argument);
+
+  // Simulate an interruption during the second run: its overall row never made it, half a line did.
+  CsvTable runs = read_csv((out / "runs.csv").string());
+  runs.rows.pop_back();
+  write_csv_atomic((out / "runs.csv").string(), runs);
+  std::ofstream(out / "runs.csv", std::ios::app) << "paper-a2_sqp_rk4_exact_defa";
+
+  SuiteOptions o = quiet_options(out);
+  o.resume = true;
+  const SuiteTotals t = run_suite_matrix(m, o, fn, fake_describe);
+  EXPECT_EQ(t.skipped, 1);
+  EXPECT_EQ(t.ran, 1);
+
+  std::ifstream calls(marker);
+  std::vector<std::string> ids;
+  for (std::string l; std::getline(calls, l);) ids.push_back(l);
+  ASSERT_EQ(ids.size(), 3u);  // two runs, then only the interrupted one again
+  EXPECT_EQ(ids[2], "paper-a2_sqp_rk4_exact_default_cold_r1");
+
+  const CsvTable after = read_csv((out / "runs.csv").string());
+  ASSERT_EQ(after.rows.size(), 4u);  // no duplicate, no cut-off line
+  EXPECT_EQ(completed_run_ids(after).size(), 2u);
+  const CsvTable hist = read_csv((out / "history.csv").string());
+  EXPECT_EQ(hist.rows.size(), 4u);  // the interrupted run's history was written once more, the old copy dropped
+
+  // Resuming a finished suite runs nothing.
+  const SuiteTotals again = run_suite_matrix(m, o, fn, fake_describe);
+  EXPECT_EQ(again.ran, 0);
+  EXPECT_EQ(again.skipped, 2);
+  fs::remove_all(out);
+}
+
+TEST(SuiteRunner, ARunStoppedByItsTimeoutIsARowWithStatusTimeout) {
+  const fs::path out = fresh_dir("timeout");
+  const Matrix m = two_run_matrix();
+  SuiteOptions o = quiet_options(out);
+  o.timeout_s = 0.5;
+  const auto t0 = std::chrono::steady_clock::now();
+  const SuiteTotals t = run_suite_matrix(
+      m, o,
+      [](const RunSpec& r, const Matrix&, const std::string&) {
+        if (r.backend == "ipopt") std::this_thread::sleep_for(std::chrono::seconds(30));  // a hanging solver
+        return fake_result(r, "");
+      },
+      fake_describe);
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_LT(elapsed, 20.0);  // the hanging run was killed, the suite went on
+  EXPECT_EQ(t.timeouts, 1);
+  const CsvTable runs = read_csv((out / "runs.csv").string());
+  ASSERT_EQ(runs.rows.size(), 3u);  // timeout: one overall row; the next run: two rows
+  EXPECT_EQ(runs.rows[0][runs.column("status")], "timeout");
+  EXPECT_EQ(runs.rows[0][runs.column("nlp")], "all");
+  EXPECT_EQ(runs.rows[0][runs.column("success")], "0");
+  EXPECT_EQ(runs.rows[0][runs.column("approach")], "2");
+  EXPECT_GE(std::stod(runs.rows[0][runs.column("wall_s")]), 0.5);
+  EXPECT_EQ(runs.rows[2][runs.column("status")], "success");
+  fs::remove_all(out);
+}
+
+TEST(SuiteRunner, CrashesAndExceptionsAreRows) {
+  const fs::path out = fresh_dir("crash");
+  const Matrix m = parse_matrix("scenarios = [\"paper-a2\"]\nbackends = [\"ipopt\", \"sqp\", \"slsqp\"]\n", "m.toml");
+  const SuiteTotals t = run_suite_matrix(
+      m, quiet_options(out),
+      [](const RunSpec& r, const Matrix&, const std::string&) -> Json {
+        if (r.backend == "ipopt") std::_Exit(7);  // dies without a result
+        if (r.backend == "sqp") throw std::runtime_error("integration failed");
+        return fake_result(r, "");
+      },
+      fake_describe);
+  EXPECT_EQ(t.ran, 3);
+  EXPECT_EQ(t.errors, 2);
+  const CsvTable runs = read_csv((out / "runs.csv").string());
+  ASSERT_EQ(runs.rows.size(), 4u);
+  EXPECT_EQ(runs.rows[0][runs.column("status")], "crash");
+  EXPECT_EQ(runs.rows[1][runs.column("status")], "error");
+  fs::remove_all(out);
+}
+
+TEST(SuiteRunner, IsolatedChildReturnsItsJsonAndCpuTime) {
+  const fs::path out = fresh_dir("isolated");
+  const ChildResult r = run_isolated(
+      [] {
+        volatile double s = 0;
+        for (int i = 0; i < 20000000; ++i) s = s + 1e-9 * i;
+        return Json{{"answer", 42}};
+      },
+      60, (out / "r.json").string());
+  ASSERT_EQ(r.kind, ChildResult::Kind::kOk) << r.message;
+  EXPECT_EQ(r.value["answer"], 42);
+  EXPECT_GT(r.cpu_s, 0.0);
+  EXPECT_GE(r.wall_s, 0.0);
+  fs::remove_all(out);
+}
+
+// ---- matrices ----
+
+std::string error_of(const std::string& text) {
+  try {
+    parse_matrix(text, "bad.toml");
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(SuiteMatrix, MalformedMatrixIsRejectedNamingTheKey) {
+  const std::string ok = "scenarios = [\"paper-a2\"]\nbackends = [\"ipopt\"]\n";
+  EXPECT_EQ(error_of(ok), "");
+  EXPECT_NE(error_of(ok + "backend = [\"sqp\"]\n").find("bad.toml: backend: unknown key"), std::string::npos);
+  EXPECT_NE(error_of("backends = [\"ipopt\"]\n").find("bad.toml: scenarios: missing"), std::string::npos);
+  EXPECT_NE(error_of("scenarios = [\"paper-a2\"]\nbackends = [\"ipop\"]\n").find("backends: unknown value 'ipop'"),
+            std::string::npos);
+  EXPECT_NE(error_of(ok + "tol = [\"medium\"]\n").find("tol: unknown tolerance tier 'medium'"), std::string::npos);
+  EXPECT_NE(error_of(ok + "tol = [-1e-6]\n").find("tol:"), std::string::npos);
+  EXPECT_NE(error_of(ok + "integrators = [\"euler\"]\n").find("integrators: unknown value 'euler'"),
+            std::string::npos);
+  EXPECT_NE(error_of(ok + "warm_start = \"warm\"\n").find("warm_start: must be an array"), std::string::npos);
+  EXPECT_NE(error_of(ok + "repeat = 0\n").find("repeat:"), std::string::npos);
+  EXPECT_NE(error_of(ok + "timeout_s = -5\n").find("timeout_s:"), std::string::npos);
+  EXPECT_NE(error_of(ok + "[sweep]\ndelta = [0.05, -1]\n").find("sweep.delta:"), std::string::npos);
+  EXPECT_NE(error_of(ok + "[sweep]\nN = [10]\n").find("sweep.N: unknown key"), std::string::npos);
+  EXPECT_NE(error_of(ok + "[[exclude]]\nbackend = \"ipopt\"\n").find("exclude: the matrix expands to no run"),
+            std::string::npos);
+  EXPECT_NE(error_of(ok + "[[exclude]]\nsolver = \"ipopt\"\n").find("exclude.solver: unknown key"),
+            std::string::npos);
+  EXPECT_NE(error_of("scenarios = [\"a\"\n").find("bad.toml:1: TOML syntax error"), std::string::npos);
+}
+
+TEST(SuiteMatrix, ExpansionInterleavesRepeatsAndNormalisesHessians) {
+  const Matrix m = parse_matrix(
+      "scenarios = [\"paper-a2\"]\n"
+      "backends = [\"ipopt\", \"slsqp\"]\n"
+      "integrators = [\"rk4\", \"cvodes\"]\n"
+      "hessian = [\"exact\", \"quasi-newton\"]\n"
+      "tol = [\"low\", 1e-8]\n"
+      "repeat = 2\n"
+      "[sweep]\n"
+      "delta = [0.05, 0.025]\n",
+      "m.toml");
+  const std::vector<RunSpec> runs = expand_runs(m);
+  // per delta and tol: ipopt rk4 exact, slsqp rk4 qn, ipopt rk4 qn, ipopt cvodes qn, slsqp cvodes qn = 5
+  ASSERT_EQ(runs.size(), 2u * 2u * 5u * 2u);
+  EXPECT_EQ(runs.front().repeat, 1);
+  EXPECT_EQ(runs[runs.size() / 2].repeat, 2);  // repetition 2 starts after every configuration's first
+  EXPECT_EQ(runs.front().run_id, "paper-a2+delta0.05_ipopt_rk4_exact_low_cold_r1");
+  EXPECT_EQ(runs.front().scenario_label(), "paper-a2@delta=0.05");
+  for (const RunSpec& r : runs) {
+    if (r.integrator == "cvodes" || r.backend == "slsqp") {
+      EXPECT_EQ(r.hessian, "quasi-newton") << r.run_id;
+    }
+  }
+  EXPECT_EQ(runs[0].tol.name, "low");
+  EXPECT_EQ(runs[2].tol.name, "1e-08");
+  bool saw_1e8 = false;
+  for (const RunSpec& r : runs) saw_1e8 = saw_1e8 || (r.tol.tol == 1e-8 && r.tol.name == "1e-08");
+  EXPECT_TRUE(saw_1e8);
+  EXPECT_EQ(expand_runs(m, 1).size(), runs.size() / 2);  // --repeat overrides
+}
+
+TEST(SuiteCsv, ReadsQuotedFieldsAndDropsACutOffLine) {
+  const fs::path out = fresh_dir("csv");
+  const std::string path = (out / "t.csv").string();
+  std::ofstream(path) << "a,b\n\"x, \"\"y\"\"\",2\n3,4\n5,";
+  const CsvTable t = read_csv(path);
+  ASSERT_EQ(t.rows.size(), 2u);
+  EXPECT_EQ(t.rows[0][0], "x, \"y\"");
+  EXPECT_EQ(csv_escape(t.rows[0][0]), "\"x, \"\"y\"\"\"");
+  EXPECT_EQ(t.rows[1][1], "4");
+  fs::remove_all(out);
+}
+
+TEST(SuiteCsv, SummaryTableGivesMediansAndRatios) {
+  CsvTable t;
+  t.header = runs_columns();
+  auto row = [&](const std::string& be, const std::string& wall) {
+    CsvRow r;
+    r.set("nlp", "all").set("scenario", "paper-a2").set("goal", "13").set("backend", be).set("wall_s", wall);
+    r.set("success", "1").set("iterations", "10");
+    t.rows.push_back(r.values());
+  };
+  row("ipopt", "1.0");
+  row("ipopt", "3.0");
+  row("ipopt", "2.0");
+  row("sqp", "0.5");
+  const std::string s = summary_table(t);
+  EXPECT_NE(s.find("ipopt"), std::string::npos);
+  // ipopt median 2.0 = 4x the fastest (sqp 0.5); sqp is 0.25x ipopt.
+  EXPECT_NE(s.find("2.0000"), std::string::npos) << s;
+  EXPECT_NE(s.find("4.00"), std::string::npos) << s;
+  EXPECT_NE(s.find("0.25"), std::string::npos) << s;
+}
+
+}  // namespace
+}  // namespace tb::suite
