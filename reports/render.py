@@ -1,0 +1,501 @@
+#!/usr/bin/python3
+"""Renders a `throwbench suite` results folder into DIR/report.md, DIR/figures/*.png and CSV exports.
+
+Usage: reports/render.sh DIR [--shift SECONDS]   (see README "Reports")
+"""
+import argparse
+import csv
+import math
+import os
+import sys
+from collections import Counter, defaultdict
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+from tbreport import figures, stats  # noqa: E402
+from tbreport.data import Suite  # noqa: E402
+
+# The paper's reported results (spec section 7): its own robot and MATLAB SQP; for comparison only.
+PAPER = [
+    ("Approach 0, bounds (28)", "paper-a0", 11.9, (3.2243, 0.0284), 0.6404, 2.0648),
+    ("Approach 1, bounds (28)", "paper-a1", 13.0, (4.8297, 0.1100), 0.6174, 2.9817),
+    ("Approach 2, bounds (28)", "paper-a2", 13.0, (4.6793, 0.3393), 0.6439, 3.0130),
+    ("Approach 2, bounds (29)", "paper-a2-torque70", 14.6, None, None, None),
+]
+BACKEND_ORDER = {"ipopt": 0, "sqp": 1, "slsqp": 2}
+FAILED_TO_FINISH = ("timeout", "crash", "error")
+
+
+def fmt(v, spec=".3g", dash="—"):
+    if v is None:
+        return dash
+    if isinstance(v, str):
+        return v
+    if isinstance(v, float) and math.isnan(v):
+        return dash
+    if isinstance(v, float) and math.isinf(v):
+        return "inf"
+    return format(v, spec)
+
+
+def table(headers, rows):
+    out = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in headers) + "|"]
+    for r in rows:
+        out.append("| " + " | ".join(str(c) for c in r) + " |")
+    return "\n".join(out) + "\n"
+
+
+def problem_text(p):
+    scenario, goal, integ, tol, warm = p
+    return f"{scenario} (goal {fmt(goal, 'g')}, {integ}, tol {fmt(tol, 'g')}, {warm})"
+
+
+class Report:
+    def __init__(self, folder, shift):
+        self.s = Suite(folder)
+        self.folder = folder
+        self.shift = shift
+        self.fig_dir = os.path.join(folder, "figures")
+        os.makedirs(self.fig_dir, exist_ok=True)
+        self.md = []
+        self.solvers = stats.solvers_of(self.s.all)
+        self.table = stats.cells(self.s.all)
+        self.figures = []
+
+    def fig(self, name):
+        self.figures.append(name)
+        return os.path.join(self.fig_dir, name)
+
+    def add(self, text=""):
+        self.md.append(text)
+
+    def image(self, name, alt):
+        self.add(f"![{alt}](figures/{name})\n")
+
+    # ---------- pieces ----------
+    def representative(self, scenario_label, need_trajectory=True):
+        """The run whose motion is shown: verified, ipopt > sqp > slsqp, rk4, exact, tightest default tol, cold, r1."""
+        cands = [r for r in self.s.all if r.scenario == scenario_label and r.ok]
+        if need_trajectory:
+            cands = [r for r in cands if self.s.trajectory(r.run_id) is not None]
+        if not cands:
+            return None
+        cands.sort(key=lambda r: (BACKEND_ORDER.get(r.backend, 9), r.integrator != "rk4", r.hessian != "exact",
+                                  abs(math.log10(r.tol) + 6) if r.tol > 0 else 9, r.warm_start != "cold", r.repeat))
+        return cands[0]
+
+    def header(self):
+        m = self.s.meta
+        mat = m.get("matrix", {})
+        self.add(f"# Benchmark report: {mat.get('name', os.path.basename(os.path.abspath(self.folder)))}\n")
+        if mat.get("description"):
+            self.add(mat["description"] + "\n")
+        n_runs = len(self.s.all)
+        self.add(f"{n_runs} runs ({len(self.s.rows)} rows of `runs.csv`), {len({r.problem for r in self.s.all})} "
+                 f"problems, backends {', '.join(self.solvers)}.\n")
+        libs = ", ".join(f"{k} {v}" for k, v in sorted(m.get("libraries", {}).items()))
+        osinfo = m.get("os", {})
+        git = m.get("git", {})
+        rows = [("date", m.get("date", "—")), ("command", f"`{m.get('command', '—')}`"),
+                ("machine", f"{m.get('cpu', '—')}, {m.get('cores', '—')} logical cores"),
+                ("OS", f"{osinfo.get('name', '—')} ({osinfo.get('kernel', '')})"),
+                ("compiler / build", f"{m.get('compiler', '—')}, {m.get('build', '—')}"),
+                ("libraries", libs or "—"),
+                ("git commit", f"{git.get('commit', '—')}{' (uncommitted changes)' if git.get('dirty') else ''}"),
+                ("time limit per run", f"{fmt(self.s.timeout, 'g')} s")]
+        self.add(table(["", ""], rows))
+        self.add("**Verified success** (the `success` column): at the returned point, the largest violation of "
+                 "bounds, path constraints and multiple-shooting defects and the scaled stationarity error with "
+                 "least-squares multipliers (one code for every backend) are both at most 10 × the run's "
+                 "tolerance. A run (overall row) is verified when every NLP of its pipeline is. The solver's own "
+                 "verdict is `solver_says_success`.\n")
+
+    def backend_summary(self):
+        self.add("## Backends at a glance\n")
+        problems = stats.common_problems(self.table, self.solvers)
+        limit = self.s.timeout
+        sgm = {}
+        for s in self.solvers:
+            sgm[s] = stats.sgm([self.table[p][s].charged_time(limit) for p in problems], self.shift)
+        best = min([v for v in sgm.values() if not math.isnan(v)], default=math.nan)
+        rows, export = [], []
+        for s in self.solvers:
+            runs = [r for r in self.s.all if r.solver == s]
+            ok = sum(r.ok for r in runs)
+            correct = sum(r.ok == r.says for r in runs)
+            false_ok = sum(r.says and not r.ok for r in runs)
+            false_fail = sum(r.ok and not r.says for r in runs)
+            timeouts = sum(r.status == "timeout" for r in runs)
+            norm = sgm[s] / best if best and not math.isnan(best) else math.nan
+            rows.append([s, len(runs), f"{ok}/{len(runs)} ({100 * ok / len(runs):.0f} %)",
+                         f"{100 * correct / len(runs):.0f} %", false_ok, false_fail, timeouts,
+                         fmt(sgm[s], ".4g"), fmt(norm, ".2f")])
+            export.append([s, len(runs), ok, correct, false_ok, false_fail, timeouts, sgm[s], norm])
+        self.add(table(["backend", "runs", "verified success", "status correct", "says success, is not",
+                        "says failure, is solved", "timeouts", "SGM time [s]", "SGM / best"], rows))
+        self.add(f"Status correct: the solver's verdict agrees with the verification. SGM: shifted geometric mean "
+                 f"of the median wall time per problem over the {len(problems)} problems every backend ran, a "
+                 f"problem not solved charged the time limit ({fmt(limit, 'g')} s); shift {self.shift:g} s.\n")
+        with open(os.path.join(self.folder, "backend_summary.csv"), "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["backend", "runs", "verified", "status_correct", "false_success", "false_failure", "timeouts",
+                        f"sgm_time_s_shift_{self.shift:g}", "sgm_normalised"])
+            w.writerows(export)
+        if len(self.solvers) > 1 and any(not math.isnan(v) for v in sgm.values()):
+            name = "sgm.png"
+            figures.normalised_sgm({s: (sgm[s] / best) for s in self.solvers if not math.isnan(sgm[s])},
+                                   self.fig(name), self.shift)
+            self.image(name, "normalised shifted geometric means")
+        # Dolan-More profile
+        if problems and len(self.solvers) > 1:
+            taus, rho, ratios = stats.performance_profile(self.table, self.solvers, problems)
+            name = "performance_profile.png"
+            figures.performance_profile(taus, rho, self.fig(name),
+                                        f"Dolan-Moré performance profile, {len(problems)} problems (wall time)")
+            self.add("### Performance profile\n")
+            self.image(name, "performance profile")
+            with open(os.path.join(self.folder, "performance_profile.csv"), "w", newline="") as f:
+                w = csv.writer(f)
+                w.writerow(["tau"] + self.solvers)
+                for i, t in enumerate(taus):
+                    w.writerow([f"{t:.6g}"] + [f"{rho[s][i]:.6g}" for s in self.solvers])
+            with open(os.path.join(self.folder, "performance_ratios.csv"), "w", newline="") as f:
+                w = csv.writer(f)
+                w.writerow(["problem"] + self.solvers)
+                for i, p in enumerate(problems):
+                    w.writerow([problem_text(p)] + [f"{ratios[s][i]:.6g}" for s in self.solvers])
+            self.add("ρ(τ): the fraction of problems a backend solves (verified) within τ times the fastest "
+                     "backend's time; exported as `performance_profile.csv` (and the ratios as "
+                     "`performance_ratios.csv`).\n")
+
+    def repetitions(self):
+        if not any(len(c.runs) > 1 for row in self.table.values() for c in row.values()):
+            return
+        self.add("## Time per run over repetitions\n")
+        rows = []
+        for p in sorted(self.table, key=problem_text):
+            for s in self.solvers:
+                c = self.table[p].get(s)
+                if not c:
+                    continue
+                w = c.walls()
+                ok = sum(r.ok for r in c.runs)
+                rows.append([problem_text(p), s, len(w), f"{ok}/{len(w)}", fmt(stats.median(w), ".4g"),
+                             fmt(min(stats.finite(w), default=math.nan), ".4g"),
+                             fmt(max(stats.finite(w), default=math.nan), ".4g"), fmt(stats.cv(w), ".1%")])
+        self.add(table(["problem", "backend", "repetitions", "verified", "median [s]", "min [s]", "max [s]", "CV"],
+                       rows))
+
+    def time_split(self):
+        split = {}
+        for s in self.solvers:
+            runs = [r for r in self.s.all if r.solver == s and r.status not in FAILED_TO_FINISH]
+            if not runs:
+                continue
+            ev = stats.median([r.t_eval_s for r in runs])
+            la = stats.median([r.t_linalg_s for r in runs])
+            wall = stats.median([r.wall_s for r in runs])
+            ev = 0.0 if math.isnan(ev) else ev
+            la = 0.0 if math.isnan(la) else la
+            split[s] = (ev, la, max(0.0, wall - ev - la))
+        if not split:
+            return
+        self.add("## Where the time goes\n")
+        name = "time_split.png"
+        figures.time_split(split, self.fig(name))
+        self.image(name, "time split")
+        rows = []
+        for s, (ev, la, rest) in split.items():
+            tot = ev + la + rest
+            rows.append([s, fmt(tot, ".4g"), f"{100 * ev / tot:.0f} %" if tot else "—",
+                         f"{100 * la / tot:.0f} %" if tot else "—", f"{100 * rest / tot:.0f} %" if tot else "—"])
+        self.add(table(["backend", "median wall [s]", "evaluations", "linear algebra", "rest"], rows))
+        self.add("Medians over each backend's finished runs (all scenarios): evaluation time is measured around every call of the "
+                 "NLP (f, ∇f, c, J, H, integrator included), linear algebra inside the solver where it can be "
+                 "timed.\n")
+
+    def convergence(self):
+        labels = sorted({r.scenario for r in self.s.all if "@" not in r.scenario})
+        done = False
+        for lab in labels:
+            rows = [r for r in self.s.all if r.scenario == lab and r.repeat == 1 and self.s.history.get(r.run_id)]
+            if not rows:
+                continue
+            # One setting per scenario: that of the representative run.
+            rep = self.representative(lab, need_trajectory=False) or rows[0]
+            rows = [r for r in rows if r.problem == rep.problem]
+            series = []
+            for r in sorted(rows, key=lambda r: (BACKEND_ORDER.get(r.backend, 9), r.solver)):
+                by_nlp = defaultdict(list)
+                for h in self.s.history[r.run_id]:
+                    by_nlp[h[0]].append(h)
+                for nlp, hs in by_nlp.items():
+                    lab_s = r.solver if len(by_nlp) == 1 else f"{r.solver} {nlp}"
+                    series.append((lab_s, r.solver, [h[1] for h in hs], [h[3] for h in hs], [h[4] for h in hs]))
+            if not series:
+                continue
+            if not done:
+                self.add("## Convergence\n")
+                done = True
+            name = f"convergence_{safe(lab)}.png"
+            figures.convergence(series, self.fig(name), problem_text(rep.problem))
+            self.image(name, f"convergence on {lab}")
+
+    def solution_distance(self):
+        rows = []
+        for p in sorted(self.table, key=problem_text):
+            refs = {}
+            for s, c in self.table[p].items():
+                r = next((x for x in sorted(c.runs, key=lambda x: x.repeat) if x.ok), None)
+                if r is not None and self.s.trajectory(r.run_id) is not None:
+                    refs[s] = r
+            if len(refs) < 2:
+                continue
+            ref_s = sorted(refs, key=lambda s: (BACKEND_ORDER.get(s.split("-")[0], 9), s))[0]
+            tr = self.s.trajectory(refs[ref_s].run_id)
+            for s, r in refs.items():
+                if s == ref_s:
+                    continue
+                to = self.s.trajectory(r.run_id)
+                if len(to["t"]) != len(tr["t"]):
+                    continue
+                dq = max(abs(to[k] - tr[k]).max() for k in ("x_b", "q1", "q2"))
+                dqd = max(abs(to[k] - tr[k]).max() for k in ("x_b_dot", "q1_dot", "q2_dot"))
+                du = max(abs(to[k][:-1] - tr[k][:-1]).max() for k in ("u_w", "u1", "u2"))
+                df = abs(r.objective - refs[ref_s].objective) / max(1.0, abs(refs[ref_s].objective))
+                rows.append([problem_text(p), f"{s} vs {ref_s}", fmt(dq, ".2e"), fmt(dqd, ".2e"), fmt(du, ".2e"),
+                             fmt(df, ".2e")])
+        if rows:
+            self.add("## How far apart the backends' solutions are\n")
+            self.add(table(["problem", "backends", "max Δq [m, rad]", "max Δq̇ [m/s, rad/s]", "max Δu [N m]",
+                            "relative Δ objective"], rows))
+            self.add("Largest absolute differences over the knots and components of the verified solutions' "
+                     "trajectories (first repetition), against the first backend of the list. Large "
+                     "differences with a small objective difference mean another local minimum of the same "
+                     "quality.\n")
+
+    def scaling(self):
+        groups = defaultdict(list)  # (base scenario, goal, integrator, tol, warm) -> scenario labels
+        for r in self.s.all:
+            groups[(r.base_scenario, r.goal, r.integrator, r.tol, r.warm_start)].append(r)
+        done = False
+        for key, runs in sorted(groups.items(), key=lambda kv: str(kv[0])):
+            labels = {r.scenario for r in runs}
+            if len(labels) < 2 or not any("@" in lab for lab in labels):
+                continue
+            points = defaultdict(list)
+            for lab in labels:
+                n = self.s.num_variables(lab)
+                if not n:
+                    continue
+                for s in self.solvers:
+                    c = [r for r in runs if r.scenario == lab and r.solver == s and r.status not in FAILED_TO_FINISH]
+                    if c:
+                        ok = [r for r in c if r.ok]
+                        points[s].append((n, stats.median([r.wall_s for r in (ok or c)]), bool(ok)))
+            if not any(len(v) >= 2 for v in points.values()):
+                continue
+            if not done:
+                self.add("## Scaling with the horizon\n")
+                done = True
+            name = f"scaling_{safe(key[0])}_{safe(key[2])}.png"
+            slopes = figures.scaling(points, self.fig(name))
+            self.add(f"{key[0]} (goal {fmt(key[1], 'g')}, {key[2]}, tol {fmt(key[3], 'g')}, {key[4]}), horizon "
+                     f"variants {', '.join(sorted(labels))}:\n")
+            self.image(name, "scaling")
+            self.add(table(["backend", "points", "fitted log-log slope k (time ~ n^k)"],
+                           [[s, len(points[s]), fmt(slopes.get(s), ".2f")] for s in self.solvers if s in points]))
+            self.add("A dense method's cubic linear algebra shows as a slope near 3; sparse methods stay near 1.\n")
+
+    def scenario_tables(self):
+        self.add("## Results per scenario\n")
+        for lab in sorted({r.scenario for r in self.s.all}):
+            runs = [r for r in self.s.all if r.scenario == lab]
+            self.add(f"### {lab}\n")
+            groups = defaultdict(list)
+            for r in runs:
+                groups[(r.goal, r.solver, r.integrator, r.hessian, r.tol, r.warm_start)].append(r)
+            rows = []
+            for key in sorted(groups, key=lambda k: (k[0], k[2], k[4], k[5], BACKEND_ORDER.get(k[1], 9), k[1])):
+                g = groups[key]
+                status = Counter(r.status for r in g).most_common(1)[0][0]
+                ok = sum(r.ok for r in g)
+                rows.append([fmt(key[0], "g"), key[1], key[2], key[3], fmt(key[4], "g"), key[5], status,
+                             f"{ok}/{len(g)}", fmt(stats.median([r.iterations for r in g]), ".0f"),
+                             fmt(stats.median([r.wall_s for r in g]), ".4g"),
+                             fmt(stats.median([r.objective for r in g]), ".8g"),
+                             fmt(max(stats.finite([r.primal_inf for r in g]), default=math.nan), ".1e"),
+                             fmt(max(stats.finite([r.dual_inf for r in g]), default=math.nan), ".1e"),
+                             fmt(stats.median([r.landing_error_m for r in g]), ".2e"),
+                             fmt(min(stats.finite([r.min_margin_knots for r in g]), default=math.nan), ".4g"),
+                             fmt(min(stats.finite([r.min_margin_fine for r in g]), default=math.nan), ".4g")])
+            self.add(table(["goal", "backend", "integrator", "hessian", "tol", "start", "status", "verified",
+                            "iterations", "time [s]", "objective", "primal inf", "dual inf", "landing error [m]",
+                            "min margin knots [N m]", "min margin fine [N m]"], rows))
+            nl = [r for r in self.s.nlp_rows if r.scenario == lab]
+            if len({r.nlp for r in nl}) > 1:
+                per = defaultdict(list)
+                for r in nl:
+                    per[(r.nlp, r.solver)].append(r)
+                self.add(table(["NLP", "backend", "runs", "verified", "iterations", "time [s]", "objective"],
+                               [[k[0], k[1], len(v), sum(r.ok for r in v),
+                                 fmt(stats.median([r.iterations for r in v]), ".0f"),
+                                 fmt(stats.median([r.wall_s for r in v]), ".4g"),
+                                 fmt(stats.median([r.objective for r in v]), ".8g")]
+                                for k, v in sorted(per.items())]))
+        self.add("Medians over repetitions (iterations, time, objective, landing error), maxima of the verified "
+                 "infeasibilities, minima of the balance margins (re-simulated at 10× the knot rate for "
+                 "'fine'). The objective of an overall row is the (26a) cost of the whole motion.\n")
+
+    def motions(self):
+        labels = sorted({r.scenario for r in self.s.all if "@" not in r.scenario})
+        done = False
+        self.reps = {}
+        for lab in labels:
+            r = self.representative(lab)
+            if r is None:
+                continue
+            res = self.s.result(r.run_id) or {}
+            info = res.get("scenario_info") or {}
+            robot = info.get("robot")
+            if not robot:
+                continue
+            traj = self.s.trajectory(r.run_id)
+            rel = int(res.get("release_index", info.get("N_t", 0)))
+            self.reps[lab] = (r, res, traj, rel, robot)
+            if not done:
+                self.add("## Solved scenarios: the motions\n")
+                self.add("For each scenario, the verified run of the first backend in the order ipopt, sqp, slsqp "
+                         "(RK4, exact Hessian, default tolerance, cold start, first repetition where available).\n")
+                done = True
+            title = f"{lab}: {r.backend}, {r.integrator}, goal {fmt(r.goal, 'g')} m"
+            self.add(f"### {lab}\n")
+            rv = res.get("release_velocity") or [math.nan, math.nan]
+            self.add(f"Run `{r.run_id}`: release at t = {fmt(res.get('release_time'), '.3f')} s with velocity "
+                     f"({fmt(rv[0], '.4f')}, {fmt(rv[1], '.4f')}) m/s, flight time {fmt(res.get('flight_time'), '.4f')} "
+                     f"s, range {fmt(res.get('range'), '.4f')} m, landing error {fmt(r.landing_error_m, '.2e')} m, "
+                     f"minimum balance margin {fmt(r.min_margin_knots, '.4g')} N m at the knots.\n")
+            name = f"motion_{safe(lab)}.png"
+            figures.motion(robot, traj, rel, info.get("bounds"), self.fig(name), title)
+            self.image(name, f"motion of {lab}")
+            name = f"snapshots_{safe(lab)}.png"
+            figures.snapshots(robot, traj, rel, r.goal, self.fig(name), title)
+            self.image(name, f"snapshots of {lab}")
+        # Balance on/off (Fig. 9): a scenario and its "-nobalance" twin.
+        for lab in labels:
+            twin = lab + "-nobalance"
+            if lab in self.reps and twin in self.reps:
+                a, b = self.reps[lab], self.reps[twin]
+                self.add(f"### Balance constraint on and off: {lab} vs {twin}\n")
+                name = f"balance_{safe(lab)}.png"
+                figures.balance_comparison(a[4], (a[2], a[3]), (b[2], b[3]), self.fig(name),
+                                           (f"{lab} (balance on)", f"{twin} (balance off)"))
+                self.image(name, "balance on/off")
+                out_a = (a[1].get("validation") or {}).get("knots_outside_support", [])
+                out_b = (b[1].get("validation") or {}).get("knots_outside_support", [])
+                self.add(f"Knots with the ZMP outside the support: {len(out_a)} with the balance constraint, "
+                         f"{len(out_b)} without{(' (' + ', '.join(map(str, out_b[:20])) + ')') if out_b else ''}.\n")
+
+    def max_range(self):
+        self.mr = {}
+        if not self.s.max_range:
+            return
+        self.add("## Maximum reachable goal (max-range)\n")
+        rows, figs = [], []
+        for name, mr in self.s.max_range:
+            scen = mr[0].get("scenario", name)
+            out = {}
+            for mode in ("cold", "warm"):
+                ok = [float(r["goal"]) for r in mr if r["warm_start"] == mode and r["success"] == "1"]
+                out[mode] = max(ok) if ok else math.nan
+            both = defaultdict(dict)
+            for r in mr:
+                both[r["goal"]][r["warm_start"]] = r
+            pairs = [(float(v["cold"]["wall_s"]), float(v["warm"]["wall_s"])) for v in both.values()
+                     if "cold" in v and "warm" in v and v["cold"]["success"] == "1" and v["warm"]["success"] == "1"]
+            total_c = sum(p[0] for p in pairs)
+            total_w = sum(p[1] for p in pairs)
+            saving = total_c / total_w if total_w > 0 else math.nan
+            med = stats.median([p[0] / p[1] for p in pairs if p[1] > 0])
+            self.mr.setdefault(scen, []).append(max(out["cold"], out["warm"]) if not all(
+                math.isnan(v) for v in out.values()) else math.nan)
+            rows.append([scen, mr[0].get("backend", ""), mr[0].get("integrator", ""), mr[0].get("start", ""),
+                         fmt(out["cold"], "g"), fmt(out["warm"], "g"), len(pairs), fmt(total_c, ".3g"),
+                         fmt(total_w, ".3g"), fmt(saving, ".2f") + "×", fmt(med, ".2f") + "×"])
+            figs.append((f"max_range_{safe(name)}.png", mr, f"{scen}, {mr[0].get('backend', '')}"))
+        self.add(table(["scenario", "backend", "integrator", "start goal", "max goal cold", "max goal warm",
+                        "goals solved both ways", "cold total [s]", "warm total [s]", "saving (totals)",
+                        "saving (median ratio)"], rows))
+        self.add("Goals increase in fixed steps from the start goal until the first goal solved neither cold nor "
+                 "warm; a warm solve starts from the previous goal's solution (primal and multipliers). The paper "
+                 "reports a 4× saving.\n")
+        for name, mr, title in figs:
+            figures.max_range(mr, self.fig(name), title)
+            self.image(name, title)
+
+    def paper_table(self):
+        self.add("## The paper's results beside ours\n")
+        rows = []
+        for name, scen, g_max, v, tf, rng in PAPER:
+            ours_max = max(stats.finite(self.mr.get(scen, [])), default=math.nan) if hasattr(self, "mr") else math.nan
+            rep = getattr(self, "reps", {}).get(scen)
+            if rep is None:
+                r = self.representative(scen, need_trajectory=False)
+                res = (self.s.result(r.run_id) or {}) if r else {}
+            else:
+                res = rep[1]
+            rv = res.get("release_velocity")
+            ours_v = f"({rv[0]:.4f}, {rv[1]:.4f})" if rv and None not in rv else "—"
+            goal = res.get("goal")
+            rows.append([name, fmt(g_max, "g"), fmt(ours_max, "g"),
+                         f"({v[0]:.4f}, {v[1]:.4f})" if v else "—", ours_v, fmt(tf, ".4f"),
+                         fmt(res.get("flight_time"), ".4f"), fmt(rng, ".4f"), fmt(res.get("range"), ".4f"),
+                         fmt(goal, "g")])
+        self.add(table(["experiment", "max goal: paper", "ours", "release velocity [m/s]: paper", "ours",
+                        "flight time [s]: paper", "ours", "range [m]: paper", "ours", "our goal [m]"], rows))
+        self.add("The paper's figures come from its own robot (parameters unpublished) and MATLAB's SQP; ours from "
+                 "this project's robot `paper-mm` (spec section 6). Our release figures are those of the run shown "
+                 "for the scenario, at its goal; our maximum goal comes from max-range results in this folder "
+                 "(`max_range/*.csv`), when there are any.\n")
+
+    def section(self, fn):
+        """Runs one section into its own buffer (so sections can be computed in one order, printed in another)."""
+        keep, self.md = self.md, []
+        fn()
+        out, self.md = self.md, keep
+        return out
+
+    def render(self):
+        head = self.section(self.header)
+        summary = self.section(self.backend_summary)
+        max_range = self.section(self.max_range)
+        motions = self.section(self.motions)
+        paper = self.section(self.paper_table)  # uses the max-range results and the motions' runs
+        rest = []
+        for fn in (self.scenario_tables, self.repetitions, self.time_split, self.convergence, self.solution_distance,
+                   self.scaling):
+            rest += self.section(fn)
+        self.md = head + paper + summary + max_range + rest + motions
+        path = os.path.join(self.folder, "report.md")
+        with open(path, "w") as f:
+            f.write("\n".join(self.md))
+        return path
+
+
+def safe(text):
+    return "".join(c if c.isalnum() or c in "-_." else "_" for c in str(text))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("folder", help="a results folder written by throwbench suite")
+    ap.add_argument("--shift", type=float, default=0.1,
+                    help="shift of the shifted geometric mean of times [s] (default 0.1)")
+    a = ap.parse_args()
+    rep = Report(a.folder, a.shift)
+    path = rep.render()
+    print(f"report: {path} ({len(rep.figures)} figures in {rep.fig_dir})")
+
+
+if __name__ == "__main__":
+    main()

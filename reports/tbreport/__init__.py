@@ -1,0 +1,1 @@
+"""Turns a `throwbench suite` results folder into report.md with figures (reports/render.sh)."""

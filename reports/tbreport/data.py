@@ -1,0 +1,154 @@
+"""Loading a suite folder: runs.csv, history.csv, meta.json, runs/<run_id>/{result.json, trajectory.csv},
+max_range/*.csv."""
+import csv
+import json
+import math
+import os
+from collections import defaultdict
+
+import numpy as np
+
+NUMERIC = {"approach", "goal", "tol", "repeat", "success", "iterations", "objective", "primal_inf", "dual_inf",
+           "wall_s", "cpu_s", "f_evals", "grad_evals", "con_evals", "jac_evals", "hess_evals", "landing_error_m",
+           "min_margin_knots", "min_margin_fine", "max_bound_violation", "final_speed", "t_eval_s", "t_linalg_s",
+           "rhs_evals", "sens_evals", "objective_gap", "solver_says_success"}
+
+
+def num(text):
+    """A CSV field as float; NaN when empty or not a number."""
+    if text is None or text == "":
+        return math.nan
+    try:
+        return float(text)
+    except ValueError:
+        return math.nan
+
+
+class Run:
+    """One row of runs.csv (fields as numbers where numeric)."""
+
+    def __init__(self, row):
+        self.raw = row
+        for k, v in row.items():
+            setattr(self, k, num(v) if k in NUMERIC else v)
+        self.ok = self.success == 1
+        self.says = self.solver_says_success == 1
+
+    @property
+    def base_scenario(self):
+        return self.scenario.split("@", 1)[0]
+
+    @property
+    def variant(self):
+        return self.scenario.split("@", 1)[1] if "@" in self.scenario else ""
+
+    @property
+    def solver(self):
+        """The compared entity: the backend, with "-qn" when a backend that can use exact Hessians ran
+        quasi-Newton (SLSQP always builds its own BFGS, so it carries no suffix)."""
+        if self.hessian == "quasi-newton" and self.backend != "slsqp":
+            return self.backend + "-qn"
+        return self.backend
+
+    @property
+    def problem(self):
+        """What is solved: the same problem for every solver."""
+        return (self.scenario, self.goal, self.integrator, self.tol, self.warm_start)
+
+    @property
+    def setting(self):
+        return (self.integrator, self.hessian, self.tol, self.warm_start)
+
+
+class Suite:
+    def __init__(self, folder):
+        self.folder = folder
+        path = os.path.join(folder, "runs.csv")
+        if not os.path.exists(path):
+            raise SystemExit(f"render: {path} not found (is {folder} a folder written by throwbench suite?)")
+        with open(path, newline="") as f:
+            reader = csv.DictReader(f)
+            self.columns = reader.fieldnames or []
+            self.rows = [Run(r) for r in reader]
+        self.all = [r for r in self.rows if r.nlp == "all"]
+        self.nlp_rows = [r for r in self.rows if r.nlp != "all"]
+        self.meta = {}
+        mp = os.path.join(folder, "meta.json")
+        if os.path.exists(mp):
+            with open(mp) as f:
+                self.meta = json.load(f)
+        self.history = defaultdict(list)
+        hp = os.path.join(folder, "history.csv")
+        if os.path.exists(hp):
+            with open(hp, newline="") as f:
+                for r in csv.DictReader(f):
+                    self.history[r["run_id"]].append(
+                        (r["nlp"], int(num(r["iter"])) if r["iter"] else 0, num(r["objective"]),
+                         num(r["primal_inf"]), num(r["dual_inf"]), num(r["step"])))
+        self._results = {}
+        self._traj = {}
+        self.max_range = self._load_max_range()
+
+    @property
+    def timeout(self):
+        t = self.meta.get("timeout_s") or self.meta.get("matrix", {}).get("timeout_s")
+        if t:
+            return float(t)
+        walls = [r.wall_s for r in self.all if not math.isnan(r.wall_s)]
+        return max(walls) if walls else 1.0
+
+    def result(self, run_id):
+        """The run's result.json (summary.json as a fallback), or None."""
+        if run_id not in self._results:
+            res = None
+            for name in ("result.json", "summary.json"):
+                p = os.path.join(self.folder, "runs", run_id, name)
+                if os.path.exists(p):
+                    try:
+                        with open(p) as f:
+                            res = json.load(f)
+                        break
+                    except (OSError, ValueError):
+                        res = None
+            self._results[run_id] = res
+        return self._results[run_id]
+
+    def trajectory(self, run_id):
+        """The run's trajectory.csv as {column: array} plus "phase" as a list, or None."""
+        if run_id not in self._traj:
+            p = os.path.join(self.folder, "runs", run_id, "trajectory.csv")
+            t = None
+            if os.path.exists(p):
+                with open(p, newline="") as f:
+                    rows = list(csv.DictReader(f))
+                if rows:
+                    t = {k: np.array([num(r[k]) for r in rows]) for k in rows[0] if k != "phase"}
+                    t["phase"] = [r["phase"] for r in rows]
+            self._traj[run_id] = t
+        return self._traj[run_id]
+
+    def num_variables(self, scenario_label):
+        """Largest NLP size of any run of this scenario label (from result.json), or None."""
+        best = None
+        for r in self.all:
+            if r.scenario != scenario_label:
+                continue
+            res = self.result(r.run_id)
+            if res and res.get("nlps"):
+                n = max(int(x.get("num_variables", 0)) for x in res["nlps"])
+                best = max(best or 0, n)
+                break
+        return best
+
+    def _load_max_range(self):
+        out = []
+        d = os.path.join(self.folder, "max_range")
+        if not os.path.isdir(d):
+            return out
+        for name in sorted(os.listdir(d)):
+            if name.endswith(".csv"):
+                with open(os.path.join(d, name), newline="") as f:
+                    rows = list(csv.DictReader(f))
+                if rows:
+                    out.append((name[:-4], rows))
+        return out

@@ -1,0 +1,88 @@
+// reports/render.sh on the small fixture folder tests/fixtures/suite-small (synthetic numbers in the
+// suite's file formats): the report renders, its sections and figures are there, the exports are right.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+
+#include "bench/cli/suite_csv.hpp"
+
+namespace {
+namespace fs = std::filesystem;
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// One test (ctest runs each test in its own process; rendering takes a while): render once, check all.
+TEST(Report, RendersFromTheFixtureFolder) {
+  const fs::path dir = fs::temp_directory_path() / ("tb_test_report_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::copy(fs::path(THROWBENCH_SOURCE_DIR) / "tests/fixtures/suite-small", dir, fs::copy_options::recursive);
+  fs::remove_all(dir / "figures");
+  fs::remove(dir / "report.md");
+  const std::string cmd = std::string(THROWBENCH_SOURCE_DIR) + "/reports/render.sh " + dir.string() + " > " +
+                          (dir / "render.log").string() + " 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << read(dir / "render.log");
+  const std::string md = read(dir / "report.md");
+  for (const char* heading :
+       {"# Benchmark report: suite-small", "## The paper's results beside ours", "## Backends at a glance",
+        "### Performance profile", "## Maximum reachable goal (max-range)", "## Results per scenario",
+        "### paper-a2-torque70-nobalance", "## Time per run over repetitions", "## Where the time goes",
+        "## Convergence", "## How far apart the backends' solutions are", "## Scaling with the horizon",
+        "## Solved scenarios: the motions", "### Balance constraint on and off"})
+    EXPECT_NE(md.find(heading), std::string::npos) << heading;
+
+  // Every figure the report links exists and is a PNG.
+  const std::regex img(R"(!\[[^\]]*\]\((figures/[^)]+\.png)\))");
+  int images = 0;
+  for (auto it = std::sregex_iterator(md.begin(), md.end(), img); it != std::sregex_iterator(); ++it) {
+    const fs::path p = dir / (*it)[1].str();
+    ASSERT_TRUE(fs::exists(p)) << p;
+    const std::string head = read(p).substr(0, 8);
+    EXPECT_EQ(head, std::string("\x89PNG\r\n\x1a\n", 8)) << p;
+    ++images;
+  }
+  // profile, SGM, time split, 3 convergence, scaling, 3 motions + 3 snapshot strips, balance, max range
+  EXPECT_EQ(images, 15);
+
+  // The paper's row for Approach 2 and ours beside it: max goal 13.1 from the fixture's max-range file.
+  EXPECT_NE(md.find("| Approach 2, bounds (28) | 13 | 13.1 | (4.6793, 0.3393) |"), std::string::npos);
+  // Warm start in the fixture: cold 1.2 s vs warm 0.3 s per goal -> 4x.
+  EXPECT_NE(md.find("4.00×"), std::string::npos);
+  // slsqp says success on 4 runs that are not verified (and one timeout).
+  EXPECT_NE(md.find("| slsqp | 5 | 0/5 (0 %) | 20 % | 4 | 0 | 1 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| sqp | 5 | 5/5 (100 %) | 100 % | 0 | 0 | 0 |"), std::string::npos);
+  // The nobalance twin leaves the support at its three knots.
+  EXPECT_NE(md.find("0 with the balance constraint, 3 without (20, 21, 22)"), std::string::npos);
+
+  // Exports: the performance profile and the per-backend summary.
+  const tb::suite::CsvTable prof = tb::suite::read_csv((dir / "performance_profile.csv").string());
+  ASSERT_EQ(prof.header, (std::vector<std::string>{"tau", "ipopt", "sqp", "slsqp"}));
+  ASSERT_GE(prof.rows.size(), 3u);
+  double last_ipopt = -1;
+  for (const auto& r : prof.rows) {
+    const double ipopt = std::stod(r[1]);
+    EXPECT_GE(ipopt, last_ipopt);  // rho is non-decreasing in tau
+    last_ipopt = ipopt;
+    EXPECT_EQ(std::stod(r[2]), 1.0);  // sqp is the fastest on every problem of the fixture
+    EXPECT_EQ(std::stod(r[3]), 0.0);  // slsqp solves none (verified)
+  }
+  EXPECT_EQ(std::stod(prof.rows.front()[0]), 1.0);
+  EXPECT_EQ(std::stod(prof.rows.back()[1]), 1.0);
+  const tb::suite::CsvTable sum = tb::suite::read_csv((dir / "backend_summary.csv").string());
+  ASSERT_EQ(sum.rows.size(), 3u);
+  EXPECT_EQ(sum.rows[1][0], "sqp");
+  EXPECT_NEAR(std::stod(sum.rows[1][sum.column("sgm_normalised")]), 1.0, 1e-12);
+  fs::remove_all(dir);
+}
+
+}  // namespace
