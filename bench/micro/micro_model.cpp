@@ -1,0 +1,115 @@
+// throwbench-micro: the model (eq. 5 in double, AD1, AD2) and one interval of each integrator.
+#include <benchmark/benchmark.h>
+
+#include "integrators/integrator.hpp"
+#include "integrators/rk4.hpp"
+#include "problem/model.hpp"
+#include "problem/robot.hpp"
+#include "problem/robot_dynamics.hpp"
+
+namespace {
+using namespace tb;
+
+// A state in the middle of a throw (moving base, swinging arm) and a non-trivial input.
+Vec6 sample_state() { return (Vec6() << 9.5, 1.2, 0.9, 0.6, -2.0, 1.5).finished(); }
+Vec3 sample_input() { return Vec3(3.0, 20.0, -15.0); }
+
+const RobotParams& robot() {
+  static const RobotParams p = paper_robot();
+  return p;
+}
+
+// x_dot = phi(x, u) (eq. 5) in double.
+void BM_StateDerivative_double(benchmark::State& st) {
+  const Vec6 x = sample_state();
+  const Vec3 u = sample_input();
+  for (auto _ : st) {
+    Vec6 xd = state_derivative<double>(robot(), x, u, true);
+    benchmark::DoNotOptimize(xd);
+  }
+}
+BENCHMARK(BM_StateDerivative_double);
+
+// The same with first derivatives in the 9 stage variables (AD1).
+void BM_StateDerivative_AD1(benchmark::State& st) {
+  Vec9 z;
+  z << sample_state(), sample_input();
+  for (auto _ : st) {
+    const VecS<AD1, kNz> zs = seed_ad1(z);
+    const VecS<AD1, kNx> x = zs.head<kNx>();
+    const VecS<AD1, kNu> u = zs.tail<kNu>();
+    VecS<AD1, kNx> xd = state_derivative<AD1>(robot(), x, u, true);
+    benchmark::DoNotOptimize(xd);
+  }
+}
+BENCHMARK(BM_StateDerivative_AD1);
+
+// The same with second derivatives (AD2, nested forward mode).
+void BM_StateDerivative_AD2(benchmark::State& st) {
+  Vec9 z;
+  z << sample_state(), sample_input();
+  for (auto _ : st) {
+    const VecS<AD2, kNz> zs = seed_ad2(z);
+    const VecS<AD2, kNx> x = zs.head<kNx>();
+    const VecS<AD2, kNu> u = zs.tail<kNu>();
+    VecS<AD2, kNx> xd = state_derivative<AD2>(robot(), x, u, true);
+    benchmark::DoNotOptimize(xd);
+  }
+}
+BENCHMARK(BM_StateDerivative_AD2);
+
+// Balance margins b(x, u) (eqs. 10-11) in double.
+void BM_BalanceMargins_double(benchmark::State& st) {
+  const Vec6 x = sample_state();
+  const Vec3 u = sample_input();
+  for (auto _ : st) {
+    Vec2 b = balance_margins<double>(robot(), x, u, true);
+    benchmark::DoNotOptimize(b);
+  }
+}
+BENCHMARK(BM_BalanceMargins_double);
+
+// One interval of an integrator (delta = 0.025 s, the paper's): value only, with the 6x9 sensitivity
+// [dPhi/dx, dPhi/du], and (where available) the multiplier-contracted second derivative.
+void integrator_step(benchmark::State& st, const char* name, int mode) {
+  const RobotDynamics f(robot(), true);
+  std::unique_ptr<Integrator> integ;
+  try {
+    integ = create_integrator(name);
+  } catch (const std::exception& e) {
+    st.SkipWithError(e.what());
+    return;
+  }
+  if (mode == 2 && !integ->has_second_derivatives()) {
+    st.SkipWithError("no second derivatives");
+    return;
+  }
+  const Vec6 x = sample_state();
+  const Vec3 u = sample_input();
+  const Vec6 mu = Vec6::Constant(0.5);
+  Vec6 xn;
+  Mat69 jac;
+  Mat9 H;
+  for (auto _ : st) {
+    try {
+      if (mode == 2)
+        integ->step_hessian(f, x, u, 0.025, mu, H);
+      else
+        integ->step(f, x, u, 0.025, xn, mode == 1 ? &jac : nullptr);
+    } catch (const std::exception& e) {
+      st.SkipWithError(e.what());
+      break;
+    }
+    benchmark::DoNotOptimize(xn);
+    benchmark::DoNotOptimize(jac);
+    benchmark::DoNotOptimize(H);
+  }
+}
+BENCHMARK_CAPTURE(integrator_step, rk4_value, "rk4", 0);
+BENCHMARK_CAPTURE(integrator_step, rk4_sensitivities, "rk4", 1);
+BENCHMARK_CAPTURE(integrator_step, rk4_hessian, "rk4", 2);
+BENCHMARK_CAPTURE(integrator_step, cvodes_value, "cvodes", 0)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(integrator_step, cvodes_sensitivities, "cvodes", 1)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
