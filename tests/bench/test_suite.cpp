@@ -343,3 +343,26 @@ TEST(SuiteCsv, SummaryTableGivesMediansAndRatios) {
 
 }  // namespace
 }  // namespace tb::suite
+
+namespace tb::suite {
+namespace {
+
+// Every matrix shipped in bench/matrices/ parses and expands (its scenarios are checked when it runs).
+TEST(SuiteMatrix, ShippedMatricesParse) {
+  int count = 0;
+  for (const auto& e : std::filesystem::directory_iterator(std::string(THROWBENCH_SOURCE_DIR) + "/bench/matrices")) {
+    if (e.path().extension() != ".toml") continue;
+    SCOPED_TRACE(e.path().string());
+    const Matrix m = load_matrix(e.path().string());
+    EXPECT_FALSE(expand_runs(m).empty());
+    EXPECT_EQ(m.name, e.path().stem().string());
+    ++count;
+  }
+  EXPECT_GE(count, 3);
+  EXPECT_EQ(load_matrix("quick").name, "quick");  // by name, from bench/matrices/
+  const Matrix scaling = load_matrix("scaling");
+  EXPECT_EQ(scaling.variants.size(), 4u);
+}
+
+}  // namespace
+}  // namespace tb::suite
