@@ -46,14 +46,26 @@ struct PipelineResult {
   int release_index = 0;    ///< release knot k = N_t in `motion`
   Ballistic<double> release;  ///< release position/velocity, flight time, landing x
   double range = 0;         ///< x_land - x0
-  Validation validation;    ///< re-simulation with CVODES at rtol 1e-10
+  Validation validation;    ///< re-simulation with CVODES at rtol 1e-10, atol 1e-12 (NaN when not possible)
+  double motion_cost = 0;   ///< (26a)'s cost (with the scenario's rho) on the whole motion: comparable across approaches
   double wall_s = 0, cpu_s = 0;  ///< sums over the NLPs
+  std::string message;      ///< empty, or what went wrong outside the backends (e.g. the validation's integration)
 };
 
-/// Runs the scenario's pipeline. Never throws for a failed solve (that is a status); throws
-/// std::invalid_argument for bad configuration (unknown backend/integrator, invalid options).
-/// If an NLP fails, later NLPs are not attempted (status of the first failure), but the
-/// result still carries what was solved.
+/// Runs the scenario's pipeline. Never throws for a failed solve (that is a status; a backend or
+/// integrator that throws during a solve gives numerical_trouble); throws std::invalid_argument for bad
+/// configuration (unknown backend/integrator, invalid options, a goal behind the robot, warm-start
+/// sizes that do not match).
+///
+/// - Each NLP starts from its transcription's default point (knots at rest at x_init's configuration,
+///   zero inputs), (14) from the scenario's x_init at rest clipped into its bounds, or from
+///   config.warm_start[i] (primal; multipliers too when all their sizes fit).
+/// - The Hessian mode is config.solver.hessian, downgraded to quasi-Newton when the integrator has no
+///   second derivatives (CVODES); result.config holds the mode used.
+/// - Verified KKT: measure_kkt with least-squares multipliers, active_tol = max(1e-6, tol).
+/// - If an NLP fails, later NLPs are not attempted (status of the first failure), but the result still
+///   carries what was solved; the motion is then the failed NLP's returned point (throwing phase only
+///   when the stopping NLP was not attempted), and validated all the same.
 PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config);
 
 }  // namespace tb
