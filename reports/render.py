@@ -61,6 +61,9 @@ class Report:
         self.solvers = stats.solvers_of(self.s.all)
         self.table = stats.cells(self.s.all)
         self.figures = []
+        self.reps = {}
+        self.mr = {}
+        self.savings = []
 
     def fig(self, name):
         self.figures.append(name)
@@ -350,7 +353,6 @@ class Report:
     def motions(self):
         labels = sorted({r.scenario for r in self.s.all if "@" not in r.scenario})
         done = False
-        self.reps = {}
         for lab in labels:
             r = self.representative(lab)
             if r is None:
@@ -398,6 +400,7 @@ class Report:
 
     def max_range(self):
         self.mr = {}
+        self.savings = []
         if not self.s.max_range:
             return
         self.add("## Maximum reachable goal (max-range)\n")
@@ -417,6 +420,8 @@ class Report:
             total_w = sum(p[1] for p in pairs)
             saving = total_c / total_w if total_w > 0 else math.nan
             med = stats.median([p[0] / p[1] for p in pairs if p[1] > 0])
+            if not math.isnan(saving):
+                self.savings.append((f"{scen} {mr[0].get('backend', '')}", saving))
             self.mr.setdefault(scen, []).append(max(out["cold"], out["warm"]) if not all(
                 math.isnan(v) for v in out.values()) else math.nan)
             rows.append([scen, mr[0].get("backend", ""), mr[0].get("integrator", ""), mr[0].get("start", ""),
@@ -458,6 +463,74 @@ class Report:
                  "for the scenario, at its goal; our maximum goal comes from max-range results in this folder "
                  "(`max_range/*.csv`), when there are any.\n")
 
+    def findings(self):
+        """The paper's qualitative findings (spec section 7), checked on this folder's runs where it has them."""
+        rows = []
+
+        def rep(lab):
+            r = self.reps.get(lab) if hasattr(self, "reps") else None
+            return r
+
+        def verdict(ok):
+            return "yes" if ok else "**no**"
+
+        mr = getattr(self, "mr", {})
+        reach = {a: max(stats.finite(mr.get(f"paper-a{a}", [])), default=math.nan) for a in (0, 1, 2)}
+        if all(not math.isnan(v) for v in reach.values()):
+            rows.append(["A0 < A1 = A2 in reach", f"max goals {reach[0]:g}, {reach[1]:g}, {reach[2]:g} m",
+                         verdict(reach[0] < reach[1] and abs(reach[1] - reach[2]) < 0.05)])
+
+        def stopping_effort(lab):
+            r = rep(lab)
+            if not r:
+                return math.nan
+            traj, k = r[2], r[3]
+            dt = traj["t"][1:] - traj["t"][:-1]
+            u = (traj["u1"][:-1] ** 2 + traj["u2"][:-1] ** 2) * dt
+            return float(u[k:].sum())
+
+        e1, e2 = stopping_effort("paper-a1"), stopping_effort("paper-a2")
+        if not math.isnan(e1) and not math.isnan(e2):
+            rows.append(["A2 spends less stopping effort on u1, u2 than A1",
+                         f"∫(u1² + u2²) dt over the stopping phase: A1 {e1:.4g}, A2 {e2:.4g} N² m² s", verdict(e2 < e1)])
+        margins = [(lab, self.reps[lab][0].min_margin_knots) for lab in ("paper-a0", "paper-a1", "paper-a2")
+                   if lab in getattr(self, "reps", {})]
+        if margins:
+            rows.append(["under (28) the balance constraint is inactive",
+                         ", ".join(f"{lab}: min margin {m:.4g} N m" for lab, m in margins),
+                         verdict(all(m > 1.0 for _, m in margins))])
+        on, off = rep("paper-a2-torque70"), rep("paper-a2-torque70-nobalance")
+        if on and off:
+            n_on = len((on[1].get("validation") or {}).get("knots_outside_support", []))
+            n_off = len((off[1].get("validation") or {}).get("knots_outside_support", []))
+            rows.append(["under (29), dropping balance lets the ZMP leave the support; keeping it is balance-safe",
+                         f"knots outside the support: {n_on} with, {n_off} without; min margin "
+                         f"{on[0].min_margin_knots:.4g} / {off[0].min_margin_knots:.4g} N m",
+                         verdict(n_on == 0 and n_off > 0)])
+        for c in (1, 2, 3):
+            s1, s2 = rep(f"aggressive-c{c}-s1"), rep(f"aggressive-c{c}-s2")
+            if not (s1 and s2):
+                continue
+
+            def rel_dist(r):
+                return r[0].goal - (r[1].get("release_position") or [math.nan])[0]
+
+            def stop_dist(r):
+                return float(r[2]["x_b"][-1] - r[2]["x_b"][r[3]])
+
+            rows.append([f"C{c}: S2 (rho = 1000) releases farther from the goal and stops in a shorter base "
+                         "distance than S1",
+                         f"release distance to the goal S1 {rel_dist(s1):.3f} m, S2 {rel_dist(s2):.3f} m; base "
+                         f"stopping distance S1 {stop_dist(s1):.3f} m, S2 {stop_dist(s2):.3f} m",
+                         verdict(rel_dist(s2) > rel_dist(s1) and abs(stop_dist(s2)) < abs(stop_dist(s1)))])
+        savings = getattr(self, "savings", [])
+        if savings:
+            rows.append(["warm-starting from a neighbouring goal cuts solve time (the paper: 4×)",
+                         ", ".join(f"{n}: {v:.2f}×" for n, v in savings), verdict(all(v > 1 for _, v in savings))])
+        if rows:
+            self.add("### The paper's qualitative findings\n")
+            self.add(table(["finding", "ours", "reproduced"], rows))
+
     def section(self, fn):
         """Runs one section into its own buffer (so sections can be computed in one order, printed in another)."""
         keep, self.md = self.md, []
@@ -471,6 +544,7 @@ class Report:
         max_range = self.section(self.max_range)
         motions = self.section(self.motions)
         paper = self.section(self.paper_table)  # uses the max-range results and the motions' runs
+        paper += self.section(self.findings)
         rest = []
         for fn in (self.scenario_tables, self.repetitions, self.time_split, self.convergence, self.solution_distance,
                    self.scaling):

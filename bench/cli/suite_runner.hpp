@@ -38,11 +38,11 @@ struct ChildResult {
 ChildResult run_isolated(const std::function<nlohmann::json()>& fn, double timeout_s, const std::string& result_path,
                          const std::string& log_path = "");
 
-/// What one run returns (in the child) for the parent to tabulate. The JSON schema (result.json in each
-/// run's folder) is documented in the README ("The suite's files"): scenario, approach, goal, status,
-/// message, nlps[] (nlp, num_variables, num_constraints, status, solver_says_success, iterations, objective,
-/// primal_inf, dual_inf [verified], wall_s, cpu_s, *_evals, t_eval_s, t_linalg_s, rhs_evals, sens_evals,
-/// max_bound_violation, history [[iter, objective, primal_inf, dual_inf, step], ...]), validation {...}.
+/// What one run returns (in the child) for the parent to tabulate: the JSON of output_results'
+/// summary_json (approach, goal, status, motion_cost, nlps[] with nlp, status, solver_says_success,
+/// iterations, objective, wall_s, cpu_s, t_eval_s, t_linalg_s, *_evals, rhs_evals, sens_evals and
+/// verified {primal_inf, bound_violation, dual_inf}, validation {...}) plus "history": rows [nlp, iter,
+/// objective, primal_inf, dual_inf, step]. It is kept as runs/<run_id>/result.json.
 using RunFunction = std::function<nlohmann::json(const RunSpec& run, const Matrix& matrix, const std::string& run_dir)>;
 
 /// Approach and goal of a scenario (for the rows of runs that returned nothing, e.g. timeouts), and a
