@@ -25,11 +25,25 @@ struct Trajectory {
 ///   is on, b(x_i, u_i) >= 0 (2 rows: mu_r, mu_f);
 ///   then the event rows: ballistic g(x_k) = 0 (1 row) if release_knot, qd_N = 0 (3 rows) if
 ///   zero_final_velocity.
-/// Fixed x_0 / x_N are imposed through equal variable bounds (so every backend sees them as bounds).
+/// Fixed x_0 / x_N are imposed through equal variable bounds (so every backend sees them as bounds);
+/// a fixed value wins over the state box where it lies outside it.
+///
+/// Jacobian pattern (row by row, ascending columns): per defect row the 9 entries of -dPhi_i/d(x_i, u_i)
+/// then the 1 of x_{i+1}; per balance row 9 entries in (x_i, u_i); the ballistic row 6 entries in x_k;
+/// the final-velocity rows 1 entry each: nnz = N (60 + 18 [balance]) + 6 [ballistic] + 3 [qd_N].
+/// Hessian pattern: block diagonal (x_{i+1} enters every row linearly), the lower triangle of a dense
+/// 9x9 block on (x_i, u_i) per knot i < N and of a 6x6 block on x_N, each column by column:
+/// nnz = 45 N + 21.
+///
+/// Phi_i and b(x_i, u_i) (and their first derivatives) are cached per interval, keyed by (x_i, u_i):
+/// constraints() and jacobian_values() at the same w integrate each interval once.
 class MultipleShootingNlp final : public Nlp {
  public:
   /// The integrator is borrowed (it must outlive the NLP); exact Hessians need
-  /// integrator.has_second_derivatives().
+  /// integrator.has_second_derivatives(). Throws std::invalid_argument naming the spec and the key for
+  /// an inconsistent spec (release_knot outside [0, N], x_min > x_max, non-finite x_init / x_final / W /
+  /// R / rho, a phase with intervals < 0 or delta <= 0, x_final together with zero_final_velocity, or
+  /// x_init and x_final both given with N = 0).
   MultipleShootingNlp(OcpSpec spec, Integrator& integrator);
 
   std::string name() const override;
@@ -46,9 +60,14 @@ class MultipleShootingNlp final : public Nlp {
   void jacobian_values(CVecRef w, VecRef values) override;
   void hessian_values(CVecRef w, double sigma, CVecRef lambda, VecRef values) override;
 
-  /// Sets the start point proposed by initial_point() (default: x_init held at rest, zero inputs,
-  /// or the midpoint of finite bounds where no x_init is given).
+  /// Sets the start point proposed by initial_point() (default: every knot at rest at x_init's
+  /// configuration, else x_final's, else the midpoint of the finite state bounds; zero inputs; clipped
+  /// into the variable bounds, so fixed knots start at their values). Throws std::invalid_argument
+  /// if w0 has not num_variables() entries.
   void set_initial_guess(const Eigen::VectorXd& w0);
+
+  /// Forgets the per-interval cache (needed only if the integrator's settings change between calls).
+  void invalidate_cache();
 
   const OcpSpec& spec() const { return spec_; }
   int num_intervals() const { return N_; }

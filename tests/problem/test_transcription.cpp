@@ -1,0 +1,639 @@
+#include "problem/transcription.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include "integrators/rk4.hpp"
+#include "problem/model.hpp"
+
+namespace tb {
+namespace {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+// Bounds (28): 0 <= x_b, -pi/4 <= q1 <= 9pi/10, -pi/4 <= q2 <= pi/2, |xd_b| <= 0.9998, |q1d|, |q2d| <= 5,
+// |u_w| <= 6, |u1|, |u2| <= 39.
+OcpBounds bounds28() {
+  OcpBounds b;
+  b.x_min << 0.0, -M_PI / 4, -M_PI / 4, -0.9998, -5.0, -5.0;
+  b.x_max << kInf, 9 * M_PI / 10, M_PI / 2, 0.9998, 5.0, 5.0;
+  b.u_min << -6.0, -39.0, -39.0;
+  b.u_max << 6.0, 39.0, 39.0;
+  return b;
+}
+
+Vec6 paper_x_init() {
+  Vec6 x;
+  x << 9.3647, 1.4062, M_PI / 2, 0.0, 0.0, 0.0;
+  return x;
+}
+
+// (26) as in paper-a2: throwing phase (loaded) of Nt intervals, stopping phase (unloaded) of Ns.
+OcpSpec paper_a2(int Nt = 40, int Ns = 50, double goal = 12.5) {
+  OcpSpec s;
+  s.name = "(26)";
+  s.robot = paper_robot();
+  s.phases = {{"throwing", Nt, 0.025, true}, {"stopping", Ns, 0.025, false}};
+  s.W = paper_W(s.robot);
+  s.R = Mat3::Identity();
+  s.rho = 5.0;
+  s.bounds = bounds28();
+  s.balance = true;
+  s.x_init = paper_x_init();
+  s.zero_final_velocity = true;
+  s.release_knot = Nt;
+  s.x_goal = goal;
+  return s;
+}
+
+// A point near the default guess: configurations moved by up to 0.1, velocities up to 0.5, inputs up to
+// 20 % of their bounds.
+VectorXd near_guess(const MultipleShootingNlp& nlp, unsigned seed) {
+  std::mt19937 gen(seed);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  VectorXd w(nlp.num_variables());
+  nlp.initial_point(w);
+  for (int i = 0; i <= nlp.num_intervals(); ++i) {
+    for (int j = 0; j < 3; ++j) w(nlp.x_index(i) + j) += 0.1 * U(gen);
+    for (int j = 3; j < 6; ++j) w(nlp.x_index(i) + j) += 0.5 * U(gen);
+    if (i < nlp.num_intervals()) {
+      w(nlp.u_index(i)) = 1.2 * U(gen);
+      w(nlp.u_index(i) + 1) = 8.0 * U(gen);
+      w(nlp.u_index(i) + 2) = 8.0 * U(gen);
+    }
+  }
+  return w;
+}
+
+VectorXd random_vector(int n, unsigned seed, double scale = 1.0) {
+  std::mt19937 gen(seed);
+  std::uniform_real_distribution<double> U(-scale, scale);
+  VectorXd v(n);
+  for (int i = 0; i < n; ++i) v(i) = U(gen);
+  return v;
+}
+
+VectorXd eval_c(MultipleShootingNlp& nlp, const VectorXd& w) {
+  VectorXd c(nlp.num_constraints());
+  nlp.constraints(w, c);
+  return c;
+}
+
+MatrixXd dense_jacobian(MultipleShootingNlp& nlp, const VectorXd& w) {
+  const Sparsity& sp = nlp.jacobian_sparsity();
+  VectorXd v(sp.nnz());
+  nlp.jacobian_values(w, v);
+  MatrixXd J = MatrixXd::Zero(nlp.num_constraints(), nlp.num_variables());
+  for (int e = 0; e < sp.nnz(); ++e) J(sp.rows[e], sp.cols[e]) += v(e);
+  return J;
+}
+
+// Full symmetric Hessian of the Lagrangian from its lower triangle.
+MatrixXd dense_hessian(MultipleShootingNlp& nlp, const VectorXd& w, double sigma, const VectorXd& lambda) {
+  const Sparsity& sp = nlp.hessian_sparsity();
+  VectorXd v(sp.nnz());
+  nlp.hessian_values(w, sigma, lambda, v);
+  MatrixXd H = MatrixXd::Zero(nlp.num_variables(), nlp.num_variables());
+  for (int e = 0; e < sp.nnz(); ++e) {
+    H(sp.rows[e], sp.cols[e]) += v(e);
+    if (sp.rows[e] != sp.cols[e]) H(sp.cols[e], sp.rows[e]) += v(e);
+  }
+  return H;
+}
+
+// grad L = sigma grad f + J^T lambda, from the NLP's own first derivatives.
+VectorXd lagrangian_gradient(MultipleShootingNlp& nlp, const VectorXd& w, double sigma, const VectorXd& lambda) {
+  const Sparsity& sp = nlp.jacobian_sparsity();
+  VectorXd g(nlp.num_variables()), v(sp.nnz());
+  nlp.gradient(w, g);
+  g *= sigma;
+  nlp.jacobian_values(w, v);
+  for (int e = 0; e < sp.nnz(); ++e) g(sp.cols[e]) += lambda(sp.rows[e]) * v(e);
+  return g;
+}
+
+// Central differences of F (R^n -> R^m) at w, one column per variable, step rel_step * max(1, |w_j|).
+template <class F>
+MatrixXd fd_jacobian(const VectorXd& w, int m, F&& F_of, double rel_step = 1e-5) {
+  MatrixXd D(m, w.size());
+  VectorXd wp = w;
+  for (int j = 0; j < w.size(); ++j) {
+    const double h = rel_step * std::max(1.0, std::abs(w(j)));
+    wp(j) = w(j) + h;
+    const VectorXd fp = F_of(wp);
+    wp(j) = w(j) - h;
+    const VectorXd fm = F_of(wp);
+    wp(j) = w(j);
+    D.col(j) = (fp - fm) / (2 * h);
+  }
+  return D;
+}
+
+// Every entry of an exact derivative A against its finite-difference estimate D: |A - D| <= tol (1 + |A|);
+// where A is structurally zero (not in the pattern `in_pattern`) D must vanish too.
+template <class P>
+void expect_matches_fd(const MatrixXd& A, const MatrixXd& D, double tol, P&& in_pattern, const std::string& what) {
+  ASSERT_EQ(A.rows(), D.rows());
+  ASSERT_EQ(A.cols(), D.cols());
+  double worst = 0;
+  int bad = 0, r_worst = -1, c_worst = -1;
+  for (int c = 0; c < A.cols(); ++c)
+    for (int r = 0; r < A.rows(); ++r) {
+      if (!in_pattern(r, c)) {
+        if (A(r, c) != 0.0 || std::abs(D(r, c)) > 1e-12) ++bad;
+        continue;
+      }
+      const double err = std::abs(A(r, c) - D(r, c)) / (1.0 + std::abs(A(r, c)));
+      if (err > worst) {
+        worst = err;
+        r_worst = r;
+        c_worst = c;
+      }
+    }
+  EXPECT_EQ(bad, 0) << what << ": structurally zero entries with a nonzero value";
+  EXPECT_LT(worst, tol) << what << ": worst entry (" << r_worst << ", " << c_worst << "): exact "
+                        << (r_worst >= 0 ? A(r_worst, c_worst) : 0.0) << " vs fd "
+                        << (r_worst >= 0 ? D(r_worst, c_worst) : 0.0);
+}
+
+std::set<std::pair<int, int>> pattern_set(const Sparsity& sp, bool symmetric) {
+  std::set<std::pair<int, int>> s;
+  for (int e = 0; e < sp.nnz(); ++e) {
+    s.insert({sp.rows[e], sp.cols[e]});
+    if (symmetric) s.insert({sp.cols[e], sp.rows[e]});
+  }
+  return s;
+}
+
+// Checks J against central differences of c, entry by entry.
+void check_jacobian(MultipleShootingNlp& nlp, const VectorXd& w, double tol) {
+  const MatrixXd J = dense_jacobian(nlp, w);
+  const MatrixXd D = fd_jacobian(w, nlp.num_constraints(), [&](const VectorXd& v) { return eval_c(nlp, v); });
+  const auto pat = pattern_set(nlp.jacobian_sparsity(), false);
+  expect_matches_fd(J, D, tol, [&](int r, int c) { return pat.count({r, c}) > 0; }, "Jacobian");
+}
+
+// Checks the full Lagrangian Hessian against central differences of grad L, entry by entry.
+void check_hessian(MultipleShootingNlp& nlp, const VectorXd& w, double sigma, const VectorXd& lambda, double tol) {
+  const MatrixXd H = dense_hessian(nlp, w, sigma, lambda);
+  const MatrixXd D = fd_jacobian(w, nlp.num_variables(),
+                                 [&](const VectorXd& v) { return lagrangian_gradient(nlp, v, sigma, lambda); });
+  const auto pat = pattern_set(nlp.hessian_sparsity(), true);
+  expect_matches_fd(H, D, tol, [&](int r, int c) { return pat.count({r, c}) > 0; }, "Lagrangian Hessian");
+}
+
+void check_gradient(MultipleShootingNlp& nlp, const VectorXd& w, double tol) {
+  VectorXd g(nlp.num_variables());
+  nlp.gradient(w, g);
+  // f is quadratic, so central differences are exact up to round-off: a long step keeps that small
+  // against f's size (the rho term makes f ~ 4e4 on paper-a2).
+  const MatrixXd D =
+      fd_jacobian(w, 1, [&](const VectorXd& v) { return VectorXd::Constant(1, nlp.objective(v)); }, 1e-2);
+  expect_matches_fd(g.transpose(), D, tol, [](int, int) { return true; }, "gradient");
+}
+
+// ---------------------------------------------------------------------------------------------------------
+
+TEST(Transcription, PaperA2DimensionsAndPatterns) {
+  Rk4Integrator rk4;
+  MultipleShootingNlp nlp(paper_a2(), rk4);
+  EXPECT_EQ(nlp.num_intervals(), 90);
+  EXPECT_EQ(nlp.num_variables(), 816);                  // 9 N + 6
+  EXPECT_EQ(nlp.num_constraints(), 90 * 8 + 1 + 3);     // defects + balance, ballistic, qd_N
+  EXPECT_EQ(nlp.jacobian_sparsity().nnz(), 90 * 78 + 9);  // 7029
+  EXPECT_EQ(nlp.hessian_sparsity().nnz(), 90 * 45 + 21);  // 4071
+  EXPECT_TRUE(nlp.has_exact_hessian());
+  EXPECT_EQ(nlp.x_index(40), 360);
+  EXPECT_EQ(nlp.u_index(40), 366);
+
+  const Sparsity& J = nlp.jacobian_sparsity();
+  EXPECT_EQ(pattern_set(J, false).size(), static_cast<size_t>(J.nnz())) << "duplicate Jacobian entries";
+  for (int e = 0; e < J.nnz(); ++e) {
+    ASSERT_GE(J.rows[e], 0);
+    ASSERT_LT(J.rows[e], nlp.num_constraints());
+    ASSERT_GE(J.cols[e], 0);
+    ASSERT_LT(J.cols[e], nlp.num_variables());
+    if (e > 0) {
+      ASSERT_TRUE(J.rows[e] > J.rows[e - 1] || (J.rows[e] == J.rows[e - 1] && J.cols[e] > J.cols[e - 1]));
+    }
+  }
+  const Sparsity& H = nlp.hessian_sparsity();
+  EXPECT_EQ(pattern_set(H, false).size(), static_cast<size_t>(H.nnz())) << "duplicate Hessian entries";
+  for (int e = 0; e < H.nnz(); ++e) {
+    ASSERT_GE(H.rows[e], H.cols[e]) << "not the lower triangle";
+    ASSERT_LT(H.rows[e], nlp.num_variables());
+    ASSERT_GE(H.cols[e], 0);
+  }
+  // The ballistic row (after the 720 interval rows) reads x_40 only.
+  for (int e = 0; e < J.nnz(); ++e)
+    if (J.rows[e] == 720) {
+      EXPECT_GE(J.cols[e], 360);
+      EXPECT_LT(J.cols[e], 366);
+    }
+}
+
+TEST(Transcription, BoundsFixInitialStateAndBoxTheRest) {
+  Rk4Integrator rk4;
+  MultipleShootingNlp nlp(paper_a2(), rk4);
+  const int n = nlp.num_variables(), m = nlp.num_constraints();
+  VectorXd wl(n), wu(n), gl(m), gu(m);
+  nlp.bounds(wl, wu, gl, gu);
+  const Vec6 x0 = paper_x_init();
+  for (int j = 0; j < 6; ++j) {
+    EXPECT_EQ(wl(j), x0(j));
+    EXPECT_EQ(wu(j), x0(j));
+  }
+  const OcpBounds b = bounds28();
+  for (int i : {1, 40, 90}) {
+    EXPECT_EQ(wl.segment<6>(nlp.x_index(i)), b.x_min) << "knot " << i;
+    EXPECT_EQ(wu.segment<6>(nlp.x_index(i)), b.x_max) << "knot " << i;
+  }
+  EXPECT_EQ(wu(nlp.x_index(90)), kInf);  // x_b has no upper bound under (28)
+  for (int i : {0, 39, 40, 89}) {
+    EXPECT_EQ(wl.segment<3>(nlp.u_index(i)), b.u_min) << "interval " << i;
+    EXPECT_EQ(wu.segment<3>(nlp.u_index(i)), b.u_max) << "interval " << i;
+  }
+  for (int i = 0; i < 90; ++i) {
+    for (int r = 0; r < 6; ++r) {
+      EXPECT_EQ(gl(8 * i + r), 0.0);
+      EXPECT_EQ(gu(8 * i + r), 0.0);
+    }
+    for (int r = 6; r < 8; ++r) {
+      EXPECT_EQ(gl(8 * i + r), 0.0);
+      EXPECT_EQ(gu(8 * i + r), kInf);
+    }
+  }
+  for (int r = 720; r < 724; ++r) {
+    EXPECT_EQ(gl(r), 0.0);
+    EXPECT_EQ(gu(r), 0.0);
+  }
+}
+
+TEST(Transcription, FixedValueOutsideTheBoxWins) {
+  OcpSpec s = paper_a2(2, 0);
+  s.phases.pop_back();
+  s.zero_final_velocity = false;
+  s.release_knot.reset();
+  (*s.x_init)(3) = 1.5;  // beyond |xd_b| <= 0.9998
+  Vec6 xf;
+  xf << 9.5, 2.0, 0.1, 0.0, 0.0, 6.0;  // q1 > 9 pi / 10 and q2d > 5
+  s.x_final = xf;
+  Rk4Integrator rk4;
+  MultipleShootingNlp nlp(s, rk4);
+  VectorXd wl(nlp.num_variables()), wu(nlp.num_variables()), gl(nlp.num_constraints()), gu(nlp.num_constraints());
+  nlp.bounds(wl, wu, gl, gu);
+  EXPECT_EQ(wl(3), 1.5);
+  EXPECT_EQ(wu(3), 1.5);
+  EXPECT_EQ(wl.segment<6>(nlp.x_index(2)), xf);
+  EXPECT_EQ(wu.segment<6>(nlp.x_index(2)), xf);
+  EXPECT_EQ(wu(nlp.x_index(1) + 3), 0.9998);  // the interior knot keeps the box
+  VectorXd w0(nlp.num_variables());
+  nlp.initial_point(w0);
+  EXPECT_EQ(w0.segment<6>(0), *s.x_init);
+  EXPECT_EQ(w0.segment<6>(nlp.x_index(2)), xf);
+}
+
+TEST(Transcription, InitialGuessIsTheInitialStateAtRest) {
+  Rk4Integrator rk4;
+  MultipleShootingNlp nlp(paper_a2(), rk4);
+  VectorXd w0(nlp.num_variables());
+  nlp.initial_point(w0);
+  for (int i = 0; i <= 90; ++i) {
+    EXPECT_EQ(w0.segment<6>(nlp.x_index(i)), paper_x_init()) << "knot " << i;
+    if (i < 90) {
+      EXPECT_TRUE(w0.segment<3>(nlp.u_index(i)).isZero(0.0));
+    }
+  }
+  // Real values: with the gravity-compensating torques E u = m(q, 0) (eq. 5) the rest is held, so the
+  // defect vanishes and lambda_z is the weight: mu_r + mu_f = (p_f - p_r) m g (eq. 11), 58 kg loaded
+  // before the release knot, 55 kg unloaded from it on.
+  const RobotParams p = paper_robot();
+  VectorXd w_hold = w0;
+  for (int i : {0, 40}) {
+    const bool loaded = i < 40;
+    const Vec3 m = ground_dynamics<double>(p, paper_x_init(), Vec3::Zero().eval(), loaded).m;
+    w_hold.segment<3>(nlp.u_index(i)) << p.r_w * m(0), m(1), m(2);
+  }
+  const VectorXd c_hold = eval_c(nlp, w_hold);
+  EXPECT_LT(c_hold.segment<6>(0).norm(), 1e-12);
+  EXPECT_LT(c_hold.segment<6>(8 * 40).norm(), 1e-12);
+  EXPECT_NEAR(c_hold(6) + c_hold(7), 0.5 * 58.0 * 9.81, 1e-9);
+  EXPECT_NEAR(c_hold(8 * 40 + 6) + c_hold(8 * 40 + 7), 0.5 * 55.0 * 9.81, 1e-9);
+  // With zero torques gravity accelerates the arm: the defects do not vanish.
+  const VectorXd c = eval_c(nlp, w0);
+  EXPECT_GT(c.segment<6>(0).norm(), 1e-3);
+  const Vec2 b0 = balance_margins<double>(p, paper_x_init(), Vec3::Zero().eval(), true);
+  EXPECT_NEAR(c(6), b0(0), 1e-12);
+  EXPECT_NEAR(c(7), b0(1), 1e-12);
+  // Ballistic row: a ball dropped at rest from p_e falls straight down: x_land = x_e.
+  const Vec2 pe = ee_position<double>(p, paper_x_init().head<3>().eval());
+  EXPECT_NEAR(c(720), pe(0) - 12.5, 1e-12);
+  EXPECT_TRUE(c.segment<3>(721).isZero(0.0));
+  EXPECT_NEAR(nlp.objective(w0), 90 * 5.0 * 9.3647 * 9.3647, 1e-10);
+
+  VectorXd w1 = near_guess(nlp, 1);
+  nlp.set_initial_guess(w1);
+  nlp.initial_point(w0);
+  EXPECT_EQ(w0, w1);
+  EXPECT_THROW(nlp.set_initial_guess(VectorXd::Zero(815)), std::invalid_argument);
+}
+
+TEST(Transcription, ObjectiveIsTheSpecCost) {
+  Rk4Integrator rk4;
+  OcpSpec s = paper_a2();
+  s.R = Vec3(1.0, 2.0, 3.0).asDiagonal();
+  MultipleShootingNlp nlp(s, rk4);
+  const VectorXd w = near_guess(nlp, 2);
+  const Mat3 W = paper_W(s.robot);
+  double f = 0;
+  for (int i = 0; i < 90; ++i) {
+    const Vec6 x = w.segment<6>(9 * i);
+    const Vec3 u = w.segment<3>(9 * i + 6);
+    f += W(0, 0) * x(3) * x(3) + x(4) * x(4) + x(5) * x(5) + 5.0 * x(0) * x(0) + u(0) * u(0) + 2 * u(1) * u(1) +
+         3 * u(2) * u(2);
+  }
+  const Vec6 xN = w.segment<6>(810);
+  f += W(0, 0) * xN(3) * xN(3) + xN(4) * xN(4) + xN(5) * xN(5);
+  EXPECT_NEAR(nlp.objective(w), f, 1e-10 * f);
+  EXPECT_DOUBLE_EQ(W(0, 0), 4.0);  // 1 / (h1 h2)
+}
+
+TEST(Transcription, PaperA2GradientAndJacobianMatchFiniteDifferences) {
+  Rk4Integrator rk4;
+  OcpSpec s = paper_a2();
+  s.R << 1.0, 0.2, 0.0, 0.0, 2.0, 0.1, 0.0, 0.0, 1.5;  // non-symmetric: the cost is u^T R u all the same
+  MultipleShootingNlp nlp(s, rk4);
+  const VectorXd w = near_guess(nlp, 3);
+  check_gradient(nlp, w, 1e-7);
+  check_jacobian(nlp, w, 1e-6);
+}
+
+TEST(Transcription, PaperA2HessianAlongRandomDirections) {
+  Rk4Integrator rk4;
+  MultipleShootingNlp nlp(paper_a2(), rk4);
+  const VectorXd w = near_guess(nlp, 4);
+  VectorXd lambda = random_vector(nlp.num_constraints(), 5, 2.0);
+  lambda(720) = 30.0;  // the ballistic multiplier
+  const double sigma = 0.37;
+  const MatrixXd H = dense_hessian(nlp, w, sigma, lambda);
+  for (unsigned k = 0; k < 3; ++k) {
+    const VectorXd d = random_vector(nlp.num_variables(), 10 + k);
+    const double h = 1e-5;
+    const VectorXd D = (lagrangian_gradient(nlp, w + h * d, sigma, lambda) -
+                        lagrangian_gradient(nlp, w - h * d, sigma, lambda)) / (2 * h);
+    const VectorXd Hd = H * d;
+    const double err = ((Hd - D).array().abs() / (1.0 + Hd.array().abs())).maxCoeff();
+    EXPECT_LT(err, 1e-6) << "direction " << k;
+    EXPECT_GT(Hd.norm(), 1.0);
+  }
+  // sigma scales the cost part only: H(sigma) - H(0) = sigma * cost Hessian (diagonal here).
+  const MatrixXd Hc = H - dense_hessian(nlp, w, 0.0, lambda);
+  EXPECT_NEAR(Hc(0, 0), sigma * 10.0, 1e-9);          // rho x_b^2
+  EXPECT_NEAR(Hc(3, 3), sigma * 8.0, 1e-9);           // W_11 = 4
+  EXPECT_NEAR(Hc(4, 4), sigma * 2.0, 1e-9);
+  EXPECT_NEAR(Hc(6, 6), sigma * 2.0, 1e-9);           // R = I
+  EXPECT_NEAR(Hc(810, 810), 0.0, 1e-9);               // no rho term at knot N
+  EXPECT_NEAR(Hc(813, 813), sigma * 8.0, 1e-9);
+  EXPECT_NEAR(Hc(3, 4), 0.0, 1e-9);
+}
+
+// Small horizons, every entry of J and H against finite differences, for the NLP shapes of the pipelines.
+struct SmallCase {
+  std::string name;
+  OcpSpec spec;
+};
+
+std::vector<SmallCase> small_cases() {
+  std::vector<SmallCase> cases;
+  cases.push_back({"(26) 3+3", paper_a2(3, 3, 11.0)});
+  {
+    OcpSpec s = paper_a2(4, 0, 11.0);  // (22): release at the last knot, ballistic in the 6x6 block of x_N
+    s.name = "(22)";
+    s.phases.pop_back();
+    s.zero_final_velocity = false;
+    s.release_knot = 4;
+    cases.push_back({"(22) 4", s});
+  }
+  {
+    OcpSpec s = paper_a2(0, 3);  // (24): from a moving x_rel to rest, unloaded
+    s.name = "(24)";
+    s.phases.erase(s.phases.begin());
+    s.release_knot.reset();
+    Vec6 x;
+    x << 9.6, 0.8, 0.9, 0.9, 3.0, 2.5;
+    s.x_init = x;
+    cases.push_back({"(24) 3", s});
+  }
+  {
+    OcpSpec s = paper_a2(3, 0);  // (18) without balance: fixed x_N, no events
+    s.name = "(18)";
+    s.phases.pop_back();
+    s.rho = 0;
+    s.balance = false;
+    s.zero_final_velocity = false;
+    s.release_knot.reset();
+    Vec6 x;
+    x << 9.6, 0.8, 0.9, 0.9, 3.0, 2.5;
+    s.x_final = x;
+    cases.push_back({"(18) 3", s});
+  }
+  return cases;
+}
+
+TEST(Transcription, SmallHorizonsExhaustiveDerivatives) {
+  for (const SmallCase& sc : small_cases()) {
+    SCOPED_TRACE(sc.name);
+    Rk4Integrator rk4;
+    MultipleShootingNlp nlp(sc.spec, rk4);
+    const VectorXd w = near_guess(nlp, 7);
+    VectorXd lambda = random_vector(nlp.num_constraints(), 8, 3.0);
+    check_gradient(nlp, w, 1e-7);
+    check_jacobian(nlp, w, 1e-6);
+    check_hessian(nlp, w, 1.7, lambda, 1e-6);
+  }
+}
+
+TEST(Transcription, KinematicThrowingStateWithoutIntervals) {
+  // (14): w = x_0, min qd^T W qd s.t. state bounds with x_b <= 10 - d_b / 2 and g(x) = 0.
+  OcpSpec s;
+  s.name = "(14)";
+  s.robot = paper_robot();
+  s.W = paper_W(s.robot);
+  s.bounds = bounds28();
+  s.bounds.x_max(0) = 10.0 - s.robot.d_b / 2;
+  s.release_knot = 0;
+  s.x_goal = 11.9;
+  Rk4Integrator rk4;
+  MultipleShootingNlp nlp(s, rk4);
+  ASSERT_EQ(nlp.num_intervals(), 0);
+  EXPECT_EQ(nlp.num_variables(), 6);
+  EXPECT_EQ(nlp.num_constraints(), 1);
+  EXPECT_EQ(nlp.jacobian_sparsity().nnz(), 6);
+  EXPECT_EQ(nlp.hessian_sparsity().nnz(), 21);
+
+  VectorXd wl(6), wu(6), gl(1), gu(1), w0(6);
+  nlp.bounds(wl, wu, gl, gu);
+  EXPECT_EQ(wl, s.bounds.x_min);
+  EXPECT_EQ(wu, s.bounds.x_max);
+  EXPECT_EQ(gl(0), 0.0);
+  EXPECT_EQ(gu(0), 0.0);
+  nlp.initial_point(w0);  // midpoint of the finite bounds, at rest
+  EXPECT_NEAR(w0(0), 4.85, 1e-12);
+  EXPECT_NEAR(w0(1), (9 * M_PI / 10 - M_PI / 4) / 2, 1e-12);
+  EXPECT_NEAR(w0(2), M_PI / 8, 1e-12);
+  EXPECT_TRUE(w0.tail<3>().isZero(0.0));
+
+  Vec6 w;
+  w << 9.4, 0.7, 0.4, 0.8, -3.0, -2.0;
+  EXPECT_NEAR(nlp.objective(w), 4 * 0.64 + 9.0 + 4.0, 1e-12);
+  const VectorXd c = eval_c(nlp, w);
+  const Ballistic<double> bl = ballistic<double>(s.robot, w);
+  EXPECT_NEAR(c(0), bl.x_land - 11.9, 1e-12);
+  EXPECT_GT(bl.x_land - bl.p0(0), 1.0);  // a real forward throw
+  check_gradient(nlp, w, 1e-7);
+  check_jacobian(nlp, w, 1e-6);
+  check_hessian(nlp, w, 0.6, VectorXd::Constant(1, -2.5), 1e-6);
+}
+
+TEST(Transcription, ModelSwitchesAtTheReleaseKnot) {
+  const OcpSpec s = paper_a2(3, 3, 11.0);
+  Rk4Integrator rk4, ref;
+  MultipleShootingNlp nlp(s, rk4);
+  const VectorXd w = near_guess(nlp, 9);
+  const VectorXd c = eval_c(nlp, w);
+  const RobotDynamics loaded(s.robot, true), unloaded(s.robot, false);
+  for (int i = 0; i < 6; ++i) {
+    const Vec6 x = w.segment<6>(nlp.x_index(i)), x1 = w.segment<6>(nlp.x_index(i + 1));
+    const Vec3 u = w.segment<3>(nlp.u_index(i));
+    const bool is_loaded = i < 3;
+    Vec6 phi_l, phi_u;
+    ref.step(loaded, x, u, 0.025, phi_l, nullptr);
+    ref.step(unloaded, x, u, 0.025, phi_u, nullptr);
+    const Vec6 expect = x1 - (is_loaded ? phi_l : phi_u);
+    EXPECT_LT((c.segment<6>(8 * i) - expect).norm(), 1e-12) << "interval " << i;
+    EXPECT_GT((phi_l - phi_u).norm(), 1e-4) << "the two models must differ for the test to mean anything";
+    const Vec2 b = balance_margins<double>(s.robot, x, u, is_loaded);
+    const Vec2 b_other = balance_margins<double>(s.robot, x, u, !is_loaded);
+    EXPECT_LT((c.segment<2>(8 * i + 6) - b).norm(), 1e-12) << "knot " << i;
+    EXPECT_GT((b - b_other).norm(), 0.1);
+  }
+  EXPECT_NEAR(c(48), ballistic_residual<double>(s.robot, w.segment<6>(nlp.x_index(3)).eval(), 11.0), 1e-12);
+  EXPECT_EQ(c.segment<3>(49), w.segment<3>(nlp.x_index(6) + 3));
+}
+
+TEST(Transcription, CachedValuesEqualFreshOnes) {
+  const OcpSpec s = paper_a2(3, 3, 11.0);
+  Rk4Integrator rk4a, rk4b;
+  MultipleShootingNlp a(s, rk4a);
+  const VectorXd w1 = near_guess(a, 11);
+  VectorXd w2 = w1;
+  w2.segment<9>(a.x_index(2)) += random_vector(9, 12, 0.05);  // interval 2 (and the defect row of 1) changes
+  // a sees w1 then w2 in mixed order; b sees only w2.
+  eval_c(a, w1);
+  dense_jacobian(a, w1);
+  const VectorXd c_a = eval_c(a, w2);
+  const MatrixXd J_a = dense_jacobian(a, w2);
+  const VectorXd c_a2 = eval_c(a, w2);
+  MultipleShootingNlp b(s, rk4b);
+  const MatrixXd J_b = dense_jacobian(b, w2);
+  const VectorXd c_b = eval_c(b, w2);
+  EXPECT_EQ(c_a, c_b);
+  EXPECT_EQ(c_a2, c_b);
+  EXPECT_EQ(J_a, J_b);
+  EXPECT_NE(c_a, eval_c(a, w1));
+  // Back at w2 only interval 2 (moved since) is integrated again, and constraints() after
+  // jacobian_values() at the same point integrates nothing.
+  rk4a.reset_stats();
+  dense_jacobian(a, w2);
+  EXPECT_EQ(rk4a.stats().sens_evals, 1);
+  eval_c(a, w2);
+  EXPECT_EQ(rk4a.stats().rhs_evals, 0);
+  a.invalidate_cache();
+  eval_c(a, w2);
+  EXPECT_EQ(rk4a.stats().rhs_evals, 6 * 4);
+}
+
+TEST(Transcription, PackUnpackRoundTrip) {
+  Rk4Integrator rk4;
+  MultipleShootingNlp nlp(paper_a2(), rk4);
+  const VectorXd w = near_guess(nlp, 13);
+  const Trajectory tr = nlp.unpack(w);
+  ASSERT_EQ(tr.t.size(), 91u);
+  ASSERT_EQ(tr.x.size(), 91u);
+  ASSERT_EQ(tr.u.size(), 90u);
+  EXPECT_DOUBLE_EQ(tr.t[0], 0.0);
+  EXPECT_NEAR(tr.t[40], 1.0, 1e-12);   // T_t
+  EXPECT_NEAR(tr.t[90], 2.25, 1e-12);  // T_t + T_s
+  EXPECT_EQ(tr.x[40], w.segment<6>(360));
+  EXPECT_EQ(tr.u[89], w.segment<3>(807));
+  EXPECT_EQ(nlp.pack(tr), w);
+  Trajectory bad = tr;
+  bad.u.pop_back();
+  EXPECT_THROW(nlp.pack(bad), std::invalid_argument);
+  EXPECT_THROW(nlp.unpack(VectorXd::Zero(10)), std::invalid_argument);
+}
+
+std::string spec_error(const OcpSpec& s) {
+  Rk4Integrator rk4;
+  try {
+    MultipleShootingNlp nlp(s, rk4);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Transcription, RejectsInconsistentSpecs) {
+  OcpSpec s = paper_a2(3, 3);
+  EXPECT_EQ(spec_error(s), "");
+  s.release_knot = 7;
+  EXPECT_EQ(spec_error(s), "OcpSpec (26): release_knot: must lie in [0, 6] (got 7)");
+  s = paper_a2(3, 3);
+  s.bounds.x_min(1) = 3.0;
+  EXPECT_EQ(spec_error(s), "OcpSpec (26): bounds.x[1]: need x_min <= x_max");
+  s = paper_a2(3, 3);
+  s.phases[1].delta = 0;
+  EXPECT_EQ(spec_error(s), "OcpSpec (26): phases.stopping.delta: must be finite and > 0 (got 0.000000)");
+  s = paper_a2(3, 3);
+  s.x_final = Vec6::Zero();
+  EXPECT_EQ(spec_error(s),
+            "OcpSpec (26): zero_final_velocity: redundant with a fixed x_final (its rows would have an empty Jacobian)");
+}
+
+// An integrator without second derivatives (as CVODES): exact Hessians are refused, the pattern stays.
+class FirstOrderOnly final : public Integrator {
+ public:
+  std::string name() const override { return "first-order"; }
+  bool has_second_derivatives() const override { return false; }
+  void step(const ContinuousDynamics& f, const Vec6& x, const Vec3& u, double delta, Vec6& x_next,
+            Mat69* jac) override {
+    inner_.step(f, x, u, delta, x_next, jac);
+  }
+  void step_hessian(const ContinuousDynamics&, const Vec6&, const Vec3&, double, const Vec6&, Mat9&) override {
+    throw std::logic_error("first-order: no second derivatives");
+  }
+
+ private:
+  Rk4Integrator inner_;
+};
+
+TEST(Transcription, NoExactHessianWithoutSecondDerivatives) {
+  FirstOrderOnly integ;
+  MultipleShootingNlp nlp(paper_a2(3, 3), integ);
+  EXPECT_FALSE(nlp.has_exact_hessian());
+  EXPECT_EQ(nlp.hessian_sparsity().nnz(), 6 * 45 + 21);
+  const VectorXd w = near_guess(nlp, 14);
+  VectorXd v(nlp.hessian_sparsity().nnz());
+  EXPECT_THROW(nlp.hessian_values(w, 1.0, VectorXd::Ones(nlp.num_constraints()), v), std::logic_error);
+  check_jacobian(nlp, w, 1e-6);
+}
+
+}  // namespace
+}  // namespace tb
