@@ -78,12 +78,14 @@ class Report:
     # ---------- pieces ----------
     def representative(self, scenario_label, need_trajectory=True):
         """The run whose motion is shown: verified, ipopt > sqp > slsqp, rk4, exact, tightest default tol, cold, r1."""
-        cands = [r for r in self.s.all if r.scenario == scenario_label and r.ok]
+        cands = [r for r in self.s.all if r.scenario == scenario_label and r.status not in FAILED_TO_FINISH]
         if need_trajectory:
             cands = [r for r in cands if self.s.trajectory(r.run_id) is not None]
         if not cands:
             return None
-        cands.sort(key=lambda r: (BACKEND_ORDER.get(r.backend, 9), r.integrator != "rk4", r.hessian != "exact",
+        # verified first, then what the solver called a success, then anything that finished
+        cands.sort(key=lambda r: (not r.ok, not r.says, BACKEND_ORDER.get(r.backend, 9), r.integrator != "rk4",
+                                  r.hessian != "exact",
                                   abs(math.log10(r.tol) + 6) if r.tol > 0 else 9, r.warm_start != "cold", r.repeat))
         return cands[0]
 
@@ -368,12 +370,16 @@ class Report:
             if not done:
                 self.add("## Solved scenarios: the motions\n")
                 self.add("For each scenario, the verified run of the first backend in the order ipopt, sqp, slsqp "
-                         "(RK4, exact Hessian, default tolerance, cold start, first repetition where available).\n")
+                         "(RK4, exact Hessian, default tolerance, cold start, first repetition where available); "
+                         "when no run of a scenario is verified, the first the solver called a success, marked "
+                         "as not verified.\n")
                 done = True
             title = f"{lab}: {r.backend}, {r.integrator}, goal {fmt(r.goal, 'g')} m"
+            if not r.ok:
+                title += " (NOT verified)"
             self.add(f"### {lab}\n")
             rv = res.get("release_velocity") or [math.nan, math.nan]
-            self.add(f"Run `{r.run_id}`: release at t = {fmt(res.get('release_time'), '.3f')} s with velocity "
+            self.add(f"Run `{r.run_id}`{'' if r.ok else ' (**not verified**: ' + r.status + ')'}: release at t = {fmt(res.get('release_time'), '.3f')} s with velocity "
                      f"({fmt(rv[0], '.4f')}, {fmt(rv[1], '.4f')}) m/s, flight time {fmt(res.get('flight_time'), '.4f')} "
                      f"s, range {fmt(res.get('range'), '.4f')} m, landing error {fmt(r.landing_error_m, '.2e')} m, "
                      f"minimum balance margin {fmt(r.min_margin_knots, '.4g')} N m at the knots.\n")
