@@ -1,0 +1,552 @@
+#include "backends/sqp_qp.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace tb::sqp {
+namespace {
+constexpr double kTinySlack = 1e-14;  // relative to max(1, |bound|)
+}  // namespace
+
+std::string to_string(QpStatus s) {
+  switch (s) {
+    case QpStatus::kOptimal: return "optimal";
+    case QpStatus::kIterationLimit: return "iteration_limit";
+    case QpStatus::kTimeLimit: return "time_limit";
+    case QpStatus::kFailed: break;
+  }
+  return "failed";
+}
+
+void InteriorPointQp::analyze(int n, int m, const Sparsity& h_pattern, const Sparsity& a_pattern,
+                              const std::vector<char>& var_fixed, const std::vector<char>& row_free,
+                              KktOrdering ordering, const QpOptions& options) {
+  opt_ = options;
+  n_ = n;
+  m_ = m;
+  kkt_.analyze(n, m, h_pattern, a_pattern, var_fixed, row_free, ordering);
+  dx_.setZero(n);
+  dy_.setZero(m);
+  dx_true_.setZero(n);
+  dy_true_.setZero(m);
+  sol_.setZero(n + m);
+  res_.setZero(n + m);
+  rhs_copy_.setZero(n + m);
+  have_factor_ = false;
+}
+
+void InteriorPointQp::matvec_h(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
+  const Sparsity& p = *qp_->h_pattern;
+  const double* v = qp_->h_values;
+  y.setZero(n_);
+  for (int k = 0; k < p.nnz(); ++k) {
+    const int r = p.rows[k], c = p.cols[k];
+    y(r) += v[k] * x(c);
+    if (r != c) y(c) += v[k] * x(r);
+  }
+  if (qp_->h_diag.size() == n_) y += qp_->h_diag.cwiseProduct(x);
+}
+
+void InteriorPointQp::matvec_a(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
+  const Sparsity& p = *qp_->a_pattern;
+  const double* v = qp_->a_values;
+  y.setZero(m_);
+  for (int k = 0; k < p.nnz(); ++k) y(p.rows[k]) += v[k] * x(p.cols[k]);
+}
+
+void InteriorPointQp::matvec_at(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
+  const Sparsity& p = *qp_->a_pattern;
+  const double* v = qp_->a_values;
+  y.setZero(n_);
+  for (int k = 0; k < p.nnz(); ++k) y(p.cols[k]) += v[k] * x(p.rows[k]);
+}
+
+// Solves with the regularized factorization and refines against the true diagonals (dx_true_, dy_true_).
+bool InteriorPointQp::solve_refined(Eigen::VectorXd& rhs) {
+  rhs_copy_ = rhs;
+  sol_ = rhs;
+  kkt_.solve(sol_);
+  const double bnorm = rhs_copy_.lpNorm<Eigen::Infinity>();
+  for (int it = 0; it < opt_.refinement_steps; ++it) {
+    kkt_.multiply(dx_true_, dy_true_, sol_, res_);
+    res_ = rhs_copy_ - res_;
+    const double r = res_.lpNorm<Eigen::Infinity>();
+    if (!std::isfinite(r)) return false;
+    if (r <= 1e-14 * (1 + bnorm)) break;
+    kkt_.solve(res_);
+    sol_ += res_;
+  }
+  rhs = sol_;
+  return sol_.allFinite();
+}
+
+QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last,
+                                std::chrono::steady_clock::time_point deadline) {
+  using Eigen::VectorXd;
+  qp_ = &qp;
+  const int n = n_, m = m_;
+  const double sigma = qp.sigma, nu = qp.nu;
+  QpResult res;
+  kkt_.set_values(qp.h_values, sigma, qp.a_values);
+  have_factor_ = false;
+
+  // ---- classification ----
+  std::vector<char> fixed(n, 0), hl(n, 0), hu(n, 0), eq(m, 0), freerow(m, 0), sl(m, 0), su(m, 0);
+  for (int i = 0; i < n; ++i) {
+    fixed[i] = !qp.var_fixed.empty() && qp.var_fixed[i];
+    hl[i] = !fixed[i] && std::isfinite(qp.d_l(i));
+    hu[i] = !fixed[i] && std::isfinite(qp.d_u(i));
+  }
+  for (int j = 0; j < m; ++j) {
+    freerow[j] = !qp.row_free.empty() && qp.row_free[j];
+    eq[j] = !freerow[j] && qp.r_l(j) == qp.r_u(j);
+    sl[j] = !freerow[j] && !eq[j] && std::isfinite(qp.r_l(j));
+    su[j] = !freerow[j] && !eq[j] && std::isfinite(qp.r_u(j));
+  }
+
+  // ---- initial point ----
+  VectorXd d = VectorXd::Zero(n), y = VectorXd::Zero(m);
+  VectorXd zl = VectorXd::Zero(n), zu = VectorXd::Zero(n);
+  VectorXd s = VectorXd::Zero(m), zsl = VectorXd::Zero(m), zsu = VectorXd::Zero(m);
+  VectorXd p = VectorXd::Zero(m), q = VectorXd::Zero(m), zp = VectorXd::Zero(m), zq = VectorXd::Zero(m);
+  auto push_into = [&](double v, double l, double u, bool has_l, bool has_u) {
+    const double k = opt_.bound_push;
+    if (has_l && has_u) {
+      const double pl = std::min(k * std::max(1.0, std::abs(l)), k * (u - l));
+      const double pu = std::min(k * std::max(1.0, std::abs(u)), k * (u - l));
+      return std::clamp(v, l + pl, u - pu);
+    }
+    if (has_l) return std::max(v, l + k * std::max(1.0, std::abs(l)));
+    if (has_u) return std::min(v, u - k * std::max(1.0, std::abs(u)));
+    return v;
+  };
+  for (int i = 0; i < n; ++i)
+    if (!fixed[i]) d(i) = push_into(0.0, qp.d_l(i), qp.d_u(i), hl[i], hu[i]);
+  for (int j = 0; j < m; ++j)
+    if (!freerow[j] && qp.y0.size() == m) y(j) = std::clamp(qp.y0(j), -0.5 * nu, 0.5 * nu);
+  VectorXd Ad(m);
+  matvec_a(d, Ad);
+  for (int i = 0; i < n; ++i) {
+    const double zw = 1.0;
+    if (hl[i]) zl(i) = std::max(zw, qp.z_l0.size() == n ? qp.z_l0(i) : 0.0);
+    if (hu[i]) zu(i) = std::max(zw, qp.z_u0.size() == n ? qp.z_u0(i) : 0.0);
+  }
+  double mu0 = 0;
+  int npairs0 = 0;
+  for (int i = 0; i < n; ++i) {
+    if (hl[i]) mu0 += (d(i) - qp.d_l(i)) * zl(i), ++npairs0;
+    if (hu[i]) mu0 += (qp.d_u(i) - d(i)) * zu(i), ++npairs0;
+  }
+  mu0 = npairs0 > 0 ? mu0 / npairs0 : 1.0;
+  for (int j = 0; j < m; ++j) {
+    if (freerow[j]) continue;
+    zp(j) = nu + y(j);
+    zq(j) = nu - y(j);
+    p(j) = mu0 / zp(j);
+    q(j) = mu0 / zq(j);
+    if (!eq[j]) {
+      s(j) = push_into(qp.c(j) + Ad(j), qp.r_l(j), qp.r_u(j), sl[j], su[j]);
+      if (sl[j]) zsl(j) = std::max(1.0, -y(j));
+      if (su[j]) zsu(j) = std::max(1.0, y(j));
+    }
+  }
+
+  // ---- workspace ----
+  VectorXd Hd(n), Aty(n), rd(n), ry(m), rs(m), rp(m), rq(m);
+  VectorXd Sd(n), Ss(m), Sp(m), Sq(m), rhs(n + m);
+  VectorXd ddx(n), ddy(m), dds(m), ddp(m), ddq(m), dzl(n), dzu(n), dzsl(m), dzsu(m), dzp(m), dzq(m);
+  VectorXd adx(n), ads(m), adp(m), adq(m), azl(n), azu(n), azsl(m), azsu(m), azp(m), azq(m);
+  double delta = 0;
+  const double gnorm = sigma * qp.g.lpNorm<Eigen::Infinity>();
+  const double cnorm = qp.c.lpNorm<Eigen::Infinity>();
+
+  auto residuals = [&]() {
+    matvec_h(d, Hd);
+    matvec_at(y, Aty);
+    matvec_a(d, Ad);
+    rd = sigma * (Hd + delta * d + qp.g) + Aty - zl + zu;
+    for (int i = 0; i < n; ++i)
+      if (fixed[i]) rd(i) = 0;
+    for (int j = 0; j < m; ++j) {
+      if (freerow[j]) {
+        ry(j) = rs(j) = rp(j) = rq(j) = 0;
+        continue;
+      }
+      ry(j) = qp.c(j) + Ad(j) + p(j) - q(j) - (eq[j] ? qp.r_l(j) : s(j));
+      rs(j) = eq[j] ? 0.0 : -y(j) - zsl(j) + zsu(j);
+      rp(j) = nu + y(j) - zp(j);
+      rq(j) = nu - y(j) - zq(j);
+    }
+  };
+  auto complementarity = [&](double* mu_max) {
+    double sum = 0, mx = 0;
+    int cnt = 0;
+    auto add = [&](double v) {
+      sum += v;
+      mx = std::max(mx, v);
+      ++cnt;
+    };
+    for (int i = 0; i < n; ++i) {
+      if (hl[i]) add((d(i) - qp.d_l(i)) * zl(i));
+      if (hu[i]) add((qp.d_u(i) - d(i)) * zu(i));
+    }
+    for (int j = 0; j < m; ++j) {
+      if (freerow[j]) continue;
+      add(p(j) * zp(j));
+      add(q(j) * zq(j));
+      if (sl[j]) add((s(j) - qp.r_l(j)) * zsl(j));
+      if (su[j]) add((qp.r_u(j) - s(j)) * zsu(j));
+    }
+    if (mu_max) *mu_max = mx;
+    return cnt > 0 ? sum / cnt : 0.0;
+  };
+
+  // Direction for targets: tl etc. are given through a functor target(kind, index, w, z) (affine: 0).
+  // kind: 0 d-lower, 1 d-upper, 2 s-lower, 3 s-upper, 4 p, 5 q.
+  auto direction = [&](auto&& target) -> bool {
+    // reduced residuals
+    for (int i = 0; i < n; ++i) {
+      if (fixed[i]) {
+        rhs(i) = 0;
+        continue;
+      }
+      double r = rd(i);
+      if (hl[i]) {
+        const double w = d(i) - qp.d_l(i);
+        r += zl(i) - target(0, i, w, zl(i)) / w;
+      }
+      if (hu[i]) {
+        const double w = qp.d_u(i) - d(i);
+        r += -zu(i) + target(1, i, w, zu(i)) / w;
+      }
+      rhs(i) = -r;
+    }
+    for (int j = 0; j < m; ++j) {
+      if (freerow[j]) {
+        rhs(n + j) = 0;
+        continue;
+      }
+      const double rph = nu + y(j) - target(4, j, p(j), zp(j)) / p(j);
+      const double rqh = nu - y(j) - target(5, j, q(j), zq(j)) / q(j);
+      double r = ry(j) - rph / Sp(j) + rqh / Sq(j);
+      if (!eq[j]) {
+        double rsh = rs(j);
+        if (sl[j]) {
+          const double w = s(j) - qp.r_l(j);
+          rsh += zsl(j) - target(2, j, w, zsl(j)) / w;
+        }
+        if (su[j]) {
+          const double w = qp.r_u(j) - s(j);
+          rsh += -zsu(j) + target(3, j, w, zsu(j)) / w;
+        }
+        r += rsh / Ss(j);
+        dds(j) = rsh;  // keep r-hat_s for the back substitution
+      }
+      ddp(j) = rph;
+      ddq(j) = rqh;
+      rhs(n + j) = -r;
+    }
+    if (!solve_refined(rhs)) return false;
+    ddx = rhs.head(n);
+    ddy = rhs.tail(m);
+    for (int i = 0; i < n; ++i) {
+      if (fixed[i]) {
+        ddx(i) = dzl(i) = dzu(i) = 0;
+        continue;
+      }
+      if (hl[i]) {
+        const double w = d(i) - qp.d_l(i);
+        dzl(i) = (target(0, i, w, zl(i)) - w * zl(i) - zl(i) * ddx(i)) / w;
+      } else {
+        dzl(i) = 0;
+      }
+      if (hu[i]) {
+        const double w = qp.d_u(i) - d(i);
+        dzu(i) = (target(1, i, w, zu(i)) - w * zu(i) + zu(i) * ddx(i)) / w;
+      } else {
+        dzu(i) = 0;
+      }
+    }
+    for (int j = 0; j < m; ++j) {
+      if (freerow[j]) {
+        ddy(j) = dds(j) = ddp(j) = ddq(j) = dzsl(j) = dzsu(j) = dzp(j) = dzq(j) = 0;
+        continue;
+      }
+      const double dp = -(ddy(j) + ddp(j)) / Sp(j);
+      const double dq = (ddy(j) - ddq(j)) / Sq(j);
+      ddp(j) = dp;
+      ddq(j) = dq;
+      dzp(j) = (target(4, j, p(j), zp(j)) - p(j) * zp(j) - zp(j) * dp) / p(j);
+      dzq(j) = (target(5, j, q(j), zq(j)) - q(j) * zq(j) - zq(j) * dq) / q(j);
+      if (!eq[j]) {
+        const double ds = (ddy(j) - dds(j)) / Ss(j);
+        dds(j) = ds;
+        if (sl[j]) {
+          const double w = s(j) - qp.r_l(j);
+          dzsl(j) = (target(2, j, w, zsl(j)) - w * zsl(j) - zsl(j) * ds) / w;
+        } else {
+          dzsl(j) = 0;
+        }
+        if (su[j]) {
+          const double w = qp.r_u(j) - s(j);
+          dzsu(j) = (target(3, j, w, zsu(j)) - w * zsu(j) + zsu(j) * ds) / w;
+        } else {
+          dzsu(j) = 0;
+        }
+      } else {
+        dds(j) = dzsl(j) = dzsu(j) = 0;
+      }
+    }
+    return true;
+  };
+  // Largest step in (0, 1] keeping the primal slacks and the duals at least (1 - tau) of their value.
+  auto max_steps = [&](double tau, double* ap, double* ad) {
+    double a_p = 1, a_d = 1;
+    auto lim = [](double& a, double w, double dw, double tau_) {
+      if (dw < 0) a = std::min(a, -tau_ * w / dw);
+    };
+    for (int i = 0; i < n; ++i) {
+      if (hl[i]) lim(a_p, d(i) - qp.d_l(i), ddx(i), tau), lim(a_d, zl(i), dzl(i), tau);
+      if (hu[i]) lim(a_p, qp.d_u(i) - d(i), -ddx(i), tau), lim(a_d, zu(i), dzu(i), tau);
+    }
+    for (int j = 0; j < m; ++j) {
+      if (freerow[j]) continue;
+      lim(a_p, p(j), ddp(j), tau), lim(a_d, zp(j), dzp(j), tau);
+      lim(a_p, q(j), ddq(j), tau), lim(a_d, zq(j), dzq(j), tau);
+      if (sl[j]) lim(a_p, s(j) - qp.r_l(j), dds(j), tau), lim(a_d, zsl(j), dzsl(j), tau);
+      if (su[j]) lim(a_p, qp.r_u(j) - s(j), -dds(j), tau), lim(a_d, zsu(j), dzsu(j), tau);
+    }
+    *ap = a_p;
+    *ad = a_d;
+  };
+
+  double delta_cur = 0, delta_before = 0;
+  bool relaxed = false;
+  int it = 0, relax_iter = -1;
+  for (;; ++it) {
+    delta = delta_cur;
+    residuals();
+    double mu_max = 0;
+    const double mu = complementarity(&mu_max);
+    const double ynorm = y.lpNorm<Eigen::Infinity>();
+    // Stationarity in d and complementarity are held to the scale of the objective gradient alone
+    // (the step's multipliers, with +-nu on elastic rows, may be far larger and must not loosen the
+    // test); the rows' dual residuals (slacks, elastic variables) to the scale of nu and y.
+    const double scale_d = 1 + gnorm;
+    const double scale_e = 1 + std::max(nu, ynorm);
+    double err_e = 0;
+    for (int j = 0; j < m; ++j) err_e = std::max({err_e, std::abs(rs(j)), std::abs(rp(j)), std::abs(rq(j))});
+    const double err_d = std::max(rd.lpNorm<Eigen::Infinity>(), err_e * scale_d / scale_e);
+    const double err_p = ry.lpNorm<Eigen::Infinity>();
+    if (!std::isfinite(err_d) || !std::isfinite(err_p) || !std::isfinite(mu)) {
+      res.status = QpStatus::kFailed;
+      res.message = "non-finite QP iterate";
+      break;
+    }
+    if (opt_.print_level > 0)
+      std::printf("   qp %3d  err_d %.2e  err_p %.2e  mu %.2e  mu_max %.2e  delta %.1e  |y| %.2e\n", it, err_d, err_p, mu,
+                  mu_max, delta, ynorm);
+    if (err_d <= opt_.tol * scale_d && err_p <= opt_.tol * (1 + cnorm) && mu_max <= 10 * opt_.tol * scale_d) {
+      res.status = QpStatus::kOptimal;
+      // Converged with a regularized Hessian: the regularization may only have been needed far from
+      // the solution (where the bounds' barrier terms are still small). If the Newton matrix has the
+      // right inertia without it here, finish without it, so the step is the unregularized SQP step.
+      if (delta_cur > 0 && !relaxed) {
+        relaxed = true;
+        relax_iter = it + 1;
+        delta_before = delta_cur;
+        delta_cur = 0;
+        continue;
+      }
+      break;
+    }
+    if (it >= opt_.max_iter) {
+      res.status = QpStatus::kIterationLimit;
+      res.message = "QP iteration limit";
+      break;
+    }
+    if (std::chrono::steady_clock::now() > deadline) {
+      res.status = QpStatus::kTimeLimit;
+      res.message = "time limit in QP";
+      break;
+    }
+
+    // ---- Newton matrix, with inertia correction ----
+    for (int i = 0; i < n; ++i) {
+      double S = 0;
+      if (hl[i]) S += zl(i) / (d(i) - qp.d_l(i));
+      if (hu[i]) S += zu(i) / (qp.d_u(i) - d(i));
+      Sd(i) = S;
+    }
+    for (int j = 0; j < m; ++j) {
+      if (freerow[j]) {
+        Sp(j) = Sq(j) = Ss(j) = 1;
+        dy_true_(j) = dy_(j) = 1;
+        continue;
+      }
+      Sp(j) = zp(j) / p(j);
+      Sq(j) = zq(j) / q(j);
+      double D = 1 / Sp(j) + 1 / Sq(j);
+      if (!eq[j]) {
+        double S = 0;
+        if (sl[j]) S += zsl(j) / (s(j) - qp.r_l(j));
+        if (su[j]) S += zsu(j) / (qp.r_u(j) - s(j));
+        Ss(j) = S;
+        D += 1 / S;
+      } else {
+        Ss(j) = 1;
+      }
+      dy_true_(j) = D;
+      dy_(j) = std::max(D, opt_.static_reg);
+    }
+    bool factored = false;
+    for (int attempt = 0; attempt < 80; ++attempt) {
+      dx_true_ = Sd.array() + sigma * delta_cur;
+      if (qp.h_diag.size() == n) dx_true_ += sigma * qp.h_diag;
+      dx_ = dx_true_;
+      Inertia in;
+      const bool ok = kkt_.factor(dx_, dy_, &in);
+      if (ok && in.positive == n && in.negative == m && in.zero == 0) {
+        factored = true;
+        break;
+      }
+      if (it == relax_iter && delta_cur == 0) break;  // the regularization is needed: keep the converged point
+      // wrong inertia: raise delta (Ipopt implementation paper, Algorithm IC)
+      if (delta_cur == 0) {
+        delta_cur = *delta_last == 0 ? opt_.delta_first : std::max(opt_.delta_min, opt_.kappa_minus * *delta_last);
+      } else {
+        delta_cur *= *delta_last == 0 ? opt_.kappa_plus_first : opt_.kappa_plus;
+      }
+      if (delta_cur > opt_.delta_max) break;
+    }
+    if (!factored && it == relax_iter && delta_cur == 0) {
+      delta = delta_cur = delta_before;
+      res.status = QpStatus::kOptimal;
+      break;
+    }
+    if (!factored) {
+      res.status = QpStatus::kFailed;
+      res.message = "KKT matrix could not be regularized";
+      break;
+    }
+    if (delta_cur != delta) {
+      *delta_last = delta_cur;
+      delta = delta_cur;
+      residuals();  // rd depends on delta
+    }
+    have_factor_ = true;
+
+    // ---- predictor ----
+    if (!direction([](int, int, double, double) { return 0.0; })) {
+      res.status = QpStatus::kFailed;
+      res.message = "non-finite Newton step in QP";
+      break;
+    }
+    double ap, ad;
+    max_steps(1.0, &ap, &ad);
+    double mu_aff = 0;
+    {
+      int cnt = 0;
+      auto acc = [&](double w, double dw, double z, double dz) {
+        mu_aff += (w + ap * dw) * (z + ad * dz);
+        ++cnt;
+      };
+      for (int i = 0; i < n; ++i) {
+        if (hl[i]) acc(d(i) - qp.d_l(i), ddx(i), zl(i), dzl(i));
+        if (hu[i]) acc(qp.d_u(i) - d(i), -ddx(i), zu(i), dzu(i));
+      }
+      for (int j = 0; j < m; ++j) {
+        if (freerow[j]) continue;
+        acc(p(j), ddp(j), zp(j), dzp(j));
+        acc(q(j), ddq(j), zq(j), dzq(j));
+        if (sl[j]) acc(s(j) - qp.r_l(j), dds(j), zsl(j), dzsl(j));
+        if (su[j]) acc(qp.r_u(j) - s(j), -dds(j), zsu(j), dzsu(j));
+      }
+      mu_aff = cnt > 0 ? mu_aff / cnt : 0;
+    }
+    const double sig_c = std::pow(std::clamp(mu_aff / std::max(mu, 1e-300), 0.0, 1.0), 3);
+    adx = ddx, ads = dds, adp = ddp, adq = ddq;
+    azl = dzl, azu = dzu, azsl = dzsl, azsu = dzsu, azp = dzp, azq = dzq;
+    const double smu = sig_c * mu;
+    // ---- corrector (Mehrotra): targets sigma mu - dw_aff dz_aff ----
+    auto corr = [&](int kind, int idx, double, double) {
+      switch (kind) {
+        case 0: return smu - adx(idx) * azl(idx);
+        case 1: return smu + adx(idx) * azu(idx);
+        case 2: return smu - ads(idx) * azsl(idx);
+        case 3: return smu + ads(idx) * azsu(idx);
+        case 4: return smu - adp(idx) * azp(idx);
+        default: return smu - adq(idx) * azq(idx);
+      }
+    };
+    if (!direction(corr)) {
+      res.status = QpStatus::kFailed;
+      res.message = "non-finite Newton step in QP";
+      break;
+    }
+    const double tau = std::clamp(1 - mu, opt_.tau_min, 1 - 1e-8);
+    max_steps(tau, &ap, &ad);
+    const double a = std::min(ap, ad);
+    if (opt_.print_level > 0) std::printf("        sigma_c %.2e  alpha_p %.2e  alpha_d %.2e\n", sig_c, ap, ad);
+    d += a * ddx;
+    y += a * ddy;
+    zl += a * dzl;
+    zu += a * dzu;
+    s += a * dds;
+    zsl += a * dzsl;
+    zsu += a * dzsu;
+    p += a * ddp;
+    q += a * ddq;
+    zp += a * dzp;
+    zq += a * dzq;
+    // Keep every slack representable: d - d_l computed in floating point must stay positive.
+    for (int i = 0; i < n; ++i) {
+      if (hl[i]) d(i) = std::max(d(i), qp.d_l(i) + kTinySlack * std::max(1.0, std::abs(qp.d_l(i))));
+      if (hu[i]) d(i) = std::min(d(i), qp.d_u(i) - kTinySlack * std::max(1.0, std::abs(qp.d_u(i))));
+    }
+    for (int j = 0; j < m; ++j) {
+      if (sl[j]) s(j) = std::max(s(j), qp.r_l(j) + kTinySlack * std::max(1.0, std::abs(qp.r_l(j))));
+      if (su[j]) s(j) = std::min(s(j), qp.r_u(j) - kTinySlack * std::max(1.0, std::abs(qp.r_u(j))));
+      p(j) = std::max(p(j), 1e-300);
+      q(j) = std::max(q(j), 1e-300);
+    }
+  }
+
+  res.iterations = it;
+  res.delta = delta;
+  res.d = d;
+  res.y = y;
+  res.z_l = zl;
+  res.z_u = zu;
+  matvec_h(d, Hd);
+  res.dHd = d.dot(Hd) + delta * d.squaredNorm();
+  res.qp_objective = qp.g.dot(d) + 0.5 * res.dHd;
+  matvec_a(d, Ad);
+  double viol = 0, emax = 0;
+  for (int j = 0; j < m; ++j) {
+    if (freerow[j]) continue;
+    const double t = qp.c(j) + Ad(j);
+    if (t < qp.r_l(j)) viol += qp.r_l(j) - t;
+    if (t > qp.r_u(j)) viol += t - qp.r_u(j);
+    emax = std::max(emax, p(j) + q(j));
+  }
+  res.lin_infeasibility = viol;
+  res.max_elastic = emax;
+  return res;
+}
+
+Eigen::VectorXd InteriorPointQp::correction(const Eigen::VectorXd& e) {
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n_ + m_);
+  if (!have_factor_) return rhs.head(n_);
+  rhs.tail(m_) = -e;
+  for (int j = 0; j < m_; ++j)
+    if (!qp_->row_free.empty() && qp_->row_free[j]) rhs(n_ + j) = 0;
+  if (!solve_refined(rhs)) return Eigen::VectorXd::Zero(n_);
+  Eigen::VectorXd dd = rhs.head(n_);
+  for (int i = 0; i < n_; ++i)
+    if (!qp_->var_fixed.empty() && qp_->var_fixed[i]) dd(i) = 0;
+  return dd;
+}
+
+}  // namespace tb::sqp
