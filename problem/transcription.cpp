@@ -377,6 +377,7 @@ void MultipleShootingNlp::jacobian_values(CVecRef w, VecRef values) {
     IntervalCache& ic = d.cache[i];
     ic.key(w.segment<9>(x_index(i)));
     if (!ic.jac_ok) {
+      ic.phi_ok = false;  // step() may leave phi half written if it throws
       integrator_.step(*d.model[i], ic.z.head<6>(), ic.z.tail<3>(), d.delta[i], ic.phi, &ic.jac);
       ic.phi_ok = ic.jac_ok = true;
     }

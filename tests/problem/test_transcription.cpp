@@ -624,6 +624,41 @@ class FirstOrderOnly final : public Integrator {
   Rk4Integrator inner_;
 };
 
+// An RK4 that, when told to, scribbles on x_next and then fails (as a failed CVODES step may).
+class FailingRk4 final : public Integrator {
+ public:
+  bool fail = false;
+  std::string name() const override { return "failing-rk4"; }
+  bool has_second_derivatives() const override { return true; }
+  void step(const ContinuousDynamics& f, const Vec6& x, const Vec3& u, double delta, Vec6& x_next,
+            Mat69* jac) override {
+    if (fail) {
+      x_next.setConstant(1e300);
+      throw std::runtime_error("failing-rk4: integration failed");
+    }
+    inner_.step(f, x, u, delta, x_next, jac);
+  }
+  void step_hessian(const ContinuousDynamics& f, const Vec6& x, const Vec3& u, double delta, const Vec6& mu,
+                    Mat9& H) override {
+    inner_.step_hessian(f, x, u, delta, mu, H);
+  }
+
+ private:
+  Rk4Integrator inner_;
+};
+
+TEST(Transcription, FailedIntegrationLeavesNoStaleCache) {
+  FailingRk4 integ;
+  MultipleShootingNlp nlp(paper_a2(3, 3), integ);
+  const VectorXd w = near_guess(nlp, 15);
+  const VectorXd c = eval_c(nlp, w);
+  integ.fail = true;
+  VectorXd v(nlp.jacobian_sparsity().nnz());
+  EXPECT_THROW(nlp.jacobian_values(w, v), std::runtime_error);
+  integ.fail = false;
+  EXPECT_EQ(eval_c(nlp, w), c);
+}
+
 TEST(Transcription, NoExactHessianWithoutSecondDerivatives) {
   FirstOrderOnly integ;
   MultipleShootingNlp nlp(paper_a2(3, 3), integ);
