@@ -108,6 +108,11 @@ class Report:
                 ("libraries", libs or "—"),
                 ("git commit", f"{git.get('commit', '—')}{' (uncommitted changes)' if git.get('dirty') else ''}"),
                 ("time limit per run", f"{fmt(self.s.timeout, 'g')} s")]
+        load = m.get("load_average")
+        if load:
+            busy = m.get("cores") and load[0] > 0.5 * float(m["cores"])
+            rows.append(("load average at the start", f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}" +
+                         (" (**the machine was busy: wall times are inflated; compare `cpu_s`**)" if busy else "")))
         self.add(table(["", ""], rows))
         self.add("**Verified success** (the `success` column): at the returned point, the largest violation of "
                  "bounds, path constraints and multiple-shooting defects and the scaled stationarity error with "

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs dependencies, builds the optimized binaries and runs the main job.
+# Installs dependencies, builds the optimized binaries, runs the quick benchmark matrix
+# (bench/matrices/quick.toml) and renders its report.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -7,5 +8,8 @@ scripts/deps.sh
 cmake --preset release >/dev/null
 cmake --build --preset release -j "${JOBS:-$(nproc)}"
 
-# The model at the paper's initial state (loaded, at rest, zero input).
-./build/release/bin/throwbench model --x 9.3647,1.4062,1.5707963267948966,0,0,0 --u 0,0,0 --loaded 1 --goal 13
+OUT=${OUT:-reports/results/quick}
+rm -rf "$OUT"  # a fresh measurement each time (reports/results/ is not tracked)
+./build/release/bin/throwbench suite --matrix quick --out "$OUT"
+reports/render.sh "$OUT"
+echo "demo: report in $OUT/report.md (figures in $OUT/figures/, data in $OUT/runs.csv)"

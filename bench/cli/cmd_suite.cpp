@@ -1,11 +1,95 @@
-// Placeholder until this command lands.
-#include <cstdio>
+// `throwbench suite`: runs a benchmark matrix (bench/matrices/*.toml) and writes runs.csv, history.csv,
+// meta.json and one folder per run (README "throwbench suite").
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <iostream>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "bench/cli/commands.hpp"
+#include "bench/cli/suite_csv.hpp"
+#include "bench/cli/suite_matrix.hpp"
+#include "bench/cli/suite_pipeline.hpp"
+#include "bench/cli/suite_runner.hpp"
+#include "problem/robot.hpp"
 
 namespace tb::cli {
-int run_suite(const std::vector<std::string>&) {
-  std::fprintf(stderr, "throwbench: this command is not available yet\n");
-  return 2;
+namespace {
+
+std::string one_line(std::string s) {
+  for (char& c : s)
+    if (c == '\n') c = ' ';
+  return s;
 }
+
+const char* kFooter =
+    "\nEach run is solved in a child process killed at --timeout (status 'timeout'); rows are appended to\n"
+    "DIR/runs.csv as each run ends: one per NLP of the approach's pipeline and one overall row (nlp 'all').\n"
+    "'success' is verified from the returned point (README: Verified success), objective_gap is filled\n"
+    "when the suite ends. --summary DIR prints the backend comparison of an existing folder.\n"
+    "Exit status: 0 when every run has its row (whatever the runs' statuses), 2 for bad input.";
+
+}  // namespace
+
+int run_suite(const std::vector<std::string>& args) {
+  CLI::App app{"throwbench suite: run a benchmark matrix, write runs.csv, history.csv, meta.json", "throwbench suite"};
+  std::string matrix_arg, out_arg, summary_arg;
+  int repeat = 0;
+  double timeout = 0;
+  bool resume = false, quiet = false;
+  app.add_option("--matrix", matrix_arg, "matrix file, or a name in bench/matrices/ (quick, paper, scaling, ...)")
+      ->type_name("FILE");
+  app.add_option("--out", out_arg, "results folder (default reports/results/<matrix name>)")->type_name("DIR");
+  app.add_option("--repeat", repeat, "repetitions of every run, interleaved (default: the matrix's repeat)")
+      ->type_name("K")
+      ->check(CLI::Range(1, 1000));
+  app.add_option("--timeout", timeout, "hard wall-clock limit of one run [s] (default: the matrix's timeout_s)")
+      ->type_name("S")
+      ->check(CLI::PositiveNumber);
+  app.add_flag("--resume", resume, "continue DIR: skip the runs already in its runs.csv");
+  app.add_flag("--quiet", quiet, "no progress lines on stderr");
+  app.add_option("--summary", summary_arg, "print the backend comparison of an existing results folder and exit")
+      ->type_name("DIR");
+  app.footer(kFooter);
+  try {
+    std::vector<std::string> reversed(args.rbegin(), args.rend());
+    app.parse(reversed);
+  } catch (const CLI::CallForHelp&) {
+    std::cout << app.help() << std::flush;
+    return 0;
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "throwbench suite: " << one_line(e.what()) << " (see --help)\n";
+    return 2;
+  }
+
+  try {
+    if (!summary_arg.empty()) {
+      const std::string path = summary_arg + "/runs.csv";
+      if (!std::filesystem::exists(path)) throw std::invalid_argument("--summary: no " + path);
+      std::cout << suite::summary_table(suite::read_csv(path));
+      return 0;
+    }
+    if (matrix_arg.empty()) throw std::invalid_argument("--matrix: required (a file or a name in bench/matrices/)");
+    const suite::Matrix matrix = suite::load_matrix(matrix_arg);
+    suite::SuiteOptions opt;
+    opt.out_dir = out_arg.empty() ? source_dir() + "/reports/results/" + matrix.name : out_arg;
+    opt.repeat = repeat;
+    opt.timeout_s = timeout;
+    opt.resume = resume;
+    opt.progress = !quiet;
+    opt.command_line = "throwbench suite";
+    for (const std::string& a : args) opt.command_line += " " + a;
+    const suite::SuiteTotals t = suite::run_suite_matrix(matrix, opt, suite::pipeline_run, suite::describe_scenario);
+    std::cout << suite::summary_table(suite::read_csv(opt.out_dir + "/runs.csv"));
+    std::cout << "suite " << matrix.name << ": " << t.ran << " runs in " << t.elapsed_s << " s (" << t.skipped
+              << " resumed), " << t.succeeded << " verified, " << t.timeouts << " timeouts, " << t.errors
+              << " errors\nresults: " << opt.out_dir << "\n";
+    return 0;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "throwbench suite: " << one_line(e.what()) << "\n";
+    return 2;
+  }
+}
+
 }  // namespace tb::cli

@@ -224,12 +224,13 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
         auto s = v.value_exact<std::string>();
         if (!s) fail(source, key, "must be a string");
         if (k.str() == "scenario") ex.scenario = *s;
+        else if (k.str() == "variant") ex.variant = *s;
         else if (k.str() == "backend") ex.backend = *s;
         else if (k.str() == "integrator") ex.integrator = *s;
         else if (k.str() == "hessian") ex.hessian = *s;
         else if (k.str() == "tol") ex.tol = *s;
         else if (k.str() == "warm_start") ex.warm_start = *s;
-        else fail(source, key, "unknown key (known: scenario, backend, integrator, hessian, tol, warm_start)");
+        else fail(source, key, "unknown key (known: scenario, variant, backend, integrator, hessian, tol, warm_start)");
       }
       m.excludes.push_back(ex);
     }
@@ -250,6 +251,16 @@ Matrix load_matrix(const std::string& name_or_path) {
   std::stringstream ss;
   ss << in.rdbuf();
   return parse_matrix(ss.str(), path);
+}
+
+std::string configuration_id(const RunSpec& r) {
+  // Scenario files given as paths keep only their stem in the id.
+  std::string id = std::filesystem::path(r.scenario).stem().string();
+  if (r.variant.delta) id += "+delta" + number_text(*r.variant.delta);
+  if (r.variant.T_t) id += "+Tt" + number_text(*r.variant.T_t);
+  if (r.goal) id += "+g" + number_text(*r.goal);
+  return id + "_" + r.backend + "_" + r.integrator + "_" + (r.hessian == "exact" ? "exact" : "qn") + "_" + r.tol.name +
+         "_" + (r.warm_start ? "warm" : "cold");
 }
 
 std::vector<RunSpec> expand_runs(const Matrix& m, int repeat) {
@@ -278,19 +289,12 @@ std::vector<RunSpec> expand_runs(const Matrix& m, int repeat) {
                   r.warm_start = warm;
                   bool excluded = false;
                   for (const Exclude& ex : m.excludes)
-                    excluded = excluded || (matches(ex.scenario, sc) && matches(ex.backend, be) &&
-                                            matches(ex.integrator, integ) && matches(ex.hessian, r.hessian) &&
-                                            matches(ex.tol, tol.name) && matches(ex.warm_start, warm ? "warm" : "cold"));
+                    excluded = excluded || (matches(ex.scenario, sc) && matches(ex.variant, var.label()) &&
+                                            matches(ex.backend, be) && matches(ex.integrator, integ) &&
+                                            matches(ex.hessian, r.hessian) && matches(ex.tol, tol.name) &&
+                                            matches(ex.warm_start, warm ? "warm" : "cold"));
                   if (excluded) continue;
-                  // Scenario files given as paths keep only their stem in the id.
-                  std::string id = std::filesystem::path(sc).stem().string();
-                  if (!var.empty()) {
-                    if (var.delta) id += "+delta" + number_text(*var.delta);
-                    if (var.T_t) id += "+Tt" + number_text(*var.T_t);
-                  }
-                  if (goal) id += "+g" + number_text(*goal);
-                  id += "_" + be + "_" + integ + "_" + (r.hessian == "exact" ? "exact" : "qn") + "_" + tol.name + "_" +
-                        (warm ? "warm" : "cold");
+                  const std::string id = configuration_id(r);
                   if (!seen.insert(id).second) continue;  // a duplicate made by the normalisation
                   r.run_id = id;
                   configs.push_back(r);

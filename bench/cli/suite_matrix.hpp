@@ -18,8 +18,9 @@
 //   warm_goal_offset  a warm run starts from the solution at goal + this offset [m], default -0.1
 //   [sweep]           horizon sweep for scaling: delta = [...] and/or T_t = [...] (the cross product);
 //                     each value replaces the scenario's, so include the base value to keep it
-//   [[exclude]]       tables with any of scenario, backend, integrator, hessian, tol, warm_start: a run
-//                     matching every key given is dropped (e.g. dense SLSQP on the large sweeps)
+//   [[exclude]]       tables with any of scenario, variant, backend, integrator, hessian, tol, warm_start: a
+//                     run matching every key given is dropped (e.g. dense SLSQP on the large sweeps);
+//                     variant is a sweep label such as "delta=0.0125" ("" for no variant)
 //
 // Normalisation: a run whose integrator has no second derivatives (cvodes) or whose backend builds its
 // own quasi-Newton Hessian (slsqp) is recorded with hessian "quasi-newton"; duplicates that this
@@ -52,7 +53,8 @@ struct Variant {
 };
 
 struct Exclude {
-  std::optional<std::string> scenario, backend, integrator, hessian, tol, warm_start;
+  /// variant: a horizon variant's label ("delta=0.05"; "" for the scenario as its file states it).
+  std::optional<std::string> scenario, variant, backend, integrator, hessian, tol, warm_start;
 };
 
 struct Matrix {
@@ -88,6 +90,9 @@ struct RunSpec {
   /// The scenario column: scenario, plus "@" and the variant label when there is one.
   std::string scenario_label() const;
 };
+
+/// The run's id without its repetition: scenario stem, variant, goal, backend, integrator, hessian, tier, start.
+std::string configuration_id(const RunSpec& run);
 
 /// Parses a matrix text; throws std::invalid_argument("<source>: <key>: <reason>") for a syntax error,
 /// an unknown or missing key, a value of the wrong type, an unknown backend/integrator/hessian/tier/start,

@@ -90,6 +90,12 @@ Json collect_meta(const Matrix& matrix, const std::string& command_line) {
   m["host"] = host;
   m["cpu"] = cpu_model();
   m["cores"] = std::thread::hardware_concurrency();
+  // Other work on the machine inflates wall times: the 1, 5, 15 minute load averages when the suite started.
+  {
+    std::ifstream in("/proc/loadavg");
+    double l1 = 0, l5 = 0, l15 = 0;
+    if (in >> l1 >> l5 >> l15) m["load_average"] = {l1, l5, l15};
+  }
   struct utsname u {};
   ::uname(&u);
   m["os"] = {{"name", os_pretty_name()}, {"kernel", std::string(u.sysname) + " " + u.release}, {"machine", u.machine}};

@@ -8,9 +8,9 @@
 
 namespace tb::suite {
 
-/// CPU model, logical cores, OS (uname and /etc/os-release), compiler and build type, library versions
-/// (compiled-in headers and the installed Debian packages), git commit (and whether the tree was dirty),
-/// UTC date, the command line and the matrix (its file, text and parsed form).
+/// CPU model, logical cores, load averages at the start, OS (uname and /etc/os-release), compiler and
+/// build type, library versions (compiled-in headers and the installed Debian packages), git commit (and
+/// whether the tree was dirty), UTC date, the command line and the matrix (its file, text and parsed form).
 nlohmann::json collect_meta(const Matrix& matrix, const std::string& command_line);
 
 /// Output of a shell command (its first line, trimmed; or every line), "" when it cannot run.

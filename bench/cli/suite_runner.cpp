@@ -223,8 +223,10 @@ std::vector<CsvRow> rows_for_run(const RunSpec& run, const ScenarioInfo& info, c
     CsvRow row;
     fill_common(row, run, info, goal, approach);
     const std::string nlp = str(n, "nlp", "?");
-    // Verified figures (measure_kkt with least-squares multipliers), not the solver's own.
-    const Json ver = n.contains("verified") && n["verified"].is_object() ? n["verified"] : Json::object();
+    // Verified figures (measure_kkt with least-squares multipliers), not the solver's own: the suite's
+    // own measurement (suite_verified) where present, else the pipeline's.
+    const char* vkey = n.contains("suite_verified") ? "suite_verified" : "verified";
+    const Json ver = n.contains(vkey) && n[vkey].is_object() ? n[vkey] : Json::object();
     const double f = num(n, "objective"), p = num(ver, "primal_inf"), d = num(ver, "dual_inf");
     const bool ok = verified_success(p, d, f, run.tol.tol);
     const bool said = n.value("solver_says_success", false);
@@ -380,16 +382,24 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
     throw std::invalid_argument("--out: " + options.out_dir +
                                 " already holds a runs.csv (add --resume to continue it, or choose another folder)");
   const double timeout = options.timeout_s > 0 ? options.timeout_s : matrix.timeout_s;
-  const std::vector<RunSpec> runs = expand_runs(matrix, options.repeat);
   Matrix effective = matrix;  // what the runs see: the timeout actually applied
   effective.timeout_s = timeout;
   if (options.repeat > 0) effective.repeat = options.repeat;
 
   // Every scenario (and variant) must load before anything runs: bad input is refused up front.
+  // A sweep value equal to the scenario's own is no variant: those runs are the plain scenario's.
   std::map<std::string, ScenarioInfo> infos;
-  for (const RunSpec& r : runs) {
-    const std::string key = r.scenario_label();
-    if (!infos.count(key)) infos[key] = describe(r);
+  std::vector<RunSpec> runs;
+  std::set<std::string> ids;
+  for (RunSpec r : expand_runs(matrix, options.repeat)) {
+    if (!infos.count(r.scenario_label())) infos[r.scenario_label()] = describe(r);
+    const ScenarioInfo info = infos[r.scenario_label()];
+    auto same = [](double a, double b) { return std::abs(a - b) <= 1e-12 * std::max(1.0, std::abs(b)); };
+    if (r.variant.delta && same(*r.variant.delta, info.delta)) r.variant.delta.reset();
+    if (r.variant.T_t && same(*r.variant.T_t, info.T_t)) r.variant.T_t.reset();
+    r.run_id = configuration_id(r) + "_r" + std::to_string(r.repeat);
+    if (!infos.count(r.scenario_label())) infos[r.scenario_label()] = info;
+    if (ids.insert(r.run_id).second) runs.push_back(r);
   }
 
   fs::create_directories(out / "runs");

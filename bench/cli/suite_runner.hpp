@@ -50,6 +50,7 @@ using RunFunction = std::function<nlohmann::json(const RunSpec& run, const Matri
 struct ScenarioInfo {
   int approach = -1;
   double goal = 0;
+  double delta = 0, T_t = 0;  ///< the scenario file's own (a sweep value equal to it is no variant)
 };
 using ScenarioDescriber = std::function<ScenarioInfo(const RunSpec& run)>;
 

@@ -308,6 +308,32 @@ TEST(SuiteMatrix, ExpansionInterleavesRepeatsAndNormalisesHessians) {
   EXPECT_EQ(expand_runs(m, 1).size(), runs.size() / 2);  // --repeat overrides
 }
 
+TEST(SuiteRunner, ASweepValueEqualToTheScenariosOwnIsNoVariant) {
+  const fs::path out = fresh_dir("variant");
+  const Matrix m = parse_matrix(
+      "scenarios = [\"paper-a2\"]\nbackends = [\"ipopt\", \"slsqp\"]\n"
+      "[sweep]\ndelta = [0.05, 0.025]\n"
+      "[[exclude]]\nbackend = \"slsqp\"\nvariant = \"delta=0.025\"\n",
+      "m.toml");
+  ASSERT_EQ(expand_runs(m).size(), 3u);  // ipopt x 2 deltas, slsqp at 0.05 only
+  const SuiteTotals t = run_suite_matrix(
+      m, quiet_options(out), [](const RunSpec& r, const Matrix&, const std::string&) { return fake_result(r, ""); },
+      [](const RunSpec&) { return ScenarioInfo{2, 13.0, 0.025, 1.0}; });
+  EXPECT_EQ(t.ran, 3);
+  const CsvTable runs = read_csv((out / "runs.csv").string());
+  std::vector<std::string> ids, labels;
+  for (const auto& r : runs.rows)
+    if (r[runs.column("nlp")] == "all") {
+      ids.push_back(r[runs.column("run_id")]);
+      labels.push_back(r[runs.column("scenario")]);
+    }
+  EXPECT_EQ(ids, (std::vector<std::string>{"paper-a2+delta0.05_ipopt_rk4_exact_default_cold_r1",
+                                           "paper-a2+delta0.05_slsqp_rk4_qn_default_cold_r1",
+                                           "paper-a2_ipopt_rk4_exact_default_cold_r1"}));
+  EXPECT_EQ(labels, (std::vector<std::string>{"paper-a2@delta=0.05", "paper-a2@delta=0.05", "paper-a2"}));
+  fs::remove_all(out);
+}
+
 TEST(SuiteCsv, ReadsQuotedFieldsAndDropsACutOffLine) {
   const fs::path out = fresh_dir("csv");
   const std::string path = (out / "t.csv").string();

@@ -1,0 +1,145 @@
+#include "bench/cli/suite_pipeline.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <stdexcept>
+
+#include "bench/cli/output_results.hpp"
+#include "integrators/integrator.hpp"
+#include "problem/transcription.hpp"
+
+namespace tb::suite {
+using Json = nlohmann::json;
+
+namespace {
+void check_divides(const Scenario& s, double T, const char* what, const std::string& key) {
+  const double n = T / s.delta;
+  if (std::abs(n - std::round(n)) > 1e-9 * std::max(1.0, n) || std::round(n) < 1)
+    throw std::invalid_argument(s.name + ": " + key + ": delta = " + std::to_string(s.delta) + " does not divide " +
+                                what + " = " + std::to_string(T));
+}
+}  // namespace
+
+Scenario scenario_for(const RunSpec& run) {
+  Scenario s = load_scenario(run.scenario);
+  if (run.variant.delta) s.delta = *run.variant.delta;
+  if (run.variant.T_t) s.T_t = *run.variant.T_t;
+  const std::string key = run.variant.delta ? "sweep.delta" : "sweep.T_t";
+  if (!run.variant.empty()) {
+    check_divides(s, s.T_t, "T_t", key);
+    check_divides(s, s.T_s, "T_s", key);
+  }
+  return s;
+}
+
+RunConfig config_for(const RunSpec& run, const Matrix& matrix) {
+  RunConfig c;
+  c.backend = run.backend;
+  c.integrator = run.integrator;
+  c.solver.tol = run.tol.tol;
+  c.solver.max_iter = matrix.max_iter;
+  c.solver.time_limit_s = matrix.timeout_s;
+  c.solver.hessian = parse_hessian_mode(run.hessian);
+  c.goal = run.goal;
+  return c;
+}
+
+Json scenario_json(const Scenario& s) {
+  Json robot;
+  for (const std::string& k : robot_param_names()) robot[k] = robot_param(s.robot, k);
+  robot["name"] = s.robot.name;
+  Json b = {{"name", s.bounds_name},
+            {"x_min", std::vector<double>(s.bounds.x_min.data(), s.bounds.x_min.data() + 6)},
+            {"x_max", std::vector<double>(s.bounds.x_max.data(), s.bounds.x_max.data() + 6)},
+            {"u_min", std::vector<double>(s.bounds.u_min.data(), s.bounds.u_min.data() + 3)},
+            {"u_max", std::vector<double>(s.bounds.u_max.data(), s.bounds.u_max.data() + 3)}};
+  // inf is not JSON: null stands for an unbounded side.
+  for (const char* k : {"x_min", "x_max", "u_min", "u_max"})
+    for (auto& v : b[k])
+      if (!std::isfinite(v.get<double>())) v = nullptr;
+  return {{"name", s.name},   {"approach", s.approach}, {"T_t", s.T_t},     {"T_s", s.T_s},
+          {"delta", s.delta}, {"N_t", s.N_t()},         {"N_s", s.N_s()},   {"rho", s.rho},
+          {"balance", s.balance}, {"goal", s.goal},     {"bounds", b},      {"robot", robot},
+          {"x_init", std::vector<double>(s.x_init.data(), s.x_init.data() + 6)}};
+}
+
+KktOptions verification_options(double tol) {
+  KktOptions o;
+  o.active_tol = std::max(1e-4, 10 * tol);
+  o.ls_regularization = 1e-13;
+  return o;
+}
+
+std::vector<KktMeasure> verify_pipeline(const PipelineResult& r, double tol) {
+  const Scenario& s = r.scenario;  // with the goal used
+  std::vector<OcpSpec> specs;
+  const auto& n = r.nlps;
+  // The NLPs as run_pipeline builds them: (14) -> x_rel -> (18) -> (20); (22) -> x_{N_t} -> (24); (26).
+  if (s.approach == 0) {
+    specs.push_back(make_ocp_14(s));
+    if (n.size() > 1) specs.push_back(make_ocp_18(s, n[0].trajectory.x.front()));
+    if (n.size() > 2) specs.push_back(make_ocp_20(s, n[1].trajectory.x.back()));
+  } else if (s.approach == 1) {
+    specs.push_back(make_ocp_22(s));
+    if (n.size() > 1) specs.push_back(make_ocp_24(s, n[0].trajectory.x.back()));
+  } else {
+    specs.push_back(make_ocp_26(s));
+  }
+  std::unique_ptr<Integrator> integrator = create_integrator(r.config.integrator, r.config.integrator_options);
+  std::vector<KktMeasure> out;
+  for (std::size_t i = 0; i < n.size() && i < specs.size(); ++i) {
+    MultipleShootingNlp nlp(specs[i], *integrator);
+    if (n[i].summary.w.size() != nlp.num_variables()) {
+      KktMeasure k;
+      k.primal_inf = k.dual_inf = k.bound_violation = std::numeric_limits<double>::infinity();
+      k.message = "returned point has " + std::to_string(n[i].summary.w.size()) + " entries, the NLP " +
+                  std::to_string(nlp.num_variables());
+      out.push_back(k);
+      continue;
+    }
+    out.push_back(measure_kkt(nlp, n[i].summary.w, nullptr, verification_options(tol)));
+  }
+  return out;
+}
+
+Json pipeline_run(const RunSpec& run, const Matrix& matrix, const std::string& run_dir) {
+  const Scenario s = scenario_for(run);
+  RunConfig cfg = config_for(run, matrix);
+  Json warm_source;
+  if (run.warm_start) {
+    RunConfig prep = cfg;
+    prep.goal = cfg.goal.value_or(s.goal) + matrix.warm_goal_offset;
+    const PipelineResult p = run_pipeline(s, prep);
+    const int expected = s.approach == 0 ? 3 : s.approach == 1 ? 2 : 1;
+    warm_source = {{"goal", *prep.goal}, {"status", to_string(p.status)}, {"used", false}};
+    if (static_cast<int>(p.nlps.size()) == expected) {
+      for (const NlpRun& n : p.nlps) cfg.warm_start.push_back(n.summary);
+      warm_source["used"] = true;
+    }
+  }
+  const PipelineResult r = run_pipeline(s, cfg);
+  cli::write_run_files(run_dir, r);
+  Json j = cli::summary_json(r);
+  const std::vector<KktMeasure> ver = verify_pipeline(r, run.tol.tol);
+  auto num = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
+  for (std::size_t i = 0; i < ver.size() && i < j["nlps"].size(); ++i)
+    j["nlps"][i]["suite_verified"] = {{"primal_inf", num(ver[i].primal_inf)},
+                                      {"bound_violation", num(ver[i].bound_violation)},
+                                      {"dual_inf", num(ver[i].dual_inf)},
+                                      {"complementarity", num(ver[i].complementarity)},
+                                      {"message", ver[i].message}};
+  j["history"] = cli::history_rows(r);
+  j["scenario_info"] = scenario_json(r.scenario);
+  if (run.warm_start) j["warm_source"] = warm_source;
+  return j;
+}
+
+ScenarioInfo describe_scenario(const RunSpec& run) {
+  const Scenario file = load_scenario(run.scenario);
+  const Scenario s = scenario_for(run);  // checks the variant
+  return ScenarioInfo{s.approach, run.goal.value_or(s.goal), file.delta, file.T_t};
+}
+
+}  // namespace tb::suite
