@@ -11,7 +11,9 @@
 //   forgive large multipliers, but by no more than the factor s_max.
 // - mu_strategy adaptive: the barrier parameter follows the current complementarity instead of
 //   restarting from mu_init = 0.1 (monotone strategy), which is what lets a primal-dual warm
-//   start pay off; a warm start also sets warm_start_init_point with tiny bound pushes.
+//   start pay off; a warm start also sets warm_start_init_point with tiny bound pushes. On (26) of
+//   paper-a2 with RK4 it took 23 iterations (exact Hessian) and 26 (limited memory), the monotone
+//   strategy 94 and 69.
 // - Ipopt 3.11 has no wall-clock limit (max_wall_time came with 3.14), only max_cpu_time. The wall
 //   limit is enforced here in intermediate_callback (checked once per iteration, also during
 //   restoration): returning false stops Ipopt with User_Requested_Stop, reported as time_limit.
@@ -218,6 +220,8 @@ class TnlpAdapter final : public Ipopt::TNLP {
   void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number* z_L, const Number* z_U, Index m,
                          const Number*, const Number* lambda_in, Number obj_value, const Ipopt::IpoptData*,
                          Ipopt::IpoptCalculatedQuantities*) override {
+    // Ipopt 3.11 treats fixed variables (w_l == w_u) as parameters and returns zero bound
+    // multipliers for them; a KKT check must drop their rows (as backends/kkt.hpp does).
     finalized = true;
     if (x) w = ConstMap(x, n);
     if (z_L) z_l = ConstMap(z_L, n);
