@@ -25,6 +25,9 @@ endif()
 if(THROWBENCH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # GCC 12's flow analysis under the sanitizers reports libstdc++'s own std::regex/std::function
+  # internals as maybe-uninitialized (a known false positive); keep every other warning an error.
+  add_compile_options(-Wno-maybe-uninitialized)
 endif()
 
 # ---- dependencies: Debian packages only (scripts/deps.sh installs them) ----
