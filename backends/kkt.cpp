@@ -298,8 +298,10 @@ KktMeasure measure_kkt(Nlp& nlp, const Eigen::VectorXd& w, const Eigen::VectorXd
   for (int j = 0; j < m; ++j) {
     if (g_l(j) == g_u(j)) continue;
     const double l = out.lambda(j);
-    if (l > 0 && std::isfinite(g_u(j))) out.complementarity = std::max(out.complementarity, l * std::abs(g_u(j) - c(j)));
-    if (l < 0 && std::isfinite(g_l(j))) out.complementarity = std::max(out.complementarity, -l * std::abs(c(j) - g_l(j)));
+    if (l > 0 && std::isfinite(g_u(j)))
+      out.complementarity = std::max(out.complementarity, l * std::abs(g_u(j) - c(j)));
+    if (l < 0 && std::isfinite(g_l(j)))
+      out.complementarity = std::max(out.complementarity, -l * std::abs(c(j) - g_l(j)));
   }
   for (int i = 0; i < n; ++i) {
     if (fixed[i]) continue;

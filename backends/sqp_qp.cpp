@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <tuple>
 
 namespace tb::sqp {
 namespace {
@@ -73,6 +74,7 @@ bool InteriorPointQp::solve_refined(Eigen::VectorXd& rhs) {
     res_ = rhs_copy_ - res_;
     const double r = res_.lpNorm<Eigen::Infinity>();
     if (!std::isfinite(r)) return false;
+    if (opt_.print_level > 2) std::printf("          refine %d  |r| %.2e  |b| %.2e  pivot ratio %.2e\n", it, r, bnorm, kkt_.min_pivot_ratio());
     if (r <= 1e-14 * (1 + bnorm)) break;
     kkt_.solve(res_);
     sol_ += res_;
@@ -81,8 +83,9 @@ bool InteriorPointQp::solve_refined(Eigen::VectorXd& rhs) {
   return sol_.allFinite();
 }
 
-QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last,
-                                std::chrono::steady_clock::time_point deadline) {
+QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last, std::chrono::steady_clock::time_point deadline,
+                                bool alternate_start) {
+  const bool jump_start = opt_.jump_start != alternate_start;
   using Eigen::VectorXd;
   qp_ = &qp;
   const int n = n_, m = m_;
@@ -303,27 +306,33 @@ QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last,
   // Largest step in (0, 1] keeping the primal slacks and the duals at least (1 - tau) of their value.
   auto max_steps = [&](double tau, double* ap, double* ad) {
     double a_p = 1, a_d = 1;
-    auto lim = [](double& a, double w, double dw, double tau_) {
-      if (dw < 0) a = std::min(a, -tau_ * w / dw);
+    int kp = -1, kd = -1, ip = -1, id = -1;
+    auto lim = [](double& a, double w, double dw, double tau_, int& kk, int& ii, int k, int i) {
+      if (dw < 0 && -tau_ * w / dw < a) a = -tau_ * w / dw, kk = k, ii = i;
     };
     for (int i = 0; i < n; ++i) {
-      if (hl[i]) lim(a_p, d(i) - qp.d_l(i), ddx(i), tau), lim(a_d, zl(i), dzl(i), tau);
-      if (hu[i]) lim(a_p, qp.d_u(i) - d(i), -ddx(i), tau), lim(a_d, zu(i), dzu(i), tau);
+      if (hl[i]) lim(a_p, d(i) - qp.d_l(i), ddx(i), tau, kp, ip, 0, i), lim(a_d, zl(i), dzl(i), tau, kd, id, 0, i);
+      if (hu[i]) lim(a_p, qp.d_u(i) - d(i), -ddx(i), tau, kp, ip, 1, i), lim(a_d, zu(i), dzu(i), tau, kd, id, 1, i);
     }
     for (int j = 0; j < m; ++j) {
       if (freerow[j]) continue;
-      lim(a_p, p(j), ddp(j), tau), lim(a_d, zp(j), dzp(j), tau);
-      lim(a_p, q(j), ddq(j), tau), lim(a_d, zq(j), dzq(j), tau);
-      if (sl[j]) lim(a_p, s(j) - qp.r_l(j), dds(j), tau), lim(a_d, zsl(j), dzsl(j), tau);
-      if (su[j]) lim(a_p, qp.r_u(j) - s(j), -dds(j), tau), lim(a_d, zsu(j), dzsu(j), tau);
+      lim(a_p, p(j), ddp(j), tau, kp, ip, 4, j), lim(a_d, zp(j), dzp(j), tau, kd, id, 4, j);
+      lim(a_p, q(j), ddq(j), tau, kp, ip, 5, j), lim(a_d, zq(j), dzq(j), tau, kd, id, 5, j);
+      if (sl[j]) lim(a_p, s(j) - qp.r_l(j), dds(j), tau, kp, ip, 2, j), lim(a_d, zsl(j), dzsl(j), tau, kd, id, 2, j);
+      if (su[j]) lim(a_p, qp.r_u(j) - s(j), -dds(j), tau, kp, ip, 3, j), lim(a_d, zsu(j), dzsu(j), tau, kd, id, 3, j);
     }
+    if (opt_.print_level > 1) std::printf("        limit p: kind %d idx %d   d: kind %d idx %d\n", kp, ip, kd, id);
     *ap = a_p;
     *ad = a_d;
   };
 
-  double delta_cur = 0, delta_before = 0;
+  double delta_cur = qp.delta_floor, delta_before = 0;
   bool relaxed = false;
-  int it = 0, relax_iter = -1;
+  int it = 0, relax_iter = -1, short_steps = 0, best_it = 0;
+  double best_ratio = kInf;
+  std::tuple<VectorXd, VectorXd, VectorXd, VectorXd, VectorXd, VectorXd, VectorXd, VectorXd, VectorXd, VectorXd,
+             VectorXd, double>
+      best;
   for (;; ++it) {
     delta = delta_cur;
     residuals();
@@ -339,6 +348,11 @@ QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last,
     for (int j = 0; j < m; ++j) err_e = std::max({err_e, std::abs(rs(j)), std::abs(rp(j)), std::abs(rq(j))});
     const double err_d = std::max(rd.lpNorm<Eigen::Infinity>(), err_e * scale_d / scale_e);
     const double err_p = ry.lpNorm<Eigen::Infinity>();
+    // ... but never below what rounding leaves of the sums that make up the residuals
+    const double floor_d = 1e-13 * std::max({Aty.lpNorm<Eigen::Infinity>(), zl.lpNorm<Eigen::Infinity>(),
+                                             zu.lpNorm<Eigen::Infinity>(), sigma * Hd.lpNorm<Eigen::Infinity>()});
+    const double floor_p = 1e-13 * (Ad.lpNorm<Eigen::Infinity>() + p.lpNorm<Eigen::Infinity>() +
+                                    q.lpNorm<Eigen::Infinity>() + s.lpNorm<Eigen::Infinity>());
     if (!std::isfinite(err_d) || !std::isfinite(err_p) || !std::isfinite(mu)) {
       res.status = QpStatus::kFailed;
       res.message = "non-finite QP iterate";
@@ -347,16 +361,37 @@ QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last,
     if (opt_.print_level > 0)
       std::printf("   qp %3d  err_d %.2e  err_p %.2e  mu %.2e  mu_max %.2e  delta %.1e  |y| %.2e\n", it, err_d, err_p, mu,
                   mu_max, delta, ynorm);
-    if (err_d <= opt_.tol * scale_d && err_p <= opt_.tol * (1 + cnorm) && mu_max <= 10 * opt_.tol * scale_d) {
+    // Progress measure: how far the worst test is from passing. Where it stops improving within a
+    // factor 1e3 of the tolerance the iterate is at the accuracy the linear algebra attains.
+    const double ratio = std::max({err_d / (opt_.tol * scale_d + floor_d), err_p / (opt_.tol * (1 + cnorm) + floor_p),
+                                   mu_max / (10 * opt_.tol * scale_d)});
+    if (ratio < 0.9 * best_ratio) {
+      best_ratio = ratio;
+      best_it = it;
+      best = {d, y, zl, zu, s, zsl, zsu, p, q, zp, zq, delta};
+    }
+    // No progress for a while (or out of iterations): the best iterate is the answer when it is
+    // within 1e4 of the tolerances (the accuracy the factorization attains at extreme barrier scales).
+    const bool stagnated = it - best_it >= 8 || it >= opt_.max_iter;
+    if (stagnated && best_ratio <= 1e4 && ratio > 1) {
+      std::tie(d, y, zl, zu, s, zsl, zsu, p, q, zp, zq, delta) = best;
+      delta_cur = delta;
+      res.status = QpStatus::kOptimal;
+      res.message = "at the attainable accuracy";
+      break;
+    }
+    if (ratio <= 1) {
       res.status = QpStatus::kOptimal;
       // Converged with a regularized Hessian: the regularization may only have been needed far from
       // the solution (where the bounds' barrier terms are still small). If the Newton matrix has the
       // right inertia without it here, finish without it, so the step is the unregularized SQP step.
-      if (delta_cur > 0 && !relaxed) {
+      if (delta_cur > qp.delta_floor && !relaxed && qp.delta_floor == 0) {
         relaxed = true;
         relax_iter = it + 1;
         delta_before = delta_cur;
         delta_cur = 0;
+        best_ratio = kInf;  // the residuals change with delta
+        best_it = it + 1;
         continue;
       }
       break;
@@ -413,8 +448,9 @@ QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last,
       }
       if (it == relax_iter && delta_cur == 0) break;  // the regularization is needed: keep the converged point
       // wrong inertia: raise delta (Ipopt implementation paper, Algorithm IC)
-      if (delta_cur == 0) {
-        delta_cur = *delta_last == 0 ? opt_.delta_first : std::max(opt_.delta_min, opt_.kappa_minus * *delta_last);
+      if (delta_cur == 0 || (delta_cur == qp.delta_floor && attempt == 0)) {
+        delta_cur = std::max(qp.delta_floor, *delta_last == 0 ? opt_.delta_first
+                                                              : std::max(opt_.delta_min, opt_.kappa_minus * *delta_last));
       } else {
         delta_cur *= *delta_last == 0 ? opt_.kappa_plus_first : opt_.kappa_plus;
       }
@@ -443,6 +479,51 @@ QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last,
       res.message = "non-finite Newton step in QP";
       break;
     }
+    if (it == 0 && jump_start) {
+      // Starting point after Mehrotra (1992): take the full affine step from the initial guess, then
+      // move every slack back into the interior and every dual above mu_bar / slack, so that the
+      // iteration starts near the solution of the bound-free QP and roughly centered, instead of
+      // creeping from the guess with tiny steps when the Newton step leaves the box.
+      d += ddx;
+      y += ddy;
+      for (int i = 0; i < n; ++i)
+        if (!fixed[i]) d(i) = push_into(d(i), qp.d_l(i), qp.d_u(i), hl[i], hu[i]);
+      double wz = 0;
+      int cnt = 0;
+      auto acc = [&](double w, double z) {
+        wz += w * std::max(z, 0.0);
+        ++cnt;
+      };
+      for (int j = 0; j < m; ++j) {
+        if (freerow[j]) continue;
+        y(j) = std::clamp(y(j), -0.9 * nu, 0.9 * nu);
+        if (!eq[j]) s(j) = push_into(s(j) + dds(j), qp.r_l(j), qp.r_u(j), sl[j], su[j]);
+      }
+      for (int i = 0; i < n; ++i) {
+        if (hl[i]) zl(i) += dzl(i), acc(d(i) - qp.d_l(i), zl(i));
+        if (hu[i]) zu(i) += dzu(i), acc(qp.d_u(i) - d(i), zu(i));
+      }
+      for (int j = 0; j < m; ++j) {
+        if (freerow[j] || eq[j]) continue;
+        if (sl[j]) zsl(j) += dzsl(j), acc(s(j) - qp.r_l(j), zsl(j));
+        if (su[j]) zsu(j) += dzsu(j), acc(qp.r_u(j) - s(j), zsu(j));
+      }
+      const double mu_bar = std::max(cnt > 0 ? wz / cnt : 0.0, 1e-8 * (1 + gnorm));
+      for (int i = 0; i < n; ++i) {
+        if (hl[i]) zl(i) = std::max(zl(i), mu_bar / (d(i) - qp.d_l(i)));
+        if (hu[i]) zu(i) = std::max(zu(i), mu_bar / (qp.d_u(i) - d(i)));
+      }
+      for (int j = 0; j < m; ++j) {
+        if (freerow[j]) continue;
+        zp(j) = nu + y(j);
+        zq(j) = nu - y(j);
+        p(j) = std::max(p(j) + ddp(j), mu_bar / zp(j));
+        q(j) = std::max(q(j) + ddq(j), mu_bar / zq(j));
+        if (sl[j]) zsl(j) = std::max(zsl(j), mu_bar / (s(j) - qp.r_l(j)));
+        if (su[j]) zsu(j) = std::max(zsu(j), mu_bar / (qp.r_u(j) - s(j)));
+      }
+      continue;
+    }
     double ap, ad;
     max_steps(1.0, &ap, &ad);
     double mu_aff = 0;
@@ -468,7 +549,11 @@ QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last,
     const double sig_c = std::pow(std::clamp(mu_aff / std::max(mu, 1e-300), 0.0, 1.0), 3);
     adx = ddx, ads = dds, adp = ddp, adq = ddq;
     azl = dzl, azu = dzu, azsl = dzsl, azsu = dzsu, azp = dzp, azq = dzq;
-    const double smu = sig_c * mu;
+    // Centering target; kept from falling far below the remaining infeasibility, so that the
+    // complementarity does not reach the rounding level while the residuals are still large (the
+    // iteration then jams against the bounds).
+    const double r_rel = std::max(err_d / scale_d, err_p / (1 + cnorm));
+    const double smu = std::max(sig_c * mu, std::min(0.1 * mu, 1e-2 * r_rel * scale_d));
     // ---- corrector (Mehrotra): targets sigma mu - dw_aff dz_aff ----
     auto corr = [&](int kind, int idx, double, double) {
       switch (kind) {
@@ -488,6 +573,12 @@ QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last,
     const double tau = std::clamp(1 - mu, opt_.tau_min, 1 - 1e-8);
     max_steps(tau, &ap, &ad);
     const double a = std::min(ap, ad);
+    short_steps = a < 1e-6 ? short_steps + 1 : 0;
+    if (short_steps >= opt_.stall_iter) {
+      res.status = QpStatus::kFailed;
+      res.message = "interior-point QP stalled (step lengths below 1e-6)";
+      break;
+    }
     if (opt_.print_level > 0) std::printf("        sigma_c %.2e  alpha_p %.2e  alpha_d %.2e\n", sig_c, ap, ad);
     d += a * ddx;
     y += a * ddy;

@@ -27,6 +27,9 @@ namespace tb::sqp {
 struct QpOptions {
   int max_iter = 100;          ///< interior-point iterations per QP
   double tol = 1e-10;          ///< relative tolerance on the residuals and on the complementarity
+  bool jump_start = false;     ///< Mehrotra-style starting point (full affine step, then back into the interior);
+                               ///< the other start is tried when a QP fails with the first
+  int stall_iter = 8;          ///< consecutive steps shorter than 1e-6 that end the QP as failed (stalled)
   double bound_push = 1e-2;    ///< initial distance of d from its bounds: min(push * max(1,|b|), push * (u - l))
   double tau_min = 0.99;       ///< fraction to the boundary: max(tau_min, 1 - mu)
   int refinement_steps = 3;    ///< iterative refinement steps per solve (stops early when converged)
@@ -54,6 +57,7 @@ struct QpData {
   Eigen::VectorXd r_l, r_u;  ///< row bounds (equal for equality rows; +-inf where absent)
   Eigen::VectorXd d_l, d_u;  ///< step bounds w_l - w, w_u - w (+-inf where absent)
   std::vector<char> var_fixed, row_free;  ///< decoupled variables (d = 0) and rows without bounds
+  double delta_floor = 0;    ///< smallest Hessian regularization delta to use (a fallback for hard QPs)
   double sigma = 1;          ///< objective scale
   double nu = 1e4;           ///< elastic weight
   // optional initial multipliers (in the QP's scaling: multiplied by sigma), empty for none
@@ -84,7 +88,9 @@ class InteriorPointQp {
                const std::vector<char>& row_free, KktOrdering ordering, const QpOptions& options);
 
   /// Solves one QP. delta_last is the last nonzero delta of earlier QPs (updated). deadline bounds the time.
-  QpResult solve(const QpData& qp, double* delta_last, std::chrono::steady_clock::time_point deadline);
+  /// alternate_start: use the starting point that QpOptions::jump_start does not select.
+  QpResult solve(const QpData& qp, double* delta_last, std::chrono::steady_clock::time_point deadline,
+                 bool alternate_start = false);
 
   /// Solves K [dd; dy] = [0; -e] with the final matrix of the last solve() (second-order correction):
   /// the smallest correction in the metric of the final Newton matrix that removes the residual e of

@@ -73,23 +73,26 @@ class SqpRun {
 
  private:
   // ---- evaluations (throw EvalError on NaN / Inf) ----
+  // The iteration works on the scaled NLP (Ipopt's gradient-based scaling, compute_scaling()):
+  // f~ = s_f f, c~_j = s_j c_j; multipliers lambda~_j = s_f lambda_j / s_j, z~ = s_f z.
   double eval_f(const VectorXd& w) {
     const double f = nlp_.objective(w);
     if (!std::isfinite(f)) throw EvalError("objective is not finite");
-    return f;
+    return sf_ * f;
   }
   void eval_c(const VectorXd& w, VectorXd& c) {
     nlp_.constraints(w, c);
     if (!c.allFinite()) throw EvalError("constraint values are not finite");
+    c.array() *= sc_.array();
   }
   void eval_first(const VectorXd& w) {
     nlp_.gradient(w, g_);
     if (!g_.allFinite()) throw EvalError("objective gradient is not finite");
+    g_ *= sf_;
     nlp_.jacobian_values(w, jv_);
     if (!jv_.allFinite()) throw EvalError("constraint Jacobian is not finite");
     const Sparsity& p = nlp_.jacobian_sparsity();
-    row_norm_.setZero(m_);
-    for (int k = 0; k < p.nnz(); ++k) row_norm_(p.rows[k]) = std::max(row_norm_(p.rows[k]), std::abs(jv_(k)));
+    for (int k = 0; k < p.nnz(); ++k) jv_(k) *= sc_(p.rows[k]);
   }
   double violation(const VectorXd& c) const {
     double h = 0;
@@ -99,9 +102,9 @@ class SqpRun {
     }
     return h;
   }
-  double max_violation(const VectorXd& c) const {
+  double unscaled_max_violation(const VectorXd& c) const {
     double h = 0;
-    for (int j = 0; j < m_; ++j) h = std::max({h, gl_(j) - c(j), c(j) - gu_(j)});
+    for (int j = 0; j < m_; ++j) h = std::max({h, (gl_(j) - c(j)) / sc_(j), (c(j) - gu_(j)) / sc_(j)});
     return h;
   }
   void jt_times(const VectorXd& v, VectorXd& out) const {  // out = J^T v
@@ -130,16 +133,15 @@ class SqpRun {
   std::vector<char> fixed_, free_row_;
   VectorXd w_, lambda_, zl_, zu_, g_, c_, jv_, hv_;
   double f_ = 0;
-  double sf_ = 1;      // objective scaling of the KKT measure
-  VectorXd sc_;        // row scaling of the KKT measure
+  double sf_ = 1;      // objective scaling
+  VectorXd sc_;        // row scaling
   int nz_bounds_ = 0;  // finite bounds of non-fixed variables
   int nv_bounds_ = 0;  // finite bounds of inequality rows
   sqp::InteriorPointQp qpsolver_;
-  VectorXd row_norm_;  // max |dc_j/dw| at the current point
   VectorXd lambda_h_;  // multipliers passed to the Hessian
   long zeroed_ = 0;
   int iterations_ = 0;
-  long qp_iters_total_ = 0, ls_trials_ = 0, soc_tried_ = 0, soc_accepted_ = 0, steering_ = 0, restoration_steps_ = 0;
+  long qp_iters_total_ = 0, ls_trials_ = 0, soc_tried_ = 0, soc_accepted_ = 0, steering_ = 0, restoration_steps_ = 0, qp_retries_ = 0;
   double t_qp_ = 0;
 };
 
@@ -155,45 +157,55 @@ void SqpRun::compute_scaling() {
     if (!fixed_[p.cols[k]]) rmax(p.rows[k]) = std::max(rmax(p.rows[k]), std::abs(jv_(k)));
   for (int j = 0; j < m_; ++j)
     if (rmax(j) > gmax) sc_(j) = std::max(1e-8, gmax / rmax(j));
+  // the values at hand (unscaled so far) and the bounds and warm-start multipliers
+  f_ *= sf_;
+  g_ *= sf_;
+  c_.array() *= sc_.array();
+  gl_.array() *= sc_.array();
+  gu_.array() *= sc_.array();
+  for (int k = 0; k < p.nnz(); ++k) jv_(k) *= sc_(p.rows[k]);
+  lambda_.array() *= sf_ / sc_.array();
+  zl_ *= sf_;
+  zu_ *= sf_;
 }
 
 KktError SqpRun::measure() {
+  // All quantities are those of the scaled NLP; the unscaled ones follow from s_f and s_j.
   KktError e;
   VectorXd r(n_);
   jt_times(lambda_, r);
   r += g_ - zl_ + zu_;
   double asum_y = 0, asum_z = 0, asum_v = 0;
-  double dual = 0, compl_ = 0;
+  double dual = 0, compl_ = 0, primal_scaled = 0;
   for (int i = 0; i < n_; ++i) {
     if (fixed_[i]) continue;
     dual = std::max(dual, std::abs(r(i)));
     if (std::isfinite(wl_(i))) compl_ = std::max(compl_, zl_(i) * (w_(i) - wl_(i))), asum_z += std::abs(zl_(i));
     if (std::isfinite(wu_(i))) compl_ = std::max(compl_, zu_(i) * (wu_(i) - w_(i))), asum_z += std::abs(zu_(i));
   }
-  double primal_scaled = 0;
   for (int j = 0; j < m_; ++j) {
     const double v = std::max({0.0, gl_(j) - c_(j), c_(j) - gu_(j)});
-    e.primal = std::max(e.primal, v);
-    primal_scaled = std::max(primal_scaled, sc_(j) * v);
+    e.primal = std::max(e.primal, v / sc_(j));
+    primal_scaled = std::max(primal_scaled, v);
     const double lam = lambda_(j);
-    asum_y += std::abs(lam) / sc_(j);
+    asum_y += std::abs(lam);
     if (gl_(j) == gu_(j) || free_row_[j]) continue;
     // inequality row: the multiplier's sign says which bound it belongs to
-    asum_v += std::abs(lam) / sc_(j);
+    asum_v += std::abs(lam);
     double slack;
     if (lam > 0) slack = std::isfinite(gu_(j)) ? std::max(0.0, gu_(j) - c_(j)) : 1.0;
     else if (lam < 0) slack = std::isfinite(gl_(j)) ? std::max(0.0, c_(j) - gl_(j)) : 1.0;
     else slack = 0;
     compl_ = std::max(compl_, std::abs(lam) * slack);
   }
-  e.dual = dual;
-  e.compl_ = compl_;
-  e.dual_scaled = sf_ * dual;
+  e.dual = dual / sf_;
+  e.compl_ = compl_ / sf_;
+  e.dual_scaled = dual;
   const double smax = o_.s_max;
   const int ny = m_, nzv = nz_bounds_ + nv_bounds_;
-  const double s_d = std::max(smax, sf_ * (asum_y + asum_z + asum_v) / std::max(1, ny + nzv)) / smax;
-  const double s_c = std::max(smax, sf_ * (asum_z + asum_v) / std::max(1, nzv)) / smax;
-  e.error_scaled = std::max({sf_ * dual / s_d, primal_scaled, sf_ * compl_ / s_c});
+  const double s_d = std::max(smax, (asum_y + asum_z + asum_v) / std::max(1, ny + nzv)) / smax;
+  const double s_c = std::max(smax, (asum_z + asum_v) / std::max(1, nzv)) / smax;
+  e.error_scaled = std::max({dual / s_d, primal_scaled, compl_ / s_c});
   return e;
 }
 
@@ -271,17 +283,18 @@ void SqpRun::run(SolveSummary& s) {
 
   sqp::InteriorPointQp& qpsolver = qpsolver_;
   sqp::QpOptions qpo = o_.qp;
-  if (so_.print_level > 1) qpo.print_level = 1;
+  if (so_.print_level > 1) qpo.print_level = so_.print_level - 1;
   qpsolver.analyze(n_, m_, hp, jp, fixed_, free_row_, o_.ordering, qpo);
   g_.resize(n_);
   c_.resize(m_);
   jv_.resize(jp.nnz());
   hv_.resize(hp.nnz());
 
+  sc_ = VectorXd::Ones(m_);
   f_ = eval_f(w_);
   eval_c(w_, c_);
   eval_first(w_);
-  compute_scaling();
+  compute_scaling();  // from here on everything is scaled
 
   double delta_last = 0;
   double last_alpha = 0, last_nu_qp = kNaN;
@@ -330,8 +343,17 @@ void SqpRun::run(SolveSummary& s) {
     qp.z_u0 = sig * zu_;
     const auto tq = Clock::now();
     sqp::QpResult r = qpsolver.solve(qp, &delta_last, deadline_);
-    t_qp_ += seconds_since(tq);
     qp_iters_total_ += r.iterations;
+    // Fallbacks for a QP the interior-point method does not solve: the other starting point, then a
+    // proximal regularization delta >= delta_floor (a shorter, better conditioned step).
+    for (int k = 0; k < 3 && (r.status == sqp::QpStatus::kIterationLimit || r.status == sqp::QpStatus::kFailed); ++k) {
+      ++qp_retries_;
+      qp.delta_floor = k == 0 ? 0.0 : std::max(1.0, 100 * std::max(delta_last, r.delta)) * (k == 2 ? 100.0 : 1.0);
+      r = qpsolver.solve(qp, &delta_last, deadline_, k == 0);
+      qp_iters_total_ += r.iterations;
+    }
+    qp.delta_floor = 0;
+    t_qp_ += seconds_since(tq);
     r.y /= sig;
     r.z_l /= sig;
     r.z_u /= sig;
@@ -401,7 +423,7 @@ void SqpRun::run(SolveSummary& s) {
     err = measure();
     IterationRecord r;
     r.iter = iter;
-    r.objective = f_;
+    r.objective = f_ / sf_;
     r.primal_inf = err.primal;
     r.dual_inf = err.dual_scaled;
     r.step = alpha;
@@ -409,7 +431,7 @@ void SqpRun::run(SolveSummary& s) {
     r.qp_iterations = qp_its;
     s.history.push_back(r);
     if (so_.print_level > 0)
-      std::printf("sqp %4d  f %+.10e  pr %.2e  du %.2e  E %.2e  alpha %.2e  nu %.2e  qp %d  delta %.1e\n", iter, f_,
+      std::printf("sqp %4d  f %+.10e  pr %.2e  du %.2e  E %.2e  alpha %.2e  nu %.2e  qp %d  delta %.1e\n", iter, f_ / sf_,
                   err.primal, err.dual_scaled, err.error_scaled, alpha, nu_qp, qp_its, delta_last);
   };
   auto limits = [&](SolveSummary& out) {
@@ -449,7 +471,8 @@ void SqpRun::run(SolveSummary& s) {
       const double cut = 1e-6 * std::max(1.0, lambda_.lpNorm<Eigen::Infinity>());
       for (int j = 0; j < m_; ++j)
         if (gl_(j) != gu_(j) && std::abs(lambda_h_(j)) <= cut && lambda_h_(j) != 0) lambda_h_(j) = 0, ++zeroed_;
-      nlp_.hessian_values(w_, 1.0, lambda_h_, hv_);
+      lambda_h_.array() *= sc_.array();  // Hessian of s_f f + sum_j lambda~_j s_j c_j
+      nlp_.hessian_values(w_, sf_, lambda_h_, hv_);
       if (!hv_.allFinite()) throw EvalError("Hessian values are not finite");
     }
     set_model(false);
@@ -468,7 +491,7 @@ void SqpRun::run(SolveSummary& s) {
       sqp::QpResult feas = solve_feasibility();
       if (qp_failed(feas, s)) break;
       const double m_inf = feas.lin_infeasibility;
-      if (theta > so_.primal_tol() && theta - m_inf <= 1e-8 * std::max(1.0, theta)) {
+      if (err.primal > so_.primal_tol() && theta - m_inf <= 1e-8 * std::max(1.0, theta)) {
         s.status = Termination::kInfeasible;
         s.native_status = "infeasible_stationary";
         s.message = "no step reduces the linearized constraint violation (l1 " + std::to_string(theta) +
@@ -568,7 +591,8 @@ void SqpRun::run(SolveSummary& s) {
             ok = false;
           }
         }
-        if (ok && (kind = acceptable(violation(cs), fs, 1.0)) != 0) {
+        // Ipopt's rule: the correction must reduce the violation of the rejected trial point.
+        if (ok && violation(cs) <= o_.kappa_soc * th && (kind = acceptable(violation(cs), fs, 1.0)) != 0) {
           used_soc = true;
           ++soc_accepted_;
           wt = ws;
@@ -596,7 +620,7 @@ void SqpRun::run(SolveSummary& s) {
     }
 
     // ---- feasibility restoration: proximal feasibility QP steps until the filter accepts ----
-    if (theta <= so_.primal_tol() * 1e-2) {
+    if (err.primal <= so_.primal_tol() * 1e-2) {
       s.status = Termination::kNumericalTrouble;
       s.native_status = "line_search_failure";
       s.message = "line search failed at a feasible point" + (eval_problem.empty() ? "" : " (" + eval_problem + ")");
@@ -614,7 +638,8 @@ void SqpRun::run(SolveSummary& s) {
         break;
       }
       if (th0 - feas.lin_infeasibility <= 1e-8 * std::max(1.0, th0)) {
-        s.status = th0 > so_.primal_tol() ? Termination::kInfeasible : Termination::kNumericalTrouble;
+        s.status = unscaled_max_violation(c_) > so_.primal_tol() ? Termination::kInfeasible
+                                                                  : Termination::kNumericalTrouble;
         s.native_status = "restoration_failure";
         s.message = "restoration: no step reduces the constraint violation (l1 " + std::to_string(th0) + ")";
         stop = true;
@@ -687,27 +712,29 @@ void SqpRun::run(SolveSummary& s) {
 
 void SqpRun::fill(SolveSummary& s) {
   s.iterations = iterations_;
-  if (w_.size() != n_ || g_.size() != n_ || lambda_.size() != m_ || jv_.size() == 0) return;
+  if (w_.size() != n_ || g_.size() != n_ || lambda_.size() != m_ || jv_.size() == 0 || sc_.size() != m_) return;
   s.w = w_;
-  s.objective = f_;
+  s.objective = f_ / sf_;
   // Bound multipliers of fixed variables: whatever balances the stationarity (Ipopt convention).
+  VectorXd zl = zl_, zu = zu_;
   {
     VectorXd r(n_);
     jt_times(lambda_, r);
     r += g_;
     for (int i = 0; i < n_; ++i)
-      if (fixed_[i]) zl_(i) = std::max(0.0, r(i)), zu_(i) = std::max(0.0, -r(i));
+      if (fixed_[i]) zl(i) = std::max(0.0, r(i)), zu(i) = std::max(0.0, -r(i));
   }
-  s.lambda = lambda_;
-  s.z_l = zl_;
-  s.z_u = zu_;
+  s.lambda = (lambda_.array() * sc_.array() / sf_).matrix();
+  s.z_l = zl / sf_;
+  s.z_u = zu / sf_;
   s.t_linalg_s = qpsolver_.kkt().seconds();
   char buf[640];
   std::snprintf(buf, sizeof buf,
                 "qp iterations %ld, factorizations %ld, solves %ld, nnz(K) %d, nnz(L) %d, line-search trials %ld, "
-                "soc %ld/%ld, steering %ld, restoration %ld, multipliers dropped from the Hessian %ld, t_qp %.4f s",
+                "soc %ld/%ld, steering %ld, restoration %ld, qp retries %ld, multipliers dropped from the Hessian %ld, "
+                "t_qp %.4f s",
                 qp_iters_total_, qpsolver_.kkt().factorizations(), qpsolver_.kkt().solves(), qpsolver_.kkt().nnz_K(),
-                qpsolver_.kkt().nnz_L(), ls_trials_, soc_accepted_, soc_tried_, steering_, restoration_steps_, zeroed_, t_qp_);
+                qpsolver_.kkt().nnz_L(), ls_trials_, soc_accepted_, soc_tried_, steering_, restoration_steps_, qp_retries_, zeroed_, t_qp_);
   s.message = s.message.empty() ? std::string(buf) : s.message + "; " + buf;
 }
 

@@ -52,6 +52,7 @@ struct SqpOptions {
   double gamma_phi = 1e-8;         ///< sufficient decrease of f against theta
   double eta_phi = 1e-8;           ///< Armijo fraction for f-steps
   double gamma_alpha = 0.05;       ///< safety factor of the smallest step length
+  double kappa_soc = 0.99;         ///< a second-order correction must reduce the trial point's theta by this factor
   double restoration_zeta = 1e-3;  ///< weight of the proximal term of the feasibility QP
   int max_restoration_steps = 100; ///< restoration steps before giving up
   double s_max = 100;              ///< Ipopt's s_max of the KKT error scaling
