@@ -1,8 +1,476 @@
-// Placeholder until the slsqp backend lands.
-#include <stdexcept>
+// NLopt's SLSQP (Kraft's dense sequential least-squares QP with a BFGS Hessian) behind the Solver
+// interface. The closest public analogue of the paper's MATLAB SQP; dense, so its cost per iteration
+// grows with n^3 (seconds per iteration on the 816-variable paper NLP, nearly all in its LSQ solver).
+//
+// How the shared options map onto NLopt (SLSQP has no KKT test of its own; NLopt replaced Kraft's
+// accuracy test by its generic criteria, checked after each completed line search and only at a point
+// that satisfies the constraint tolerances):
+//  - tol -> xtol_rel = xtol_abs = tol / 10: stop when every component of the last step is below
+//    tol/10 * max(~1, |w_i|). Near a KKT point an SQP step is of the order of the distance to the
+//    solution; with SLSQP's BFGS Hessian convergence is superlinear but not quadratic, so the last step
+//    underestimates that distance (by 5-70x on HS71, Rosenbrock-disc, extended Rosenbrock), hence the
+//    factor 10: with it the measured KKT error lands at about tol on the classic problems, for 0-2 more
+//    iterations. The absolute part keeps variables that converge to 0 from blocking the test.
+//  - tol -> ftol_rel = ftol_abs = tol^2 (floored at 1e-15): the objective decrease of a step near the
+//    solution is of second order in the step, so ftol_rel = tol would stop when the step is still
+//    ~sqrt(tol); tol^2 keeps the objective test from firing much before the step test.
+//  - primal_tol() -> the tolerance of every equality and inequality row (NLopt declares convergence
+//    only at points within it; bounds SLSQP keeps by construction).
+//  - max_iter -> major iterations (QP subproblem + line search): the accepted iterates after the start
+//    (see Problem for how they are told from SLSQP's gradient requests). NLopt's maxeval is not used:
+//    it counts line-search trials and repeated evaluations at accepted points, so it would give
+//    max_iter another meaning than in the other backends. When iterate max_iter is accepted NLopt
+//    still runs its convergence test on it; if that fails, the solve is stopped at the next evaluation
+//    request (that one QP is wasted).
+//  - time_limit_s -> maxtime (checked by NLopt after each evaluation).
+//
+// Results: the returned point is the last accepted iterate (the point NLopt's convergence test judged,
+// and what the other backends return) when it satisfies primal_tol(), else NLopt's own answer: its
+// best point (lowest objective within the constraint tolerances, which leans to their infeasible
+// side, else the least infeasible point). SLSQP returns no multipliers, so the summary's primal_inf
+// and dual_inf come from measure_kkt() with least-squares multipliers (active_tol =
+// max(1e-6, primal_tol)); lambda, z_l, z_u stay empty.
+// History: one record per accepted iterate (each completed line search), iter 0 being the start:
+// objective, primal_inf (rows and bounds), step = ||w_k - w_{k-1}||_inf; dual_inf and penalty NaN
+// (SLSQP exposes neither multipliers nor its merit parameters).
+// Timing: t_eval_s from the counting wrapper; t_linalg_s = time inside nlopt_optimize outside the
+// callbacks (SLSQP's dense LSQ subproblems and BFGS updates); the final measure_kkt is not in wall_s.
+#include <nlopt.h>
+#include <time.h>
 
+#include <Eigen/Core>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <stdexcept>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "backends/counting_nlp.hpp"
 #include "backends/factory.hpp"
+#include "backends/kkt.hpp"
 
 namespace tb {
-std::unique_ptr<Solver> make_slsqp_solver() { throw std::logic_error("backend 'slsqp' is not built yet"); }
+namespace {
+
+using Vec = Eigen::VectorXd;
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+double cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// Why we stopped NLopt ourselves (NLOPT_FORCED_STOP).
+enum class ForcedReason { kNone, kIterationLimit, kEvaluationError };
+
+// Everything NLopt's callbacks need. NLopt evaluates the objective and then each constraint block at the
+// same point; values are evaluated once per point and shared.
+struct Problem {
+  CountingNlp* nlp = nullptr;
+  nlopt_opt opt = nullptr;
+  int n = 0, m = 0;
+  Vec w_l, w_u, g_l, g_u;
+  std::vector<int> eq_rows;          // rows with g_l == g_u: c_j - g_l_j = 0
+  std::vector<int> ineq_rows;        // inequality sides, in order: ...
+  std::vector<double> ineq_sign;     // +1: c_j - g_u_j <= 0, -1: g_l_j - c_j <= 0
+  // per Jacobian nonzero: its position in the equality block / in up to two inequality sides (or -1)
+  std::vector<int> nz_eq, nz_up, nz_lo;
+  const Sparsity* jac_sp = nullptr;
+  int max_iter = 0;
+  int print_level = 0;
+
+  // cache at one point
+  Vec x;
+  bool have_x = false, have_f = false, have_c = false, have_d = false;
+  double f = 0;
+  Vec grad, c, jac;
+
+  // bookkeeping of iterates. SLSQP asks for gradients (1) at the start, (2) at the full step of each
+  // line search (NLopt's mode -2, a trial point that may be rejected) and (3) at the point a
+  // backtracking line search accepted (already evaluated). So a gradient point is an accepted iterate
+  // when its gradient is asked again at it (3), or when the next gradient request comes at a new point
+  // with no function-only evaluation in between (the full step was accepted and the next QP solved).
+  // A point with a non-finite value is never an iterate (NLopt then asks for gradients at every trial).
+  int accepted = -1;                 // index of the last accepted iterate
+  Vec x_accepted;                    // the last accepted iterate
+  double f_accepted = 0, viol_accepted = 0;
+  Vec x_gp;                          // the last gradient point
+  double f_gp = 0, viol_gp = 0;
+  bool gp_valid = false, gp_recorded = false, evaluated_since_gp = false;
+  std::vector<IterationRecord> history;
+  ForcedReason forced = ForcedReason::kNone;
+  std::string error;
+  double t_callbacks = 0;
+
+  void force_stop(ForcedReason why, const std::string& msg) {
+    if (forced == ForcedReason::kNone) forced = why, error = msg;
+    nlopt_force_stop(opt);
+  }
+
+  bool at(const double* xp) const {
+    return have_x && std::memcmp(x.data(), xp, sizeof(double) * static_cast<size_t>(n)) == 0;
+  }
+  void move_to(const double* xp) {
+    if (at(xp)) return;
+    std::memcpy(x.data(), xp, sizeof(double) * static_cast<size_t>(n));
+    have_x = true;
+    have_f = have_c = have_d = false;
+  }
+
+  // f and c together: NLopt asks for c right after every finite f. A non-finite value is reported to
+  // SLSQP as f = +inf, which its line search treats as a rejected trial point.
+  void values() {
+    if (!have_f) {
+      f = nlp->objective(x);
+      have_f = true;
+    }
+    if (!have_c && m > 0 && std::isfinite(f)) {
+      nlp->constraints(x, c);
+      have_c = true;
+    }
+    if (!std::isfinite(f) || (m > 0 && !c.allFinite())) f = std::numeric_limits<double>::infinity();
+  }
+
+  void derivatives() {
+    if (have_d) return;
+    nlp->gradient(x, grad);
+    if (m > 0) nlp->jacobian_values(x, jac);
+    have_d = true;
+    if (!grad.allFinite() || !jac.allFinite())
+      throw std::runtime_error("the gradient or the constraint Jacobian is not finite where SLSQP needs them");
+  }
+
+  double violation() const {
+    double v = 0;
+    for (int i = 0; i < n; ++i) v = std::max({v, w_l(i) - x(i), x(i) - w_u(i)});
+    if (m > 0 && have_c)
+      for (int j = 0; j < m; ++j) v = std::max({v, g_l(j) - c(j), c(j) - g_u(j)});
+    return v;
+  }
+
+  void record(const Vec& xr, double fr, double viol) {
+    ++accepted;
+    IterationRecord r;
+    r.iter = accepted;
+    r.objective = fr;
+    r.primal_inf = viol;
+    r.dual_inf = std::numeric_limits<double>::quiet_NaN();
+    r.step = accepted == 0 ? 0.0 : (xr - x_accepted).lpNorm<Eigen::Infinity>();
+    r.penalty = std::numeric_limits<double>::quiet_NaN();
+    r.qp_iterations = 0;
+    history.push_back(r);
+    x_accepted = xr, f_accepted = fr, viol_accepted = viol;
+    if (print_level > 0)
+      std::printf("slsqp %5d  f = %.10e  primal_inf = %.3e  step = %.3e\n", r.iter, r.objective, r.primal_inf,
+                  r.step);
+  }
+
+  /// Records the last gradient point if SLSQP has moved on from it without rejecting it.
+  void accept_pending() {
+    if (gp_valid && !gp_recorded && !evaluated_since_gp && std::isfinite(f_gp)) {
+      record(x_gp, f_gp, viol_gp);
+      gp_recorded = true;
+    }
+  }
+};
+
+struct CallbackTimer {
+  Problem& p;
+  Clock::time_point t0 = Clock::now();
+  explicit CallbackTimer(Problem& pr) : p(pr) {}
+  ~CallbackTimer() { p.t_callbacks += seconds_since(t0); }
+};
+
+double objective_cb(unsigned /*n*/, const double* x, double* grad, void* data) {
+  Problem& p = *static_cast<Problem*>(data);
+  CallbackTimer timer(p);
+  try {
+    const bool seen = p.at(x);
+    if (grad && !seen) p.accept_pending();
+    // After iterate max_iter was accepted and NLopt's own test did not stop, any further request
+    // belongs to iteration max_iter + 1.
+    if (p.accepted >= p.max_iter) {
+      p.force_stop(ForcedReason::kIterationLimit, "");
+      return std::numeric_limits<double>::infinity();
+    }
+    p.move_to(x);
+    p.values();
+    if (!grad) {
+      p.evaluated_since_gp = true;
+      return p.f;
+    }
+    p.derivatives();
+    std::memcpy(grad, p.grad.data(), sizeof(double) * static_cast<size_t>(p.n));
+    const bool already = seen && p.gp_valid && p.gp_recorded && p.x_gp == p.x;
+    if (!already) {
+      p.x_gp = p.x, p.f_gp = p.f, p.viol_gp = p.violation();
+      p.gp_valid = true, p.gp_recorded = false, p.evaluated_since_gp = false;
+      if (p.accepted < 0 || (seen && std::isfinite(p.f))) {  // the start, or an accepted backtracking step
+        p.record(p.x_gp, p.f_gp, p.viol_gp);
+        p.gp_recorded = true;
+      }
+    }
+    return p.f;
+  } catch (const std::exception& e) {
+    p.force_stop(ForcedReason::kEvaluationError, std::string("evaluation failed: ") + e.what());
+  } catch (...) {
+    p.force_stop(ForcedReason::kEvaluationError, "evaluation failed: unknown exception");
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
+// Dense row-major Jacobian blocks (NLopt's layout: grad[i * n + j] = d result_i / d x_j).
+void equality_cb(unsigned meq, double* result, unsigned n, const double* x, double* grad, void* data) {
+  Problem& p = *static_cast<Problem*>(data);
+  CallbackTimer timer(p);
+  try {
+    p.move_to(x);
+    p.values();
+    for (unsigned i = 0; i < meq; ++i) result[i] = p.c(p.eq_rows[i]) - p.g_l(p.eq_rows[i]);
+    if (grad) {
+      p.derivatives();
+      std::fill(grad, grad + static_cast<size_t>(meq) * n, 0.0);
+      for (int k = 0; k < p.jac_sp->nnz(); ++k)
+        if (p.nz_eq[k] >= 0) grad[static_cast<size_t>(p.nz_eq[k]) * n + p.jac_sp->cols[k]] += p.jac(k);
+    }
+    return;
+  } catch (const std::exception& e) {
+    p.force_stop(ForcedReason::kEvaluationError, std::string("evaluation failed: ") + e.what());
+  } catch (...) {
+    p.force_stop(ForcedReason::kEvaluationError, "evaluation failed: unknown exception");
+  }
+  std::fill(result, result + meq, 0.0);
+}
+
+void inequality_cb(unsigned mineq, double* result, unsigned n, const double* x, double* grad, void* data) {
+  Problem& p = *static_cast<Problem*>(data);
+  CallbackTimer timer(p);
+  try {
+    p.move_to(x);
+    p.values();
+    for (unsigned i = 0; i < mineq; ++i) {
+      const int j = p.ineq_rows[i];
+      result[i] = p.ineq_sign[i] > 0 ? p.c(j) - p.g_u(j) : p.g_l(j) - p.c(j);
+    }
+    if (grad) {
+      p.derivatives();
+      std::fill(grad, grad + static_cast<size_t>(mineq) * n, 0.0);
+      for (int k = 0; k < p.jac_sp->nnz(); ++k) {
+        const int col = p.jac_sp->cols[k];
+        if (p.nz_up[k] >= 0) grad[static_cast<size_t>(p.nz_up[k]) * n + col] += p.jac(k);
+        if (p.nz_lo[k] >= 0) grad[static_cast<size_t>(p.nz_lo[k]) * n + col] -= p.jac(k);
+      }
+    }
+    return;
+  } catch (const std::exception& e) {
+    p.force_stop(ForcedReason::kEvaluationError, std::string("evaluation failed: ") + e.what());
+  } catch (...) {
+    p.force_stop(ForcedReason::kEvaluationError, "evaluation failed: unknown exception");
+  }
+  std::fill(result, result + mineq, 0.0);
+}
+
+std::string native_name(nlopt_result r) {
+  const char* s = nlopt_result_to_string(r);
+  return s ? std::string("NLOPT_") + s : "NLOPT_" + std::to_string(static_cast<int>(r));
+}
+
+class SlsqpSolver final : public Solver {
+ public:
+  std::string name() const override { return "slsqp"; }
+  SolveSummary solve(Nlp& nlp, const SolverOptions& options) override;
+};
+
+SolveSummary SlsqpSolver::solve(Nlp& raw, const SolverOptions& options) {
+  SolveSummary s;
+  s.backend = "slsqp";
+  s.dual_inf = std::numeric_limits<double>::quiet_NaN();
+  auto reject = [&](const std::string& msg) {
+    s.status = Termination::kInvalidInput;
+    s.native_status = "not_started";
+    s.message = msg;
+    return s;
+  };
+  std::string err;
+  if (!options.IsValid(&err)) return reject("slsqp: invalid options: " + err);
+
+  CountingNlp nlp(raw);
+  Problem p;
+  p.nlp = &nlp;
+  nlopt_opt opt = nullptr;
+  const auto t0 = Clock::now();
+  const double c0 = cpu_seconds();
+  double t_optimize = 0;
+  Vec x;
+  try {
+    p.n = nlp.num_variables();
+    p.m = nlp.num_constraints();
+    if (p.n <= 0) return reject("slsqp: the NLP '" + nlp.name() + "' has no variables");
+    p.w_l.resize(p.n), p.w_u.resize(p.n), p.g_l.resize(p.m), p.g_u.resize(p.m);
+    nlp.bounds(p.w_l, p.w_u, p.g_l, p.g_u);
+    for (int i = 0; i < p.n; ++i)
+      if (std::isnan(p.w_l(i)) || std::isnan(p.w_u(i)) || p.w_l(i) > p.w_u(i))
+        return reject("slsqp: NLP '" + nlp.name() + "': variable bounds of w[" + std::to_string(i) +
+                      "] are inconsistent");
+    for (int j = 0; j < p.m; ++j)
+      if (std::isnan(p.g_l(j)) || std::isnan(p.g_u(j)) || p.g_l(j) > p.g_u(j))
+        return reject("slsqp: NLP '" + nlp.name() + "': constraint bounds of row " + std::to_string(j) +
+                      " are inconsistent");
+
+    x.resize(p.n);
+    if (options.w0.size() > 0) {
+      if (options.w0.size() != p.n)
+        return reject("slsqp: warm start w0 has " + std::to_string(options.w0.size()) + " entries, expected " +
+                      std::to_string(p.n));
+      x = options.w0;
+    } else {
+      nlp.initial_point(x);
+    }
+    if (!x.allFinite()) return reject("slsqp: the start point has non-finite entries");
+    x = x.cwiseMax(p.w_l).cwiseMin(p.w_u);  // NLopt rejects a start outside the bounds
+
+    // constraint blocks
+    std::vector<int> up_pos(p.m, -1), lo_pos(p.m, -1), eq_pos(p.m, -1);
+    for (int j = 0; j < p.m; ++j) {
+      if (p.g_l(j) == p.g_u(j)) {
+        eq_pos[j] = static_cast<int>(p.eq_rows.size());
+        p.eq_rows.push_back(j);
+        continue;
+      }
+      if (std::isfinite(p.g_u(j))) {
+        up_pos[j] = static_cast<int>(p.ineq_rows.size());
+        p.ineq_rows.push_back(j), p.ineq_sign.push_back(1);
+      }
+      if (std::isfinite(p.g_l(j))) {
+        lo_pos[j] = static_cast<int>(p.ineq_rows.size());
+        p.ineq_rows.push_back(j), p.ineq_sign.push_back(-1);
+      }
+    }
+    p.jac_sp = &nlp.jacobian_sparsity();
+    const int nnz = p.jac_sp->nnz();
+    p.nz_eq.assign(nnz, -1), p.nz_up.assign(nnz, -1), p.nz_lo.assign(nnz, -1);
+    for (int k = 0; k < nnz; ++k) {
+      const int row = p.jac_sp->rows[k], col = p.jac_sp->cols[k];
+      if (row < 0 || row >= p.m || col < 0 || col >= p.n)
+        return reject("slsqp: NLP '" + nlp.name() + "': Jacobian entry " + std::to_string(k) + " is out of range");
+      p.nz_eq[k] = eq_pos[row], p.nz_up[k] = up_pos[row], p.nz_lo[k] = lo_pos[row];
+    }
+    p.x = Vec::Zero(p.n);
+    p.grad = Vec::Zero(p.n);
+    p.c = Vec::Zero(p.m);
+    p.jac = Vec::Zero(nnz);
+    p.max_iter = options.max_iter;
+    p.print_level = options.print_level;
+
+    opt = nlopt_create(NLOPT_LD_SLSQP, static_cast<unsigned>(p.n));
+    if (!opt) {
+      s.status = Termination::kNumericalTrouble;
+      s.native_status = "NLOPT_OUT_OF_MEMORY";
+      s.message = "slsqp: nlopt_create failed";
+      return s;
+    }
+    p.opt = opt;
+    const double tol = options.tol;
+    const double ptol = options.primal_tol();
+    const double xtol = 0.1 * tol;
+    const double ftol = std::max(tol * tol, 1e-15);
+    const std::vector<double> eq_tol(p.eq_rows.size(), ptol), ineq_tol(p.ineq_rows.size(), ptol);
+    bool ok = nlopt_set_min_objective(opt, objective_cb, &p) > 0 && nlopt_set_lower_bounds(opt, p.w_l.data()) > 0 &&
+              nlopt_set_upper_bounds(opt, p.w_u.data()) > 0 && nlopt_set_xtol_rel(opt, xtol) > 0 &&
+              nlopt_set_xtol_abs1(opt, xtol) > 0 && nlopt_set_ftol_rel(opt, ftol) > 0 &&
+              nlopt_set_ftol_abs(opt, ftol) > 0 && nlopt_set_maxtime(opt, options.time_limit_s) > 0;
+    if (ok && !p.eq_rows.empty())
+      ok = nlopt_add_equality_mconstraint(opt, static_cast<unsigned>(p.eq_rows.size()), equality_cb, &p,
+                                          eq_tol.data()) > 0;
+    if (ok && !p.ineq_rows.empty())
+      ok = nlopt_add_inequality_mconstraint(opt, static_cast<unsigned>(p.ineq_rows.size()), inequality_cb, &p,
+                                            ineq_tol.data()) > 0;
+    if (!ok) {
+      const char* em = nlopt_get_errmsg(opt);
+      nlopt_destroy(opt);
+      return reject(std::string("slsqp: NLopt rejected the problem setup") + (em ? std::string(": ") + em : ""));
+    }
+
+    double minf = std::numeric_limits<double>::infinity();
+    const auto t_opt0 = Clock::now();
+    const nlopt_result r = nlopt_optimize(opt, x.data(), &minf);
+    t_optimize = seconds_since(t_opt0);
+    s.native_status = native_name(r);
+    if (const char* em = nlopt_get_errmsg(opt)) s.message = em;
+    switch (r) {
+      case NLOPT_SUCCESS:
+      case NLOPT_STOPVAL_REACHED:
+      case NLOPT_FTOL_REACHED:
+      case NLOPT_XTOL_REACHED: s.status = Termination::kSuccess; break;
+      case NLOPT_MAXEVAL_REACHED: s.status = Termination::kIterationLimit; break;
+      case NLOPT_MAXTIME_REACHED: s.status = Termination::kTimeLimit; break;
+      case NLOPT_INVALID_ARGS: s.status = Termination::kInvalidInput; break;
+      case NLOPT_FORCED_STOP:
+        s.status = p.forced == ForcedReason::kIterationLimit ? Termination::kIterationLimit
+                                                             : Termination::kNumericalTrouble;
+        if (p.forced == ForcedReason::kIterationLimit)
+          s.message = "max_iter = " + std::to_string(p.max_iter) + " reached";
+        if (p.forced == ForcedReason::kEvaluationError) s.message = p.error;
+        break;
+      default: s.status = Termination::kNumericalTrouble; break;  // FAILURE, ROUNDOFF_LIMITED, OUT_OF_MEMORY
+    }
+    s.objective = minf;
+    // a full step accepted last, after which SLSQP stopped in its QP or its convergence test
+    if (r == NLOPT_SUCCESS || r == NLOPT_STOPVAL_REACHED || r == NLOPT_FTOL_REACHED || r == NLOPT_XTOL_REACHED ||
+        r == NLOPT_ROUNDOFF_LIMITED || r == NLOPT_FAILURE)
+      p.accept_pending();
+  } catch (const std::exception& e) {
+    // the NLP threw outside NLopt's callbacks (bounds, start point, sparsity)
+    if (opt) nlopt_destroy(opt);
+    s.status = Termination::kNumericalTrouble;
+    s.native_status = "not_started";
+    s.message = std::string("slsqp: ") + e.what();
+    return s;
+  }
+  nlopt_destroy(opt);
+  s.wall_s = seconds_since(t0);
+  s.cpu_s = cpu_seconds() - c0;
+  s.t_eval_s = nlp.eval_seconds();
+  s.t_linalg_s = std::max(0.0, t_optimize - p.t_callbacks);
+  s.evals = nlp.counts();
+  s.iterations = std::max(0, p.accepted);
+  // The last accepted iterate is the point NLopt's convergence test judged (and what the other backends
+  // return); NLopt's own answer, the lowest objective within the constraint tolerances, tends to the
+  // infeasible side of those tolerances. Its point is kept only when the last iterate violates them.
+  if (p.accepted >= 0 && p.viol_accepted <= options.primal_tol() && std::isfinite(p.f_accepted)) {
+    s.w = p.x_accepted;
+    s.objective = p.f_accepted;
+  } else {
+    s.w = x;
+  }
+  s.history = std::move(p.history);
+
+  // Judge the returned point as every backend's is judged (outside the counts and the timing).
+  KktOptions ko;
+  ko.active_tol = std::max(ko.active_tol, options.primal_tol());
+  const KktMeasure k = measure_kkt(raw, s.w, nullptr, ko);
+  s.primal_inf = k.primal_inf;
+  s.dual_inf = k.dual_inf;
+  if (!std::isfinite(s.objective)) {
+    try {
+      s.objective = raw.objective(s.w);
+    } catch (const std::exception&) {
+      s.objective = std::numeric_limits<double>::quiet_NaN();
+    }
+  }
+  return s;
+}
+
+}  // namespace
+
+std::unique_ptr<Solver> make_slsqp_solver() { return std::make_unique<SlsqpSolver>(); }
+
 }  // namespace tb

@@ -1,0 +1,209 @@
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <thread>
+
+#include "backends/kkt.hpp"
+#include "backends/solver.hpp"
+#include "tests/backends/classic_problems.hpp"
+
+namespace tb {
+namespace {
+
+using testing::DenseNlp;
+using Vec = Eigen::VectorXd;
+
+SolveSummary solve(Nlp& nlp, SolverOptions o = {}) {
+  o.time_limit_s = std::min(o.time_limit_s, 60.0);
+  return create_solver("slsqp")->solve(nlp, o);
+}
+
+double rel(double a, double b) { return std::abs(a - b) / std::max(1.0, std::abs(b)); }
+
+void expect_history_consistent(const SolveSummary& s) {
+  ASSERT_EQ(static_cast<int>(s.history.size()), s.iterations + 1);
+  for (size_t k = 0; k < s.history.size(); ++k) {
+    EXPECT_EQ(s.history[k].iter, static_cast<int>(k));
+    EXPECT_TRUE(std::isnan(s.history[k].dual_inf));
+    EXPECT_GE(s.history[k].primal_inf, 0.0);
+  }
+  EXPECT_EQ(s.history[0].step, 0.0);
+  // the start plus, per iteration, the full step and, when the line search backtracked, the point accepted
+  EXPECT_GE(s.evals.grad, s.iterations + 1);
+  EXPECT_LE(s.evals.grad, 2 * s.iterations + 2);
+  EXPECT_GE(s.evals.f, s.evals.grad);
+  EXPECT_GT(s.t_eval_s, 0.0);
+  EXPECT_GE(s.wall_s, s.t_eval_s);
+}
+
+void expect_solves(DenseNlp& p, double w_tol) {
+  const SolveSummary s = solve(p);
+  SCOPED_TRACE(s.FullReport());
+  EXPECT_EQ(s.backend, "slsqp");
+  EXPECT_EQ(s.status, Termination::kSuccess);
+  EXPECT_TRUE(s.solver_says_success());
+  EXPECT_LT(rel(s.objective, p.f_star), 1e-6);
+  EXPECT_LT((s.w - p.w_star).lpNorm<Eigen::Infinity>(), w_tol);
+  EXPECT_LT(s.primal_inf, 1e-6);
+  EXPECT_LT(s.dual_inf, 1e-5);
+  EXPECT_TRUE(s.lambda.size() == 0);  // SLSQP gives no multipliers
+  EXPECT_GT(s.iterations, 1);
+  expect_history_consistent(s);
+  // the summary's measures are measure_kkt's at the returned point
+  const KktMeasure k = measure_kkt(p, s.w);
+  EXPECT_DOUBLE_EQ(s.primal_inf, k.primal_inf);
+  EXPECT_DOUBLE_EQ(s.dual_inf, k.dual_inf);
+}
+
+TEST(Slsqp, FactoryName) { EXPECT_EQ(create_solver("slsqp")->name(), "slsqp"); }
+
+TEST(Slsqp, Hs071) {
+  auto p = testing::hs071();
+  expect_solves(*p, 1e-5);
+}
+
+TEST(Slsqp, Hs035) {
+  auto p = testing::hs035();
+  expect_solves(*p, 1e-5);
+}
+
+TEST(Slsqp, RosenbrockDisc) {
+  auto p = testing::rosenbrock_disc();
+  expect_solves(*p, 1e-5);
+}
+
+TEST(Slsqp, TighterToleranceGetsCloser) {
+  auto p = testing::hs071();
+  SolverOptions loose, tight;
+  loose.tol = 1e-3;
+  tight.tol = 1e-10;
+  const SolveSummary a = solve(*p, loose), b = solve(*p, tight);
+  EXPECT_EQ(b.status, Termination::kSuccess);
+  EXPECT_LE(a.iterations, b.iterations);
+  EXPECT_LT(rel(b.objective, p->f_star), 1e-8);
+  EXPECT_LT(b.dual_inf, 1e-7);
+}
+
+TEST(Slsqp, FixedVariableAndWarmStart) {
+  // HS71 with x_1 fixed at its optimal value 1 through equal bounds: same optimum
+  auto p = testing::hs071();
+  p->w_u(0) = 1.0;
+  expect_solves(*p, 1e-5);
+  // warm start at the optimum: converges at once
+  SolverOptions o;
+  o.w0 = p->w_star;
+  const SolveSummary s = solve(*p, o);
+  EXPECT_EQ(s.status, Termination::kSuccess);
+  EXPECT_LE(s.iterations, 3);
+  EXPECT_LT(rel(s.objective, p->f_star), 1e-8);
+}
+
+TEST(Slsqp, InfeasibleToyIsNoSuccess) {
+  auto p = testing::infeasible_toy();
+  const SolveSummary s = solve(*p);
+  SCOPED_TRACE(s.FullReport());
+  EXPECT_NE(s.status, Termination::kSuccess);
+  EXPECT_EQ(s.status, Termination::kNumericalTrouble);
+  EXPECT_GT(measure_kkt(*p, s.w).primal_inf, 0.1);
+  EXPECT_GT(s.primal_inf, 0.1);
+}
+
+TEST(Slsqp, IterationLimit) {
+  auto p = testing::extended_rosenbrock();
+  SolverOptions o;
+  o.max_iter = 5;
+  const SolveSummary s = solve(*p, o);
+  SCOPED_TRACE(s.FullReport());
+  EXPECT_EQ(s.status, Termination::kIterationLimit);
+  EXPECT_EQ(s.iterations, 5);
+  EXPECT_EQ(s.history.size(), 6u);
+  EXPECT_GT(s.objective, 1.0);  // far from f* = 0
+  // max_iter = 0: the start point back
+  o.max_iter = 0;
+  const SolveSummary z = solve(*p, o);
+  EXPECT_EQ(z.status, Termination::kIterationLimit);
+  EXPECT_EQ(z.iterations, 0);
+  EXPECT_EQ(z.w, p->w0);
+}
+
+// A problem whose every evaluation takes 20 ms.
+class Slow final : public DenseNlp {
+ public:
+  explicit Slow(const DenseNlp& d) : DenseNlp(d) {}
+  double objective(CVecRef x) override {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    return DenseNlp::objective(x);
+  }
+};
+
+TEST(Slsqp, TimeLimitIsHonoured) {
+  Slow p(*testing::extended_rosenbrock());
+  SolverOptions o;
+  o.time_limit_s = 0.3;
+  const SolveSummary s = solve(p, o);
+  SCOPED_TRACE(s.FullReport());
+  EXPECT_EQ(s.status, Termination::kTimeLimit);
+  EXPECT_GE(s.wall_s, 0.3);
+  EXPECT_LT(s.wall_s, 3.0);  // NLopt checks after each evaluation: the overshoot is one evaluation + one QP
+}
+
+TEST(Slsqp, ThrowingNlpIsNumericalTroubleNotACrash) {
+  auto p = testing::hs071();
+  int calls = 0;
+  const auto f = p->f;
+  p->f = [&calls, f](const Vec& x) {
+    if (++calls == 4) throw std::runtime_error("model blew up");
+    return f(x);
+  };
+  const SolveSummary s = solve(*p);
+  EXPECT_EQ(s.status, Termination::kNumericalTrouble);
+  EXPECT_EQ(s.native_status, "NLOPT_FORCED_STOP");
+  EXPECT_NE(s.message.find("model blew up"), std::string::npos);
+  EXPECT_EQ(s.w.size(), 4);
+
+  auto q = testing::hs071();
+  q->jac_c = [](const Vec&) -> Eigen::MatrixXd { throw std::runtime_error("no Jacobian"); };
+  const SolveSummary t = solve(*q);
+  EXPECT_EQ(t.status, Termination::kNumericalTrouble);
+  EXPECT_NE(t.message.find("no Jacobian"), std::string::npos);
+}
+
+TEST(Slsqp, NonFiniteTrialPointsAreRejectedByTheLineSearch) {
+  // f = NaN far from the start: SLSQP backtracks and still solves HS35
+  auto p = testing::hs035();
+  const auto f = p->f;
+  int nans = 0;
+  p->f = [f, &nans](const Vec& x) {
+    if (x.norm() <= 1.65) return f(x);
+    ++nans;
+    return std::nan("");
+  };
+  p->w0 = Vec::Constant(3, 0.1);
+  const SolveSummary s = solve(*p);
+  SCOPED_TRACE(s.FullReport());
+  EXPECT_GT(nans, 0);
+  EXPECT_EQ(s.status, Termination::kSuccess);
+  EXPECT_LT(rel(s.objective, p->f_star), 1e-6);
+  for (const IterationRecord& r : s.history) EXPECT_TRUE(std::isfinite(r.objective));
+}
+
+TEST(Slsqp, BadInputIsAStatus) {
+  auto p = testing::hs071();
+  SolverOptions o;
+  o.tol = -1;
+  EXPECT_EQ(solve(*p, o).status, Termination::kInvalidInput);
+  SolverOptions w;
+  w.w0 = Vec::Zero(3);
+  const SolveSummary s = solve(*p, w);
+  EXPECT_EQ(s.status, Termination::kInvalidInput);
+  EXPECT_NE(s.message.find("w0"), std::string::npos);
+  p->w_l(2) = 6;  // above w_u = 5
+  const SolveSummary b = solve(*p);
+  EXPECT_EQ(b.status, Termination::kInvalidInput);
+  EXPECT_NE(b.message.find("w[2]"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace tb

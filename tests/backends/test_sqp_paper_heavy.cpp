@@ -1,0 +1,94 @@
+// The SQP backends on paper-scale NLPs (optimized build only): (26) of paper-a2 (816 variables, RK4)
+// by the custom sparse SQP and by NLopt's dense SLSQP against Ipopt's objective, and (26) of an
+// aggressive manoeuvre (T_t = 2 s, 1176 variables) by the custom SQP. Every point is judged by the same
+// KKT measure (least-squares multipliers), never by the solver's own word.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "backends/factory.hpp"
+#include "backends/kkt.hpp"
+#include "integrators/rk4.hpp"
+#include "problem/scenario.hpp"
+#include "problem/transcription.hpp"
+
+namespace tb {
+namespace {
+
+SolveSummary solve(const std::string& backend, Nlp& nlp, const SolverOptions& o) {
+  SolveSummary s = create_solver(backend)->solve(nlp, o);
+  std::printf("%s by %s\n%s", nlp.name().c_str(), backend.c_str(), s.FullReport().c_str());
+  return s;
+}
+
+/// Least-squares multipliers on an epsilon-active set of 1e-4 (interior-point slacks), as the suite.
+KktMeasure verify(Nlp& nlp, const SolveSummary& s) {
+  KktOptions ko;
+  ko.active_tol = 1e-4;
+  ko.ls_regularization = 1e-13;
+  return measure_kkt(nlp, s.w, nullptr, ko);
+}
+
+struct PaperA2 : ::testing::Test {
+  Rk4Integrator rk4;
+  MultipleShootingNlp nlp{make_ocp_26(load_scenario("paper-a2")), rk4};
+  SolverOptions options;
+  PaperA2() { options.time_limit_s = 300; }
+  double ipopt_objective() {
+    static const double f = [this] {
+      const SolveSummary s = solve("ipopt", nlp, options);
+      EXPECT_EQ(s.status, Termination::kSuccess);
+      return s.objective;
+    }();
+    return f;
+  }
+};
+
+TEST_F(PaperA2, SparseSqpReachesIpoptsObjective) {
+  ASSERT_EQ(nlp.num_variables(), 816);
+  const double f_ipopt = ipopt_objective();
+  const SolveSummary s = solve("sqp", nlp, options);
+  ASSERT_EQ(s.status, Termination::kSuccess) << s.FullReport();
+  EXPECT_NEAR(s.objective, f_ipopt, 1e-4 * std::abs(f_ipopt));
+  const KktMeasure k = verify(nlp, s);
+  EXPECT_LE(k.primal_inf, 1e-6);
+  EXPECT_LE(k.dual_inf, 1e-5) << "scaled stationarity of the returned point";
+  EXPECT_GT(s.evals.hess, 0);  // exact Hessian
+  EXPECT_LT(s.iterations, 100);
+}
+
+TEST_F(PaperA2, DenseSlsqpReachesIpoptsObjectiveButNotItsStationarity) {
+  // Dense SLSQP, a second or more per iteration at n = 816: it reaches the same minimum (same objective,
+  // feasible), and reports success there although its BFGS-driven step test stops before the point is
+  // stationary to the tolerance (measured: scaled stationarity 4.2e-4 at tol 1e-6, 3.9e-5 at tol 1e-8).
+  // That is what the suite's verified success exists for.
+  const double f_ipopt = ipopt_objective();
+  const SolveSummary s = solve("slsqp", nlp, options);
+  ASSERT_TRUE(s.status == Termination::kSuccess || s.status == Termination::kTimeLimit) << s.FullReport();
+  EXPECT_NEAR(s.objective, f_ipopt, 1e-4 * std::abs(f_ipopt)) << "another local minimum?";
+  const KktMeasure k = verify(nlp, s);
+  EXPECT_LE(k.primal_inf, 10 * options.primal_tol());
+  EXPECT_LT(k.dual_inf, 1e-2) << "near-stationary (the same minimum)";
+  std::printf("slsqp: %d iterations, %.1f s, objective gap %.2e, verified primal %.2e, scaled stationarity %.2e\n",
+              s.iterations, s.wall_s, std::abs(s.objective - f_ipopt) / std::abs(f_ipopt), k.primal_inf, k.dual_inf);
+}
+
+TEST(AggressiveManoeuvre, SparseSqpSolvesTwoSecondThrowing) {
+  Rk4Integrator rk4;
+  MultipleShootingNlp nlp{make_ocp_26(load_scenario("aggressive-c1-s1")), rk4};
+  ASSERT_EQ(nlp.num_variables(), 1176);
+  SolverOptions options;
+  options.time_limit_s = 300;
+  const SolveSummary s = solve("sqp", nlp, options);
+  ASSERT_EQ(s.status, Termination::kSuccess) << s.FullReport();
+  const KktMeasure k = verify(nlp, s);
+  EXPECT_LE(k.primal_inf, 1e-6);
+  EXPECT_LE(k.dual_inf, 1e-5);
+  const SolveSummary ip = solve("ipopt", nlp, options);
+  ASSERT_EQ(ip.status, Termination::kSuccess);
+  EXPECT_NEAR(s.objective, ip.objective, 1e-4 * std::abs(ip.objective));
+}
+
+}  // namespace
+}  // namespace tb
