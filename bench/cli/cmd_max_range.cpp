@@ -70,9 +70,6 @@ GoalSolve solve_goal(const Scenario& s, RunConfig cfg, double goal, double timeo
       [&] {
         const PipelineResult r = run_pipeline(s, cfg);
         Json j = summary_json(r);
-        const std::vector<KktMeasure> ver = suite::verify_pipeline(r, cfg.solver.tol);
-        for (std::size_t i = 0; i < ver.size() && i < j["nlps"].size(); ++i)
-          j["nlps"][i]["suite_verified"] = {{"primal_inf", ver[i].primal_inf}, {"dual_inf", ver[i].dual_inf}};
         Json sol = Json::array();
         for (const NlpRun& n : r.nlps)
           sol.push_back({{"w", vec_json(n.summary.w)},
@@ -93,15 +90,7 @@ GoalSolve solve_goal(const Scenario& s, RunConfig cfg, double goal, double timeo
   }
   g.summary = child.value;
   g.status = g.summary.value("status", "unknown");
-  const Json& nlps = g.summary["nlps"];
-  const int expected = s.approach == 0 ? 3 : s.approach == 1 ? 2 : 1;
-  g.success = nlps.is_array() && static_cast<int>(nlps.size()) == expected;
-  if (nlps.is_array())
-    for (const Json& n : nlps) {
-      const Json ver = n.value(n.contains("suite_verified") ? "suite_verified" : "verified", Json::object());
-      g.success = g.success && suite::verified_success(jnum(ver, "primal_inf"), jnum(ver, "dual_inf"),
-                                                       jnum(n, "objective"), cfg.solver.tol);
-    }
+  g.success = g.summary.value("success", false);  // verified (pipeline.hpp)
   for (const Json& sj : g.summary.value("solution", Json::array())) {
     SolveSummary ss;
     ss.w = json_vec(sj["w"]);

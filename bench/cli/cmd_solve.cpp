@@ -1,11 +1,94 @@
-// Placeholder until this command lands.
+// `throwbench solve`: one scenario, one backend, one integrator; writes trajectory.csv, summary.json
+// and history.csv and prints a short summary.
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <iostream>
+#include <stdexcept>
 
 #include "bench/cli/commands.hpp"
+#include "bench/cli/output_results.hpp"
+#include "bench/cli/pipeline.hpp"
 
 namespace tb::cli {
-int run_solve(const std::vector<std::string>&) {
-  std::fprintf(stderr, "throwbench: this command is not available yet\n");
-  return 2;
+
+int run_solve(const std::vector<std::string>& args) {
+  const SolverOptions defaults;
+  std::string scenario_arg, backend = "ipopt", integrator = "rk4", hessian = "exact", out;
+  double goal = std::nan(""), tol = defaults.tol, time_limit = defaults.time_limit_s;
+  int max_iter = defaults.max_iter, print_level = 0;
+
+  CLI::App app{
+      "Solves one scenario: the NLPs of its approach's pipeline (spec section 7), one after another, with one\n"
+      "backend and one integrator; re-simulates the plan with CVODES (rtol 1e-10) to validate it; writes\n"
+      "trajectory.csv, summary.json and history.csv into --out and prints a summary.\n"
+      "Exit status: 0 verified success (README \"Verified success\"), 1 not solved (files still written), 2 bad input.",
+      "throwbench solve"};
+  app.add_option("--scenario", scenario_arg, "built-in scenario name (problem/scenarios/NAME.toml) or a scenario file")
+      ->required();
+  app.add_option("--goal", goal, "x_goal [m], overrides the scenario's goal (default: the scenario's)");
+  app.add_option("--backend", backend, "NLP backend")->check(CLI::IsMember(solver_names()))->capture_default_str();
+  app.add_option("--integrator", integrator, "integrator of the multiple-shooting defects")
+      ->check(CLI::IsMember({"rk4", "cvodes"}))
+      ->capture_default_str();
+  app.add_option("--hessian", hessian,
+                 "Lagrangian Hessian: exact (by AD) or quasi-newton; exact needs second derivatives, so with "
+                 "cvodes it falls back to quasi-newton")
+      ->check(CLI::IsMember({"exact", "quasi-newton"}))
+      ->capture_default_str();
+  app.add_option("--tol", tol, "KKT tolerance (primal and scaled dual infeasibility)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-iter", max_iter, "iteration limit per NLP")->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--time-limit", time_limit, "wall-clock limit per NLP [s]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--out", out, "output folder (default: reports/results/solve-<scenario>-<backend>-<integrator>)");
+  app.add_option("--print-level", print_level, "backend's own log on stdout (0 = silent)")->capture_default_str();
+
+  std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 consumes from the back
+  try {
+    app.parse(reversed);
+  } catch (const CLI::CallForHelp&) {
+    std::cout << app.help();
+    return 0;
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "throwbench solve: %s\n", e.what());
+    return 2;
+  }
+
+  PipelineResult result;
+  std::string dir;
+  try {
+    const Scenario scenario = load_scenario(scenario_arg);
+    RunConfig config;
+    config.backend = backend;
+    config.integrator = integrator;
+    config.solver.tol = tol;
+    config.solver.max_iter = max_iter;
+    config.solver.time_limit_s = time_limit;
+    config.solver.hessian = parse_hessian_mode(hessian);
+    config.solver.print_level = print_level;
+    if (app.count("--goal")) {
+      check_goal(scenario, goal, "--goal");
+      config.goal = goal;
+    }
+    dir = out.empty() ? "reports/results/solve-" + scenario.name + "-" + backend + "-" + integrator : out;
+    result = run_pipeline(scenario, config);
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "throwbench solve: %s\n", e.what());
+    return 2;
+  }
+  try {
+    write_run_files(dir, result);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "throwbench solve: --out: %s\n", e.what());
+    return 2;
+  }
+  std::cout << human_summary(result) << "files: " << dir << "/{trajectory.csv, summary.json, history.csv}\n";
+  // One success rule for every backend: the verified one (pipeline.hpp), whatever the solver says.
+  return result.success ? 0 : 1;
 }
+
 }  // namespace tb::cli

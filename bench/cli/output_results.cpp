@@ -96,6 +96,7 @@ nlohmann::json nlp_json(const NlpRun& run) {
   j["native_status"] = s.native_status;
   j["message"] = s.message;
   j["solver_says_success"] = s.solver_says_success();
+  j["success"] = run.success;
   j["iterations"] = s.iterations;
   j["objective"] = num(s.objective);
   j["primal_inf"] = num(s.primal_inf);
@@ -146,7 +147,7 @@ nlohmann::json summary_json(const PipelineResult& r) {
   j["max_iter"] = r.config.solver.max_iter;
   j["time_limit_s"] = r.config.solver.time_limit_s;
   j["status"] = to_string(r.status);
-  j["success"] = r.status == Termination::kSuccess;
+  j["success"] = r.success;  // verified (pipeline.hpp), not the solvers' word
   bool says = !r.nlps.empty();
   double objective = 0, wall = 0, cpu = 0, t_eval = 0, t_linalg = 0, primal = 0, dual = 0;
   long iters = 0, f = 0, grad = 0, con = 0, jac = 0, hess = 0, rhs = 0, sens = 0;
@@ -212,14 +213,14 @@ std::string human_summary(const PipelineResult& r) {
   for (const NlpRun& run : r.nlps) {
     const SolveSummary& s = run.summary;
     std::snprintf(buf, sizeof buf,
-                  "  %-5s %-17s %4d iterations  f = %-14.8g primal_inf %.1e  dual_inf %.1e  (verified %.1e / %.1e)  "
+                  "  %-5s %-17s %4d iterations  f = %-14.8g primal_inf %.1e  dual_inf %.1e  (verified %.1e / %.1e: %s)  "
                   "%.3f s\n",
                   run.nlp.c_str(), to_string(s.status).c_str(), s.iterations, s.objective, s.primal_inf, s.dual_inf,
-                  run.verified.primal_inf, run.verified.dual_inf, s.wall_s);
+                  run.verified.primal_inf, run.verified.dual_inf, run.success ? "solved" : "NOT solved", s.wall_s);
     os << buf;
   }
-  std::snprintf(buf, sizeof buf, "status %s, %.3f s wall, %.3f s cpu\n", to_string(r.status).c_str(), r.wall_s,
-                r.cpu_s);
+  std::snprintf(buf, sizeof buf, "status %s (verified: %s), %.3f s wall, %.3f s cpu\n", to_string(r.status).c_str(),
+                r.success ? "success" : "failure", r.wall_s, r.cpu_s);
   os << buf;
   if (std::isfinite(r.release.x_land)) {
     std::snprintf(buf, sizeof buf,

@@ -111,9 +111,9 @@ class Runner {
       run.summary.w = w0;
       if (run.summary.status == Termination::kSuccess) run.summary.status = Termination::kNumericalTrouble;
     }
-    KktOptions kopts;
-    kopts.active_tol = std::max(1e-6, r_.config.solver.tol);
-    run.verified = measure_kkt(nlp, run.summary.w, nullptr, kopts);
+    const double tol = r_.config.solver.tol;
+    run.verified = measure_kkt(nlp, run.summary.w, nullptr, verification_options(tol));
+    run.success = verified_success(run.verified.primal_inf, run.verified.dual_inf, run.summary.objective, tol);
     run.trajectory = nlp.unpack(run.summary.w);
     r_.wall_s += run.summary.wall_s;
     r_.cpu_s += run.summary.cpu_s;
@@ -133,6 +133,20 @@ class Runner {
 
 }  // namespace
 
+bool verified_success(double primal_inf, double dual_inf, double objective, double tol) {
+  return std::isfinite(objective) && std::isfinite(primal_inf) && std::isfinite(dual_inf) &&
+         primal_inf <= kVerifyFactor * tol && dual_inf <= kVerifyFactor * tol;
+}
+
+KktOptions verification_options(double tol) {
+  KktOptions o;
+  o.active_tol = std::max(1e-4, kVerifyFactor * tol);
+  o.ls_regularization = 1e-13;
+  return o;
+}
+
+int pipeline_length(int approach) { return approach == 0 ? 3 : approach == 1 ? 2 : 1; }
+
 PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
   PipelineResult r;
   r.scenario = scenario;
@@ -144,7 +158,7 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
   const Scenario& s = r.scenario;
   std::string error;
   if (!config.solver.IsValid(&error)) throw std::invalid_argument("solver options: " + error);
-  const int num_nlps = s.approach == 0 ? 3 : s.approach == 1 ? 2 : 1;
+  const int num_nlps = pipeline_length(s.approach);
   if (!config.warm_start.empty() && static_cast<int>(config.warm_start.size()) != num_nlps)
     throw std::invalid_argument("warm_start: " + std::to_string(config.warm_start.size()) +
                                 " solutions given, approach " + std::to_string(s.approach) + " has " +
@@ -180,6 +194,8 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
     runner.run(make_ocp_26(s));  // both phases at once
     throwing = 0;
   }
+  r.success = static_cast<int>(r.nlps.size()) == num_nlps &&
+              std::all_of(r.nlps.begin(), r.nlps.end(), [](const NlpRun& n) { return n.success; });
 
   r.release_index = s.N_t();
   r.validation = nan_validation();

@@ -15,6 +15,29 @@
 
 namespace tb {
 
+/// The verified-success rule, one for every backend and every command (README "Verified success"): at the
+/// returned point, the largest violation of variable bounds and constraints (path constraints,
+/// multiple-shooting defects, events) and the scaled stationarity error with least-squares multipliers
+/// (measure_kkt with verification_options) are both at most kVerifyFactor times the run's tolerance, and
+/// the objective is finite. The factor allows for the different scalings under which backends test the
+/// same tolerance (Ipopt, e.g., relaxes bounds by 1e-8 relative and scales its constraints).
+inline constexpr double kVerifyFactor = 10.0;
+bool verified_success(double primal_inf, double dual_inf, double objective, double tol);
+
+/// Options of the KKT measurement behind the verified success:
+/// - active_tol = max(1e-4, 10 tol): a bound or constraint side within active_tol * max(1, |b|) may carry a
+///   multiplier (an epsilon-active set). Interior-point points keep slacks ~ mu / z from their active sides:
+///   on paper-a2-torque70, Ipopt's solution at tol 1e-6 has two active balance rows at 1.9e-6, which an
+///   active_tol of 1e-6 misses (stationarity 0.18 instead of 7.7e-8). Ipopt itself accepts complementarity
+///   up to 1e-4 (compl_inf_tol).
+/// - ls_regularization = 1e-13: with measure_kkt's default 1e-10 the two refinement steps leave the
+///   least-squares residual far above the point's true stationarity (paper-a2, Ipopt's solution: 8.3e-4
+///   unscaled where a dense QR gives 2.7e-6 and 1e-13 gives 2.4e-6).
+KktOptions verification_options(double tol);
+
+/// Number of NLPs in an approach's pipeline: 3 for Approach 0, 2 for Approach 1, 1 for Approach 2.
+int pipeline_length(int approach);
+
 /// How one run is solved; defaults are the suite's defaults.
 struct RunConfig {
   std::string backend = "ipopt";     ///< "ipopt", "slsqp", "sqp"
@@ -32,7 +55,8 @@ struct NlpRun {
   std::string nlp;          ///< "(14)", "(18)", "(20)", "(22)", "(24)", "(26)"
   int num_variables = 0, num_constraints = 0;
   SolveSummary summary;     ///< the backend's own report
-  KktMeasure verified;      ///< measure_kkt at the returned point with least-squares multipliers
+  KktMeasure verified;      ///< measure_kkt at the returned point with verification_options(tol)
+  bool success = false;     ///< verified_success of `verified` and the objective
   IntegratorStats integrator_stats;
   Trajectory trajectory;    ///< this NLP's knots
 };
@@ -41,7 +65,8 @@ struct PipelineResult {
   Scenario scenario;        ///< with the goal actually used
   RunConfig config;
   std::vector<NlpRun> nlps;
-  Termination status = Termination::kUnknown;  ///< first non-success status, or success
+  Termination status = Termination::kUnknown;  ///< first non-success status, or success (the solvers' word)
+  bool success = false;     ///< verified: every NLP of the pipeline attempted and NlpRun::success
   Trajectory motion;        ///< the whole motion, knots 0..N_t+N_s (throwing then stopping)
   int release_index = 0;    ///< release knot k = N_t in `motion`
   Ballistic<double> release;  ///< release position/velocity, flight time, landing x
@@ -62,7 +87,8 @@ struct PipelineResult {
 ///   config.warm_start[i] (primal; multipliers too when all their sizes fit).
 /// - The Hessian mode is config.solver.hessian, downgraded to quasi-Newton when the integrator has no
 ///   second derivatives (CVODES); result.config holds the mode used.
-/// - Verified KKT: measure_kkt with least-squares multipliers, active_tol = max(1e-6, tol).
+/// - Verified KKT: measure_kkt with least-squares multipliers and verification_options(tol), at the
+///   returned point of every NLP; result.success applies verified_success to every NLP.
 /// - If an NLP fails, later NLPs are not attempted (status of the first failure), but the result still
 ///   carries what was solved; the motion is then the failed NLP's returned point (throwing phase only
 ///   when the stopping NLP was not attempted), and validated all the same.

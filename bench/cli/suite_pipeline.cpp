@@ -65,45 +65,6 @@ Json scenario_json(const Scenario& s) {
           {"x_init", std::vector<double>(s.x_init.data(), s.x_init.data() + 6)}};
 }
 
-KktOptions verification_options(double tol) {
-  KktOptions o;
-  o.active_tol = std::max(1e-4, 10 * tol);
-  o.ls_regularization = 1e-13;
-  return o;
-}
-
-std::vector<KktMeasure> verify_pipeline(const PipelineResult& r, double tol) {
-  const Scenario& s = r.scenario;  // with the goal used
-  std::vector<OcpSpec> specs;
-  const auto& n = r.nlps;
-  // The NLPs as run_pipeline builds them: (14) -> x_rel -> (18) -> (20); (22) -> x_{N_t} -> (24); (26).
-  if (s.approach == 0) {
-    specs.push_back(make_ocp_14(s));
-    if (n.size() > 1) specs.push_back(make_ocp_18(s, n[0].trajectory.x.front()));
-    if (n.size() > 2) specs.push_back(make_ocp_20(s, n[1].trajectory.x.back()));
-  } else if (s.approach == 1) {
-    specs.push_back(make_ocp_22(s));
-    if (n.size() > 1) specs.push_back(make_ocp_24(s, n[0].trajectory.x.back()));
-  } else {
-    specs.push_back(make_ocp_26(s));
-  }
-  std::unique_ptr<Integrator> integrator = create_integrator(r.config.integrator, r.config.integrator_options);
-  std::vector<KktMeasure> out;
-  for (std::size_t i = 0; i < n.size() && i < specs.size(); ++i) {
-    MultipleShootingNlp nlp(specs[i], *integrator);
-    if (n[i].summary.w.size() != nlp.num_variables()) {
-      KktMeasure k;
-      k.primal_inf = k.dual_inf = k.bound_violation = std::numeric_limits<double>::infinity();
-      k.message = "returned point has " + std::to_string(n[i].summary.w.size()) + " entries, the NLP " +
-                  std::to_string(nlp.num_variables());
-      out.push_back(k);
-      continue;
-    }
-    out.push_back(measure_kkt(nlp, n[i].summary.w, nullptr, verification_options(tol)));
-  }
-  return out;
-}
-
 Json pipeline_run(const RunSpec& run, const Matrix& matrix, const std::string& run_dir) {
   const Scenario s = scenario_for(run);
   RunConfig cfg = config_for(run, matrix);
@@ -112,7 +73,7 @@ Json pipeline_run(const RunSpec& run, const Matrix& matrix, const std::string& r
     RunConfig prep = cfg;
     prep.goal = cfg.goal.value_or(s.goal) + matrix.warm_goal_offset;
     const PipelineResult p = run_pipeline(s, prep);
-    const int expected = s.approach == 0 ? 3 : s.approach == 1 ? 2 : 1;
+    const int expected = pipeline_length(s.approach);
     warm_source = {{"goal", *prep.goal}, {"status", to_string(p.status)}, {"used", false}};
     if (static_cast<int>(p.nlps.size()) == expected) {
       for (const NlpRun& n : p.nlps) cfg.warm_start.push_back(n.summary);
@@ -122,14 +83,16 @@ Json pipeline_run(const RunSpec& run, const Matrix& matrix, const std::string& r
   const PipelineResult r = run_pipeline(s, cfg);
   cli::write_run_files(run_dir, r);
   Json j = cli::summary_json(r);
-  const std::vector<KktMeasure> ver = verify_pipeline(r, run.tol.tol);
+  // The verified measure is the pipeline's (verification_options at the run's tolerance).
   auto num = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
-  for (std::size_t i = 0; i < ver.size() && i < j["nlps"].size(); ++i)
-    j["nlps"][i]["suite_verified"] = {{"primal_inf", num(ver[i].primal_inf)},
-                                      {"bound_violation", num(ver[i].bound_violation)},
-                                      {"dual_inf", num(ver[i].dual_inf)},
-                                      {"complementarity", num(ver[i].complementarity)},
-                                      {"message", ver[i].message}};
+  for (std::size_t i = 0; i < r.nlps.size() && i < j["nlps"].size(); ++i) {
+    const KktMeasure& v = r.nlps[i].verified;
+    j["nlps"][i]["suite_verified"] = {{"primal_inf", num(v.primal_inf)},
+                                      {"bound_violation", num(v.bound_violation)},
+                                      {"dual_inf", num(v.dual_inf)},
+                                      {"complementarity", num(v.complementarity)},
+                                      {"message", v.message}};
+  }
   j["history"] = cli::history_rows(r);
   j["scenario_info"] = scenario_json(r.scenario);
   if (run.warm_start) j["warm_source"] = warm_source;

@@ -25,11 +25,6 @@ namespace tb::suite {
 namespace fs = std::filesystem;
 using Json = nlohmann::json;
 
-bool verified_success(double primal_inf, double dual_inf, double objective, double tol) {
-  return std::isfinite(objective) && std::isfinite(primal_inf) && std::isfinite(dual_inf) &&
-         primal_inf <= kVerifyFactor * tol && dual_inf <= kVerifyFactor * tol;
-}
-
 namespace {
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {

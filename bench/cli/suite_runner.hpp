@@ -8,19 +8,13 @@
 #include <string>
 #include <vector>
 
+#include "bench/cli/pipeline.hpp"
 #include "bench/cli/suite_csv.hpp"
 #include "bench/cli/suite_matrix.hpp"
 
 namespace tb::suite {
 
-/// The verified-success rule, one for every backend (README "Verified success"): at the returned point,
-/// the largest violation of variable bounds and constraints (path constraints, multiple-shooting
-/// defects, events) and the scaled stationarity error with least-squares multipliers (measure_kkt) are
-/// both at most kVerifyFactor times the run's tolerance, and the objective is finite. The factor allows
-/// for the different scalings under which backends test the same tolerance (Ipopt, e.g., relaxes bounds
-/// by 1e-8 relative and scales its constraints).
-inline constexpr double kVerifyFactor = 10.0;
-bool verified_success(double primal_inf, double dual_inf, double objective, double tol);
+// The verified-success rule (tb::verified_success, kVerifyFactor) is bench/cli/pipeline.hpp's.
 
 /// How a child process ended.
 struct ChildResult {

@@ -1,0 +1,297 @@
+// `throwbench solve` and the pipeline it runs, on coarse versions of the paper scenarios (few intervals,
+// so that every approach solves in seconds under the sanitizers). Paper-scale solves: test_solve_heavy.cpp.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "bench/cli/commands.hpp"
+#include "bench/cli/output_results.hpp"
+#include "bench/cli/pipeline.hpp"
+#include "problem/model.hpp"
+
+namespace tb {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A built-in scenario with a coarse grid: delta = 0.125 s (8 throwing, 10 stopping intervals).
+Scenario coarse(const std::string& name, double goal) {
+  Scenario s = load_scenario(name);
+  s.delta = 0.125;
+  s.goal = goal;
+  return s;
+}
+
+std::string read(const fs::path& p) {
+  std::ifstream f(p);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+std::vector<std::string> lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  for (std::string l; std::getline(ss, l);) out.push_back(l);
+  return out;
+}
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  for (std::string f; std::getline(ss, f, ',');) out.push_back(f);
+  if (!line.empty() && line.back() == ',') out.emplace_back();
+  return out;
+}
+
+class TempDir {
+ public:
+  explicit TempDir(const std::string& name) : path_(fs::temp_directory_path() / ("tb_test_solve_" + name)) {
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+// The coarse paper-a2 scenario as a file (delta = 0.125 s).
+std::string write_coarse_file(const fs::path& dir, const std::string& name, double goal) {
+  std::string text = read(resolve_scenario_path(name));
+  text.replace(text.find("delta = 0.025"), 13, "delta = 0.125");
+  const auto g = text.find("goal     = ");
+  text.replace(g, text.find('\n', g) - g, "goal     = " + std::to_string(goal));
+  const fs::path p = dir / (name + "-coarse.toml");
+  std::ofstream(p) << text;
+  return p.string();
+}
+
+int solve_cli(const std::vector<std::string>& args, std::string* err = nullptr) {
+  ::testing::internal::CaptureStdout();
+  ::testing::internal::CaptureStderr();
+  const int rc = cli::run_solve(args);
+  (void)::testing::internal::GetCapturedStdout();
+  const std::string e = ::testing::internal::GetCapturedStderr();
+  if (err) *err = e;
+  return rc;
+}
+
+TEST(Pipeline, Approach2AssemblesAndValidatesTheMotion) {
+  const Scenario s = coarse("paper-a2", 11.5);
+  const PipelineResult r = run_pipeline(s, RunConfig{});
+  ASSERT_EQ(r.status, Termination::kSuccess) << cli::human_summary(r);
+  ASSERT_EQ(r.nlps.size(), 1u);
+  EXPECT_EQ(r.nlps[0].nlp, "(26)");
+  EXPECT_EQ(r.nlps[0].num_variables, 9 * 18 + 6);
+  EXPECT_EQ(r.release_index, 8);
+  ASSERT_EQ(r.motion.x.size(), 19u);
+  ASSERT_EQ(r.motion.u.size(), 18u);
+  EXPECT_DOUBLE_EQ(r.motion.t.back(), 2.25);
+  EXPECT_EQ(r.motion.x.front(), s.x_init);
+  EXPECT_LT(r.motion.x.back().tail<3>().norm(), 1e-6);  // qd_N = 0
+  // The verified KKT figures agree that the point is feasible and stationary.
+  EXPECT_LT(r.nlps[0].verified.primal_inf, 1e-6);
+  EXPECT_LE(r.nlps[0].verified.dual_inf, kVerifyFactor * 1e-6);
+  EXPECT_TRUE(r.success);
+  // Release: the planned release state lands at the goal (22d).
+  EXPECT_NEAR(r.release.x_land, 11.5, 1e-6);
+  EXPECT_NEAR(r.range, r.release.x_land - r.release.p0(0), 1e-12);
+  EXPECT_GT(r.release.t_f, 0);
+  // Validation ran with CVODES and sees a balanced plan within its bounds.
+  EXPECT_TRUE(r.message.empty()) << r.message;
+  EXPECT_TRUE(std::isfinite(r.validation.landing_error_m));
+  EXPECT_GE(r.validation.min_margin_knots, -1e-6);
+  EXPECT_TRUE(r.validation.knots_outside_support.empty());
+  EXPECT_LT(r.validation.max_bound_violation, 1e-6);
+  EXPECT_GT(r.motion_cost, 0);
+  EXPECT_NEAR(r.motion_cost, r.nlps[0].summary.objective, 1e-6 * r.motion_cost);  // (26a) is the motion cost
+  EXPECT_GT(r.nlps[0].integrator_stats.sens_evals, 0);
+}
+
+TEST(Pipeline, Approach1HandsTheReleaseStateToTheStoppingPhase) {
+  const PipelineResult r = run_pipeline(coarse("paper-a1", 11.5), RunConfig{});
+  ASSERT_EQ(r.status, Termination::kSuccess) << cli::human_summary(r);
+  ASSERT_EQ(r.nlps.size(), 2u);
+  EXPECT_EQ(r.nlps[0].nlp, "(22)");
+  EXPECT_EQ(r.nlps[1].nlp, "(24)");
+  const Trajectory& t22 = r.nlps[0].trajectory;
+  const Trajectory& t24 = r.nlps[1].trajectory;
+  EXPECT_EQ(t24.x.front(), t22.x.back());  // x_rel: (24c)
+  ASSERT_EQ(r.motion.x.size(), 19u);
+  EXPECT_EQ(r.motion.x[8], t22.x.back());   // shared release knot
+  EXPECT_EQ(r.motion.x[18], t24.x.back());
+  EXPECT_EQ(r.motion.u[8], t24.u.front());
+  EXPECT_DOUBLE_EQ(r.motion.t[18], 2.25);
+  EXPECT_NEAR(r.release.x_land, 11.5, 1e-6);
+}
+
+TEST(Pipeline, Approach0SolvesThreeNlps) {
+  // Approach 0 is fragile (the paper's point): (14)'s kinematic release state ignores the dynamics, and
+  // (18) cannot reach every such state in T_t. On this coarse grid 11.1 m is infeasible for (18), 11.2 to
+  // 11.4 m solve.
+  const PipelineResult r = run_pipeline(coarse("paper-a0", 11.3), RunConfig{});
+  ASSERT_EQ(r.status, Termination::kSuccess) << cli::human_summary(r);
+  ASSERT_EQ(r.nlps.size(), 3u);
+  EXPECT_EQ(r.nlps[0].nlp, "(14)");
+  EXPECT_EQ(r.nlps[0].num_variables, 6);
+  const Vec6 x_rel = r.nlps[0].trajectory.x.front();
+  EXPECT_LE(x_rel(0), 10.0 - 0.3 + 1e-8);  // (14)'s x_b <= 10 - d_b/2
+  EXPECT_NEAR(ballistic<double>(r.scenario.robot, x_rel).x_land, 11.3, 1e-6);
+  EXPECT_LT((r.nlps[1].trajectory.x.back() - x_rel).norm(), 1e-9);  // (18d)
+  EXPECT_EQ(r.nlps[2].trajectory.x.front(), r.nlps[1].trajectory.x.back());
+  EXPECT_LT((r.motion.x[8] - x_rel).norm(), 1e-9);
+  EXPECT_NEAR(r.release.x_land, 11.3, 1e-6);
+}
+
+TEST(Pipeline, WarmStartFromItsOwnSolutionTakesFewIterations) {
+  const Scenario s = coarse("paper-a2", 11.5);
+  const PipelineResult cold = run_pipeline(s, RunConfig{});
+  ASSERT_EQ(cold.status, Termination::kSuccess);
+  RunConfig warm;
+  warm.warm_start = {cold.nlps[0].summary};
+  const PipelineResult w = run_pipeline(s, warm);
+  ASSERT_EQ(w.status, Termination::kSuccess);
+  EXPECT_LT(w.nlps[0].summary.iterations, cold.nlps[0].summary.iterations);
+  EXPECT_NEAR(w.nlps[0].summary.objective, cold.nlps[0].summary.objective, 1e-4 * cold.nlps[0].summary.objective);
+  // Wrong sizes are bad input.
+  RunConfig bad;
+  bad.warm_start = {cold.nlps[0].summary, cold.nlps[0].summary};
+  EXPECT_THROW(run_pipeline(s, bad), std::invalid_argument);
+}
+
+TEST(Pipeline, BadConfigurationThrowsAndFailedSolvesAreStatuses) {
+  const Scenario s = coarse("paper-a2", 11.5);
+  RunConfig c;
+  c.backend = "nope";
+  EXPECT_THROW(run_pipeline(s, c), std::invalid_argument);
+  c = RunConfig{};
+  c.integrator = "euler";
+  EXPECT_THROW(run_pipeline(s, c), std::invalid_argument);
+  c = RunConfig{};
+  c.solver.tol = -1;
+  EXPECT_THROW(run_pipeline(s, c), std::invalid_argument);
+  c = RunConfig{};
+  c.goal = 5.0;  // behind the robot
+  EXPECT_THROW(run_pipeline(s, c), std::invalid_argument);
+
+  c = RunConfig{};
+  c.solver.max_iter = 2;
+  const PipelineResult r = run_pipeline(s, c);
+  EXPECT_EQ(r.status, Termination::kIterationLimit);
+  EXPECT_EQ(r.motion.x.size(), 19u);  // the returned point is still the motion
+}
+
+TEST(Pipeline, CvodesUsesAQuasiNewtonHessian) {
+  RunConfig c;
+  c.integrator = "cvodes";
+  const PipelineResult r = run_pipeline(coarse("paper-a2", 11.0), c);
+  EXPECT_EQ(r.config.solver.hessian, HessianMode::kQuasiNewton);
+  EXPECT_EQ(r.nlps[0].summary.evals.hess, 0);
+  EXPECT_EQ(r.status, Termination::kSuccess) << cli::human_summary(r);
+}
+
+TEST(SolveCli, HelpAndBadInput) {
+  ::testing::internal::CaptureStdout();
+  EXPECT_EQ(cli::run_solve({"--help"}), 0);
+  const std::string help = ::testing::internal::GetCapturedStdout();
+  for (const char* opt : {"--scenario", "--goal", "--backend", "--integrator", "--hessian", "--tol", "--max-iter",
+                          "--time-limit", "--out"})
+    EXPECT_NE(help.find(opt), std::string::npos) << opt;
+  EXPECT_NE(help.find("1e-06"), std::string::npos) << "documents the default tolerance";
+
+  std::string err;
+  EXPECT_EQ(solve_cli({}, &err), 2);
+  EXPECT_NE(err.find("--scenario"), std::string::npos) << err;
+  EXPECT_EQ(solve_cli({"--scenario", "no-such-scenario"}, &err), 2);
+  EXPECT_NE(err.find("no-such-scenario: no such scenario"), std::string::npos) << err;
+  EXPECT_EQ(solve_cli({"--scenario", "paper-a2", "--backend", "cplex"}, &err), 2);
+  EXPECT_NE(err.find("--backend"), std::string::npos) << err;
+  EXPECT_EQ(solve_cli({"--scenario", "paper-a2", "--tol", "-1"}, &err), 2);
+  EXPECT_NE(err.find("--tol"), std::string::npos) << err;
+  EXPECT_EQ(solve_cli({"--scenario", "paper-a2", "--goal", "3"}, &err), 2);
+  EXPECT_NE(err.find("--goal: 3 m is behind the robot"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << "one line: " << err;
+
+  TempDir dir("bad");
+  const fs::path bad = dir.path() / "broken.toml";
+  std::string text = read(resolve_scenario_path("paper-a2"));
+  text.replace(text.find("rho "), 4, "rhoo ");
+  std::ofstream(bad) << text;
+  EXPECT_EQ(solve_cli({"--scenario", bad.string()}, &err), 2);
+  EXPECT_EQ(err.rfind("throwbench solve: " + bad.string() + ": rhoo: unknown key", 0), 0u) << err;
+}
+
+TEST(SolveCli, WritesTheThreeFilesWithTheDocumentedColumns) {
+  TempDir dir("files");
+  const std::string scenario = write_coarse_file(dir.path(), "paper-a2", 11.5);
+  const fs::path out = dir.path() / "out";
+  ASSERT_EQ(solve_cli({"--scenario", scenario, "--out", out.string()}), 0);
+
+  const std::vector<std::string> traj = lines(read(out / "trajectory.csv"));
+  ASSERT_EQ(traj.size(), 1u + 19u);
+  EXPECT_EQ(traj[0], "t,phase,x_b,q1,q2,x_b_dot,q1_dot,q2_dot,u_w,u1,u2,lambda_z,lambda_theta,mu_r,mu_f,zmp");
+  for (std::size_t i = 1; i < traj.size(); ++i) ASSERT_EQ(split(traj[i]).size(), 16u) << traj[i];
+  EXPECT_EQ(split(traj[1])[1], "throwing");
+  EXPECT_EQ(split(traj[9])[1], "stopping");  // knot 8 = the release knot: unloaded from here on
+  const std::vector<std::string> last = split(traj.back());
+  EXPECT_EQ(last[0], "2.25");
+  for (std::size_t c = 8; c < 16; ++c) EXPECT_EQ(last[c], "") << c;
+  // lambda_z at the first knot: close to the loaded weight (the robot starts at rest).
+  EXPECT_NEAR(std::stod(split(traj[1])[11]), 58.0 * 9.81, 0.2 * 58.0 * 9.81);
+
+  const nlohmann::json j = nlohmann::json::parse(read(out / "summary.json"));
+  for (const char* key : {"scenario", "goal", "backend", "integrator", "hessian", "status", "objective", "iterations",
+                          "wall_s", "cpu_s", "f_evals", "grad_evals", "con_evals", "jac_evals", "hess_evals",
+                          "release_index", "release_position", "release_velocity", "flight_time", "landing_x", "range",
+                          "validation", "nlps"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  for (const char* key : {"landing_error_m", "min_margin_knots", "min_margin_fine", "zmp_min_knots", "zmp_max_knots",
+                          "zmp_min_fine", "zmp_max_fine", "max_bound_violation", "final_speed",
+                          "knots_outside_support"})
+    EXPECT_TRUE(j["validation"].contains(key)) << key;
+  EXPECT_EQ(j["scenario"], "paper-a2-coarse");
+  EXPECT_EQ(j["status"], "success");
+  EXPECT_EQ(j["nlps"][0]["status"], "success");
+  // the verified success: the pipeline's own measurement within 10 x tol
+  EXPECT_EQ(j["success"], true);
+  EXPECT_EQ(j["nlps"][0]["success"], true);
+  EXPECT_LE(j["nlps"][0]["verified"]["primal_inf"].get<double>(), kVerifyFactor * 1e-6);
+  EXPECT_LE(j["nlps"][0]["verified"]["dual_inf"].get<double>(), kVerifyFactor * 1e-6);
+  EXPECT_EQ(j["backend"], "ipopt");
+  EXPECT_EQ(j["integrator"], "rk4");
+  EXPECT_EQ(j["hessian"], "exact");
+  EXPECT_EQ(j["release_index"], 8);
+  EXPECT_NEAR(j["landing_x"].get<double>(), 11.5, 1e-6);
+  EXPECT_DOUBLE_EQ(j["goal"].get<double>(), 11.5);
+
+  const std::vector<std::string> hist = lines(read(out / "history.csv"));
+  ASSERT_GE(hist.size(), 3u);
+  EXPECT_EQ(hist[0], "nlp,iter,objective,primal_inf,dual_inf,step");
+  EXPECT_EQ(split(hist[1])[0], "(26)");
+  EXPECT_EQ(split(hist[1]).size(), 6u);
+}
+
+TEST(SolveCli, AFailedSolveExitsOneAndStillWritesFiles) {
+  TempDir dir("fail");
+  const std::string scenario = write_coarse_file(dir.path(), "paper-a2", 11.5);
+  const fs::path out = dir.path() / "out";
+  ASSERT_EQ(solve_cli({"--scenario", scenario, "--out", out.string(), "--max-iter", "1", "--goal", "11.6"}), 1);
+  const nlohmann::json j = nlohmann::json::parse(read(out / "summary.json"));
+  EXPECT_EQ(j["status"], "iteration_limit");
+  EXPECT_EQ(j["success"], false);  // one iteration from rest: neither feasible nor stationary
+  EXPECT_DOUBLE_EQ(j["goal"].get<double>(), 11.6);
+  EXPECT_EQ(lines(read(out / "trajectory.csv")).size(), 20u);
+  EXPECT_TRUE(fs::exists(out / "history.csv"));
+}
+
+}  // namespace
+}  // namespace tb
