@@ -116,16 +116,24 @@ class Report:
         self.add(table(["", ""], rows))
         self.add("**Verified success** (the `success` column): at the returned point, the largest violation of "
                  "bounds, path constraints and multiple-shooting defects and the scaled stationarity error with "
-                 "least-squares multipliers (one code for every backend) are both at most 10 × the run's "
-                 "tolerance. A run (overall row) is verified when every NLP of its pipeline is. The solver's own "
-                 "verdict is `solver_says_success`.\n")
+                 "least-squares multipliers on the ε-active set (one code for every backend, README \"Verified "
+                 "success\") are both at most 10 × the run's tolerance. A run (overall row) is verified when every "
+                 "NLP of its pipeline is. The solver's own verdict is `solver_says_success`.\n")
 
     def backend_summary(self):
         self.add("## Backends at a glance\n")
-        problems = stats.common_problems(self.table, self.solvers)
+        # The compared set: every backend over the problems all of them ran, unless that leaves fewer than
+        # half the problems of the busiest backend: then the backends that ran fewest are left out of the
+        # means and profiles (still counted in the other columns).
+        compared = list(self.solvers)
+        count = {s: sum(s in row for row in self.table.values()) for s in self.solvers}
+        while len(compared) > 2 and len(stats.common_problems(self.table, compared)) < 0.5 * max(count.values()):
+            compared.remove(min(compared, key=lambda s: count[s]))
+        problems = stats.common_problems(self.table, compared)
+        self.compared = compared
         limit = self.s.timeout
-        sgm = {}
-        for s in self.solvers:
+        sgm = {s: math.nan for s in self.solvers}
+        for s in compared:
             sgm[s] = stats.sgm([self.table[p][s].charged_time(limit) for p in problems], self.shift)
         best = min([v for v in sgm.values() if not math.isnan(v)], default=math.nan)
         rows, export = [], []
@@ -143,22 +151,26 @@ class Report:
             export.append([s, len(runs), ok, correct, false_ok, false_fail, timeouts, sgm[s], norm])
         self.add(table(["backend", "runs", "verified success", "status correct", "says success, is not",
                         "says failure, is solved", "timeouts", "SGM time [s]", "SGM / best"], rows))
+        left_out = [s for s in self.solvers if s not in compared]
         self.add(f"Status correct: the solver's verdict agrees with the verification. SGM: shifted geometric mean "
-                 f"of the median wall time per problem over the {len(problems)} problems every backend ran, a "
-                 f"problem not solved charged the time limit ({fmt(limit, 'g')} s); shift {self.shift:g} s.\n")
+                 f"of the median wall time per problem over the {len(problems)} problems "
+                 f"{'every backend' if not left_out else ', '.join(compared)} ran, a problem not solved "
+                 f"charged the time limit ({fmt(limit, 'g')} s); shift {self.shift:g} s."
+                 + (f" Left out of the means and the profile: {', '.join(f'{s} ({count[s]} problems)' for s in left_out)}."
+                    if left_out else "") + "\n")
         with open(os.path.join(self.folder, "backend_summary.csv"), "w", newline="") as f:
             w = csv.writer(f)
             w.writerow(["backend", "runs", "verified", "status_correct", "false_success", "false_failure", "timeouts",
                         f"sgm_time_s_shift_{self.shift:g}", "sgm_normalised"])
             w.writerows(export)
-        if len(self.solvers) > 1 and any(not math.isnan(v) for v in sgm.values()):
+        if len(compared) > 1 and any(not math.isnan(v) for v in sgm.values()):
             name = "sgm.png"
-            figures.normalised_sgm({s: (sgm[s] / best) for s in self.solvers if not math.isnan(sgm[s])},
+            figures.normalised_sgm({s: (sgm[s] / best) for s in compared if not math.isnan(sgm[s])},
                                    self.fig(name), self.shift)
             self.image(name, "normalised shifted geometric means")
         # Dolan-More profile
-        if problems and len(self.solvers) > 1:
-            taus, rho, ratios = stats.performance_profile(self.table, self.solvers, problems)
+        if problems and len(compared) > 1:
+            taus, rho, ratios = stats.performance_profile(self.table, compared, problems)
             name = "performance_profile.png"
             figures.performance_profile(taus, rho, self.fig(name),
                                         f"Dolan-Moré performance profile, {len(problems)} problems (wall time)")
@@ -166,14 +178,14 @@ class Report:
             self.image(name, "performance profile")
             with open(os.path.join(self.folder, "performance_profile.csv"), "w", newline="") as f:
                 w = csv.writer(f)
-                w.writerow(["tau"] + self.solvers)
+                w.writerow(["tau"] + compared)
                 for i, t in enumerate(taus):
-                    w.writerow([f"{t:.6g}"] + [f"{rho[s][i]:.6g}" for s in self.solvers])
+                    w.writerow([f"{t:.6g}"] + [f"{rho[s][i]:.6g}" for s in compared])
             with open(os.path.join(self.folder, "performance_ratios.csv"), "w", newline="") as f:
                 w = csv.writer(f)
-                w.writerow(["problem"] + self.solvers)
+                w.writerow(["problem"] + compared)
                 for i, p in enumerate(problems):
-                    w.writerow([problem_text(p)] + [f"{ratios[s][i]:.6g}" for s in self.solvers])
+                    w.writerow([problem_text(p)] + [f"{ratios[s][i]:.6g}" for s in compared])
             self.add("ρ(τ): the fraction of problems a backend solves (verified) within τ times the fastest "
                      "backend's time; exported as `performance_profile.csv` (and the ratios as "
                      "`performance_ratios.csv`).\n")

@@ -185,7 +185,10 @@ def snapshots(robot, traj, release_index, goal, path, title):
     fx, fz = rb.flight(robot, X[k])
     xmin = min(X[:, 0].min() + robot["p_r"] - 0.3, X[:, 0].min() - 0.5)
     xmax = max(fx.max(), goal if goal else 0) + 0.3
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.4), sharey=True)
+    ymax = max(2.2, fz.max() + 0.2)
+    # Equal axes: the height follows the scene's aspect so that titles and labels keep their room.
+    height = min(7.0, 13.0 / 3 * (ymax + 0.1) / (xmax - xmin) + 1.3)
+    fig, axes = plt.subplots(1, 3, figsize=(13, height), sharey=True)
     frames = (("start", 0, range(0, 1)), ("release", k, range(0, k + 1, max(1, k // 6))),
               ("stop", N, range(k, N + 1, max(1, (N - k) // 6))))
     for ax, (name, i, ghosts) in zip(axes, frames):
@@ -201,7 +204,7 @@ def snapshots(robot, traj, release_index, goal, path, title):
         ax.axhline(0, color="k", lw=1)
         ax.set_aspect("equal")
         ax.set_xlim(xmin, xmax)
-        ax.set_ylim(-0.1, max(2.2, fz.max() + 0.2))
+        ax.set_ylim(-0.1, ymax)
         ax.set_title(f"{name}: t = {traj['t'][i]:.3f} s", fontsize=10)
         ax.set_xlabel("x [m]")
     axes[0].set_ylabel("z [m]")
