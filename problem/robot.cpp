@@ -116,7 +116,7 @@ RobotParams load_robot(const std::string& path) {
 std::string source_dir() { return THROWBENCH_SOURCE_DIR; }
 
 std::string resolve_robot_path(const std::string& name_or_path) {
-  if (std::filesystem::exists(name_or_path)) return name_or_path;
+  if (std::filesystem::is_regular_file(name_or_path)) return name_or_path;
   const std::string builtin = source_dir() + "/problem/robots/" + name_or_path + ".toml";
   if (std::filesystem::exists(builtin)) return builtin;
   throw std::invalid_argument(name_or_path + ": no such robot file or built-in robot");

@@ -131,10 +131,11 @@ int run_max_range(const std::vector<std::string>& args) {
                  "CSV file (default reports/results/max_range/<scenario>_<backend>_<integrator>.csv; put it in a "
                  "suite folder's max_range/ to have its report show it)");
   app.footer(
-      "\nA goal counts as reached when its solve is verified (README: Verified success). The search stops at the\n"
-      "first goal reached neither cold nor warm. The warm solve of goal g starts from the verified solution of\n"
-      "the previous goal (warm if verified, else cold), primal and multipliers. Exit 0 when the first goal is\n"
-      "reached, 1 when it is not, 2 for bad input.");
+      "\nA goal counts as reached when its solve is verified (README: Verified success). The search begins at the\n"
+      "first goal reached (goals below it are tried cold and recorded; a timeout there ends it) and stops at the\n"
+      "first goal after it that is reached neither cold nor warm. The warm solve of goal g starts from the verified solution of the\n"
+      "previous goal (warm if verified, else cold), primal and multipliers. Exit 0 when some goal is reached,\n"
+      "1 when none is, 2 for bad input.");
   try {
     std::vector<std::string> reversed(args.rbegin(), args.rend());
     app.parse(reversed);
@@ -182,7 +183,7 @@ int run_max_range(const std::vector<std::string>& args) {
     double total_cold = 0, total_warm = 0;
     int both = 0;
     std::vector<double> ratios;
-    bool first_ok = false;
+    bool any_ok = false;
     for (int i = 0;; ++i) {
       const double goal = std::round((start + i * step) * 1e9) / 1e9;
       if (goal > stop + 1e-9) break;
@@ -224,7 +225,7 @@ int run_max_range(const std::vector<std::string>& args) {
       }
       if (cold.success) max_cold = goal;
       if (warm_ran && warm_solve.success) max_warm = goal;
-      if (i == 0) first_ok = cold.success;
+      any_ok = any_ok || cold.success || (warm_ran && warm_solve.success);
       if (warm_ran && cold.success && warm_solve.success) {
         ++both;
         total_cold += jnum(cold.summary, "wall_s");
@@ -236,18 +237,25 @@ int run_max_range(const std::vector<std::string>& args) {
         previous = warm_solve.solution;
       else if (cold.success)
         previous = cold.solution;
-      else
-        break;  // reached neither cold nor warm: the search ends
+      else if (any_ok || cold.status == "timeout")
+        break;  // reached neither cold nor warm (or out of time): the search ends
+      // (not reached yet: a lower goal can fail where higher ones solve, e.g. Approach 0's (14) returning a
+      // release state at rest that (18) cannot reach; the search begins at the first goal reached)
     }
     std::filesystem::remove_all(tmp);
     std::sort(ratios.begin(), ratios.end());
     const double median = ratios.empty() ? std::nan("")
                           : ratios.size() % 2 ? ratios[ratios.size() / 2]
                                               : 0.5 * (ratios[ratios.size() / 2 - 1] + ratios[ratios.size() / 2]);
+    auto goal_text = [](double g) {
+      char b[32];
+      std::snprintf(b, sizeof b, "%.4g", g);
+      return std::isnan(g) ? std::string("none") : std::string(b);
+    };
     std::printf("max-range %s (%s, %s): largest goal reached cold %s m", s.name.c_str(), backend.c_str(),
-                integrator.c_str(), std::isnan(max_cold) ? "none" : std::to_string(max_cold).c_str());
+                integrator.c_str(), goal_text(max_cold).c_str());
     if (use_warm) {
-      std::printf(", warm %s m\n", std::isnan(max_warm) ? "none" : std::to_string(max_warm).c_str());
+      std::printf(", warm %s m\n", goal_text(max_warm).c_str());
       std::printf("warm start over %d goals reached both ways: %.3f s cold vs %.3f s warm, saving %.2fx (median per goal "
                   "%.2fx; the paper: 4x)\n",
                   both, total_cold, total_warm, total_warm > 0 ? total_cold / total_warm : std::nan(""), median);
@@ -255,7 +263,7 @@ int run_max_range(const std::vector<std::string>& args) {
       std::printf("\n");
     }
     std::printf("csv: %s\n", out.c_str());
-    return first_ok ? 0 : 1;
+    return any_ok ? 0 : 1;
   } catch (const std::invalid_argument& e) {
     std::cerr << "throwbench max-range: " << one_line(e.what()) << "\n";
     return 2;

@@ -241,7 +241,8 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
 
 Matrix load_matrix(const std::string& name_or_path) {
   std::string path = name_or_path;
-  if (!std::filesystem::exists(path)) {
+  // A regular file first; a name otherwise (`backends` is also a folder of the source tree).
+  if (!std::filesystem::is_regular_file(path)) {
     const std::string builtin = source_dir() + "/bench/matrices/" + name_or_path + ".toml";
     if (std::filesystem::exists(builtin)) path = builtin;
     else throw std::invalid_argument("--matrix: no such file '" + name_or_path + "'");

@@ -326,10 +326,13 @@ std::string summary_table(const CsvTable& runs) {
   std::vector<std::string> order;
   for (const auto& r : runs.rows) {
     if (r[c_nlp] != "all") continue;
-    const std::string setting =
-        r[c_sc] + " goal " + r[c_goal] + ", " + r[c_int] + ", " + r[c_hes] + ", tol " + r[c_tol] + ", " + r[c_ws];
+    // One group per NLP (scenario, goal, integrator, tolerance, start); the Hessian mode is a property of
+    // the backend's run, so dense SLSQP (always its own BFGS) is compared on the same NLP as the others.
+    const std::string setting = r[c_sc] + " goal " + r[c_goal] + ", " + r[c_int] + ", tol " + r[c_tol] + ", " + r[c_ws];
     if (!groups.count(setting)) order.push_back(setting);
-    Cell& c = groups[setting][r[c_be]];
+    const std::string& hes = r[c_hes];
+    const std::string label = hes.empty() || hes == "exact" ? r[c_be] : r[c_be] + " (" + hes + ")";
+    Cell& c = groups[setting][label];
     c.wall.push_back(r[c_wall].empty() ? std::nan("") : std::stod(r[c_wall]));
     if (!r[c_it].empty()) c.iters.push_back(std::stod(r[c_it]));
     c.success += r[c_succ] == "1";
@@ -346,7 +349,7 @@ std::string summary_table(const CsvTable& runs) {
   for (const std::string& setting : order) {
     os << setting << "\n";
     char buf[256];
-    std::snprintf(buf, sizeof buf, "  %-8s %5s %9s %10s %10s %10s %8s %9s %9s\n", "backend", "runs", "verified",
+    std::snprintf(buf, sizeof buf, "  %-22s %5s %9s %10s %10s %10s %8s %9s %9s\n", "backend", "runs", "verified",
                   "median_s", "min_s", "max_s", "iters", "x_best", "x_ipopt");
     os << buf;
     double best = INFINITY, ipopt = std::nan("");
@@ -358,7 +361,7 @@ std::string summary_table(const CsvTable& runs) {
     for (const auto& [be, c] : groups[setting]) {
       const double m = median(c.wall);
       const auto [mn, mx] = std::minmax_element(c.wall.begin(), c.wall.end());
-      std::snprintf(buf, sizeof buf, "  %-8s %5zu %6d/%-2zu %10.4f %10.4f %10.4f %8.0f %9.2f %9.2f%s\n", be.c_str(),
+      std::snprintf(buf, sizeof buf, "  %-22s %5zu %6d/%-2zu %10.4f %10.4f %10.4f %8.0f %9.2f %9.2f%s\n", be.c_str(),
                     c.wall.size(), c.success, c.wall.size(), m, *mn, *mx, median(c.iters), m / best, m / ipopt,
                     c.timeouts ? "  (timeouts)" : "");
       os << buf;

@@ -349,9 +349,10 @@ TEST(SuiteCsv, ReadsQuotedFieldsAndDropsACutOffLine) {
 TEST(SuiteCsv, SummaryTableGivesMediansAndRatios) {
   CsvTable t;
   t.header = runs_columns();
-  auto row = [&](const std::string& be, const std::string& wall) {
+  auto row = [&](const std::string& be, const std::string& wall, const std::string& hessian = "exact") {
     CsvRow r;
     r.set("nlp", "all").set("scenario", "paper-a2").set("goal", "13").set("backend", be).set("wall_s", wall);
+    r.set("hessian", hessian);
     r.set("success", "1").set("iterations", "10");
     t.rows.push_back(r.values());
   };
@@ -359,7 +360,12 @@ TEST(SuiteCsv, SummaryTableGivesMediansAndRatios) {
   row("ipopt", "3.0");
   row("ipopt", "2.0");
   row("sqp", "0.5");
+  row("slsqp", "40", "quasi-newton");  // the same NLP: one group, one ratio to Ipopt
   const std::string s = summary_table(t);
+  EXPECT_EQ(s.find("paper-a2", s.find("paper-a2") + 1), std::string::npos) << "one group: " << s;
+  EXPECT_NE(s.find("slsqp (quasi-newton)"), std::string::npos) << s;
+  EXPECT_NE(s.find("80.00"), std::string::npos) << "slsqp 40 s = 80x sqp: " << s;
+  EXPECT_NE(s.find("20.00"), std::string::npos) << "and 20x ipopt: " << s;
   EXPECT_NE(s.find("ipopt"), std::string::npos);
   // ipopt median 2.0 = 4x the fastest (sqp 0.5); sqp is 0.25x ipopt.
   EXPECT_NE(s.find("2.0000"), std::string::npos) << s;
@@ -386,6 +392,10 @@ TEST(SuiteMatrix, ShippedMatricesParse) {
   }
   EXPECT_GE(count, 3);
   EXPECT_EQ(load_matrix("quick").name, "quick");  // by name, from bench/matrices/
+  // `backends` names a matrix even where a folder of that name is at hand (the source tree's backends/).
+  std::filesystem::current_path(THROWBENCH_SOURCE_DIR);
+  ASSERT_TRUE(std::filesystem::is_directory("backends"));
+  EXPECT_EQ(load_matrix("backends").name, "backends");
   const Matrix scaling = load_matrix("scaling");
   EXPECT_EQ(scaling.variants.size(), 4u);
 }

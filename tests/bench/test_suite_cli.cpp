@@ -106,7 +106,7 @@ TEST(MaxRangeCli, AGoalThatTimesOutEndsTheSearchWithARow) {
                                          "0.3", "--out", csv});
   testing::internal::GetCapturedStderr();
   const std::string out = testing::internal::GetCapturedStdout();
-  EXPECT_EQ(rc, 1);  // the first goal was not reached
+  EXPECT_EQ(rc, 1);  // no goal was reached: a timeout before the first reached goal ends the search
   const tb::suite::CsvTable t = read_csv(csv);
   ASSERT_EQ(t.rows.size(), 1u);  // cold only: no previous solution to warm-start from
   EXPECT_EQ(t.rows[0][t.column("status")], "timeout");
