@@ -11,7 +11,7 @@
 //   forgive large multipliers, but by no more than the factor s_max.
 // - mu_strategy adaptive: the barrier parameter follows the current complementarity instead of
 //   restarting from mu_init = 0.1 (monotone strategy), which is what lets a primal-dual warm
-//   start pay off; a warm start also sets warm_start_init_point with tiny bound pushes. On (26) of
+//   start pay off; a warm start also sets warm_start_init_point (pushes and mu_init 1e-3, see below). On (26) of
 //   paper-a2 with RK4 it took 23 iterations (exact Hessian) and 26 (limited memory), the monotone
 //   strategy 94 and 69.
 // - Ipopt 3.11 has no wall-clock limit (max_wall_time came with 3.14), only max_cpu_time. The wall
@@ -376,15 +376,17 @@ class IpoptSolver final : public Solver {
     num("nlp_upper_bound_inf", kIpoptBoundInf);
     str("hessian_approximation", exact_hessian ? "exact" : "limited-memory");
     if (warm_duals) {
-      // Start at the given primal-dual point, pushed only marginally off the bounds, so that a
-      // point that is already optimal stays (nearly) optimal.
+      // Start at the given primal-dual point with Ipopt's own warm-start pushes (1e-3) and a barrier
+      // parameter of the same size. A warm start usually comes from a neighbouring problem (the previous
+      // goal), whose point is not optimal here: measured on paper-a2 warm-started from goal 12.9 m,
+      // pushes and mu_init of 1e-9 took 34 iterations (cold: 23), 1e-6 23, 1e-3 12, 1e-2 11.
       str("warm_start_init_point", "yes");
-      num("warm_start_bound_push", 1e-9);
-      num("warm_start_bound_frac", 1e-9);
-      num("warm_start_slack_bound_push", 1e-9);
-      num("warm_start_slack_bound_frac", 1e-9);
-      num("warm_start_mult_bound_push", 1e-9);
-      num("mu_init", 1e-9);
+      num("warm_start_bound_push", 1e-3);
+      num("warm_start_bound_frac", 1e-3);
+      num("warm_start_slack_bound_push", 1e-3);
+      num("warm_start_slack_bound_frac", 1e-3);
+      num("warm_start_mult_bound_push", 1e-3);
+      num("mu_init", 1e-3);
     }
     if (!rejected.empty()) {
       s.status = Termination::kInvalidInput;
