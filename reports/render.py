@@ -454,9 +454,10 @@ class Report:
         self.add(table(["scenario", "backend", "integrator", "start goal", "max goal cold", "max goal warm",
                         "goals solved both ways", "cold total [s]", "warm total [s]", "saving (totals)",
                         "saving (median ratio)"], rows))
-        self.add("Goals increase in fixed steps from the start goal until the first goal solved neither cold nor "
-                 "warm; a warm solve starts from the previous goal's solution (primal and multipliers). The paper "
-                 "reports a 4× saving.\n")
+        self.add("Goals increase in fixed steps from the start goal; the search begins at the first goal solved "
+                 "(lower goals that fail are kept in the CSV) and ends at the first goal after it solved neither "
+                 "cold nor warm; a warm solve starts from the previous goal's solution (primal and multipliers). "
+                 "The saving counts the goals solved both ways. The paper reports a 4× saving.\n")
         for name, mr, title in figs:
             figures.max_range(mr, self.fig(name), title)
             self.image(name, title)
