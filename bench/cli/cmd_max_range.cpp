@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/cli/cli_args.hpp"
 #include "bench/cli/commands.hpp"
 #include "bench/cli/output_results.hpp"
 #include "bench/cli/pipeline.hpp"
@@ -25,12 +26,6 @@
 namespace tb::cli {
 namespace {
 using Json = nlohmann::json;
-
-std::string one_line(std::string s) {
-  for (char& c : s)
-    if (c == '\n') c = ' ';
-  return s;
-}
 
 const std::vector<std::string>& max_range_columns() {
   static const std::vector<std::string> c = {
@@ -136,16 +131,7 @@ int run_max_range(const std::vector<std::string>& args) {
       "first goal after it that is reached neither cold nor warm. The warm solve of goal g starts from the verified solution of the\n"
       "previous goal (warm if verified, else cold), primal and multipliers. Exit 0 when some goal is reached,\n"
       "1 when none is, 2 for bad input.");
-  try {
-    std::vector<std::string> reversed(args.rbegin(), args.rend());
-    app.parse(reversed);
-  } catch (const CLI::CallForHelp&) {
-    std::cout << app.help() << std::flush;
-    return 0;
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "throwbench max-range: " << one_line(e.what()) << " (see --help)\n";
-    return 2;
-  }
+  if (const std::optional<int> rc = parse_args(app, args, "throwbench max-range")) return *rc;
 
   try {
     const Scenario s = load_scenario(scenario_arg);

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/cli/cli_args.hpp"
 #include "bench/cli/commands.hpp"
 #include "problem/model.hpp"
 #include "problem/robot.hpp"
@@ -56,13 +57,6 @@ std::vector<double> parse_list(const std::string& option, const std::string& tex
   std::vector<double> v;
   for (std::size_t i = 0; i < items.size(); ++i) v.push_back(parse_number(option, items[i], names[i] + ": "));
   return v;
-}
-
-std::string one_line(std::string s) {
-  for (char& c : s)
-    if (c == '\n' || c == '\r') c = ' ';
-  while (!s.empty() && s.back() == ' ') s.pop_back();
-  return s;
 }
 
 template <class Derived>
@@ -122,16 +116,7 @@ int run_model(const std::vector<std::string>& args) {
   app.add_flag("--pretty", pretty, "one key per line");
   app.footer(kFooter);
 
-  try {
-    std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 takes the arguments reversed
-    app.parse(reversed);
-  } catch (const CLI::CallForHelp&) {
-    std::cout << app.help() << std::flush;
-    return 0;
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "throwbench model: " << one_line(e.what()) << " (see --help)\n";
-    return 2;
-  }
+  if (const std::optional<int> rc = parse_args(app, args, "throwbench model")) return *rc;
 
   try {
     bool loaded;

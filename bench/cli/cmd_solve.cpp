@@ -7,6 +7,7 @@
 #include <iostream>
 #include <stdexcept>
 
+#include "bench/cli/cli_args.hpp"
 #include "bench/cli/commands.hpp"
 #include "bench/cli/output_results.hpp"
 #include "bench/cli/pipeline.hpp"
@@ -47,16 +48,7 @@ int run_solve(const std::vector<std::string>& args) {
   app.add_option("--out", out, "output folder (default: reports/results/solve-<scenario>-<backend>-<integrator>)");
   app.add_option("--print-level", print_level, "backend's own log on stdout (0 = silent)")->capture_default_str();
 
-  std::vector<std::string> reversed(args.rbegin(), args.rend());  // CLI11 consumes from the back
-  try {
-    app.parse(reversed);
-  } catch (const CLI::CallForHelp&) {
-    std::cout << app.help();
-    return 0;
-  } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "throwbench solve: %s\n", e.what());
-    return 2;
-  }
+  if (const std::optional<int> rc = parse_args(app, args, "throwbench solve")) return *rc;
 
   PipelineResult result;
   std::string dir;

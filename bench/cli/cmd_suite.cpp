@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/cli/cli_args.hpp"
 #include "bench/cli/commands.hpp"
 #include "bench/cli/suite_csv.hpp"
 #include "bench/cli/suite_matrix.hpp"
@@ -16,12 +17,6 @@
 
 namespace tb::cli {
 namespace {
-
-std::string one_line(std::string s) {
-  for (char& c : s)
-    if (c == '\n') c = ' ';
-  return s;
-}
 
 const char* kFooter =
     "\nEach run is solved in a child process killed at --timeout (status 'timeout'); rows are appended to\n"
@@ -52,16 +47,7 @@ int run_suite(const std::vector<std::string>& args) {
   app.add_option("--summary", summary_arg, "print the backend comparison of an existing results folder and exit")
       ->type_name("DIR");
   app.footer(kFooter);
-  try {
-    std::vector<std::string> reversed(args.rbegin(), args.rend());
-    app.parse(reversed);
-  } catch (const CLI::CallForHelp&) {
-    std::cout << app.help() << std::flush;
-    return 0;
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "throwbench suite: " << one_line(e.what()) << " (see --help)\n";
-    return 2;
-  }
+  if (const std::optional<int> rc = parse_args(app, args, "throwbench suite")) return *rc;
 
   try {
     if (!summary_arg.empty()) {
