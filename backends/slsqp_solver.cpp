@@ -2,34 +2,45 @@
 // interface. The closest public analogue of the paper's MATLAB SQP; dense, so its cost per iteration
 // grows with n^3 (seconds per iteration on the 816-variable paper NLP, nearly all in its LSQ solver).
 //
-// How the shared options map onto NLopt (SLSQP has no KKT test of its own; NLopt replaced Kraft's
-// accuracy test by its generic criteria, checked after each completed line search and only at a point
-// that satisfies the constraint tolerances):
-//  - tol -> xtol_rel = xtol_abs = tol / 10: stop when every component of the last step is below
-//    tol/10 * max(~1, |w_i|). Near a KKT point an SQP step is of the order of the distance to the
-//    solution; with SLSQP's BFGS Hessian convergence is superlinear but not quadratic, so the last step
-//    underestimates that distance (by 5-70x on HS71, Rosenbrock-disc, extended Rosenbrock), hence the
-//    factor 10: with it the measured KKT error lands at about tol on the classic problems, for 0-2 more
-//    iterations. The absolute part keeps variables that converge to 0 from blocking the test.
-//  - tol -> ftol_rel = ftol_abs = tol^2 (floored at 1e-15): the objective decrease of a step near the
-//    solution is of second order in the step, so ftol_rel = tol would stop when the step is still
-//    ~sqrt(tol); tol^2 keeps the objective test from firing much before the step test.
-//  - primal_tol() -> the tolerance of every equality and inequality row (NLopt declares convergence
-//    only at points within it; bounds SLSQP keeps by construction).
-//  - max_iter -> major iterations (QP subproblem + line search): the accepted iterates after the start
-//    (see Problem for how they are told from SLSQP's gradient requests). NLopt's maxeval is not used:
-//    it counts line-search trials and repeated evaluations at accepted points, so it would give
-//    max_iter another meaning than in the other backends. When iterate max_iter is accepted NLopt
-//    still runs its convergence test on it; if that fails, the solve is stopped at the next evaluation
-//    request (that one QP is wasted).
-//  - time_limit_s -> maxtime (checked by NLopt after each evaluation).
+// The NLP it iterates on is gradient-scaled by Ipopt's rule (backends/nlp_scaling.hpp), as in Ipopt and
+// the sparse SQP, so the three backends see the same scaled problem.
 //
-// Results: the returned point is the last accepted iterate (the point NLopt's convergence test judged,
-// and what the other backends return) when it satisfies primal_tol(), else NLopt's own answer: its
-// best point (lowest objective within the constraint tolerances, which leans to their infeasible
-// side, else the least infeasible point). SLSQP returns no multipliers, so the summary's primal_inf
-// and dual_inf come from measure_kkt() with least-squares multipliers (active_tol =
-// max(1e-6, primal_tol)); lambda, z_l, z_u stay empty.
+// How the shared options map onto NLopt (SLSQP has no KKT test of its own; NLopt replaced Kraft's
+// accuracy test by its generic criteria, checked after each completed line search and only once a point
+// within the constraint tolerances has been seen). SlsqpOptions (backends/slsqp_solver.hpp) holds the
+// factors; defaults in brackets:
+//  - tol -> xtol_rel = xtol_abs = xtol_factor * tol [tol / 10]: stop when every component of the last
+//    step is below that times max(~1, |w_i|). Near a KKT point an SQP step is of the order of the
+//    distance to the solution; with SLSQP's BFGS Hessian convergence is superlinear but not quadratic,
+//    so the last step underestimates that distance (by 5-70x on HS71, Rosenbrock-disc, extended
+//    Rosenbrock), hence the factor. The absolute part keeps variables that converge to 0 from blocking.
+//  - ftol_rel = ftol_abs = ftol [1e-15], a roundoff guard only: with tol^2 (tried first) the objective
+//    test stopped ill-conditioned problems early (tests: ill_conditioned_quadratic).
+//  - primal_tol() -> the tolerance of every equality and inequality row, in the row's scaled units
+//    (NLopt declares convergence only at points within it; bounds SLSQP keeps by construction).
+//  - max_iter -> major iterations (QP subproblem + line search): the accepted iterates after the start
+//    (see Problem for how they are told from SLSQP's gradient requests), over all restarts. NLopt's
+//    maxeval is not used: it counts line-search trials and repeated evaluations at accepted points, so
+//    it would give max_iter another meaning than in the other backends. When iterate max_iter is
+//    accepted NLopt still runs its convergence test on it; if that fails, the solve is stopped at the
+//    next evaluation request (that one QP is wasted).
+//  - time_limit_s -> maxtime (checked by NLopt after each evaluation), over all restarts.
+//  - tol, on the KKT conditions, by restarts [max_restarts 5]: when NLopt stops by its own tests (or
+//    roundoff) at a point where measure_kkt finds the primal or the scaled dual infeasibility above
+//    tolerance, SLSQP is restarted there with a fresh BFGS matrix, while each run accepts an iterate.
+//    Its BFGS matrix can grow so ill-conditioned that the steps vanish short of stationarity. Measured on
+//    paper-a2 at tol 1e-6: scaled stationarity 4.2e-4 after the first run (23 iterations), 2.8e-5 after
+//    three restarts (33 iterations), where it stalls; the restarts stop there as the fourth run accepts
+//    no iterate.
+//
+// Results: the end point of the run whose measured KKT error (max of primal / primal_tol and dual / tol)
+// is smallest; a run's end point is its last accepted iterate (the point NLopt's convergence test
+// judged, and what the other backends return) when it satisfies primal_tol(), else NLopt's own answer:
+// its best point (lowest objective within the constraint tolerances, which leans to their infeasible
+// side, else the least infeasible point). A run stopped by a limit or a failure ends the solve with its
+// last iterate. SLSQP returns no multipliers, so the summary's primal_inf and dual_inf come from
+// measure_kkt() with least-squares multipliers (active_tol = max(1e-6, primal_tol)); lambda, z_l, z_u
+// stay empty.
 // History: one record per accepted iterate (each completed line search), iter 0 being the start:
 // objective, primal_inf (rows and bounds), step = ||w_k - w_{k-1}||_inf; dual_inf and penalty NaN
 // (SLSQP exposes neither multipliers nor its merit parameters).
@@ -53,6 +64,8 @@
 #include "backends/counting_nlp.hpp"
 #include "backends/factory.hpp"
 #include "backends/kkt.hpp"
+#include "backends/nlp_scaling.hpp"
+#include "backends/slsqp_solver.hpp"
 
 namespace tb {
 namespace {
@@ -84,6 +97,10 @@ struct Problem {
   // per Jacobian nonzero: its position in the equality block / in up to two inequality sides (or -1)
   std::vector<int> nz_eq, nz_up, nz_lo;
   const Sparsity* jac_sp = nullptr;
+  // SLSQP iterates on the gradient-scaled NLP (nlp_scaling.hpp, the rule of Ipopt and the sparse SQP):
+  // the callbacks hand it s_f f and s_j (c_j - bound); the cache, the history and the result stay unscaled.
+  double sf = 1;
+  Vec sc;
   int max_iter = 0;
   int print_level = 0;
 
@@ -107,6 +124,7 @@ struct Problem {
   bool gp_valid = false, gp_recorded = false, evaluated_since_gp = false;
   std::vector<IterationRecord> history;
   ForcedReason forced = ForcedReason::kNone;
+  int restarts = 0;                  // SLSQP runs after the first (fresh BFGS matrix each)
   std::string error;
   double t_callbacks = 0;
 
@@ -205,11 +223,11 @@ double objective_cb(unsigned /*n*/, const double* x, double* grad, void* data) {
     p.values();
     if (!grad) {
       p.evaluated_since_gp = true;
-      return p.f;
+      return p.sf * p.f;
     }
     p.derivatives();
-    std::memcpy(grad, p.grad.data(), sizeof(double) * static_cast<size_t>(p.n));
-    const bool already = seen && p.gp_valid && p.gp_recorded && p.x_gp == p.x;
+    Eigen::Map<Vec>(grad, p.n) = p.sf * p.grad;
+    const bool already = p.gp_valid && p.gp_recorded && p.x_gp == p.x;
     if (!already) {
       p.x_gp = p.x, p.f_gp = p.f, p.viol_gp = p.violation();
       p.gp_valid = true, p.gp_recorded = false, p.evaluated_since_gp = false;
@@ -218,7 +236,7 @@ double objective_cb(unsigned /*n*/, const double* x, double* grad, void* data) {
         p.gp_recorded = true;
       }
     }
-    return p.f;
+    return p.sf * p.f;
   } catch (const std::exception& e) {
     p.force_stop(ForcedReason::kEvaluationError, std::string("evaluation failed: ") + e.what());
   } catch (...) {
@@ -234,12 +252,16 @@ void equality_cb(unsigned meq, double* result, unsigned n, const double* x, doub
   try {
     p.move_to(x);
     p.values();
-    for (unsigned i = 0; i < meq; ++i) result[i] = p.c(p.eq_rows[i]) - p.g_l(p.eq_rows[i]);
+    for (unsigned i = 0; i < meq; ++i) {
+      const int j = p.eq_rows[i];
+      result[i] = p.sc(j) * (p.c(j) - p.g_l(j));
+    }
     if (grad) {
       p.derivatives();
       std::fill(grad, grad + static_cast<size_t>(meq) * n, 0.0);
       for (int k = 0; k < p.jac_sp->nnz(); ++k)
-        if (p.nz_eq[k] >= 0) grad[static_cast<size_t>(p.nz_eq[k]) * n + p.jac_sp->cols[k]] += p.jac(k);
+        if (p.nz_eq[k] >= 0)
+          grad[static_cast<size_t>(p.nz_eq[k]) * n + p.jac_sp->cols[k]] += p.sc(p.jac_sp->rows[k]) * p.jac(k);
     }
     return;
   } catch (const std::exception& e) {
@@ -258,15 +280,16 @@ void inequality_cb(unsigned mineq, double* result, unsigned n, const double* x, 
     p.values();
     for (unsigned i = 0; i < mineq; ++i) {
       const int j = p.ineq_rows[i];
-      result[i] = p.ineq_sign[i] > 0 ? p.c(j) - p.g_u(j) : p.g_l(j) - p.c(j);
+      result[i] = p.sc(j) * (p.ineq_sign[i] > 0 ? p.c(j) - p.g_u(j) : p.g_l(j) - p.c(j));
     }
     if (grad) {
       p.derivatives();
       std::fill(grad, grad + static_cast<size_t>(mineq) * n, 0.0);
       for (int k = 0; k < p.jac_sp->nnz(); ++k) {
         const int col = p.jac_sp->cols[k];
-        if (p.nz_up[k] >= 0) grad[static_cast<size_t>(p.nz_up[k]) * n + col] += p.jac(k);
-        if (p.nz_lo[k] >= 0) grad[static_cast<size_t>(p.nz_lo[k]) * n + col] -= p.jac(k);
+        const double v = p.sc(p.jac_sp->rows[k]) * p.jac(k);
+        if (p.nz_up[k] >= 0) grad[static_cast<size_t>(p.nz_up[k]) * n + col] += v;
+        if (p.nz_lo[k] >= 0) grad[static_cast<size_t>(p.nz_lo[k]) * n + col] -= v;
       }
     }
     return;
@@ -285,8 +308,12 @@ std::string native_name(nlopt_result r) {
 
 class SlsqpSolver final : public Solver {
  public:
+  explicit SlsqpSolver(const SlsqpOptions& o) : o_(o) {}
   std::string name() const override { return "slsqp"; }
   SolveSummary solve(Nlp& nlp, const SolverOptions& options) override;
+
+ private:
+  SlsqpOptions o_;
 };
 
 SolveSummary SlsqpSolver::solve(Nlp& raw, const SolverOptions& options) {
@@ -310,6 +337,8 @@ SolveSummary SlsqpSolver::solve(Nlp& raw, const SolverOptions& options) {
   const double c0 = cpu_seconds();
   double t_optimize = 0;
   Vec x;
+  KktOptions ko;  // how every backend's point is judged
+  ko.active_tol = std::max(ko.active_tol, options.primal_tol());
   try {
     p.n = nlp.num_variables();
     p.m = nlp.num_constraints();
@@ -369,6 +398,17 @@ SolveSummary SlsqpSolver::solve(Nlp& raw, const SolverOptions& options) {
     p.jac = Vec::Zero(nnz);
     p.max_iter = options.max_iter;
     p.print_level = options.print_level;
+    // scaling from the derivatives at the start (cached: SLSQP's first gradient request reuses them)
+    p.sc = Vec::Ones(p.m);
+    p.move_to(x.data());
+    p.derivatives();
+    {
+      std::vector<char> fixed(static_cast<size_t>(p.n));
+      for (int i = 0; i < p.n; ++i) fixed[static_cast<size_t>(i)] = p.w_l(i) == p.w_u(i);
+      const NlpScaling scaling = gradient_based_scaling(p.grad, p.jac, *p.jac_sp, p.m, fixed);
+      p.sf = scaling.s_f;
+      p.sc = scaling.s_c;
+    }
 
     opt = nlopt_create(NLOPT_LD_SLSQP, static_cast<unsigned>(p.n));
     if (!opt) {
@@ -380,9 +420,12 @@ SolveSummary SlsqpSolver::solve(Nlp& raw, const SolverOptions& options) {
     p.opt = opt;
     const double tol = options.tol;
     const double ptol = options.primal_tol();
-    const double xtol = 0.1 * tol;
-    const double ftol = std::max(tol * tol, 1e-15);
-    const std::vector<double> eq_tol(p.eq_rows.size(), ptol), ineq_tol(p.ineq_rows.size(), ptol);
+    const double xtol = o_.xtol_factor * tol;
+    const double ftol = o_.ftol;
+    // each row's tolerance in its scaled units, so that NLopt's feasibility test means primal_tol() unscaled
+    std::vector<double> eq_tol, ineq_tol;
+    for (const int j : p.eq_rows) eq_tol.push_back(ptol * p.sc(j));
+    for (const int j : p.ineq_rows) ineq_tol.push_back(ptol * p.sc(j));
     bool ok = nlopt_set_min_objective(opt, objective_cb, &p) > 0 && nlopt_set_lower_bounds(opt, p.w_l.data()) > 0 &&
               nlopt_set_upper_bounds(opt, p.w_u.data()) > 0 && nlopt_set_xtol_rel(opt, xtol) > 0 &&
               nlopt_set_xtol_abs1(opt, xtol) > 0 && nlopt_set_ftol_rel(opt, ftol) > 0 &&
@@ -401,7 +444,51 @@ SolveSummary SlsqpSolver::solve(Nlp& raw, const SolverOptions& options) {
 
     double minf = std::numeric_limits<double>::infinity();
     const auto t_opt0 = Clock::now();
-    const nlopt_result r = nlopt_optimize(opt, x.data(), &minf);
+    // Runs and restarts (see the top of this file): SLSQP's stopping tests look at the step and the
+    // objective change, not at the KKT conditions, so each run's end is measured; the end with the
+    // smallest KKT error is returned, as a restart can also end at a worse point.
+    nlopt_result r = NLOPT_FAILURE;
+    struct RunEnd {
+      nlopt_result r = NLOPT_FAILURE;
+      Vec w;
+      double f = 0, viol = 0, error = kInf;
+    } best;
+    bool out_of_time = false, out_of_iterations = false;  // a restart was due but no budget was left
+    for (int restart = 0;; ++restart) {
+      const int accepted_before = p.accepted;
+      r = nlopt_optimize(opt, x.data(), &minf);
+      const bool stopped_itself = r == NLOPT_SUCCESS || r == NLOPT_FTOL_REACHED || r == NLOPT_XTOL_REACHED ||
+                                  r == NLOPT_ROUNDOFF_LIMITED;
+      if (!stopped_itself) {
+        best.error = kInf;  // a limit or a failure: report it, with the last iterate
+        break;
+      }
+      p.accept_pending();
+      if (restart > 0 && p.accepted <= accepted_before) break;  // stopped where it began
+      const bool last_ok = p.accepted >= 0 && p.viol_accepted <= ptol && std::isfinite(p.f_accepted);
+      RunEnd end{r, last_ok ? p.x_accepted : x, last_ok ? p.f_accepted : minf / p.sf, last_ok ? p.viol_accepted : 0};
+      const KktMeasure k = measure_kkt(raw, end.w, nullptr, ko);
+      end.viol = k.primal_inf;
+      end.error = std::max(k.primal_inf / ptol, k.dual_inf / tol);
+      if (!(end.error >= best.error)) best = end;  // NaN-safe: a NaN error never replaces a best
+      if (end.error <= 1 || restart >= o_.max_restarts) break;
+      const double left = options.time_limit_s - seconds_since(t0);
+      out_of_time = !(left > 0);
+      out_of_iterations = p.accepted >= p.max_iter;
+      if (out_of_time || out_of_iterations) break;
+      nlopt_set_maxtime(opt, left);
+      x = end.w;
+      ++p.restarts;
+      // the restart's start is the iterate just recorded, not a new one
+      p.x_gp = end.w, p.gp_valid = true, p.gp_recorded = true, p.evaluated_since_gp = false;
+      minf = std::numeric_limits<double>::infinity();
+    }
+    if (std::isfinite(best.error)) {  // the best run end is the answer (and its verdict)
+      r = best.r;
+      x = best.w;
+      p.x_accepted = best.w, p.f_accepted = best.f, p.viol_accepted = best.viol;
+      minf = p.sf * best.f;
+    }
     t_optimize = seconds_since(t_opt0);
     s.native_status = native_name(r);
     if (const char* em = nlopt_get_errmsg(opt)) s.message = em;
@@ -422,7 +509,15 @@ SolveSummary SlsqpSolver::solve(Nlp& raw, const SolverOptions& options) {
         break;
       default: s.status = Termination::kNumericalTrouble; break;  // FAILURE, ROUNDOFF_LIMITED, OUT_OF_MEMORY
     }
-    s.objective = minf;
+    // the best run end is short of the tolerance and the limits forbade another run: report the limit
+    if (out_of_time) s.status = Termination::kTimeLimit, s.message = "time_limit_s reached before a restart";
+    if (out_of_iterations && !out_of_time)
+      s.status = Termination::kIterationLimit,
+      s.message = "max_iter = " + std::to_string(p.max_iter) + " reached before a restart";
+    if (p.restarts > 0)
+      s.message += (s.message.empty() ? "" : "; ") + std::string("restarted ") + std::to_string(p.restarts) +
+                   " time(s) with a fresh BFGS matrix";
+    s.objective = minf / p.sf;
     // a full step accepted last, after which SLSQP stopped in its QP or its convergence test
     if (r == NLOPT_SUCCESS || r == NLOPT_STOPVAL_REACHED || r == NLOPT_FTOL_REACHED || r == NLOPT_XTOL_REACHED ||
         r == NLOPT_ROUNDOFF_LIMITED || r == NLOPT_FAILURE)
@@ -454,8 +549,6 @@ SolveSummary SlsqpSolver::solve(Nlp& raw, const SolverOptions& options) {
   s.history = std::move(p.history);
 
   // Judge the returned point as every backend's is judged (outside the counts and the timing).
-  KktOptions ko;
-  ko.active_tol = std::max(ko.active_tol, options.primal_tol());
   const KktMeasure k = measure_kkt(raw, s.w, nullptr, ko);
   s.primal_inf = k.primal_inf;
   s.dual_inf = k.dual_inf;
@@ -471,6 +564,9 @@ SolveSummary SlsqpSolver::solve(Nlp& raw, const SolverOptions& options) {
 
 }  // namespace
 
-std::unique_ptr<Solver> make_slsqp_solver() { return std::make_unique<SlsqpSolver>(); }
+std::unique_ptr<Solver> make_slsqp_solver(const SlsqpOptions& options) {
+  return std::make_unique<SlsqpSolver>(options);
+}
+std::unique_ptr<Solver> make_slsqp_solver() { return make_slsqp_solver(SlsqpOptions{}); }
 
 }  // namespace tb

@@ -15,6 +15,7 @@
 
 #include "backends/counting_nlp.hpp"
 #include "backends/factory.hpp"
+#include "backends/nlp_scaling.hpp"
 #include "backends/sqp_bfgs.hpp"
 
 namespace tb {
@@ -147,16 +148,10 @@ class SqpRun {
 
 void SqpRun::compute_scaling() {
   // Ipopt's gradient-based scaling (nlp_scaling_method = gradient-based, max gradient 100).
-  const double gmax = o_.nlp_scaling_max_gradient;
-  const double gn = g_.lpNorm<Eigen::Infinity>();
-  sf_ = gn > gmax ? std::max(1e-8, gmax / gn) : 1.0;
-  sc_ = VectorXd::Ones(m_);
-  VectorXd rmax = VectorXd::Zero(m_);
   const Sparsity& p = nlp_.jacobian_sparsity();
-  for (int k = 0; k < p.nnz(); ++k)
-    if (!fixed_[p.cols[k]]) rmax(p.rows[k]) = std::max(rmax(p.rows[k]), std::abs(jv_(k)));
-  for (int j = 0; j < m_; ++j)
-    if (rmax(j) > gmax) sc_(j) = std::max(1e-8, gmax / rmax(j));
+  const NlpScaling scaling = gradient_based_scaling(g_, jv_, p, m_, fixed_, o_.nlp_scaling_max_gradient);
+  sf_ = scaling.s_f;
+  sc_ = scaling.s_c;
   // the values at hand (unscaled so far) and the bounds and warm-start multipliers
   f_ *= sf_;
   g_ *= sf_;

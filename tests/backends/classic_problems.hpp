@@ -278,4 +278,31 @@ inline std::unique_ptr<DenseNlp> extended_rosenbrock(int n = 20) {
   return p;
 }
 
+/// An ill-conditioned convex quadratic: min 1/2 sum_i a_i (x_i - 1)^2  s.t.  sum_i x_i = n / 2, with a_i
+/// log-spaced from 1 to kappa. Optimum x_i = 1 - mu / a_i, mu = (n / 2) / sum_i (1 / a_i). A BFGS matrix
+/// started at the identity needs many updates here, so step-based stopping tests fire early.
+inline std::unique_ptr<DenseNlp> ill_conditioned_quadratic(int n = 40, double kappa = 1e6) {
+  auto p = std::make_unique<DenseNlp>();
+  using Vec = Eigen::VectorXd;
+  using Mat = Eigen::MatrixXd;
+  p->label = "ill_conditioned_quadratic";
+  p->n = n;
+  p->m = 1;
+  Vec a(n);
+  for (int i = 0; i < n; ++i) a(i) = std::pow(kappa, static_cast<double>(i) / (n - 1));
+  p->w_l = Vec::Constant(n, -kInf);
+  p->w_u = Vec::Constant(n, kInf);
+  p->g_l = p->g_u = Vec::Constant(1, 0.5 * n);
+  p->w0 = Vec::Constant(n, 3.0);
+  p->f = [a](const Vec& x) { return 0.5 * (a.array() * (x.array() - 1).square()).sum(); };
+  p->grad_f = [a](const Vec& x) { return Vec(a.array() * (x.array() - 1)); };
+  p->c = [](const Vec& x) { return Vec::Constant(1, x.sum()); };
+  p->jac_c = [n](const Vec&) { return Mat(Mat::Ones(1, n)); };
+  p->hess_lag = [a](const Vec&, double s, const Vec&) { return Mat((s * a).asDiagonal()); };
+  const double mu = 0.5 * n / a.cwiseInverse().sum();
+  p->w_star = (1.0 - mu * a.cwiseInverse().array()).matrix();
+  p->f_star = 0.5 * mu * mu * a.cwiseInverse().sum();
+  return p;
+}
+
 }  // namespace tb::testing

@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "backends/kkt.hpp"
+#include "backends/slsqp_solver.hpp"
 #include "backends/solver.hpp"
 #include "tests/backends/classic_problems.hpp"
 
@@ -84,6 +85,46 @@ TEST(Slsqp, TighterToleranceGetsCloser) {
   EXPECT_LE(a.iterations, b.iterations);
   EXPECT_LT(rel(b.objective, p->f_star), 1e-8);
   EXPECT_LT(b.dual_inf, 1e-7);
+}
+
+TEST(Slsqp, IllConditionedQuadraticToTheTolerance) {
+  // kappa = 1e6: the objective changes by ~1e-12 relative per step long before the point is stationary,
+  // so an objective-change test at tol^2 stopped here at a scaled stationarity of 5e-6; the default
+  // (ftol 1e-15, a roundoff guard) lets the step test decide.
+  auto p = testing::ill_conditioned_quadratic(10, 1e6);
+  const SolveSummary s = solve(*p);
+  SCOPED_TRACE(s.FullReport());
+  EXPECT_EQ(s.status, Termination::kSuccess);
+  EXPECT_LE(s.dual_inf, 1e-6);
+  EXPECT_LT(rel(s.objective, p->f_star), 1e-10);
+  EXPECT_LT((s.w - p->w_star).lpNorm<Eigen::Infinity>(), 1e-5);
+}
+
+TEST(Slsqp, RestartsReturnTheBestRunEnd) {
+  // n = 80, kappa = 1e4: the first run ends at a scaled stationarity of ~2e-5 > tol; the fresh-BFGS
+  // restarts end at worse points (up to ~8e-5) here, and the best run end is what comes back.
+  auto p = testing::ill_conditioned_quadratic(80, 1e4);
+  SlsqpOptions one_run;
+  one_run.max_restarts = 0;
+  const SolveSummary a = make_slsqp_solver(one_run)->solve(*p, SolverOptions{});
+  const SolveSummary b = solve(*p);
+  SCOPED_TRACE(a.FullReport() + "\n" + b.FullReport());
+  ASSERT_EQ(a.status, Termination::kSuccess);
+  ASSERT_EQ(b.status, Termination::kSuccess);
+  ASSERT_GT(a.dual_inf, 1e-6) << "the first run already converged: no restart to test";
+  EXPECT_NE(b.message.find("restarted"), std::string::npos) << b.message;
+  EXPECT_GT(b.iterations, a.iterations);
+  EXPECT_LE(b.dual_inf, a.dual_inf);
+  EXPECT_LT(rel(b.objective, p->f_star), 1e-8);
+  const KktMeasure k = measure_kkt(*p, b.w, nullptr, KktOptions{});
+  EXPECT_DOUBLE_EQ(b.dual_inf, k.dual_inf);  // the summary measures the point it returns
+  // the iteration limit spans the runs: no budget for a restart is a limit, not a success
+  SolverOptions budget;
+  budget.max_iter = a.iterations;
+  const SolveSummary c = solve(*p, budget);
+  EXPECT_EQ(c.status, Termination::kIterationLimit) << c.FullReport();
+  EXPECT_EQ(c.iterations, a.iterations);
+  EXPECT_DOUBLE_EQ(c.dual_inf, a.dual_inf);
 }
 
 TEST(Slsqp, FixedVariableAndWarmStart) {

@@ -60,16 +60,18 @@ TEST_F(PaperA2, SparseSqpReachesIpoptsObjective) {
 
 TEST_F(PaperA2, DenseSlsqpReachesIpoptsObjectiveButNotItsStationarity) {
   // Dense SLSQP, a second or more per iteration at n = 816: it reaches the same minimum (same objective,
-  // feasible), and reports success there although its BFGS-driven step test stops before the point is
-  // stationary to the tolerance (measured: scaled stationarity 4.2e-4 at tol 1e-6, 3.9e-5 at tol 1e-8).
-  // That is what the suite's verified success exists for.
+  // feasible) but not the stationarity tolerance. Its first run stops by its step test at a scaled
+  // stationarity of 4.2e-4 (23 iterations); the fresh-BFGS restarts bring that to 2.8e-5 (1.4e-5 with
+  // the verification's wider active set), where the steps vanish again (33 iterations). That is what the
+  // suite's verified success exists for.
   const double f_ipopt = ipopt_objective();
   const SolveSummary s = solve("slsqp", nlp, options);
   ASSERT_TRUE(s.status == Termination::kSuccess || s.status == Termination::kTimeLimit) << s.FullReport();
   EXPECT_NEAR(s.objective, f_ipopt, 1e-4 * std::abs(f_ipopt)) << "another local minimum?";
   const KktMeasure k = verify(nlp, s);
   EXPECT_LE(k.primal_inf, 10 * options.primal_tol());
-  EXPECT_LT(k.dual_inf, 1e-2) << "near-stationary (the same minimum)";
+  EXPECT_LT(k.dual_inf, 1e-4) << "near-stationary (the restarts' gain: one run ends at 4.2e-4)";
+  EXPECT_NE(s.message.find("restarted"), std::string::npos) << s.message;
   std::printf("slsqp: %d iterations, %.1f s, objective gap %.2e, verified primal %.2e, scaled stationarity %.2e\n",
               s.iterations, s.wall_s, std::abs(s.objective - f_ipopt) / std::abs(f_ipopt), k.primal_inf, k.dual_inf);
 }

@@ -1,0 +1,27 @@
+// Options of the slsqp backend (NLopt's SLSQP) beyond SolverOptions; how they map onto NLopt is
+// explained at the top of backends/slsqp_solver.cpp.
+#pragma once
+
+#include <memory>
+
+#include "backends/solver.hpp"
+
+namespace tb {
+
+struct SlsqpOptions {
+  /// NLopt's step test: xtol_rel = xtol_abs = xtol_factor * tol (the last BFGS step underestimates the
+  /// distance to the solution, hence a factor below 1).
+  double xtol_factor = 0.1;
+  /// NLopt's objective-change test, ftol_rel = ftol_abs: only a roundoff guard. A looser value (tol^2 was
+  /// tried) stops ill-conditioned problems early: the objective changes by ~ step^2 * curvature, which
+  /// is tiny along flat directions long before the point is stationary.
+  double ftol = 1e-15;
+  /// Fresh-BFGS restarts of SLSQP from a run's end point when measure_kkt finds it short of the
+  /// tolerance; 0 = one run only.
+  int max_restarts = 5;
+};
+
+/// The slsqp backend with explicit options (create_solver("slsqp") uses the defaults).
+std::unique_ptr<Solver> make_slsqp_solver(const SlsqpOptions& options);
+
+}  // namespace tb
