@@ -138,13 +138,7 @@ int run_max_range(const std::vector<std::string>& args) {
     (void)create_solver(backend);  // names checked here, before any child runs
     if (integrator != "rk4" && integrator != "cvodes")
       throw std::invalid_argument("--integrator: unknown integrator '" + integrator + "' (known: rk4, cvodes)");
-    RunConfig cfg;
-    cfg.backend = backend;
-    cfg.integrator = integrator;
-    cfg.solver.tol = tol;
-    cfg.solver.max_iter = max_iter;
-    cfg.solver.time_limit_s = timeout;
-    cfg.solver.hessian = parse_hessian_mode(hessian);
+    const RunConfig cfg = make_run_config(backend, integrator, hessian, tol, max_iter, timeout);
     if (std::isnan(start)) start = std::round((s.goal - 1.0) / step) * step;
     if (std::isnan(stop)) stop = start + 5.0;
     if (stop < start) throw std::invalid_argument("--stop: must not be below --start");

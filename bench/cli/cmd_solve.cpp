@@ -54,14 +54,7 @@ int run_solve(const std::vector<std::string>& args) {
   std::string dir;
   try {
     const Scenario scenario = load_scenario(scenario_arg);
-    RunConfig config;
-    config.backend = backend;
-    config.integrator = integrator;
-    config.solver.tol = tol;
-    config.solver.max_iter = max_iter;
-    config.solver.time_limit_s = time_limit;
-    config.solver.hessian = parse_hessian_mode(hessian);
-    config.solver.print_level = print_level;
+    RunConfig config = make_run_config(backend, integrator, hessian, tol, max_iter, time_limit, print_level);
     if (app.count("--goal")) {
       check_goal(scenario, goal, "--goal");
       config.goal = goal;

@@ -145,6 +145,19 @@ KktOptions verification_options(double tol) {
   return o;
 }
 
+RunConfig make_run_config(const std::string& backend, const std::string& integrator, const std::string& hessian,
+                          double tol, int max_iter, double time_limit_s, int print_level) {
+  RunConfig config;
+  config.backend = backend;
+  config.integrator = integrator;
+  config.solver.tol = tol;
+  config.solver.max_iter = max_iter;
+  config.solver.time_limit_s = time_limit_s;
+  config.solver.hessian = parse_hessian_mode(hessian);
+  config.solver.print_level = print_level;
+  return config;
+}
+
 int pipeline_length(int approach) { return approach == 0 ? 3 : approach == 1 ? 2 : 1; }
 
 PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {

@@ -50,6 +50,11 @@ struct RunConfig {
   std::vector<SolveSummary> warm_start;
 };
 
+/// A RunConfig from the flags that `solve` and `max-range` share (cold start, the scenario's goal).
+/// Throws std::invalid_argument naming an unknown Hessian mode.
+RunConfig make_run_config(const std::string& backend, const std::string& integrator, const std::string& hessian,
+                          double tol, int max_iter, double time_limit_s, int print_level = 0);
+
 /// One NLP of a pipeline.
 struct NlpRun {
   std::string nlp;          ///< "(14)", "(18)", "(20)", "(22)", "(24)", "(26)"
