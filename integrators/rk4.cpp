@@ -45,7 +45,7 @@ void Rk4Integrator::step_hessian(const ContinuousDynamics& f, const Vec6& x, con
   const VecS<AD2, kNz> za = seed_ad2(z);
   const VecS<AD2, kNx> xn = rk4_flow<AD2>(f, za.head<kNx>().eval(), za.tail<kNu>().eval(), delta, substeps_);
   AD2 s(0.0);
-  for (int i = 0; i < kNx; ++i) s += AD2(AD1(mu(i))) * xn(i);
+  for (int i = 0; i < kNx; ++i) s += AD2(mu(i)) * xn(i);
   H = hessian_of(s);
   stats_.sens_evals += 1;
 }

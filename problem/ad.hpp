@@ -2,13 +2,16 @@
 //
 // Forward mode with fixed-size derivative vectors (Eigen's AutoDiff module):
 //   AD1: first derivatives with respect to the 9 stage variables (x, u) = (x_b, q1, q2, xd_b, q1d, q2d, u_w, u1, u2);
-//   AD2: AD1 nested in itself, so one evaluation yields value, gradient and Hessian.
+//   AD2: second-order forward mode (problem/hyperdual.hpp), so one evaluation yields value, gradient and
+//        Hessian.
 // The model is written once as templates on the scalar (problem/model.hpp) and instantiated with
 // double, AD1 and AD2: values and exact derivatives come from the same code.
 #pragma once
 
 #include <Eigen/Core>
 #include <unsupported/Eigen/AutoDiff>
+
+#include "problem/hyperdual.hpp"
 
 namespace tb {
 
@@ -28,7 +31,7 @@ using Mat9 = Eigen::Matrix<double, 9, 9>;
 using Mat69 = Eigen::Matrix<double, 6, 9>;
 
 using AD1 = Eigen::AutoDiffScalar<Eigen::Matrix<double, kNz, 1>>;
-using AD2 = Eigen::AutoDiffScalar<Eigen::Matrix<AD1, kNz, 1>>;
+using AD2 = HyperDual<kNz>;
 
 template <class S, int R>
 using VecS = Eigen::Matrix<S, R, 1>;
@@ -40,37 +43,27 @@ inline VecS<AD1, kNz> seed_ad1(const Vec9& z) {
   return out;
 }
 
-/// Seeds z = (x, u) as AD2 independent variables (both levels seeded).
+/// Seeds z = (x, u) as AD2 independent variables.
 inline VecS<AD2, kNz> seed_ad2(const Vec9& z) {
   VecS<AD2, kNz> out;
-  for (int i = 0; i < kNz; ++i) {
-    AD1 inner(z(i), kNz, i);
-    Eigen::Matrix<AD1, kNz, 1> d;
-    for (int j = 0; j < kNz; ++j) d(j) = AD1(j == i ? 1.0 : 0.0, Eigen::Matrix<double, kNz, 1>::Zero());
-    out(i) = AD2(inner, d);
-  }
+  for (int i = 0; i < kNz; ++i) out(i) = AD2::variable(z(i), i);
   return out;
 }
 
 /// Value of an AD2 scalar.
-inline double value_of(const AD2& s) { return s.value().value(); }
+inline double value_of(const AD2& s) { return s.v; }
 inline double value_of(const AD1& s) { return s.value(); }
 inline double value_of(double s) { return s; }
 
 /// Gradient of an AD2 scalar with respect to the seeded variables.
-inline Vec9 gradient_of(const AD2& s) { return s.value().derivatives(); }
+inline Vec9 gradient_of(const AD2& s) { return Eigen::Map<const Vec9>(s.g); }
 inline Vec9 gradient_of(const AD1& s) { return s.derivatives(); }
 
 /// Hessian of an AD2 scalar with respect to the seeded variables.
 inline Mat9 hessian_of(const AD2& s) {
   Mat9 h;
-  const auto& d = s.derivatives();
-  for (int i = 0; i < kNz; ++i) {
-    if (d(i).derivatives().size() == kNz)
-      h.row(i) = d(i).derivatives().transpose();
-    else
-      h.row(i).setZero();
-  }
+  for (int i = 0; i < kNz; ++i)
+    for (int j = 0; j <= i; ++j) h(i, j) = h(j, i) = s.hess(i, j);
   return h;
 }
 

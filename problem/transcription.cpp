@@ -44,14 +44,14 @@ std::string spec_label(const OcpSpec& s) { return "OcpSpec " + (s.name.empty() ?
 // and no term involves the base's translation rate, eqs. 3-6) and is affine in u (qdd_r is affine in u,
 // eq. 5, and lambda affine in qdd_r, eq. 6). So its derivatives need only the 7 variables
 // v = (q1, q2, q1d, q2d, u_w, u1, u2), and its second derivatives only the pairs with at least one of
-// the first 4: seeding 7 outer and 4 inner variables costs ~(8 x 5) instead of (10 x 10) per operation.
+// the first 4: second-order forward mode in the 7 variables carries 1 + 7 + 28 numbers per operation
+// instead of 1 + 9 + 45.
 // The finite-difference tests of the transcription check these structural facts against the model.
 constexpr int kBv = 7;                                  // outer (first-order) variables
-constexpr int kBq = 4;                                  // inner (second-order) variables
+constexpr int kBq = 4;                                  // the variables b is nonlinear in (v_0..v_3)
 constexpr int kBalanceVar[kBv] = {1, 2, 4, 5, 6, 7, 8};  // their indices in z = (x, u)
 using BalanceAD1 = Eigen::AutoDiffScalar<Eigen::Matrix<double, kBv, 1>>;
-using BalanceInner = Eigen::AutoDiffScalar<Eigen::Matrix<double, kBq, 1>>;
-using BalanceAD2 = Eigen::AutoDiffScalar<Eigen::Matrix<BalanceInner, kBv, 1>>;
+using BalanceAD2 = HyperDual<kBv>;
 
 // b(z) and db/dz (2x9; zero in the x_b and xd_b columns).
 void balance_jacobian(const RobotParams& p, bool loaded, const Vec9& z, Vec2& b, Mat29& db) {
@@ -74,24 +74,16 @@ void balance_jacobian(const RobotParams& p, bool loaded, const Vec9& z, Vec2& b,
 void add_balance_hessian(const RobotParams& p, bool loaded, const Vec9& z, const Vec2& l, Mat9& H) {
   VecS<BalanceAD2, kNz> za;
   for (int j = 0; j < kNz; ++j) za(j) = BalanceAD2(z(j));
-  for (int a = 0; a < kBv; ++a) {
-    const int j = kBalanceVar[a];
-    Eigen::Matrix<double, kBq, 1> inner = Eigen::Matrix<double, kBq, 1>::Zero();
-    if (a < kBq) inner(a) = 1.0;
-    Eigen::Matrix<BalanceInner, kBv, 1> outer;
-    for (int c = 0; c < kBv; ++c) outer(c) = BalanceInner(c == a ? 1.0 : 0.0);
-    za(j) = BalanceAD2(BalanceInner(z(j), inner), outer);
-  }
+  for (int a = 0; a < kBv; ++a) za(kBalanceVar[a]) = BalanceAD2::variable(z(kBalanceVar[a]), a);
   const V6<BalanceAD2> x = za.head<6>();
   const V3<BalanceAD2> u = za.tail<3>();
   const V2<BalanceAD2> b = balance_margins<BalanceAD2>(p, x, u, loaded);
   for (int r = 0; r < 2; ++r) {
     if (l(r) == 0.0) continue;
-    const auto& d = b(r).derivatives();
-    // d(a).derivatives()(c) = d^2 b_r / dv_a dv_c for c < 4; the u-u pairs vanish (b is affine in u).
+    // the pairs with one of the first kBq variables; the u-u pairs vanish (b is affine in u)
     for (int a = 0; a < kBv; ++a)
       for (int c = 0; c < kBq && c <= a; ++c) {
-        const double h = l(r) * d(a).derivatives()(c);
+        const double h = l(r) * b(r).hess(a, c);
         H(kBalanceVar[a], kBalanceVar[c]) += h;
         if (a != c) H(kBalanceVar[c], kBalanceVar[a]) += h;
       }

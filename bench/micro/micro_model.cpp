@@ -44,7 +44,7 @@ void BM_StateDerivative_AD1(benchmark::State& st) {
 }
 BENCHMARK(BM_StateDerivative_AD1);
 
-// The same with second derivatives (AD2, nested forward mode).
+// The same with second derivatives (AD2, second-order forward mode, problem/hyperdual.hpp).
 void BM_StateDerivative_AD2(benchmark::State& st) {
   Vec9 z;
   z << sample_state(), sample_input();
