@@ -58,6 +58,7 @@
 #include <exception>
 #include <stdexcept>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -339,6 +340,7 @@ SolveSummary SlsqpSolver::solve(Nlp& raw, const SolverOptions& options) {
   Vec x;
   KktOptions ko;  // how every backend's point is judged
   ko.active_tol = std::max(ko.active_tol, options.primal_tol());
+  std::optional<KktMeasure> judged;  // the returned point's measure when the run loop took it already
   try {
     p.n = nlp.num_variables();
     p.m = nlp.num_constraints();
@@ -452,6 +454,7 @@ SolveSummary SlsqpSolver::solve(Nlp& raw, const SolverOptions& options) {
       nlopt_result r = NLOPT_FAILURE;
       Vec w;
       double f = 0, viol = 0, error = kInf;
+      KktMeasure k;
     } best;
     bool out_of_time = false, out_of_iterations = false;  // a restart was due but no budget was left
     for (int restart = 0;; ++restart) {
@@ -466,10 +469,10 @@ SolveSummary SlsqpSolver::solve(Nlp& raw, const SolverOptions& options) {
       p.accept_pending();
       if (restart > 0 && p.accepted <= accepted_before) break;  // stopped where it began
       const bool last_ok = p.accepted >= 0 && p.viol_accepted <= ptol && std::isfinite(p.f_accepted);
-      RunEnd end{r, last_ok ? p.x_accepted : x, last_ok ? p.f_accepted : minf / p.sf, last_ok ? p.viol_accepted : 0};
-      const KktMeasure k = measure_kkt(raw, end.w, nullptr, ko);
-      end.viol = k.primal_inf;
-      end.error = std::max(k.primal_inf / ptol, k.dual_inf / tol);
+      RunEnd end{r, last_ok ? p.x_accepted : x, last_ok ? p.f_accepted : minf / p.sf, last_ok ? p.viol_accepted : 0, kInf, KktMeasure{}};
+      end.k = measure_kkt(raw, end.w, nullptr, ko);
+      end.viol = end.k.primal_inf;
+      end.error = std::max(end.k.primal_inf / ptol, end.k.dual_inf / tol);
       if (!(end.error >= best.error)) best = end;  // NaN-safe: a NaN error never replaces a best
       if (end.error <= 1 || restart >= o_.max_restarts) break;
       const double left = options.time_limit_s - seconds_since(t0);
@@ -488,6 +491,7 @@ SolveSummary SlsqpSolver::solve(Nlp& raw, const SolverOptions& options) {
       x = best.w;
       p.x_accepted = best.w, p.f_accepted = best.f, p.viol_accepted = best.viol;
       minf = p.sf * best.f;
+      judged = best.k;
     }
     t_optimize = seconds_since(t_opt0);
     s.native_status = native_name(r);
@@ -548,8 +552,9 @@ SolveSummary SlsqpSolver::solve(Nlp& raw, const SolverOptions& options) {
   }
   s.history = std::move(p.history);
 
-  // Judge the returned point as every backend's is judged (outside the counts and the timing).
-  const KktMeasure k = measure_kkt(raw, s.w, nullptr, ko);
+  // Judge the returned point as every backend's is judged (outside the counts and the timing); a run
+  // end returned was measured so already.
+  const KktMeasure k = judged ? *judged : measure_kkt(raw, s.w, nullptr, ko);
   s.primal_inf = k.primal_inf;
   s.dual_inf = k.dual_inf;
   if (!std::isfinite(s.objective)) {
