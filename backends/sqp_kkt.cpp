@@ -195,19 +195,36 @@ void SparseKkt::solve(Eigen::VectorXd& x) {
 
 void SparseKkt::multiply(const Eigen::VectorXd& dx, const Eigen::VectorXd& dy, const Eigen::VectorXd& x,
                          Eigen::VectorXd& y) const {
-  y.setZero(N_);
+  // In the permuted order the columns are read in sequence with no index translation; each column of
+  // the upper triangle ends with its diagonal entry (rows sorted, i <= j), which is taken from dx/dy.
+  xp_.resize(N_);
+  yp_.setZero(N_);
+  for (int k = 0; k < N_; ++k) xp_(k) = x(P_[k]);
+  const int* ap = Ap_.data();
+  const int* ai = Ai_.data();
+  const double* ax = Ax0_.data();
+  double* yp = yp_.data();
+  const double* xp = xp_.data();
   for (int j = 0; j < N_; ++j) {
-    const int oj = P_[j];
-    for (int p = Ap_[j]; p < Ap_[j + 1]; ++p) {
-      const int i = Ai_[p];
-      if (i == j) continue;
-      const int oi = P_[i];
-      y(oi) += Ax0_[p] * x(oj);
-      y(oj) += Ax0_[p] * x(oi);
+    const double xj = xp[j];
+    double acc = 0;
+    const int end = ap[j + 1] - 1;  // the diagonal
+    for (int p = ap[j]; p < end; ++p) {
+      const int i = ai[p];
+      acc += ax[p] * xp[i];
+      yp[i] += ax[p] * xj;
     }
+    yp[j] += acc;
   }
-  for (int i = 0; i < n_; ++i) y(i) += (decoupled_[i] ? diag_fixed_[i] : Ax0_[diag_pos_[i]] + dx(i)) * x(i);
-  for (int j = 0; j < m_; ++j) y(n_ + j) += (decoupled_[n_ + j] ? diag_fixed_[n_ + j] : -dy(j)) * x(n_ + j);
+  y.resize(N_);
+  for (int k = 0; k < N_; ++k) {
+    const int o = P_[k];
+    double diag;
+    if (decoupled_[o]) diag = diag_fixed_[o];
+    else if (o < n_) diag = Ax0_[diag_pos_[o]] + dx(o);
+    else diag = -dy(o - n_);
+    y(o) = yp[k] + diag * xp[k];
+  }
 }
 
 }  // namespace tb::sqp

@@ -80,6 +80,7 @@ class SparseKkt {
   std::vector<int> Lp_, Parent_, Lnz_, Li_, Pattern_, Flag_;
   std::vector<double> Lx_, D_, Y_;
   Eigen::VectorXd work_;
+  mutable Eigen::VectorXd xp_, yp_;  // multiply(): x and K x in the permuted order
   double min_pivot_ratio_ = 0;
   double seconds_ = 0;
   long factorizations_ = 0, solves_ = 0;
