@@ -8,6 +8,11 @@
 namespace tb::sqp {
 namespace {
 constexpr double kTinySlack = 1e-14;  // relative to max(1, |bound|)
+// The predicted active set's solve: at most Ipopt's 10 refinement steps, against a floor of D_j (true
+// value 0 on active rows) that the refinement removes in about 2 steps (paper-a2: 1e-11 -> 2 steps to
+// 2e-12, where rounding stops it; QpOptions::static_reg = 1e-9 -> 10 steps).
+constexpr int kPredictedRefinement = 10;
+constexpr double kPredictedReg = 1e-11;
 }  // namespace
 
 std::string to_string(QpStatus s) {
@@ -75,7 +80,7 @@ bool InteriorPointQp::solve_refined(Eigen::VectorXd& rhs) {
     const double r = res_.lpNorm<Eigen::Infinity>();
     if (!std::isfinite(r)) return false;
     if (opt_.print_level > 2) std::printf("          refine %d  |r| %.2e  |b| %.2e  pivot ratio %.2e\n", it, r, bnorm, kkt_.min_pivot_ratio());
-    if (r <= 1e-14 * (1 + bnorm)) break;
+    if (r <= opt_.refinement_factor * opt_.tol * (1 + bnorm)) break;
     kkt_.solve(res_);
     sol_ += res_;
   }
@@ -92,21 +97,15 @@ QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last, std::chron
   const double sigma = qp.sigma, nu = qp.nu;
   QpResult res;
   kkt_.set_values(qp.h_values, sigma, qp.a_values);
-  have_factor_ = false;
 
-  // ---- classification ----
-  std::vector<char> fixed(n, 0), hl(n, 0), hu(n, 0), eq(m, 0), freerow(m, 0), sl(m, 0), su(m, 0);
-  for (int i = 0; i < n; ++i) {
-    fixed[i] = !qp.var_fixed.empty() && qp.var_fixed[i];
-    hl[i] = !fixed[i] && std::isfinite(qp.d_l(i));
-    hu[i] = !fixed[i] && std::isfinite(qp.d_u(i));
+  classify(qp);
+  const std::vector<char>&fixed = fixed_, &hl = hl_, &hu = hu_, &eq = eq_, &freerow = freerow_, &sl = sl_, &su = su_;
+  if (opt_.predict_active_set && !alternate_start && qp.delta_floor == 0 && qp.y0.size() == m &&
+      solve_predicted(qp, delta_last, &res)) {
+    finish(res, nullptr, nullptr);
+    return res;
   }
-  for (int j = 0; j < m; ++j) {
-    freerow[j] = !qp.row_free.empty() && qp.row_free[j];
-    eq[j] = !freerow[j] && qp.r_l(j) == qp.r_u(j);
-    sl[j] = !freerow[j] && !eq[j] && std::isfinite(qp.r_l(j));
-    su[j] = !freerow[j] && !eq[j] && std::isfinite(qp.r_u(j));
-  }
+  have_factor_ = false;
 
   // ---- initial point ----
   VectorXd d = VectorXd::Zero(n), y = VectorXd::Zero(m);
@@ -610,21 +609,204 @@ QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last, std::chron
   res.y = y;
   res.z_l = zl;
   res.z_u = zu;
-  matvec_h(d, Hd);
-  res.dHd = d.dot(Hd) + delta * d.squaredNorm();
-  res.qp_objective = qp.g.dot(d) + 0.5 * res.dHd;
-  matvec_a(d, Ad);
-  double viol = 0, emax = 0;
+  finish(res, &p, &q);
+  return res;
+}
+
+void InteriorPointQp::classify(const QpData& qp) {
+  const int n = n_, m = m_;
+  fixed_.assign(n, 0), hl_.assign(n, 0), hu_.assign(n, 0);
+  eq_.assign(m, 0), freerow_.assign(m, 0), sl_.assign(m, 0), su_.assign(m, 0);
+  for (int i = 0; i < n; ++i) {
+    fixed_[i] = !qp.var_fixed.empty() && qp.var_fixed[i];
+    hl_[i] = !fixed_[i] && std::isfinite(qp.d_l(i));
+    hu_[i] = !fixed_[i] && std::isfinite(qp.d_u(i));
+  }
   for (int j = 0; j < m; ++j) {
-    if (freerow[j]) continue;
+    freerow_[j] = !qp.row_free.empty() && qp.row_free[j];
+    eq_[j] = !freerow_[j] && qp.r_l(j) == qp.r_u(j);
+    sl_[j] = !freerow_[j] && !eq_[j] && std::isfinite(qp.r_l(j));
+    su_[j] = !freerow_[j] && !eq_[j] && std::isfinite(qp.r_u(j));
+  }
+}
+
+void InteriorPointQp::finish(QpResult& res, const Eigen::VectorXd* p, const Eigen::VectorXd* q) const {
+  const QpData& qp = *qp_;
+  Eigen::VectorXd Hd(n_), Ad(m_);
+  matvec_h(res.d, Hd);
+  res.dHd = res.d.dot(Hd) + res.delta * res.d.squaredNorm();
+  res.qp_objective = qp.g.dot(res.d) + 0.5 * res.dHd;
+  matvec_a(res.d, Ad);
+  double viol = 0, emax = 0, esum = 0;
+  res.elastic.setZero(m_);
+  for (int j = 0; j < m_; ++j) {
+    if (freerow_[j]) continue;
     const double t = qp.c(j) + Ad(j);
     if (t < qp.r_l(j)) viol += qp.r_l(j) - t;
     if (t > qp.r_u(j)) viol += t - qp.r_u(j);
-    emax = std::max(emax, p(j) + q(j));
+    if (p && q) res.elastic(j) = (*p)(j) + (*q)(j);
+    emax = std::max(emax, res.elastic(j));
+    esum += res.elastic(j);
   }
   res.lin_infeasibility = viol;
   res.max_elastic = emax;
-  return res;
+  res.elastic_l1 = esum;
+}
+
+// The equality-constrained QP on the active set the initial multipliers predict (Robinson 1974;
+// near a solution the SQP's active set settles, and this is one factorization instead of an interior
+// point's 10 or more). Accepted only if its point passes the interior point's own optimality test:
+// stationarity and rows to tol, every bound and inactive row satisfied, multipliers of the right
+// sign and within the elastic weight (so the elastic variables are zero at the QP's solution), and
+// the Newton matrix of the right inertia (H + delta I positive definite on the active constraints'
+// null space, delta = 0 first, then the last delta the interior point needed).
+bool InteriorPointQp::solve_predicted(const QpData& qp, double* delta_last, QpResult* out) {
+  using Eigen::VectorXd;
+  const int n = n_, m = m_;
+  const double sigma = qp.sigma, nu = qp.nu;
+  // predicted active: multipliers above 1e-6 of the largest (the SQP's cut for the Hessian)
+  double mult_max = sigma * 1.0;
+  if (qp.y0.size() == m) mult_max = std::max(mult_max, qp.y0.lpNorm<Eigen::Infinity>());
+  if (qp.z_l0.size() == n) mult_max = std::max(mult_max, qp.z_l0.lpNorm<Eigen::Infinity>());
+  if (qp.z_u0.size() == n) mult_max = std::max(mult_max, qp.z_u0.lpNorm<Eigen::Infinity>());
+  const double cut = 1e-6 * mult_max;
+  std::vector<signed char> var_act(n, 0), row_act(m, 0);  // -1 lower, +1 upper, 0 free
+  for (int i = 0; i < n; ++i) {
+    const double zl0 = qp.z_l0.size() == n ? qp.z_l0(i) : 0.0, zu0 = qp.z_u0.size() == n ? qp.z_u0(i) : 0.0;
+    if (hl_[i] && zl0 > cut && zl0 >= zu0) var_act[i] = -1;
+    else if (hu_[i] && zu0 > cut) var_act[i] = 1;
+  }
+  for (int j = 0; j < m; ++j) {
+    if (sl_[j] && qp.y0(j) < -cut) row_act[j] = -1;
+    else if (su_[j] && qp.y0(j) > cut) row_act[j] = 1;
+  }
+  double hmax = 0;
+  for (int k = 0; k < qp.h_pattern->nnz(); ++k) hmax = std::max(hmax, std::abs(qp.h_values[k]));
+  if (qp.h_diag.size() == n) hmax = std::max(hmax, qp.h_diag.lpNorm<Eigen::Infinity>());
+  // An active bound fixes d_i by a diagonal far above the Hessian's; an inactive row gets D_j so large
+  // that its multiplier is zero to rounding.
+  const double k_fix = 1e8 * std::max(1.0, sigma * hmax);
+  constexpr double k_free = 1e20;
+
+  VectorXd rhs(n + m), target(n);
+  auto set_diagonals = [&](double delta) {
+    for (int i = 0; i < n; ++i) {
+      dx_true_(i) = (var_act[i] != 0 ? k_fix : 0.0) + sigma * delta;
+      if (qp.h_diag.size() == n) dx_true_(i) += sigma * qp.h_diag(i);
+    }
+    for (int j = 0; j < m; ++j) dy_true_(j) = freerow_[j] ? 1.0 : (eq_[j] || row_act[j] != 0 ? 0.0 : k_free);
+    dx_ = dx_true_;
+    dy_ = dy_true_.cwiseMax(kPredictedReg);
+  };
+  double delta = 0;
+  bool factored = false;
+  for (int attempt = 0; attempt < 2 && !factored; ++attempt) {
+    if (attempt == 1) {
+      if (*delta_last <= 0) break;
+      delta = *delta_last;
+    }
+    set_diagonals(delta);
+    Inertia in;
+    factored = kkt_.factor(dx_, dy_, &in) && in.positive == n && in.negative == m && in.zero == 0;
+  }
+  if (!factored) return false;
+  have_factor_ = true;
+  // d = t + e with t the active bounds' values: the system is solved for e (zero on the active bounds),
+  // so that no right-hand side carries k_fix and the refinement works at the scale of the problem.
+  for (int i = 0; i < n; ++i) target(i) = var_act[i] < 0 ? qp.d_l(i) : var_act[i] > 0 ? qp.d_u(i) : 0.0;
+  VectorXd Ht(n), At(m);
+  matvec_h(target, Ht);
+  matvec_a(target, At);
+  for (int i = 0; i < n; ++i) {
+    double h = Ht(i) + delta * target(i);
+    if (qp.h_diag.size() == n) h += qp.h_diag(i) * target(i);
+    rhs(i) = fixed_[i] || var_act[i] != 0 ? 0.0 : -sigma * (qp.g(i) + h);
+  }
+  for (int j = 0; j < m; ++j) {
+    double t = 0;
+    if (eq_[j] || row_act[j] < 0) t = qp.r_l(j) - qp.c(j) - At(j);
+    else if (row_act[j] > 0) t = qp.r_u(j) - qp.c(j) - At(j);
+    rhs(n + j) = freerow_[j] ? 0.0 : t;
+  }
+  // Iterative refinement against the system with e_i = 0 on the active bounds exactly (the factorized
+  // matrix leaves e_i = -z_i / k_fix there, which moves the other variables by H_ji e_i): each
+  // residual is taken with e zeroed on the active bounds and has no equation there. It also removes
+  // the static regularization of the active rows' D_j (whose true value is 0).
+  VectorXd x = rhs, r(n + m), Kx(n + m);
+  kkt_.solve(x);
+  const double bnorm = rhs.lpNorm<Eigen::Infinity>();
+  double r_last = kInf;
+  for (int it = 0;; ++it) {
+    for (int i = 0; i < n; ++i)
+      if (var_act[i] != 0 || fixed_[i]) x(i) = 0;
+    kkt_.multiply(dx_true_, dy_true_, x, Kx);
+    r = rhs - Kx;
+    for (int i = 0; i < n; ++i)
+      if (var_act[i] != 0 || fixed_[i]) r(i) = 0;
+    const double rn = r.lpNorm<Eigen::Infinity>();
+    if (!std::isfinite(rn)) return false;
+    if (rn <= 1e-14 * (1 + bnorm) || rn > 0.5 * r_last || it >= kPredictedRefinement) break;  // done or stalled
+    r_last = rn;
+    kkt_.solve(r);
+    x += r;
+  }
+  VectorXd d = x.head(n), y = x.tail(m);
+  for (int i = 0; i < n; ++i)
+    if (fixed_[i]) d(i) = 0;
+    else if (var_act[i] != 0) d(i) = target(i);
+    else d(i) += target(i);
+  for (int j = 0; j < m; ++j)
+    if (freerow_[j] || (!eq_[j] && row_act[j] == 0)) y(j) = 0;
+
+  // the interior point's optimality test (see solve()), with the bound multipliers from stationarity
+  VectorXd Hd(n), Aty(n), Ad(m), zl = VectorXd::Zero(n), zu = VectorXd::Zero(n);
+  matvec_h(d, Hd);
+  matvec_at(y, Aty);
+  matvec_a(d, Ad);
+  VectorXd rd = sigma * (Hd + delta * d + qp.g) + Aty;
+  if (qp.h_diag.size() == n) rd += sigma * qp.h_diag.cwiseProduct(d);
+  const double gnorm = sigma * qp.g.lpNorm<Eigen::Infinity>(), cnorm = qp.c.lpNorm<Eigen::Infinity>();
+  const double scale_d = 1 + gnorm;
+  double err_d = 0, err_p = 0;
+  for (int i = 0; i < n; ++i) {
+    if (fixed_[i]) continue;
+    if (var_act[i] < 0) zl(i) = std::max(0.0, rd(i));
+    if (var_act[i] > 0) zu(i) = std::max(0.0, -rd(i));
+    err_d = std::max(err_d, std::abs(rd(i) - zl(i) + zu(i)));
+    // an inactive bound must hold (to rounding): the active set was predicted wrong otherwise
+    const double slack_tol = kTinySlack * 1e2;
+    if (hl_[i] && var_act[i] == 0 && d(i) < qp.d_l(i) - slack_tol * std::max(1.0, std::abs(qp.d_l(i)))) return false;
+    if (hu_[i] && var_act[i] == 0 && d(i) > qp.d_u(i) + slack_tol * std::max(1.0, std::abs(qp.d_u(i)))) return false;
+    if (hl_[i]) d(i) = std::max(d(i), qp.d_l(i));
+    if (hu_[i]) d(i) = std::min(d(i), qp.d_u(i));
+  }
+  for (int j = 0; j < m; ++j) {
+    if (freerow_[j]) continue;
+    const double t = qp.c(j) + Ad(j);
+    err_p = std::max({err_p, qp.r_l(j) - t, t - qp.r_u(j)});
+    if (eq_[j] || row_act[j] != 0) {
+      err_p = std::max(err_p, std::abs(t - (row_act[j] > 0 ? qp.r_u(j) : qp.r_l(j))));
+      // sign and size of the multiplier: y_j = z_su - z_sl, |y_j| <= nu leaves the elastic variables at zero
+      const double wrong = row_act[j] < 0 ? y(j) : row_act[j] > 0 ? -y(j) : 0.0;
+      if (wrong > opt_.tol * scale_d || std::abs(y(j)) >= nu) return false;
+    }
+  }
+  const double floor_d = 1e-13 * std::max({Aty.lpNorm<Eigen::Infinity>(), zl.lpNorm<Eigen::Infinity>(),
+                                           zu.lpNorm<Eigen::Infinity>(), sigma * Hd.lpNorm<Eigen::Infinity>()});
+  const double floor_p = 1e-13 * Ad.lpNorm<Eigen::Infinity>();
+  if (!(err_d <= opt_.tol * scale_d + floor_d) || !(err_p <= opt_.tol * (1 + cnorm) + floor_p)) return false;
+
+  QpResult& res = *out;
+  res.status = QpStatus::kOptimal;
+  res.message = "predicted active set";
+  res.predicted = true;
+  res.iterations = 1;  // one Newton step (factorization) of the QP
+  res.delta = delta;
+  res.d = d;
+  res.y = y;
+  res.z_l = zl;
+  res.z_u = zu;
+  return true;
 }
 
 Eigen::VectorXd InteriorPointQp::correction(const Eigen::VectorXd& e) {

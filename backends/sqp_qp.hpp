@@ -33,6 +33,10 @@ struct QpOptions {
   double bound_push = 1e-2;    ///< initial distance of d from its bounds: min(push * max(1,|b|), push * (u - l))
   double tau_min = 0.99;       ///< fraction to the boundary: max(tau_min, 1 - mu)
   int refinement_steps = 3;    ///< iterative refinement steps per solve (stops early when converged)
+  /// refinement stops once |K x - b|_inf <= refinement_factor * tol * (1 + |b|_inf), two orders below the
+  /// QP's tolerance (it was 1e-14 (1 + |b|): paper-a2 then took 1054 solves instead of 839, for the same
+  /// 12 SQP iterations and objective)
+  double refinement_factor = 1e-2;
   double static_reg = 1e-9;    ///< lower bound on D_j and on the diagonal of decoupled directions
   // inertia correction of the Hessian (Ipopt implementation paper, Algorithm IC)
   double delta_first = 1e-4;   ///< first nonzero delta
@@ -42,6 +46,10 @@ struct QpOptions {
   double kappa_plus = 8.0;     ///< delta <- kappa_plus * delta while the inertia is wrong
   double kappa_plus_first = 100.0;  ///< the same, when no delta has been needed before
   int print_level = 0;         ///< > 0 prints one line per interior-point iteration
+  /// Before the interior point, try the equality-constrained QP on the active set that the initial
+  /// multipliers (QpData::y0, z_l0, z_u0) predict: one factorization, kept only when its point passes
+  /// the interior point's optimality test (see InteriorPointQp::solve_predicted).
+  bool predict_active_set = true;
 };
 
 /// One QP: data as seen by the SQP iteration at its current point w.
@@ -79,6 +87,11 @@ struct QpResult {
   double dHd = 0;            ///< d^T (H + delta I) d
   double lin_infeasibility = 0;  ///< l1 violation of the linearized rows at d
   double max_elastic = 0;    ///< max_j (p_j + n_j)
+  /// sum_j (p_j + n_j): the l1 violation the QP itself accepts. Unlike lin_infeasibility it does not
+  /// include the residual the interior point leaves in each row (up to tol (1 + ||c||) a row).
+  double elastic_l1 = 0;
+  Eigen::VectorXd elastic;   ///< p_j + n_j of every row (0 on free rows)
+  bool predicted = false;    ///< solved on the predicted active set (iterations = 1: one factorization)
 };
 
 class InteriorPointQp {
@@ -105,6 +118,10 @@ class InteriorPointQp {
   void matvec_a(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
   void matvec_at(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
   bool solve_refined(Eigen::VectorXd& rhs);
+  void classify(const QpData& qp);
+  void finish(QpResult& res, const Eigen::VectorXd* p, const Eigen::VectorXd* q) const;
+  bool solve_predicted(const QpData& qp, double* delta_last, QpResult* out);
+  std::vector<char> fixed_, hl_, hu_, eq_, freerow_, sl_, su_;  // classification of the current QP
 
   QpOptions opt_;
   SparseKkt kkt_;

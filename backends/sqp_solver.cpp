@@ -142,6 +142,7 @@ class SqpRun {
   VectorXd lambda_h_;  // multipliers passed to the Hessian
   long zeroed_ = 0;
   int iterations_ = 0;
+  long qp_solves_ = 0, qp_predicted_ = 0;  // QPs solved, of them on the predicted active set
   long qp_iters_total_ = 0, ls_trials_ = 0, soc_tried_ = 0, soc_accepted_ = 0, steering_ = 0, restoration_steps_ = 0, qp_retries_ = 0;
   double t_qp_ = 0;
 };
@@ -339,6 +340,8 @@ void SqpRun::run(SolveSummary& s) {
     const auto tq = Clock::now();
     sqp::QpResult r = qpsolver.solve(qp, &delta_last, deadline_);
     qp_iters_total_ += r.iterations;
+    qp_predicted_ += r.predicted;
+    ++qp_solves_;
     // Fallbacks for a QP the interior-point method does not solve: the other starting point, then a
     // proximal regularization delta >= delta_floor (a shorter, better conditioned step).
     for (int k = 0; k < 3 && (r.status == sqp::QpStatus::kIterationLimit || r.status == sqp::QpStatus::kFailed); ++k) {
@@ -374,18 +377,14 @@ void SqpRun::run(SolveSummary& s) {
     }
     return true;
   };
-  // Rows whose linearization the step does not meet (they carry elastic multipliers +-nu_qp).
+  // Rows whose linearization the step does not meet (they carry elastic multipliers +-nu_qp), read
+  // from the QP's elastic variables: the linearized rows' values also hold the interior point's own
+  // residual, up to tol (1 + ||c||) a row (aggressive-c1-s1: 2.4e-7 in 61 rows whose elastic
+  // variables are below 1e-14; freezing those multipliers stalled the iteration at du 1.6e4).
   std::vector<char> elastic_row(m_, 0);
-  auto mark_elastic = [&](const VectorXd& step) {
-    j_times(step, Ad);
-    bool any = false;
-    for (int j = 0; j < m_; ++j) {
-      const double t = c_(j) + Ad(j);
-      const double v = std::max({0.0, gl_(j) - t, t - gu_(j)});
-      elastic_row[j] = v > 1e-9 * (1 + std::abs(c_(j)));
-      any |= elastic_row[j] != 0;
-    }
-    return any;
+  auto mark_elastic = [&](const sqp::QpResult& r) {
+    for (int j = 0; j < m_; ++j)
+      elastic_row[j] = r.elastic.size() == m_ && r.elastic(j) > 1e-9 * (1 + std::abs(c_(j)));
   };
   // Accepts a new point: multipliers of the QP except on elastic rows, which keep their estimate.
   auto accept_point = [&](const VectorXd& w_new, const VectorXd& c_new, double f_new, const sqp::QpResult* r,
@@ -478,14 +477,18 @@ void SqpRun::run(SolveSummary& s) {
     double nu_qp = std::max(nu_ref, 10 * lambda_.lpNorm<Eigen::Infinity>());
     sqp::QpResult res = solve_qp(nu_qp, nu_ref);
     if (qp_failed(res, s)) break;
-    if (res.lin_infeasibility > elastic_tol && o_.steering) {
+    // Whether the step leaves the linearized rows violated is read from the elastic variables, not
+    // from the rows' residuals: those also hold the interior point's own error, up to the QP
+    // tolerance in every row, which summed over hundreds of rows exceeds elastic_tol on a consistent
+    // linearization (paper-a2, iteration 8: 5.9e-9 in the rows, elastic variables below 1e-14).
+    if (res.elastic_l1 > elastic_tol && o_.steering) {
       // Steering (after Byrd, Nocedal & Waltz 2008): compare with the best achievable linearized
       // violation and raise the elastic weight until the step achieves a tenth of that reduction;
       // failing that, take the feasibility step itself.
       ++steering_;
       sqp::QpResult feas = solve_feasibility();
       if (qp_failed(feas, s)) break;
-      const double m_inf = feas.lin_infeasibility;
+      const double m_inf = feas.elastic_l1;
       if (err.primal > so_.primal_tol() && theta - m_inf <= 1e-8 * std::max(1.0, theta)) {
         s.status = Termination::kInfeasible;
         s.native_status = "infeasible_stationary";
@@ -494,7 +497,7 @@ void SqpRun::run(SolveSummary& s) {
         break;
       }
       auto enough = [&](const sqp::QpResult& r) {
-        return m_inf <= elastic_tol ? r.lin_infeasibility <= elastic_tol : theta - r.lin_infeasibility >= 0.1 * (theta - m_inf);
+        return m_inf <= elastic_tol ? r.elastic_l1 <= elastic_tol : theta - r.elastic_l1 >= 0.1 * (theta - m_inf);
       };
       bool failed = false;
       for (int k = 0; k < 3 && !enough(res); ++k) {
@@ -515,7 +518,7 @@ void SqpRun::run(SolveSummary& s) {
     last_qp_iters = res.iterations;
     last_nu_qp = nu_qp;
     d = res.d;
-    mark_elastic(d);
+    mark_elastic(res);
     const double gd = g_.dot(d);
 
     // ---- filter line search with a second-order correction ----
@@ -640,7 +643,6 @@ void SqpRun::run(SolveSummary& s) {
         stop = true;
         break;
       }
-      mark_elastic(feas.d);
       std::fill(elastic_row.begin(), elastic_row.end(), 1);  // restoration multipliers are not estimates
       double a = 1;
       bool ok = false;
@@ -725,10 +727,10 @@ void SqpRun::fill(SolveSummary& s) {
   s.t_linalg_s = qpsolver_.kkt().seconds();
   char buf[640];
   std::snprintf(buf, sizeof buf,
-                "qp iterations %ld, factorizations %ld, solves %ld, nnz(K) %d, nnz(L) %d, line-search trials %ld, "
-                "soc %ld/%ld, steering %ld, restoration %ld, qp retries %ld, multipliers dropped from the Hessian %ld, "
-                "t_qp %.4f s",
-                qp_iters_total_, qpsolver_.kkt().factorizations(), qpsolver_.kkt().solves(), qpsolver_.kkt().nnz_K(),
+                "qps %ld (%ld on the predicted active set), qp iterations %ld, factorizations %ld, solves %ld, nnz(K) %d, "
+                "nnz(L) %d, line-search trials %ld, soc %ld/%ld, steering %ld, restoration %ld, qp retries %ld, "
+                "multipliers dropped from the Hessian %ld, t_qp %.4f s",
+                qp_solves_, qp_predicted_, qp_iters_total_, qpsolver_.kkt().factorizations(), qpsolver_.kkt().solves(), qpsolver_.kkt().nnz_K(),
                 qpsolver_.kkt().nnz_L(), ls_trials_, soc_accepted_, soc_tried_, steering_, restoration_steps_, qp_retries_, zeroed_, t_qp_);
   s.message = s.message.empty() ? std::string(buf) : s.message + "; " + buf;
 }

@@ -17,7 +17,10 @@
 //     violation m_inf is computed (the QP of the violation alone with a proximal term), nu_qp is
 //     raised x10 (up to 3 times) until the step achieves a tenth of the reduction theta - m_inf, and
 //     failing that the feasibility step is taken. m_inf = theta > primal_tol means a stationary point
-//     of the infeasibility: kInfeasible.
+//     of the infeasibility: kInfeasible. Whether a row is violated by the step is read from its elastic
+//     variables, not from the linearized row's value, which also holds the interior point's residual.
+//     Each QP is first tried on the active set its initial multipliers (the last QP's) predict: one
+//     factorization, kept only when it passes the QP's own optimality test (QpOptions::predict_active_set).
 //  4. Globalization: the filter line search of Waechter & Biegler (2006) on theta (l1 constraint
 //     violation) and f, with Ipopt's constants, backtracking by 1/2, one second-order correction
 //     (Maratos effect) with the QP's final Newton matrix (no new factorization) when the full step is

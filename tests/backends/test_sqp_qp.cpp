@@ -1,0 +1,163 @@
+// The sqp backend's QP solver (backends/sqp_qp.hpp) on a QP whose solution is known in closed form:
+//
+//   min 1/2 ||d - a||^2,  a = (2, 0.5, -3)
+//   s.t. d0 + d1 = 1,  d0 - d2 <= 1.5,  -1 <= d <= 1.
+//
+// Solution (worked by hand): d = (0.5, 0.5, -1); the inequality row is active with y1 = 1.5 (upper
+// side, y >= 0), the equality's multiplier is y0 = 0, the lower bound of d2 is active with z_l = 0.5.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <utility>
+#include <vector>
+
+#include "backends/sqp_qp.hpp"
+
+namespace tb {
+namespace {
+
+using Eigen::VectorXd;
+using sqp::InteriorPointQp;
+using sqp::QpData;
+using sqp::QpOptions;
+using sqp::QpResult;
+constexpr double kInfty = std::numeric_limits<double>::infinity();
+
+struct SmallQp {
+  Sparsity h, a;
+  std::vector<double> hv, av;
+  QpData qp;
+  InteriorPointQp solver;
+  double delta_last = 0;
+
+  // rows: the equality d0 + d1 = 1 and the inequality d0 - d2 <= 1.5; with `inconsistent`, a third row
+  // d0 + d1 = 3 contradicts the first, so the l1-elastic QP must violate the pair by 2 in total.
+  explicit SmallQp(bool inconsistent = false, QpOptions options = {}) {
+    h.rows = h.cols = {0, 1, 2};
+    hv = {1, 1, 1};
+    a.rows = {0, 0, 1, 1};
+    a.cols = {0, 1, 0, 2};
+    av = {1, 1, 1, -1};
+    const int m = inconsistent ? 3 : 2;
+    if (inconsistent) {
+      a.rows.insert(a.rows.end(), {2, 2});
+      a.cols.insert(a.cols.end(), {0, 1});
+      av.insert(av.end(), {1, 1});
+    }
+    qp.n = 3;
+    qp.m = m;
+    qp.h_values = hv.data();
+    qp.a_values = av.data();
+    qp.h_pattern = &h;
+    qp.a_pattern = &a;
+    qp.g = -VectorXd{{2.0, 0.5, -3.0}};
+    qp.c = VectorXd::Zero(m);
+    qp.r_l = VectorXd::Zero(m);
+    qp.r_u = VectorXd::Zero(m);
+    qp.r_l << 1, -kInfty, VectorXd::Constant(m - 2, 3.0);
+    qp.r_u << 1, 1.5, VectorXd::Constant(m - 2, 3.0);
+    qp.d_l = VectorXd::Constant(3, -1.0);
+    qp.d_u = VectorXd::Constant(3, 1.0);
+    solver.analyze(3, m, h, a, {}, {}, sqp::KktOrdering::kDualFirst, options);
+  }
+  QpResult solve() {
+    return solver.solve(qp, &delta_last, std::chrono::steady_clock::now() + std::chrono::seconds(30));
+  }
+  /// The initial multipliers, from which the active set is predicted.
+  void start_from(VectorXd y0, VectorXd z_l0, VectorXd z_u0) {
+    qp.y0 = std::move(y0);
+    qp.z_l0 = std::move(z_l0);
+    qp.z_u0 = std::move(z_u0);
+  }
+};
+
+void expect_known_solution(const QpResult& r) {
+  ASSERT_EQ(r.status, sqp::QpStatus::kOptimal) << r.message;
+  EXPECT_NEAR(r.d(0), 0.5, 1e-8);
+  EXPECT_NEAR(r.d(1), 0.5, 1e-8);
+  EXPECT_NEAR(r.d(2), -1.0, 1e-8);
+  EXPECT_NEAR(r.y(0), 0.0, 1e-7);
+  EXPECT_NEAR(r.y(1), 1.5, 1e-7);
+  EXPECT_NEAR(r.z_l(2), 0.5, 1e-7);
+  EXPECT_NEAR(r.z_l(0), 0.0, 1e-7);
+  EXPECT_NEAR(r.z_u(0), 0.0, 1e-7);
+}
+
+TEST(SqpQp, InteriorPointFindsTheKnownSolution) {
+  SmallQp s;
+  const QpResult r = s.solve();
+  expect_known_solution(r);
+  EXPECT_FALSE(r.predicted);  // no initial multipliers: nothing to predict from
+  EXPECT_GT(r.iterations, 1);
+  EXPECT_NEAR(r.qp_objective, (-1.0 - 0.25 - 3.0) + 0.5 * 1.5, 1e-7);  // g^T d + 1/2 |d|^2
+}
+
+TEST(SqpQp, ConsistentRowsLeaveTheElasticVariablesAtZero) {
+  SmallQp s;
+  const QpResult r = s.solve();
+  ASSERT_EQ(r.elastic.size(), 2);
+  EXPECT_LE(r.elastic.maxCoeff(), 1e-10);
+  EXPECT_LE(r.elastic_l1, 1e-10);
+  EXPECT_LE(r.lin_infeasibility, 1e-8);
+}
+
+TEST(SqpQp, InconsistentRowsAreMetByTheElasticVariables) {
+  SmallQp s(/*inconsistent=*/true);
+  const QpResult r = s.solve();
+  ASSERT_EQ(r.status, sqp::QpStatus::kOptimal) << r.message;
+  // rows 0 and 2 ask d0 + d1 = 1 and = 3: at least 2 of l1 violation, all of it in the elastic variables
+  EXPECT_NEAR(r.elastic_l1, 2.0, 1e-6);
+  EXPECT_NEAR(r.lin_infeasibility, 2.0, 1e-6);
+  EXPECT_NEAR(r.elastic(0) + r.elastic(2), 2.0, 1e-6);
+  EXPECT_LE(r.elastic(1), 1e-9);
+}
+
+TEST(SqpQp, TheRightPredictedActiveSetIsOneFactorization) {
+  SmallQp s;
+  s.start_from(VectorXd{{0.0, 1.5}}, VectorXd{{0.0, 0.0, 0.5}}, VectorXd::Zero(3));
+  const QpResult r = s.solve();
+  expect_known_solution(r);
+  EXPECT_TRUE(r.predicted);
+  EXPECT_EQ(r.iterations, 1);
+  EXPECT_EQ(r.elastic_l1, 0.0);
+  // multipliers of the predicted set are exact, not the interior point's mu / slack
+  EXPECT_EQ(r.z_l(0), 0.0);
+  EXPECT_NEAR(r.y(1), 1.5, 1e-12);
+  EXPECT_NEAR(r.z_l(2), 0.5, 1e-12);
+}
+
+TEST(SqpQp, AWrongPredictionFallsBackToTheInteriorPoint) {
+  // predicted: the row inactive and d0 at its upper bound (the unconstrained step's guess); the
+  // equality-constrained QP on that set violates the row (d0 - d2 = 2 > 1.5) and is rejected
+  SmallQp s;
+  s.start_from(VectorXd{{0.0, 0.0}}, VectorXd{{0.0, 0.0, 0.5}}, VectorXd{{1.0, 0.0, 0.0}});
+  const QpResult r = s.solve();
+  expect_known_solution(r);
+  EXPECT_FALSE(r.predicted);
+  EXPECT_GT(r.iterations, 1);
+}
+
+TEST(SqpQp, AWrongSignedMultiplierRejectsThePrediction) {
+  // predicted: d0 at its lower bound -1 (then d1 = 2 is out of its box) and d2 free
+  SmallQp s;
+  s.start_from(VectorXd{{0.0, 1.5}}, VectorXd{{0.5, 0.0, 0.0}}, VectorXd::Zero(3));
+  const QpResult r = s.solve();
+  expect_known_solution(r);
+  EXPECT_FALSE(r.predicted);
+}
+
+TEST(SqpQp, PredictionCanBeSwitchedOff) {
+  QpOptions o;
+  o.predict_active_set = false;
+  SmallQp s(false, o);
+  s.start_from(VectorXd{{0.0, 1.5}}, VectorXd{{0.0, 0.0, 0.5}}, VectorXd::Zero(3));
+  const QpResult r = s.solve();
+  expect_known_solution(r);
+  EXPECT_FALSE(r.predicted);
+  EXPECT_GT(r.iterations, 1);
+}
+
+}  // namespace
+}  // namespace tb
