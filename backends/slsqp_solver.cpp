@@ -28,10 +28,17 @@
 //  - tol, on the KKT conditions, by restarts [max_restarts 5]: when NLopt stops by its own tests (or
 //    roundoff) at a point where measure_kkt finds the primal or the scaled dual infeasibility above
 //    tolerance, SLSQP is restarted there with a fresh BFGS matrix, while each run accepts an iterate.
-//    Its BFGS matrix can grow so ill-conditioned that the steps vanish short of stationarity. Measured on
-//    paper-a2 at tol 1e-6: scaled stationarity 4.2e-4 after the first run (23 iterations), 2.8e-5 after
-//    three restarts (33 iterations), where it stalls; the restarts stop there as the fourth run accepts
-//    no iterate.
+//    Its BFGS matrix can grow so ill-conditioned that the steps vanish short of stationarity.
+//  - the scale of a restart's fresh BFGS matrix [restart_scaling kRayleigh]: NLopt always starts it at I,
+//    so a restart hands NLopt the objective scaled by 1 / gamma, which is B0 = gamma I in the previous
+//    run's units, gamma from the Lagrangian's curvature along that run's last accepted step (exact
+//    Hessian times the step, at the end's least-squares multipliers; multipliers scale with the objective
+//    inside NLopt, rows keep their scale and tolerances). Measured on paper-a2 at tol 1e-6 (scaled
+//    stationarity as the suite verifies it): without rescaling 4.2e-4 after the first run (23 iterations)
+//    and 1.4e-5 after three restarts (33 iterations), where the fourth run accepts no iterate; with
+//    kRayleigh (gamma = 2.0 at the first restart, then 0.7-1.4) 6e-8 after 38 iterations; with
+//    kShannoPhua (Nocedal & Wright eq. 6.20) gamma = 1.8e4 at the first restart (clamped to max_rescale),
+//    after which the runs take steps of ~1e-6 and end at 4e-4.
 //
 // Results: the end point of the run whose measured KKT error (max of primal / primal_tol and dual / tol)
 // is smallest; a run's end point is its last accepted iterate (the point NLopt's convergence test
@@ -40,7 +47,7 @@
 // side, else the least infeasible point). A run stopped by a limit or a failure ends the solve with its
 // last iterate. SLSQP returns no multipliers, so the summary's primal_inf and dual_inf come from
 // measure_kkt() with least-squares multipliers (active_tol = max(1e-6, primal_tol)); lambda, z_l, z_u
-// stay empty.
+// stay empty. The objective reported is unscaled (each run's minf is divided by that run's scale).
 // History: one record per accepted iterate (each completed line search), iter 0 being the start:
 // objective, primal_inf (rows and bounds), step = ||w_k - w_{k-1}||_inf; dual_inf and penalty NaN
 // (SLSQP exposes neither multipliers nor its merit parameters).
@@ -119,6 +126,7 @@ struct Problem {
   // A point with a non-finite value is never an iterate (NLopt then asks for gradients at every trial).
   int accepted = -1;                 // index of the last accepted iterate
   Vec x_accepted;                    // the last accepted iterate
+  Vec x_prev_accepted;               // the one before it (its step gives the restart's curvature scale)
   double f_accepted = 0, viol_accepted = 0;
   Vec x_gp;                          // the last gradient point
   double f_gp = 0, viol_gp = 0;
@@ -186,6 +194,7 @@ struct Problem {
     r.penalty = std::numeric_limits<double>::quiet_NaN();
     r.qp_iterations = 0;
     history.push_back(r);
+    if (accepted > 0) x_prev_accepted = x_accepted;
     x_accepted = xr, f_accepted = fr, viol_accepted = viol;
     if (print_level > 0)
       std::printf("slsqp %5d  f = %.10e  primal_inf = %.3e  step = %.3e\n", r.iter, r.objective, r.primal_inf,
@@ -300,6 +309,47 @@ void inequality_cb(unsigned mineq, double* result, unsigned n, const double* x, 
     p.force_stop(ForcedReason::kEvaluationError, "evaluation failed: unknown exception");
   }
   std::fill(result, result + mineq, 0.0);
+}
+
+// The curvature scale gamma of the unscaled Lagrangian along s = w1 - w0, the multipliers lambda held
+// fixed (bounds are linear and drop out of y), by y = Hess L(w1) s (the gradient difference when the NLP
+// has no Hessian): s^T y / s^T s or y^T y / s^T y (see SlsqpOptions::RestartScaling). NaN when s^T y <= 0
+// or a value is not finite.
+double curvature_scale(Nlp& nlp, SlsqpOptions::RestartScaling how, const Vec& w0, const Vec& w1,
+                       const Vec& lambda) {
+  const int n = static_cast<int>(w1.size()), m = static_cast<int>(lambda.size());
+  const Vec st = w1 - w0;
+  Vec y = Vec::Zero(n);
+  if (nlp.has_exact_hessian()) {  // exact even for a roundoff-sized last step
+    const Sparsity& sp = nlp.hessian_sparsity();
+    Vec hv(sp.nnz());
+    nlp.hessian_values(w1, 1.0, lambda, hv);
+    for (int k = 0; k < sp.nnz(); ++k) {
+      const int r = sp.rows[k], c = sp.cols[k];
+      y(r) += hv(k) * st(c);
+      if (r != c) y(c) += hv(k) * st(r);
+    }
+  } else {
+    const Sparsity& sp = nlp.jacobian_sparsity();
+    Vec g(n), jv(sp.nnz());
+    for (const auto& [w, sign] : {std::pair<const Vec*, double>{&w1, 1.0}, {&w0, -1.0}}) {
+      nlp.gradient(*w, g);
+      y += sign * g;
+      if (m > 0) {
+        nlp.jacobian_values(*w, jv);
+        for (int k = 0; k < sp.nnz(); ++k) y(sp.cols[k]) += sign * jv(k) * lambda(sp.rows[k]);
+      }
+    }
+  }
+  const double sy = st.dot(y);
+  const double gamma = how == SlsqpOptions::RestartScaling::kShannoPhua ? y.squaredNorm() / sy : sy / st.squaredNorm();
+  return sy > 0 && std::isfinite(gamma) ? gamma : std::numeric_limits<double>::quiet_NaN();
+}
+
+std::string short_g(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
 }
 
 std::string native_name(nlopt_result r) {
@@ -457,6 +507,12 @@ SolveSummary SlsqpSolver::solve(Nlp& raw, const SolverOptions& options) {
       KktMeasure k;
     } best;
     bool out_of_time = false, out_of_iterations = false;  // a restart was due but no budget was left
+    const double sf0 = p.sf;
+    std::string scale_log;  // the objective scales of the restarts, when rescaled
+    auto rescale = [&](const KktMeasure& k) {
+      return o_.restart_scaling != SlsqpOptions::RestartScaling::kOff && p.accepted >= 1 &&
+             p.x_prev_accepted.size() == p.n && k.lambda.size() == p.m && k.lambda.allFinite();
+    };
     for (int restart = 0;; ++restart) {
       const int accepted_before = p.accepted;
       r = nlopt_optimize(opt, x.data(), &minf);
@@ -481,6 +537,14 @@ SolveSummary SlsqpSolver::solve(Nlp& raw, const SolverOptions& options) {
       if (out_of_time || out_of_iterations) break;
       nlopt_set_maxtime(opt, left);
       x = end.w;
+      if (rescale(end.k)) {
+        // NLopt's BFGS matrix starts at I: scaling the objective by 1 / gamma (gamma in the units of the run
+        // before, along its last accepted step) starts it at gamma I in those units
+        const double gamma = p.sf * curvature_scale(nlp, o_.restart_scaling, p.x_prev_accepted, p.x_accepted, end.k.lambda);
+        if (std::isfinite(gamma)) p.sf /= std::clamp(gamma, 1 / o_.max_rescale, o_.max_rescale);
+        if (p.print_level > 0) std::printf("slsqp restart %d: gamma = %.3e, objective scale %.3e\n", restart + 1, gamma, p.sf);
+        scale_log += ", " + short_g(p.sf);
+      }
       ++p.restarts;
       // the restart's start is the iterate just recorded, not a new one
       p.x_gp = end.w, p.gp_valid = true, p.gp_recorded = true, p.evaluated_since_gp = false;
@@ -520,7 +584,8 @@ SolveSummary SlsqpSolver::solve(Nlp& raw, const SolverOptions& options) {
       s.message = "max_iter = " + std::to_string(p.max_iter) + " reached before a restart";
     if (p.restarts > 0)
       s.message += (s.message.empty() ? "" : "; ") + std::string("restarted ") + std::to_string(p.restarts) +
-                   " time(s) with a fresh BFGS matrix";
+                   " time(s) with a fresh BFGS matrix" +
+                   (scale_log.empty() ? std::string() : "; objective scale per run: " + short_g(sf0) + scale_log);
     s.objective = minf / p.sf;
     // a full step accepted last, after which SLSQP stopped in its QP or its convergence test
     if (r == NLOPT_SUCCESS || r == NLOPT_STOPVAL_REACHED || r == NLOPT_FTOL_REACHED || r == NLOPT_XTOL_REACHED ||
