@@ -127,6 +127,28 @@ TEST(Slsqp, RestartsReturnTheBestRunEnd) {
   EXPECT_DOUBLE_EQ(c.dual_inf, a.dual_inf);
 }
 
+TEST(Slsqp, RestartsScaleTheFreshBfgsMatrixByTheCurvatureOfTheLastStep) {
+  // The same quadratic: each restart hands NLopt the objective divided by gamma = s^T H s / s^T s of the
+  // run's last step (SlsqpOptions::RestartScaling::kRayleigh, the default); the objective and the
+  // measures come back in the NLP's own units whatever the scale of the run that returned them.
+  auto p = testing::ill_conditioned_quadratic(80, 1e4);
+  SlsqpOptions off;
+  off.restart_scaling = SlsqpOptions::RestartScaling::kOff;
+  const SolveSummary a = make_slsqp_solver(off)->solve(*p, SolverOptions{});
+  const SolveSummary b = solve(*p);
+  SCOPED_TRACE(a.FullReport() + "\n" + b.FullReport());
+  ASSERT_EQ(b.status, Termination::kSuccess);
+  EXPECT_EQ(a.message.find("objective scale per run"), std::string::npos) << a.message;
+  ASSERT_NE(b.message.find("objective scale per run"), std::string::npos) << b.message;
+  EXPECT_DOUBLE_EQ(b.objective, p->f(b.w));
+  EXPECT_LT(rel(b.objective, p->f_star), 1e-8);
+  const KktMeasure k = measure_kkt(*p, b.w, nullptr, KktOptions{});
+  EXPECT_DOUBLE_EQ(b.dual_inf, k.dual_inf);
+  EXPECT_LE(b.dual_inf, a.dual_inf);
+  std::printf("kOff: %d iterations, dual %.2e; kRayleigh: %d iterations, dual %.2e\n", a.iterations, a.dual_inf,
+              b.iterations, b.dual_inf);
+}
+
 TEST(Slsqp, FixedVariableAndWarmStart) {
   // HS71 with x_1 fixed at its optimal value 1 through equal bounds: same optimum
   auto p = testing::hs071();

@@ -58,20 +58,19 @@ TEST_F(PaperA2, SparseSqpReachesIpoptsObjective) {
   EXPECT_LT(s.iterations, 100);
 }
 
-TEST_F(PaperA2, DenseSlsqpReachesIpoptsObjectiveButNotItsStationarity) {
-  // Dense SLSQP, a second or more per iteration at n = 816: it reaches the same minimum (same objective,
-  // feasible) but not the stationarity tolerance. Its first run stops by its step test at a scaled
-  // stationarity of 4.2e-4 (23 iterations); the fresh-BFGS restarts bring that to 2.8e-5 (1.4e-5 with
-  // the verification's wider active set), where the steps vanish again (33 iterations). That is what the
-  // suite's verified success exists for.
+TEST_F(PaperA2, DenseSlsqpReachesIpoptsMinimumWithCurvatureScaledRestarts) {
+  // Dense SLSQP, a second or more per iteration at n = 816. Its first run stops by its step test at a
+  // scaled stationarity of 4.2e-4 (23 iterations). Fresh-BFGS restarts with B0 = I stalled at 1.4e-5
+  // (verified; 33 iterations); with B0 = gamma I, gamma = s^T H s / s^T s of the last step (about 2 at the
+  // first restart), the returned point passes the verified rule (6e-8, 38 iterations).
   const double f_ipopt = ipopt_objective();
   const SolveSummary s = solve("slsqp", nlp, options);
-  ASSERT_TRUE(s.status == Termination::kSuccess || s.status == Termination::kTimeLimit) << s.FullReport();
+  ASSERT_EQ(s.status, Termination::kSuccess) << s.FullReport();
   EXPECT_NEAR(s.objective, f_ipopt, 1e-4 * std::abs(f_ipopt)) << "another local minimum?";
   const KktMeasure k = verify(nlp, s);
   EXPECT_LE(k.primal_inf, 10 * options.primal_tol());
-  EXPECT_LT(k.dual_inf, 1e-4) << "near-stationary (the restarts' gain: one run ends at 4.2e-4)";
-  EXPECT_NE(s.message.find("restarted"), std::string::npos) << s.message;
+  EXPECT_LE(k.dual_inf, 10 * options.tol) << "the verified rule's stationarity";
+  EXPECT_NE(s.message.find("objective scale per run"), std::string::npos) << s.message;
   std::printf("slsqp: %d iterations, %.1f s, objective gap %.2e, verified primal %.2e, scaled stationarity %.2e\n",
               s.iterations, s.wall_s, std::abs(s.objective - f_ipopt) / std::abs(f_ipopt), k.primal_inf, k.dual_inf);
 }
