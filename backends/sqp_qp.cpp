@@ -206,7 +206,7 @@ QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last, std::chron
 
   // Direction for targets: tl etc. are given through a functor target(kind, index, w, z) (affine: 0).
   // kind: 0 d-lower, 1 d-upper, 2 s-lower, 3 s-upper, 4 p, 5 q.
-  auto direction = [&](auto&& target) -> bool {
+  auto direction = [&](auto&& target, bool refine) -> bool {
     // reduced residuals
     for (int i = 0; i < n; ++i) {
       if (fixed[i]) {
@@ -249,7 +249,12 @@ QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last, std::chron
       ddq(j) = rqh;
       rhs(n + j) = -r;
     }
-    if (!solve_refined(rhs)) return false;
+    if (refine) {
+      if (!solve_refined(rhs)) return false;
+    } else {
+      kkt_.solve(rhs);
+      if (!rhs.allFinite()) return false;
+    }
     ddx = rhs.head(n);
     ddy = rhs.tail(m);
     for (int i = 0; i < n; ++i) {
@@ -473,7 +478,9 @@ QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last, std::chron
     have_factor_ = true;
 
     // ---- predictor ----
-    if (!direction([](int, int, double, double) { return 0.0; })) {
+    // The affine direction only sets the step lengths and the centering of the corrector (unless the
+    // jump start takes it whole): it is not refined.
+    if (!direction([](int, int, double, double) { return 0.0; }, it == 0 && jump_start)) {
       res.status = QpStatus::kFailed;
       res.message = "non-finite Newton step in QP";
       break;
@@ -564,7 +571,7 @@ QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last, std::chron
         default: return smu - adq(idx) * azq(idx);
       }
     };
-    if (!direction(corr)) {
+    if (!direction(corr, true)) {
       res.status = QpStatus::kFailed;
       res.message = "non-finite Newton step in QP";
       break;
@@ -734,6 +741,12 @@ bool InteriorPointQp::solve_predicted(const QpData& qp, double* delta_last, QpRe
   // the static regularization of the active rows' D_j (whose true value is 0).
   VectorXd x = rhs, r(n + m), Kx(n + m);
   kkt_.solve(x);
+  // a bound the prediction left inactive and the unrefined step crosses by far: the set is wrong
+  for (int i = 0; i < n; ++i) {
+    if (var_act[i] != 0 || fixed_[i]) continue;
+    if (hl_[i] && x(i) < qp.d_l(i) - 1e-3 * std::max(1.0, std::abs(qp.d_l(i)))) return false;
+    if (hu_[i] && x(i) > qp.d_u(i) + 1e-3 * std::max(1.0, std::abs(qp.d_u(i)))) return false;
+  }
   const double bnorm = rhs.lpNorm<Eigen::Infinity>();
   double r_last = kInf;
   for (int it = 0;; ++it) {
