@@ -101,7 +101,7 @@ QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last, std::chron
   classify(qp);
   const std::vector<char>&fixed = fixed_, &hl = hl_, &hu = hu_, &eq = eq_, &freerow = freerow_, &sl = sl_, &su = su_;
   if (opt_.predict_active_set && !alternate_start && qp.delta_floor == 0 && qp.y0.size() == m &&
-      solve_predicted(qp, delta_last, &res)) {
+      solve_predicted(qp, &res)) {
     finish(res, nullptr, nullptr);
     return res;
   }
@@ -665,9 +665,9 @@ void InteriorPointQp::finish(QpResult& res, const Eigen::VectorXd* p, const Eige
 // point's 10 or more). Accepted only if its point passes the interior point's own optimality test:
 // stationarity and rows to tol, every bound and inactive row satisfied, multipliers of the right
 // sign and within the elastic weight (so the elastic variables are zero at the QP's solution), and
-// the Newton matrix of the right inertia (H + delta I positive definite on the active constraints'
-// null space, delta = 0 first, then the last delta the interior point needed).
-bool InteriorPointQp::solve_predicted(const QpData& qp, double* delta_last, QpResult* out) {
+// the Newton matrix of the right inertia (H itself positive definite on the active constraints' null
+// space; no regularization is tried here).
+bool InteriorPointQp::solve_predicted(const QpData& qp, QpResult* out) {
   using Eigen::VectorXd;
   const int n = n_, m = m_;
   const double sigma = qp.sigma, nu = qp.nu;
@@ -705,18 +705,13 @@ bool InteriorPointQp::solve_predicted(const QpData& qp, double* delta_last, QpRe
     dx_ = dx_true_;
     dy_ = dy_true_.cwiseMax(kPredictedReg);
   };
-  double delta = 0;
-  bool factored = false;
-  for (int attempt = 0; attempt < 2 && !factored; ++attempt) {
-    if (attempt == 1) {
-      if (*delta_last <= 0) break;
-      delta = *delta_last;
-    }
-    set_diagonals(delta);
-    Inertia in;
-    factored = kkt_.factor(dx_, dy_, &in) && in.positive == n && in.negative == m && in.zero == 0;
-  }
-  if (!factored) return false;
+  // Unregularized only: where H needs delta on the active set's null space, the interior point's
+  // inertia correction chooses it (a stale delta_last here gave steps ~ g / delta: paper-a2-torque70 then
+  // crawled through 150 predicted steps of f -= 10).
+  const double delta = 0;
+  set_diagonals(delta);
+  Inertia in;
+  if (!kkt_.factor(dx_, dy_, &in) || in.positive != n || in.negative != m || in.zero != 0) return false;
   have_factor_ = true;
   // d = t + e with t the active bounds' values: the system is solved for e (zero on the active bounds),
   // so that no right-hand side carries k_fix and the refinement works at the scale of the problem.

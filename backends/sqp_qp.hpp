@@ -120,7 +120,7 @@ class InteriorPointQp {
   bool solve_refined(Eigen::VectorXd& rhs);
   void classify(const QpData& qp);
   void finish(QpResult& res, const Eigen::VectorXd* p, const Eigen::VectorXd* q) const;
-  bool solve_predicted(const QpData& qp, double* delta_last, QpResult* out);
+  bool solve_predicted(const QpData& qp, QpResult* out);
   std::vector<char> fixed_, hl_, hu_, eq_, freerow_, sl_, su_;  // classification of the current QP
 
   QpOptions opt_;

@@ -148,6 +148,23 @@ TEST(SqpQp, AWrongSignedMultiplierRejectsThePrediction) {
   EXPECT_FALSE(r.predicted);
 }
 
+TEST(SqpQp, NoPredictionWhereTheHessianNeedsRegularizationOnTheFace) {
+  // H = diag(1, -3, 1): along (1, -1, 0), in the equality's null space, the curvature is -1. With only
+  // the equality predicted active the face's Newton matrix has the wrong inertia at delta = 0; an
+  // earlier QP's delta (here 10) must not be reused for it (steps ~ g / delta crawl; with it the face's
+  // QP would pass the optimality test at d = (0.47, 0.53, -0.27)), so the interior point, with its own
+  // inertia correction, solves the QP.
+  SmallQp s;
+  s.hv = {1, -3, 1};
+  s.delta_last = 10;
+  s.start_from(VectorXd::Zero(2), VectorXd::Zero(3), VectorXd::Zero(3));
+  const QpResult r = s.solve();
+  ASSERT_EQ(r.status, sqp::QpStatus::kOptimal) << r.message;
+  EXPECT_FALSE(r.predicted);
+  EXPECT_NEAR(r.d(0) + r.d(1), 1.0, 1e-8);
+  EXPECT_LE(r.d(0) - r.d(2), 1.5 + 1e-8);
+}
+
 TEST(SqpQp, PredictionCanBeSwitchedOff) {
   QpOptions o;
   o.predict_active_set = false;
