@@ -22,6 +22,24 @@ struct Sparsity {
   int nnz() const { return static_cast<int>(rows.size()); }
 };
 
+// Products with a matrix given as a pattern and its values (duplicates add up), shared by the backends.
+/// y += A x.
+inline void add_times(const Sparsity& p, const double* v, const Eigen::VectorXd& x, Eigen::VectorXd& y) {
+  for (int k = 0; k < p.nnz(); ++k) y(p.rows[k]) += v[k] * x(p.cols[k]);
+}
+/// y += A^T x.
+inline void add_transpose_times(const Sparsity& p, const double* v, const Eigen::VectorXd& x, Eigen::VectorXd& y) {
+  for (int k = 0; k < p.nnz(); ++k) y(p.cols[k]) += v[k] * x(p.rows[k]);
+}
+/// y += H x, H symmetric with its lower triangle in p (the convention of hessian_sparsity()).
+inline void add_symmetric_times(const Sparsity& p, const double* v, const Eigen::VectorXd& x, Eigen::VectorXd& y) {
+  for (int k = 0; k < p.nnz(); ++k) {
+    const int r = p.rows[k], c = p.cols[k];
+    y(r) += v[k] * x(c);
+    if (r != c) y(c) += v[k] * x(r);
+  }
+}
+
 using VecRef = Eigen::Ref<Eigen::VectorXd>;
 using CVecRef = Eigen::Ref<const Eigen::VectorXd>;
 

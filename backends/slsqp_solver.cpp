@@ -324,11 +324,7 @@ double curvature_scale(Nlp& nlp, SlsqpOptions::RestartScaling how, const Vec& w0
     const Sparsity& sp = nlp.hessian_sparsity();
     Vec hv(sp.nnz());
     nlp.hessian_values(w1, 1.0, lambda, hv);
-    for (int k = 0; k < sp.nnz(); ++k) {
-      const int r = sp.rows[k], c = sp.cols[k];
-      y(r) += hv(k) * st(c);
-      if (r != c) y(c) += hv(k) * st(r);
-    }
+    add_symmetric_times(sp, hv.data(), st, y);
   } else {
     const Sparsity& sp = nlp.jacobian_sparsity();
     Vec g(n), jv(sp.nnz());
@@ -337,7 +333,7 @@ double curvature_scale(Nlp& nlp, SlsqpOptions::RestartScaling how, const Vec& w0
       y += sign * g;
       if (m > 0) {
         nlp.jacobian_values(*w, jv);
-        for (int k = 0; k < sp.nnz(); ++k) y(sp.cols[k]) += sign * jv(k) * lambda(sp.rows[k]);
+        add_transpose_times(sp, jv.data(), sign * lambda, y);
       }
     }
   }
@@ -635,6 +631,10 @@ SolveSummary SlsqpSolver::solve(Nlp& raw, const SolverOptions& options) {
 }  // namespace
 
 std::unique_ptr<Solver> make_slsqp_solver(const SlsqpOptions& options) {
+  // max_rescale bounds gamma to [1 / max_rescale, max_rescale]: below 1 that interval is empty
+  if (!(options.max_rescale >= 1) || !std::isfinite(options.max_rescale))
+    throw std::invalid_argument("SlsqpOptions::max_rescale must be a finite number >= 1, got " +
+                                std::to_string(options.max_rescale));
   return std::make_unique<SlsqpSolver>(options);
 }
 std::unique_ptr<Solver> make_slsqp_solver() { return make_slsqp_solver(SlsqpOptions{}); }

@@ -32,7 +32,8 @@ struct SlsqpOptions {
   double max_rescale = 1e4;
 };
 
-/// The slsqp backend with explicit options (create_solver("slsqp") uses the defaults).
+/// The slsqp backend with explicit options (create_solver("slsqp") uses the defaults). Throws
+/// std::invalid_argument, naming the option, for max_rescale < 1 or not finite.
 std::unique_ptr<Solver> make_slsqp_solver(const SlsqpOptions& options);
 
 }  // namespace tb

@@ -43,29 +43,19 @@ void InteriorPointQp::analyze(int n, int m, const Sparsity& h_pattern, const Spa
 }
 
 void InteriorPointQp::matvec_h(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
-  const Sparsity& p = *qp_->h_pattern;
-  const double* v = qp_->h_values;
   y.setZero(n_);
-  for (int k = 0; k < p.nnz(); ++k) {
-    const int r = p.rows[k], c = p.cols[k];
-    y(r) += v[k] * x(c);
-    if (r != c) y(c) += v[k] * x(r);
-  }
+  add_symmetric_times(*qp_->h_pattern, qp_->h_values, x, y);
   if (qp_->h_diag.size() == n_) y += qp_->h_diag.cwiseProduct(x);
 }
 
 void InteriorPointQp::matvec_a(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
-  const Sparsity& p = *qp_->a_pattern;
-  const double* v = qp_->a_values;
   y.setZero(m_);
-  for (int k = 0; k < p.nnz(); ++k) y(p.rows[k]) += v[k] * x(p.cols[k]);
+  add_times(*qp_->a_pattern, qp_->a_values, x, y);
 }
 
 void InteriorPointQp::matvec_at(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
-  const Sparsity& p = *qp_->a_pattern;
-  const double* v = qp_->a_values;
   y.setZero(n_);
-  for (int k = 0; k < p.nnz(); ++k) y(p.cols[k]) += v[k] * x(p.rows[k]);
+  add_transpose_times(*qp_->a_pattern, qp_->a_values, x, y);
 }
 
 // Solves with the regularized factorization and refines against the true diagonals (dx_true_, dy_true_).

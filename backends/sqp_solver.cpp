@@ -109,14 +109,12 @@ class SqpRun {
     return h;
   }
   void jt_times(const VectorXd& v, VectorXd& out) const {  // out = J^T v
-    const Sparsity& p = nlp_.jacobian_sparsity();
     out.setZero(n_);
-    for (int k = 0; k < p.nnz(); ++k) out(p.cols[k]) += jv_(k) * v(p.rows[k]);
+    add_transpose_times(nlp_.jacobian_sparsity(), jv_.data(), v, out);
   }
   void j_times(const VectorXd& v, VectorXd& out) const {  // out = J v
-    const Sparsity& p = nlp_.jacobian_sparsity();
     out.setZero(m_);
-    for (int k = 0; k < p.nnz(); ++k) out(p.rows[k]) += jv_(k) * v(p.cols[k]);
+    add_times(nlp_.jacobian_sparsity(), jv_.data(), v, out);
   }
   void clip(VectorXd& w) const {
     for (int i = 0; i < n_; ++i) w(i) = std::clamp(w(i), wl_(i), wu_(i));

@@ -49,7 +49,7 @@ class DenseNlp : public Nlp {
         for (int j = 0; j <= i; ++j) hes_.rows.push_back(i), hes_.cols.push_back(j);
     return hes_;
   }
-  bool has_exact_hessian() const override { return true; }
+  bool has_exact_hessian() const override { return static_cast<bool>(hess_lag); }
   double objective(CVecRef x) override { return f(x); }
   void gradient(CVecRef x, VecRef g) override { g = grad_f(x); }
   void constraints(CVecRef x, VecRef cv) override { cv = c(x); }

@@ -2,8 +2,11 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
+#include <vector>
 
 #include "backends/kkt.hpp"
 #include "backends/slsqp_solver.hpp"
@@ -147,6 +150,51 @@ TEST(Slsqp, RestartsScaleTheFreshBfgsMatrixByTheCurvatureOfTheLastStep) {
   EXPECT_LE(b.dual_inf, a.dual_inf);
   std::printf("kOff: %d iterations, dual %.2e; kRayleigh: %d iterations, dual %.2e\n", a.iterations, a.dual_inf,
               b.iterations, b.dual_inf);
+}
+
+TEST(Slsqp, WithoutAHessianTheRestartScaleComesFromGradientDifferences) {
+  // On a quadratic objective with a linear constraint the gradient difference along s is H s exactly
+  // (to rounding), so an NLP without second derivatives gets the same scales, run for run.
+  auto exact = testing::ill_conditioned_quadratic(80, 1e4);
+  auto first_order = testing::ill_conditioned_quadratic(80, 1e4);
+  first_order->hess_lag = nullptr;
+  ASSERT_FALSE(first_order->has_exact_hessian());
+  const SolveSummary a = solve(*exact);
+  const SolveSummary b = solve(*first_order);
+  SCOPED_TRACE(a.FullReport() + "\n" + b.FullReport());
+  ASSERT_EQ(b.status, Termination::kSuccess);
+  const auto scales = [](const std::string& msg) {  // the numbers after "objective scale per run:"
+    std::vector<double> v;
+    const auto at = msg.find("objective scale per run:");
+    if (at == std::string::npos) return v;
+    std::istringstream in(msg.substr(at + 24));
+    for (double x; in >> x; in.ignore(1)) v.push_back(x);
+    return v;
+  };
+  const std::vector<double> sa = scales(a.message), sb = scales(b.message);
+  ASSERT_GE(sb.size(), 2u) << b.message;
+  ASSERT_EQ(sa.size(), sb.size());
+  // equal to the printed 3 digits while the steps are large; later, roundoff-sized steps leave ~1%
+  for (std::size_t k = 0; k < sa.size(); ++k) EXPECT_NEAR(sb[k], sa[k], 0.02 * sa[k]) << "run " << k;
+  EXPECT_EQ(b.evals.hess, 0);
+  EXPECT_GT(a.evals.hess, 0);
+  EXPECT_LT(rel(b.objective, exact->f_star), 1e-8);
+}
+
+TEST(Slsqp, AnEmptyRescaleIntervalIsRejectedByName) {
+  for (const double bad : {0.5, 0.0, -1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    SlsqpOptions o;
+    o.max_rescale = bad;
+    try {
+      make_slsqp_solver(o);
+      ADD_FAILURE() << "max_rescale = " << bad << " was accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("max_rescale"), std::string::npos) << e.what();
+    }
+  }
+  SlsqpOptions ok;
+  ok.max_rescale = 1;
+  EXPECT_NE(make_slsqp_solver(ok), nullptr);
 }
 
 TEST(Slsqp, FixedVariableAndWarmStart) {
