@@ -2,8 +2,8 @@ cmake_minimum_required(VERSION 3.25)
 project(throwbench VERSION 0.1.0 LANGUAGES C CXX)
 
 # Planning throwing motions for a planar mobile manipulator, and comparing NLP solvers on it.
-# Layout: problem/ (model, OCP, transcription, scenarios), integrators/, backends/, bench/ (executables),
-# tests/ (mirrors the source folders), reports/ (rendering scripts).
+# Layout: problem/ (model/, ocp/, robots/, scenarios/), integrators/, backends/ (nlp/, one folder per
+# backend, factory/), bench/ (lib/, cli/, micro/), tests/ (mirrors the source folders), reports/.
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -41,14 +41,19 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(benchmark REQUIRED)
 include(cmake/SuiteSparse.cmake)
+include(cmake/Layers.cmake)
 
 add_compile_definitions(THROWBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Eigen's AutoDiff module emits these on nested scalars; they are not ours to fix.
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wno-deprecated-enum-enum-conversion>)
 
+# Layers, lowest first (each folder's CMakeLists.txt says what it may link):
+# problem/common -> problem/model -> integrators -> backends/nlp -> backends/{ipopt,slsqp,sqp} -> backends/factory
+#   -> problem/ocp -> bench/lib -> bench/cli, bench/micro
 add_subdirectory(problem)
 add_subdirectory(integrators)
 add_subdirectory(backends)
+add_subdirectory(problem/ocp)
 add_subdirectory(bench)
 
 if(THROWBENCH_TESTS)

@@ -1,6 +1,8 @@
-# Solvers behind backends/solver.hpp, fed only by the NLP contract backends/nlp.hpp.
-file(GLOB THROWBENCH_BACKEND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_library(throwbench_backends STATIC ${THROWBENCH_BACKEND_SOURCES})
-target_include_directories(throwbench_backends PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(throwbench_backends PUBLIC Eigen3::Eigen
-  PRIVATE PkgConfig::IPOPT NLopt::nlopt throwbench_suitesparse)
+# nlp/: the NLP contract, the solver interface, counting, the KKT measure, scaling. One folder per
+# backend above it, fed only by that contract; factory/ chooses among them by name.
+throwbench_layer(throwbench_nlp FOLDER backends/nlp DEPS throwbench_common Eigen3::Eigen)
+throwbench_layer(throwbench_ipopt FOLDER backends/ipopt DEPS throwbench_nlp PRIVATE_DEPS PkgConfig::IPOPT)
+throwbench_layer(throwbench_slsqp FOLDER backends/slsqp DEPS throwbench_nlp PRIVATE_DEPS NLopt::nlopt)
+throwbench_layer(throwbench_sqp FOLDER backends/sqp DEPS throwbench_nlp PRIVATE_DEPS throwbench_suitesparse)
+throwbench_layer(throwbench_backends FOLDER backends/factory
+  DEPS throwbench_nlp PRIVATE_DEPS throwbench_ipopt throwbench_slsqp throwbench_sqp)

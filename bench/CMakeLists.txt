@@ -1,15 +1,13 @@
-# Executables: `throwbench` (model, solve, suite, max-range) and `throwbench-micro` (Google Benchmark).
-file(GLOB THROWBENCH_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
-add_library(throwbench_cli STATIC ${THROWBENCH_CLI_SOURCES})
-target_include_directories(throwbench_cli PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(throwbench_cli PUBLIC throwbench_problem throwbench_integrators throwbench_backends
-  CLI11::CLI11 nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus)
+# lib/: the experiment library (approach pipelines, the verified rule, run records, suite, max-range);
+# cli/: argument parsing and printing; the executables `throwbench` and `throwbench-micro`.
+throwbench_layer(throwbench_lib FOLDER bench/lib
+  DEPS throwbench_ocp throwbench_backends nlohmann_json::nlohmann_json
+  PRIVATE_DEPS tomlplusplus::tomlplusplus)
+throwbench_layer(throwbench_cli FOLDER bench/cli DEPS throwbench_lib CLI11::CLI11)
 
 add_executable(throwbench throwbench_main.cpp)
 target_link_libraries(throwbench PRIVATE throwbench_cli)
 
 file(GLOB THROWBENCH_MICRO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/micro/*.cpp)
-if(THROWBENCH_MICRO_SOURCES)
-  add_executable(throwbench-micro ${THROWBENCH_MICRO_SOURCES})
-  target_link_libraries(throwbench-micro PRIVATE throwbench_cli benchmark::benchmark)
-endif()
+add_executable(throwbench-micro ${THROWBENCH_MICRO_SOURCES})
+target_link_libraries(throwbench-micro PRIVATE throwbench_lib throwbench_sqp benchmark::benchmark)

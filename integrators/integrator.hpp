@@ -5,7 +5,7 @@
 #include <memory>
 #include <string>
 
-#include "problem/dynamics.hpp"
+#include "integrators/dynamics.hpp"
 
 namespace tb {
 

@@ -1,5 +1,6 @@
-# Immutable definitions: robot, model (header-only templates), OCP, transcription, scenarios.
-file(GLOB THROWBENCH_PROBLEM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_library(throwbench_problem STATIC ${THROWBENCH_PROBLEM_SOURCES})
-target_include_directories(throwbench_problem PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(throwbench_problem PUBLIC Eigen3::Eigen PRIVATE tomlplusplus::tomlplusplus)
+# common/: what every layer may use (the clock, the TOML reader with its "file: key: reason" errors).
+throwbench_layer(throwbench_common FOLDER problem/common)
+# model/ (robot, the templated model, AD scalars: below the integrators) and ocp/ (the OCP,
+# scenarios, transcription, validation: above the integrators and the NLP contract).
+throwbench_layer(throwbench_model FOLDER problem/model
+  DEPS throwbench_common Eigen3::Eigen PRIVATE_DEPS tomlplusplus::tomlplusplus)

@@ -13,15 +13,16 @@
 #include <string>
 #include <vector>
 
+#include "backends/factory/factory.hpp"
 #include "bench/cli/cli_args.hpp"
 #include "bench/cli/commands.hpp"
-#include "bench/cli/output_results.hpp"
-#include "bench/cli/pipeline.hpp"
-#include "bench/cli/suite_csv.hpp"
-#include "bench/cli/suite_pipeline.hpp"
-#include "bench/cli/suite_runner.hpp"
-#include "problem/robot.hpp"
-#include "problem/scenario.hpp"
+#include "bench/lib/output_results.hpp"
+#include "bench/lib/pipeline.hpp"
+#include "bench/lib/suite_csv.hpp"
+#include "bench/lib/suite_pipeline.hpp"
+#include "bench/lib/suite_runner.hpp"
+#include "problem/model/robot.hpp"
+#include "problem/ocp/scenario.hpp"
 
 namespace tb::cli {
 namespace {

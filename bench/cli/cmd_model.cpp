@@ -1,4 +1,4 @@
-// `throwbench model`: the robot model (problem/model.hpp) at one state and input, as one JSON object.
+// `throwbench model`: the robot model (problem/model/model.hpp) at one state and input, as one JSON object.
 #include <CLI/CLI.hpp>
 #include <charconv>
 #include <cmath>
@@ -12,8 +12,8 @@
 
 #include "bench/cli/cli_args.hpp"
 #include "bench/cli/commands.hpp"
-#include "problem/model.hpp"
-#include "problem/robot.hpp"
+#include "problem/model/model.hpp"
+#include "problem/model/robot.hpp"
 
 namespace tb::cli {
 namespace {

@@ -7,10 +7,11 @@
 #include <iostream>
 #include <stdexcept>
 
+#include "backends/factory/factory.hpp"
 #include "bench/cli/cli_args.hpp"
 #include "bench/cli/commands.hpp"
-#include "bench/cli/output_results.hpp"
-#include "bench/cli/pipeline.hpp"
+#include "bench/lib/output_results.hpp"
+#include "bench/lib/pipeline.hpp"
 
 namespace tb::cli {
 

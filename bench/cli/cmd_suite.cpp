@@ -9,11 +9,11 @@
 
 #include "bench/cli/cli_args.hpp"
 #include "bench/cli/commands.hpp"
-#include "bench/cli/suite_csv.hpp"
-#include "bench/cli/suite_matrix.hpp"
-#include "bench/cli/suite_pipeline.hpp"
-#include "bench/cli/suite_runner.hpp"
-#include "problem/robot.hpp"
+#include "bench/lib/suite_csv.hpp"
+#include "bench/lib/suite_matrix.hpp"
+#include "bench/lib/suite_pipeline.hpp"
+#include "bench/lib/suite_runner.hpp"
+#include "problem/model/robot.hpp"
 
 namespace tb::cli {
 namespace {

@@ -3,9 +3,9 @@
 
 #include "integrators/integrator.hpp"
 #include "integrators/rk4.hpp"
-#include "problem/model.hpp"
-#include "problem/robot.hpp"
-#include "problem/robot_dynamics.hpp"
+#include "problem/model/model.hpp"
+#include "problem/model/robot.hpp"
+#include "problem/ocp/robot_dynamics.hpp"
 
 namespace {
 using namespace tb;
@@ -44,7 +44,7 @@ void BM_StateDerivative_AD1(benchmark::State& st) {
 }
 BENCHMARK(BM_StateDerivative_AD1);
 
-// The same with second derivatives (AD2, second-order forward mode, problem/hyperdual.hpp).
+// The same with second derivatives (AD2, second-order forward mode, problem/model/hyperdual.hpp).
 void BM_StateDerivative_AD2(benchmark::State& st) {
   Vec9 z;
   z << sample_state(), sample_input();

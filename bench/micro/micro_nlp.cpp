@@ -5,8 +5,8 @@
 #include <memory>
 
 #include "integrators/rk4.hpp"
-#include "problem/scenario.hpp"
-#include "problem/transcription.hpp"
+#include "problem/ocp/scenario.hpp"
+#include "problem/ocp/transcription.hpp"
 
 namespace {
 using namespace tb;

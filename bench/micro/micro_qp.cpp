@@ -1,4 +1,4 @@
-// throwbench-micro: one QP of the custom SQP (backends/sqp_qp.hpp): the elastic QP of its first iteration
+// throwbench-micro: one QP of the custom SQP (backends/sqp/sqp_qp.hpp): the elastic QP of its first iteration
 // on paper-a2 ((26), RK4, exact Hessian at the start point), solved by the primal-dual interior-point
 // method; the symbolic analysis is done once, outside the timing, as the SQP does once per NLP.
 #include <benchmark/benchmark.h>
@@ -6,10 +6,10 @@
 #include <chrono>
 #include <memory>
 
-#include "backends/sqp_qp.hpp"
+#include "backends/sqp/sqp_qp.hpp"
 #include "integrators/rk4.hpp"
-#include "problem/scenario.hpp"
-#include "problem/transcription.hpp"
+#include "problem/ocp/scenario.hpp"
+#include "problem/ocp/transcription.hpp"
 
 namespace {
 using namespace tb;

@@ -2,8 +2,8 @@
 // one iteration per repetition (use --benchmark_repetitions=K); exclude with --benchmark_filter=-Solve.
 #include <benchmark/benchmark.h>
 
-#include "bench/cli/pipeline.hpp"
-#include "problem/scenario.hpp"
+#include "bench/lib/pipeline.hpp"
+#include "problem/ocp/scenario.hpp"
 
 namespace {
 using namespace tb;

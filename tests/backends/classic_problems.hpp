@@ -7,7 +7,7 @@
 #include <memory>
 #include <string>
 
-#include "backends/nlp.hpp"
+#include "backends/nlp/nlp.hpp"
 
 namespace tb::testing {
 

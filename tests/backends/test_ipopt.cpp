@@ -11,8 +11,9 @@
 #include <string>
 #include <thread>
 
-#include "backends/factory.hpp"
-#include "backends/solver.hpp"
+#include "backends/factory/factory.hpp"
+#include "backends/ipopt/ipopt_solver.hpp"
+#include "backends/nlp/solver.hpp"
 #include "tests/backends/classic_problems.hpp"
 
 namespace tb {
@@ -69,7 +70,7 @@ void expect_known_optimum(const DenseNlp& p, const SolveSummary& s, int min_iter
   }
 }
 
-/// Stationarity of the Lagrangian in Ipopt's (and backends/kkt.hpp's) sign convention:
+/// Stationarity of the Lagrangian in Ipopt's (and backends/nlp/kkt.hpp's) sign convention:
 /// grad f + J^T lambda - z_l + z_u = 0.
 double stationarity(DenseNlp& p, const SolveSummary& s) {
   const Eigen::VectorXd r = p.grad_f(s.w) + p.jac_c(s.w).transpose() * s.lambda - s.z_l + s.z_u;

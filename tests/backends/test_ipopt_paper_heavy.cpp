@@ -6,11 +6,11 @@
 #include <cmath>
 #include <cstdio>
 
-#include "backends/factory.hpp"
-#include "backends/kkt.hpp"
+#include "backends/ipopt/ipopt_solver.hpp"
+#include "backends/nlp/kkt.hpp"
 #include "integrators/rk4.hpp"
-#include "problem/scenario.hpp"
-#include "problem/transcription.hpp"
+#include "problem/ocp/scenario.hpp"
+#include "problem/ocp/transcription.hpp"
 
 namespace tb {
 namespace {
@@ -44,7 +44,7 @@ TEST_F(PaperA2, ExactHessianSolvesWithMultipliersTheKktMeasureAccepts) {
   ASSERT_EQ(static_cast<int>(s.history.size()), s.iterations + 1);
   EXPECT_LE(s.history.back().primal_inf, options.primal_tol());
 
-  // Ipopt's own multipliers in backends/kkt.hpp's sign convention. Ipopt solves with bounds relaxed
+  // Ipopt's own multipliers in backends/nlp/kkt.hpp's sign convention. Ipopt solves with bounds relaxed
   // by bound_relax_factor (1e-8) and then projects w onto the original bounds (honor_original_bounds),
   // which moves the returned point by up to ~1e-8 off the one its multipliers belong to: the
   // stationarity measured here (~2e-5 scaled) is therefore looser than Ipopt's own final dual_inf.

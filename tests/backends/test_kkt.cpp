@@ -7,7 +7,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "backends/kkt.hpp"
+#include "backends/nlp/kkt.hpp"
 #include "tests/backends/classic_problems.hpp"
 
 namespace tb {

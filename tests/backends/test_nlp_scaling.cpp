@@ -1,11 +1,12 @@
-// Ipopt's gradient-based scaling rule (backends/nlp_scaling.hpp), and that the backends which apply it
+// Ipopt's gradient-based scaling rule (backends/nlp/nlp_scaling.hpp), and that the backends which apply it
 // themselves (SLSQP, the sparse SQP) return results of the unscaled NLP.
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "backends/nlp_scaling.hpp"
-#include "backends/solver.hpp"
+#include "backends/factory/factory.hpp"
+#include "backends/nlp/nlp_scaling.hpp"
+#include "backends/nlp/solver.hpp"
 #include "tests/backends/classic_problems.hpp"
 
 namespace tb {

@@ -8,9 +8,10 @@
 #include <thread>
 #include <vector>
 
-#include "backends/kkt.hpp"
-#include "backends/slsqp_solver.hpp"
-#include "backends/solver.hpp"
+#include "backends/factory/factory.hpp"
+#include "backends/nlp/kkt.hpp"
+#include "backends/slsqp/slsqp_solver.hpp"
+#include "backends/nlp/solver.hpp"
 #include "tests/backends/classic_problems.hpp"
 
 namespace tb {

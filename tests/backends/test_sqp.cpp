@@ -7,8 +7,8 @@
 #include <stdexcept>
 #include <thread>
 
-#include "backends/factory.hpp"
-#include "backends/sqp_solver.hpp"
+#include "backends/factory/factory.hpp"
+#include "backends/sqp/sqp_solver.hpp"
 #include "tests/backends/classic_problems.hpp"
 
 namespace tb {

@@ -1,4 +1,4 @@
-// The sqp backend's sparse KKT matrix (backends/sqp_kkt.hpp) against the same matrix built dense:
+// The sqp backend's sparse KKT matrix (backends/sqp/sqp_kkt.hpp) against the same matrix built dense:
 // its product (used by iterative refinement), its solve and its inertia, with duplicate Hessian
 // entries, a decoupled (fixed) variable and a free row, under both orderings.
 #include <gtest/gtest.h>
@@ -7,7 +7,7 @@
 #include <random>
 #include <vector>
 
-#include "backends/sqp_kkt.hpp"
+#include "backends/sqp/sqp_kkt.hpp"
 
 namespace tb {
 namespace {

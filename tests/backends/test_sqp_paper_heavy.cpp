@@ -7,11 +7,11 @@
 #include <cmath>
 #include <cstdio>
 
-#include "backends/factory.hpp"
-#include "backends/kkt.hpp"
+#include "backends/factory/factory.hpp"
+#include "backends/nlp/kkt.hpp"
 #include "integrators/rk4.hpp"
-#include "problem/scenario.hpp"
-#include "problem/transcription.hpp"
+#include "problem/ocp/scenario.hpp"
+#include "problem/ocp/transcription.hpp"
 
 namespace tb {
 namespace {

@@ -1,4 +1,4 @@
-// The sqp backend's QP solver (backends/sqp_qp.hpp) on a QP whose solution is known in closed form:
+// The sqp backend's QP solver (backends/sqp/sqp_qp.hpp) on a QP whose solution is known in closed form:
 //
 //   min 1/2 ||d - a||^2,  a = (2, 0.5, -3)
 //   s.t. d0 + d1 = 1,  d0 - d2 <= 1.5,  -1 <= d <= 1.
@@ -13,7 +13,7 @@
 #include <utility>
 #include <vector>
 
-#include "backends/sqp_qp.hpp"
+#include "backends/sqp/sqp_qp.hpp"
 
 namespace tb {
 namespace {

@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "bench/cli/commands.hpp"
-#include "problem/model.hpp"
+#include "problem/model/model.hpp"
 
 namespace tb {
 namespace {

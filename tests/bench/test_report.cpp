@@ -10,7 +10,7 @@
 #include <sstream>
 #include <string>
 
-#include "bench/cli/suite_csv.hpp"
+#include "bench/lib/suite_csv.hpp"
 
 namespace {
 namespace fs = std::filesystem;

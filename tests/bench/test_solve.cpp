@@ -12,9 +12,9 @@
 #include <vector>
 
 #include "bench/cli/commands.hpp"
-#include "bench/cli/output_results.hpp"
-#include "bench/cli/pipeline.hpp"
-#include "problem/model.hpp"
+#include "bench/lib/output_results.hpp"
+#include "bench/lib/pipeline.hpp"
+#include "problem/model/model.hpp"
 
 namespace tb {
 namespace {

@@ -7,8 +7,8 @@
 #include <map>
 #include <string>
 
-#include "bench/cli/output_results.hpp"
-#include "bench/cli/pipeline.hpp"
+#include "bench/lib/output_results.hpp"
+#include "bench/lib/pipeline.hpp"
 
 namespace tb {
 namespace {

@@ -9,9 +9,9 @@
 #include <fstream>
 #include <thread>
 
-#include "bench/cli/suite_csv.hpp"
-#include "bench/cli/suite_matrix.hpp"
-#include "bench/cli/suite_runner.hpp"
+#include "bench/lib/suite_csv.hpp"
+#include "bench/lib/suite_matrix.hpp"
+#include "bench/lib/suite_runner.hpp"
 
 namespace tb::suite {
 namespace {

@@ -8,7 +8,7 @@
 #include <fstream>
 
 #include "bench/cli/commands.hpp"
-#include "bench/cli/suite_csv.hpp"
+#include "bench/lib/suite_csv.hpp"
 
 namespace {
 namespace fs = std::filesystem;

@@ -6,8 +6,8 @@
 #include "integrators/cvodes.hpp"
 #include "integrators/integrator.hpp"
 #include "integrators/rk4.hpp"
-#include "problem/robot.hpp"
-#include "problem/robot_dynamics.hpp"
+#include "problem/model/robot.hpp"
+#include "problem/ocp/robot_dynamics.hpp"
 #include "tests/integrators/test_systems.hpp"
 
 namespace tb {

@@ -8,7 +8,7 @@
 
 #include <unsupported/Eigen/MatrixFunctions>
 
-#include "problem/dynamics.hpp"
+#include "integrators/dynamics.hpp"
 
 namespace tb::test {
 

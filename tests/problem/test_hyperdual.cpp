@@ -1,4 +1,4 @@
-// The second-order forward-mode scalar (problem/hyperdual.hpp) against central differences and against
+// The second-order forward-mode scalar (problem/model/hyperdual.hpp) against central differences and against
 // Eigen's nested AutoDiffScalar (an independent implementation), on a function that uses every
 // operation, with and without constant operands.
 #include <gtest/gtest.h>
@@ -7,7 +7,7 @@
 #include <cmath>
 #include <unsupported/Eigen/AutoDiff>
 
-#include "problem/hyperdual.hpp"
+#include "problem/model/hyperdual.hpp"
 
 namespace tb {
 namespace {

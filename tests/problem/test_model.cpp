@@ -1,4 +1,4 @@
-// The model (problem/model.hpp) against the spec (sections 2-5) by value: B symmetric positive
+// The model (problem/model/model.hpp) against the spec (sections 2-5) by value: B symmetric positive
 // definite, n from the Lagrangian, the ground dynamics satisfy the full equations of motion,
 // statics (weight and ZMP), energy conservation, kinematics and the ballistic formulas.
 #include <gtest/gtest.h>
@@ -8,7 +8,7 @@
 #include <cmath>
 #include <iostream>
 
-#include "problem/model.hpp"
+#include "problem/model/model.hpp"
 #include "tests/problem/test_model_fixtures.hpp"
 
 namespace tb {

@@ -1,4 +1,4 @@
-// Every AD first and second derivative of the model (problem/model.hpp, through problem/ad.hpp's
+// Every AD first and second derivative of the model (problem/model/model.hpp, through problem/model/ad.hpp's
 // seed_ad1 / seed_ad2) against central finite differences, relative 1e-6, w.r.t. z = (x, u):
 // state_derivative (eq. 5), balance_margins (eq. 10), zmp (eq. 13), ballistic t_f, x_land and
 // residual (eqs. 2, 16), ee_position and ee_velocity (eq. 15); loaded and unloaded, two robots.
@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "problem/model.hpp"
+#include "problem/model/model.hpp"
 #include "tests/problem/test_model_fixtures.hpp"
 
 namespace tb {

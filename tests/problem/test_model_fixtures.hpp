@@ -10,8 +10,8 @@
 #include <utility>
 #include <vector>
 
-#include "problem/ad.hpp"
-#include "problem/robot.hpp"
+#include "problem/model/ad.hpp"
+#include "problem/model/robot.hpp"
 
 namespace tb::test {
 

@@ -12,7 +12,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "problem/model.hpp"
+#include "problem/model/model.hpp"
 #include "tests/problem/test_model_fixtures.hpp"
 
 namespace tb {

@@ -3,7 +3,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "problem/robot.hpp"
+#include "problem/model/robot.hpp"
 
 namespace tb {
 namespace {

@@ -8,9 +8,9 @@
 #include <string>
 
 #include "integrators/rk4.hpp"
-#include "problem/model.hpp"
-#include "problem/scenario.hpp"
-#include "problem/transcription.hpp"
+#include "problem/model/model.hpp"
+#include "problem/ocp/scenario.hpp"
+#include "problem/ocp/transcription.hpp"
 
 namespace tb {
 namespace {

@@ -1,4 +1,4 @@
-#include "problem/transcription.hpp"
+#include "problem/ocp/transcription.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,7 +10,7 @@
 #include <utility>
 
 #include "integrators/rk4.hpp"
-#include "problem/model.hpp"
+#include "problem/model/model.hpp"
 
 namespace tb {
 namespace {

@@ -4,9 +4,9 @@
 #include <stdexcept>
 
 #include "integrators/rk4.hpp"
-#include "problem/model.hpp"
-#include "problem/scenario.hpp"
-#include "problem/validation.hpp"
+#include "problem/model/model.hpp"
+#include "problem/ocp/scenario.hpp"
+#include "problem/ocp/validation.hpp"
 
 namespace tb {
 namespace {

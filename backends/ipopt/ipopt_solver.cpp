@@ -1,0 +1,466 @@
+// Ipopt backend: a TNLP adapter over the NLP contract (backends/nlp/nlp.hpp), for Ipopt 3.11 as Debian
+// ships it (coinor-libipopt-dev, MUMPS as the linear solver). Nothing here knows about robots.
+//
+// Decisions, each for an honest comparison with the other backends:
+// - Success means Solve_Succeeded only. The "acceptable level" heuristic is switched off
+//   (acceptable_iter = 0); where Ipopt still falls back to Solved_To_Acceptable_Level (e.g. after a
+//   failed restoration) that is reported as numerical trouble, with the native name kept.
+// - tol is Ipopt's scaled KKT tolerance (the same meaning as the suite's KKT measure, s_max = 100).
+//   The absolute tests are constr_viol_tol = primal_tol() (constraint violation is always judged
+//   absolutely) and dual_inf_tol = compl_inf_tol = s_max * tol: the scaling by the multipliers may
+//   forgive large multipliers, but by no more than the factor s_max.
+// - mu_strategy adaptive: the barrier parameter follows the current complementarity instead of
+//   restarting from mu_init = 0.1 (monotone strategy), which is what lets a primal-dual warm
+//   start pay off; a warm start also sets warm_start_init_point (pushes and mu_init 1e-3, see below). On (26) of
+//   paper-a2 with RK4 it took 23 iterations (exact Hessian) and 26 (limited memory), the monotone
+//   strategy 94 and 69.
+// - Ipopt 3.11 has no wall-clock limit (max_wall_time came with 3.14), only max_cpu_time. The wall
+//   limit is enforced here in intermediate_callback (checked once per iteration, also during
+//   restoration): returning false stops Ipopt with User_Requested_Stop, reported as time_limit.
+// - An exception thrown by an evaluation never unwinds through Ipopt: the eval_* call returns
+//   false (Ipopt cuts the step back, or stops with an error status) and the first message is kept.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <exception>
+#include <limits>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <IpIpoptApplication.hpp>
+#include <IpIpoptData.hpp>
+#include <IpSolveStatistics.hpp>
+#include <IpTNLP.hpp>
+
+#include "backends/nlp/counting_nlp.hpp"
+#include "backends/ipopt/ipopt_solver.hpp"
+
+namespace tb {
+namespace {
+
+using Ipopt::Index;
+using Ipopt::Number;
+using Clock = std::chrono::steady_clock;
+using ConstMap = Eigen::Map<const Eigen::VectorXd>;
+using Map = Eigen::Map<Eigen::VectorXd>;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kIpoptBoundInf = 1e19;  // nlp_{lower,upper}_bound_inf: |bound| >= this is "no bound"
+constexpr double kInfiniteBound = 2e19;  // what +-inf of the contract becomes (beyond kIpoptBoundInf)
+constexpr double kSMax = 100.0;          // Ipopt's s_max (implementation paper, eq. 5)
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+std::string fmt(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+std::string native_name(Ipopt::ApplicationReturnStatus s) {
+  switch (s) {
+    case Ipopt::Solve_Succeeded: return "Solve_Succeeded";
+    case Ipopt::Solved_To_Acceptable_Level: return "Solved_To_Acceptable_Level";
+    case Ipopt::Infeasible_Problem_Detected: return "Infeasible_Problem_Detected";
+    case Ipopt::Search_Direction_Becomes_Too_Small: return "Search_Direction_Becomes_Too_Small";
+    case Ipopt::Diverging_Iterates: return "Diverging_Iterates";
+    case Ipopt::User_Requested_Stop: return "User_Requested_Stop";
+    case Ipopt::Feasible_Point_Found: return "Feasible_Point_Found";
+    case Ipopt::Maximum_Iterations_Exceeded: return "Maximum_Iterations_Exceeded";
+    case Ipopt::Restoration_Failed: return "Restoration_Failed";
+    case Ipopt::Error_In_Step_Computation: return "Error_In_Step_Computation";
+    case Ipopt::Maximum_CpuTime_Exceeded: return "Maximum_CpuTime_Exceeded";
+    case Ipopt::Not_Enough_Degrees_Of_Freedom: return "Not_Enough_Degrees_Of_Freedom";
+    case Ipopt::Invalid_Problem_Definition: return "Invalid_Problem_Definition";
+    case Ipopt::Invalid_Option: return "Invalid_Option";
+    case Ipopt::Invalid_Number_Detected: return "Invalid_Number_Detected";
+    case Ipopt::Unrecoverable_Exception: return "Unrecoverable_Exception";
+    case Ipopt::NonIpopt_Exception_Thrown: return "NonIpopt_Exception_Thrown";
+    case Ipopt::Insufficient_Memory: return "Insufficient_Memory";
+    case Ipopt::Internal_Error: return "Internal_Error";
+  }
+  return "Unknown_Status_" + std::to_string(static_cast<int>(s));
+}
+
+Termination map_status(Ipopt::ApplicationReturnStatus s) {
+  switch (s) {
+    case Ipopt::Solve_Succeeded: return Termination::kSuccess;
+    case Ipopt::Maximum_Iterations_Exceeded: return Termination::kIterationLimit;
+    case Ipopt::Maximum_CpuTime_Exceeded: return Termination::kTimeLimit;
+    // Only Ipopt's own convergence to a stationary point of the infeasibility is evidence of
+    // infeasibility; a failed restoration phase is not.
+    case Ipopt::Infeasible_Problem_Detected: return Termination::kInfeasible;
+    case Ipopt::Diverging_Iterates: return Termination::kDiverging;
+    case Ipopt::Not_Enough_Degrees_Of_Freedom:
+    case Ipopt::Invalid_Problem_Definition:
+    case Ipopt::Invalid_Option: return Termination::kInvalidInput;
+    // Invalid_Number_Detected is a NaN/Inf from an evaluation: an evaluation failure, not a
+    // rejected problem. The acceptable level, a too-small search direction and the rest are not
+    // certified optima.
+    default: return Termination::kNumericalTrouble;
+  }
+}
+
+/// The TNLP seen by Ipopt. Evaluations go to the CountingNlp; results are kept for the summary.
+class TnlpAdapter final : public Ipopt::TNLP {
+ public:
+  TnlpAdapter(Nlp& nlp, const SolverOptions& options, bool exact_hessian, Clock::time_point t0)
+      : nlp_(nlp), options_(options), exact_hessian_(exact_hessian), t0_(t0) {}
+
+  // ---- results ----
+  bool finalized = false;
+  Eigen::VectorXd w, lambda, z_l, z_u;
+  double objective = kNaN;
+  std::vector<IterationRecord> history;
+  bool time_limit_hit = false;
+  long eval_failures = 0;
+  std::string first_eval_error;
+
+  bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag, IndexStyleEnum& index_style) override {
+    index_style = C_STYLE;
+    return guarded("dimensions", [&] {
+      n = nlp_.num_variables();
+      m = nlp_.num_constraints();
+      nnz_jac_g = nlp_.jacobian_sparsity().nnz();
+      // With a limited-memory Hessian Ipopt never asks for eval_h.
+      nnz_h_lag = exact_hessian_ ? nlp_.hessian_sparsity().nnz() : 0;
+    });
+  }
+
+  bool get_bounds_info(Index n, Number* x_l, Number* x_u, Index m, Number* g_l, Number* g_u) override {
+    return guarded("bounds", [&] {
+      Map wl(x_l, n), wu(x_u, n), gl(g_l, m), gu(g_u, m);
+      nlp_.bounds(wl, wu, gl, gu);
+      auto to_ipopt = [](Map& v) {
+        for (Index i = 0; i < v.size(); ++i) {
+          if (v(i) == kInf) v(i) = kInfiniteBound;
+          if (v(i) == -kInf) v(i) = -kInfiniteBound;
+        }
+      };
+      to_ipopt(wl);
+      to_ipopt(wu);
+      to_ipopt(gl);
+      to_ipopt(gu);
+    });
+  }
+
+  bool get_starting_point(Index n, bool init_x, Number* x, bool init_z, Number* z_L, Number* z_U, Index m,
+                          bool init_lambda, Number* lambda_out) override {
+    return guarded("starting point", [&] {
+      if (init_x) {
+        Map x0(x, n);
+        if (options_.w0.size() == n) {
+          x0 = options_.w0;
+        } else {
+          nlp_.initial_point(x0);
+        }
+      }
+      // Ipopt asks for multipliers only with warm_start_init_point = yes, which is set exactly when
+      // some were given; missing ones start at zero (bound multipliers are then pushed inside).
+      if (init_z) {
+        Map zl(z_L, n), zu(z_U, n);
+        if (options_.z_l0.size() == n) zl = options_.z_l0; else zl.setZero();
+        if (options_.z_u0.size() == n) zu = options_.z_u0; else zu.setZero();
+      }
+      if (init_lambda) {
+        Map l(lambda_out, m);
+        if (options_.lambda0.size() == m) l = options_.lambda0; else l.setZero();
+      }
+    });
+  }
+
+  bool eval_f(Index n, const Number* x, bool, Number& obj_value) override {
+    return guarded("objective", [&] { obj_value = nlp_.objective(ConstMap(x, n)); });
+  }
+
+  bool eval_grad_f(Index n, const Number* x, bool, Number* grad_f) override {
+    return guarded("gradient", [&] {
+      Map g(grad_f, n);
+      nlp_.gradient(ConstMap(x, n), g);
+    });
+  }
+
+  bool eval_g(Index n, const Number* x, bool, Index m, Number* g) override {
+    return guarded("constraints", [&] {
+      Map c(g, m);
+      nlp_.constraints(ConstMap(x, n), c);
+    });
+  }
+
+  bool eval_jac_g(Index n, const Number* x, bool, Index, Index nele_jac, Index* iRow, Index* jCol,
+                  Number* values) override {
+    if (values == nullptr) {  // structure, asked once
+      const Sparsity& s = nlp_.jacobian_sparsity();
+      for (Index k = 0; k < nele_jac; ++k) iRow[k] = s.rows[k], jCol[k] = s.cols[k];
+      return true;
+    }
+    return guarded("jacobian", [&] {
+      Map v(values, nele_jac);
+      nlp_.jacobian_values(ConstMap(x, n), v);
+    });
+  }
+
+  bool eval_h(Index n, const Number* x, bool, Number obj_factor, Index m, const Number* lambda_in, bool,
+              Index nele_hess, Index* iRow, Index* jCol, Number* values) override {
+    if (!exact_hessian_) return false;
+    if (values == nullptr) {  // structure (lower triangle), asked once
+      const Sparsity& s = nlp_.hessian_sparsity();
+      for (Index k = 0; k < nele_hess; ++k) iRow[k] = s.rows[k], jCol[k] = s.cols[k];
+      return true;
+    }
+    return guarded("hessian", [&] {
+      Map v(values, nele_hess);
+      nlp_.hessian_values(ConstMap(x, n), obj_factor, ConstMap(lambda_in, m), v);
+    });
+  }
+
+  void finalize_solution(Ipopt::SolverReturn, Index n, const Number* x, const Number* z_L, const Number* z_U, Index m,
+                         const Number*, const Number* lambda_in, Number obj_value, const Ipopt::IpoptData*,
+                         Ipopt::IpoptCalculatedQuantities*) override {
+    // Ipopt 3.11 treats fixed variables (w_l == w_u) as parameters and returns zero bound
+    // multipliers for them; a KKT check must drop their rows (as backends/nlp/kkt.hpp does).
+    finalized = true;
+    if (x) w = ConstMap(x, n);
+    if (z_L) z_l = ConstMap(z_L, n);
+    if (z_U) z_u = ConstMap(z_U, n);
+    if (lambda_in || m == 0) lambda = ConstMap(lambda_in, m);
+    objective = obj_value;
+  }
+
+  bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number obj_value, Number inf_pr, Number inf_du,
+                             Number mu, Number, Number, Number, Number alpha_pr, Index, const Ipopt::IpoptData*,
+                             Ipopt::IpoptCalculatedQuantities*) override {
+    IterationRecord r;
+    r.iter = iter;
+    r.objective = obj_value;
+    r.primal_inf = inf_pr;
+    r.dual_inf = inf_du;
+    r.step = alpha_pr;
+    r.penalty = mu;
+    r.qp_iterations = 0;
+    history.push_back(r);
+    if (seconds_since(t0_) >= options_.time_limit_s) {
+      time_limit_hit = true;
+      return false;
+    }
+    return true;
+  }
+
+ private:
+  // An exception must not unwind through Ipopt (nor MUMPS below it): it becomes a failed evaluation,
+  // which Ipopt handles (a cut step in the line search, or an error status), and is recorded.
+  template <class F>
+  bool guarded(const char* what, F&& f) {
+    try {
+      f();
+      return true;
+    } catch (const std::exception& e) {
+      record_failure(what, e.what());
+    } catch (...) {
+      record_failure(what, "unknown exception");
+    }
+    return false;
+  }
+  void record_failure(const char* what, const char* msg) {
+    if (eval_failures++ == 0) first_eval_error = std::string(what) + ": " + msg;
+  }
+
+  Nlp& nlp_;
+  const SolverOptions& options_;
+  bool exact_hessian_;
+  Clock::time_point t0_;
+};
+
+/// Checks what Ipopt would otherwise trust blindly (sparsity indices, warm-start sizes).
+bool check_input(const Nlp& nlp, const SolverOptions& o, std::string* error) {
+  const int n = nlp.num_variables(), m = nlp.num_constraints();
+  auto bad = [&](const std::string& msg) {
+    *error = msg;
+    return false;
+  };
+  if (n < 0 || m < 0) return bad("nlp '" + nlp.name() + "': negative dimensions");
+  const Sparsity& J = nlp.jacobian_sparsity();
+  if (J.rows.size() != J.cols.size()) return bad("nlp '" + nlp.name() + "': jacobian_sparsity rows/cols sizes differ");
+  for (int k = 0; k < J.nnz(); ++k)
+    if (J.rows[k] < 0 || J.rows[k] >= m || J.cols[k] < 0 || J.cols[k] >= n)
+      return bad("nlp '" + nlp.name() + "': jacobian_sparsity entry " + std::to_string(k) + " outside " +
+                 std::to_string(m) + " x " + std::to_string(n));
+  if (nlp.has_exact_hessian()) {
+    const Sparsity& H = nlp.hessian_sparsity();
+    if (H.rows.size() != H.cols.size()) return bad("nlp '" + nlp.name() + "': hessian_sparsity rows/cols sizes differ");
+    for (int k = 0; k < H.nnz(); ++k)
+      if (H.cols[k] < 0 || H.rows[k] < H.cols[k] || H.rows[k] >= n)
+        return bad("nlp '" + nlp.name() + "': hessian_sparsity entry " + std::to_string(k) +
+                   " outside the lower triangle of " + std::to_string(n) + " x " + std::to_string(n));
+  }
+  auto size_ok = [](const Eigen::VectorXd& v, int expected) { return v.size() == 0 || v.size() == expected; };
+  if (!size_ok(o.w0, n)) return bad("option w0: size " + std::to_string(o.w0.size()) + ", expected " + std::to_string(n));
+  if (!size_ok(o.lambda0, m))
+    return bad("option lambda0: size " + std::to_string(o.lambda0.size()) + ", expected " + std::to_string(m));
+  if (!size_ok(o.z_l0, n))
+    return bad("option z_l0: size " + std::to_string(o.z_l0.size()) + ", expected " + std::to_string(n));
+  if (!size_ok(o.z_u0, n))
+    return bad("option z_u0: size " + std::to_string(o.z_u0.size()) + ", expected " + std::to_string(n));
+  return true;
+}
+
+class IpoptSolver final : public Solver {
+ public:
+  std::string name() const override { return "ipopt"; }
+
+  SolveSummary solve(Nlp& nlp_in, const SolverOptions& options) override {
+    const Clock::time_point t0 = Clock::now();
+    const std::clock_t c0 = std::clock();
+    CountingNlp nlp(nlp_in);
+    SolveSummary s;
+    s.backend = "ipopt";
+    s.objective = kNaN;
+    s.primal_inf = kNaN;
+    s.dual_inf = kNaN;
+    auto finish = [&]() -> SolveSummary {
+      s.wall_s = seconds_since(t0);
+      s.cpu_s = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+      s.evals = nlp.counts();
+      s.t_eval_s = nlp.eval_seconds();
+      return std::move(s);
+    };
+
+    std::string error;
+    bool valid = options.IsValid(&error);
+    if (valid) {
+      try {
+        valid = check_input(nlp, options, &error);
+      } catch (const std::exception& e) {  // the NLP failed to describe itself
+        valid = false;
+        error = "nlp '" + nlp_in.name() + "' structure: " + e.what();
+      }
+    }
+    if (!valid) {
+      s.status = Termination::kInvalidInput;
+      s.native_status = "not_started";
+      s.message = "ipopt: " + error;
+      return finish();
+    }
+
+    const bool exact_hessian = options.hessian == HessianMode::kExact && nlp.has_exact_hessian();
+    const bool warm_duals = options.lambda0.size() > 0 || options.z_l0.size() > 0 || options.z_u0.size() > 0;
+
+    // Silent means no console journal at all: Ipopt would otherwise print option errors, which
+    // it reports before print_level takes effect. Otherwise the console prints at print_level.
+    const int print_level = std::max(0, std::min(12, options.print_level));
+    Ipopt::SmartPtr<Ipopt::IpoptApplication> app = new Ipopt::IpoptApplication(/*create_console_out=*/print_level > 0);
+    Ipopt::SmartPtr<Ipopt::OptionsList> opt = app->Options();
+    std::string rejected;  // the first Ipopt option that refused its value
+    auto note = [&](bool ok, const std::string& key, const std::string& value) {
+      if (!ok && rejected.empty()) rejected = key + " = " + value;
+    };
+    auto num = [&](const char* key, double v) { note(opt->SetNumericValue(key, v), key, fmt(v)); };
+    auto integer = [&](const char* key, int v) { note(opt->SetIntegerValue(key, v), key, std::to_string(v)); };
+    auto str = [&](const char* key, const char* v) { note(opt->SetStringValue(key, v), key, v); };
+
+    integer("print_level", print_level);
+    if (print_level == 0) str("sb", "yes");  // no banner either
+    str("print_user_options", "no");
+    num("tol", options.tol);
+    num("constr_viol_tol", options.primal_tol());
+    num("dual_inf_tol", kSMax * options.tol);
+    num("compl_inf_tol", kSMax * options.tol);
+    integer("acceptable_iter", 0);
+    integer("max_iter", options.max_iter);
+    str("linear_solver", "mumps");
+    str("mu_strategy", "adaptive");
+    num("nlp_lower_bound_inf", -kIpoptBoundInf);
+    num("nlp_upper_bound_inf", kIpoptBoundInf);
+    str("hessian_approximation", exact_hessian ? "exact" : "limited-memory");
+    if (warm_duals) {
+      // Start at the given primal-dual point with Ipopt's own warm-start pushes (1e-3) and a barrier
+      // parameter of the same size. A warm start usually comes from a neighbouring problem (the previous
+      // goal), whose point is not optimal here: measured on paper-a2 warm-started from goal 12.9 m,
+      // pushes and mu_init of 1e-9 took 34 iterations (cold: 23), 1e-6 23, 1e-3 12, 1e-2 11.
+      str("warm_start_init_point", "yes");
+      num("warm_start_bound_push", 1e-3);
+      num("warm_start_bound_frac", 1e-3);
+      num("warm_start_slack_bound_push", 1e-3);
+      num("warm_start_slack_bound_frac", 1e-3);
+      num("warm_start_mult_bound_push", 1e-3);
+      num("mu_init", 1e-3);
+    }
+    if (!rejected.empty()) {
+      s.status = Termination::kInvalidInput;
+      s.native_status = "Invalid_Option";
+      s.message = "ipopt: option " + rejected + " rejected";
+      return finish();
+    }
+    // Initialize("") reads no ipopt.opt from the working directory: options come from here only.
+    Ipopt::ApplicationReturnStatus st = app->Initialize("");
+    if (st != Ipopt::Solve_Succeeded) {
+      s.status = Termination::kInvalidInput;
+      s.native_status = native_name(st);
+      s.message = "ipopt: Initialize failed";
+      return finish();
+    }
+
+    Ipopt::SmartPtr<TnlpAdapter> tnlp = new TnlpAdapter(nlp, options, exact_hessian, t0);
+    st = app->OptimizeTNLP(Ipopt::GetRawPtr(tnlp));
+
+    s.native_status = native_name(st);
+    s.status = map_status(st);
+    if (tnlp->time_limit_hit && st == Ipopt::User_Requested_Stop) {
+      s.status = Termination::kTimeLimit;
+      s.message = "wall-clock limit of " + fmt(options.time_limit_s) + " s reached";
+    }
+    if (tnlp->eval_failures > 0) {
+      // A throwing evaluation is an evaluation failure whatever Ipopt made of it afterwards.
+      if (s.status != Termination::kSuccess && s.status != Termination::kTimeLimit)
+        s.status = Termination::kNumericalTrouble;
+      if (!s.message.empty()) s.message += "; ";
+      s.message += std::to_string(tnlp->eval_failures) + " failed evaluation(s), first: " + tnlp->first_eval_error;
+    }
+
+    if (tnlp->finalized) {
+      s.w = tnlp->w;
+      s.lambda = tnlp->lambda;
+      s.z_l = tnlp->z_l;
+      s.z_u = tnlp->z_u;
+      // Without a single iteration (not even iterate 0) the start point was never evaluated:
+      // the objective Ipopt hands over then means nothing.
+      s.objective = tnlp->history.empty() ? kNaN : tnlp->objective;
+    } else {
+      // Ipopt stopped before the algorithm ran: report the start point.
+      s.w = options.w0.size() > 0 ? options.w0 : Eigen::VectorXd(nlp.num_variables());
+      if (options.w0.size() == 0) nlp.initial_point(s.w);
+    }
+    s.history = std::move(tnlp->history);
+
+    Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
+    if (Ipopt::IsValid(stats)) {
+      s.iterations = stats->IterationCount();
+      double dual_inf = kNaN, constr_viol = kNaN, compl_inf = kNaN, kkt = kNaN;
+      stats->Infeasibilities(dual_inf, constr_viol, compl_inf, kkt);
+      s.primal_inf = constr_viol;
+      s.dual_inf = dual_inf;
+    } else if (!s.history.empty()) {
+      s.iterations = s.history.back().iter;
+    }
+
+    // Ipopt 3.11 always times its linear solver (the timing_statistics switch came later):
+    // symbolic and numerical factorization plus back solves of the KKT systems (MUMPS).
+    Ipopt::SmartPtr<Ipopt::IpoptData> data = app->IpoptDataObject();
+    if (Ipopt::IsValid(data)) {
+      Ipopt::TimingStatistics& t = data->TimingStats();
+      s.t_linalg_s = t.LinearSystemSymbolicFactorization().TotalWallclockTime() +
+                     t.LinearSystemFactorization().TotalWallclockTime() +
+                     t.LinearSystemBackSolve().TotalWallclockTime();
+    }
+    return finish();
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<Solver> make_ipopt_solver() { return std::make_unique<IpoptSolver>(); }
+
+}  // namespace tb

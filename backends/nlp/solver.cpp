@@ -1,0 +1,70 @@
+#include "backends/nlp/solver.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <stdexcept>
+
+namespace tb {
+
+std::string to_string(Termination t) {
+  switch (t) {
+    case Termination::kSuccess: return "success";
+    case Termination::kIterationLimit: return "iteration_limit";
+    case Termination::kTimeLimit: return "time_limit";
+    case Termination::kInfeasible: return "infeasible";
+    case Termination::kNumericalTrouble: return "numerical_trouble";
+    case Termination::kDiverging: return "diverging";
+    case Termination::kInvalidInput: return "invalid_input";
+    case Termination::kUnknown: break;
+  }
+  return "unknown";
+}
+
+std::string to_string(HessianMode h) { return h == HessianMode::kExact ? "exact" : "quasi-newton"; }
+
+HessianMode parse_hessian_mode(const std::string& s) {
+  if (s == "exact") return HessianMode::kExact;
+  if (s == "quasi-newton" || s == "qn" || s == "lbfgs" || s == "bfgs") return HessianMode::kQuasiNewton;
+  throw std::invalid_argument("--hessian: unknown value '" + s + "' (expected exact or quasi-newton)");
+}
+
+bool SolverOptions::IsValid(std::string* error) const {
+  auto bad = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (!(tol > 0) || !std::isfinite(tol)) return bad("tol must be a positive number");
+  if (max_iter < 0) return bad("max_iter must be >= 0");
+  if (!(time_limit_s > 0)) return bad("time_limit_s must be > 0");
+  return true;
+}
+
+std::string SolveSummary::BriefReport() const {
+  char buf[512];
+  std::snprintf(buf, sizeof buf, "%s: %s (%s), %d iterations, f = %.10g, primal_inf = %.2e, dual_inf = %.2e, %.3f s",
+                backend.c_str(), to_string(status).c_str(), native_status.c_str(), iterations, objective, primal_inf,
+                dual_inf, wall_s);
+  return buf;
+}
+
+std::string SolveSummary::FullReport() const {
+  std::ostringstream os;
+  os << "backend            " << backend << "\n"
+     << "status             " << to_string(status) << " (native: " << native_status << ")\n";
+  if (!message.empty()) os << "message            " << message << "\n";
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%.12g", objective);
+  os << "objective          " << buf << "\n";
+  std::snprintf(buf, sizeof buf, "%.3e / %.3e", primal_inf, dual_inf);
+  os << "primal/dual inf    " << buf << "\n"
+     << "iterations         " << iterations << "\n";
+  std::snprintf(buf, sizeof buf, "%.4f s wall, %.4f s cpu (eval %.4f s, linear algebra %.4f s)", wall_s, cpu_s,
+                t_eval_s, t_linalg_s);
+  os << "time               " << buf << "\n"
+     << "evaluations        f " << evals.f << ", grad " << evals.grad << ", c " << evals.con << ", J " << evals.jac
+     << ", H " << evals.hess << "\n";
+  return os.str();
+}
+
+}  // namespace tb

@@ -1,0 +1,101 @@
+// One solver interface, one options struct, one summary and one termination enum for every backend
+// (Ceres-style Options / Summary, CasADi-style unified status beside each solver's native code).
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "backends/nlp/nlp.hpp"
+
+namespace tb {
+
+/// Unified termination status.
+enum class Termination {
+  kSuccess,           ///< the solver's own convergence test passed
+  kIterationLimit,    ///< max_iter reached
+  kTimeLimit,         ///< time_limit_s reached
+  kInfeasible,        ///< locally infeasible (restoration / penalty failure)
+  kNumericalTrouble,  ///< factorization, line search or evaluation failure
+  kDiverging,         ///< iterates diverging
+  kInvalidInput,      ///< the problem or the options were rejected
+  kUnknown,
+};
+
+/// "success", "iteration_limit", "time_limit", "infeasible", "numerical_trouble", "diverging",
+/// "invalid_input", "unknown" (the names used in every CSV and JSON).
+std::string to_string(Termination t);
+
+enum class HessianMode { kExact, kQuasiNewton };
+std::string to_string(HessianMode h);
+/// Parses "exact" or "quasi-newton"; throws std::invalid_argument naming the value.
+HessianMode parse_hessian_mode(const std::string& s);
+
+/// Options every backend understands (each maps them onto its own knobs).
+struct SolverOptions {
+  double tol = 1e-6;           ///< KKT tolerance: scaled dual infeasibility and primal infeasibility
+  double constr_viol_tol = -1; ///< primal infeasibility tolerance; < 0 means "same as tol"
+  int max_iter = 3000;         ///< iteration limit
+  double time_limit_s = 600;   ///< wall-clock limit for one solve [s]
+  HessianMode hessian = HessianMode::kExact;  ///< exact Lagrangian Hessian or quasi-Newton
+  int print_level = 0;         ///< 0 silent; larger prints the solver's own log to stdout
+  /// Warm start: primal point (size n) and, when given, constraint multipliers (size m) and
+  /// bound multipliers (size n each). Empty vectors mean "cold start from Nlp::initial_point".
+  Eigen::VectorXd w0, lambda0, z_l0, z_u0;
+
+  double primal_tol() const { return constr_viol_tol < 0 ? tol : constr_viol_tol; }
+  /// Returns false and fills *error when the options are invalid.
+  bool IsValid(std::string* error) const;
+};
+
+/// Evaluation counts, as every backend is measured through the same counting wrapper.
+struct EvalCounts {
+  long f = 0, grad = 0, con = 0, jac = 0, hess = 0;
+};
+
+/// One row of the per-iteration history.
+struct IterationRecord {
+  int iter = 0;
+  double objective = 0;
+  double primal_inf = 0;   ///< max constraint / bound violation
+  double dual_inf = 0;     ///< (scaled) stationarity error; NaN when the backend cannot tell
+  double step = 0;         ///< accepted step length (alpha) or step norm
+  double penalty = 0;      ///< merit penalty parameter (SQP) or barrier mu (IP); NaN if none
+  int qp_iterations = 0;   ///< inner iterations (SQP) or 0
+};
+
+struct SolveSummary {
+  std::string backend;                ///< "ipopt", "slsqp", "sqp"
+  Termination status = Termination::kUnknown;
+  std::string native_status;          ///< the solver's own status code/name
+  std::string message;                ///< human-readable detail
+  Eigen::VectorXd w;                  ///< final primal point
+  Eigen::VectorXd lambda;             ///< constraint multipliers (may be empty: SLSQP)
+  Eigen::VectorXd z_l, z_u;           ///< bound multipliers (may be empty)
+  double objective = 0;
+  double primal_inf = 0;              ///< as the solver reports it
+  double dual_inf = 0;                ///< as the solver reports it (NaN when it cannot)
+  int iterations = 0;
+  double wall_s = 0, cpu_s = 0;
+  double t_eval_s = 0;                ///< time inside NLP evaluations
+  double t_linalg_s = 0;              ///< time in the solver's linear algebra (where measurable)
+  EvalCounts evals;
+  std::vector<IterationRecord> history;
+
+  bool solver_says_success() const { return status == Termination::kSuccess; }
+  /// One line: backend, status, iterations, objective, infeasibilities, time.
+  std::string BriefReport() const;
+  /// Several lines: everything above plus evaluation counts and time split.
+  std::string FullReport() const;
+};
+
+/// A backend. Implementations are double-only and robot-agnostic.
+class Solver {
+ public:
+  virtual ~Solver() = default;
+  virtual std::string name() const = 0;
+  virtual SolveSummary solve(Nlp& nlp, const SolverOptions& options) = 0;
+};
+
+}  // namespace tb

@@ -1,0 +1,641 @@
+// NLopt's SLSQP (Kraft's dense sequential least-squares QP with a BFGS Hessian) behind the Solver
+// interface. The closest public analogue of the paper's MATLAB SQP; dense, so its cost per iteration
+// grows with n^3 (seconds per iteration on the 816-variable paper NLP, nearly all in its LSQ solver).
+//
+// The NLP it iterates on is gradient-scaled by Ipopt's rule (backends/nlp/nlp_scaling.hpp), as in Ipopt and
+// the sparse SQP, so the three backends see the same scaled problem.
+//
+// How the shared options map onto NLopt (SLSQP has no KKT test of its own; NLopt replaced Kraft's
+// accuracy test by its generic criteria, checked after each completed line search and only once a point
+// within the constraint tolerances has been seen). SlsqpOptions (backends/slsqp/slsqp_solver.hpp) holds the
+// factors; defaults in brackets:
+//  - tol -> xtol_rel = xtol_abs = xtol_factor * tol [tol / 10]: stop when every component of the last
+//    step is below that times max(~1, |w_i|). Near a KKT point an SQP step is of the order of the
+//    distance to the solution; with SLSQP's BFGS Hessian convergence is superlinear but not quadratic,
+//    so the last step underestimates that distance (by 5-70x on HS71, Rosenbrock-disc, extended
+//    Rosenbrock), hence the factor. The absolute part keeps variables that converge to 0 from blocking.
+//  - ftol_rel = ftol_abs = ftol [1e-15], a roundoff guard only: with tol^2 (tried first) the objective
+//    test stopped ill-conditioned problems early (tests: ill_conditioned_quadratic).
+//  - primal_tol() -> the tolerance of every equality and inequality row, in the row's scaled units
+//    (NLopt declares convergence only at points within it; bounds SLSQP keeps by construction).
+//  - max_iter -> major iterations (QP subproblem + line search): the accepted iterates after the start
+//    (see Problem for how they are told from SLSQP's gradient requests), over all restarts. NLopt's
+//    maxeval is not used: it counts line-search trials and repeated evaluations at accepted points, so
+//    it would give max_iter another meaning than in the other backends. When iterate max_iter is
+//    accepted NLopt still runs its convergence test on it; if that fails, the solve is stopped at the
+//    next evaluation request (that one QP is wasted).
+//  - time_limit_s -> maxtime (checked by NLopt after each evaluation), over all restarts.
+//  - tol, on the KKT conditions, by restarts [max_restarts 5]: when NLopt stops by its own tests (or
+//    roundoff) at a point where measure_kkt finds the primal or the scaled dual infeasibility above
+//    tolerance, SLSQP is restarted there with a fresh BFGS matrix, while each run accepts an iterate.
+//    Its BFGS matrix can grow so ill-conditioned that the steps vanish short of stationarity.
+//  - the scale of a restart's fresh BFGS matrix [restart_scaling kRayleigh]: NLopt always starts it at I,
+//    so a restart hands NLopt the objective scaled by 1 / gamma, which is B0 = gamma I in the previous
+//    run's units, gamma from the Lagrangian's curvature along that run's last accepted step (exact
+//    Hessian times the step, at the end's least-squares multipliers; multipliers scale with the objective
+//    inside NLopt, rows keep their scale and tolerances). Measured on paper-a2 at tol 1e-6 (scaled
+//    stationarity as the suite verifies it): without rescaling 4.2e-4 after the first run (23 iterations)
+//    and 1.4e-5 after three restarts (33 iterations), where the fourth run accepts no iterate; with
+//    kRayleigh (gamma = 2.0 at the first restart, then 0.7-1.4) 6e-8 after 38 iterations; with
+//    kShannoPhua (Nocedal & Wright eq. 6.20) gamma = 1.8e4 at the first restart (clamped to max_rescale),
+//    after which the runs take steps of ~1e-6 and end at 4e-4.
+//
+// Results: the end point of the run whose measured KKT error (max of primal / primal_tol and dual / tol)
+// is smallest; a run's end point is its last accepted iterate (the point NLopt's convergence test
+// judged, and what the other backends return) when it satisfies primal_tol(), else NLopt's own answer:
+// its best point (lowest objective within the constraint tolerances, which leans to their infeasible
+// side, else the least infeasible point). A run stopped by a limit or a failure ends the solve with its
+// last iterate. SLSQP returns no multipliers, so the summary's primal_inf and dual_inf come from
+// measure_kkt() with least-squares multipliers (active_tol = max(1e-6, primal_tol)); lambda, z_l, z_u
+// stay empty. The objective reported is unscaled (each run's minf is divided by that run's scale).
+// History: one record per accepted iterate (each completed line search), iter 0 being the start:
+// objective, primal_inf (rows and bounds), step = ||w_k - w_{k-1}||_inf; dual_inf and penalty NaN
+// (SLSQP exposes neither multipliers nor its merit parameters).
+// Timing: t_eval_s from the counting wrapper; t_linalg_s = time inside nlopt_optimize outside the
+// callbacks (SLSQP's dense LSQ subproblems and BFGS updates); the final measure_kkt is not in wall_s.
+#include <nlopt.h>
+#include <time.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <stdexcept>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "backends/nlp/counting_nlp.hpp"
+#include "backends/nlp/kkt.hpp"
+#include "backends/nlp/nlp_scaling.hpp"
+#include "backends/slsqp/slsqp_solver.hpp"
+
+namespace tb {
+namespace {
+
+using Vec = Eigen::VectorXd;
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+double cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// Why we stopped NLopt ourselves (NLOPT_FORCED_STOP).
+enum class ForcedReason { kNone, kIterationLimit, kEvaluationError };
+
+// Everything NLopt's callbacks need. NLopt evaluates the objective and then each constraint block at the
+// same point; values are evaluated once per point and shared.
+struct Problem {
+  CountingNlp* nlp = nullptr;
+  nlopt_opt opt = nullptr;
+  int n = 0, m = 0;
+  Vec w_l, w_u, g_l, g_u;
+  std::vector<int> eq_rows;          // rows with g_l == g_u: c_j - g_l_j = 0
+  std::vector<int> ineq_rows;        // inequality sides, in order: ...
+  std::vector<double> ineq_sign;     // +1: c_j - g_u_j <= 0, -1: g_l_j - c_j <= 0
+  // per Jacobian nonzero: its position in the equality block / in up to two inequality sides (or -1)
+  std::vector<int> nz_eq, nz_up, nz_lo;
+  const Sparsity* jac_sp = nullptr;
+  // SLSQP iterates on the gradient-scaled NLP (nlp_scaling.hpp, the rule of Ipopt and the sparse SQP):
+  // the callbacks hand it s_f f and s_j (c_j - bound); the cache, the history and the result stay unscaled.
+  double sf = 1;
+  Vec sc;
+  int max_iter = 0;
+  int print_level = 0;
+
+  // cache at one point
+  Vec x;
+  bool have_x = false, have_f = false, have_c = false, have_d = false;
+  double f = 0;
+  Vec grad, c, jac;
+
+  // bookkeeping of iterates. SLSQP asks for gradients (1) at the start, (2) at the full step of each
+  // line search (NLopt's mode -2, a trial point that may be rejected) and (3) at the point a
+  // backtracking line search accepted (already evaluated). So a gradient point is an accepted iterate
+  // when its gradient is asked again at it (3), or when the next gradient request comes at a new point
+  // with no function-only evaluation in between (the full step was accepted and the next QP solved).
+  // A point with a non-finite value is never an iterate (NLopt then asks for gradients at every trial).
+  int accepted = -1;                 // index of the last accepted iterate
+  Vec x_accepted;                    // the last accepted iterate
+  Vec x_prev_accepted;               // the one before it (its step gives the restart's curvature scale)
+  double f_accepted = 0, viol_accepted = 0;
+  Vec x_gp;                          // the last gradient point
+  double f_gp = 0, viol_gp = 0;
+  bool gp_valid = false, gp_recorded = false, evaluated_since_gp = false;
+  std::vector<IterationRecord> history;
+  ForcedReason forced = ForcedReason::kNone;
+  int restarts = 0;                  // SLSQP runs after the first (fresh BFGS matrix each)
+  std::string error;
+  double t_callbacks = 0;
+
+  void force_stop(ForcedReason why, const std::string& msg) {
+    if (forced == ForcedReason::kNone) forced = why, error = msg;
+    nlopt_force_stop(opt);
+  }
+
+  bool at(const double* xp) const {
+    return have_x && std::memcmp(x.data(), xp, sizeof(double) * static_cast<size_t>(n)) == 0;
+  }
+  void move_to(const double* xp) {
+    if (at(xp)) return;
+    std::memcpy(x.data(), xp, sizeof(double) * static_cast<size_t>(n));
+    have_x = true;
+    have_f = have_c = have_d = false;
+  }
+
+  // f and c together: NLopt asks for c right after every finite f. A non-finite value is reported to
+  // SLSQP as f = +inf, which its line search treats as a rejected trial point.
+  void values() {
+    if (!have_f) {
+      f = nlp->objective(x);
+      have_f = true;
+    }
+    if (!have_c && m > 0 && std::isfinite(f)) {
+      nlp->constraints(x, c);
+      have_c = true;
+    }
+    if (!std::isfinite(f) || (m > 0 && !c.allFinite())) f = std::numeric_limits<double>::infinity();
+  }
+
+  void derivatives() {
+    if (have_d) return;
+    nlp->gradient(x, grad);
+    if (m > 0) nlp->jacobian_values(x, jac);
+    have_d = true;
+    if (!grad.allFinite() || !jac.allFinite())
+      throw std::runtime_error("the gradient or the constraint Jacobian is not finite where SLSQP needs them");
+  }
+
+  double violation() const {
+    double v = 0;
+    for (int i = 0; i < n; ++i) v = std::max({v, w_l(i) - x(i), x(i) - w_u(i)});
+    if (m > 0 && have_c)
+      for (int j = 0; j < m; ++j) v = std::max({v, g_l(j) - c(j), c(j) - g_u(j)});
+    return v;
+  }
+
+  void record(const Vec& xr, double fr, double viol) {
+    ++accepted;
+    IterationRecord r;
+    r.iter = accepted;
+    r.objective = fr;
+    r.primal_inf = viol;
+    r.dual_inf = std::numeric_limits<double>::quiet_NaN();
+    r.step = accepted == 0 ? 0.0 : (xr - x_accepted).lpNorm<Eigen::Infinity>();
+    r.penalty = std::numeric_limits<double>::quiet_NaN();
+    r.qp_iterations = 0;
+    history.push_back(r);
+    if (accepted > 0) x_prev_accepted = x_accepted;
+    x_accepted = xr, f_accepted = fr, viol_accepted = viol;
+    if (print_level > 0)
+      std::printf("slsqp %5d  f = %.10e  primal_inf = %.3e  step = %.3e\n", r.iter, r.objective, r.primal_inf,
+                  r.step);
+  }
+
+  /// Records the last gradient point if SLSQP has moved on from it without rejecting it.
+  void accept_pending() {
+    if (gp_valid && !gp_recorded && !evaluated_since_gp && std::isfinite(f_gp)) {
+      record(x_gp, f_gp, viol_gp);
+      gp_recorded = true;
+    }
+  }
+};
+
+struct CallbackTimer {
+  Problem& p;
+  Clock::time_point t0 = Clock::now();
+  explicit CallbackTimer(Problem& pr) : p(pr) {}
+  ~CallbackTimer() { p.t_callbacks += seconds_since(t0); }
+};
+
+double objective_cb(unsigned /*n*/, const double* x, double* grad, void* data) {
+  Problem& p = *static_cast<Problem*>(data);
+  CallbackTimer timer(p);
+  try {
+    const bool seen = p.at(x);
+    if (grad && !seen) p.accept_pending();
+    // After iterate max_iter was accepted and NLopt's own test did not stop, any further request
+    // belongs to iteration max_iter + 1.
+    if (p.accepted >= p.max_iter) {
+      p.force_stop(ForcedReason::kIterationLimit, "");
+      return std::numeric_limits<double>::infinity();
+    }
+    p.move_to(x);
+    p.values();
+    if (!grad) {
+      p.evaluated_since_gp = true;
+      return p.sf * p.f;
+    }
+    p.derivatives();
+    Eigen::Map<Vec>(grad, p.n) = p.sf * p.grad;
+    const bool already = p.gp_valid && p.gp_recorded && p.x_gp == p.x;
+    if (!already) {
+      p.x_gp = p.x, p.f_gp = p.f, p.viol_gp = p.violation();
+      p.gp_valid = true, p.gp_recorded = false, p.evaluated_since_gp = false;
+      if (p.accepted < 0 || (seen && std::isfinite(p.f))) {  // the start, or an accepted backtracking step
+        p.record(p.x_gp, p.f_gp, p.viol_gp);
+        p.gp_recorded = true;
+      }
+    }
+    return p.sf * p.f;
+  } catch (const std::exception& e) {
+    p.force_stop(ForcedReason::kEvaluationError, std::string("evaluation failed: ") + e.what());
+  } catch (...) {
+    p.force_stop(ForcedReason::kEvaluationError, "evaluation failed: unknown exception");
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
+// Dense row-major Jacobian blocks (NLopt's layout: grad[i * n + j] = d result_i / d x_j).
+void equality_cb(unsigned meq, double* result, unsigned n, const double* x, double* grad, void* data) {
+  Problem& p = *static_cast<Problem*>(data);
+  CallbackTimer timer(p);
+  try {
+    p.move_to(x);
+    p.values();
+    for (unsigned i = 0; i < meq; ++i) {
+      const int j = p.eq_rows[i];
+      result[i] = p.sc(j) * (p.c(j) - p.g_l(j));
+    }
+    if (grad) {
+      p.derivatives();
+      std::fill(grad, grad + static_cast<size_t>(meq) * n, 0.0);
+      for (int k = 0; k < p.jac_sp->nnz(); ++k)
+        if (p.nz_eq[k] >= 0)
+          grad[static_cast<size_t>(p.nz_eq[k]) * n + p.jac_sp->cols[k]] += p.sc(p.jac_sp->rows[k]) * p.jac(k);
+    }
+    return;
+  } catch (const std::exception& e) {
+    p.force_stop(ForcedReason::kEvaluationError, std::string("evaluation failed: ") + e.what());
+  } catch (...) {
+    p.force_stop(ForcedReason::kEvaluationError, "evaluation failed: unknown exception");
+  }
+  std::fill(result, result + meq, 0.0);
+}
+
+void inequality_cb(unsigned mineq, double* result, unsigned n, const double* x, double* grad, void* data) {
+  Problem& p = *static_cast<Problem*>(data);
+  CallbackTimer timer(p);
+  try {
+    p.move_to(x);
+    p.values();
+    for (unsigned i = 0; i < mineq; ++i) {
+      const int j = p.ineq_rows[i];
+      result[i] = p.sc(j) * (p.ineq_sign[i] > 0 ? p.c(j) - p.g_u(j) : p.g_l(j) - p.c(j));
+    }
+    if (grad) {
+      p.derivatives();
+      std::fill(grad, grad + static_cast<size_t>(mineq) * n, 0.0);
+      for (int k = 0; k < p.jac_sp->nnz(); ++k) {
+        const int col = p.jac_sp->cols[k];
+        const double v = p.sc(p.jac_sp->rows[k]) * p.jac(k);
+        if (p.nz_up[k] >= 0) grad[static_cast<size_t>(p.nz_up[k]) * n + col] += v;
+        if (p.nz_lo[k] >= 0) grad[static_cast<size_t>(p.nz_lo[k]) * n + col] -= v;
+      }
+    }
+    return;
+  } catch (const std::exception& e) {
+    p.force_stop(ForcedReason::kEvaluationError, std::string("evaluation failed: ") + e.what());
+  } catch (...) {
+    p.force_stop(ForcedReason::kEvaluationError, "evaluation failed: unknown exception");
+  }
+  std::fill(result, result + mineq, 0.0);
+}
+
+// The curvature scale gamma of the unscaled Lagrangian along s = w1 - w0, the multipliers lambda held
+// fixed (bounds are linear and drop out of y), by y = Hess L(w1) s (the gradient difference when the NLP
+// has no Hessian): s^T y / s^T s or y^T y / s^T y (see SlsqpOptions::RestartScaling). NaN when s^T y <= 0
+// or a value is not finite.
+double curvature_scale(Nlp& nlp, SlsqpOptions::RestartScaling how, const Vec& w0, const Vec& w1,
+                       const Vec& lambda) {
+  const int n = static_cast<int>(w1.size()), m = static_cast<int>(lambda.size());
+  const Vec st = w1 - w0;
+  Vec y = Vec::Zero(n);
+  if (nlp.has_exact_hessian()) {  // exact even for a roundoff-sized last step
+    const Sparsity& sp = nlp.hessian_sparsity();
+    Vec hv(sp.nnz());
+    nlp.hessian_values(w1, 1.0, lambda, hv);
+    add_symmetric_times(sp, hv.data(), st, y);
+  } else {
+    const Sparsity& sp = nlp.jacobian_sparsity();
+    Vec g(n), jv(sp.nnz());
+    for (const auto& [w, sign] : {std::pair<const Vec*, double>{&w1, 1.0}, {&w0, -1.0}}) {
+      nlp.gradient(*w, g);
+      y += sign * g;
+      if (m > 0) {
+        nlp.jacobian_values(*w, jv);
+        add_transpose_times(sp, jv.data(), sign * lambda, y);
+      }
+    }
+  }
+  const double sy = st.dot(y);
+  const double gamma = how == SlsqpOptions::RestartScaling::kShannoPhua ? y.squaredNorm() / sy : sy / st.squaredNorm();
+  return sy > 0 && std::isfinite(gamma) ? gamma : std::numeric_limits<double>::quiet_NaN();
+}
+
+std::string short_g(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
+std::string native_name(nlopt_result r) {
+  const char* s = nlopt_result_to_string(r);
+  return s ? std::string("NLOPT_") + s : "NLOPT_" + std::to_string(static_cast<int>(r));
+}
+
+class SlsqpSolver final : public Solver {
+ public:
+  explicit SlsqpSolver(const SlsqpOptions& o) : o_(o) {}
+  std::string name() const override { return "slsqp"; }
+  SolveSummary solve(Nlp& nlp, const SolverOptions& options) override;
+
+ private:
+  SlsqpOptions o_;
+};
+
+SolveSummary SlsqpSolver::solve(Nlp& raw, const SolverOptions& options) {
+  SolveSummary s;
+  s.backend = "slsqp";
+  s.dual_inf = std::numeric_limits<double>::quiet_NaN();
+  auto reject = [&](const std::string& msg) {
+    s.status = Termination::kInvalidInput;
+    s.native_status = "not_started";
+    s.message = msg;
+    return s;
+  };
+  std::string err;
+  if (!options.IsValid(&err)) return reject("slsqp: invalid options: " + err);
+
+  CountingNlp nlp(raw);
+  Problem p;
+  p.nlp = &nlp;
+  nlopt_opt opt = nullptr;
+  const auto t0 = Clock::now();
+  const double c0 = cpu_seconds();
+  double t_optimize = 0;
+  Vec x;
+  KktOptions ko;  // how every backend's point is judged
+  ko.active_tol = std::max(ko.active_tol, options.primal_tol());
+  std::optional<KktMeasure> judged;  // the returned point's measure when the run loop took it already
+  try {
+    p.n = nlp.num_variables();
+    p.m = nlp.num_constraints();
+    if (p.n <= 0) return reject("slsqp: the NLP '" + nlp.name() + "' has no variables");
+    p.w_l.resize(p.n), p.w_u.resize(p.n), p.g_l.resize(p.m), p.g_u.resize(p.m);
+    nlp.bounds(p.w_l, p.w_u, p.g_l, p.g_u);
+    for (int i = 0; i < p.n; ++i)
+      if (std::isnan(p.w_l(i)) || std::isnan(p.w_u(i)) || p.w_l(i) > p.w_u(i))
+        return reject("slsqp: NLP '" + nlp.name() + "': variable bounds of w[" + std::to_string(i) +
+                      "] are inconsistent");
+    for (int j = 0; j < p.m; ++j)
+      if (std::isnan(p.g_l(j)) || std::isnan(p.g_u(j)) || p.g_l(j) > p.g_u(j))
+        return reject("slsqp: NLP '" + nlp.name() + "': constraint bounds of row " + std::to_string(j) +
+                      " are inconsistent");
+
+    x.resize(p.n);
+    if (options.w0.size() > 0) {
+      if (options.w0.size() != p.n)
+        return reject("slsqp: warm start w0 has " + std::to_string(options.w0.size()) + " entries, expected " +
+                      std::to_string(p.n));
+      x = options.w0;
+    } else {
+      nlp.initial_point(x);
+    }
+    if (!x.allFinite()) return reject("slsqp: the start point has non-finite entries");
+    x = x.cwiseMax(p.w_l).cwiseMin(p.w_u);  // NLopt rejects a start outside the bounds
+
+    // constraint blocks
+    std::vector<int> up_pos(p.m, -1), lo_pos(p.m, -1), eq_pos(p.m, -1);
+    for (int j = 0; j < p.m; ++j) {
+      if (p.g_l(j) == p.g_u(j)) {
+        eq_pos[j] = static_cast<int>(p.eq_rows.size());
+        p.eq_rows.push_back(j);
+        continue;
+      }
+      if (std::isfinite(p.g_u(j))) {
+        up_pos[j] = static_cast<int>(p.ineq_rows.size());
+        p.ineq_rows.push_back(j), p.ineq_sign.push_back(1);
+      }
+      if (std::isfinite(p.g_l(j))) {
+        lo_pos[j] = static_cast<int>(p.ineq_rows.size());
+        p.ineq_rows.push_back(j), p.ineq_sign.push_back(-1);
+      }
+    }
+    p.jac_sp = &nlp.jacobian_sparsity();
+    const int nnz = p.jac_sp->nnz();
+    p.nz_eq.assign(nnz, -1), p.nz_up.assign(nnz, -1), p.nz_lo.assign(nnz, -1);
+    for (int k = 0; k < nnz; ++k) {
+      const int row = p.jac_sp->rows[k], col = p.jac_sp->cols[k];
+      if (row < 0 || row >= p.m || col < 0 || col >= p.n)
+        return reject("slsqp: NLP '" + nlp.name() + "': Jacobian entry " + std::to_string(k) + " is out of range");
+      p.nz_eq[k] = eq_pos[row], p.nz_up[k] = up_pos[row], p.nz_lo[k] = lo_pos[row];
+    }
+    p.x = Vec::Zero(p.n);
+    p.grad = Vec::Zero(p.n);
+    p.c = Vec::Zero(p.m);
+    p.jac = Vec::Zero(nnz);
+    p.max_iter = options.max_iter;
+    p.print_level = options.print_level;
+    // scaling from the derivatives at the start (cached: SLSQP's first gradient request reuses them)
+    p.sc = Vec::Ones(p.m);
+    p.move_to(x.data());
+    p.derivatives();
+    {
+      std::vector<char> fixed(static_cast<size_t>(p.n));
+      for (int i = 0; i < p.n; ++i) fixed[static_cast<size_t>(i)] = p.w_l(i) == p.w_u(i);
+      const NlpScaling scaling = gradient_based_scaling(p.grad, p.jac, *p.jac_sp, p.m, fixed);
+      p.sf = scaling.s_f;
+      p.sc = scaling.s_c;
+    }
+
+    opt = nlopt_create(NLOPT_LD_SLSQP, static_cast<unsigned>(p.n));
+    if (!opt) {
+      s.status = Termination::kNumericalTrouble;
+      s.native_status = "NLOPT_OUT_OF_MEMORY";
+      s.message = "slsqp: nlopt_create failed";
+      return s;
+    }
+    p.opt = opt;
+    const double tol = options.tol;
+    const double ptol = options.primal_tol();
+    const double xtol = o_.xtol_factor * tol;
+    const double ftol = o_.ftol;
+    // each row's tolerance in its scaled units, so that NLopt's feasibility test means primal_tol() unscaled
+    std::vector<double> eq_tol, ineq_tol;
+    for (const int j : p.eq_rows) eq_tol.push_back(ptol * p.sc(j));
+    for (const int j : p.ineq_rows) ineq_tol.push_back(ptol * p.sc(j));
+    bool ok = nlopt_set_min_objective(opt, objective_cb, &p) > 0 && nlopt_set_lower_bounds(opt, p.w_l.data()) > 0 &&
+              nlopt_set_upper_bounds(opt, p.w_u.data()) > 0 && nlopt_set_xtol_rel(opt, xtol) > 0 &&
+              nlopt_set_xtol_abs1(opt, xtol) > 0 && nlopt_set_ftol_rel(opt, ftol) > 0 &&
+              nlopt_set_ftol_abs(opt, ftol) > 0 && nlopt_set_maxtime(opt, options.time_limit_s) > 0;
+    if (ok && !p.eq_rows.empty())
+      ok = nlopt_add_equality_mconstraint(opt, static_cast<unsigned>(p.eq_rows.size()), equality_cb, &p,
+                                          eq_tol.data()) > 0;
+    if (ok && !p.ineq_rows.empty())
+      ok = nlopt_add_inequality_mconstraint(opt, static_cast<unsigned>(p.ineq_rows.size()), inequality_cb, &p,
+                                            ineq_tol.data()) > 0;
+    if (!ok) {
+      const char* em = nlopt_get_errmsg(opt);
+      nlopt_destroy(opt);
+      return reject(std::string("slsqp: NLopt rejected the problem setup") + (em ? std::string(": ") + em : ""));
+    }
+
+    double minf = std::numeric_limits<double>::infinity();
+    const auto t_opt0 = Clock::now();
+    // Runs and restarts (see the top of this file): SLSQP's stopping tests look at the step and the
+    // objective change, not at the KKT conditions, so each run's end is measured; the end with the
+    // smallest KKT error is returned, as a restart can also end at a worse point.
+    nlopt_result r = NLOPT_FAILURE;
+    struct RunEnd {
+      nlopt_result r = NLOPT_FAILURE;
+      Vec w;
+      double f = 0, viol = 0, error = kInf;
+      KktMeasure k;
+    } best;
+    bool out_of_time = false, out_of_iterations = false;  // a restart was due but no budget was left
+    const double sf0 = p.sf;
+    std::string scale_log;  // the objective scales of the restarts, when rescaled
+    auto rescale = [&](const KktMeasure& k) {
+      return o_.restart_scaling != SlsqpOptions::RestartScaling::kOff && p.accepted >= 1 &&
+             p.x_prev_accepted.size() == p.n && k.lambda.size() == p.m && k.lambda.allFinite();
+    };
+    for (int restart = 0;; ++restart) {
+      const int accepted_before = p.accepted;
+      r = nlopt_optimize(opt, x.data(), &minf);
+      const bool stopped_itself = r == NLOPT_SUCCESS || r == NLOPT_FTOL_REACHED || r == NLOPT_XTOL_REACHED ||
+                                  r == NLOPT_ROUNDOFF_LIMITED;
+      if (!stopped_itself) {
+        best.error = kInf;  // a limit or a failure: report it, with the last iterate
+        break;
+      }
+      p.accept_pending();
+      if (restart > 0 && p.accepted <= accepted_before) break;  // stopped where it began
+      const bool last_ok = p.accepted >= 0 && p.viol_accepted <= ptol && std::isfinite(p.f_accepted);
+      RunEnd end{r, last_ok ? p.x_accepted : x, last_ok ? p.f_accepted : minf / p.sf, last_ok ? p.viol_accepted : 0, kInf, KktMeasure{}};
+      end.k = measure_kkt(raw, end.w, nullptr, ko);
+      end.viol = end.k.primal_inf;
+      end.error = std::max(end.k.primal_inf / ptol, end.k.dual_inf / tol);
+      if (!(end.error >= best.error)) best = end;  // NaN-safe: a NaN error never replaces a best
+      if (end.error <= 1 || restart >= o_.max_restarts) break;
+      const double left = options.time_limit_s - seconds_since(t0);
+      out_of_time = !(left > 0);
+      out_of_iterations = p.accepted >= p.max_iter;
+      if (out_of_time || out_of_iterations) break;
+      nlopt_set_maxtime(opt, left);
+      x = end.w;
+      if (rescale(end.k)) {
+        // NLopt's BFGS matrix starts at I: scaling the objective by 1 / gamma (gamma in the units of the run
+        // before, along its last accepted step) starts it at gamma I in those units
+        const double gamma = p.sf * curvature_scale(nlp, o_.restart_scaling, p.x_prev_accepted, p.x_accepted, end.k.lambda);
+        if (std::isfinite(gamma)) p.sf /= std::clamp(gamma, 1 / o_.max_rescale, o_.max_rescale);
+        if (p.print_level > 0) std::printf("slsqp restart %d: gamma = %.3e, objective scale %.3e\n", restart + 1, gamma, p.sf);
+        scale_log += ", " + short_g(p.sf);
+      }
+      ++p.restarts;
+      // the restart's start is the iterate just recorded, not a new one
+      p.x_gp = end.w, p.gp_valid = true, p.gp_recorded = true, p.evaluated_since_gp = false;
+      minf = std::numeric_limits<double>::infinity();
+    }
+    if (std::isfinite(best.error)) {  // the best run end is the answer (and its verdict)
+      r = best.r;
+      x = best.w;
+      p.x_accepted = best.w, p.f_accepted = best.f, p.viol_accepted = best.viol;
+      minf = p.sf * best.f;
+      judged = best.k;
+    }
+    t_optimize = seconds_since(t_opt0);
+    s.native_status = native_name(r);
+    if (const char* em = nlopt_get_errmsg(opt)) s.message = em;
+    switch (r) {
+      case NLOPT_SUCCESS:
+      case NLOPT_STOPVAL_REACHED:
+      case NLOPT_FTOL_REACHED:
+      case NLOPT_XTOL_REACHED: s.status = Termination::kSuccess; break;
+      case NLOPT_MAXEVAL_REACHED: s.status = Termination::kIterationLimit; break;
+      case NLOPT_MAXTIME_REACHED: s.status = Termination::kTimeLimit; break;
+      case NLOPT_INVALID_ARGS: s.status = Termination::kInvalidInput; break;
+      case NLOPT_FORCED_STOP:
+        s.status = p.forced == ForcedReason::kIterationLimit ? Termination::kIterationLimit
+                                                             : Termination::kNumericalTrouble;
+        if (p.forced == ForcedReason::kIterationLimit)
+          s.message = "max_iter = " + std::to_string(p.max_iter) + " reached";
+        if (p.forced == ForcedReason::kEvaluationError) s.message = p.error;
+        break;
+      default: s.status = Termination::kNumericalTrouble; break;  // FAILURE, ROUNDOFF_LIMITED, OUT_OF_MEMORY
+    }
+    // the best run end is short of the tolerance and the limits forbade another run: report the limit
+    if (out_of_time) s.status = Termination::kTimeLimit, s.message = "time_limit_s reached before a restart";
+    if (out_of_iterations && !out_of_time)
+      s.status = Termination::kIterationLimit,
+      s.message = "max_iter = " + std::to_string(p.max_iter) + " reached before a restart";
+    if (p.restarts > 0)
+      s.message += (s.message.empty() ? "" : "; ") + std::string("restarted ") + std::to_string(p.restarts) +
+                   " time(s) with a fresh BFGS matrix" +
+                   (scale_log.empty() ? std::string() : "; objective scale per run: " + short_g(sf0) + scale_log);
+    s.objective = minf / p.sf;
+    // a full step accepted last, after which SLSQP stopped in its QP or its convergence test
+    if (r == NLOPT_SUCCESS || r == NLOPT_STOPVAL_REACHED || r == NLOPT_FTOL_REACHED || r == NLOPT_XTOL_REACHED ||
+        r == NLOPT_ROUNDOFF_LIMITED || r == NLOPT_FAILURE)
+      p.accept_pending();
+  } catch (const std::exception& e) {
+    // the NLP threw outside NLopt's callbacks (bounds, start point, sparsity)
+    if (opt) nlopt_destroy(opt);
+    s.status = Termination::kNumericalTrouble;
+    s.native_status = "not_started";
+    s.message = std::string("slsqp: ") + e.what();
+    return s;
+  }
+  nlopt_destroy(opt);
+  s.wall_s = seconds_since(t0);
+  s.cpu_s = cpu_seconds() - c0;
+  s.t_eval_s = nlp.eval_seconds();
+  s.t_linalg_s = std::max(0.0, t_optimize - p.t_callbacks);
+  s.evals = nlp.counts();
+  s.iterations = std::max(0, p.accepted);
+  // The last accepted iterate is the point NLopt's convergence test judged (and what the other backends
+  // return); NLopt's own answer, the lowest objective within the constraint tolerances, tends to the
+  // infeasible side of those tolerances. Its point is kept only when the last iterate violates them.
+  if (p.accepted >= 0 && p.viol_accepted <= options.primal_tol() && std::isfinite(p.f_accepted)) {
+    s.w = p.x_accepted;
+    s.objective = p.f_accepted;
+  } else {
+    s.w = x;
+  }
+  s.history = std::move(p.history);
+
+  // Judge the returned point as every backend's is judged (outside the counts and the timing); a run
+  // end returned was measured so already.
+  const KktMeasure k = judged ? *judged : measure_kkt(raw, s.w, nullptr, ko);
+  s.primal_inf = k.primal_inf;
+  s.dual_inf = k.dual_inf;
+  if (!std::isfinite(s.objective)) {
+    try {
+      s.objective = raw.objective(s.w);
+    } catch (const std::exception&) {
+      s.objective = std::numeric_limits<double>::quiet_NaN();
+    }
+  }
+  return s;
+}
+
+}  // namespace
+
+std::unique_ptr<Solver> make_slsqp_solver(const SlsqpOptions& options) {
+  // max_rescale bounds gamma to [1 / max_rescale, max_rescale]: below 1 that interval is empty
+  if (!(options.max_rescale >= 1) || !std::isfinite(options.max_rescale))
+    throw std::invalid_argument("SlsqpOptions::max_rescale must be a finite number >= 1, got " +
+                                std::to_string(options.max_rescale));
+  return std::make_unique<SlsqpSolver>(options);
+}
+std::unique_ptr<Solver> make_slsqp_solver() { return make_slsqp_solver(SlsqpOptions{}); }
+
+}  // namespace tb

@@ -1,0 +1,134 @@
+// The QP subproblem of the sqp backend and its primal-dual interior-point solver (Mehrotra
+// predictor-corrector), on the fixed sparsity pattern of backends/sqp/sqp_kkt.hpp.
+//
+// The QP is the elastic (l1-penalized, Fletcher's Sl1QP) form of the SQP step problem, so it always
+// has a solution, even where the linearized constraints are inconsistent:
+//
+//   min  sigma (g^T d + 1/2 d^T (H + delta I) d) + nu sum_j (p_j + n_j)
+//   s.t. r_l <= c + A d + p - n <= r_u,   d_l <= d <= d_u,   p, n >= 0.
+//
+// The elastic variables p, n and the slacks of the inequality rows are eliminated from every Newton
+// system, which leaves K = [sigma H + delta I + Sigma_d, A^T; A, -D] with D_j > 0 (the elastic
+// variables make the (2,2) block negative definite). delta is the inertia-controlled regularization:
+// whenever a factorization does not have inertia (n, m, 0), delta is raised (Ipopt's rule) and the
+// QP continues with the new Hessian, so the step it returns minimizes a convex model.
+#pragma once
+
+#include <Eigen/Core>
+#include <chrono>
+#include <string>
+#include <vector>
+
+#include "backends/sqp/sqp_kkt.hpp"
+
+namespace tb::sqp {
+
+/// Settings of the interior-point QP solver (defaults tuned on the suite's OCPs).
+struct QpOptions {
+  int max_iter = 100;          ///< interior-point iterations per QP
+  double tol = 1e-10;          ///< relative tolerance on the residuals and on the complementarity
+  bool jump_start = false;     ///< Mehrotra-style starting point (full affine step, then back into the interior);
+                               ///< the other start is tried when a QP fails with the first
+  int stall_iter = 8;          ///< consecutive steps shorter than 1e-6 that end the QP as failed (stalled)
+  double bound_push = 1e-2;    ///< initial distance of d from its bounds: min(push * max(1,|b|), push * (u - l))
+  double tau_min = 0.99;       ///< fraction to the boundary: max(tau_min, 1 - mu)
+  int refinement_steps = 3;    ///< iterative refinement steps per solve (stops early when converged)
+  /// refinement stops once |K x - b|_inf <= refinement_factor * tol * (1 + |b|_inf), two orders below the
+  /// QP's tolerance (it was 1e-14 (1 + |b|): paper-a2 then took 1054 solves instead of 839, for the same
+  /// 12 SQP iterations and objective)
+  double refinement_factor = 1e-2;
+  double static_reg = 1e-9;    ///< lower bound on D_j and on the diagonal of decoupled directions
+  // inertia correction of the Hessian (Ipopt implementation paper, Algorithm IC)
+  double delta_first = 1e-4;   ///< first nonzero delta
+  double delta_min = 1e-20;    ///< smallest delta tried
+  double delta_max = 1e20;     ///< largest delta before the QP gives up
+  double kappa_minus = 1.0 / 3.0;  ///< delta <- kappa_minus * delta_last on a new QP
+  double kappa_plus = 8.0;     ///< delta <- kappa_plus * delta while the inertia is wrong
+  double kappa_plus_first = 100.0;  ///< the same, when no delta has been needed before
+  int print_level = 0;         ///< > 0 prints one line per interior-point iteration
+  /// Before the interior point, try the equality-constrained QP on the active set that the initial
+  /// multipliers (QpData::y0, z_l0, z_u0) predict: one factorization, kept only when its point passes
+  /// the interior point's optimality test (see InteriorPointQp::solve_predicted).
+  bool predict_active_set = true;
+};
+
+/// One QP: data as seen by the SQP iteration at its current point w.
+struct QpData {
+  int n = 0, m = 0;
+  const double* h_values = nullptr;  ///< Hessian values (order of the KKT's Hessian pattern)
+  const double* a_values = nullptr;  ///< Jacobian values (order of the Jacobian pattern)
+  const Sparsity* h_pattern = nullptr;
+  const Sparsity* a_pattern = nullptr;
+  Eigen::VectorXd h_diag;    ///< optional (size n or empty): added to the diagonal of H
+  Eigen::VectorXd g;         ///< objective gradient
+  Eigen::VectorXd c;         ///< constraint values
+  Eigen::VectorXd r_l, r_u;  ///< row bounds (equal for equality rows; +-inf where absent)
+  Eigen::VectorXd d_l, d_u;  ///< step bounds w_l - w, w_u - w (+-inf where absent)
+  std::vector<char> var_fixed, row_free;  ///< decoupled variables (d = 0) and rows without bounds
+  double delta_floor = 0;    ///< smallest Hessian regularization delta to use (a fallback for hard QPs)
+  double sigma = 1;          ///< objective scale
+  double nu = 1e4;           ///< elastic weight
+  // optional initial multipliers (in the QP's scaling: multiplied by sigma), empty for none
+  Eigen::VectorXd y0, z_l0, z_u0;
+};
+
+enum class QpStatus { kOptimal, kIterationLimit, kTimeLimit, kFailed };
+std::string to_string(QpStatus s);
+
+struct QpResult {
+  QpStatus status = QpStatus::kFailed;
+  std::string message;
+  Eigen::VectorXd d;         ///< step
+  Eigen::VectorXd y;         ///< row multipliers (Ipopt sign convention; in the QP's scaling)
+  Eigen::VectorXd z_l, z_u;  ///< bound multipliers of d (>= 0; in the QP's scaling)
+  double delta = 0;          ///< Hessian regularization used
+  int iterations = 0;
+  double qp_objective = 0;   ///< g^T d + 1/2 d^T (H + delta I) d (unscaled by sigma)
+  double dHd = 0;            ///< d^T (H + delta I) d
+  double lin_infeasibility = 0;  ///< l1 violation of the linearized rows at d
+  double max_elastic = 0;    ///< max_j (p_j + n_j)
+  /// sum_j (p_j + n_j): the l1 violation the QP itself accepts. Unlike lin_infeasibility it does not
+  /// include the residual the interior point leaves in each row (up to tol (1 + ||c||) a row).
+  double elastic_l1 = 0;
+  Eigen::VectorXd elastic;   ///< p_j + n_j of every row (0 on free rows)
+  bool predicted = false;    ///< solved on the predicted active set (iterations = 1: one factorization)
+};
+
+class InteriorPointQp {
+ public:
+  /// Analyzes the pattern once per NLP.
+  void analyze(int n, int m, const Sparsity& h_pattern, const Sparsity& a_pattern, const std::vector<char>& var_fixed,
+               const std::vector<char>& row_free, KktOrdering ordering, const QpOptions& options);
+
+  /// Solves one QP. delta_last is the last nonzero delta of earlier QPs (updated). deadline bounds the time.
+  /// alternate_start: use the starting point that QpOptions::jump_start does not select.
+  QpResult solve(const QpData& qp, double* delta_last, std::chrono::steady_clock::time_point deadline,
+                 bool alternate_start = false);
+
+  /// Solves K [dd; dy] = [0; -e] with the final matrix of the last solve() (second-order correction):
+  /// the smallest correction in the metric of the final Newton matrix that removes the residual e of
+  /// the rows that are active or equality (their D_j is tiny), leaving active bounds nearly unmoved.
+  Eigen::VectorXd correction(const Eigen::VectorXd& e);
+
+  const SparseKkt& kkt() const { return kkt_; }
+
+ private:
+  struct Pair;  // not used outside
+  void matvec_h(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
+  void matvec_a(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
+  void matvec_at(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
+  bool solve_refined(Eigen::VectorXd& rhs);
+  void classify(const QpData& qp);
+  void finish(QpResult& res, const Eigen::VectorXd* p, const Eigen::VectorXd* q) const;
+  bool solve_predicted(const QpData& qp, QpResult* out);
+  std::vector<char> fixed_, hl_, hu_, eq_, freerow_, sl_, su_;  // classification of the current QP
+
+  QpOptions opt_;
+  SparseKkt kkt_;
+  int n_ = 0, m_ = 0;
+  const QpData* qp_ = nullptr;
+  Eigen::VectorXd dx_, dy_, dy_true_, dx_true_, sol_, res_, rhs_copy_;
+  bool have_factor_ = false;
+};
+
+}  // namespace tb::sqp

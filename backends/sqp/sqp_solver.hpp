@@ -1,0 +1,70 @@
+// The custom sparse SQP backend ("sqp"): line-search SQP on an l1 exact-penalty merit function.
+//
+// Per iteration at (w, lambda, z):
+//  1. Termination on the KKT conditions measured as Ipopt measures them (implementation paper,
+//     eq. 5-6): gradient-based NLP scaling (factors at the start point, max gradient 100), scaled
+//     dual infeasibility over s_d, scaled primal infeasibility and complementarity over s_c all <= tol,
+//     and the unscaled primal infeasibility <= primal_tol(), unscaled dual infeasibility and
+//     complementarity <= s_max * tol (what the ipopt backend sets as dual_inf_tol, compl_inf_tol).
+//  2. The QP model: exact Hessian of the Lagrangian (or block-diagonal damped BFGS,
+//     backends/sqp/sqp_bfgs.hpp, for HessianMode::kQuasiNewton or when the NLP has no Hessian), plus
+//     delta I from the inertia correction inside the QP solver (backends/sqp/sqp_qp.hpp).
+//  3. The QP: elastic (Sl1QP) form, solved by a primal-dual interior-point method whose Newton
+//     systems are sparse LDL^T factorizations (SuiteSparse LDL, CAMD ordering computed once per NLP).
+//     The elastic weight is nu_qp = max(nu_qp_factor * max(1, ||grad f||_inf), 10 ||lambda||_inf),
+//     so the elastic variables stay at zero wherever the linearized constraints can be met. Where
+//     they cannot (steering, after Byrd, Nocedal & Waltz 2008): the best achievable linearized
+//     violation m_inf is computed (the QP of the violation alone with a proximal term), nu_qp is
+//     raised x10 (up to 3 times) until the step achieves a tenth of the reduction theta - m_inf, and
+//     failing that the feasibility step is taken. m_inf = theta > primal_tol means a stationary point
+//     of the infeasibility: kInfeasible. Whether a row is violated by the step is read from its elastic
+//     variables, not from the linearized row's value, which also holds the interior point's residual.
+//     Each QP is first tried on the active set its initial multipliers (the last QP's) predict: one
+//     factorization, kept only when it passes the QP's own optimality test (QpOptions::predict_active_set).
+//  4. Globalization: the filter line search of Waechter & Biegler (2006) on theta (l1 constraint
+//     violation) and f, with Ipopt's constants, backtracking by 1/2, one second-order correction
+//     (Maratos effect) with the QP's final Newton matrix (no new factorization) when the full step is
+//     rejected and increases theta, and a restoration phase (proximal feasibility QP steps with a
+//     line search on theta) when the step length falls below alpha_min. There is no merit penalty;
+//     IterationRecord::penalty holds the QP's elastic weight nu_qp (inf for feasibility steps).
+//  5. Multipliers: lambda, z <- the QP's (full step), in Ipopt's sign convention; rows the step leaves
+//     violated (elastic) keep their previous estimate, since their QP multiplier is just +-nu_qp.
+// Statuses: kSuccess; kIterationLimit; kTimeLimit; kInfeasible (stationary point of the
+// infeasibility, in steering or restoration); kNumericalTrouble for QP, line-search or restoration
+// failure and for failed (throwing or non-finite) evaluations.
+#pragma once
+
+#include <memory>
+
+#include "backends/nlp/solver.hpp"
+#include "backends/sqp/sqp_kkt.hpp"
+#include "backends/sqp/sqp_qp.hpp"
+
+namespace tb {
+
+/// Options of the sqp backend beyond SolverOptions, with documented defaults.
+struct SqpOptions {
+  sqp::QpOptions qp;                                 ///< interior-point QP solver settings
+  sqp::KktOrdering ordering = sqp::KktOrdering::kDualFirst;  ///< fill-reducing ordering of the KKT matrix
+  double backtrack = 0.5;          ///< step-length reduction factor per rejected trial
+  bool second_order_correction = true;  ///< try a second-order correction when the full step is rejected
+  double nu_qp_factor = 1e3;       ///< elastic weight floor relative to max(1, ||grad f||_inf)
+  bool steering = true;            ///< raise the elastic weight where the linearization is not met (see above)
+  // filter line search (Ipopt's names and defaults)
+  double gamma_theta = 1e-5;       ///< sufficient decrease of theta
+  double gamma_phi = 1e-8;         ///< sufficient decrease of f against theta
+  double eta_phi = 1e-8;           ///< Armijo fraction for f-steps
+  double gamma_alpha = 0.05;       ///< safety factor of the smallest step length
+  double kappa_soc = 0.99;         ///< a second-order correction must reduce the trial point's theta by this factor
+  double restoration_zeta = 1e-3;  ///< weight of the proximal term of the feasibility QP
+  int max_restoration_steps = 100; ///< restoration steps before giving up
+  double s_max = 100;              ///< Ipopt's s_max of the KKT error scaling
+  double nlp_scaling_max_gradient = 100;  ///< Ipopt's gradient-based scaling of the measured KKT error
+};
+
+/// The sqp backend with explicit options (create_solver("sqp") uses the defaults).
+std::unique_ptr<Solver> make_sqp_solver(const SqpOptions& options);
+/// The sqp backend with the default SqpOptions.
+std::unique_ptr<Solver> make_sqp_solver();
+
+}  // namespace tb

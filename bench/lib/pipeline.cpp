@@ -1,0 +1,247 @@
+#include "backends/factory/factory.hpp"
+#include "bench/lib/pipeline.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "integrators/cvodes.hpp"
+#include "problem/model/model.hpp"
+
+namespace tb {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+Validation nan_validation() {
+  Validation v;
+  v.landing_error_m = v.min_margin_knots = v.min_margin_fine = kNaN;
+  v.zmp_min_knots = v.zmp_max_knots = v.zmp_min_fine = v.zmp_max_fine = kNaN;
+  v.max_bound_violation = v.final_speed = v.max_resim_deviation = kNaN;
+  return v;
+}
+
+// The throwing phase's knots followed by the stopping phase's, sharing the release knot.
+Trajectory concatenate(const Trajectory& throwing, const Trajectory& stopping) {
+  Trajectory m = throwing;
+  const double t0 = throwing.t.empty() ? 0.0 : throwing.t.back();
+  for (std::size_t i = 1; i < stopping.x.size(); ++i) {
+    m.t.push_back(t0 + stopping.t[i]);
+    m.x.push_back(stopping.x[i]);
+  }
+  m.u.insert(m.u.end(), stopping.u.begin(), stopping.u.end());
+  return m;
+}
+
+// (26a)'s cost on a whole motion: one figure comparable across approaches.
+double motion_cost(const OcpSpec& spec, const Trajectory& m) {
+  double f = 0;
+  for (std::size_t i = 0; i < m.u.size(); ++i) {
+    const Vec3 qd = m.x[i].tail<3>();
+    f += qd.dot(spec.W * qd) + spec.rho * m.x[i](0) * m.x[i](0) + m.u[i].dot(spec.R * m.u[i]);
+  }
+  const Vec3 qdN = m.x.back().tail<3>();
+  return f + qdN.dot(spec.W * qdN);
+}
+
+class Runner {
+ public:
+  Runner(PipelineResult& r, Solver& solver, Integrator& integrator)
+      : r_(r), solver_(solver), integrator_(integrator) {}
+
+  // Solves one NLP and records it; returns whether the backend reported success.
+  // `start_state`: when given, the NLP's start point holds this state at every knot, at rest
+  // (used for (14), whose transcription default would be the middle of its bounds).
+  bool run(OcpSpec spec, const std::optional<Vec6>& start_state = std::nullopt) {
+    const std::size_t index = r_.nlps.size();
+    NlpRun run;
+    run.nlp = spec.name;
+    MultipleShootingNlp nlp(std::move(spec), integrator_);
+    const int n = nlp.num_variables(), m = nlp.num_constraints();
+    run.num_variables = n;
+    run.num_constraints = m;
+
+    SolverOptions options = r_.config.solver;
+    options.w0.resize(0);
+    options.lambda0.resize(0);
+    options.z_l0.resize(0);
+    options.z_u0.resize(0);
+    if (start_state) {
+      Eigen::VectorXd w_l(n), w_u(n), g_l(m), g_u(m), w0(n);
+      nlp.bounds(w_l, w_u, g_l, g_u);
+      Vec6 x = *start_state;
+      x.tail<3>().setZero();
+      for (int i = 0; i <= nlp.num_intervals(); ++i) w0.segment<6>(nlp.x_index(i)) = x;
+      for (int i = 0; i < nlp.num_intervals(); ++i) w0.segment<3>(nlp.u_index(i)).setZero();
+      nlp.set_initial_guess(w0.cwiseMax(w_l).cwiseMin(w_u));
+    }
+    if (!r_.config.warm_start.empty()) {
+      const SolveSummary& ws = r_.config.warm_start[index];
+      const std::string where = "warm_start[" + std::to_string(index) + "] (" + run.nlp + ")";
+      if (ws.w.size() != n)
+        throw std::invalid_argument(where + ": w has " + std::to_string(ws.w.size()) + " entries, the NLP " +
+                                    std::to_string(n));
+      nlp.set_initial_guess(ws.w);
+      options.w0 = ws.w;
+      // Multipliers only when all of them fit (a primal-only warm start otherwise).
+      if (ws.lambda.size() == m && ws.z_l.size() == n && ws.z_u.size() == n) {
+        options.lambda0 = ws.lambda;
+        options.z_l0 = ws.z_l;
+        options.z_u0 = ws.z_u;
+      }
+    }
+
+    integrator_.reset_stats();
+    try {
+      run.summary = solver_.solve(nlp, options);
+    } catch (const std::exception& e) {
+      // A backend or the integrator gave up by throwing: a status, never the end of the run.
+      run.summary = SolveSummary{};
+      run.summary.backend = solver_.name();
+      run.summary.status = Termination::kNumericalTrouble;
+      run.summary.native_status = "exception";
+      run.summary.message = e.what();
+    }
+    run.integrator_stats = integrator_.stats();
+    if (run.summary.w.size() != n) {
+      Eigen::VectorXd w0(n);
+      nlp.initial_point(w0);
+      run.summary.w = w0;
+      if (run.summary.status == Termination::kSuccess) run.summary.status = Termination::kNumericalTrouble;
+    }
+    const double tol = r_.config.solver.tol;
+    run.verified = measure_kkt(nlp, run.summary.w, nullptr, verification_options(tol));
+    run.success = verified_success(run.verified.primal_inf, run.verified.dual_inf, run.summary.objective, tol);
+    run.trajectory = nlp.unpack(run.summary.w);
+    r_.wall_s += run.summary.wall_s;
+    r_.cpu_s += run.summary.cpu_s;
+    const bool ok = run.summary.status == Termination::kSuccess;
+    if (!ok && r_.status == Termination::kSuccess) r_.status = run.summary.status;
+    r_.nlps.push_back(std::move(run));
+    return ok;
+  }
+
+  const Trajectory& last() const { return r_.nlps.back().trajectory; }
+
+ private:
+  PipelineResult& r_;
+  Solver& solver_;
+  Integrator& integrator_;
+};
+
+}  // namespace
+
+bool verified_success(double primal_inf, double dual_inf, double objective, double tol) {
+  return std::isfinite(objective) && std::isfinite(primal_inf) && std::isfinite(dual_inf) &&
+         primal_inf <= kVerifyFactor * tol && dual_inf <= kVerifyFactor * tol;
+}
+
+KktOptions verification_options(double tol) {
+  KktOptions o;
+  o.active_tol = std::max(1e-4, kVerifyFactor * tol);
+  o.ls_regularization = 1e-13;
+  return o;
+}
+
+RunConfig make_run_config(const std::string& backend, const std::string& integrator, const std::string& hessian,
+                          double tol, int max_iter, double time_limit_s, int print_level) {
+  RunConfig config;
+  config.backend = backend;
+  config.integrator = integrator;
+  config.solver.tol = tol;
+  config.solver.max_iter = max_iter;
+  config.solver.time_limit_s = time_limit_s;
+  config.solver.hessian = parse_hessian_mode(hessian);
+  config.solver.print_level = print_level;
+  return config;
+}
+
+int pipeline_length(int approach) { return approach == 0 ? 3 : approach == 1 ? 2 : 1; }
+
+PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
+  PipelineResult r;
+  r.scenario = scenario;
+  r.config = config;
+  if (config.goal) {
+    check_goal(scenario, *config.goal, "goal");
+    r.scenario.goal = *config.goal;
+  }
+  const Scenario& s = r.scenario;
+  std::string error;
+  if (!config.solver.IsValid(&error)) throw std::invalid_argument("solver options: " + error);
+  const int num_nlps = pipeline_length(s.approach);
+  if (!config.warm_start.empty() && static_cast<int>(config.warm_start.size()) != num_nlps)
+    throw std::invalid_argument("warm_start: " + std::to_string(config.warm_start.size()) +
+                                " solutions given, approach " + std::to_string(s.approach) + " has " +
+                                std::to_string(num_nlps) + " NLPs");
+  std::unique_ptr<Solver> solver = create_solver(config.backend);
+  std::unique_ptr<Integrator> integrator = create_integrator(config.integrator, config.integrator_options);
+  // An exact Hessian needs the integrator's second derivatives; CVODES has none (quasi-Newton then).
+  if (!integrator->has_second_derivatives()) r.config.solver.hessian = HessianMode::kQuasiNewton;
+
+  r.status = Termination::kSuccess;
+  Runner runner(r, *solver, *integrator);
+  int throwing = -1, stopping = -1;  // indices into r.nlps of the phases' NLPs
+  if (s.approach == 0) {
+    // (14) -> x_rel -> (18) from x_init to x_rel -> (20) from x_rel to rest.
+    if (runner.run(make_ocp_14(s), s.x_init)) {
+      const Vec6 x_rel = runner.last().x.front();
+      const bool ok18 = runner.run(make_ocp_18(s, x_rel));
+      throwing = 1;
+      if (ok18) {
+        runner.run(make_ocp_20(s, runner.last().x.back()));
+        stopping = 2;
+      }
+    }
+  } else if (s.approach == 1) {
+    // (22) finds the throwing phase and x_rel = x_{N_t}; (24) stops from there.
+    const bool ok22 = runner.run(make_ocp_22(s));
+    throwing = 0;
+    if (ok22) {
+      runner.run(make_ocp_24(s, runner.last().x.back()));
+      stopping = 1;
+    }
+  } else {
+    runner.run(make_ocp_26(s));  // both phases at once
+    throwing = 0;
+  }
+  r.success = static_cast<int>(r.nlps.size()) == num_nlps &&
+              std::all_of(r.nlps.begin(), r.nlps.end(), [](const NlpRun& n) { return n.success; });
+
+  r.release_index = s.N_t();
+  r.validation = nan_validation();
+  r.release.p0.setConstant(kNaN);
+  r.release.v0.setConstant(kNaN);
+  r.release.t_f = r.release.x_land = r.range = r.motion_cost = kNaN;
+  if (throwing < 0) {
+    r.message = "no throwing phase was attempted";
+    return r;
+  }
+  // A failed NLP's own point is kept (it is what the backend returned); later phases are missing then.
+  const Trajectory& thr = r.nlps[static_cast<std::size_t>(throwing)].trajectory;
+  r.motion = stopping < 0 ? thr : concatenate(thr, r.nlps[static_cast<std::size_t>(stopping)].trajectory);
+  const std::size_t k = static_cast<std::size_t>(r.release_index);
+  if (r.motion.x.size() <= k) return r;
+  r.release = ballistic<double>(s.robot, r.motion.x[k]);
+  r.range = r.release.x_land - r.release.p0(0);
+  r.motion_cost = motion_cost(make_ocp_26(s), r.motion);
+
+  // Physical validation with a tight CVODES, independent of the integrator the NLPs used.
+  IntegratorOptions vopt;
+  vopt.rtol = 1e-10;
+  vopt.atol = 1e-12;
+  vopt.max_steps = 200000;
+  try {
+    CvodesIntegrator resim(vopt);
+    r.validation = validate_plan(s, r.motion, r.release_index, resim);
+  } catch (const std::exception& e) {
+    r.validation = nan_validation();
+    r.message = std::string("validation failed: ") + e.what();
+  }
+  return r;
+}
+
+}  // namespace tb

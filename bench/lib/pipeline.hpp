@@ -1,0 +1,102 @@
+// Runs an approach's pipeline of NLPs (spec section 7) with one backend and one integrator, each NLP
+// handing its result to the next, and assembles the whole motion. Shared by `solve`, `suite` and `max-range`.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "backends/nlp/kkt.hpp"
+#include "backends/nlp/solver.hpp"
+#include "integrators/integrator.hpp"
+#include "problem/ocp/scenario.hpp"
+#include "problem/ocp/transcription.hpp"
+#include "problem/ocp/validation.hpp"
+
+namespace tb {
+
+/// The verified-success rule, one for every backend and every command (README "Verified success"): at the
+/// returned point, the largest violation of variable bounds and constraints (path constraints,
+/// multiple-shooting defects, events) and the scaled stationarity error with least-squares multipliers
+/// (measure_kkt with verification_options) are both at most kVerifyFactor times the run's tolerance, and
+/// the objective is finite. The factor allows for the different scalings under which backends test the
+/// same tolerance (Ipopt, e.g., relaxes bounds by 1e-8 relative and scales its constraints).
+inline constexpr double kVerifyFactor = 10.0;
+bool verified_success(double primal_inf, double dual_inf, double objective, double tol);
+
+/// Options of the KKT measurement behind the verified success:
+/// - active_tol = max(1e-4, 10 tol): a bound or constraint side within active_tol * max(1, |b|) may carry a
+///   multiplier (an epsilon-active set). Interior-point points keep slacks ~ mu / z from their active sides:
+///   on paper-a2-torque70, Ipopt's solution at tol 1e-6 has two active balance rows at 1.9e-6, which an
+///   active_tol of 1e-6 misses (stationarity 0.18 instead of 7.7e-8). Ipopt itself accepts complementarity
+///   up to 1e-4 (compl_inf_tol).
+/// - ls_regularization = 1e-13: with measure_kkt's default 1e-10 the two refinement steps leave the
+///   least-squares residual far above the point's true stationarity (paper-a2, Ipopt's solution: 8.3e-4
+///   unscaled where a dense QR gives 2.7e-6 and 1e-13 gives 2.4e-6).
+KktOptions verification_options(double tol);
+
+/// Number of NLPs in an approach's pipeline: 3 for Approach 0, 2 for Approach 1, 1 for Approach 2.
+int pipeline_length(int approach);
+
+/// How one run is solved; defaults are the suite's defaults.
+struct RunConfig {
+  std::string backend = "ipopt";     ///< "ipopt", "slsqp", "sqp"
+  std::string integrator = "rk4";    ///< "rk4", "cvodes"
+  IntegratorOptions integrator_options;
+  SolverOptions solver;              ///< tol, max_iter, time_limit_s (per NLP), hessian mode
+  std::optional<double> goal;        ///< overrides the scenario's goal
+  /// Warm start: the solutions (primal, and multipliers when present) of a previous run of the same
+  /// scenario, one per NLP of the pipeline, in order. Empty = cold start.
+  std::vector<SolveSummary> warm_start;
+};
+
+/// A RunConfig from the flags that `solve` and `max-range` share (cold start, the scenario's goal).
+/// Throws std::invalid_argument naming an unknown Hessian mode.
+RunConfig make_run_config(const std::string& backend, const std::string& integrator, const std::string& hessian,
+                          double tol, int max_iter, double time_limit_s, int print_level = 0);
+
+/// One NLP of a pipeline.
+struct NlpRun {
+  std::string nlp;          ///< "(14)", "(18)", "(20)", "(22)", "(24)", "(26)"
+  int num_variables = 0, num_constraints = 0;
+  SolveSummary summary;     ///< the backend's own report
+  KktMeasure verified;      ///< measure_kkt at the returned point with verification_options(tol)
+  bool success = false;     ///< verified_success of `verified` and the objective
+  IntegratorStats integrator_stats;
+  Trajectory trajectory;    ///< this NLP's knots
+};
+
+struct PipelineResult {
+  Scenario scenario;        ///< with the goal actually used
+  RunConfig config;
+  std::vector<NlpRun> nlps;
+  Termination status = Termination::kUnknown;  ///< first non-success status, or success (the solvers' word)
+  bool success = false;     ///< verified: every NLP of the pipeline attempted and NlpRun::success
+  Trajectory motion;        ///< the whole motion, knots 0..N_t+N_s (throwing then stopping)
+  int release_index = 0;    ///< release knot k = N_t in `motion`
+  Ballistic<double> release;  ///< release position/velocity, flight time, landing x
+  double range = 0;         ///< x_land - x0
+  Validation validation;    ///< re-simulation with CVODES at rtol 1e-10, atol 1e-12 (NaN when not possible)
+  double motion_cost = 0;   ///< (26a)'s cost (with the scenario's rho) on the whole motion: comparable across approaches
+  double wall_s = 0, cpu_s = 0;  ///< sums over the NLPs
+  std::string message;      ///< empty, or what went wrong outside the backends (e.g. the validation's integration)
+};
+
+/// Runs the scenario's pipeline. Never throws for a failed solve (that is a status; a backend or
+/// integrator that throws during a solve gives numerical_trouble); throws std::invalid_argument for bad
+/// configuration (unknown backend/integrator, invalid options, a goal behind the robot, warm-start
+/// sizes that do not match).
+///
+/// - Each NLP starts from its transcription's default point (knots at rest at x_init's configuration,
+///   zero inputs), (14) from the scenario's x_init at rest clipped into its bounds, or from
+///   config.warm_start[i] (primal; multipliers too when all their sizes fit).
+/// - The Hessian mode is config.solver.hessian, downgraded to quasi-Newton when the integrator has no
+///   second derivatives (CVODES); result.config holds the mode used.
+/// - Verified KKT: measure_kkt with least-squares multipliers and verification_options(tol), at the
+///   returned point of every NLP; result.success applies verified_success to every NLP.
+/// - If an NLP fails, later NLPs are not attempted (status of the first failure), but the result still
+///   carries what was solved; the motion is then the failed NLP's returned point (throwing phase only
+///   when the stopping NLP was not attempted), and validated all the same.
+PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config);
+
+}  // namespace tb

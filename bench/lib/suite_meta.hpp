@@ -1,0 +1,19 @@
+// meta.json of a suite folder: where and with what the numbers were measured.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "bench/lib/suite_matrix.hpp"
+
+namespace tb::suite {
+
+/// CPU model, logical cores, load averages at the start, OS (uname and /etc/os-release), compiler and
+/// build type, library versions (compiled-in headers and the installed Debian packages), git commit (and
+/// whether the tree was dirty), UTC date, the command line and the matrix (its file, text and parsed form).
+nlohmann::json collect_meta(const Matrix& matrix, const std::string& command_line);
+
+/// Output of a shell command (its first line, trimmed; or every line), "" when it cannot run.
+std::string command_output(const std::string& command, bool all_lines = false);
+
+}  // namespace tb::suite

@@ -1,0 +1,108 @@
+#include "bench/lib/suite_pipeline.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <stdexcept>
+
+#include "bench/lib/output_results.hpp"
+#include "integrators/integrator.hpp"
+#include "problem/ocp/transcription.hpp"
+
+namespace tb::suite {
+using Json = nlohmann::json;
+
+namespace {
+void check_divides(const Scenario& s, double T, const char* what, const std::string& key) {
+  const double n = T / s.delta;
+  if (std::abs(n - std::round(n)) > 1e-9 * std::max(1.0, n) || std::round(n) < 1)
+    throw std::invalid_argument(s.name + ": " + key + ": delta = " + std::to_string(s.delta) + " does not divide " +
+                                what + " = " + std::to_string(T));
+}
+}  // namespace
+
+Scenario scenario_for(const RunSpec& run) {
+  Scenario s = load_scenario(run.scenario);
+  if (run.variant.delta) s.delta = *run.variant.delta;
+  if (run.variant.T_t) s.T_t = *run.variant.T_t;
+  const std::string key = run.variant.delta ? "sweep.delta" : "sweep.T_t";
+  if (!run.variant.empty()) {
+    check_divides(s, s.T_t, "T_t", key);
+    check_divides(s, s.T_s, "T_s", key);
+  }
+  return s;
+}
+
+RunConfig config_for(const RunSpec& run, const Matrix& matrix) {
+  RunConfig c;
+  c.backend = run.backend;
+  c.integrator = run.integrator;
+  c.solver.tol = run.tol.tol;
+  c.solver.max_iter = matrix.max_iter;
+  c.solver.time_limit_s = matrix.timeout_s;
+  c.solver.hessian = parse_hessian_mode(run.hessian);
+  c.goal = run.goal;
+  return c;
+}
+
+Json scenario_json(const Scenario& s) {
+  Json robot;
+  for (const std::string& k : robot_param_names()) robot[k] = robot_param(s.robot, k);
+  robot["name"] = s.robot.name;
+  Json b = {{"name", s.bounds_name},
+            {"x_min", std::vector<double>(s.bounds.x_min.data(), s.bounds.x_min.data() + 6)},
+            {"x_max", std::vector<double>(s.bounds.x_max.data(), s.bounds.x_max.data() + 6)},
+            {"u_min", std::vector<double>(s.bounds.u_min.data(), s.bounds.u_min.data() + 3)},
+            {"u_max", std::vector<double>(s.bounds.u_max.data(), s.bounds.u_max.data() + 3)}};
+  // inf is not JSON: null stands for an unbounded side.
+  for (const char* k : {"x_min", "x_max", "u_min", "u_max"})
+    for (auto& v : b[k])
+      if (!std::isfinite(v.get<double>())) v = nullptr;
+  return {{"name", s.name},   {"approach", s.approach}, {"T_t", s.T_t},     {"T_s", s.T_s},
+          {"delta", s.delta}, {"N_t", s.N_t()},         {"N_s", s.N_s()},   {"rho", s.rho},
+          {"balance", s.balance}, {"goal", s.goal},     {"bounds", b},      {"robot", robot},
+          {"x_init", std::vector<double>(s.x_init.data(), s.x_init.data() + 6)}};
+}
+
+Json pipeline_run(const RunSpec& run, const Matrix& matrix, const std::string& run_dir) {
+  const Scenario s = scenario_for(run);
+  RunConfig cfg = config_for(run, matrix);
+  Json warm_source;
+  if (run.warm_start) {
+    RunConfig prep = cfg;
+    prep.goal = cfg.goal.value_or(s.goal) + matrix.warm_goal_offset;
+    const PipelineResult p = run_pipeline(s, prep);
+    const int expected = pipeline_length(s.approach);
+    warm_source = {{"goal", *prep.goal}, {"status", to_string(p.status)}, {"used", false}};
+    if (static_cast<int>(p.nlps.size()) == expected) {
+      for (const NlpRun& n : p.nlps) cfg.warm_start.push_back(n.summary);
+      warm_source["used"] = true;
+    }
+  }
+  const PipelineResult r = run_pipeline(s, cfg);
+  cli::write_run_files(run_dir, r);
+  Json j = cli::summary_json(r);
+  // The verified measure is the pipeline's (verification_options at the run's tolerance).
+  auto num = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
+  for (std::size_t i = 0; i < r.nlps.size() && i < j["nlps"].size(); ++i) {
+    const KktMeasure& v = r.nlps[i].verified;
+    j["nlps"][i]["suite_verified"] = {{"primal_inf", num(v.primal_inf)},
+                                      {"bound_violation", num(v.bound_violation)},
+                                      {"dual_inf", num(v.dual_inf)},
+                                      {"complementarity", num(v.complementarity)},
+                                      {"message", v.message}};
+  }
+  j["history"] = cli::history_rows(r);
+  j["scenario_info"] = scenario_json(r.scenario);
+  if (run.warm_start) j["warm_source"] = warm_source;
+  return j;
+}
+
+ScenarioInfo describe_scenario(const RunSpec& run) {
+  const Scenario file = load_scenario(run.scenario);
+  const Scenario s = scenario_for(run);  // checks the variant
+  return ScenarioInfo{s.approach, run.goal.value_or(s.goal), file.delta, file.T_t};
+}
+
+}  // namespace tb::suite

@@ -1,0 +1,327 @@
+#include "problem/ocp/scenario.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <toml++/toml.h>
+
+#include "problem/model/model.hpp"
+
+namespace tb {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+[[noreturn]] void fail(const std::string& source, const std::string& key, const std::string& reason) {
+  throw std::invalid_argument(source + ": " + key + ": " + reason);
+}
+
+std::string num(double v) {
+  std::ostringstream os;
+  os.precision(10);
+  os << v;
+  return os.str();
+}
+
+// Reads the keys of one TOML table, naming each as "<prefix><key>" in errors.
+class TableReader {
+ public:
+  TableReader(const toml::table& t, std::string source, std::string prefix)
+      : t_(t), source_(std::move(source)), prefix_(std::move(prefix)) {}
+
+  // Every key of the table must be one of `allowed`.
+  void only(const std::set<std::string>& allowed) const {
+    for (const auto& [k, v] : t_) {
+      const std::string key(k.str());
+      if (!allowed.count(key)) {
+        std::string list;
+        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+        fail(source_, prefix_ + key, "unknown key (expected one of: " + list + ")");
+      }
+    }
+  }
+
+  toml::node_view<const toml::node> node(const std::string& key) const {
+    auto n = t_[key];
+    if (!n) fail(source_, prefix_ + key, "missing");
+    return n;
+  }
+  bool has(const std::string& key) const { return static_cast<bool>(t_[key]); }
+
+  double number(const std::string& key) const {
+    auto n = node(key);
+    if (!n.is_number()) fail(source_, prefix_ + key, "must be a number");
+    const double v = *n.value<double>();
+    if (std::isnan(v)) fail(source_, prefix_ + key, "must not be nan");
+    return v;
+  }
+  double finite(const std::string& key) const {
+    const double v = number(key);
+    if (!std::isfinite(v)) fail(source_, prefix_ + key, "must be finite");
+    return v;
+  }
+  bool boolean(const std::string& key) const {
+    auto n = node(key);
+    if (!n.is_boolean()) fail(source_, prefix_ + key, "must be true or false");
+    return *n.value<bool>();
+  }
+  std::string string(const std::string& key) const {
+    auto n = node(key);
+    if (!n.is_string()) fail(source_, prefix_ + key, "must be a string");
+    return *n.value<std::string>();
+  }
+  long integer(const std::string& key) const {
+    auto n = node(key);
+    if (!n.is_integer()) fail(source_, prefix_ + key, "must be an integer");
+    return static_cast<long>(*n.value<int64_t>());
+  }
+  // An array of three numbers (inf allowed, nan not).
+  Vec3 vec3(const std::string& key) const {
+    auto n = node(key);
+    const toml::array* a = n.as_array();
+    if (!a || a->size() != 3) fail(source_, prefix_ + key, "must be an array of 3 numbers");
+    Vec3 v;
+    for (int i = 0; i < 3; ++i) {
+      const toml::node& e = *a->get(static_cast<std::size_t>(i));
+      if (!e.is_number()) fail(source_, prefix_ + key, "must be an array of 3 numbers");
+      v(i) = *e.value<double>();
+      if (std::isnan(v(i))) fail(source_, prefix_ + key, "must not contain nan");
+    }
+    return v;
+  }
+  const toml::table& table(const std::string& key) const {
+    auto n = node(key);
+    if (!n.is_table()) fail(source_, prefix_ + key, "must be a table ([" + prefix_ + key + "])");
+    return *n.as_table();
+  }
+
+ private:
+  const toml::table& t_;
+  std::string source_, prefix_;
+};
+
+const char* kQNames[3] = {"x_b", "q1", "q2"};
+const char* kQdNames[3] = {"x_b_dot", "q1_dot", "q2_dot"};
+const char* kUNames[3] = {"u_w", "u1", "u2"};
+
+// Number of intervals of length delta in T, or -1 when delta does not divide T (within 1e-9 s).
+int divide(double T, double delta) {
+  const double n = std::round(T / delta);
+  if (n < 1 || std::abs(n * delta - T) > 1e-9) return -1;
+  return static_cast<int>(n);
+}
+
+std::string scenarios_dir() { return source_dir() + "/problem/scenarios"; }
+
+}  // namespace
+
+int Scenario::N_t() const { return static_cast<int>(std::lround(T_t / delta)); }
+int Scenario::N_s() const { return static_cast<int>(std::lround(T_s / delta)); }
+
+double initial_ee_x(const Scenario& s) {
+  return ee_position<double>(s.robot, s.x_init.head<3>().eval())(0);
+}
+
+void check_goal(const Scenario& s, double goal, const std::string& where) {
+  if (!std::isfinite(goal)) throw std::invalid_argument(where + ": must be finite (got " + num(goal) + ")");
+  const double x_ee = initial_ee_x(s);
+  if (!(goal > x_ee))
+    throw std::invalid_argument(where + ": " + num(goal) + " m is behind the robot (the goal must lie ahead of the " +
+                                "end effector's initial x = " + num(x_ee) + " m)");
+}
+
+std::vector<std::string> scenario_names() {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(scenarios_dir(), ec))
+    if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::string resolve_scenario_path(const std::string& name_or_path) {
+  if (fs::is_regular_file(name_or_path)) return name_or_path;
+  const std::string builtin = scenarios_dir() + "/" + name_or_path + ".toml";
+  if (name_or_path.find('/') == std::string::npos && fs::is_regular_file(builtin)) return builtin;
+  std::string known;
+  for (const auto& n : scenario_names()) known += (known.empty() ? "" : ", ") + n;
+  throw std::invalid_argument(name_or_path + ": no such scenario file or built-in scenario (built-in: " + known + ")");
+}
+
+Scenario parse_scenario(std::string_view toml_text, const std::string& source) {
+  toml::table tbl;
+  try {
+    tbl = toml::parse(toml_text, source);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream os;
+    os << source << ":" << e.source().begin.line << ": TOML syntax error: " << e.description();
+    throw std::invalid_argument(os.str());
+  }
+  Scenario s;
+  s.source = source;
+  s.name = fs::path(source).stem().string();
+
+  const TableReader top(tbl, source, "");
+  top.only({"description", "robot", "approach", "goal", "balance", "T_t", "T_s", "delta", "rho", "bounds", "initial"});
+  if (top.has("description")) (void)top.string("description");
+
+  // Robot: a built-in name or a file, relative paths first against the scenario's folder.
+  const std::string robot = top.string("robot");
+  try {
+    const fs::path beside = fs::path(source).parent_path() / robot;
+    s.robot = load_robot(fs::path(robot).is_relative() && fs::is_regular_file(beside) ? beside.string()
+                                                                                       : resolve_robot_path(robot));
+  } catch (const std::invalid_argument& e) {
+    fail(source, "robot", e.what());
+  }
+
+  const long approach = top.integer("approach");
+  if (approach < 0 || approach > 2) fail(source, "approach", "must be 0, 1 or 2 (got " + std::to_string(approach) + ")");
+  s.approach = static_cast<int>(approach);
+
+  s.T_t = top.finite("T_t");
+  if (!(s.T_t > 0)) fail(source, "T_t", "must be > 0 (got " + num(s.T_t) + ")");
+  s.T_s = top.finite("T_s");
+  if (!(s.T_s > 0)) fail(source, "T_s", "must be > 0 (got " + num(s.T_s) + ")");
+  s.delta = top.finite("delta");
+  if (!(s.delta > 0)) fail(source, "delta", "must be > 0 (got " + num(s.delta) + ")");
+  if (divide(s.T_t, s.delta) < 0)
+    fail(source, "delta", num(s.delta) + " does not divide T_t = " + num(s.T_t) + " (within 1e-9 s)");
+  if (divide(s.T_s, s.delta) < 0)
+    fail(source, "delta", num(s.delta) + " does not divide T_s = " + num(s.T_s) + " (within 1e-9 s)");
+  s.rho = top.finite("rho");
+  if (!(s.rho >= 0)) fail(source, "rho", "must be >= 0 (got " + num(s.rho) + ")");
+  s.balance = top.boolean("balance");
+
+  // [bounds]: q_min/q_max on (x_b, q1, q2), symmetric |qd| <= qd_max, |u| <= u_max (paper (28), (29)).
+  const TableReader b(top.table("bounds"), source, "bounds.");
+  b.only({"name", "q_min", "q_max", "qd_max", "u_max"});
+  s.bounds_name = b.string("name");
+  const Vec3 q_min = b.vec3("q_min"), q_max = b.vec3("q_max"), qd_max = b.vec3("qd_max"), u_max = b.vec3("u_max");
+  for (int j = 0; j < 3; ++j) {
+    if (!(q_min(j) <= q_max(j)))
+      fail(source, "bounds.q_min", std::string(kQNames[j]) + ": need q_min <= q_max (" + num(q_min(j)) + " > " +
+                                       num(q_max(j)) + ")");
+    if (!(qd_max(j) > 0)) fail(source, "bounds.qd_max", std::string(kQdNames[j]) + ": must be > 0");
+    if (!(u_max(j) > 0)) fail(source, "bounds.u_max", std::string(kUNames[j]) + ": must be > 0");
+  }
+  s.bounds.x_min << q_min, -qd_max;
+  s.bounds.x_max << q_max, qd_max;
+  s.bounds.u_min = -u_max;
+  s.bounds.u_max = u_max;
+
+  // [initial]: x_init = (q, qd), inside the bounds.
+  const TableReader in(top.table("initial"), source, "initial.");
+  in.only({"q", "qd"});
+  const Vec3 q0 = in.vec3("q"), qd0 = in.vec3("qd");
+  s.x_init << q0, qd0;
+  for (int j = 0; j < 6; ++j) {
+    const std::string key = j < 3 ? "initial.q" : "initial.qd";
+    const std::string comp = j < 3 ? kQNames[j] : kQdNames[j - 3];
+    if (!std::isfinite(s.x_init(j))) fail(source, key, comp + " must be finite");
+    if (s.x_init(j) < s.bounds.x_min(j) || s.x_init(j) > s.bounds.x_max(j))
+      fail(source, key, comp + " = " + num(s.x_init(j)) + " lies outside its bounds [" + num(s.bounds.x_min(j)) +
+                            ", " + num(s.bounds.x_max(j)) + "]");
+  }
+
+  // The goal must lie ahead of the end effector's initial x (the throw is forward, spec section 5).
+  s.goal = top.finite("goal");
+  try {
+    check_goal(s, s.goal, "goal");
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(source + ": " + e.what());
+  }
+  return s;
+}
+
+Scenario load_scenario(const std::string& name_or_path) {
+  const std::string path = resolve_scenario_path(name_or_path);
+  std::ifstream in(path);
+  if (!in) throw std::invalid_argument(path + ": cannot open scenario file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_scenario(ss.str(), path);
+}
+
+// ---- the NLPs of the approaches (spec section 7) ----
+
+namespace {
+
+// What every NLP of a scenario shares: robot, W and R of (27b), the bounds, balance on/off, the goal.
+OcpSpec base_spec(const Scenario& s, const std::string& name) {
+  OcpSpec o;
+  o.name = name;
+  o.robot = s.robot;
+  o.W = paper_W(s.robot);
+  o.R = Mat3::Identity();
+  o.rho = 0;
+  o.bounds = s.bounds;
+  o.balance = s.balance;
+  o.x_goal = s.goal;
+  return o;
+}
+
+OcpPhase throwing(const Scenario& s) { return {"throwing", s.N_t(), s.delta, true}; }
+OcpPhase stopping(const Scenario& s) { return {"stopping", s.N_s(), s.delta, false}; }
+
+}  // namespace
+
+OcpSpec make_ocp_14(const Scenario& s) {
+  OcpSpec o = base_spec(s, "(14)");
+  // One knot, w = x; cost qd^T W qd (14a) as the terminal term. With x_b unbounded above the optimum
+  // is to drop the ball at the goal, so (14) alone caps x_b at 10 - d_b/2 (paper section 5.1).
+  o.bounds.x_max(0) = std::min(o.bounds.x_max(0), 10.0 - s.robot.d_b / 2);
+  o.release_knot = 0;
+  return o;
+}
+
+OcpSpec make_ocp_18(const Scenario& s, const Vec6& x_rel) {
+  OcpSpec o = base_spec(s, "(18)");
+  o.phases = {throwing(s)};
+  o.x_init = s.x_init;  // (18c)
+  o.x_final = x_rel;    // (18d)
+  return o;
+}
+
+OcpSpec make_ocp_20(const Scenario& s, const Vec6& x_rel) {
+  OcpSpec o = base_spec(s, "(20)");
+  o.phases = {stopping(s)};
+  o.x_init = x_rel;  // (20c)
+  o.zero_final_velocity = true;  // (20d)
+  return o;
+}
+
+OcpSpec make_ocp_22(const Scenario& s) {
+  OcpSpec o = base_spec(s, "(22)");
+  o.phases = {throwing(s)};
+  o.rho = s.rho;
+  o.x_init = s.x_init;          // (22c)
+  o.release_knot = s.N_t();     // (22d)
+  return o;
+}
+
+OcpSpec make_ocp_24(const Scenario& s, const Vec6& x_rel) {
+  OcpSpec o = base_spec(s, "(24)");
+  o.phases = {stopping(s)};
+  o.rho = s.rho;
+  o.x_init = x_rel;              // (24c)
+  o.zero_final_velocity = true;  // (24d)
+  return o;
+}
+
+OcpSpec make_ocp_26(const Scenario& s) {
+  OcpSpec o = base_spec(s, "(26)");
+  o.phases = {throwing(s), stopping(s)};  // loaded for i < k = N_t (26b, i), unloaded after (26c, j)
+  o.rho = s.rho;
+  o.x_init = s.x_init;           // (26e)
+  o.release_knot = s.N_t();      // (26d)
+  o.zero_final_velocity = true;  // (26f)
+  return o;
+}
+
+}  // namespace tb

@@ -1,0 +1,479 @@
+#include "problem/ocp/transcription.hpp"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "problem/model/model.hpp"
+
+namespace tb {
+
+namespace {
+
+using Mat29 = Eigen::Matrix<double, 2, 9>;
+
+// Per-interval results, keyed by the interval's own variables z_i = (x_i, u_i): Phi_i and b_i depend
+// on nothing else, so a value is reusable whenever z_i is bitwise unchanged. This lets jacobian_values()
+// reuse nothing it cannot, and lets constraints() after jacobian_values() at the same w (and finite
+// differences that move one variable) skip the integrator.
+struct IntervalCache {
+  Vec9 z;
+  bool phi_ok = false;   // phi holds Phi_i(z)
+  bool jac_ok = false;   // jac holds [dPhi/dx, dPhi/du](z)
+  bool b_ok = false;     // b holds b(z)
+  bool bjac_ok = false;  // bjac holds db/dz(z)
+  Vec6 phi;
+  Mat69 jac;
+  Vec2 b;
+  Mat29 bjac;
+
+  // Forgets everything unless z is the cached key.
+  void key(const Vec9& znew) {
+    if (znew == z) return;
+    z = znew;
+    phi_ok = jac_ok = b_ok = bjac_ok = false;
+  }
+};
+
+std::string spec_label(const OcpSpec& s) { return "OcpSpec " + (s.name.empty() ? std::string("(unnamed)") : s.name); }
+
+// ---- balance derivatives ----
+// b(x, u) does not depend on x_b and xd_b (B, n and lambda are measured from the driving-wheel contact
+// and no term involves the base's translation rate, eqs. 3-6) and is affine in u (qdd_r is affine in u,
+// eq. 5, and lambda affine in qdd_r, eq. 6). So its derivatives need only the 7 variables
+// v = (q1, q2, q1d, q2d, u_w, u1, u2), and its second derivatives only the pairs with at least one of
+// the first 4: second-order forward mode in the 7 variables carries 1 + 7 + 28 numbers per operation
+// instead of 1 + 9 + 45.
+// The finite-difference tests of the transcription check these structural facts against the model.
+constexpr int kBv = 7;                                  // outer (first-order) variables
+constexpr int kBq = 4;                                  // the variables b is nonlinear in (v_0..v_3)
+constexpr int kBalanceVar[kBv] = {1, 2, 4, 5, 6, 7, 8};  // their indices in z = (x, u)
+using BalanceAD1 = Eigen::AutoDiffScalar<Eigen::Matrix<double, kBv, 1>>;
+using BalanceAD2 = HyperDual<kBv>;
+
+// b(z) and db/dz (2x9; zero in the x_b and xd_b columns).
+void balance_jacobian(const RobotParams& p, bool loaded, const Vec9& z, Vec2& b, Mat29& db) {
+  V6<BalanceAD1> x;
+  V3<BalanceAD1> u;
+  VecS<BalanceAD1, kNz> za;
+  for (int j = 0; j < kNz; ++j) za(j) = BalanceAD1(z(j));
+  for (int a = 0; a < kBv; ++a) za(kBalanceVar[a]) = BalanceAD1(z(kBalanceVar[a]), kBv, a);
+  x = za.head<6>();
+  u = za.tail<3>();
+  const V2<BalanceAD1> ba = balance_margins<BalanceAD1>(p, x, u, loaded);
+  db.setZero();
+  for (int r = 0; r < 2; ++r) {
+    b(r) = ba(r).value();
+    for (int a = 0; a < kBv; ++a) db(r, kBalanceVar[a]) = ba(r).derivatives()(a);
+  }
+}
+
+// Adds l^T b''(z) (9x9) to H.
+void add_balance_hessian(const RobotParams& p, bool loaded, const Vec9& z, const Vec2& l, Mat9& H) {
+  VecS<BalanceAD2, kNz> za;
+  for (int j = 0; j < kNz; ++j) za(j) = BalanceAD2(z(j));
+  for (int a = 0; a < kBv; ++a) za(kBalanceVar[a]) = BalanceAD2::variable(z(kBalanceVar[a]), a);
+  const V6<BalanceAD2> x = za.head<6>();
+  const V3<BalanceAD2> u = za.tail<3>();
+  const V2<BalanceAD2> b = balance_margins<BalanceAD2>(p, x, u, loaded);
+  for (int r = 0; r < 2; ++r) {
+    if (l(r) == 0.0) continue;
+    // the pairs with one of the first kBq variables; the u-u pairs vanish (b is affine in u)
+    for (int a = 0; a < kBv; ++a)
+      for (int c = 0; c < kBq && c <= a; ++c) {
+        const double h = l(r) * b(r).hess(a, c);
+        H(kBalanceVar[a], kBalanceVar[c]) += h;
+        if (a != c) H(kBalanceVar[c], kBalanceVar[a]) += h;
+      }
+  }
+}
+
+[[noreturn]] void bad_spec(const OcpSpec& s, const std::string& key, const std::string& reason) {
+  throw std::invalid_argument(spec_label(s) + ": " + key + ": " + reason);
+}
+
+template <int R>
+bool all_finite(const Eigen::Matrix<double, R, 1>& v) {
+  return v.array().isFinite().all();
+}
+
+}  // namespace
+
+struct MultipleShootingNlp::Impl {
+  explicit Impl(const OcpSpec& s) : loaded(s.robot, true), unloaded(s.robot, false) {}
+
+  RobotDynamics loaded, unloaded;
+  std::vector<const RobotDynamics*> model;  // model of interval i (and of the balance check at knot i)
+  std::vector<double> delta;                // delta of interval i
+  std::vector<double> t;                    // knot times
+
+  int n = 0, m = 0;
+  int rows_per_interval = 6;  // 6 defect rows (+2 balance rows)
+  int row_ballistic = -1;     // -1: no ballistic row
+  int row_final_velocity = -1;
+  int k = -1;                 // release knot, -1 if none
+
+  Mat3 W2, R2;  // 2 sym(W), 2 sym(R): the cost's Hessian blocks
+  double rho2 = 0;
+
+  Sparsity jac, hess;
+  std::vector<IntervalCache> cache;
+  Eigen::VectorXd guess;  // start point proposed by initial_point()
+
+  int row_defect(int i) const { return i * rows_per_interval; }
+  int row_balance(int i) const { return i * rows_per_interval + 6; }
+};
+
+MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
+    : spec_(std::move(spec)), integrator_(integrator), N_(spec_.num_intervals()) {
+  const OcpSpec& s = spec_;
+  // ---- input checks: one line naming the key ----
+  for (const auto& ph : s.phases) {
+    if (ph.intervals < 0) bad_spec(s, "phases." + ph.name + ".intervals", "must be >= 0 (got " + std::to_string(ph.intervals) + ")");
+    if (ph.intervals > 0 && !(ph.delta > 0 && std::isfinite(ph.delta)))
+      bad_spec(s, "phases." + ph.name + ".delta", "must be finite and > 0 (got " + std::to_string(ph.delta) + ")");
+  }
+  if (s.release_knot && (*s.release_knot < 0 || *s.release_knot > N_))
+    bad_spec(s, "release_knot", "must lie in [0, " + std::to_string(N_) + "] (got " + std::to_string(*s.release_knot) + ")");
+  if (s.release_knot && !std::isfinite(s.x_goal)) bad_spec(s, "x_goal", "must be finite");
+  if (s.x_init && !all_finite(*s.x_init)) bad_spec(s, "x_init", "must be finite");
+  if (s.x_final && !all_finite(*s.x_final)) bad_spec(s, "x_final", "must be finite");
+  if (N_ == 0 && s.x_init && s.x_final) bad_spec(s, "x_final", "with no interval x_init and x_final fix the same knot");
+  if (s.x_final && s.zero_final_velocity)
+    bad_spec(s, "zero_final_velocity", "redundant with a fixed x_final (its rows would have an empty Jacobian)");
+  for (int j = 0; j < kNx; ++j)
+    if (std::isnan(s.bounds.x_min(j)) || std::isnan(s.bounds.x_max(j)) || s.bounds.x_min(j) > s.bounds.x_max(j))
+      bad_spec(s, "bounds.x[" + std::to_string(j) + "]", "need x_min <= x_max");
+  for (int j = 0; j < kNu; ++j)
+    if (std::isnan(s.bounds.u_min(j)) || std::isnan(s.bounds.u_max(j)) || s.bounds.u_min(j) > s.bounds.u_max(j))
+      bad_spec(s, "bounds.u[" + std::to_string(j) + "]", "need u_min <= u_max");
+  if (!s.W.allFinite()) bad_spec(s, "W", "must be finite");
+  if (!s.R.allFinite()) bad_spec(s, "R", "must be finite");
+  if (!std::isfinite(s.rho)) bad_spec(s, "rho", "must be finite");
+
+  impl_ = std::make_shared<Impl>(s);
+  Impl& d = *impl_;
+  d.n = 9 * N_ + 6;
+  d.rows_per_interval = s.balance ? 8 : 6;
+  d.m = N_ * d.rows_per_interval;
+  if (s.release_knot) {
+    d.k = *s.release_knot;
+    d.row_ballistic = d.m;
+    d.m += 1;
+  }
+  if (s.zero_final_velocity) {
+    d.row_final_velocity = d.m;
+    d.m += 3;
+  }
+  d.W2 = s.W + s.W.transpose();
+  d.R2 = s.R + s.R.transpose();
+  d.rho2 = 2 * s.rho;
+
+  d.model.resize(N_);
+  d.delta.resize(N_);
+  d.t.resize(N_ + 1);
+  d.t[0] = 0;
+  for (int i = 0; i < N_; ++i) {
+    d.model[i] = s.loaded_at(i) ? &d.loaded : &d.unloaded;
+    d.delta[i] = s.delta_at(i);
+    d.t[i + 1] = d.t[i] + d.delta[i];
+  }
+  d.cache.resize(N_);
+  for (auto& c : d.cache) c.z.setConstant(std::numeric_limits<double>::quiet_NaN());  // never equal: empty
+
+  // ---- Jacobian pattern, row by row with ascending columns (CSR-friendly) ----
+  auto& J = d.jac;
+  const int nnz_interval = 6 * 10 + (s.balance ? 18 : 0);
+  J.rows.reserve(N_ * nnz_interval + 9);
+  J.cols.reserve(N_ * nnz_interval + 9);
+  auto add_j = [&J](int r, int c) {
+    J.rows.push_back(r);
+    J.cols.push_back(c);
+  };
+  for (int i = 0; i < N_; ++i) {
+    for (int r = 0; r < 6; ++r) {  // x_{i+1} - Phi_i(x_i, u_i): dense 6x9 block, then identity
+      for (int c = 0; c < 9; ++c) add_j(d.row_defect(i) + r, x_index(i) + c);
+      add_j(d.row_defect(i) + r, x_index(i + 1) + r);
+    }
+    if (s.balance)
+      for (int r = 0; r < 2; ++r)
+        for (int c = 0; c < 9; ++c) add_j(d.row_balance(i) + r, x_index(i) + c);
+  }
+  if (d.row_ballistic >= 0)
+    for (int c = 0; c < 6; ++c) add_j(d.row_ballistic, x_index(d.k) + c);
+  if (d.row_final_velocity >= 0)
+    for (int r = 0; r < 3; ++r) add_j(d.row_final_velocity + r, x_index(N_) + 3 + r);
+
+  // ---- Hessian pattern: block diagonal (x_{i+1} enters every constraint linearly), lower triangle of a
+  // dense 9x9 block per knot i < N and a 6x6 block at knot N, column by column ----
+  auto& H = d.hess;
+  H.rows.reserve(45 * N_ + 21);
+  H.cols.reserve(45 * N_ + 21);
+  for (int i = 0; i <= N_; ++i) {
+    const int b = i < N_ ? 9 : 6;
+    for (int c = 0; c < b; ++c)
+      for (int r = c; r < b; ++r) {
+        H.rows.push_back(x_index(i) + r);
+        H.cols.push_back(x_index(i) + c);
+      }
+  }
+
+  // ---- default start point: x_init (else x_final, else the box midpoint) held at rest, u = 0, clipped
+  // into the variable bounds (which also puts the fixed knots at their values) ----
+  Vec6 x_rest;
+  if (s.x_init) {
+    x_rest = *s.x_init;
+  } else if (s.x_final) {
+    x_rest = *s.x_final;
+  } else {
+    for (int j = 0; j < kNx; ++j) {
+      const double lo = s.bounds.x_min(j), hi = s.bounds.x_max(j);
+      const bool fl = std::isfinite(lo), fh = std::isfinite(hi);
+      x_rest(j) = fl && fh ? 0.5 * (lo + hi) : fl ? lo : fh ? hi : 0.0;
+    }
+  }
+  x_rest.tail<3>().setZero();
+  d.guess.resize(d.n);
+  for (int i = 0; i <= N_; ++i) {
+    d.guess.segment<6>(x_index(i)) = x_rest;
+    if (i < N_) d.guess.segment<3>(u_index(i)).setZero();
+  }
+  Eigen::VectorXd wl(d.n), wu(d.n), gl(d.m), gu(d.m);
+  bounds(wl, wu, gl, gu);
+  d.guess = d.guess.cwiseMax(wl).cwiseMin(wu);
+}
+
+std::string MultipleShootingNlp::name() const {
+  return spec_.name.empty() ? std::string("multiple-shooting") : "multiple-shooting " + spec_.name;
+}
+
+int MultipleShootingNlp::num_variables() const { return impl_->n; }
+int MultipleShootingNlp::num_constraints() const { return impl_->m; }
+
+void MultipleShootingNlp::bounds(VecRef w_l, VecRef w_u, VecRef g_l, VecRef g_u) const {
+  const Impl& d = *impl_;
+  assert(w_l.size() == d.n && w_u.size() == d.n && g_l.size() == d.m && g_u.size() == d.m);
+  const OcpBounds& b = spec_.bounds;
+  for (int i = 0; i <= N_; ++i) {
+    w_l.segment<6>(x_index(i)) = b.x_min;
+    w_u.segment<6>(x_index(i)) = b.x_max;
+    if (i < N_) {
+      w_l.segment<3>(u_index(i)) = b.u_min;
+      w_u.segment<3>(u_index(i)) = b.u_max;
+    }
+  }
+  // A fixed knot is the equal bound pair at its value, even where that value leaves the box: the
+  // boundary condition is the problem's definition, the box only a path constraint.
+  if (spec_.x_final) {
+    w_l.segment<6>(x_index(N_)) = *spec_.x_final;
+    w_u.segment<6>(x_index(N_)) = *spec_.x_final;
+  }
+  if (spec_.x_init) {
+    w_l.segment<6>(x_index(0)) = *spec_.x_init;
+    w_u.segment<6>(x_index(0)) = *spec_.x_init;
+  }
+  g_l.setZero();
+  g_u.setZero();
+  if (spec_.balance)
+    for (int i = 0; i < N_; ++i) g_u.segment<2>(d.row_balance(i)).setConstant(kInf);  // b >= 0 (eq. 11)
+}
+
+void MultipleShootingNlp::initial_point(VecRef w0) const {
+  assert(w0.size() == impl_->n);
+  w0 = impl_->guess;
+}
+
+void MultipleShootingNlp::set_initial_guess(const Eigen::VectorXd& w0) {
+  if (w0.size() != impl_->n)
+    throw std::invalid_argument("MultipleShootingNlp::set_initial_guess: w0 has " + std::to_string(w0.size()) +
+                                " entries, the NLP " + std::to_string(impl_->n));
+  impl_->guess = w0;
+}
+
+const Sparsity& MultipleShootingNlp::jacobian_sparsity() const { return impl_->jac; }
+const Sparsity& MultipleShootingNlp::hessian_sparsity() const { return impl_->hess; }
+bool MultipleShootingNlp::has_exact_hessian() const { return integrator_.has_second_derivatives(); }
+
+void MultipleShootingNlp::invalidate_cache() {
+  for (auto& c : impl_->cache) c.z.setConstant(std::numeric_limits<double>::quiet_NaN());
+}
+
+// Cost (18a, 22a, 26a): sum_{i<N} (qd_i^T W qd_i + rho x_b,i^2 + u_i^T R u_i) + qd_N^T W qd_N.
+double MultipleShootingNlp::objective(CVecRef w) {
+  assert(w.size() == impl_->n);
+  const Mat3& W = spec_.W;
+  const Mat3& R = spec_.R;
+  double f = 0;
+  for (int i = 0; i < N_; ++i) {
+    const auto qd = w.segment<3>(x_index(i) + 3);
+    const auto u = w.segment<3>(u_index(i));
+    const double xb = w(x_index(i));
+    f += qd.dot(W * qd) + spec_.rho * xb * xb + u.dot(R * u);
+  }
+  const auto qdN = w.segment<3>(x_index(N_) + 3);
+  return f + qdN.dot(W * qdN);
+}
+
+void MultipleShootingNlp::gradient(CVecRef w, VecRef grad) {
+  const Impl& d = *impl_;
+  assert(w.size() == d.n && grad.size() == d.n);
+  for (int i = 0; i < N_; ++i) {
+    const int xi = x_index(i);
+    grad(xi) = d.rho2 * w(xi);
+    grad.segment<2>(xi + 1).setZero();
+    grad.segment<3>(xi + 3).noalias() = d.W2 * w.segment<3>(xi + 3);
+    grad.segment<3>(u_index(i)).noalias() = d.R2 * w.segment<3>(u_index(i));
+  }
+  const int xN = x_index(N_);
+  grad.segment<3>(xN).setZero();
+  grad.segment<3>(xN + 3).noalias() = d.W2 * w.segment<3>(xN + 3);
+}
+
+void MultipleShootingNlp::constraints(CVecRef w, VecRef c) {
+  Impl& d = *impl_;
+  assert(w.size() == d.n && c.size() == d.m);
+  const RobotParams& p = spec_.robot;
+  for (int i = 0; i < N_; ++i) {
+    IntervalCache& ic = d.cache[i];
+    ic.key(w.segment<9>(x_index(i)));
+    if (!ic.phi_ok) {
+      integrator_.step(*d.model[i], ic.z.head<6>(), ic.z.tail<3>(), d.delta[i], ic.phi, nullptr);
+      ic.phi_ok = true;
+    }
+    c.segment<6>(d.row_defect(i)) = w.segment<6>(x_index(i + 1)) - ic.phi;  // (26b, c)
+    if (spec_.balance) {
+      if (!ic.b_ok) {
+        const Vec6 x = ic.z.head<6>();
+        const Vec3 u = ic.z.tail<3>();
+        ic.b = balance_margins<double>(p, x, u, d.model[i]->loaded());  // (26i, j)
+        ic.b_ok = true;
+      }
+      c.segment<2>(d.row_balance(i)) = ic.b;
+    }
+  }
+  if (d.row_ballistic >= 0) {
+    const Vec6 xk = w.segment<6>(x_index(d.k));
+    c(d.row_ballistic) = ballistic_residual<double>(p, xk, spec_.x_goal);  // (26d)
+  }
+  if (d.row_final_velocity >= 0) c.segment<3>(d.row_final_velocity) = w.segment<3>(x_index(N_) + 3);  // (26f)
+}
+
+void MultipleShootingNlp::jacobian_values(CVecRef w, VecRef values) {
+  Impl& d = *impl_;
+  assert(w.size() == d.n && values.size() == d.jac.nnz());
+  const RobotParams& p = spec_.robot;
+  int e = 0;
+  for (int i = 0; i < N_; ++i) {
+    IntervalCache& ic = d.cache[i];
+    ic.key(w.segment<9>(x_index(i)));
+    if (!ic.jac_ok) {
+      ic.phi_ok = false;  // step() may leave phi half written if it throws
+      integrator_.step(*d.model[i], ic.z.head<6>(), ic.z.tail<3>(), d.delta[i], ic.phi, &ic.jac);
+      ic.phi_ok = ic.jac_ok = true;
+    }
+    for (int r = 0; r < 6; ++r) {
+      for (int c = 0; c < 9; ++c) values(e++) = -ic.jac(r, c);
+      values(e++) = 1.0;
+    }
+    if (spec_.balance) {
+      if (!ic.bjac_ok) {
+        balance_jacobian(p, d.model[i]->loaded(), ic.z, ic.b, ic.bjac);
+        ic.b_ok = ic.bjac_ok = true;
+      }
+      for (int r = 0; r < 2; ++r)
+        for (int c = 0; c < 9; ++c) values(e++) = ic.bjac(r, c);
+    }
+  }
+  if (d.row_ballistic >= 0) {
+    Vec9 z = Vec9::Zero();
+    z.head<6>() = w.segment<6>(x_index(d.k));
+    const VecS<AD1, kNz> za = seed_ad1(z);
+    const AD1 g = ballistic_residual<AD1>(p, za.head<6>().eval(), spec_.x_goal);
+    for (int c = 0; c < 6; ++c) values(e++) = g.derivatives()(c);
+  }
+  if (d.row_final_velocity >= 0)
+    for (int r = 0; r < 3; ++r) values(e++) = 1.0;
+  assert(e == d.jac.nnz());
+}
+
+void MultipleShootingNlp::hessian_values(CVecRef w, double sigma, CVecRef lambda, VecRef values) {
+  Impl& d = *impl_;
+  assert(w.size() == d.n && lambda.size() == d.m && values.size() == d.hess.nnz());
+  if (!integrator_.has_second_derivatives())
+    throw std::logic_error("MultipleShootingNlp::hessian_values: integrator '" + integrator_.name() +
+                           "' gives no second derivatives (use a quasi-Newton Hessian)");
+  const RobotParams& p = spec_.robot;
+
+  // Ballistic term lambda_g g''(x_k) (6x6), added to knot k's block below.
+  Mat6 Hg = Mat6::Zero();
+  const double lg = d.row_ballistic >= 0 ? lambda(d.row_ballistic) : 0.0;
+  if (lg != 0.0) {
+    Vec9 z = Vec9::Zero();
+    z.head<6>() = w.segment<6>(x_index(d.k));
+    const VecS<AD2, kNz> za = seed_ad2(z);
+    const AD2 g = ballistic_residual<AD2>(p, za.head<6>().eval(), spec_.x_goal);
+    Hg = lg * hessian_of(g).topLeftCorner<6, 6>();
+  }
+
+  int e = 0;
+  Mat9 H, Hphi;
+  for (int i = 0; i < N_; ++i) {
+    const int xi = x_index(i);
+    H.setZero();
+    H(0, 0) = sigma * d.rho2;
+    H.block<3, 3>(3, 3) = sigma * d.W2;
+    H.block<3, 3>(6, 6) = sigma * d.R2;
+    const Vec9 z = w.segment<9>(xi);
+    // Defect x_{i+1} - Phi_i: its second derivative is -Phi_i'' (x_{i+1} enters linearly).
+    const Vec6 mu = lambda.segment<6>(d.row_defect(i));
+    if (!mu.isZero(0.0)) {
+      integrator_.step_hessian(*d.model[i], z.head<6>(), z.tail<3>(), d.delta[i], mu, Hphi);
+      H -= Hphi;
+    }
+    if (spec_.balance) {
+      const Vec2 lb = lambda.segment<2>(d.row_balance(i));
+      if (!lb.isZero(0.0)) add_balance_hessian(p, d.model[i]->loaded(), z, lb, H);
+    }
+    if (i == d.k) H.topLeftCorner<6, 6>() += Hg;
+    for (int c = 0; c < 9; ++c)
+      for (int r = c; r < 9; ++r) values(e++) = H(r, c);
+  }
+  Mat6 HN = Mat6::Zero();
+  HN.block<3, 3>(3, 3) = sigma * d.W2;
+  if (d.k == N_) HN += Hg;
+  for (int c = 0; c < 6; ++c)
+    for (int r = c; r < 6; ++r) values(e++) = HN(r, c);
+  assert(e == d.hess.nnz());
+}
+
+Trajectory MultipleShootingNlp::unpack(const Eigen::VectorXd& w) const {
+  if (w.size() != impl_->n)
+    throw std::invalid_argument("MultipleShootingNlp::unpack: w has " + std::to_string(w.size()) +
+                                " entries, the NLP " + std::to_string(impl_->n));
+  Trajectory tr;
+  tr.t = impl_->t;
+  tr.x.resize(N_ + 1);
+  tr.u.resize(N_);
+  for (int i = 0; i <= N_; ++i) {
+    tr.x[i] = w.segment<6>(x_index(i));
+    if (i < N_) tr.u[i] = w.segment<3>(u_index(i));
+  }
+  return tr;
+}
+
+Eigen::VectorXd MultipleShootingNlp::pack(const Trajectory& traj) const {
+  if (static_cast<int>(traj.x.size()) != N_ + 1 || static_cast<int>(traj.u.size()) != N_)
+    throw std::invalid_argument("MultipleShootingNlp::pack: trajectory has " + std::to_string(traj.x.size()) +
+                                " states and " + std::to_string(traj.u.size()) + " inputs, the NLP needs " +
+                                std::to_string(N_ + 1) + " and " + std::to_string(N_));
+  Eigen::VectorXd w(impl_->n);
+  for (int i = 0; i <= N_; ++i) {
+    w.segment<6>(x_index(i)) = traj.x[i];
+    if (i < N_) w.segment<3>(u_index(i)) = traj.u[i];
+  }
+  return w;
+}
+
+}  // namespace tb

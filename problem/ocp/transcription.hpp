@@ -1,0 +1,88 @@
+// Multiple shooting of an OcpSpec into the NLP contract, with exact first and second derivatives.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "backends/nlp/nlp.hpp"
+#include "integrators/integrator.hpp"
+#include "problem/ocp/ocp.hpp"
+#include "problem/ocp/robot_dynamics.hpp"
+
+namespace tb {
+
+/// Trajectory extracted from (or packed into) a decision vector.
+struct Trajectory {
+  std::vector<double> t;   ///< knot times, size N+1
+  std::vector<Vec6> x;     ///< states, size N+1
+  std::vector<Vec3> u;     ///< inputs, size N
+};
+
+/// The transcribed NLP. Decision vector w = [x_0 u_0 x_1 u_1 ... x_{N-1} u_{N-1} x_N] (9N+6 entries).
+///
+/// Constraint order (documented so that tests and reports can address rows):
+///   for each interval i = 0..N-1: the defect x_{i+1} - Phi_i(x_i, u_i) = 0 (6 rows), then, if balance
+///   is on, b(x_i, u_i) >= 0 (2 rows: mu_r, mu_f);
+///   then the event rows: ballistic g(x_k) = 0 (1 row) if release_knot, qd_N = 0 (3 rows) if
+///   zero_final_velocity.
+/// Fixed x_0 / x_N are imposed through equal variable bounds (so every backend sees them as bounds);
+/// a fixed value wins over the state box where it lies outside it.
+///
+/// Jacobian pattern (row by row, ascending columns): per defect row the 9 entries of -dPhi_i/d(x_i, u_i)
+/// then the 1 of x_{i+1}; per balance row 9 entries in (x_i, u_i); the ballistic row 6 entries in x_k;
+/// the final-velocity rows 1 entry each: nnz = N (60 + 18 [balance]) + 6 [ballistic] + 3 [qd_N].
+/// Hessian pattern: block diagonal (x_{i+1} enters every row linearly), the lower triangle of a dense
+/// 9x9 block on (x_i, u_i) per knot i < N and of a 6x6 block on x_N, each column by column:
+/// nnz = 45 N + 21.
+///
+/// Phi_i and b(x_i, u_i) (and their first derivatives) are cached per interval, keyed by (x_i, u_i):
+/// constraints() and jacobian_values() at the same w integrate each interval once.
+class MultipleShootingNlp final : public Nlp {
+ public:
+  /// The integrator is borrowed (it must outlive the NLP); exact Hessians need
+  /// integrator.has_second_derivatives(). Throws std::invalid_argument naming the spec and the key for
+  /// an inconsistent spec (release_knot outside [0, N], x_min > x_max, non-finite x_init / x_final / W /
+  /// R / rho, a phase with intervals < 0 or delta <= 0, x_final together with zero_final_velocity, or
+  /// x_init and x_final both given with N = 0).
+  MultipleShootingNlp(OcpSpec spec, Integrator& integrator);
+
+  std::string name() const override;
+  int num_variables() const override;
+  int num_constraints() const override;
+  void bounds(VecRef w_l, VecRef w_u, VecRef g_l, VecRef g_u) const override;
+  void initial_point(VecRef w0) const override;
+  const Sparsity& jacobian_sparsity() const override;
+  const Sparsity& hessian_sparsity() const override;
+  bool has_exact_hessian() const override;
+  double objective(CVecRef w) override;
+  void gradient(CVecRef w, VecRef grad) override;
+  void constraints(CVecRef w, VecRef c) override;
+  void jacobian_values(CVecRef w, VecRef values) override;
+  void hessian_values(CVecRef w, double sigma, CVecRef lambda, VecRef values) override;
+
+  /// Sets the start point proposed by initial_point() (default: every knot at rest at x_init's
+  /// configuration, else x_final's, else the midpoint of the finite state bounds; zero inputs; clipped
+  /// into the variable bounds, so fixed knots start at their values). Throws std::invalid_argument
+  /// if w0 has not num_variables() entries.
+  void set_initial_guess(const Eigen::VectorXd& w0);
+
+  /// Forgets the per-interval cache (needed only if the integrator's settings change between calls).
+  void invalidate_cache();
+
+  const OcpSpec& spec() const { return spec_; }
+  int num_intervals() const { return N_; }
+  /// Index of x_i / u_i in w.
+  int x_index(int knot) const { return 9 * knot; }
+  int u_index(int interval) const { return 9 * interval + 6; }
+  Trajectory unpack(const Eigen::VectorXd& w) const;
+  Eigen::VectorXd pack(const Trajectory& traj) const;
+
+ private:
+  struct Impl;
+  OcpSpec spec_;
+  Integrator& integrator_;
+  int N_ = 0;
+  std::shared_ptr<Impl> impl_;
+};
+
+}  // namespace tb
