@@ -43,7 +43,6 @@ find_package(benchmark REQUIRED)
 include(cmake/SuiteSparse.cmake)
 include(cmake/Layers.cmake)
 
-add_compile_definitions(THROWBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Eigen's AutoDiff module emits these on nested scalars; they are not ours to fix.
 add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wno-deprecated-enum-enum-conversion>)
 
