@@ -138,6 +138,173 @@ void set_all_infinite(KktMeasure* k, bool primal, bool dual, const std::string& 
   if (k->message.empty()) k->message = why;
 }
 
+// The NLP's data at w that every part of the measure reads.
+struct PointData {
+  Vec w_l, w_u, g_l, g_u, c, grad;
+  Eigen::SparseMatrix<double, Eigen::RowMajor> J;  // m x n, duplicates summed (Ipopt's triplet convention)
+  std::vector<char> fixed, act_lo, act_up;         // per variable: fixed, near its lower / upper bound
+};
+
+// Bounds, constraints, gradient and Jacobian at w, and the primal infeasibility (absolute). Returns false
+// (with `out` set infinite where nothing can be said) when the NLP cannot be evaluated at w.
+bool evaluate_point(Nlp& nlp, const Vec& w, double atol, PointData& d, KktMeasure& out) {
+  const int n = nlp.num_variables();
+  const int m = nlp.num_constraints();
+  d.w_l.resize(n), d.w_u.resize(n), d.g_l.resize(m), d.g_u.resize(m), d.c.resize(m), d.grad.resize(n);
+  nlp.bounds(d.w_l, d.w_u, d.g_l, d.g_u);
+  for (int i = 0; i < n; ++i)
+    out.bound_violation = std::max({out.bound_violation, d.w_l(i) - w(i), w(i) - d.w_u(i)});
+  const Sparsity& sp = nlp.jacobian_sparsity();
+  Vec jac(sp.nnz());
+  bool have_c = false;
+  try {
+    nlp.constraints(w, d.c);
+    if (!d.c.allFinite()) {
+      set_all_infinite(&out, true, true, "the constraints are not finite at w");
+      return false;
+    }
+    have_c = true;
+    double cv = 0;
+    for (int j = 0; j < m; ++j) cv = std::max({cv, d.g_l(j) - d.c(j), d.c(j) - d.g_u(j)});
+    out.primal_inf = std::max(out.bound_violation, cv);
+    nlp.gradient(w, d.grad);
+    nlp.jacobian_values(w, jac);
+  } catch (const std::exception& e) {
+    set_all_infinite(&out, !have_c, true, std::string("the NLP threw at w: ") + e.what());
+    return false;
+  }
+  if (!d.grad.allFinite() || !jac.allFinite()) {
+    set_all_infinite(&out, false, true, "the gradient or the Jacobian is not finite at w");
+    return false;
+  }
+  std::vector<Eigen::Triplet<double>> trip;
+  trip.reserve(static_cast<size_t>(sp.nnz()));
+  for (int k = 0; k < sp.nnz(); ++k) trip.emplace_back(sp.rows[k], sp.cols[k], jac(k));
+  d.J.resize(m, n);
+  d.J.setFromTriplets(trip.begin(), trip.end());
+  d.fixed.assign(n, 0), d.act_lo.assign(n, 0), d.act_up.assign(n, 0);
+  for (int i = 0; i < n; ++i) {
+    d.fixed[i] = d.w_l(i) == d.w_u(i);
+    d.act_lo[i] = d.fixed[i] || near_lower(w(i), d.w_l(i), atol);
+    d.act_up[i] = d.fixed[i] || near_upper(w(i), d.w_u(i), atol);
+  }
+  return true;
+}
+
+// Multipliers from the point alone: sign-constrained least squares on the epsilon-active set. Returns false
+// when they cannot be computed.
+bool least_squares_multipliers(const PointData& d, const KktOptions& options, KktMeasure& out) {
+  const int n = static_cast<int>(d.grad.size());
+  const int m = static_cast<int>(d.c.size());
+  const double atol = options.active_tol;
+  std::vector<Column> cols;
+  for (int j = 0; j < m; ++j) {
+    const bool eq = d.g_l(j) == d.g_u(j);
+    const bool lo = near_lower(d.c(j), d.g_l(j), atol), up = near_upper(d.c(j), d.g_u(j), atol);
+    if (!eq && !lo && !up) continue;
+    ++out.active_constraints;
+    const double norm = d.J.row(j).norm();
+    if (!(norm > 0)) continue;  // a zero gradient cannot carry a multiplier
+    Column col;
+    col.is_constraint = true;
+    col.index = j;
+    col.is_signed = !eq && lo != up;
+    col.orient = (col.is_signed && lo) ? -1 : 1;
+    col.scale = 1 / norm;
+    cols.push_back(col);
+  }
+  for (int i = 0; i < n; ++i) {
+    if (!d.act_lo[i] && !d.act_up[i]) continue;
+    ++out.active_bounds;
+    Column col;
+    col.index = i;
+    col.is_signed = d.act_lo[i] != d.act_up[i];
+    col.orient = (col.is_signed && d.act_lo[i]) ? -1 : 1;
+    cols.push_back(col);
+  }
+  const int p = static_cast<int>(cols.size());
+  if (p == 0) return true;
+  std::vector<Eigen::Triplet<double>> mt;
+  mt.reserve(static_cast<size_t>(d.J.nonZeros()) + static_cast<size_t>(n));
+  std::vector<char> is_signed(p);
+  for (int k = 0; k < p; ++k) {
+    const Column& col = cols[k];
+    is_signed[k] = col.is_signed;
+    if (col.is_constraint) {
+      for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(d.J, col.index); it; ++it)
+        mt.emplace_back(static_cast<int>(it.col()), k, col.orient * col.scale * it.value());
+    } else {
+      mt.emplace_back(col.index, k, col.orient);
+    }
+  }
+  SpMat Mh(n, p);
+  Mh.setFromTriplets(mt.begin(), mt.end());
+  SignedLeastSquares ls(Mh, d.grad, std::move(is_signed), options.ls_regularization);
+  Vec y;
+  if (!ls.run(std::max(1, options.max_ls_rounds), &y, &out.ls_rounds)) {
+    set_all_infinite(&out, false, true, "the least-squares multipliers could not be computed");
+    return false;
+  }
+  for (int k = 0; k < p; ++k) {
+    const Column& col = cols[k];
+    const double v = col.orient * col.scale * y(k);  // lambda_j, or z_u - z_l
+    if (col.is_constraint) {
+      out.lambda(col.index) = v;
+    } else {
+      out.z_u(col.index) = std::max(v, 0.0);
+      out.z_l(col.index) = std::max(-v, 0.0);
+    }
+  }
+  return true;
+}
+
+// Stationarity r = grad f + J^T lambda - z_l + z_u, unscaled and scaled by Ipopt's s_d. With given
+// constraint multipliers, the bound multipliers come from the residual on the active bounds.
+void stationarity(const PointData& d, bool lambda_given, const KktOptions& options, KktMeasure& out) {
+  const int n = static_cast<int>(d.grad.size());
+  const int m = static_cast<int>(d.c.size());
+  Vec r = d.grad + d.J.transpose() * out.lambda;
+  if (lambda_given) {
+    for (int i = 0; i < n; ++i) {
+      if (d.act_lo[i]) out.z_l(i) = std::max(r(i), 0.0);
+      if (d.act_up[i]) out.z_u(i) = std::max(-r(i), 0.0);
+    }
+  }
+  r += out.z_u - out.z_l;
+  double sum = out.lambda.lpNorm<1>();
+  int count = m;
+  for (int i = 0; i < n; ++i) {
+    if (d.fixed[i]) continue;  // Ipopt's make_parameter: fixed variables leave the problem
+    out.dual_inf_unscaled = std::max(out.dual_inf_unscaled, std::abs(r(i)));
+    sum += out.z_l(i) + out.z_u(i);
+    ++count;
+  }
+  // Ipopt implementation paper, eq. (5): large multipliers (degenerate problems) relax the test.
+  out.s_d = count > 0 ? std::max(options.s_max, sum / count) / options.s_max : 1.0;
+  out.dual_inf = out.dual_inf_unscaled / out.s_d;
+}
+
+// Largest |multiplier x distance to its side| over the inequality sides and the free variables' bounds.
+void complementarity(const PointData& d, const Vec& w, KktMeasure& out) {
+  const int n = static_cast<int>(d.grad.size());
+  const int m = static_cast<int>(d.c.size());
+  for (int j = 0; j < m; ++j) {
+    if (d.g_l(j) == d.g_u(j)) continue;
+    const double l = out.lambda(j);
+    if (l > 0 && std::isfinite(d.g_u(j)))
+      out.complementarity = std::max(out.complementarity, l * std::abs(d.g_u(j) - d.c(j)));
+    if (l < 0 && std::isfinite(d.g_l(j)))
+      out.complementarity = std::max(out.complementarity, -l * std::abs(d.c(j) - d.g_l(j)));
+  }
+  for (int i = 0; i < n; ++i) {
+    if (d.fixed[i]) continue;
+    if (out.z_l(i) > 0 && std::isfinite(d.w_l(i)))
+      out.complementarity = std::max(out.complementarity, out.z_l(i) * std::abs(w(i) - d.w_l(i)));
+    if (out.z_u(i) > 0 && std::isfinite(d.w_u(i)))
+      out.complementarity = std::max(out.complementarity, out.z_u(i) * std::abs(d.w_u(i) - w(i)));
+  }
+}
+
 }  // namespace
 
 KktMeasure measure_kkt(Nlp& nlp, const Eigen::VectorXd& w, const Eigen::VectorXd* lambda,
@@ -159,157 +326,15 @@ KktMeasure measure_kkt(Nlp& nlp, const Eigen::VectorXd& w, const Eigen::VectorXd
     set_all_infinite(&out, true, true, "w has non-finite entries");
     return out;
   }
-
-  Vec w_l(n), w_u(n), g_l(m), g_u(m);
-  nlp.bounds(w_l, w_u, g_l, g_u);
-  const double atol = options.active_tol;
-
-  // ---- primal infeasibility (absolute) ----
-  for (int i = 0; i < n; ++i)
-    out.bound_violation = std::max({out.bound_violation, w_l(i) - w(i), w(i) - w_u(i)});
-  Vec c(m), grad(n);
-  const Sparsity& sp = nlp.jacobian_sparsity();
-  Vec jac(sp.nnz());
-  bool have_c = false;
-  try {
-    nlp.constraints(w, c);
-    if (!c.allFinite()) {
-      set_all_infinite(&out, true, true, "the constraints are not finite at w");
-      return out;
-    }
-    have_c = true;
-    double cv = 0;
-    for (int j = 0; j < m; ++j) cv = std::max({cv, g_l(j) - c(j), c(j) - g_u(j)});
-    out.primal_inf = std::max(out.bound_violation, cv);
-    nlp.gradient(w, grad);
-    nlp.jacobian_values(w, jac);
-  } catch (const std::exception& e) {
-    set_all_infinite(&out, !have_c, true, std::string("the NLP threw at w: ") + e.what());
-    return out;
-  }
-  if (!grad.allFinite() || !jac.allFinite()) {
-    set_all_infinite(&out, false, true, "the gradient or the Jacobian is not finite at w");
-    return out;
-  }
-
-  // J (m x n), duplicates summed as in Ipopt's triplet convention
-  std::vector<Eigen::Triplet<double>> trip;
-  trip.reserve(static_cast<size_t>(sp.nnz()));
-  for (int k = 0; k < sp.nnz(); ++k) trip.emplace_back(sp.rows[k], sp.cols[k], jac(k));
-  Eigen::SparseMatrix<double, Eigen::RowMajor> J(m, n);
-  J.setFromTriplets(trip.begin(), trip.end());
-
-  // ---- activity ----
-  std::vector<char> fixed(n, 0), act_lo(n, 0), act_up(n, 0);
-  for (int i = 0; i < n; ++i) {
-    fixed[i] = w_l(i) == w_u(i);
-    act_lo[i] = fixed[i] || near_lower(w(i), w_l(i), atol);
-    act_up[i] = fixed[i] || near_upper(w(i), w_u(i), atol);
-  }
-
+  PointData d;
+  if (!evaluate_point(nlp, w, options.active_tol, d, out)) return out;
   if (lambda) {
     out.lambda = *lambda;
-  } else {
-    // ---- least-squares multipliers ----
-    std::vector<Column> cols;
-    for (int j = 0; j < m; ++j) {
-      const bool eq = g_l(j) == g_u(j);
-      const bool lo = near_lower(c(j), g_l(j), atol), up = near_upper(c(j), g_u(j), atol);
-      if (!eq && !lo && !up) continue;
-      ++out.active_constraints;
-      const double norm = J.row(j).norm();
-      if (!(norm > 0)) continue;  // a zero gradient cannot carry a multiplier
-      Column col;
-      col.is_constraint = true;
-      col.index = j;
-      col.is_signed = !eq && lo != up;
-      col.orient = (col.is_signed && lo) ? -1 : 1;
-      col.scale = 1 / norm;
-      cols.push_back(col);
-    }
-    for (int i = 0; i < n; ++i) {
-      if (!act_lo[i] && !act_up[i]) continue;
-      ++out.active_bounds;
-      Column col;
-      col.index = i;
-      col.is_signed = act_lo[i] != act_up[i];
-      col.orient = (col.is_signed && act_lo[i]) ? -1 : 1;
-      cols.push_back(col);
-    }
-    const int p = static_cast<int>(cols.size());
-    if (p > 0) {
-      std::vector<Eigen::Triplet<double>> mt;
-      mt.reserve(static_cast<size_t>(J.nonZeros()) + static_cast<size_t>(n));
-      std::vector<char> is_signed(p);
-      for (int k = 0; k < p; ++k) {
-        const Column& col = cols[k];
-        is_signed[k] = col.is_signed;
-        if (col.is_constraint) {
-          for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(J, col.index); it; ++it)
-            mt.emplace_back(static_cast<int>(it.col()), k, col.orient * col.scale * it.value());
-        } else {
-          mt.emplace_back(col.index, k, col.orient);
-        }
-      }
-      SpMat Mh(n, p);
-      Mh.setFromTriplets(mt.begin(), mt.end());
-      SignedLeastSquares ls(Mh, grad, std::move(is_signed), options.ls_regularization);
-      Vec y;
-      if (!ls.run(std::max(1, options.max_ls_rounds), &y, &out.ls_rounds)) {
-        set_all_infinite(&out, false, true, "the least-squares multipliers could not be computed");
-        return out;
-      }
-      for (int k = 0; k < p; ++k) {
-        const Column& col = cols[k];
-        const double v = col.orient * col.scale * y(k);  // lambda_j, or z_u - z_l
-        if (col.is_constraint) {
-          out.lambda(col.index) = v;
-        } else {
-          out.z_u(col.index) = std::max(v, 0.0);
-          out.z_l(col.index) = std::max(-v, 0.0);
-        }
-      }
-    }
+  } else if (!least_squares_multipliers(d, options, out)) {
+    return out;
   }
-
-  // ---- stationarity: r = grad f + J^T lambda - z_l + z_u ----
-  Vec r = grad + J.transpose() * out.lambda;
-  if (lambda) {
-    // bound multipliers from the residual on the active bounds
-    for (int i = 0; i < n; ++i) {
-      if (act_lo[i]) out.z_l(i) = std::max(r(i), 0.0);
-      if (act_up[i]) out.z_u(i) = std::max(-r(i), 0.0);
-    }
-  }
-  r += out.z_u - out.z_l;
-  double sum = out.lambda.lpNorm<1>();
-  int count = m;
-  for (int i = 0; i < n; ++i) {
-    if (fixed[i]) continue;  // Ipopt's make_parameter: fixed variables leave the problem
-    out.dual_inf_unscaled = std::max(out.dual_inf_unscaled, std::abs(r(i)));
-    sum += out.z_l(i) + out.z_u(i);
-    ++count;
-  }
-  // Ipopt implementation paper, eq. (5): large multipliers (degenerate problems) relax the test.
-  out.s_d = count > 0 ? std::max(options.s_max, sum / count) / options.s_max : 1.0;
-  out.dual_inf = out.dual_inf_unscaled / out.s_d;
-
-  // ---- complementarity ----
-  for (int j = 0; j < m; ++j) {
-    if (g_l(j) == g_u(j)) continue;
-    const double l = out.lambda(j);
-    if (l > 0 && std::isfinite(g_u(j)))
-      out.complementarity = std::max(out.complementarity, l * std::abs(g_u(j) - c(j)));
-    if (l < 0 && std::isfinite(g_l(j)))
-      out.complementarity = std::max(out.complementarity, -l * std::abs(c(j) - g_l(j)));
-  }
-  for (int i = 0; i < n; ++i) {
-    if (fixed[i]) continue;
-    if (out.z_l(i) > 0 && std::isfinite(w_l(i)))
-      out.complementarity = std::max(out.complementarity, out.z_l(i) * std::abs(w(i) - w_l(i)));
-    if (out.z_u(i) > 0 && std::isfinite(w_u(i)))
-      out.complementarity = std::max(out.complementarity, out.z_u(i) * std::abs(w_u(i) - w(i)));
-  }
+  stationarity(d, lambda != nullptr, options, out);
+  complementarity(d, w, out);
   if (!std::isfinite(out.dual_inf)) set_all_infinite(&out, false, true, "the stationarity residual is not finite");
   return out;
 }
