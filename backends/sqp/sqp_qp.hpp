@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "backends/sqp/sqp_kkt.hpp"
+#include "backends/sqp/sqp_qp_iterate.hpp"
 
 namespace tb::sqp {
 
@@ -34,8 +35,7 @@ struct QpOptions {
   double tau_min = 0.99;       ///< fraction to the boundary: max(tau_min, 1 - mu)
   int refinement_steps = 3;    ///< iterative refinement steps per solve (stops early when converged)
   /// refinement stops once |K x - b|_inf <= refinement_factor * tol * (1 + |b|_inf), two orders below the
-  /// QP's tolerance (it was 1e-14 (1 + |b|): paper-a2 then took 1054 solves instead of 839, for the same
-  /// 12 SQP iterations and objective)
+  /// QP's tolerance (a tighter stop costs solves without changing the SQP iterates; docs/decisions.md)
   double refinement_factor = 1e-2;
   double static_reg = 1e-9;    ///< lower bound on D_j and on the diagonal of decoupled directions
   // inertia correction of the Hessian (Ipopt implementation paper, Algorithm IC)
@@ -113,20 +113,54 @@ class InteriorPointQp {
   const SparseKkt& kkt() const { return kkt_; }
 
  private:
-  struct Pair;  // not used outside
   void matvec_h(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
   void matvec_a(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
   void matvec_at(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
   bool solve_refined(Eigen::VectorXd& rhs);
   void classify(const QpData& qp);
   void finish(QpResult& res, const Eigen::VectorXd* p, const Eigen::VectorXd* q) const;
-  bool solve_predicted(const QpData& qp, QpResult* out);
+
+  // the interior point (sqp_qp.cpp: the iteration; sqp_qp_start.cpp, sqp_qp_residuals.cpp,
+  // sqp_qp_newton.cpp: its parts)
+  void interior_point(double* delta_last, std::chrono::steady_clock::time_point deadline, bool jump_start,
+                      QpResult& res);
+  bool predictor_corrector(const QpErrors& e, QpProgress& pr, QpResult& res);
+  void initial_point();
+  void jump_start_point();
+  void compute_residuals(double delta);
+  double complementarity(double* mu_max) const;
+  QpErrors measure() const;
+  QpNext check_termination(const QpErrors& e, int it, std::chrono::steady_clock::time_point deadline,
+                           QpProgress& pr, QpResult& res);
+  QpNext factorize(int it, double* delta_last, QpProgress& pr, QpResult& res);
+  void newton_diagonals();
+  bool factor_with_inertia_correction(int it, const double* delta_last, QpProgress& pr);
+  bool direction(const QpTargets& target, bool refine);
+  void reduced_rhs(const QpTargets& target);
+  void back_substitute(const QpTargets& target);
+  void max_steps(double tau, double* ap, double* ad) const;
+  double affine_complementarity(double ap, double ad) const;
+  void take_step(double a);
+
+  // the predicted active set (sqp_qp_predict.cpp)
+  bool solve_predicted(QpResult* out);
+  void predict_active_set(QpPredictedFace& f) const;
+  bool factor_predicted(const QpPredictedFace& f);
+  void predicted_rhs(QpPredictedFace& f) const;
+  bool refine_predicted(QpPredictedFace& f);
+  bool accept_predicted(QpPredictedFace& f, QpResult* out) const;
+
   std::vector<char> fixed_, hl_, hu_, eq_, freerow_, sl_, su_;  // classification of the current QP
 
   QpOptions opt_;
   SparseKkt kkt_;
   int n_ = 0, m_ = 0;
   const QpData* qp_ = nullptr;
+  double gnorm_ = 0, cnorm_ = 0;  // sigma |g|_inf and |c|_inf of the current QP
+  QpIterate x_, dir_, aff_, best_;  // iterate, Newton direction, affine direction, best iterate
+  QpResiduals r_;
+  QpNewtonDiagonals nd_;
+  Eigen::VectorXd rhs_;  // reduced Newton system's right-hand side and solution
   Eigen::VectorXd dx_, dy_, dy_true_, dx_true_, sol_, res_, rhs_copy_;
   bool have_factor_ = false;
 };

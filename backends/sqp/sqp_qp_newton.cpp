@@ -1,0 +1,312 @@
+// The interior-point QP's Newton steps: the reduced Newton matrix and its factorization with inertia
+// correction (delta regularization), the predictor and corrector directions (with iterative
+// refinement), step lengths by the fraction to the boundary, and the step itself.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "backends/sqp/sqp_qp.hpp"
+
+namespace tb::sqp {
+
+double QpTargets::operator()(QpPair pair, int idx) const {
+  if (!aff) return 0.0;
+  const QpIterate& a = *aff;
+  switch (pair) {
+    case QpPair::kDLower: return smu - a.d(idx) * a.zl(idx);
+    case QpPair::kDUpper: return smu + a.d(idx) * a.zu(idx);
+    case QpPair::kSLower: return smu - a.s(idx) * a.zsl(idx);
+    case QpPair::kSUpper: return smu + a.s(idx) * a.zsu(idx);
+    case QpPair::kP: return smu - a.p(idx) * a.zp(idx);
+    case QpPair::kQ: break;
+  }
+  return smu - a.q(idx) * a.zq(idx);
+}
+
+// Sigma of every complementarity pair and the (2,2) block D of the reduced Newton matrix.
+void InteriorPointQp::newton_diagonals() {
+  const QpData& qp = *qp_;
+  const QpIterate& x = x_;
+  QpNewtonDiagonals& nd = nd_;
+  for (int i = 0; i < n_; ++i) {
+    double S = 0;
+    if (hl_[i]) S += x.zl(i) / (x.d(i) - qp.d_l(i));
+    if (hu_[i]) S += x.zu(i) / (qp.d_u(i) - x.d(i));
+    nd.Sd(i) = S;
+  }
+  for (int j = 0; j < m_; ++j) {
+    if (freerow_[j]) {
+      nd.Sp(j) = nd.Sq(j) = nd.Ss(j) = 1;
+      dy_true_(j) = dy_(j) = 1;
+      continue;
+    }
+    nd.Sp(j) = x.zp(j) / x.p(j);
+    nd.Sq(j) = x.zq(j) / x.q(j);
+    double D = 1 / nd.Sp(j) + 1 / nd.Sq(j);
+    if (!eq_[j]) {
+      double S = 0;
+      if (sl_[j]) S += x.zsl(j) / (x.s(j) - qp.r_l(j));
+      if (su_[j]) S += x.zsu(j) / (qp.r_u(j) - x.s(j));
+      nd.Ss(j) = S;
+      D += 1 / S;
+    } else {
+      nd.Ss(j) = 1;
+    }
+    dy_true_(j) = D;
+    dy_(j) = std::max(D, opt_.static_reg);
+  }
+}
+
+// Factors K with delta = pr.delta_cur, raising delta until the inertia is (n, m, 0) (Ipopt
+// implementation paper, Algorithm IC). At the unregularized finish (it == relax_iter) a wrong inertia
+// is not corrected: the regularization is needed, and the converged point is kept.
+bool InteriorPointQp::factor_with_inertia_correction(int it, const double* delta_last, QpProgress& pr) {
+  const QpData& qp = *qp_;
+  const double sigma = qp.sigma;
+  for (int attempt = 0; attempt < 80; ++attempt) {
+    dx_true_ = nd_.Sd.array() + sigma * pr.delta_cur;
+    if (qp.h_diag.size() == n_) dx_true_ += sigma * qp.h_diag;
+    dx_ = dx_true_;
+    Inertia in;
+    const bool ok = kkt_.factor(dx_, dy_, &in);
+    if (ok && in.positive == n_ && in.negative == m_ && in.zero == 0) return true;
+    if (it == pr.relax_iter && pr.delta_cur == 0) return false;
+    if (pr.delta_cur == 0 || (pr.delta_cur == qp.delta_floor && attempt == 0)) {
+      const double from_last = std::max(opt_.delta_min, opt_.kappa_minus * *delta_last);
+      pr.delta_cur = std::max(qp.delta_floor, *delta_last == 0 ? opt_.delta_first : from_last);
+    } else {
+      pr.delta_cur *= *delta_last == 0 ? opt_.kappa_plus_first : opt_.kappa_plus;
+    }
+    if (pr.delta_cur > opt_.delta_max) return false;
+  }
+  return false;
+}
+
+QpNext InteriorPointQp::factorize(int it, double* delta_last, QpProgress& pr, QpResult& res) {
+  newton_diagonals();
+  if (!factor_with_inertia_correction(it, delta_last, pr)) {
+    if (it == pr.relax_iter && pr.delta_cur == 0) {
+      pr.delta = pr.delta_cur = pr.delta_before;
+      res.status = QpStatus::kOptimal;
+    } else {
+      res.status = QpStatus::kFailed;
+      res.message = "KKT matrix could not be regularized";
+    }
+    return QpNext::kStop;
+  }
+  if (pr.delta_cur != pr.delta) {
+    *delta_last = pr.delta_cur;
+    pr.delta = pr.delta_cur;
+    compute_residuals(pr.delta);  // rd depends on delta
+  }
+  have_factor_ = true;
+  return QpNext::kStep;
+}
+
+// The Newton direction dir_ for the given complementarity targets, on the reduced system (slacks and
+// elastic variables eliminated); false if it is not finite.
+bool InteriorPointQp::direction(const QpTargets& target, bool refine) {
+  reduced_rhs(target);
+  if (refine) {
+    if (!solve_refined(rhs_)) return false;
+  } else {
+    kkt_.solve(rhs_);
+    if (!rhs_.allFinite()) return false;
+  }
+  back_substitute(target);
+  return true;
+}
+
+// Right-hand side of the reduced system; keeps r-hat of the slacks and elastic variables in dir_.s,
+// dir_.p, dir_.q for the back substitution.
+void InteriorPointQp::reduced_rhs(const QpTargets& target) {
+  const QpData& qp = *qp_;
+  const double nu = qp.nu;
+  const QpIterate& x = x_;
+  const QpResiduals& r = r_;
+  const QpNewtonDiagonals& nd = nd_;
+  QpIterate& dir = dir_;
+  const int n = n_;
+  for (int i = 0; i < n; ++i) {
+    if (fixed_[i]) {
+      rhs_(i) = 0;
+      continue;
+    }
+    double ri = r.rd(i);
+    if (hl_[i]) {
+      const double w = x.d(i) - qp.d_l(i);
+      ri += x.zl(i) - target(QpPair::kDLower, i) / w;
+    }
+    if (hu_[i]) {
+      const double w = qp.d_u(i) - x.d(i);
+      ri += -x.zu(i) + target(QpPair::kDUpper, i) / w;
+    }
+    rhs_(i) = -ri;
+  }
+  for (int j = 0; j < m_; ++j) {
+    if (freerow_[j]) {
+      rhs_(n + j) = 0;
+      continue;
+    }
+    const double rph = nu + x.y(j) - target(QpPair::kP, j) / x.p(j);
+    const double rqh = nu - x.y(j) - target(QpPair::kQ, j) / x.q(j);
+    double rj = r.ry(j) - rph / nd.Sp(j) + rqh / nd.Sq(j);
+    if (!eq_[j]) {
+      double rsh = r.rs(j);
+      if (sl_[j]) {
+        const double w = x.s(j) - qp.r_l(j);
+        rsh += x.zsl(j) - target(QpPair::kSLower, j) / w;
+      }
+      if (su_[j]) {
+        const double w = qp.r_u(j) - x.s(j);
+        rsh += -x.zsu(j) + target(QpPair::kSUpper, j) / w;
+      }
+      rj += rsh / nd.Ss(j);
+      dir.s(j) = rsh;
+    }
+    dir.p(j) = rph;
+    dir.q(j) = rqh;
+    rhs_(n + j) = -rj;
+  }
+}
+
+// The eliminated components of dir_ from the reduced system's solution rhs_ = [dd; dy].
+void InteriorPointQp::back_substitute(const QpTargets& target) {
+  const QpData& qp = *qp_;
+  const QpIterate& x = x_;
+  const QpNewtonDiagonals& nd = nd_;
+  QpIterate& dir = dir_;
+  dir.d = rhs_.head(n_);
+  dir.y = rhs_.tail(m_);
+  for (int i = 0; i < n_; ++i) {
+    if (fixed_[i]) {
+      dir.d(i) = dir.zl(i) = dir.zu(i) = 0;
+      continue;
+    }
+    if (hl_[i]) {
+      const double w = x.d(i) - qp.d_l(i);
+      dir.zl(i) = (target(QpPair::kDLower, i) - w * x.zl(i) - x.zl(i) * dir.d(i)) / w;
+    } else {
+      dir.zl(i) = 0;
+    }
+    if (hu_[i]) {
+      const double w = qp.d_u(i) - x.d(i);
+      dir.zu(i) = (target(QpPair::kDUpper, i) - w * x.zu(i) + x.zu(i) * dir.d(i)) / w;
+    } else {
+      dir.zu(i) = 0;
+    }
+  }
+  for (int j = 0; j < m_; ++j) {
+    if (freerow_[j]) {
+      dir.y(j) = dir.s(j) = dir.p(j) = dir.q(j) = dir.zsl(j) = dir.zsu(j) = dir.zp(j) = dir.zq(j) = 0;
+      continue;
+    }
+    const double dp = -(dir.y(j) + dir.p(j)) / nd.Sp(j);
+    const double dq = (dir.y(j) - dir.q(j)) / nd.Sq(j);
+    dir.p(j) = dp;
+    dir.q(j) = dq;
+    dir.zp(j) = (target(QpPair::kP, j) - x.p(j) * x.zp(j) - x.zp(j) * dp) / x.p(j);
+    dir.zq(j) = (target(QpPair::kQ, j) - x.q(j) * x.zq(j) - x.zq(j) * dq) / x.q(j);
+    if (!eq_[j]) {
+      const double ds = (dir.y(j) - dir.s(j)) / nd.Ss(j);
+      dir.s(j) = ds;
+      if (sl_[j]) {
+        const double w = x.s(j) - qp.r_l(j);
+        dir.zsl(j) = (target(QpPair::kSLower, j) - w * x.zsl(j) - x.zsl(j) * ds) / w;
+      } else {
+        dir.zsl(j) = 0;
+      }
+      if (su_[j]) {
+        const double w = qp.r_u(j) - x.s(j);
+        dir.zsu(j) = (target(QpPair::kSUpper, j) - w * x.zsu(j) + x.zsu(j) * ds) / w;
+      } else {
+        dir.zsu(j) = 0;
+      }
+    } else {
+      dir.s(j) = dir.zsl(j) = dir.zsu(j) = 0;
+    }
+  }
+}
+
+// Largest steps in (0, 1] along dir_ keeping the primal slacks (*ap) and the duals (*ad) at least
+// (1 - tau) of their value (fraction to the boundary).
+void InteriorPointQp::max_steps(double tau, double* ap, double* ad) const {
+  const QpData& qp = *qp_;
+  const QpIterate& x = x_;
+  const QpIterate& dir = dir_;
+  double a_p = 1, a_d = 1;
+  int kp = -1, kd = -1, ip = -1, id = -1;
+  auto lim = [](double& a, double w, double dw, double tau_, int& kk, int& ii, int k, int i) {
+    if (dw < 0 && -tau_ * w / dw < a) a = -tau_ * w / dw, kk = k, ii = i;
+  };
+  for (int i = 0; i < n_; ++i) {
+    if (hl_[i]) {
+      lim(a_p, x.d(i) - qp.d_l(i), dir.d(i), tau, kp, ip, 0, i);
+      lim(a_d, x.zl(i), dir.zl(i), tau, kd, id, 0, i);
+    }
+    if (hu_[i]) {
+      lim(a_p, qp.d_u(i) - x.d(i), -dir.d(i), tau, kp, ip, 1, i);
+      lim(a_d, x.zu(i), dir.zu(i), tau, kd, id, 1, i);
+    }
+  }
+  for (int j = 0; j < m_; ++j) {
+    if (freerow_[j]) continue;
+    lim(a_p, x.p(j), dir.p(j), tau, kp, ip, 4, j), lim(a_d, x.zp(j), dir.zp(j), tau, kd, id, 4, j);
+    lim(a_p, x.q(j), dir.q(j), tau, kp, ip, 5, j), lim(a_d, x.zq(j), dir.zq(j), tau, kd, id, 5, j);
+    if (sl_[j]) {
+      lim(a_p, x.s(j) - qp.r_l(j), dir.s(j), tau, kp, ip, 2, j);
+      lim(a_d, x.zsl(j), dir.zsl(j), tau, kd, id, 2, j);
+    }
+    if (su_[j]) {
+      lim(a_p, qp.r_u(j) - x.s(j), -dir.s(j), tau, kp, ip, 3, j);
+      lim(a_d, x.zsu(j), dir.zsu(j), tau, kd, id, 3, j);
+    }
+  }
+  if (opt_.print_level > 1) std::printf("        limit p: kind %d idx %d   d: kind %d idx %d\n", kp, ip, kd, id);
+  *ap = a_p;
+  *ad = a_d;
+}
+
+// Mean complementarity after the affine steps ap (primal) and ad (dual) along dir_.
+double InteriorPointQp::affine_complementarity(double ap, double ad) const {
+  const QpData& qp = *qp_;
+  const QpIterate& x = x_;
+  const QpIterate& dir = dir_;
+  double mu_aff = 0;
+  int cnt = 0;
+  auto acc = [&](double w, double dw, double z, double dz) {
+    mu_aff += (w + ap * dw) * (z + ad * dz);
+    ++cnt;
+  };
+  for (int i = 0; i < n_; ++i) {
+    if (hl_[i]) acc(x.d(i) - qp.d_l(i), dir.d(i), x.zl(i), dir.zl(i));
+    if (hu_[i]) acc(qp.d_u(i) - x.d(i), -dir.d(i), x.zu(i), dir.zu(i));
+  }
+  for (int j = 0; j < m_; ++j) {
+    if (freerow_[j]) continue;
+    acc(x.p(j), dir.p(j), x.zp(j), dir.zp(j));
+    acc(x.q(j), dir.q(j), x.zq(j), dir.zq(j));
+    if (sl_[j]) acc(x.s(j) - qp.r_l(j), dir.s(j), x.zsl(j), dir.zsl(j));
+    if (su_[j]) acc(qp.r_u(j) - x.s(j), -dir.s(j), x.zsu(j), dir.zsu(j));
+  }
+  return cnt > 0 ? mu_aff / cnt : 0;
+}
+
+void InteriorPointQp::take_step(double a) {
+  const QpData& qp = *qp_;
+  QpIterate& x = x_;
+  x.add_scaled(a, dir_);
+  // Keep every slack representable: d - d_l computed in floating point must stay positive.
+  for (int i = 0; i < n_; ++i) {
+    if (hl_[i]) x.d(i) = std::max(x.d(i), qp.d_l(i) + kTinySlack * std::max(1.0, std::abs(qp.d_l(i))));
+    if (hu_[i]) x.d(i) = std::min(x.d(i), qp.d_u(i) - kTinySlack * std::max(1.0, std::abs(qp.d_u(i))));
+  }
+  for (int j = 0; j < m_; ++j) {
+    if (sl_[j]) x.s(j) = std::max(x.s(j), qp.r_l(j) + kTinySlack * std::max(1.0, std::abs(qp.r_l(j))));
+    if (su_[j]) x.s(j) = std::min(x.s(j), qp.r_u(j) - kTinySlack * std::max(1.0, std::abs(qp.r_u(j))));
+    x.p(j) = std::max(x.p(j), 1e-300);
+    x.q(j) = std::max(x.q(j), 1e-300);
+  }
+}
+
+}  // namespace tb::sqp

@@ -1,0 +1,145 @@
+// The interior-point QP's residuals and its termination test: convergence, the unregularized finish,
+// the attainable accuracy of a stalled iteration, the iteration and time limits.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "backends/sqp/sqp_qp.hpp"
+
+namespace tb::sqp {
+
+void InteriorPointQp::compute_residuals(double delta) {
+  const QpData& qp = *qp_;
+  const double sigma = qp.sigma, nu = qp.nu;
+  const QpIterate& x = x_;
+  QpResiduals& r = r_;
+  matvec_h(x.d, r.Hd);
+  matvec_at(x.y, r.Aty);
+  matvec_a(x.d, r.Ad);
+  r.rd = sigma * (r.Hd + delta * x.d + qp.g) + r.Aty - x.zl + x.zu;
+  for (int i = 0; i < n_; ++i)
+    if (fixed_[i]) r.rd(i) = 0;
+  for (int j = 0; j < m_; ++j) {
+    if (freerow_[j]) {
+      r.ry(j) = r.rs(j) = r.rp(j) = r.rq(j) = 0;
+      continue;
+    }
+    r.ry(j) = qp.c(j) + r.Ad(j) + x.p(j) - x.q(j) - (eq_[j] ? qp.r_l(j) : x.s(j));
+    r.rs(j) = eq_[j] ? 0.0 : -x.y(j) - x.zsl(j) + x.zsu(j);
+    r.rp(j) = nu + x.y(j) - x.zp(j);
+    r.rq(j) = nu - x.y(j) - x.zq(j);
+  }
+}
+
+// Mean of the complementarity products w z over every pair; *mu_max gets the largest.
+double InteriorPointQp::complementarity(double* mu_max) const {
+  const QpData& qp = *qp_;
+  const QpIterate& x = x_;
+  double sum = 0, mx = 0;
+  int cnt = 0;
+  auto add = [&](double v) {
+    sum += v;
+    mx = std::max(mx, v);
+    ++cnt;
+  };
+  for (int i = 0; i < n_; ++i) {
+    if (hl_[i]) add((x.d(i) - qp.d_l(i)) * x.zl(i));
+    if (hu_[i]) add((qp.d_u(i) - x.d(i)) * x.zu(i));
+  }
+  for (int j = 0; j < m_; ++j) {
+    if (freerow_[j]) continue;
+    add(x.p(j) * x.zp(j));
+    add(x.q(j) * x.zq(j));
+    if (sl_[j]) add((x.s(j) - qp.r_l(j)) * x.zsl(j));
+    if (su_[j]) add((qp.r_u(j) - x.s(j)) * x.zsu(j));
+  }
+  if (mu_max) *mu_max = mx;
+  return cnt > 0 ? sum / cnt : 0.0;
+}
+
+QpErrors InteriorPointQp::measure() const {
+  const QpIterate& x = x_;
+  const QpResiduals& r = r_;
+  const double sigma = qp_->sigma, nu = qp_->nu;
+  QpErrors e;
+  e.mu = complementarity(&e.mu_max);
+  e.ynorm = x.y.lpNorm<Eigen::Infinity>();
+  // Stationarity in d and complementarity are held to the scale of the objective gradient alone
+  // (the step's multipliers, with +-nu on elastic rows, may be far larger and must not loosen the
+  // test); the rows' dual residuals (slacks, elastic variables) to the scale of nu and y.
+  e.scale_d = 1 + gnorm_;
+  const double scale_e = 1 + std::max(nu, e.ynorm);
+  double err_e = 0;
+  for (int j = 0; j < m_; ++j) err_e = std::max({err_e, std::abs(r.rs(j)), std::abs(r.rp(j)), std::abs(r.rq(j))});
+  e.err_d = std::max(r.rd.lpNorm<Eigen::Infinity>(), err_e * e.scale_d / scale_e);
+  e.err_p = r.ry.lpNorm<Eigen::Infinity>();
+  // ... but never below what rounding leaves of the sums that make up the residuals
+  e.floor_d = 1e-13 * std::max({r.Aty.lpNorm<Eigen::Infinity>(), x.zl.lpNorm<Eigen::Infinity>(),
+                                x.zu.lpNorm<Eigen::Infinity>(), sigma * r.Hd.lpNorm<Eigen::Infinity>()});
+  e.floor_p = 1e-13 * (r.Ad.lpNorm<Eigen::Infinity>() + x.p.lpNorm<Eigen::Infinity>() +
+                       x.q.lpNorm<Eigen::Infinity>() + x.s.lpNorm<Eigen::Infinity>());
+  // Progress measure: how far the worst test is from passing.
+  e.ratio = std::max({e.err_d / (opt_.tol * e.scale_d + e.floor_d), e.err_p / (opt_.tol * (1 + cnorm_) + e.floor_p),
+                      e.mu_max / (10 * opt_.tol * e.scale_d)});
+  return e;
+}
+
+QpNext InteriorPointQp::check_termination(const QpErrors& e, int it, std::chrono::steady_clock::time_point deadline,
+                                          QpProgress& pr, QpResult& res) {
+  if (!std::isfinite(e.err_d) || !std::isfinite(e.err_p) || !std::isfinite(e.mu)) {
+    res.status = QpStatus::kFailed;
+    res.message = "non-finite QP iterate";
+    return QpNext::kStop;
+  }
+  if (opt_.print_level > 0)
+    std::printf("   qp %3d  err_d %.2e  err_p %.2e  mu %.2e  mu_max %.2e  delta %.1e  |y| %.2e\n", it, e.err_d, e.err_p,
+                e.mu, e.mu_max, pr.delta, e.ynorm);
+  // Where the ratio stops improving within a factor 1e3 of the tolerance the iterate is at the
+  // accuracy the linear algebra attains.
+  if (e.ratio < 0.9 * pr.best_ratio) {
+    pr.best_ratio = e.ratio;
+    pr.best_it = it;
+    best_ = x_;
+    pr.best_delta = pr.delta;
+  }
+  // No progress for a while (or out of iterations): the best iterate is the answer when it is
+  // within 1e4 of the tolerances (the accuracy the factorization attains at extreme barrier scales).
+  const bool stagnated = it - pr.best_it >= 8 || it >= opt_.max_iter;
+  if (stagnated && pr.best_ratio <= 1e4 && e.ratio > 1) {
+    x_ = best_;
+    pr.delta = pr.best_delta;
+    pr.delta_cur = pr.delta;
+    res.status = QpStatus::kOptimal;
+    res.message = "at the attainable accuracy";
+    return QpNext::kStop;
+  }
+  if (e.ratio <= 1) {
+    res.status = QpStatus::kOptimal;
+    // Converged with a regularized Hessian: the regularization may only have been needed far from
+    // the solution (where the bounds' barrier terms are still small). If the Newton matrix has the
+    // right inertia without it here, finish without it, so the step is the unregularized SQP step.
+    if (pr.delta_cur > qp_->delta_floor && !pr.relaxed && qp_->delta_floor == 0) {
+      pr.relaxed = true;
+      pr.relax_iter = it + 1;
+      pr.delta_before = pr.delta_cur;
+      pr.delta_cur = 0;
+      pr.best_ratio = kInf;  // the residuals change with delta
+      pr.best_it = it + 1;
+      return QpNext::kRestart;
+    }
+    return QpNext::kStop;
+  }
+  if (it >= opt_.max_iter) {
+    res.status = QpStatus::kIterationLimit;
+    res.message = "QP iteration limit";
+    return QpNext::kStop;
+  }
+  if (std::chrono::steady_clock::now() > deadline) {
+    res.status = QpStatus::kTimeLimit;
+    res.message = "time limit in QP";
+    return QpNext::kStop;
+  }
+  return QpNext::kStep;
+}
+
+}  // namespace tb::sqp
