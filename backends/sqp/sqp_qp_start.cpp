@@ -1,6 +1,5 @@
-// The interior-point QP's iteration data and its starting points: the default start (d pushed into its
-// bounds, multipliers from the SQP's) and Mehrotra's jump start (the full affine step, then back into
-// the interior).
+// The interior-point QP's starting points: the default start (d pushed into its bounds, multipliers
+// from the SQP's) and Mehrotra's jump start (the full affine step, then back into the interior).
 #include <algorithm>
 #include <cmath>
 
@@ -10,8 +9,7 @@ namespace tb::sqp {
 namespace {
 
 // v moved at least min(push * max(1, |b|), push * (u - l)) inside each finite bound b.
-double push_into(double push, double v, double l, double u, bool has_l, bool has_u) {
-  const double k = push;
+double push_into(double k, double v, double l, double u, bool has_l, bool has_u) {
   if (has_l && has_u) {
     const double pl = std::min(k * std::max(1.0, std::abs(l)), k * (u - l));
     const double pu = std::min(k * std::max(1.0, std::abs(u)), k * (u - l));
@@ -23,40 +21,6 @@ double push_into(double push, double v, double l, double u, bool has_l, bool has
 }
 
 }  // namespace
-
-void QpIterate::set_zero(int n, int m) {
-  for (Eigen::VectorXd* v : {&d, &zl, &zu}) v->setZero(n);
-  for (Eigen::VectorXd* v : {&y, &s, &zsl, &zsu, &p, &q, &zp, &zq}) v->setZero(m);
-}
-
-void QpIterate::resize(int n, int m) {
-  for (Eigen::VectorXd* v : {&d, &zl, &zu}) v->resize(n);
-  for (Eigen::VectorXd* v : {&y, &s, &zsl, &zsu, &p, &q, &zp, &zq}) v->resize(m);
-}
-
-void QpIterate::add_scaled(double a, const QpIterate& dir) {
-  d += a * dir.d;
-  y += a * dir.y;
-  zl += a * dir.zl;
-  zu += a * dir.zu;
-  s += a * dir.s;
-  zsl += a * dir.zsl;
-  zsu += a * dir.zsu;
-  p += a * dir.p;
-  q += a * dir.q;
-  zp += a * dir.zp;
-  zq += a * dir.zq;
-}
-
-void QpResiduals::resize(int n, int m) {
-  for (Eigen::VectorXd* v : {&Hd, &Aty, &rd}) v->resize(n);
-  for (Eigen::VectorXd* v : {&Ad, &ry, &rs, &rp, &rq}) v->resize(m);
-}
-
-void QpNewtonDiagonals::resize(int n, int m) {
-  Sd.resize(n);
-  for (Eigen::VectorXd* v : {&Ss, &Sp, &Sq}) v->resize(m);
-}
 
 // d pushed into its bounds from 0, y from the SQP's multipliers (within nu / 2, so that both elastic
 // multipliers nu -+ y stay positive), bound multipliers at least 1, and the elastic variables centred
