@@ -1,0 +1,62 @@
+// The sqp backend's iteration record, termination test and limits.
+#include "backends/sqp/sqp_record.hpp"
+
+#include <cstdio>
+#include <utility>
+
+namespace tb::sqp {
+
+void set_status(SolveSummary& s, Termination status, const char* native_status, std::string message) {
+  s.status = status;
+  s.native_status = native_status;
+  s.message = std::move(message);
+}
+
+bool qp_failed(const QpResult& r, double time_limit_s, SolveSummary& s) {
+  if (r.status == QpStatus::kOptimal) return false;
+  if (r.status == QpStatus::kTimeLimit)
+    set_status(s, Termination::kTimeLimit, "time_limit",
+               "wall-clock limit of " + std::to_string(time_limit_s) + " s reached (in a QP)");
+  else
+    set_status(s, Termination::kNumericalTrouble, "qp_failure",
+               "QP subproblem: " + to_string(r.status) + (r.message.empty() ? "" : ", " + r.message));
+  return true;
+}
+
+void IterationLog::record(const SqpIterate& it, SolveSummary& s, double alpha, double nu_qp, int qp_its, double delta) {
+  err_ = it.measure(o_.s_max);
+  IterationRecord r;
+  r.iter = iter_;
+  r.objective = it.f / it.sf;
+  r.primal_inf = err_.primal;
+  r.dual_inf = err_.dual_scaled;
+  r.step = alpha;
+  r.penalty = nu_qp;
+  r.qp_iterations = qp_its;
+  s.history.push_back(r);
+  if (so_.print_level > 0)
+    std::printf("sqp %4d  f %+.10e  pr %.2e  du %.2e  E %.2e  alpha %.2e  nu %.2e  qp %d  delta %.1e\n", iter_,
+                it.f / it.sf, err_.primal, err_.dual_scaled, err_.error_scaled, alpha, nu_qp, qp_its, delta);
+}
+
+bool IterationLog::converged() const {
+  const double tol = so_.tol;
+  return err_.error_scaled <= tol && err_.primal <= so_.primal_tol() && err_.dual <= o_.s_max * tol &&
+         err_.compl_ <= o_.s_max * tol;
+}
+
+bool IterationLog::at_limit(SolveSummary& s) const {
+  if (iter_ >= so_.max_iter) {
+    set_status(s, Termination::kIterationLimit, "max_iter",
+               "iteration limit of " + std::to_string(so_.max_iter) + " reached");
+    return true;
+  }
+  if (Clock::now() > deadline_) {
+    set_status(s, Termination::kTimeLimit, "time_limit",
+               "wall-clock limit of " + std::to_string(so_.time_limit_s) + " s reached");
+    return true;
+  }
+  return false;
+}
+
+}  // namespace tb::sqp

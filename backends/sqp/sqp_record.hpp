@@ -1,0 +1,47 @@
+// The sqp backend's iteration record, termination test and limits, and the statuses it ends with.
+#pragma once
+
+#include <string>
+
+#include "backends/nlp/solver.hpp"
+#include "backends/sqp/sqp_iterate.hpp"
+#include "backends/sqp/sqp_qp.hpp"
+#include "backends/sqp/sqp_solver.hpp"
+
+namespace tb::sqp {
+
+/// Ends the solve: status, native status and message of the summary.
+void set_status(SolveSummary& s, Termination status, const char* native_status, std::string message);
+/// Whether the QP r failed; if so, the summary says how (time limit or numerical trouble).
+bool qp_failed(const QpResult& r, double time_limit_s, SolveSummary& s);
+
+class IterationLog {
+ public:
+  IterationLog(const SolverOptions& so, const SqpOptions& o, Clock::time_point deadline)
+      : so_(so), o_(o), deadline_(deadline) {}
+  /// Measures the KKT error at the iterate and appends iteration iter() to s.history (and prints it):
+  /// alpha the step length that led here, nu_qp the QP's elastic weight, qp_its its iterations.
+  void record(const SqpIterate& it, SolveSummary& s, double alpha, double nu_qp, int qp_its, double delta);
+  /// The termination test on the last recorded KKT error (see backends/sqp/sqp_solver.hpp).
+  bool converged() const;
+  /// Iteration or time limit reached; the summary says which.
+  bool at_limit(SolveSummary& s) const;
+  /// The KKT error of the last record.
+  const KktError& error() const { return err_; }
+  int iter() const { return iter_; }
+  void next() { ++iter_; }
+  /// Removes the last record, so that its point is recorded again as the next iterate.
+  void take_back(SolveSummary& s) {
+    s.history.pop_back();
+    --iter_;
+  }
+
+ private:
+  const SolverOptions& so_;
+  const SqpOptions& o_;
+  Clock::time_point deadline_;
+  int iter_ = 0;
+  KktError err_;
+};
+
+}  // namespace tb::sqp

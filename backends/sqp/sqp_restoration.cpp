@@ -1,0 +1,123 @@
+// The sqp backend's steering of the elastic weight and its feasibility restoration phase.
+#include <algorithm>
+#include <limits>
+#include <string>
+#include <utility>
+
+#include "backends/sqp/sqp_run.hpp"
+
+namespace tb::sqp {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+}  // namespace
+
+bool SqpRun::steer(SolveSummary& s, double theta, double nu_ref, double elastic_tol, QpResult& res, double& nu_qp) {
+  // After Byrd, Nocedal & Waltz 2008: compare with the best achievable linearized violation m_inf and
+  // raise the elastic weight until the step achieves a tenth of that reduction; failing that, take the
+  // feasibility step itself.
+  ++steering_;
+  QpResult feas = step_.solve_feasibility(it_);
+  if (qp_failed(feas, so_.time_limit_s, s)) return false;
+  const double m_inf = feas.elastic_l1;
+  if (log_.error().primal > so_.primal_tol() && theta - m_inf <= 1e-8 * std::max(1.0, theta)) {
+    set_status(s, Termination::kInfeasible, "infeasible_stationary",
+               "no step reduces the linearized constraint violation (l1 " + std::to_string(theta) +
+                   "): a stationary point of the infeasibility");
+    return false;
+  }
+  auto enough = [&](const QpResult& r) {
+    return m_inf <= elastic_tol ? r.elastic_l1 <= elastic_tol : theta - r.elastic_l1 >= 0.1 * (theta - m_inf);
+  };
+  for (int k = 0; k < 3 && !enough(res); ++k) {
+    nu_qp *= 10;
+    QpResult r2 = step_.solve_qp(it_, nu_qp, nu_ref);
+    if (qp_failed(r2, so_.time_limit_s, s)) return false;
+    res = std::move(r2);
+  }
+  if (!enough(res)) {
+    res = std::move(feas);
+    nu_qp = kInf;
+  }
+  return true;
+}
+
+bool SqpRun::restore(SolveSummary& s, double theta, const std::string& eval_problem) {
+  if (log_.error().primal <= so_.primal_tol() * 1e-2) {
+    set_status(s, Termination::kNumericalTrouble, "line_search_failure",
+               "line search failed at a feasible point" + (eval_problem.empty() ? "" : " (" + eval_problem + ")"));
+    return false;
+  }
+  ls_.augment(theta, it_.f);
+  bool restored = false;
+  for (int r = 0; r < o_.max_restoration_steps && !restored; ++r)
+    if (!restoration_step(s, theta, restored)) return false;
+  if (!restored) {
+    set_status(s, Termination::kNumericalTrouble, "restoration_failure",
+               "restoration: no point acceptable to the filter after " + std::to_string(o_.max_restoration_steps) +
+                   " steps");
+    return false;
+  }
+  // the restoration's last point is the next iterate (its record is already in the history)
+  last_nu_qp_ = kInf;
+  last_alpha_ = s.history.back().step;
+  last_qp_iters_ = s.history.back().qp_iterations;
+  log_.take_back(s);
+  return true;
+}
+
+bool SqpRun::restoration_step(SolveSummary& s, double theta_r0, bool& restored) {
+  // A proximal feasibility QP step with a line search on theta; restored once the filter accepts the
+  // point and theta is down to 0.9 of where the restoration began.
+  ++restoration_steps_;
+  const double th0 = it_.violation(it_.c);
+  QpResult feas = step_.solve_feasibility(it_);
+  if (qp_failed(feas, so_.time_limit_s, s)) return false;
+  if (th0 - feas.lin_infeasibility <= 1e-8 * std::max(1.0, th0)) {
+    set_status(s,
+               it_.unscaled_max_violation(it_.c) > so_.primal_tol() ? Termination::kInfeasible
+                                                                    : Termination::kNumericalTrouble,
+               "restoration_failure",
+               "restoration: no step reduces the constraint violation (l1 " + std::to_string(th0) + ")");
+    return false;
+  }
+  Eigen::VectorXd wt(it_.n), ct(it_.m);
+  double a = 1, ft = 0;
+  bool ok = false;
+  while (a >= 1e-12 && !time_up()) {
+    wt = it_.w + a * feas.d;
+    it_.clip(wt);
+    ++restoration_trials_;
+    try {
+      ft = it_.eval_f(wt);
+      it_.eval_c(wt, ct);
+    } catch (const EvalError&) {
+      a *= 0.5;
+      continue;
+    }
+    if (it_.violation(ct) <= th0 - 1e-4 * a * (th0 - feas.lin_infeasibility)) {
+      ok = true;
+      break;
+    }
+    a *= 0.5;
+  }
+  if (!ok) {
+    if (time_up())
+      set_status(s, Termination::kTimeLimit, "time_limit", "wall-clock limit reached in the restoration phase");
+    else
+      set_status(s, Termination::kNumericalTrouble, "restoration_failure",
+                 "restoration: the line search on the constraint violation failed");
+    return false;
+  }
+  acceptor_.accept(it_, step_, wt, ct, ft, nullptr, a * feas.d);
+  log_.next();
+  log_.record(it_, s, a, kInf, feas.iterations, step_.delta_last());
+  const double th = it_.violation(it_.c);
+  if (ls_.filter_acceptable(th, it_.f) && th <= 0.9 * theta_r0) {
+    restored = true;
+    return true;
+  }
+  return !log_.at_limit(s);
+}
+
+}  // namespace tb::sqp

@@ -1,0 +1,62 @@
+// One solve of the sqp backend (the method and its rules: backends/sqp/sqp_solver.hpp). SqpRun holds
+// the parts of the iteration, each in its own file: the iterate (sqp_iterate), the step computation
+// (sqp_step), the filter line search (sqp_line_search), step acceptance (sqp_step_acceptor), steering
+// and restoration (sqp_restoration.cpp), the record and limits (sqp_record); this file's .cpp runs them.
+#pragma once
+
+#include <string>
+
+#include "backends/nlp/nlp.hpp"
+#include "backends/nlp/solver.hpp"
+#include "backends/sqp/sqp_iterate.hpp"
+#include "backends/sqp/sqp_line_search.hpp"
+#include "backends/sqp/sqp_record.hpp"
+#include "backends/sqp/sqp_solver.hpp"
+#include "backends/sqp/sqp_step.hpp"
+#include "backends/sqp/sqp_step_acceptor.hpp"
+
+namespace tb::sqp {
+
+class SqpRun {
+ public:
+  /// t0: the start of the solve, from which SolverOptions::time_limit_s counts.
+  SqpRun(Nlp& nlp, const SolverOptions& so, const SqpOptions& o, Clock::time_point t0);
+  /// The iteration from the start point to a status in s (throws EvalError, InputError).
+  void run(SolveSummary& s);
+  /// Last iterate into the summary (also after an exception).
+  void fill(SolveSummary& s);
+
+ private:
+  /// Problem, start point, QP analysis and the first evaluations; false when the problem is invalid.
+  bool setup(SolveSummary& s);
+  /// One iteration after the iterate's record: step, line search, acceptance or restoration.
+  /// false ends the solve (the status is in s).
+  bool iterate(SolveSummary& s);
+  /// The QP step at the iterate (violation theta) with its elastic weight nu_qp, steered where the
+  /// linearization is not met; false ends the solve.
+  bool compute_step(SolveSummary& s, double theta, QpResult& res, double& nu_qp);
+  /// Steering (sqp_restoration.cpp): raises nu_qp, or takes the feasibility step, until res reduces
+  /// the linearized violation enough; false ends the solve.
+  bool steer(SolveSummary& s, double theta, double nu_ref, double elastic_tol, QpResult& res, double& nu_qp);
+  /// Feasibility restoration (sqp_restoration.cpp) after the line search failed at violation theta;
+  /// true when a point acceptable to the filter was reached (it is the next iterate).
+  bool restore(SolveSummary& s, double theta, const std::string& eval_problem);
+  /// One restoration step along the feasibility QP's step; false ends the solve.
+  bool restoration_step(SolveSummary& s, double theta, bool& restored);
+  bool time_up() const { return Clock::now() > deadline_; }
+
+  const SolverOptions& so_;
+  const SqpOptions& o_;
+  Clock::time_point deadline_;
+  SqpIterate it_;
+  StepComputation step_;
+  FilterLineSearch ls_;
+  StepAcceptor acceptor_;
+  IterationLog log_;
+  // what the next record says of the step that led to the iterate
+  double last_alpha_ = 0, last_nu_qp_;
+  int last_qp_iters_ = 0;
+  long steering_ = 0, restoration_steps_ = 0, restoration_trials_ = 0;
+};
+
+}  // namespace tb::sqp
