@@ -49,10 +49,11 @@ bool SqpRun::restore(SolveSummary& s, double theta, const std::string& eval_prob
     return false;
   }
   ls_.augment(theta, it_.f);
-  bool restored = false;
-  for (int r = 0; r < o_.max_restoration_steps && !restored; ++r)
-    if (!restoration_step(s, theta, restored)) return false;
-  if (!restored) {
+  Restoration outcome = Restoration::kContinue;
+  for (int r = 0; r < o_.max_restoration_steps && outcome == Restoration::kContinue; ++r)
+    outcome = restoration_step(s, theta);
+  if (outcome == Restoration::kStop) return false;
+  if (outcome != Restoration::kRestored) {
     set_status(s, Termination::kNumericalTrouble, "restoration_failure",
                "restoration: no point acceptable to the filter after " + std::to_string(o_.max_restoration_steps) +
                    " steps");
@@ -66,20 +67,20 @@ bool SqpRun::restore(SolveSummary& s, double theta, const std::string& eval_prob
   return true;
 }
 
-bool SqpRun::restoration_step(SolveSummary& s, double theta_r0, bool& restored) {
+SqpRun::Restoration SqpRun::restoration_step(SolveSummary& s, double theta_r0) {
   // A proximal feasibility QP step with a line search on theta; restored once the filter accepts the
   // point and theta is down to 0.9 of where the restoration began.
   ++restoration_steps_;
   const double th0 = it_.violation(it_.c);
   QpResult feas = step_.solve_feasibility(it_);
-  if (qp_failed(feas, so_.time_limit_s, s)) return false;
+  if (qp_failed(feas, so_.time_limit_s, s)) return Restoration::kStop;
   if (th0 - feas.lin_infeasibility <= 1e-8 * std::max(1.0, th0)) {
     set_status(s,
                it_.unscaled_max_violation(it_.c) > so_.primal_tol() ? Termination::kInfeasible
                                                                     : Termination::kNumericalTrouble,
                "restoration_failure",
                "restoration: no step reduces the constraint violation (l1 " + std::to_string(th0) + ")");
-    return false;
+    return Restoration::kStop;
   }
   Eigen::VectorXd wt(it_.n), ct(it_.m);
   double a = 1, ft = 0;
@@ -107,17 +108,14 @@ bool SqpRun::restoration_step(SolveSummary& s, double theta_r0, bool& restored) 
     else
       set_status(s, Termination::kNumericalTrouble, "restoration_failure",
                  "restoration: the line search on the constraint violation failed");
-    return false;
+    return Restoration::kStop;
   }
   acceptor_.accept(it_, step_, wt, ct, ft, nullptr, a * feas.d);
   log_.next();
   log_.record(it_, s, a, kInf, feas.iterations, step_.delta_last());
   const double th = it_.violation(it_.c);
-  if (ls_.filter_acceptable(th, it_.f) && th <= 0.9 * theta_r0) {
-    restored = true;
-    return true;
-  }
-  return !log_.at_limit(s);
+  if (ls_.filter_acceptable(th, it_.f) && th <= 0.9 * theta_r0) return Restoration::kRestored;
+  return log_.at_limit(s) ? Restoration::kStop : Restoration::kContinue;
 }
 
 }  // namespace tb::sqp

@@ -41,8 +41,9 @@ class SqpRun {
   /// Feasibility restoration (sqp_restoration.cpp) after the line search failed at violation theta;
   /// true when a point acceptable to the filter was reached (it is the next iterate).
   bool restore(SolveSummary& s, double theta, const std::string& eval_problem);
-  /// One restoration step along the feasibility QP's step; false ends the solve.
-  bool restoration_step(SolveSummary& s, double theta, bool& restored);
+  enum class Restoration { kContinue, kRestored, kStop };  // kStop: the status is in s
+  /// One restoration step along the feasibility QP's step from a restoration that began at theta.
+  Restoration restoration_step(SolveSummary& s, double theta);
   bool time_up() const { return Clock::now() > deadline_; }
 
   const SolverOptions& so_;

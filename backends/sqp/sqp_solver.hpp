@@ -32,6 +32,7 @@
 // Statuses: kSuccess; kIterationLimit; kTimeLimit; kInfeasible (stationary point of the
 // infeasibility, in steering or restoration); kNumericalTrouble for QP, line-search or restoration
 // failure and for failed (throwing or non-finite) evaluations.
+// The implementation, one file per concern: backends/sqp/sqp_run.hpp.
 #pragma once
 
 #include <memory>
