@@ -2,10 +2,9 @@
 // same code (evaluation counts and t_eval_s in SolveSummary).
 #pragma once
 
-#include <chrono>
-
 #include "backends/nlp/nlp.hpp"
 #include "backends/nlp/solver.hpp"
+#include "problem/common/clock.hpp"
 
 namespace tb {
 
@@ -23,27 +22,27 @@ class CountingNlp final : public Nlp {
   bool has_exact_hessian() const override { return inner_.has_exact_hessian(); }
 
   double objective(CVecRef w) override {
-    Clock c(t_eval_s_);
+    ScopedTimer timer(t_eval_s_);
     ++counts_.f;
     return inner_.objective(w);
   }
   void gradient(CVecRef w, VecRef g) override {
-    Clock c(t_eval_s_);
+    ScopedTimer timer(t_eval_s_);
     ++counts_.grad;
     inner_.gradient(w, g);
   }
   void constraints(CVecRef w, VecRef cv) override {
-    Clock c(t_eval_s_);
+    ScopedTimer timer(t_eval_s_);
     ++counts_.con;
     inner_.constraints(w, cv);
   }
   void jacobian_values(CVecRef w, VecRef v) override {
-    Clock c(t_eval_s_);
+    ScopedTimer timer(t_eval_s_);
     ++counts_.jac;
     inner_.jacobian_values(w, v);
   }
   void hessian_values(CVecRef w, double sigma, CVecRef lambda, VecRef v) override {
-    Clock c(t_eval_s_);
+    ScopedTimer timer(t_eval_s_);
     ++counts_.hess;
     inner_.hessian_values(w, sigma, lambda, v);
   }
@@ -52,12 +51,6 @@ class CountingNlp final : public Nlp {
   double eval_seconds() const { return t_eval_s_; }
 
  private:
-  struct Clock {
-    double& acc;
-    std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
-    explicit Clock(double& a) : acc(a) {}
-    ~Clock() { acc += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); }
-  };
   Nlp& inner_;
   EvalCounts counts_;
   double t_eval_s_ = 0;

@@ -58,7 +58,8 @@ std::string SolveSummary::FullReport() const {
   os << "objective          " << buf << "\n";
   std::snprintf(buf, sizeof buf, "%.3e / %.3e", primal_inf, dual_inf);
   os << "primal/dual inf    " << buf << "\n"
-     << "iterations         " << iterations << "\n";
+     << "iterations         " << iterations << "\n"
+     << "hessian            " << to_string(hessian_given) << " given, " << to_string(hessian_used) << " used\n";
   std::snprintf(buf, sizeof buf, "%.4f s wall, %.4f s cpu (eval %.4f s, linear algebra %.4f s)", wall_s, cpu_s,
                 t_eval_s, t_linalg_s);
   os << "time               " << buf << "\n"

@@ -70,6 +70,10 @@ struct SolveSummary {
   Termination status = Termination::kUnknown;
   std::string native_status;          ///< the solver's own status code/name
   std::string message;                ///< human-readable detail
+  /// The Hessian asked for (SolverOptions::hessian) and the one the backend iterated with: quasi-Newton when
+  /// the NLP has no second derivatives (CVODES) or the backend has no exact mode (SLSQP), as Ceres records
+  /// its *_given / *_used options.
+  HessianMode hessian_given = HessianMode::kExact, hessian_used = HessianMode::kExact;
   Eigen::VectorXd w;                  ///< final primal point
   Eigen::VectorXd lambda;             ///< constraint multipliers (may be empty: SLSQP)
   Eigen::VectorXd z_l, z_u;           ///< bound multipliers (may be empty)
@@ -86,7 +90,7 @@ struct SolveSummary {
   bool solver_says_success() const { return status == Termination::kSuccess; }
   /// One line: backend, status, iterations, objective, infeasibilities, time.
   std::string BriefReport() const;
-  /// Several lines: everything above plus evaluation counts and time split.
+  /// Several lines: everything above plus the Hessian given / used, evaluation counts and time split.
   std::string FullReport() const;
 };
 
