@@ -11,19 +11,16 @@
 //   forgive large multipliers, but by no more than the factor s_max.
 // - mu_strategy adaptive: the barrier parameter follows the current complementarity instead of
 //   restarting from mu_init = 0.1 (monotone strategy), which is what lets a primal-dual warm
-//   start pay off; a warm start also sets warm_start_init_point (pushes and mu_init 1e-3, see below). On (26) of
-//   paper-a2 with RK4 it took 23 iterations (exact Hessian) and 26 (limited memory), the monotone
-//   strategy 94 and 69.
+//   start pay off; a warm start also sets warm_start_init_point (pushes and mu_init 1e-3, see
+//   set_options; measurements in docs/decisions.md).
 // - Ipopt 3.11 has no wall-clock limit (max_wall_time came with 3.14), only max_cpu_time. The wall
 //   limit is enforced here in intermediate_callback (checked once per iteration, also during
 //   restoration): returning false stops Ipopt with User_Requested_Stop, reported as time_limit.
 // - An exception thrown by an evaluation never unwinds through Ipopt: the eval_* call returns
 //   false (Ipopt cuts the step back, or stops with an error status) and the first message is kept.
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <ctime>
 #include <exception>
 #include <limits>
 #include <string>
@@ -35,15 +32,14 @@
 #include <IpSolveStatistics.hpp>
 #include <IpTNLP.hpp>
 
-#include "backends/nlp/counting_nlp.hpp"
 #include "backends/ipopt/ipopt_solver.hpp"
+#include "backends/nlp/run_solve.hpp"
 
 namespace tb {
 namespace {
 
 using Ipopt::Index;
 using Ipopt::Number;
-using Clock = std::chrono::steady_clock;
 using ConstMap = Eigen::Map<const Eigen::VectorXd>;
 using Map = Eigen::Map<Eigen::VectorXd>;
 
@@ -51,8 +47,6 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kIpoptBoundInf = 1e19;  // nlp_{lower,upper}_bound_inf: |bound| >= this is "no bound"
 constexpr double kInfiniteBound = 2e19;  // what +-inf of the contract becomes (beyond kIpoptBoundInf)
 constexpr double kSMax = 100.0;          // Ipopt's s_max (implementation paper, eq. 5)
-
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 std::string fmt(double v) {
   char buf[32];
@@ -107,8 +101,8 @@ Termination map_status(Ipopt::ApplicationReturnStatus s) {
 /// The TNLP seen by Ipopt. Evaluations go to the CountingNlp; results are kept for the summary.
 class TnlpAdapter final : public Ipopt::TNLP {
  public:
-  TnlpAdapter(Nlp& nlp, const SolverOptions& options, bool exact_hessian, Clock::time_point t0)
-      : nlp_(nlp), options_(options), exact_hessian_(exact_hessian), t0_(t0) {}
+  TnlpAdapter(Nlp& nlp, const SolverOptions& options, bool exact_hessian, const Stopwatch& clock)
+      : nlp_(nlp), options_(options), exact_hessian_(exact_hessian), clock_(clock) {}
 
   // ---- results ----
   bool finalized = false;
@@ -242,7 +236,7 @@ class TnlpAdapter final : public Ipopt::TNLP {
     r.penalty = mu;
     r.qp_iterations = 0;
     history.push_back(r);
-    if (seconds_since(t0_) >= options_.time_limit_s) {
+    if (clock_.wall_s() >= options_.time_limit_s) {
       time_limit_hit = true;
       return false;
     }
@@ -271,7 +265,7 @@ class TnlpAdapter final : public Ipopt::TNLP {
   Nlp& nlp_;
   const SolverOptions& options_;
   bool exact_hessian_;
-  Clock::time_point t0_;
+  const Stopwatch& clock_;
 };
 
 /// Checks what Ipopt would otherwise trust blindly (sparsity indices, warm-start sizes).
@@ -307,155 +301,151 @@ bool check_input(const Nlp& nlp, const SolverOptions& o, std::string* error) {
   return true;
 }
 
+/// Sets Ipopt's options from ours (see the top of this file); returns the first "key = value" Ipopt refused,
+/// or "" when it took them all.
+std::string set_options(Ipopt::OptionsList& opt, const SolverOptions& options, int print_level, bool exact_hessian) {
+  std::string rejected;
+  auto note = [&](bool ok, const std::string& key, const std::string& value) {
+    if (!ok && rejected.empty()) rejected = key + " = " + value;
+  };
+  auto num = [&](const char* key, double v) { note(opt.SetNumericValue(key, v), key, fmt(v)); };
+  auto integer = [&](const char* key, int v) { note(opt.SetIntegerValue(key, v), key, std::to_string(v)); };
+  auto str = [&](const char* key, const char* v) { note(opt.SetStringValue(key, v), key, v); };
+
+  integer("print_level", print_level);
+  if (print_level == 0) str("sb", "yes");  // no banner either
+  str("print_user_options", "no");
+  num("tol", options.tol);
+  num("constr_viol_tol", options.primal_tol());
+  num("dual_inf_tol", kSMax * options.tol);
+  num("compl_inf_tol", kSMax * options.tol);
+  integer("acceptable_iter", 0);
+  integer("max_iter", options.max_iter);
+  str("linear_solver", "mumps");
+  str("mu_strategy", "adaptive");
+  num("nlp_lower_bound_inf", -kIpoptBoundInf);
+  num("nlp_upper_bound_inf", kIpoptBoundInf);
+  str("hessian_approximation", exact_hessian ? "exact" : "limited-memory");
+  const bool warm_duals = options.lambda0.size() > 0 || options.z_l0.size() > 0 || options.z_u0.size() > 0;
+  if (warm_duals) {
+    // Start at the given primal-dual point with Ipopt's own warm-start pushes and a barrier parameter of
+    // the same size, 1e-3: a warm start usually comes from a neighbouring problem (the previous goal),
+    // whose point is not optimal here (measurements: docs/decisions.md).
+    str("warm_start_init_point", "yes");
+    num("warm_start_bound_push", 1e-3);
+    num("warm_start_bound_frac", 1e-3);
+    num("warm_start_slack_bound_push", 1e-3);
+    num("warm_start_slack_bound_frac", 1e-3);
+    num("warm_start_mult_bound_push", 1e-3);
+    num("mu_init", 1e-3);
+  }
+  return rejected;
+}
+
+/// Status, point, history and statistics of a finished OptimizeTNLP into s.
+void collect(Ipopt::IpoptApplication& app, Ipopt::ApplicationReturnStatus st, TnlpAdapter& tnlp, Nlp& nlp,
+             const SolverOptions& options, SolveSummary& s) {
+  s.native_status = native_name(st);
+  s.status = map_status(st);
+  if (tnlp.time_limit_hit && st == Ipopt::User_Requested_Stop) {
+    s.status = Termination::kTimeLimit;
+    s.message = "wall-clock limit of " + fmt(options.time_limit_s) + " s reached";
+  }
+  if (tnlp.eval_failures > 0) {
+    // A throwing evaluation is an evaluation failure whatever Ipopt made of it afterwards.
+    if (s.status != Termination::kSuccess && s.status != Termination::kTimeLimit)
+      s.status = Termination::kNumericalTrouble;
+    if (!s.message.empty()) s.message += "; ";
+    s.message += std::to_string(tnlp.eval_failures) + " failed evaluation(s), first: " + tnlp.first_eval_error;
+  }
+
+  if (tnlp.finalized) {
+    s.w = tnlp.w;
+    s.lambda = tnlp.lambda;
+    s.z_l = tnlp.z_l;
+    s.z_u = tnlp.z_u;
+    // Without a single iteration (not even iterate 0) the start point was never evaluated:
+    // the objective Ipopt hands over then means nothing.
+    s.objective = tnlp.history.empty() ? kNaN : tnlp.objective;
+  } else {
+    // Ipopt stopped before the algorithm ran: report the start point.
+    s.w = options.w0.size() > 0 ? options.w0 : Eigen::VectorXd(nlp.num_variables());
+    if (options.w0.size() == 0) nlp.initial_point(s.w);
+  }
+  s.history = std::move(tnlp.history);
+
+  Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app.Statistics();
+  if (Ipopt::IsValid(stats)) {
+    s.iterations = stats->IterationCount();
+    double dual_inf = kNaN, constr_viol = kNaN, compl_inf = kNaN, kkt = kNaN;
+    stats->Infeasibilities(dual_inf, constr_viol, compl_inf, kkt);
+    s.primal_inf = constr_viol;
+    s.dual_inf = dual_inf;
+  } else if (!s.history.empty()) {
+    s.iterations = s.history.back().iter;
+  }
+
+  // Ipopt 3.11 always times its linear solver (the timing_statistics switch came later):
+  // symbolic and numerical factorization plus back solves of the KKT systems (MUMPS).
+  Ipopt::SmartPtr<Ipopt::IpoptData> data = app.IpoptDataObject();
+  if (Ipopt::IsValid(data)) {
+    Ipopt::TimingStatistics& t = data->TimingStats();
+    s.t_linalg_s = t.LinearSystemSymbolicFactorization().TotalWallclockTime() +
+                   t.LinearSystemFactorization().TotalWallclockTime() + t.LinearSystemBackSolve().TotalWallclockTime();
+  }
+}
+
+/// One Ipopt solve on the counting NLP (the options already passed SolverOptions::IsValid).
+void solve_counted(CountingNlp& nlp, const Stopwatch& clock, const SolverOptions& options, SolveSummary& s) {
+  std::string error;
+  bool valid;
+  try {
+    valid = check_input(nlp, options, &error);
+  } catch (const std::exception& e) {  // the NLP failed to describe itself
+    valid = false;
+    error = "nlp '" + nlp.name() + "' structure: " + e.what();
+  }
+  if (!valid) {
+    s.status = Termination::kInvalidInput;
+    s.native_status = "not_started";
+    s.message = "ipopt: " + error;
+    return;
+  }
+  const bool exact_hessian = s.hessian_used == HessianMode::kExact;
+
+  // Silent means no console journal at all: Ipopt would otherwise print option errors, which
+  // it reports before print_level takes effect. Otherwise the console prints at print_level.
+  const int print_level = std::max(0, std::min(12, options.print_level));
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = new Ipopt::IpoptApplication(/*create_console_out=*/print_level > 0);
+  const std::string rejected = set_options(*app->Options(), options, print_level, exact_hessian);
+  if (!rejected.empty()) {
+    s.status = Termination::kInvalidInput;
+    s.native_status = "Invalid_Option";
+    s.message = "ipopt: option " + rejected + " rejected";
+    return;
+  }
+  // Initialize("") reads no ipopt.opt from the working directory: options come from here only.
+  Ipopt::ApplicationReturnStatus st = app->Initialize("");
+  if (st != Ipopt::Solve_Succeeded) {
+    s.status = Termination::kInvalidInput;
+    s.native_status = native_name(st);
+    s.message = "ipopt: Initialize failed";
+    return;
+  }
+
+  Ipopt::SmartPtr<TnlpAdapter> tnlp = new TnlpAdapter(nlp, options, exact_hessian, clock);
+  st = app->OptimizeTNLP(Ipopt::GetRawPtr(tnlp));
+  collect(*app, st, *tnlp, nlp, options, s);
+}
+
 class IpoptSolver final : public Solver {
  public:
   std::string name() const override { return "ipopt"; }
 
-  SolveSummary solve(Nlp& nlp_in, const SolverOptions& options) override {
-    const Clock::time_point t0 = Clock::now();
-    const std::clock_t c0 = std::clock();
-    CountingNlp nlp(nlp_in);
-    SolveSummary s;
-    s.backend = "ipopt";
-    s.objective = kNaN;
-    s.primal_inf = kNaN;
-    s.dual_inf = kNaN;
-    auto finish = [&]() -> SolveSummary {
-      s.wall_s = seconds_since(t0);
-      s.cpu_s = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
-      s.evals = nlp.counts();
-      s.t_eval_s = nlp.eval_seconds();
-      return std::move(s);
-    };
-
-    std::string error;
-    bool valid = options.IsValid(&error);
-    if (valid) {
-      try {
-        valid = check_input(nlp, options, &error);
-      } catch (const std::exception& e) {  // the NLP failed to describe itself
-        valid = false;
-        error = "nlp '" + nlp_in.name() + "' structure: " + e.what();
-      }
-    }
-    if (!valid) {
-      s.status = Termination::kInvalidInput;
-      s.native_status = "not_started";
-      s.message = "ipopt: " + error;
-      return finish();
-    }
-
-    const bool exact_hessian = options.hessian == HessianMode::kExact && nlp.has_exact_hessian();
-    const bool warm_duals = options.lambda0.size() > 0 || options.z_l0.size() > 0 || options.z_u0.size() > 0;
-
-    // Silent means no console journal at all: Ipopt would otherwise print option errors, which
-    // it reports before print_level takes effect. Otherwise the console prints at print_level.
-    const int print_level = std::max(0, std::min(12, options.print_level));
-    Ipopt::SmartPtr<Ipopt::IpoptApplication> app = new Ipopt::IpoptApplication(/*create_console_out=*/print_level > 0);
-    Ipopt::SmartPtr<Ipopt::OptionsList> opt = app->Options();
-    std::string rejected;  // the first Ipopt option that refused its value
-    auto note = [&](bool ok, const std::string& key, const std::string& value) {
-      if (!ok && rejected.empty()) rejected = key + " = " + value;
-    };
-    auto num = [&](const char* key, double v) { note(opt->SetNumericValue(key, v), key, fmt(v)); };
-    auto integer = [&](const char* key, int v) { note(opt->SetIntegerValue(key, v), key, std::to_string(v)); };
-    auto str = [&](const char* key, const char* v) { note(opt->SetStringValue(key, v), key, v); };
-
-    integer("print_level", print_level);
-    if (print_level == 0) str("sb", "yes");  // no banner either
-    str("print_user_options", "no");
-    num("tol", options.tol);
-    num("constr_viol_tol", options.primal_tol());
-    num("dual_inf_tol", kSMax * options.tol);
-    num("compl_inf_tol", kSMax * options.tol);
-    integer("acceptable_iter", 0);
-    integer("max_iter", options.max_iter);
-    str("linear_solver", "mumps");
-    str("mu_strategy", "adaptive");
-    num("nlp_lower_bound_inf", -kIpoptBoundInf);
-    num("nlp_upper_bound_inf", kIpoptBoundInf);
-    str("hessian_approximation", exact_hessian ? "exact" : "limited-memory");
-    if (warm_duals) {
-      // Start at the given primal-dual point with Ipopt's own warm-start pushes (1e-3) and a barrier
-      // parameter of the same size. A warm start usually comes from a neighbouring problem (the previous
-      // goal), whose point is not optimal here: measured on paper-a2 warm-started from goal 12.9 m,
-      // pushes and mu_init of 1e-9 took 34 iterations (cold: 23), 1e-6 23, 1e-3 12, 1e-2 11.
-      str("warm_start_init_point", "yes");
-      num("warm_start_bound_push", 1e-3);
-      num("warm_start_bound_frac", 1e-3);
-      num("warm_start_slack_bound_push", 1e-3);
-      num("warm_start_slack_bound_frac", 1e-3);
-      num("warm_start_mult_bound_push", 1e-3);
-      num("mu_init", 1e-3);
-    }
-    if (!rejected.empty()) {
-      s.status = Termination::kInvalidInput;
-      s.native_status = "Invalid_Option";
-      s.message = "ipopt: option " + rejected + " rejected";
-      return finish();
-    }
-    // Initialize("") reads no ipopt.opt from the working directory: options come from here only.
-    Ipopt::ApplicationReturnStatus st = app->Initialize("");
-    if (st != Ipopt::Solve_Succeeded) {
-      s.status = Termination::kInvalidInput;
-      s.native_status = native_name(st);
-      s.message = "ipopt: Initialize failed";
-      return finish();
-    }
-
-    Ipopt::SmartPtr<TnlpAdapter> tnlp = new TnlpAdapter(nlp, options, exact_hessian, t0);
-    st = app->OptimizeTNLP(Ipopt::GetRawPtr(tnlp));
-
-    s.native_status = native_name(st);
-    s.status = map_status(st);
-    if (tnlp->time_limit_hit && st == Ipopt::User_Requested_Stop) {
-      s.status = Termination::kTimeLimit;
-      s.message = "wall-clock limit of " + fmt(options.time_limit_s) + " s reached";
-    }
-    if (tnlp->eval_failures > 0) {
-      // A throwing evaluation is an evaluation failure whatever Ipopt made of it afterwards.
-      if (s.status != Termination::kSuccess && s.status != Termination::kTimeLimit)
-        s.status = Termination::kNumericalTrouble;
-      if (!s.message.empty()) s.message += "; ";
-      s.message += std::to_string(tnlp->eval_failures) + " failed evaluation(s), first: " + tnlp->first_eval_error;
-    }
-
-    if (tnlp->finalized) {
-      s.w = tnlp->w;
-      s.lambda = tnlp->lambda;
-      s.z_l = tnlp->z_l;
-      s.z_u = tnlp->z_u;
-      // Without a single iteration (not even iterate 0) the start point was never evaluated:
-      // the objective Ipopt hands over then means nothing.
-      s.objective = tnlp->history.empty() ? kNaN : tnlp->objective;
-    } else {
-      // Ipopt stopped before the algorithm ran: report the start point.
-      s.w = options.w0.size() > 0 ? options.w0 : Eigen::VectorXd(nlp.num_variables());
-      if (options.w0.size() == 0) nlp.initial_point(s.w);
-    }
-    s.history = std::move(tnlp->history);
-
-    Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
-    if (Ipopt::IsValid(stats)) {
-      s.iterations = stats->IterationCount();
-      double dual_inf = kNaN, constr_viol = kNaN, compl_inf = kNaN, kkt = kNaN;
-      stats->Infeasibilities(dual_inf, constr_viol, compl_inf, kkt);
-      s.primal_inf = constr_viol;
-      s.dual_inf = dual_inf;
-    } else if (!s.history.empty()) {
-      s.iterations = s.history.back().iter;
-    }
-
-    // Ipopt 3.11 always times its linear solver (the timing_statistics switch came later):
-    // symbolic and numerical factorization plus back solves of the KKT systems (MUMPS).
-    Ipopt::SmartPtr<Ipopt::IpoptData> data = app->IpoptDataObject();
-    if (Ipopt::IsValid(data)) {
-      Ipopt::TimingStatistics& t = data->TimingStats();
-      s.t_linalg_s = t.LinearSystemSymbolicFactorization().TotalWallclockTime() +
-                     t.LinearSystemFactorization().TotalWallclockTime() +
-                     t.LinearSystemBackSolve().TotalWallclockTime();
-    }
-    return finish();
+  SolveSummary solve(Nlp& nlp, const SolverOptions& options) override {
+    return run_solve("ipopt", nlp, options, [&](CountingNlp& counted, const Stopwatch& clock, SolveSummary& s) {
+      solve_counted(counted, clock, options, s);
+    });
   }
 };
 

@@ -12,10 +12,10 @@
 //  - tol -> xtol_rel = xtol_abs = xtol_factor * tol [tol / 10]: stop when every component of the last
 //    step is below that times max(~1, |w_i|). Near a KKT point an SQP step is of the order of the
 //    distance to the solution; with SLSQP's BFGS Hessian convergence is superlinear but not quadratic,
-//    so the last step underestimates that distance (by 5-70x on HS71, Rosenbrock-disc, extended
-//    Rosenbrock), hence the factor. The absolute part keeps variables that converge to 0 from blocking.
-//  - ftol_rel = ftol_abs = ftol [1e-15], a roundoff guard only: with tol^2 (tried first) the objective
-//    test stopped ill-conditioned problems early (tests: ill_conditioned_quadratic).
+//    so the last step underestimates that distance (measured: docs/decisions.md), hence the factor.
+//    The absolute part keeps variables that converge to 0 from blocking.
+//  - ftol_rel = ftol_abs = ftol [1e-15], a roundoff guard only: a looser objective test stops
+//    ill-conditioned problems early (tests: ill_conditioned_quadratic; docs/decisions.md).
 //  - primal_tol() -> the tolerance of every equality and inequality row, in the row's scaled units
 //    (NLopt declares convergence only at points within it; bounds SLSQP keeps by construction).
 //  - max_iter -> major iterations (QP subproblem + line search): the accepted iterates after the start
@@ -33,12 +33,8 @@
 //    so a restart hands NLopt the objective scaled by 1 / gamma, which is B0 = gamma I in the previous
 //    run's units, gamma from the Lagrangian's curvature along that run's last accepted step (exact
 //    Hessian times the step, at the end's least-squares multipliers; multipliers scale with the objective
-//    inside NLopt, rows keep their scale and tolerances). Measured on paper-a2 at tol 1e-6 (scaled
-//    stationarity as the suite verifies it): without rescaling 4.2e-4 after the first run (23 iterations)
-//    and 1.4e-5 after three restarts (33 iterations), where the fourth run accepts no iterate; with
-//    kRayleigh (gamma = 2.0 at the first restart, then 0.7-1.4) 6e-8 after 38 iterations; with
-//    kShannoPhua (Nocedal & Wright eq. 6.20) gamma = 1.8e4 at the first restart (clamped to max_rescale),
-//    after which the runs take steps of ~1e-6 and end at 4e-4.
+//    inside NLopt, rows keep their scale and tolerances). Why kRayleigh and not kShannoPhua (Nocedal &
+//    Wright eq. 6.20): the measurements on paper-a2 are in docs/decisions.md.
 //
 // Results: the end point of the run whose measured KKT error (max of primal / primal_tol and dual / tol)
 // is smallest; a run's end point is its last accepted iterate (the point NLopt's convergence test
@@ -51,14 +47,13 @@
 // History: one record per accepted iterate (each completed line search), iter 0 being the start:
 // objective, primal_inf (rows and bounds), step = ||w_k - w_{k-1}||_inf; dual_inf and penalty NaN
 // (SLSQP exposes neither multipliers nor its merit parameters).
-// Timing: t_eval_s from the counting wrapper; t_linalg_s = time inside nlopt_optimize outside the
-// callbacks (SLSQP's dense LSQ subproblems and BFGS updates); the final measure_kkt is not in wall_s.
+// Timing: wall_s, cpu_s, t_eval_s and the counts from the shared wrapper (backends/nlp/run_solve.hpp);
+// t_linalg_s = time inside nlopt_optimize outside the callbacks (SLSQP's dense LSQ subproblems and BFGS
+// updates); the final measure_kkt is not in wall_s. hessian_used is always quasi-Newton.
 #include <nlopt.h>
-#include <time.h>
 
 #include <Eigen/Core>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -69,25 +64,15 @@
 #include <string>
 #include <vector>
 
-#include "backends/nlp/counting_nlp.hpp"
 #include "backends/nlp/kkt.hpp"
 #include "backends/nlp/nlp_scaling.hpp"
+#include "backends/nlp/run_solve.hpp"
 #include "backends/slsqp/slsqp_solver.hpp"
 
 namespace tb {
 namespace {
 
 using Vec = Eigen::VectorXd;
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-double cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
-
 // Why we stopped NLopt ourselves (NLOPT_FORCED_STOP).
 enum class ForcedReason { kNone, kIterationLimit, kEvaluationError };
 
@@ -209,16 +194,9 @@ struct Problem {
   }
 };
 
-struct CallbackTimer {
-  Problem& p;
-  Clock::time_point t0 = Clock::now();
-  explicit CallbackTimer(Problem& pr) : p(pr) {}
-  ~CallbackTimer() { p.t_callbacks += seconds_since(t0); }
-};
-
 double objective_cb(unsigned /*n*/, const double* x, double* grad, void* data) {
   Problem& p = *static_cast<Problem*>(data);
-  CallbackTimer timer(p);
+  ScopedTimer timer(p.t_callbacks);
   try {
     const bool seen = p.at(x);
     if (grad && !seen) p.accept_pending();
@@ -257,7 +235,7 @@ double objective_cb(unsigned /*n*/, const double* x, double* grad, void* data) {
 // Dense row-major Jacobian blocks (NLopt's layout: grad[i * n + j] = d result_i / d x_j).
 void equality_cb(unsigned meq, double* result, unsigned n, const double* x, double* grad, void* data) {
   Problem& p = *static_cast<Problem*>(data);
-  CallbackTimer timer(p);
+  ScopedTimer timer(p.t_callbacks);
   try {
     p.move_to(x);
     p.values();
@@ -283,7 +261,7 @@ void equality_cb(unsigned meq, double* result, unsigned n, const double* x, doub
 
 void inequality_cb(unsigned mineq, double* result, unsigned n, const double* x, double* grad, void* data) {
   Problem& p = *static_cast<Problem*>(data);
-  CallbackTimer timer(p);
+  ScopedTimer timer(p.t_callbacks);
   try {
     p.move_to(x);
     p.values();
@@ -352,268 +330,312 @@ std::string native_name(nlopt_result r) {
   return s ? std::string("NLOPT_") + s : "NLOPT_" + std::to_string(static_cast<int>(r));
 }
 
-class SlsqpSolver final : public Solver {
+// One SLSQP solve: the setup of the Problem and of NLopt, the runs and restarts, the result. Owns the NLopt
+// handle; the counting NLP is iterated on, `raw` only measured (measure_kkt, outside the counts).
+class SlsqpRun {
  public:
-  explicit SlsqpSolver(const SlsqpOptions& o) : o_(o) {}
-  std::string name() const override { return "slsqp"; }
-  SolveSummary solve(Nlp& nlp, const SolverOptions& options) override;
+  SlsqpRun(Nlp& raw, CountingNlp& nlp, const SolverOptions& so, const SlsqpOptions& o, const Stopwatch& clock,
+           const KktOptions& ko)
+      : raw_(raw), nlp_(nlp), so_(so), o_(o), clock_(clock), ko_(ko) {
+    p_.nlp = &nlp;
+  }
+  ~SlsqpRun() {
+    if (opt_) nlopt_destroy(opt_);
+  }
+  SlsqpRun(const SlsqpRun&) = delete;
+  SlsqpRun& operator=(const SlsqpRun&) = delete;
+
+  /// Fills s; true when SLSQP ran (its point is then to be judged: *judged holds the measure when a run
+  /// end was returned, which was measured already).
+  bool solve(SolveSummary& s, std::optional<KktMeasure>* judged);
 
  private:
-  SlsqpOptions o_;
+  // How a run ended: its end point (see the top of this file) and that point's measured KKT error.
+  struct RunEnd {
+    nlopt_result r = NLOPT_FAILURE;
+    Vec w;
+    double f = 0, viol = 0, error = kInf;
+    KktMeasure k;
+  };
+
+  std::string set_up_problem();
+  std::string set_up_nlopt();
+  void run_loop();
+  RunEnd measure_end(nlopt_result r) const;
+  void prepare_restart(const RunEnd& end, int restart);
+  void choose_result(std::optional<KktMeasure>* judged);
+  void report_status(SolveSummary& s) const;
+
+  Nlp& raw_;
+  CountingNlp& nlp_;
+  const SolverOptions& so_;
+  const SlsqpOptions& o_;
+  const Stopwatch& clock_;
+  const KktOptions& ko_;
+  Problem p_;
+  nlopt_opt opt_ = nullptr;
+  Vec x_;                                  // NLopt's point: the start, then its answer
+  double minf_ = std::numeric_limits<double>::infinity();
+  nlopt_result r_ = NLOPT_FAILURE;
+  RunEnd best_;
+  bool out_of_time_ = false, out_of_iterations_ = false;  // a restart was due but no budget was left
+  double sf0_ = 1;
+  std::string scale_log_;  // the objective scales of the restarts, when rescaled
 };
 
-SolveSummary SlsqpSolver::solve(Nlp& raw, const SolverOptions& options) {
-  SolveSummary s;
-  s.backend = "slsqp";
-  s.dual_inf = std::numeric_limits<double>::quiet_NaN();
+/// Bounds, start point, constraint blocks and scaling into p_ and x_; the reason when the NLP is rejected.
+std::string SlsqpRun::set_up_problem() {
+  Problem& p = p_;
+  p.n = nlp_.num_variables();
+  p.m = nlp_.num_constraints();
+  if (p.n <= 0) return "slsqp: the NLP '" + nlp_.name() + "' has no variables";
+  p.w_l.resize(p.n), p.w_u.resize(p.n), p.g_l.resize(p.m), p.g_u.resize(p.m);
+  nlp_.bounds(p.w_l, p.w_u, p.g_l, p.g_u);
+  for (int i = 0; i < p.n; ++i)
+    if (std::isnan(p.w_l(i)) || std::isnan(p.w_u(i)) || p.w_l(i) > p.w_u(i))
+      return "slsqp: NLP '" + nlp_.name() + "': variable bounds of w[" + std::to_string(i) + "] are inconsistent";
+  for (int j = 0; j < p.m; ++j)
+    if (std::isnan(p.g_l(j)) || std::isnan(p.g_u(j)) || p.g_l(j) > p.g_u(j))
+      return "slsqp: NLP '" + nlp_.name() + "': constraint bounds of row " + std::to_string(j) + " are inconsistent";
+
+  x_.resize(p.n);
+  if (so_.w0.size() > 0) {
+    if (so_.w0.size() != p.n)
+      return "slsqp: warm start w0 has " + std::to_string(so_.w0.size()) + " entries, expected " +
+             std::to_string(p.n);
+    x_ = so_.w0;
+  } else {
+    nlp_.initial_point(x_);
+  }
+  if (!x_.allFinite()) return "slsqp: the start point has non-finite entries";
+  x_ = x_.cwiseMax(p.w_l).cwiseMin(p.w_u);  // NLopt rejects a start outside the bounds
+
+  // constraint blocks
+  std::vector<int> up_pos(p.m, -1), lo_pos(p.m, -1), eq_pos(p.m, -1);
+  for (int j = 0; j < p.m; ++j) {
+    if (p.g_l(j) == p.g_u(j)) {
+      eq_pos[j] = static_cast<int>(p.eq_rows.size());
+      p.eq_rows.push_back(j);
+      continue;
+    }
+    if (std::isfinite(p.g_u(j))) {
+      up_pos[j] = static_cast<int>(p.ineq_rows.size());
+      p.ineq_rows.push_back(j), p.ineq_sign.push_back(1);
+    }
+    if (std::isfinite(p.g_l(j))) {
+      lo_pos[j] = static_cast<int>(p.ineq_rows.size());
+      p.ineq_rows.push_back(j), p.ineq_sign.push_back(-1);
+    }
+  }
+  p.jac_sp = &nlp_.jacobian_sparsity();
+  const int nnz = p.jac_sp->nnz();
+  p.nz_eq.assign(nnz, -1), p.nz_up.assign(nnz, -1), p.nz_lo.assign(nnz, -1);
+  for (int k = 0; k < nnz; ++k) {
+    const int row = p.jac_sp->rows[k], col = p.jac_sp->cols[k];
+    if (row < 0 || row >= p.m || col < 0 || col >= p.n)
+      return "slsqp: NLP '" + nlp_.name() + "': Jacobian entry " + std::to_string(k) + " is out of range";
+    p.nz_eq[k] = eq_pos[row], p.nz_up[k] = up_pos[row], p.nz_lo[k] = lo_pos[row];
+  }
+  p.x = Vec::Zero(p.n);
+  p.grad = Vec::Zero(p.n);
+  p.c = Vec::Zero(p.m);
+  p.jac = Vec::Zero(nnz);
+  p.max_iter = so_.max_iter;
+  p.print_level = so_.print_level;
+  // scaling from the derivatives at the start (cached: SLSQP's first gradient request reuses them)
+  p.sc = Vec::Ones(p.m);
+  p.move_to(x_.data());
+  p.derivatives();
+  std::vector<char> fixed(static_cast<size_t>(p.n));
+  for (int i = 0; i < p.n; ++i) fixed[static_cast<size_t>(i)] = p.w_l(i) == p.w_u(i);
+  const NlpScaling scaling = gradient_based_scaling(p.grad, p.jac, *p.jac_sp, p.m, fixed);
+  p.sf = scaling.s_f;
+  p.sc = scaling.s_c;
+  return "";
+}
+
+/// The NLopt problem (opt_ already created): objective, bounds, stopping tests, constraint blocks; NLopt's
+/// reason when it rejects them.
+std::string SlsqpRun::set_up_nlopt() {
+  p_.opt = opt_;
+  const double xtol = o_.xtol_factor * so_.tol;
+  const double ftol = o_.ftol;
+  // each row's tolerance in its scaled units, so that NLopt's feasibility test means primal_tol() unscaled
+  std::vector<double> eq_tol, ineq_tol;
+  for (const int j : p_.eq_rows) eq_tol.push_back(so_.primal_tol() * p_.sc(j));
+  for (const int j : p_.ineq_rows) ineq_tol.push_back(so_.primal_tol() * p_.sc(j));
+  bool ok = nlopt_set_min_objective(opt_, objective_cb, &p_) > 0 && nlopt_set_lower_bounds(opt_, p_.w_l.data()) > 0 &&
+            nlopt_set_upper_bounds(opt_, p_.w_u.data()) > 0 && nlopt_set_xtol_rel(opt_, xtol) > 0 &&
+            nlopt_set_xtol_abs1(opt_, xtol) > 0 && nlopt_set_ftol_rel(opt_, ftol) > 0 &&
+            nlopt_set_ftol_abs(opt_, ftol) > 0 && nlopt_set_maxtime(opt_, so_.time_limit_s) > 0;
+  if (ok && !p_.eq_rows.empty())
+    ok = nlopt_add_equality_mconstraint(opt_, static_cast<unsigned>(p_.eq_rows.size()), equality_cb, &p_,
+                                        eq_tol.data()) > 0;
+  if (ok && !p_.ineq_rows.empty())
+    ok = nlopt_add_inequality_mconstraint(opt_, static_cast<unsigned>(p_.ineq_rows.size()), inequality_cb, &p_,
+                                          ineq_tol.data()) > 0;
+  if (ok) return "";
+  const char* em = nlopt_get_errmsg(opt_);
+  return std::string("slsqp: NLopt rejected the problem setup") + (em ? std::string(": ") + em : "");
+}
+
+/// A run that stopped by its own tests: its end point (see the top of this file) measured as every
+/// backend's point is judged.
+SlsqpRun::RunEnd SlsqpRun::measure_end(nlopt_result r) const {
+  const Problem& p = p_;
+  const bool last_ok = p.accepted >= 0 && p.viol_accepted <= so_.primal_tol() && std::isfinite(p.f_accepted);
+  RunEnd end{r, last_ok ? p.x_accepted : x_, last_ok ? p.f_accepted : minf_ / p.sf, last_ok ? p.viol_accepted : 0,
+             kInf, KktMeasure{}};
+  end.k = measure_kkt(raw_, end.w, nullptr, ko_);
+  end.viol = end.k.primal_inf;
+  end.error = std::max(end.k.primal_inf / so_.primal_tol(), end.k.dual_inf / so_.tol);
+  return end;
+}
+
+/// Starts the next run at `end`: NLopt's BFGS matrix starts at I, so scaling the objective by 1 / gamma (gamma
+/// in the units of the run before, along its last accepted step) starts it at gamma I in those units.
+void SlsqpRun::prepare_restart(const RunEnd& end, int restart) {
+  Problem& p = p_;
+  x_ = end.w;
+  const bool rescale = o_.restart_scaling != SlsqpOptions::RestartScaling::kOff && p.accepted >= 1 &&
+                       p.x_prev_accepted.size() == p.n && end.k.lambda.size() == p.m && end.k.lambda.allFinite();
+  if (rescale) {
+    const double gamma =
+        p.sf * curvature_scale(nlp_, o_.restart_scaling, p.x_prev_accepted, p.x_accepted, end.k.lambda);
+    if (std::isfinite(gamma)) p.sf /= std::clamp(gamma, 1 / o_.max_rescale, o_.max_rescale);
+    if (p.print_level > 0) std::printf("slsqp restart %d: gamma = %.3e, objective scale %.3e\n", restart + 1, gamma, p.sf);
+    scale_log_ += ", " + short_g(p.sf);
+  }
+  ++p.restarts;
+  // the restart's start is the iterate just recorded, not a new one
+  p.x_gp = end.w, p.gp_valid = true, p.gp_recorded = true, p.evaluated_since_gp = false;
+  minf_ = std::numeric_limits<double>::infinity();
+}
+
+/// Runs and restarts (see the top of this file): SLSQP's stopping tests look at the step and the objective
+/// change, not at the KKT conditions, so each run's end is measured and the best kept in best_, as a restart
+/// can also end at a worse point.
+void SlsqpRun::run_loop() {
+  sf0_ = p_.sf;
+  for (int restart = 0;; ++restart) {
+    const int accepted_before = p_.accepted;
+    r_ = nlopt_optimize(opt_, x_.data(), &minf_);
+    const bool stopped_itself = r_ == NLOPT_SUCCESS || r_ == NLOPT_FTOL_REACHED || r_ == NLOPT_XTOL_REACHED ||
+                                r_ == NLOPT_ROUNDOFF_LIMITED;
+    if (!stopped_itself) {
+      best_.error = kInf;  // a limit or a failure: report it, with the last iterate
+      return;
+    }
+    p_.accept_pending();
+    if (restart > 0 && p_.accepted <= accepted_before) return;  // stopped where it began
+    const RunEnd end = measure_end(r_);
+    if (!(end.error >= best_.error)) best_ = end;  // NaN-safe: a NaN error never replaces a best
+    if (end.error <= 1 || restart >= o_.max_restarts) return;
+    const double left = so_.time_limit_s - clock_.wall_s();
+    out_of_time_ = !(left > 0);
+    out_of_iterations_ = p_.accepted >= p_.max_iter;
+    if (out_of_time_ || out_of_iterations_) return;
+    nlopt_set_maxtime(opt_, left);
+    prepare_restart(end, restart);
+  }
+}
+
+/// The best run end, when there is one, is the answer (and its measure the verdict's).
+void SlsqpRun::choose_result(std::optional<KktMeasure>* judged) {
+  if (!std::isfinite(best_.error)) return;
+  r_ = best_.r;
+  x_ = best_.w;
+  p_.x_accepted = best_.w, p_.f_accepted = best_.f, p_.viol_accepted = best_.viol;
+  minf_ = p_.sf * best_.f;
+  *judged = best_.k;
+}
+
+/// Status, native status, message and objective from NLopt's result and the run loop's limits.
+void SlsqpRun::report_status(SolveSummary& s) const {
+  const nlopt_result r = r_;
+  s.native_status = native_name(r);
+  if (const char* em = nlopt_get_errmsg(opt_)) s.message = em;
+  switch (r) {
+    case NLOPT_SUCCESS:
+    case NLOPT_STOPVAL_REACHED:
+    case NLOPT_FTOL_REACHED:
+    case NLOPT_XTOL_REACHED: s.status = Termination::kSuccess; break;
+    case NLOPT_MAXEVAL_REACHED: s.status = Termination::kIterationLimit; break;
+    case NLOPT_MAXTIME_REACHED: s.status = Termination::kTimeLimit; break;
+    case NLOPT_INVALID_ARGS: s.status = Termination::kInvalidInput; break;
+    case NLOPT_FORCED_STOP:
+      s.status = p_.forced == ForcedReason::kIterationLimit ? Termination::kIterationLimit
+                                                            : Termination::kNumericalTrouble;
+      if (p_.forced == ForcedReason::kIterationLimit) s.message = "max_iter = " + std::to_string(p_.max_iter) + " reached";
+      if (p_.forced == ForcedReason::kEvaluationError) s.message = p_.error;
+      break;
+    default: s.status = Termination::kNumericalTrouble; break;  // FAILURE, ROUNDOFF_LIMITED, OUT_OF_MEMORY
+  }
+  // the best run end is short of the tolerance and the limits forbade another run: report the limit
+  if (out_of_time_) s.status = Termination::kTimeLimit, s.message = "time_limit_s reached before a restart";
+  if (out_of_iterations_ && !out_of_time_)
+    s.status = Termination::kIterationLimit,
+    s.message = "max_iter = " + std::to_string(p_.max_iter) + " reached before a restart";
+  if (p_.restarts > 0)
+    s.message += (s.message.empty() ? "" : "; ") + std::string("restarted ") + std::to_string(p_.restarts) +
+                 " time(s) with a fresh BFGS matrix" +
+                 (scale_log_.empty() ? std::string() : "; objective scale per run: " + short_g(sf0_) + scale_log_);
+  s.objective = minf_ / p_.sf;
+}
+
+bool SlsqpRun::solve(SolveSummary& s, std::optional<KktMeasure>* judged) {
   auto reject = [&](const std::string& msg) {
     s.status = Termination::kInvalidInput;
     s.native_status = "not_started";
     s.message = msg;
-    return s;
+    return false;
   };
-  std::string err;
-  if (!options.IsValid(&err)) return reject("slsqp: invalid options: " + err);
-
-  CountingNlp nlp(raw);
-  Problem p;
-  p.nlp = &nlp;
-  nlopt_opt opt = nullptr;
-  const auto t0 = Clock::now();
-  const double c0 = cpu_seconds();
   double t_optimize = 0;
-  Vec x;
-  KktOptions ko;  // how every backend's point is judged
-  ko.active_tol = std::max(ko.active_tol, options.primal_tol());
-  std::optional<KktMeasure> judged;  // the returned point's measure when the run loop took it already
   try {
-    p.n = nlp.num_variables();
-    p.m = nlp.num_constraints();
-    if (p.n <= 0) return reject("slsqp: the NLP '" + nlp.name() + "' has no variables");
-    p.w_l.resize(p.n), p.w_u.resize(p.n), p.g_l.resize(p.m), p.g_u.resize(p.m);
-    nlp.bounds(p.w_l, p.w_u, p.g_l, p.g_u);
-    for (int i = 0; i < p.n; ++i)
-      if (std::isnan(p.w_l(i)) || std::isnan(p.w_u(i)) || p.w_l(i) > p.w_u(i))
-        return reject("slsqp: NLP '" + nlp.name() + "': variable bounds of w[" + std::to_string(i) +
-                      "] are inconsistent");
-    for (int j = 0; j < p.m; ++j)
-      if (std::isnan(p.g_l(j)) || std::isnan(p.g_u(j)) || p.g_l(j) > p.g_u(j))
-        return reject("slsqp: NLP '" + nlp.name() + "': constraint bounds of row " + std::to_string(j) +
-                      " are inconsistent");
-
-    x.resize(p.n);
-    if (options.w0.size() > 0) {
-      if (options.w0.size() != p.n)
-        return reject("slsqp: warm start w0 has " + std::to_string(options.w0.size()) + " entries, expected " +
-                      std::to_string(p.n));
-      x = options.w0;
-    } else {
-      nlp.initial_point(x);
-    }
-    if (!x.allFinite()) return reject("slsqp: the start point has non-finite entries");
-    x = x.cwiseMax(p.w_l).cwiseMin(p.w_u);  // NLopt rejects a start outside the bounds
-
-    // constraint blocks
-    std::vector<int> up_pos(p.m, -1), lo_pos(p.m, -1), eq_pos(p.m, -1);
-    for (int j = 0; j < p.m; ++j) {
-      if (p.g_l(j) == p.g_u(j)) {
-        eq_pos[j] = static_cast<int>(p.eq_rows.size());
-        p.eq_rows.push_back(j);
-        continue;
-      }
-      if (std::isfinite(p.g_u(j))) {
-        up_pos[j] = static_cast<int>(p.ineq_rows.size());
-        p.ineq_rows.push_back(j), p.ineq_sign.push_back(1);
-      }
-      if (std::isfinite(p.g_l(j))) {
-        lo_pos[j] = static_cast<int>(p.ineq_rows.size());
-        p.ineq_rows.push_back(j), p.ineq_sign.push_back(-1);
-      }
-    }
-    p.jac_sp = &nlp.jacobian_sparsity();
-    const int nnz = p.jac_sp->nnz();
-    p.nz_eq.assign(nnz, -1), p.nz_up.assign(nnz, -1), p.nz_lo.assign(nnz, -1);
-    for (int k = 0; k < nnz; ++k) {
-      const int row = p.jac_sp->rows[k], col = p.jac_sp->cols[k];
-      if (row < 0 || row >= p.m || col < 0 || col >= p.n)
-        return reject("slsqp: NLP '" + nlp.name() + "': Jacobian entry " + std::to_string(k) + " is out of range");
-      p.nz_eq[k] = eq_pos[row], p.nz_up[k] = up_pos[row], p.nz_lo[k] = lo_pos[row];
-    }
-    p.x = Vec::Zero(p.n);
-    p.grad = Vec::Zero(p.n);
-    p.c = Vec::Zero(p.m);
-    p.jac = Vec::Zero(nnz);
-    p.max_iter = options.max_iter;
-    p.print_level = options.print_level;
-    // scaling from the derivatives at the start (cached: SLSQP's first gradient request reuses them)
-    p.sc = Vec::Ones(p.m);
-    p.move_to(x.data());
-    p.derivatives();
-    {
-      std::vector<char> fixed(static_cast<size_t>(p.n));
-      for (int i = 0; i < p.n; ++i) fixed[static_cast<size_t>(i)] = p.w_l(i) == p.w_u(i);
-      const NlpScaling scaling = gradient_based_scaling(p.grad, p.jac, *p.jac_sp, p.m, fixed);
-      p.sf = scaling.s_f;
-      p.sc = scaling.s_c;
-    }
-
-    opt = nlopt_create(NLOPT_LD_SLSQP, static_cast<unsigned>(p.n));
-    if (!opt) {
+    if (std::string e = set_up_problem(); !e.empty()) return reject(e);
+    opt_ = nlopt_create(NLOPT_LD_SLSQP, static_cast<unsigned>(p_.n));
+    if (!opt_) {
       s.status = Termination::kNumericalTrouble;
       s.native_status = "NLOPT_OUT_OF_MEMORY";
       s.message = "slsqp: nlopt_create failed";
-      return s;
+      return false;
     }
-    p.opt = opt;
-    const double tol = options.tol;
-    const double ptol = options.primal_tol();
-    const double xtol = o_.xtol_factor * tol;
-    const double ftol = o_.ftol;
-    // each row's tolerance in its scaled units, so that NLopt's feasibility test means primal_tol() unscaled
-    std::vector<double> eq_tol, ineq_tol;
-    for (const int j : p.eq_rows) eq_tol.push_back(ptol * p.sc(j));
-    for (const int j : p.ineq_rows) ineq_tol.push_back(ptol * p.sc(j));
-    bool ok = nlopt_set_min_objective(opt, objective_cb, &p) > 0 && nlopt_set_lower_bounds(opt, p.w_l.data()) > 0 &&
-              nlopt_set_upper_bounds(opt, p.w_u.data()) > 0 && nlopt_set_xtol_rel(opt, xtol) > 0 &&
-              nlopt_set_xtol_abs1(opt, xtol) > 0 && nlopt_set_ftol_rel(opt, ftol) > 0 &&
-              nlopt_set_ftol_abs(opt, ftol) > 0 && nlopt_set_maxtime(opt, options.time_limit_s) > 0;
-    if (ok && !p.eq_rows.empty())
-      ok = nlopt_add_equality_mconstraint(opt, static_cast<unsigned>(p.eq_rows.size()), equality_cb, &p,
-                                          eq_tol.data()) > 0;
-    if (ok && !p.ineq_rows.empty())
-      ok = nlopt_add_inequality_mconstraint(opt, static_cast<unsigned>(p.ineq_rows.size()), inequality_cb, &p,
-                                            ineq_tol.data()) > 0;
-    if (!ok) {
-      const char* em = nlopt_get_errmsg(opt);
-      nlopt_destroy(opt);
-      return reject(std::string("slsqp: NLopt rejected the problem setup") + (em ? std::string(": ") + em : ""));
+    if (std::string e = set_up_nlopt(); !e.empty()) return reject(e);
+    {
+      ScopedTimer timer(t_optimize);
+      run_loop();
+      choose_result(judged);
     }
-
-    double minf = std::numeric_limits<double>::infinity();
-    const auto t_opt0 = Clock::now();
-    // Runs and restarts (see the top of this file): SLSQP's stopping tests look at the step and the
-    // objective change, not at the KKT conditions, so each run's end is measured; the end with the
-    // smallest KKT error is returned, as a restart can also end at a worse point.
-    nlopt_result r = NLOPT_FAILURE;
-    struct RunEnd {
-      nlopt_result r = NLOPT_FAILURE;
-      Vec w;
-      double f = 0, viol = 0, error = kInf;
-      KktMeasure k;
-    } best;
-    bool out_of_time = false, out_of_iterations = false;  // a restart was due but no budget was left
-    const double sf0 = p.sf;
-    std::string scale_log;  // the objective scales of the restarts, when rescaled
-    auto rescale = [&](const KktMeasure& k) {
-      return o_.restart_scaling != SlsqpOptions::RestartScaling::kOff && p.accepted >= 1 &&
-             p.x_prev_accepted.size() == p.n && k.lambda.size() == p.m && k.lambda.allFinite();
-    };
-    for (int restart = 0;; ++restart) {
-      const int accepted_before = p.accepted;
-      r = nlopt_optimize(opt, x.data(), &minf);
-      const bool stopped_itself = r == NLOPT_SUCCESS || r == NLOPT_FTOL_REACHED || r == NLOPT_XTOL_REACHED ||
-                                  r == NLOPT_ROUNDOFF_LIMITED;
-      if (!stopped_itself) {
-        best.error = kInf;  // a limit or a failure: report it, with the last iterate
-        break;
-      }
-      p.accept_pending();
-      if (restart > 0 && p.accepted <= accepted_before) break;  // stopped where it began
-      const bool last_ok = p.accepted >= 0 && p.viol_accepted <= ptol && std::isfinite(p.f_accepted);
-      RunEnd end{r, last_ok ? p.x_accepted : x, last_ok ? p.f_accepted : minf / p.sf, last_ok ? p.viol_accepted : 0, kInf, KktMeasure{}};
-      end.k = measure_kkt(raw, end.w, nullptr, ko);
-      end.viol = end.k.primal_inf;
-      end.error = std::max(end.k.primal_inf / ptol, end.k.dual_inf / tol);
-      if (!(end.error >= best.error)) best = end;  // NaN-safe: a NaN error never replaces a best
-      if (end.error <= 1 || restart >= o_.max_restarts) break;
-      const double left = options.time_limit_s - seconds_since(t0);
-      out_of_time = !(left > 0);
-      out_of_iterations = p.accepted >= p.max_iter;
-      if (out_of_time || out_of_iterations) break;
-      nlopt_set_maxtime(opt, left);
-      x = end.w;
-      if (rescale(end.k)) {
-        // NLopt's BFGS matrix starts at I: scaling the objective by 1 / gamma (gamma in the units of the run
-        // before, along its last accepted step) starts it at gamma I in those units
-        const double gamma = p.sf * curvature_scale(nlp, o_.restart_scaling, p.x_prev_accepted, p.x_accepted, end.k.lambda);
-        if (std::isfinite(gamma)) p.sf /= std::clamp(gamma, 1 / o_.max_rescale, o_.max_rescale);
-        if (p.print_level > 0) std::printf("slsqp restart %d: gamma = %.3e, objective scale %.3e\n", restart + 1, gamma, p.sf);
-        scale_log += ", " + short_g(p.sf);
-      }
-      ++p.restarts;
-      // the restart's start is the iterate just recorded, not a new one
-      p.x_gp = end.w, p.gp_valid = true, p.gp_recorded = true, p.evaluated_since_gp = false;
-      minf = std::numeric_limits<double>::infinity();
-    }
-    if (std::isfinite(best.error)) {  // the best run end is the answer (and its verdict)
-      r = best.r;
-      x = best.w;
-      p.x_accepted = best.w, p.f_accepted = best.f, p.viol_accepted = best.viol;
-      minf = p.sf * best.f;
-      judged = best.k;
-    }
-    t_optimize = seconds_since(t_opt0);
-    s.native_status = native_name(r);
-    if (const char* em = nlopt_get_errmsg(opt)) s.message = em;
-    switch (r) {
-      case NLOPT_SUCCESS:
-      case NLOPT_STOPVAL_REACHED:
-      case NLOPT_FTOL_REACHED:
-      case NLOPT_XTOL_REACHED: s.status = Termination::kSuccess; break;
-      case NLOPT_MAXEVAL_REACHED: s.status = Termination::kIterationLimit; break;
-      case NLOPT_MAXTIME_REACHED: s.status = Termination::kTimeLimit; break;
-      case NLOPT_INVALID_ARGS: s.status = Termination::kInvalidInput; break;
-      case NLOPT_FORCED_STOP:
-        s.status = p.forced == ForcedReason::kIterationLimit ? Termination::kIterationLimit
-                                                             : Termination::kNumericalTrouble;
-        if (p.forced == ForcedReason::kIterationLimit)
-          s.message = "max_iter = " + std::to_string(p.max_iter) + " reached";
-        if (p.forced == ForcedReason::kEvaluationError) s.message = p.error;
-        break;
-      default: s.status = Termination::kNumericalTrouble; break;  // FAILURE, ROUNDOFF_LIMITED, OUT_OF_MEMORY
-    }
-    // the best run end is short of the tolerance and the limits forbade another run: report the limit
-    if (out_of_time) s.status = Termination::kTimeLimit, s.message = "time_limit_s reached before a restart";
-    if (out_of_iterations && !out_of_time)
-      s.status = Termination::kIterationLimit,
-      s.message = "max_iter = " + std::to_string(p.max_iter) + " reached before a restart";
-    if (p.restarts > 0)
-      s.message += (s.message.empty() ? "" : "; ") + std::string("restarted ") + std::to_string(p.restarts) +
-                   " time(s) with a fresh BFGS matrix" +
-                   (scale_log.empty() ? std::string() : "; objective scale per run: " + short_g(sf0) + scale_log);
-    s.objective = minf / p.sf;
+    report_status(s);
     // a full step accepted last, after which SLSQP stopped in its QP or its convergence test
-    if (r == NLOPT_SUCCESS || r == NLOPT_STOPVAL_REACHED || r == NLOPT_FTOL_REACHED || r == NLOPT_XTOL_REACHED ||
-        r == NLOPT_ROUNDOFF_LIMITED || r == NLOPT_FAILURE)
-      p.accept_pending();
+    if (r_ == NLOPT_SUCCESS || r_ == NLOPT_STOPVAL_REACHED || r_ == NLOPT_FTOL_REACHED || r_ == NLOPT_XTOL_REACHED ||
+        r_ == NLOPT_ROUNDOFF_LIMITED || r_ == NLOPT_FAILURE)
+      p_.accept_pending();
   } catch (const std::exception& e) {
     // the NLP threw outside NLopt's callbacks (bounds, start point, sparsity)
-    if (opt) nlopt_destroy(opt);
     s.status = Termination::kNumericalTrouble;
     s.native_status = "not_started";
     s.message = std::string("slsqp: ") + e.what();
-    return s;
+    return false;
   }
-  nlopt_destroy(opt);
-  s.wall_s = seconds_since(t0);
-  s.cpu_s = cpu_seconds() - c0;
-  s.t_eval_s = nlp.eval_seconds();
-  s.t_linalg_s = std::max(0.0, t_optimize - p.t_callbacks);
-  s.evals = nlp.counts();
-  s.iterations = std::max(0, p.accepted);
+  s.t_linalg_s = std::max(0.0, t_optimize - p_.t_callbacks);
+  s.iterations = std::max(0, p_.accepted);
   // The last accepted iterate is the point NLopt's convergence test judged (and what the other backends
   // return); NLopt's own answer, the lowest objective within the constraint tolerances, tends to the
   // infeasible side of those tolerances. Its point is kept only when the last iterate violates them.
-  if (p.accepted >= 0 && p.viol_accepted <= options.primal_tol() && std::isfinite(p.f_accepted)) {
-    s.w = p.x_accepted;
-    s.objective = p.f_accepted;
+  if (p_.accepted >= 0 && p_.viol_accepted <= so_.primal_tol() && std::isfinite(p_.f_accepted)) {
+    s.w = p_.x_accepted;
+    s.objective = p_.f_accepted;
   } else {
-    s.w = x;
+    s.w = x_;
   }
-  s.history = std::move(p.history);
+  s.history = std::move(p_.history);
+  return true;
+}
 
-  // Judge the returned point as every backend's is judged (outside the counts and the timing); a run
-  // end returned was measured so already.
+/// Judges the returned point as every backend's is judged, outside the counts and the timing; a run end
+/// returned was measured so already (`judged`).
+void judge(Nlp& raw, const KktOptions& ko, const std::optional<KktMeasure>& judged, SolveSummary& s) {
   const KktMeasure k = judged ? *judged : measure_kkt(raw, s.w, nullptr, ko);
   s.primal_inf = k.primal_inf;
   s.dual_inf = k.dual_inf;
@@ -624,8 +646,30 @@ SolveSummary SlsqpSolver::solve(Nlp& raw, const SolverOptions& options) {
       s.objective = std::numeric_limits<double>::quiet_NaN();
     }
   }
-  return s;
 }
+
+class SlsqpSolver final : public Solver {
+ public:
+  explicit SlsqpSolver(const SlsqpOptions& o) : o_(o) {}
+  std::string name() const override { return "slsqp"; }
+
+  SolveSummary solve(Nlp& raw, const SolverOptions& options) override {
+    KktOptions ko;  // how every backend's point is judged
+    ko.active_tol = std::max(ko.active_tol, options.primal_tol());
+    std::optional<KktMeasure> judged;
+    bool ran = false;
+    SolveSummary s = run_solve("slsqp", raw, options, [&](CountingNlp& nlp, const Stopwatch& clock, SolveSummary& out) {
+      out.hessian_used = HessianMode::kQuasiNewton;  // SLSQP's own BFGS matrix, always
+      SlsqpRun run(raw, nlp, options, o_, clock, ko);
+      ran = run.solve(out, &judged);
+    });
+    if (ran) judge(raw, ko, judged, s);
+    return s;
+  }
+
+ private:
+  SlsqpOptions o_;
+};
 
 }  // namespace
 

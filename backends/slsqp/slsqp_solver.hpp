@@ -12,9 +12,9 @@ struct SlsqpOptions {
   /// NLopt's step test: xtol_rel = xtol_abs = xtol_factor * tol (the last BFGS step underestimates the
   /// distance to the solution, hence a factor below 1).
   double xtol_factor = 0.1;
-  /// NLopt's objective-change test, ftol_rel = ftol_abs: only a roundoff guard. A looser value (tol^2 was
-  /// tried) stops ill-conditioned problems early: the objective changes by ~ step^2 * curvature, which
-  /// is tiny along flat directions long before the point is stationary.
+  /// NLopt's objective-change test, ftol_rel = ftol_abs: only a roundoff guard. A looser value stops
+  /// ill-conditioned problems early: the objective changes by ~ step^2 * curvature, which is tiny along
+  /// flat directions long before the point is stationary.
   double ftol = 1e-15;
   /// Fresh-BFGS restarts of SLSQP from a run's end point when measure_kkt finds it short of the
   /// tolerance; 0 = one run only.
@@ -24,7 +24,7 @@ struct SlsqpOptions {
   /// (y = Hess L s at the least-squares multipliers of its end). kRayleigh: s^T y / s^T s, the mean
   /// curvature along s (Barzilai-Borwein's first step length, inverted). kShannoPhua: y^T y / s^T y
   /// (Nocedal & Wright eq. 6.20); it weights the stiffest curvature along s and failed on paper-a2 (see
-  /// slsqp_solver.cpp). kOff keeps the gradient-based scale.
+  /// docs/decisions.md). kOff keeps the gradient-based scale.
   enum class RestartScaling { kOff, kRayleigh, kShannoPhua };
   RestartScaling restart_scaling = RestartScaling::kRayleigh;
   /// Bound on gamma and 1 / gamma, the change of the objective scale at one restart: one step's curvature

@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <ctime>
 #include <exception>
 #include <limits>
 #include <stdexcept>
@@ -13,8 +12,8 @@
 #include <utility>
 #include <vector>
 
-#include "backends/nlp/counting_nlp.hpp"
 #include "backends/nlp/nlp_scaling.hpp"
+#include "backends/nlp/run_solve.hpp"
 #include "backends/sqp/sqp_bfgs.hpp"
 
 namespace tb {
@@ -738,47 +737,29 @@ class SqpSolver final : public Solver {
   std::string name() const override { return "sqp"; }
 
   SolveSummary solve(Nlp& inner, const SolverOptions& options) override {
-    const auto t0 = Clock::now();
-    const std::clock_t c0 = std::clock();
-    SolveSummary s;
-    s.backend = "sqp";
-    s.primal_inf = kNaN;
-    s.dual_inf = kNaN;
-    s.objective = kNaN;
-    std::string error;
-    if (!options.IsValid(&error)) {
-      s.status = Termination::kInvalidInput;
-      s.native_status = "invalid_options";
-      s.message = "sqp: " + error;
-      return s;
-    }
-    CountingNlp nlp(inner);
-    SqpRun run(nlp, options, o_, t0);
-    try {
-      run.run(s);
-    } catch (const InputError& e) {
-      s.status = Termination::kInvalidInput;
-      s.native_status = "invalid_input";
-      s.message = std::string("sqp: ") + e.what();
-    } catch (const std::exception& e) {
-      // Evaluations that throw or return NaN / Inf end the solve with the last accepted point.
-      s.status = Termination::kNumericalTrouble;
-      s.native_status = "evaluation_error";
-      s.message = std::string("sqp: ") + e.what();
+    return run_solve("sqp", inner, options, [&](CountingNlp& nlp, const Stopwatch& clock, SolveSummary& s) {
+      SqpRun run(nlp, options, o_, clock.started());
       try {
-        run.fill(s);
+        run.run(s);
+      } catch (const InputError& e) {
+        s.status = Termination::kInvalidInput;
+        s.native_status = "invalid_input";
+        s.message = std::string("sqp: ") + e.what();
+      } catch (const std::exception& e) {
+        // Evaluations that throw or return NaN / Inf end the solve with the last accepted point.
+        s.status = Termination::kNumericalTrouble;
+        s.native_status = "evaluation_error";
+        s.message = std::string("sqp: ") + e.what();
+        try {
+          run.fill(s);
+        } catch (...) {
+        }
       } catch (...) {
+        s.status = Termination::kNumericalTrouble;
+        s.native_status = "evaluation_error";
+        s.message = "sqp: unknown exception";
       }
-    } catch (...) {
-      s.status = Termination::kNumericalTrouble;
-      s.native_status = "evaluation_error";
-      s.message = "sqp: unknown exception";
-    }
-    s.wall_s = seconds_since(t0);
-    s.cpu_s = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
-    s.t_eval_s = nlp.eval_seconds();
-    s.evals = nlp.counts();
-    return s;
+    });
   }
 
  private:
