@@ -9,7 +9,6 @@
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <exception>
@@ -17,15 +16,11 @@
 #include <stdexcept>
 #include <string>
 
+#include "problem/common/clock.hpp"
+
 namespace tb {
 
 namespace {
-
-struct Timer {
-  double& acc;
-  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
-  ~Timer() { acc += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); }
-};
 
 // Staggered corrector: the sensitivity iterations run after the state has converged, all at the same
 // y, so one AD evaluation of [df/dx, df/du] (cached below) serves every sensitivity iteration of a step.
@@ -198,7 +193,7 @@ void CvodesIntegrator::step(const ContinuousDynamics& f, const Vec6& x, const Ve
                             Mat69* jac) {
   if (!(delta > 0) || !std::isfinite(delta))
     throw std::invalid_argument("cvodes: delta must be positive and finite (got " + std::to_string(delta) + ")");
-  Timer timer{stats_.time_s};
+  ScopedTimer timer(stats_.time_s);
   Impl& d = *impl_;
   d.f = &f;
   d.u = u;

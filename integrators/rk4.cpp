@@ -1,18 +1,11 @@
 #include "integrators/rk4.hpp"
 
-#include <chrono>
 #include <stdexcept>
 #include <string>
 
-namespace tb {
+#include "problem/common/clock.hpp"
 
-namespace {
-struct Timer {
-  double& acc;
-  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
-  ~Timer() { acc += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); }
-};
-}  // namespace
+namespace tb {
 
 Rk4Integrator::Rk4Integrator(int substeps) : substeps_(substeps) {
   if (substeps < 1) throw std::invalid_argument("rk4 substeps: must be >= 1 (got " + std::to_string(substeps) + ")");
@@ -20,7 +13,7 @@ Rk4Integrator::Rk4Integrator(int substeps) : substeps_(substeps) {
 
 void Rk4Integrator::step(const ContinuousDynamics& f, const Vec6& x, const Vec3& u, double delta, Vec6& x_next,
                          Mat69* jac) {
-  Timer timer{stats_.time_s};
+  ScopedTimer timer(stats_.time_s);
   if (!jac) {
     x_next = rk4_flow<double>(f, x, u, delta, substeps_);
     stats_.rhs_evals += 4 * substeps_;
@@ -39,7 +32,7 @@ void Rk4Integrator::step(const ContinuousDynamics& f, const Vec6& x, const Vec3&
 
 void Rk4Integrator::step_hessian(const ContinuousDynamics& f, const Vec6& x, const Vec3& u, double delta,
                                  const Vec6& mu, Mat9& H) {
-  Timer timer{stats_.time_s};
+  ScopedTimer timer(stats_.time_s);
   Vec9 z;
   z << x, u;
   const VecS<AD2, kNz> za = seed_ad2(z);
