@@ -132,6 +132,8 @@ TEST(Ipopt, NoExactHessianFallsBackToQuasiNewton) {
   const SolveSummary s = solve(p);
   expect_known_optimum(p, s);
   EXPECT_EQ(s.evals.hess, 0);
+  EXPECT_EQ(s.hessian_given, HessianMode::kExact);
+  EXPECT_EQ(s.hessian_used, HessianMode::kQuasiNewton);
   EXPECT_TRUE(s.message.empty()) << s.message;
 }
 

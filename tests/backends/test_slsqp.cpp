@@ -179,6 +179,10 @@ TEST(Slsqp, WithoutAHessianTheRestartScaleComesFromGradientDifferences) {
   for (std::size_t k = 0; k < sa.size(); ++k) EXPECT_NEAR(sb[k], sa[k], 0.02 * sa[k]) << "run " << k;
   EXPECT_EQ(b.evals.hess, 0);
   EXPECT_GT(a.evals.hess, 0);
+  // the exact Hessian only scales the restarts: SLSQP iterates with its BFGS matrix either way
+  EXPECT_EQ(a.hessian_given, HessianMode::kExact);
+  EXPECT_EQ(a.hessian_used, HessianMode::kQuasiNewton);
+  EXPECT_EQ(b.hessian_used, HessianMode::kQuasiNewton);
   EXPECT_LT(rel(b.objective, exact->f_star), 1e-8);
 }
 
@@ -305,7 +309,9 @@ TEST(Slsqp, BadInputIsAStatus) {
   auto p = testing::hs071();
   SolverOptions o;
   o.tol = -1;
-  EXPECT_EQ(solve(*p, o).status, Termination::kInvalidInput);
+  const SolveSummary t = solve(*p, o);
+  EXPECT_EQ(t.status, Termination::kInvalidInput);
+  EXPECT_NE(t.message.find("tol"), std::string::npos) << t.message;
   SolverOptions w;
   w.w0 = Vec::Zero(3);
   const SolveSummary s = solve(*p, w);
