@@ -24,7 +24,7 @@ using SolveBody = std::function<void(CountingNlp& nlp, const Stopwatch& clock, S
 /// hessian_used = effective_hessian() (a quasi-Newton-only body overrides it), NaN objective and
 /// infeasibilities until the body fills them. Invalid options (SolverOptions::IsValid) end the solve before
 /// the body with kInvalidInput, native status "invalid_options" and the message "<backend>: invalid options:
-/// <what names the option>". Otherwise runs `body` on a CountingNlp over `nlp`; an exception escaping it
+/// <what names the option>" (hessian_used then as given: nothing ran). Otherwise runs `body` on a CountingNlp over `nlp`; an exception escaping it
 /// becomes kNumericalTrouble. Always fills wall_s and cpu_s (one Stopwatch: steady wall clock and process CPU
 /// time), evals and t_eval_s, measured around the body only.
 SolveSummary run_solve(const std::string& backend, Nlp& nlp, const SolverOptions& options, const SolveBody& body);
