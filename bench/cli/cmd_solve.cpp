@@ -12,6 +12,7 @@
 #include "bench/cli/commands.hpp"
 #include "bench/lib/output_results.hpp"
 #include "bench/lib/pipeline.hpp"
+#include "bench/lib/run_record.hpp"
 
 namespace tb::cli {
 
@@ -66,15 +67,15 @@ int run_solve(const std::vector<std::string>& args) {
     std::fprintf(stderr, "throwbench solve: %s\n", e.what());
     return 2;
   }
+  const RunRecord record = make_run_record(result);
   try {
-    write_run_files(dir, result);
+    write_run_files(dir, result, record);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "throwbench solve: --out: %s\n", e.what());
     return 2;
   }
   std::cout << human_summary(result) << "files: " << dir << "/{trajectory.csv, summary.json, history.csv}\n";
-  // One success rule for every backend: the verified one (pipeline.hpp), whatever the solver says.
-  return result.success ? 0 : 1;
+  return record.success ? 0 : 1;  // verified (tb::verified_success), whatever the solver says
 }
 
 }  // namespace tb::cli

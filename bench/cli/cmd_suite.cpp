@@ -53,7 +53,7 @@ int run_suite(const std::vector<std::string>& args) {
     if (!summary_arg.empty()) {
       const std::string path = summary_arg + "/runs.csv";
       if (!std::filesystem::exists(path)) throw std::invalid_argument("--summary: no " + path);
-      std::cout << suite::summary_table(suite::read_csv(path));
+      std::cout << suite::summary_table(read_csv(path));
       return 0;
     }
     if (matrix_arg.empty()) throw std::invalid_argument("--matrix: required (a file or a name in bench/matrices/)");
@@ -67,7 +67,7 @@ int run_suite(const std::vector<std::string>& args) {
     opt.command_line = "throwbench suite";
     for (const std::string& a : args) opt.command_line += " " + a;
     const suite::SuiteTotals t = suite::run_suite_matrix(matrix, opt, suite::pipeline_run, suite::describe_scenario);
-    std::cout << suite::summary_table(suite::read_csv(opt.out_dir + "/runs.csv"));
+    std::cout << suite::summary_table(read_csv(opt.out_dir + "/runs.csv"));
     std::cout << "suite " << matrix.name << ": " << t.ran << " runs in " << t.elapsed_s << " s (" << t.skipped
               << " resumed), " << t.succeeded << " verified, " << t.timeouts << " timeouts, " << t.errors
               << " errors\nresults: " << opt.out_dir << "\n";

@@ -165,6 +165,7 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
   PipelineResult r;
   r.scenario = scenario;
   r.config = config;
+  r.hessian_given = config.solver.hessian;
   if (config.goal) {
     check_goal(scenario, *config.goal, "goal");
     r.scenario.goal = *config.goal;

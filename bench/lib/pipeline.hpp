@@ -68,7 +68,8 @@ struct NlpRun {
 
 struct PipelineResult {
   Scenario scenario;        ///< with the goal actually used
-  RunConfig config;
+  RunConfig config;         ///< as used: the Hessian mode possibly downgraded (run_pipeline)
+  HessianMode hessian_given = HessianMode::kExact;  ///< the Hessian mode of the RunConfig as given
   std::vector<NlpRun> nlps;
   Termination status = Termination::kUnknown;  ///< first non-success status, or success (the solvers' word)
   bool success = false;     ///< verified: every NLP of the pipeline attempted and NlpRun::success

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 
 #include "bench/lib/output_results.hpp"
@@ -65,38 +66,26 @@ Json scenario_json(const Scenario& s) {
           {"x_init", std::vector<double>(s.x_init.data(), s.x_init.data() + 6)}};
 }
 
-Json pipeline_run(const RunSpec& run, const Matrix& matrix, const std::string& run_dir) {
+RunRecord pipeline_run(const RunSpec& run, const Matrix& matrix, const std::string& run_dir) {
   const Scenario s = scenario_for(run);
   RunConfig cfg = config_for(run, matrix);
-  Json warm_source;
+  std::optional<WarmSource> warm_source;
   if (run.warm_start) {
     RunConfig prep = cfg;
     prep.goal = cfg.goal.value_or(s.goal) + matrix.warm_goal_offset;
     const PipelineResult p = run_pipeline(s, prep);
-    const int expected = pipeline_length(s.approach);
-    warm_source = {{"goal", *prep.goal}, {"status", to_string(p.status)}, {"used", false}};
-    if (static_cast<int>(p.nlps.size()) == expected) {
+    warm_source = WarmSource{*prep.goal, to_string(p.status), false};
+    if (static_cast<int>(p.nlps.size()) == pipeline_length(s.approach)) {
       for (const NlpRun& n : p.nlps) cfg.warm_start.push_back(n.summary);
-      warm_source["used"] = true;
+      warm_source->used = true;
     }
   }
   const PipelineResult r = run_pipeline(s, cfg);
-  cli::write_run_files(run_dir, r);
-  Json j = cli::summary_json(r);
-  // The verified measure is the pipeline's (verification_options at the run's tolerance).
-  auto num = [](double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); };
-  for (std::size_t i = 0; i < r.nlps.size() && i < j["nlps"].size(); ++i) {
-    const KktMeasure& v = r.nlps[i].verified;
-    j["nlps"][i]["suite_verified"] = {{"primal_inf", num(v.primal_inf)},
-                                      {"bound_violation", num(v.bound_violation)},
-                                      {"dual_inf", num(v.dual_inf)},
-                                      {"complementarity", num(v.complementarity)},
-                                      {"message", v.message}};
-  }
-  j["history"] = cli::history_rows(r);
-  j["scenario_info"] = scenario_json(r.scenario);
-  if (run.warm_start) j["warm_source"] = warm_source;
-  return j;
+  RunRecord record = make_run_record(r);
+  write_run_files(run_dir, r, record);
+  record.scenario_info = scenario_json(r.scenario);
+  record.warm_source = warm_source;
+  return record;
 }
 
 ScenarioInfo describe_scenario(const RunSpec& run) {

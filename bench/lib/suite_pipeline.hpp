@@ -1,11 +1,12 @@
 // What one suite run does in its child process: load the scenario (and its horizon variant), solve its
-// pipeline with run_pipeline, write the run's files, and return the summary for runs.csv.
+// pipeline with run_pipeline, write the run's files, and return its run record.
 #pragma once
 
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "bench/lib/pipeline.hpp"
+#include "bench/lib/run_record.hpp"
 #include "bench/lib/suite_runner.hpp"
 #include "problem/ocp/scenario.hpp"
 
@@ -26,10 +27,8 @@ nlohmann::json scenario_json(const Scenario& s);
 
 /// Solves the run (a warm run first solves goal + warm_goal_offset cold, untimed, and starts from its
 /// solution), writes trajectory.csv, summary.json and history.csv into run_dir (output_results.hpp), and
-/// returns summary.json plus "suite_verified" in every NLP (the pipeline's verified measure: primal_inf,
-/// bound_violation, dual_inf, complementarity, message), "history" (rows nlp, iter, objective, primal_inf, dual_inf, step), "scenario_info"
-/// (scenario_json) and, for a warm run, "warm_source" {goal, status}.
-nlohmann::json pipeline_run(const RunSpec& run, const Matrix& matrix, const std::string& run_dir);
+/// returns the run's record with scenario_info (scenario_json) and, for a warm run, warm_source.
+RunRecord pipeline_run(const RunSpec& run, const Matrix& matrix, const std::string& run_dir);
 
 /// Loads every run's scenario once (bad input throws before anything runs).
 ScenarioInfo describe_scenario(const RunSpec& run);

@@ -65,7 +65,7 @@ TEST(Report, RendersFromTheFixtureFolder) {
   EXPECT_NE(md.find("0 with the balance constraint, 3 without (20, 21, 22)"), std::string::npos);
 
   // Exports: the performance profile and the per-backend summary.
-  const tb::suite::CsvTable prof = tb::suite::read_csv((dir / "performance_profile.csv").string());
+  const tb::CsvTable prof = tb::read_csv((dir / "performance_profile.csv").string());
   ASSERT_EQ(prof.header, (std::vector<std::string>{"tau", "ipopt", "sqp", "slsqp"}));
   ASSERT_GE(prof.rows.size(), 3u);
   double last_ipopt = -1;
@@ -78,7 +78,7 @@ TEST(Report, RendersFromTheFixtureFolder) {
   }
   EXPECT_EQ(std::stod(prof.rows.front()[0]), 1.0);
   EXPECT_EQ(std::stod(prof.rows.back()[1]), 1.0);
-  const tb::suite::CsvTable sum = tb::suite::read_csv((dir / "backend_summary.csv").string());
+  const tb::CsvTable sum = tb::read_csv((dir / "backend_summary.csv").string());
   ASSERT_EQ(sum.rows.size(), 3u);
   EXPECT_EQ(sum.rows[1][0], "sqp");
   EXPECT_NEAR(std::stod(sum.rows[1][sum.column("sgm_normalised")]), 1.0, 1e-12);

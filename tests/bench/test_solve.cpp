@@ -88,7 +88,7 @@ int solve_cli(const std::vector<std::string>& args, std::string* err = nullptr) 
 TEST(Pipeline, Approach2AssemblesAndValidatesTheMotion) {
   const Scenario s = coarse("paper-a2", 11.5);
   const PipelineResult r = run_pipeline(s, RunConfig{});
-  ASSERT_EQ(r.status, Termination::kSuccess) << cli::human_summary(r);
+  ASSERT_EQ(r.status, Termination::kSuccess) << human_summary(r);
   ASSERT_EQ(r.nlps.size(), 1u);
   EXPECT_EQ(r.nlps[0].nlp, "(26)");
   EXPECT_EQ(r.nlps[0].num_variables, 9 * 18 + 6);
@@ -119,7 +119,7 @@ TEST(Pipeline, Approach2AssemblesAndValidatesTheMotion) {
 
 TEST(Pipeline, Approach1HandsTheReleaseStateToTheStoppingPhase) {
   const PipelineResult r = run_pipeline(coarse("paper-a1", 11.5), RunConfig{});
-  ASSERT_EQ(r.status, Termination::kSuccess) << cli::human_summary(r);
+  ASSERT_EQ(r.status, Termination::kSuccess) << human_summary(r);
   ASSERT_EQ(r.nlps.size(), 2u);
   EXPECT_EQ(r.nlps[0].nlp, "(22)");
   EXPECT_EQ(r.nlps[1].nlp, "(24)");
@@ -139,7 +139,7 @@ TEST(Pipeline, Approach0SolvesThreeNlps) {
   // (18) cannot reach every such state in T_t. On this coarse grid 11.1 m is infeasible for (18), 11.2 to
   // 11.4 m solve.
   const PipelineResult r = run_pipeline(coarse("paper-a0", 11.3), RunConfig{});
-  ASSERT_EQ(r.status, Termination::kSuccess) << cli::human_summary(r);
+  ASSERT_EQ(r.status, Termination::kSuccess) << human_summary(r);
   ASSERT_EQ(r.nlps.size(), 3u);
   EXPECT_EQ(r.nlps[0].nlp, "(14)");
   EXPECT_EQ(r.nlps[0].num_variables, 6);
@@ -196,7 +196,7 @@ TEST(Pipeline, CvodesUsesAQuasiNewtonHessian) {
   const PipelineResult r = run_pipeline(coarse("paper-a2", 11.0), c);
   EXPECT_EQ(r.config.solver.hessian, HessianMode::kQuasiNewton);
   EXPECT_EQ(r.nlps[0].summary.evals.hess, 0);
-  EXPECT_EQ(r.status, Termination::kSuccess) << cli::human_summary(r);
+  EXPECT_EQ(r.status, Termination::kSuccess) << human_summary(r);
 }
 
 TEST(SolveCli, HelpAndBadInput) {

@@ -23,13 +23,13 @@ const PipelineResult& solved(const std::string& scenario, const std::string& int
     c.integrator = integrator;
     c.solver.time_limit_s = 300;
     it = cache.emplace(key, run_pipeline(load_scenario(scenario), c)).first;
-    std::printf("%s", cli::human_summary(it->second).c_str());
+    std::printf("%s", human_summary(it->second).c_str());
   }
   return it->second;
 }
 
 void expect_success(const PipelineResult& r) {
-  ASSERT_EQ(r.status, Termination::kSuccess) << cli::human_summary(r);
+  ASSERT_EQ(r.status, Termination::kSuccess) << human_summary(r);
   EXPECT_TRUE(r.success) << "verified success (pipeline.hpp)";
   for (const NlpRun& n : r.nlps) {
     SCOPED_TRACE(n.nlp);
@@ -53,7 +53,7 @@ TEST(SolveHeavy, PaperA0ByContinuationFromTheGoalBefore) {
   for (const NlpRun& n : before.nlps) c.warm_start.push_back(n.summary);
   c.goal.reset();
   const PipelineResult r = run_pipeline(s, c);
-  std::printf("%s", cli::human_summary(r).c_str());
+  std::printf("%s", human_summary(r).c_str());
   expect_success(r);
   EXPECT_DOUBLE_EQ(r.scenario.goal, 11.9);
 }
@@ -99,7 +99,7 @@ TEST(SolveHeavy, Torque70KeepsTheZmpInsideAndNoBalanceLeavesIt) {
   EXPECT_LT(on.validation.min_margin_knots, 1.0) << "the balance constraint is active under (29)";
 
   const PipelineResult& off = solved("paper-a2-torque70-nobalance");
-  ASSERT_EQ(off.status, Termination::kSuccess) << cli::human_summary(off);
+  ASSERT_EQ(off.status, Termination::kSuccess) << human_summary(off);
   EXPECT_FALSE(off.validation.knots_outside_support.empty());
   EXPECT_LT(off.validation.min_margin_knots, 0.0);
   std::printf("paper-a2-torque70-nobalance: %zu knots outside the support, first %d, ZMP in [%.4f, %.4f] m\n",

@@ -1,4 +1,4 @@
-// The suite's scheduler and files (bench/cli/suite_*.cpp) with stand-in runs: columns of runs.csv,
+// The suite's scheduler and files (bench/lib/suite_*.cpp, csv.cpp, run_record.cpp) with stand-in runs: columns of runs.csv,
 // --resume, the hard timeout, crashes, objective_gap, malformed matrices.
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -33,27 +33,41 @@ fs::path fresh_dir(const std::string& name) {
   return d;
 }
 
-// A stand-in for pipeline_run: the JSON shape of output_results' summary_json for one NLP "(26)".
-// The objective depends on the backend; "slsqp" returns a point whose verified primal infeasibility is
-// 1e-3 although it says success (the case verified success exists for).
-Json fake_result(const RunSpec& run, const std::string& marker_file) {
+// A stand-in for pipeline_run: the run record of one NLP "(26)". The objective depends on the backend;
+// "slsqp" returns a point whose verified primal infeasibility is 1e-3 although it says success (the case
+// verified success exists for); its verdict is tb::verified_success's, as run_pipeline's is.
+RunRecord fake_result(const RunSpec& run, const std::string& marker_file) {
   if (!marker_file.empty()) {
     std::ofstream(marker_file, std::ios::app) << run.run_id << "\n";
   }
   const bool bad = run.backend == "slsqp";
   const double f = run.backend == "ipopt" ? 100.0 : run.backend == "sqp" ? 100.5 : 90.0;
-  Json nlp = {{"nlp", "(26)"},          {"status", "success"}, {"solver_says_success", true}, {"iterations", 12},
-              {"objective", f},         {"primal_inf", 1e-9},  {"dual_inf", 1e-9},            {"wall_s", 0.25},
-              {"cpu_s", 0.24},          {"t_eval_s", 0.1},     {"t_linalg_s", 0.05},          {"f_evals", 13},
-              {"grad_evals", 13},       {"con_evals", 14},     {"jac_evals", 13},             {"hess_evals", 12},
-              {"rhs_evals", 1000},      {"sens_evals", 500},
-              {"verified", {{"primal_inf", bad ? 1e-3 : 2e-9}, {"bound_violation", 0.0}, {"dual_inf", 3e-8}}}};
-  return Json{{"scenario", run.scenario}, {"approach", 2}, {"goal", 13.0}, {"status", "success"},
-              {"nlps", Json::array({nlp})}, {"motion_cost", f},
-              {"validation", {{"landing_error_m", 0.004}, {"min_margin_knots", 12.5}, {"min_margin_fine", 11.0},
-                              {"max_bound_violation", 0.0}, {"final_speed", 1e-6}}},
-              {"history", Json::array({Json::array({"(26)", "0", "120", "1", "10", "0"}),
-                                       Json::array({"(26)", "1", "110", "0.1", "1", "1"})})}};
+  NlpRecord n;
+  n.nlp = "(26)";
+  n.status = "success";
+  n.solver_says_success = true;
+  n.figures = SolveFigures{12, f, 1e-9, 1e-9, 0.25, 0.24, 0.1, 0.05, 13, 13, 14, 13, 12, 1000, 500};
+  n.verified = VerifiedFigures{bad ? 1e-3 : 2e-9, 0.0, 3e-8, 0.0, ""};
+  n.success = verified_success(n.verified.primal_inf, n.verified.dual_inf, f, run.tol.tol);
+  RunRecord r;
+  r.scenario = run.scenario;
+  r.backend = run.backend;
+  r.integrator = run.integrator;
+  r.tol = run.tol.tol;
+  r.approach = 2;
+  r.goal = 13.0;
+  r.status = "success";
+  r.nlps = {n};
+  r.success = n.success;  // the pipeline's one NLP
+  sum_over_nlps(r);
+  r.motion_cost = f;
+  r.validation.landing_error_m = 0.004;
+  r.validation.min_margin_knots = 12.5;
+  r.validation.min_margin_fine = 11.0;
+  r.validation.max_bound_violation = 0.0;
+  r.validation.final_speed = 1e-6;
+  r.history = {{"(26)", IterationRecord{0, 120, 1, 10, 0}}, {"(26)", IterationRecord{1, 110, 0.1, 1, 1}}};
+  return r;
 }
 
 ScenarioInfo fake_describe(const RunSpec&) { return ScenarioInfo{2, 13.0}; }
@@ -107,7 +121,7 @@ TEST(SuiteCsv, TwoRunMatrixWritesExactlyTheDocumentedColumns) {
   EXPECT_EQ(runs.rows[3][runs.column("objective_gap")], "0.005");
 
   const CsvTable hist = read_csv((out / "history.csv").string());
-  EXPECT_EQ(hist.header, history_columns());
+  EXPECT_EQ(hist.header, suite_history_columns());
   ASSERT_EQ(hist.rows.size(), 4u);
   EXPECT_EQ(hist.rows[0][0], "paper-a2_ipopt_rk4_exact_default_cold_r1");
   EXPECT_EQ(hist.rows[1][hist.column("primal_inf")], "0.1");
@@ -212,7 +226,7 @@ TEST(SuiteRunner, CrashesAndExceptionsAreRows) {
   const Matrix m = parse_matrix("scenarios = [\"paper-a2\"]\nbackends = [\"ipopt\", \"sqp\", \"slsqp\"]\n", "m.toml");
   const SuiteTotals t = run_suite_matrix(
       m, quiet_options(out),
-      [](const RunSpec& r, const Matrix&, const std::string&) -> Json {
+      [](const RunSpec& r, const Matrix&, const std::string&) -> RunRecord {
         if (r.backend == "ipopt") std::_Exit(7);  // dies without a result
         if (r.backend == "sqp") throw std::runtime_error("integration failed");
         return fake_result(r, "");
@@ -350,7 +364,7 @@ TEST(SuiteCsv, SummaryTableGivesMediansAndRatios) {
   CsvTable t;
   t.header = runs_columns();
   auto row = [&](const std::string& be, const std::string& wall, const std::string& hessian = "exact") {
-    CsvRow r;
+    CsvRow r(&runs_columns());
     r.set("nlp", "all").set("scenario", "paper-a2").set("goal", "13").set("backend", be).set("wall_s", wall);
     r.set("hessian", hessian);
     r.set("success", "1").set("iterations", "10");

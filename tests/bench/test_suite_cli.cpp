@@ -12,7 +12,7 @@
 
 namespace {
 namespace fs = std::filesystem;
-using tb::suite::read_csv;
+using tb::read_csv;
 
 fs::path fresh_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("tb_test_suite_cli_" + name + "_" + std::to_string(::getpid()));
@@ -62,7 +62,7 @@ TEST(SuiteCli, ARealRunStoppedByTheTimeoutIsARow) {
   const std::string out = testing::internal::GetCapturedStdout();
   const std::string err = testing::internal::GetCapturedStderr();
   ASSERT_EQ(rc, 0) << err;
-  const tb::suite::CsvTable runs = read_csv((d / "out" / "runs.csv").string());
+  const tb::CsvTable runs = read_csv((d / "out" / "runs.csv").string());
   ASSERT_EQ(runs.rows.size(), 1u);
   EXPECT_EQ(runs.rows[0][runs.column("status")], "timeout");
   EXPECT_EQ(runs.rows[0][runs.column("nlp")], "all");
@@ -107,7 +107,7 @@ TEST(MaxRangeCli, AGoalThatTimesOutEndsTheSearchWithARow) {
   testing::internal::GetCapturedStderr();
   const std::string out = testing::internal::GetCapturedStdout();
   EXPECT_EQ(rc, 1);  // no goal was reached: a timeout before the first reached goal ends the search
-  const tb::suite::CsvTable t = read_csv(csv);
+  const tb::CsvTable t = read_csv(csv);
   ASSERT_EQ(t.rows.size(), 1u);  // cold only: no previous solution to warm-start from
   EXPECT_EQ(t.rows[0][t.column("status")], "timeout");
   EXPECT_EQ(t.rows[0][t.column("goal")], "12");

@@ -12,8 +12,8 @@
 
 namespace {
 namespace fs = std::filesystem;
-using tb::suite::CsvTable;
-using tb::suite::read_csv;
+using tb::CsvTable;
+using tb::read_csv;
 
 // A field as a number; NaN when empty (so that a failed expectation reads as one, not as an exception).
 double num(const std::string& s) { return s.empty() ? std::nan("") : std::stod(s); }

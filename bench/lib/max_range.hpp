@@ -1,0 +1,56 @@
+// The paper's experiment of the largest reachable goal (section 5): the goal increased in fixed steps,
+// each goal solved cold and warm-started from the previous goal's verified solution, every solve in an
+// isolated child (isolation.hpp), one CSV row per goal and start from the solve's run record.
+#pragma once
+
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "bench/lib/pipeline.hpp"
+#include "bench/lib/run_record.hpp"
+#include "problem/ocp/scenario.hpp"
+
+namespace tb {
+
+/// The max-range CSV's columns: scenario, approach, backend, integrator, start, goal, warm_start, status,
+/// success, iterations, wall_s, objective, landing_error_m, release_vx, release_vz, flight_time, range.
+const std::vector<std::string>& max_range_columns();
+
+/// One solve of one goal, as the search hands it to on_solve (for progress lines).
+struct GoalSolve {
+  double goal = 0;
+  std::string start;  ///< "cold" or "warm"
+  RunRecord record;   ///< success: reached (verified, tb::verified_success)
+};
+
+struct MaxRangeParams {
+  Scenario scenario;
+  RunConfig config;            ///< backend, integrator, solver options; cold start (the goal is the search's)
+  double start = 0, stop = 0;  ///< first and last goal tried [m]
+  double step = 0.1;           ///< goal increment [m]
+  bool warm = true;            ///< also solve each goal from the previous goal's solution
+  double timeout_s = 300;      ///< hard wall-clock limit of one solve [s]
+  std::string out_csv;         ///< the CSV (replaced; its folder created)
+  std::function<void(const GoalSolve&)> on_solve;  ///< called after each solve, when set
+};
+
+struct MaxRangeResult {
+  static constexpr double kNone = std::numeric_limits<double>::quiet_NaN();
+  double max_cold = kNone, max_warm = kNone;  ///< largest goal reached cold / warm (NaN: none)
+  bool any_reached = false;
+  /// The warm-start saving over the goals reached both ways: total times, and the median per-goal ratio
+  /// cold / warm (NaN when there is none).
+  int both = 0;
+  double total_cold_s = 0, total_warm_s = 0, median_ratio = kNone;
+  double saving() const { return total_warm_s > 0 ? total_cold_s / total_warm_s : kNone; }
+};
+
+/// Runs the search. The search begins at the first goal reached (lower goals are tried cold and recorded; a
+/// timeout there ends it) and stops at the first goal after it that is reached neither cold nor warm. The
+/// warm solve of goal g starts from the previous goal's verified solution (warm if verified, else cold),
+/// primal and multipliers. Throws std::runtime_error when the CSV cannot be written.
+MaxRangeResult search_max_range(const MaxRangeParams& params);
+
+}  // namespace tb
