@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -358,6 +359,52 @@ TEST(SuiteCsv, ReadsQuotedFieldsAndDropsACutOffLine) {
   EXPECT_EQ(csv_escape(t.rows[0][0]), "\"x, \"\"y\"\"\"");
   EXPECT_EQ(t.rows[1][1], "4");
   fs::remove_all(out);
+}
+
+TEST(SuiteCsv, NumbersReadBackAsTheSameDouble) {
+  for (double v : {0.1, 1e-6, 95536.59199098128, 1.0 / 3.0, -2.5e-300, 13.0, 0.0})
+    EXPECT_EQ(read_number(format_number(v)), v) << format_number(v);
+  EXPECT_EQ(format_number(1e-6), "1e-06");
+  EXPECT_EQ(format_number(13.0), "13");
+  EXPECT_EQ(format_number(std::nan("")), "nan");
+  EXPECT_EQ(format_number(-INFINITY), "-inf");
+  EXPECT_EQ(read_number("inf"), INFINITY);
+  EXPECT_TRUE(std::isnan(read_number("")));
+  EXPECT_EQ(csv_line({"(26)", "a,b", "1e-06"}), "(26),\"a,b\",1e-06");
+}
+
+TEST(RunRecord, JsonRoundTripKeepsTheFiguresAndTheVerdict) {
+  RunSpec run = expand_runs(two_run_matrix()).front();
+  RunRecord r = fake_result(run, "");
+  r.hessian_given = HessianMode::kExact;
+  r.hessian_used = HessianMode::kQuasiNewton;
+  r.nlps[0].verified.dual_inf = INFINITY;  // measure_kkt's value for a point it cannot measure
+  r.nlps[0].success = false;
+  r.success = false;
+  sum_over_nlps(r);
+  r.history[1].it.step = INFINITY;
+  r.warm_source = WarmSource{12.9, "success", true};
+  const RunRecord back = run_record_from_json(to_json(r, RecordJson::kResult));
+  ASSERT_EQ(back.nlps.size(), 1u);
+  EXPECT_EQ(back.nlps[0].figures.objective, 100.0);
+  EXPECT_EQ(back.nlps[0].figures.rhs_evals, 1000);
+  EXPECT_EQ(back.nlps[0].verified.primal_inf, 2e-9);
+  EXPECT_EQ(back.nlps[0].verified.dual_inf, INFINITY);
+  EXPECT_EQ(back.verified.dual_inf, INFINITY);
+  EXPECT_FALSE(back.success);
+  EXPECT_TRUE(back.solver_says_success);
+  EXPECT_EQ(back.total.iterations, 12);
+  EXPECT_EQ(back.hessian_given, HessianMode::kExact);
+  EXPECT_EQ(back.hessian_used, HessianMode::kQuasiNewton);
+  EXPECT_EQ(back.validation.landing_error_m, 0.004);
+  ASSERT_EQ(back.history.size(), 2u);
+  EXPECT_EQ(back.history[1].it.primal_inf, 0.1);
+  EXPECT_EQ(back.history[1].it.step, INFINITY);
+  ASSERT_TRUE(back.warm_source.has_value());
+  EXPECT_EQ(back.warm_source->goal, 12.9);
+  // summary.json's fields leave out what only result.json holds.
+  EXPECT_FALSE(to_json(r).contains("history"));
+  EXPECT_FALSE(to_json(r).contains("warm_source"));
 }
 
 TEST(SuiteCsv, SummaryTableGivesMediansAndRatios) {
