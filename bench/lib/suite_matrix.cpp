@@ -8,17 +8,13 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
-#include <toml++/toml.h>
 
 #include "backends/nlp/solver.hpp"
+#include "problem/common/toml_reader.hpp"
 #include "problem/model/robot.hpp"
 
 namespace tb::suite {
 namespace {
-
-[[noreturn]] void fail(const std::string& source, const std::string& key, const std::string& why) {
-  throw std::invalid_argument(source + ": " + key + ": " + why);
-}
 
 std::string number_text(double v) {
   char buf[64];
@@ -26,34 +22,7 @@ std::string number_text(double v) {
   return buf;
 }
 
-double as_number(const toml::node& n, const std::string& source, const std::string& key) {
-  if (auto i = n.value_exact<int64_t>()) return static_cast<double>(*i);
-  if (auto d = n.value_exact<double>()) return *d;
-  fail(source, key, "must be a number");
-}
-
-std::vector<std::string> string_array(const toml::node& n, const std::string& source, const std::string& key) {
-  const toml::array* a = n.as_array();
-  if (!a) fail(source, key, "must be an array of strings");
-  std::vector<std::string> out;
-  for (const toml::node& e : *a) {
-    auto s = e.value_exact<std::string>();
-    if (!s) fail(source, key, "must be an array of strings");
-    out.push_back(*s);
-  }
-  if (out.empty()) fail(source, key, "must not be empty");
-  return out;
-}
-
-std::vector<double> number_array(const toml::node& n, const std::string& source, const std::string& key) {
-  const toml::array* a = n.as_array();
-  if (!a) fail(source, key, "must be an array of numbers");
-  std::vector<double> out;
-  for (const toml::node& e : *a) out.push_back(as_number(e, source, key));
-  return out;
-}
-
-void check_in(const std::vector<std::string>& values, const std::vector<std::string>& known, const std::string& source,
+void check_in(const std::vector<std::string>& values, const std::vector<std::string>& known, const TomlReader& r,
               const std::string& key) {
   for (const std::string& v : values) {
     bool ok = false;
@@ -61,7 +30,7 @@ void check_in(const std::vector<std::string>& values, const std::vector<std::str
     if (!ok) {
       std::string list;
       for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
-      fail(source, key, "unknown value '" + v + "' (known: " + list + ")");
+      r.fail(key, "unknown value '" + v + "' (known: " + list + ")");
     }
   }
 }
@@ -92,119 +61,101 @@ std::string RunSpec::scenario_label() const {
 }
 
 Matrix parse_matrix(std::string_view text, const std::string& source) {
-  toml::table tbl;
-  try {
-    tbl = toml::parse(text, source);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream os;
-    os << source << ":" << e.source().begin.line << ": TOML syntax error: " << e.description();
-    throw std::invalid_argument(os.str());
-  }
+  const toml::table tbl = parse_toml(text, source);
+  const TomlReader top(tbl, source);
   Matrix m;
   m.source = source;
   m.text = std::string(text);
   m.name = std::filesystem::path(source).stem().string();
 
-  static const std::set<std::string> kKnown = {"name",     "description", "scenarios",   "backends",  "integrators",
-                                               "hessian",  "tol",         "warm_start",  "goals",     "repeat",
-                                               "timeout_s", "max_iter",   "warm_goal_offset", "sweep", "exclude"};
-  for (const auto& [k, v] : tbl) {
-    const std::string key(k.str());
-    if (!kKnown.count(key))
-      fail(source, key,
+  top.only({"name", "description", "scenarios", "backends", "integrators", "hessian", "tol", "warm_start", "goals",
+            "repeat", "timeout_s", "max_iter", "warm_goal_offset", "sweep", "exclude"},
            "unknown key (known: name, description, scenarios, backends, integrators, hessian, tol, warm_start, goals, "
            "repeat, timeout_s, max_iter, warm_goal_offset, sweep, exclude)");
-  }
 
-  if (auto n = tbl["name"]) {
-    auto s = n.value_exact<std::string>();
-    if (!s || s->empty()) fail(source, "name", "must be a non-empty string");
-    m.name = *s;
+  if (top.has("name")) {
+    m.name = top.string("name", "must be a non-empty string");
+    if (m.name.empty()) top.fail("name", "must be a non-empty string");
   }
-  if (auto n = tbl["description"]) {
-    auto s = n.value_exact<std::string>();
-    if (!s) fail(source, "description", "must be a string");
-    m.description = *s;
+  if (top.has("description")) m.description = top.string("description");
+  if (!top.has("scenarios")) top.fail("scenarios", "missing (an array of scenario names or files)");
+  m.scenarios = top.strings("scenarios");
+  if (!top.has("backends")) top.fail("backends", "missing (an array of ipopt, slsqp, sqp)");
+  m.backends = top.strings("backends");
+  check_in(m.backends, solver_names(), top, "backends");
+  if (top.has("integrators")) {
+    m.integrators = top.strings("integrators");
+    check_in(m.integrators, {"rk4", "cvodes"}, top, "integrators");
   }
-  if (!tbl["scenarios"]) fail(source, "scenarios", "missing (an array of scenario names or files)");
-  m.scenarios = string_array(*tbl["scenarios"].node(), source, "scenarios");
-  if (!tbl["backends"]) fail(source, "backends", "missing (an array of ipopt, slsqp, sqp)");
-  m.backends = string_array(*tbl["backends"].node(), source, "backends");
-  check_in(m.backends, solver_names(), source, "backends");
-  if (auto n = tbl["integrators"]) {
-    m.integrators = string_array(*n.node(), source, "integrators");
-    check_in(m.integrators, {"rk4", "cvodes"}, source, "integrators");
+  if (top.has("hessian")) {
+    m.hessian = top.strings("hessian");
+    check_in(m.hessian, {"exact", "quasi-newton"}, top, "hessian");
   }
-  if (auto n = tbl["hessian"]) {
-    m.hessian = string_array(*n.node(), source, "hessian");
-    check_in(m.hessian, {"exact", "quasi-newton"}, source, "hessian");
-  }
-  if (auto n = tbl["tol"]) {
-    const toml::array* a = n.as_array();
-    if (!a || a->empty()) fail(source, "tol", "must be a non-empty array of tiers (low, default, high) or numbers");
+  if (top.has("tol")) {
+    const toml::array* a = top.node("tol").as_array();
+    if (!a || a->empty()) top.fail("tol", "must be a non-empty array of tiers (low, default, high) or numbers");
     m.tols.clear();
     for (const toml::node& e : *a) {
       if (auto s = e.value_exact<std::string>()) {
         try {
           m.tols.push_back(tol_tier(*s));
         } catch (const std::invalid_argument& err) {
-          fail(source, "tol", err.what());
+          top.fail("tol", err.what());
         }
       } else {
-        const double v = as_number(e, source, "tol");
-        if (!(v > 0) || !std::isfinite(v)) fail(source, "tol", "a tolerance must be a positive number");
+        const double v = top.as_number(e, "tol");
+        if (!(v > 0) || !std::isfinite(v)) top.fail("tol", "a tolerance must be a positive number");
         char buf[32];
         std::snprintf(buf, sizeof buf, "%.0e", v);
         m.tols.push_back(TolTier{buf, v});
       }
     }
   }
-  if (auto n = tbl["warm_start"]) {
-    const std::vector<std::string> v = string_array(*n.node(), source, "warm_start");
-    check_in(v, {"cold", "warm"}, source, "warm_start");
+  if (top.has("warm_start")) {
+    const std::vector<std::string> v = top.strings("warm_start");
+    check_in(v, {"cold", "warm"}, top, "warm_start");
     m.warm_start.clear();
     for (const std::string& s : v) m.warm_start.push_back(s == "warm");
   }
-  if (auto n = tbl["goals"]) {
-    m.goals = number_array(*n.node(), source, "goals");
+  if (top.has("goals")) {
+    m.goals = top.numbers("goals");
     for (double g : m.goals)
-      if (!std::isfinite(g)) fail(source, "goals", "goals must be finite numbers");
+      if (!std::isfinite(g)) top.fail("goals", "goals must be finite numbers");
   }
-  if (auto n = tbl["repeat"]) {
-    auto i = n.value_exact<int64_t>();
-    if (!i || *i < 1 || *i > 1000) fail(source, "repeat", "must be an integer in [1, 1000]");
-    m.repeat = static_cast<int>(*i);
+  if (top.has("repeat")) {
+    const long i = top.integer("repeat", "must be an integer in [1, 1000]");
+    if (i < 1 || i > 1000) top.fail("repeat", "must be an integer in [1, 1000]");
+    m.repeat = static_cast<int>(i);
   }
-  if (auto n = tbl["timeout_s"]) {
-    m.timeout_s = as_number(*n.node(), source, "timeout_s");
-    if (!(m.timeout_s > 0) || !std::isfinite(m.timeout_s)) fail(source, "timeout_s", "must be a positive number");
+  if (top.has("timeout_s")) {
+    m.timeout_s = top.number("timeout_s");
+    if (!(m.timeout_s > 0) || !std::isfinite(m.timeout_s)) top.fail("timeout_s", "must be a positive number");
   }
-  if (auto n = tbl["max_iter"]) {
-    auto i = n.value_exact<int64_t>();
-    if (!i || *i < 1) fail(source, "max_iter", "must be a positive integer");
-    m.max_iter = static_cast<int>(*i);
+  if (top.has("max_iter")) {
+    const long i = top.integer("max_iter", "must be a positive integer");
+    if (i < 1) top.fail("max_iter", "must be a positive integer");
+    m.max_iter = static_cast<int>(i);
   }
-  if (auto n = tbl["warm_goal_offset"]) {
-    m.warm_goal_offset = as_number(*n.node(), source, "warm_goal_offset");
+  if (top.has("warm_goal_offset")) {
+    m.warm_goal_offset = top.number("warm_goal_offset");
     if (m.warm_goal_offset == 0 || !std::isfinite(m.warm_goal_offset))
-      fail(source, "warm_goal_offset", "must be a non-zero number");
+      top.fail("warm_goal_offset", "must be a non-zero number");
   }
-  if (auto n = tbl["sweep"]) {
-    const toml::table* s = n.as_table();
-    if (!s) fail(source, "sweep", "must be a table with delta and/or T_t arrays");
+  if (top.has("sweep")) {
+    const TomlReader sw = top.table("sweep", "must be a table with delta and/or T_t arrays");
     std::vector<double> deltas, tts;
-    for (const auto& [k, v] : *s) {
-      const std::string key = "sweep." + std::string(k.str());
-      if (k.str() == "delta")
-        deltas = number_array(v, source, key);
-      else if (k.str() == "T_t")
-        tts = number_array(v, source, key);
+    for (const auto& [k, v] : sw.table()) {
+      const std::string key(k.str());
+      if (key == "delta")
+        deltas = sw.numbers(key);
+      else if (key == "T_t")
+        tts = sw.numbers(key);
       else
-        fail(source, key, "unknown key (known: delta, T_t)");
-      for (double d : number_array(v, source, key))
-        if (!(d > 0) || !std::isfinite(d)) fail(source, key, "values must be positive numbers");
+        sw.fail(key, "unknown key (known: delta, T_t)");
+      for (double d : sw.numbers(key))
+        if (!(d > 0) || !std::isfinite(d)) sw.fail(key, "values must be positive numbers");
     }
-    if (deltas.empty() && tts.empty()) fail(source, "sweep", "needs a non-empty delta or T_t array");
+    if (deltas.empty() && tts.empty()) top.fail("sweep", "needs a non-empty delta or T_t array");
     m.variants.clear();
     const std::vector<std::optional<double>> dl = deltas.empty() ? std::vector<std::optional<double>>{std::nullopt}
                                                                  : std::vector<std::optional<double>>(deltas.begin(), deltas.end());
@@ -213,30 +164,30 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
     for (const auto& d : dl)
       for (const auto& t : tl) m.variants.push_back(Variant{d, t});
   }
-  if (auto n = tbl["exclude"]) {
-    const toml::array* a = n.as_array();
-    if (!a) fail(source, "exclude", "must be an array of tables ([[exclude]])");
+  if (top.has("exclude")) {
+    const toml::array* a = top.node("exclude").as_array();
+    if (!a) top.fail("exclude", "must be an array of tables ([[exclude]])");
     for (const toml::node& e : *a) {
       const toml::table* t = e.as_table();
-      if (!t || t->empty()) fail(source, "exclude", "each entry must be a non-empty table");
+      if (!t || t->empty()) top.fail("exclude", "each entry must be a non-empty table");
+      const TomlReader entry(*t, source, "exclude.");
       Exclude ex;
       for (const auto& [k, v] : *t) {
-        const std::string key = "exclude." + std::string(k.str());
-        auto s = v.value_exact<std::string>();
-        if (!s) fail(source, key, "must be a string");
-        if (k.str() == "scenario") ex.scenario = *s;
-        else if (k.str() == "variant") ex.variant = *s;
-        else if (k.str() == "backend") ex.backend = *s;
-        else if (k.str() == "integrator") ex.integrator = *s;
-        else if (k.str() == "hessian") ex.hessian = *s;
-        else if (k.str() == "tol") ex.tol = *s;
-        else if (k.str() == "warm_start") ex.warm_start = *s;
-        else fail(source, key, "unknown key (known: scenario, variant, backend, integrator, hessian, tol, warm_start)");
+        const std::string key(k.str());
+        const std::string s = entry.string(key);
+        if (key == "scenario") ex.scenario = s;
+        else if (key == "variant") ex.variant = s;
+        else if (key == "backend") ex.backend = s;
+        else if (key == "integrator") ex.integrator = s;
+        else if (key == "hessian") ex.hessian = s;
+        else if (key == "tol") ex.tol = s;
+        else if (key == "warm_start") ex.warm_start = s;
+        else entry.fail(key, "unknown key (known: scenario, variant, backend, integrator, hessian, tol, warm_start)");
       }
       m.excludes.push_back(ex);
     }
   }
-  if (expand_runs(m).empty()) fail(source, "exclude", "the matrix expands to no run");
+  if (expand_runs(m).empty()) top.fail("exclude", "the matrix expands to no run");
   return m;
 }
 

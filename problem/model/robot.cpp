@@ -6,7 +6,8 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
-#include <toml++/toml.h>
+
+#include "problem/common/toml_reader.hpp"
 
 namespace tb {
 
@@ -32,10 +33,6 @@ const Field kFields[] = {
     {"m_p", &RobotParams::m_p, Field::kNonNegative}, {"g", &RobotParams::g, Field::kPositive},
 };
 
-[[noreturn]] void fail(const std::string& source, const std::string& key, const std::string& reason) {
-  throw std::invalid_argument(source + ": " + key + ": " + reason);
-}
-
 }  // namespace
 
 const std::vector<std::string>& robot_param_names() {
@@ -58,50 +55,33 @@ double robot_param(const RobotParams& p, std::string_view name) {
 }
 
 RobotParams parse_robot(std::string_view toml_text, const std::string& source) {
-  toml::table tbl;
-  try {
-    tbl = toml::parse(toml_text, source);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream os;
-    os << source << ":" << e.source().begin.line << ": TOML syntax error: " << e.description();
-    throw std::invalid_argument(os.str());
-  }
+  const toml::table tbl = parse_toml(toml_text, source);
+  const TomlReader r(tbl, source);
   RobotParams p;
   p.name = std::filesystem::path(source).stem().string();
   std::set<std::string> known = {"name"};
   for (const Field& f : kFields) known.insert(f.name);
-  for (const auto& [k, v] : tbl) {
-    const std::string key(k.str());
-    if (!known.count(key)) fail(source, key, "unknown key (expected one of the spec's symbols: r_w, m_b, ..., m_p, g)");
-  }
-  if (auto n = tbl["name"]) {
-    if (!n.is_string()) fail(source, "name", "must be a string");
-    p.name = *n.value<std::string>();
-  }
+  r.only(known, "unknown key (expected one of the spec's symbols: r_w, m_b, ..., m_p, g)");
+  if (r.has("name")) p.name = r.string("name");
   for (const Field& f : kFields) {
-    auto node = tbl[f.name];
-    if (!node) {
-      if (std::string(f.name) == "g") continue;  // default 9.81
-      fail(source, f.name, "missing");
-    }
-    if (!node.is_number()) fail(source, f.name, "must be a number");
-    const double v = *node.value<double>();
-    if (!std::isfinite(v)) fail(source, f.name, "must be finite");
+    if (std::string(f.name) == "g" && !r.has(f.name)) continue;  // default 9.81
+    const double v = r.number(f.name);
+    if (!std::isfinite(v)) r.fail(f.name, "must be finite");
     switch (f.kind) {
       case Field::kPositive:
-        if (!(v > 0)) fail(source, f.name, "must be > 0 (got " + std::to_string(v) + ")");
+        if (!(v > 0)) r.fail(f.name, "must be > 0 (got " + std::to_string(v) + ")");
         break;
       case Field::kNonNegative:
-        if (!(v >= 0)) fail(source, f.name, "must be >= 0 (got " + std::to_string(v) + ")");
+        if (!(v >= 0)) r.fail(f.name, "must be >= 0 (got " + std::to_string(v) + ")");
         break;
       default:
         break;
     }
     p.*(f.member) = v;
   }
-  if (!(p.p_r < p.p_f)) fail(source, "p_r", "rear caster must lie behind the front one (p_r < p_f)");
-  if (!(p.c1 <= p.h1)) fail(source, "c1", "link-1 CoM must lie on the link (c1 <= h1)");
-  if (!(p.c2 <= p.h2)) fail(source, "c2", "link-2 CoM must lie on the link (c2 <= h2)");
+  if (!(p.p_r < p.p_f)) r.fail("p_r", "rear caster must lie behind the front one (p_r < p_f)");
+  if (!(p.c1 <= p.h1)) r.fail("c1", "link-1 CoM must lie on the link (c1 <= h1)");
+  if (!(p.c2 <= p.h2)) r.fail("c2", "link-2 CoM must lie on the link (c2 <= h2)");
   return p;
 }
 

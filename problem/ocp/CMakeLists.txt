@@ -1,3 +1,3 @@
 # The OCP with its stages, scenarios, the multiple-shooting transcription and the validation.
 throwbench_layer(throwbench_ocp FOLDER problem/ocp
-  DEPS throwbench_model throwbench_integrators throwbench_nlp PRIVATE_DEPS tomlplusplus::tomlplusplus)
+  DEPS throwbench_model throwbench_integrators throwbench_nlp)

@@ -4,11 +4,10 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <set>
 #include <sstream>
 #include <stdexcept>
-#include <toml++/toml.h>
 
+#include "problem/common/toml_reader.hpp"
 #include "problem/model/model.hpp"
 
 namespace tb {
@@ -17,10 +16,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-[[noreturn]] void fail(const std::string& source, const std::string& key, const std::string& reason) {
-  throw std::invalid_argument(source + ": " + key + ": " + reason);
-}
-
 std::string num(double v) {
   std::ostringstream os;
   os.precision(10);
@@ -28,82 +23,10 @@ std::string num(double v) {
   return os.str();
 }
 
-// Reads the keys of one TOML table, naming each as "<prefix><key>" in errors.
-class TableReader {
- public:
-  TableReader(const toml::table& t, std::string source, std::string prefix)
-      : t_(t), source_(std::move(source)), prefix_(std::move(prefix)) {}
-
-  // Every key of the table must be one of `allowed`.
-  void only(const std::set<std::string>& allowed) const {
-    for (const auto& [k, v] : t_) {
-      const std::string key(k.str());
-      if (!allowed.count(key)) {
-        std::string list;
-        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-        fail(source_, prefix_ + key, "unknown key (expected one of: " + list + ")");
-      }
-    }
-  }
-
-  toml::node_view<const toml::node> node(const std::string& key) const {
-    auto n = t_[key];
-    if (!n) fail(source_, prefix_ + key, "missing");
-    return n;
-  }
-  bool has(const std::string& key) const { return static_cast<bool>(t_[key]); }
-
-  double number(const std::string& key) const {
-    auto n = node(key);
-    if (!n.is_number()) fail(source_, prefix_ + key, "must be a number");
-    const double v = *n.value<double>();
-    if (std::isnan(v)) fail(source_, prefix_ + key, "must not be nan");
-    return v;
-  }
-  double finite(const std::string& key) const {
-    const double v = number(key);
-    if (!std::isfinite(v)) fail(source_, prefix_ + key, "must be finite");
-    return v;
-  }
-  bool boolean(const std::string& key) const {
-    auto n = node(key);
-    if (!n.is_boolean()) fail(source_, prefix_ + key, "must be true or false");
-    return *n.value<bool>();
-  }
-  std::string string(const std::string& key) const {
-    auto n = node(key);
-    if (!n.is_string()) fail(source_, prefix_ + key, "must be a string");
-    return *n.value<std::string>();
-  }
-  long integer(const std::string& key) const {
-    auto n = node(key);
-    if (!n.is_integer()) fail(source_, prefix_ + key, "must be an integer");
-    return static_cast<long>(*n.value<int64_t>());
-  }
-  // An array of three numbers (inf allowed, nan not).
-  Vec3 vec3(const std::string& key) const {
-    auto n = node(key);
-    const toml::array* a = n.as_array();
-    if (!a || a->size() != 3) fail(source_, prefix_ + key, "must be an array of 3 numbers");
-    Vec3 v;
-    for (int i = 0; i < 3; ++i) {
-      const toml::node& e = *a->get(static_cast<std::size_t>(i));
-      if (!e.is_number()) fail(source_, prefix_ + key, "must be an array of 3 numbers");
-      v(i) = *e.value<double>();
-      if (std::isnan(v(i))) fail(source_, prefix_ + key, "must not contain nan");
-    }
-    return v;
-  }
-  const toml::table& table(const std::string& key) const {
-    auto n = node(key);
-    if (!n.is_table()) fail(source_, prefix_ + key, "must be a table ([" + prefix_ + key + "])");
-    return *n.as_table();
-  }
-
- private:
-  const toml::table& t_;
-  std::string source_, prefix_;
-};
+Vec3 vec3(const TomlReader& r, const std::string& key) {
+  const std::vector<double> v = r.numbers(key, 3);
+  return Vec3(v[0], v[1], v[2]);
+}
 
 const char* kQNames[3] = {"x_b", "q1", "q2"};
 const char* kQdNames[3] = {"x_b_dot", "q1_dot", "q2_dot"};
@@ -154,19 +77,12 @@ std::string resolve_scenario_path(const std::string& name_or_path) {
 }
 
 Scenario parse_scenario(std::string_view toml_text, const std::string& source) {
-  toml::table tbl;
-  try {
-    tbl = toml::parse(toml_text, source);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream os;
-    os << source << ":" << e.source().begin.line << ": TOML syntax error: " << e.description();
-    throw std::invalid_argument(os.str());
-  }
+  const toml::table tbl = parse_toml(toml_text, source);
   Scenario s;
   s.source = source;
   s.name = fs::path(source).stem().string();
 
-  const TableReader top(tbl, source, "");
+  const TomlReader top(tbl, source);
   top.only({"description", "robot", "approach", "goal", "balance", "T_t", "T_s", "delta", "rho", "bounds", "initial"});
   if (top.has("description")) (void)top.string("description");
 
@@ -177,38 +93,37 @@ Scenario parse_scenario(std::string_view toml_text, const std::string& source) {
     s.robot = load_robot(fs::path(robot).is_relative() && fs::is_regular_file(beside) ? beside.string()
                                                                                        : resolve_robot_path(robot));
   } catch (const std::invalid_argument& e) {
-    fail(source, "robot", e.what());
+    top.fail("robot", e.what());
   }
 
   const long approach = top.integer("approach");
-  if (approach < 0 || approach > 2) fail(source, "approach", "must be 0, 1 or 2 (got " + std::to_string(approach) + ")");
+  if (approach < 0 || approach > 2) top.fail("approach", "must be 0, 1 or 2 (got " + std::to_string(approach) + ")");
   s.approach = static_cast<int>(approach);
 
   s.T_t = top.finite("T_t");
-  if (!(s.T_t > 0)) fail(source, "T_t", "must be > 0 (got " + num(s.T_t) + ")");
+  if (!(s.T_t > 0)) top.fail("T_t", "must be > 0 (got " + num(s.T_t) + ")");
   s.T_s = top.finite("T_s");
-  if (!(s.T_s > 0)) fail(source, "T_s", "must be > 0 (got " + num(s.T_s) + ")");
+  if (!(s.T_s > 0)) top.fail("T_s", "must be > 0 (got " + num(s.T_s) + ")");
   s.delta = top.finite("delta");
-  if (!(s.delta > 0)) fail(source, "delta", "must be > 0 (got " + num(s.delta) + ")");
+  if (!(s.delta > 0)) top.fail("delta", "must be > 0 (got " + num(s.delta) + ")");
   if (divide(s.T_t, s.delta) < 0)
-    fail(source, "delta", num(s.delta) + " does not divide T_t = " + num(s.T_t) + " (within 1e-9 s)");
+    top.fail("delta", num(s.delta) + " does not divide T_t = " + num(s.T_t) + " (within 1e-9 s)");
   if (divide(s.T_s, s.delta) < 0)
-    fail(source, "delta", num(s.delta) + " does not divide T_s = " + num(s.T_s) + " (within 1e-9 s)");
+    top.fail("delta", num(s.delta) + " does not divide T_s = " + num(s.T_s) + " (within 1e-9 s)");
   s.rho = top.finite("rho");
-  if (!(s.rho >= 0)) fail(source, "rho", "must be >= 0 (got " + num(s.rho) + ")");
+  if (!(s.rho >= 0)) top.fail("rho", "must be >= 0 (got " + num(s.rho) + ")");
   s.balance = top.boolean("balance");
 
   // [bounds]: q_min/q_max on (x_b, q1, q2), symmetric |qd| <= qd_max, |u| <= u_max (paper (28), (29)).
-  const TableReader b(top.table("bounds"), source, "bounds.");
+  const TomlReader b = top.table("bounds");
   b.only({"name", "q_min", "q_max", "qd_max", "u_max"});
   s.bounds_name = b.string("name");
-  const Vec3 q_min = b.vec3("q_min"), q_max = b.vec3("q_max"), qd_max = b.vec3("qd_max"), u_max = b.vec3("u_max");
+  const Vec3 q_min = vec3(b, "q_min"), q_max = vec3(b, "q_max"), qd_max = vec3(b, "qd_max"), u_max = vec3(b, "u_max");
   for (int j = 0; j < 3; ++j) {
     if (!(q_min(j) <= q_max(j)))
-      fail(source, "bounds.q_min", std::string(kQNames[j]) + ": need q_min <= q_max (" + num(q_min(j)) + " > " +
-                                       num(q_max(j)) + ")");
-    if (!(qd_max(j) > 0)) fail(source, "bounds.qd_max", std::string(kQdNames[j]) + ": must be > 0");
-    if (!(u_max(j) > 0)) fail(source, "bounds.u_max", std::string(kUNames[j]) + ": must be > 0");
+      b.fail("q_min", std::string(kQNames[j]) + ": need q_min <= q_max (" + num(q_min(j)) + " > " + num(q_max(j)) + ")");
+    if (!(qd_max(j) > 0)) b.fail("qd_max", std::string(kQdNames[j]) + ": must be > 0");
+    if (!(u_max(j) > 0)) b.fail("u_max", std::string(kUNames[j]) + ": must be > 0");
   }
   s.bounds.x_min << q_min, -qd_max;
   s.bounds.x_max << q_max, qd_max;
@@ -216,17 +131,17 @@ Scenario parse_scenario(std::string_view toml_text, const std::string& source) {
   s.bounds.u_max = u_max;
 
   // [initial]: x_init = (q, qd), inside the bounds.
-  const TableReader in(top.table("initial"), source, "initial.");
+  const TomlReader in = top.table("initial");
   in.only({"q", "qd"});
-  const Vec3 q0 = in.vec3("q"), qd0 = in.vec3("qd");
+  const Vec3 q0 = vec3(in, "q"), qd0 = vec3(in, "qd");
   s.x_init << q0, qd0;
   for (int j = 0; j < 6; ++j) {
-    const std::string key = j < 3 ? "initial.q" : "initial.qd";
+    const std::string key = j < 3 ? "q" : "qd";
     const std::string comp = j < 3 ? kQNames[j] : kQdNames[j - 3];
-    if (!std::isfinite(s.x_init(j))) fail(source, key, comp + " must be finite");
+    if (!std::isfinite(s.x_init(j))) in.fail(key, comp + " must be finite");
     if (s.x_init(j) < s.bounds.x_min(j) || s.x_init(j) > s.bounds.x_max(j))
-      fail(source, key, comp + " = " + num(s.x_init(j)) + " lies outside its bounds [" + num(s.bounds.x_min(j)) +
-                            ", " + num(s.bounds.x_max(j)) + "]");
+      in.fail(key, comp + " = " + num(s.x_init(j)) + " lies outside its bounds [" + num(s.bounds.x_min(j)) + ", " +
+                       num(s.bounds.x_max(j)) + "]");
   }
 
   // The goal must lie ahead of the end effector's initial x (the throw is forward, spec section 5).
