@@ -9,6 +9,7 @@
 
 #include "integrators/cvodes.hpp"
 #include "problem/model/model.hpp"
+#include "problem/ocp/approach.hpp"
 
 namespace tb {
 
@@ -34,17 +35,6 @@ Trajectory concatenate(const Trajectory& throwing, const Trajectory& stopping) {
   }
   m.u.insert(m.u.end(), stopping.u.begin(), stopping.u.end());
   return m;
-}
-
-// (26a)'s cost on a whole motion: one figure comparable across approaches.
-double motion_cost(const OcpSpec& spec, const Trajectory& m) {
-  double f = 0;
-  for (std::size_t i = 0; i < m.u.size(); ++i) {
-    const Vec3 qd = m.x[i].tail<3>();
-    f += qd.dot(spec.W * qd) + spec.rho * m.x[i](0) * m.x[i](0) + m.u[i].dot(spec.R * m.u[i]);
-  }
-  const Vec3 qdN = m.x.back().tail<3>();
-  return f + qdN.dot(spec.W * qdN);
 }
 
 class Runner {
@@ -159,7 +149,7 @@ RunConfig make_run_config(const std::string& backend, const std::string& integra
   return config;
 }
 
-int pipeline_length(int approach) { return approach == 0 ? 3 : approach == 1 ? 2 : 1; }
+int pipeline_length(int approach) { return static_cast<int>(approach_nlps(approach).size()); }
 
 PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
   PipelineResult r;
@@ -184,29 +174,18 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
 
   r.status = Termination::kSuccess;
   Runner runner(r, *solver, *integrator);
-  int throwing = -1, stopping = -1;  // indices into r.nlps of the phases' NLPs
-  if (s.approach == 0) {
-    // (14) -> x_rel -> (18) from x_init to x_rel -> (20) from x_rel to rest.
-    if (runner.run(make_ocp_14(s), s.x_init)) {
-      const Vec6 x_rel = runner.last().x.front();
-      const bool ok18 = runner.run(make_ocp_18(s, x_rel));
-      throwing = 1;
-      if (ok18) {
-        runner.run(make_ocp_20(s, runner.last().x.back()));
-        stopping = 2;
-      }
-    }
-  } else if (s.approach == 1) {
-    // (22) finds the throwing phase and x_rel = x_{N_t}; (24) stops from there.
-    const bool ok22 = runner.run(make_ocp_22(s));
-    throwing = 0;
-    if (ok22) {
-      runner.run(make_ocp_24(s, runner.last().x.back()));
-      stopping = 1;
-    }
-  } else {
-    runner.run(make_ocp_26(s));  // both phases at once
-    throwing = 0;
+  // Indices into r.nlps: the NLP whose knots start the motion (throwing phase, or both phases) and the
+  // one whose knots follow from the release knot on.
+  int throwing = -1, stopping = -1;
+  const std::vector<ApproachNlp>& pipeline = approach_nlps(s.approach);
+  for (std::size_t i = 0; i < pipeline.size(); ++i) {
+    const ApproachNlp& a = pipeline[i];
+    // Built from its predecessor's result, so attempted only after that one succeeded (the loop breaks).
+    const Vec6 previous_end = i == 0 ? s.x_init : runner.last().x.back();
+    const bool ok = runner.run(a.make(s, previous_end), a.start_at_x_init ? std::optional<Vec6>(s.x_init) : std::nullopt);
+    if (a.provides == NlpProvides::kThrowing || a.provides == NlpProvides::kBoth) throwing = static_cast<int>(i);
+    if (a.provides == NlpProvides::kStopping) stopping = static_cast<int>(i);
+    if (!ok) break;
   }
   r.success = static_cast<int>(r.nlps.size()) == num_nlps &&
               std::all_of(r.nlps.begin(), r.nlps.end(), [](const NlpRun& n) { return n.success; });
@@ -227,7 +206,7 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
   if (r.motion.x.size() <= k) return r;
   r.release = ballistic<double>(s.robot, r.motion.x[k]);
   r.range = r.release.x_land - r.release.p0(0);
-  r.motion_cost = motion_cost(make_ocp_26(s), r.motion);
+  r.motion_cost = ocp_cost(make_ocp_26(s), r.motion);  // (26a): one figure comparable across approaches
 
   // Physical validation with a tight CVODES, independent of the integrator the NLPs used.
   IntegratorOptions vopt;

@@ -35,7 +35,8 @@ bool verified_success(double primal_inf, double dual_inf, double objective, doub
 ///   unscaled where a dense QR gives 2.7e-6 and 1e-13 gives 2.4e-6).
 KktOptions verification_options(double tol);
 
-/// Number of NLPs in an approach's pipeline: 3 for Approach 0, 2 for Approach 1, 1 for Approach 2.
+/// Number of NLPs in an approach's pipeline, approach_nlps(approach).size(): 3 for Approach 0, 2 for
+/// Approach 1, 1 for Approach 2; throws std::invalid_argument for another approach.
 int pipeline_length(int approach);
 
 /// How one run is solved; defaults are the suite's defaults.

@@ -25,9 +25,13 @@ struct OcpPhase {
   bool loaded = true; ///< payload attached (superscript l in the paper)
 };
 
+/// The payload rule (spec section 7): the ball is held until the release knot k, so interval i (and the
+/// balance check at knot i) uses the loaded model iff i < k. Every user of the rule calls this.
+inline bool loaded_before_release(int interval, int release_knot) { return interval < release_knot; }
+
 /// One OCP, transcribed by multiple shooting into w = [x_0 u_0 ... x_{N-1} u_{N-1} x_N].
-/// Intervals and knots are numbered across phases; interval i and the balance check at knot i use
-/// the model of the phase that interval i belongs to (spec section 7).
+/// Intervals and knots are numbered across phases. The loaded phases come first: the payload leaves at
+/// payload_knot(), the end of the last loaded phase (spec section 7).
 struct OcpSpec {
   std::string name;                 ///< e.g. "(26)"
   RobotParams robot;
@@ -48,11 +52,44 @@ struct OcpSpec {
   double x_goal = 0;                ///< goal of the ballistic constraint
 
   int num_intervals() const;
-  /// Model of interval / knot i: loaded iff i < k of the phase structure.
+  /// Knot k at which the payload leaves: the intervals of the loaded phases (N_t for (26), N for (18)
+  /// and (22), 0 for (20) and (24)).
+  int payload_knot() const;
+  /// Model of interval / knot i: loaded_before_release(i, payload_knot()).
   bool loaded_at(int i) const;
   double delta_at(int i) const;
   double time_at(int knot) const;
 };
+
+/// One interval of the transcription, as the phases make it: the stage-wise view of the OCP.
+struct OcpStage {
+  double delta = 0;     ///< interval length [s]
+  bool loaded = true;   ///< dynamics and balance with the payload (loaded_before_release)
+  bool balance = true;  ///< path constraint b(x_i, u_i) >= 0 imposed on this stage (eq. 11)
+};
+
+/// The N stages of `spec`, interval by interval (empty for (14)).
+std::vector<OcpStage> stages(const OcpSpec& spec);
+
+/// Trajectory extracted from (or packed into) a decision vector.
+struct Trajectory {
+  std::vector<double> t;   ///< knot times, size N+1
+  std::vector<Vec6> x;     ///< states, size N+1
+  std::vector<Vec3> u;     ///< inputs, size N
+};
+
+/// The stages of a planned motion (traj.u.size() intervals) whose payload leaves at knot release_knot:
+/// delta_i = t_{i+1} - t_i, loaded_before_release(i, release_knot), balance on. Throws
+/// std::invalid_argument unless traj has one more time than inputs.
+std::vector<OcpStage> stages(const Trajectory& traj, int release_knot);
+
+/// The cost of spec section 7 (18a, 20a, 22a, 24a, 26a): stage i < N contributes
+/// qd_i^T W qd_i + rho x_b,i^2 + u_i^T R u_i, knot N qd_N^T W qd_N.
+double stage_cost(const OcpSpec& spec, const Vec6& x, const Vec3& u);
+double terminal_cost(const OcpSpec& spec, const Vec6& x_N);
+/// The whole cost of a trajectory (any N: the weights W, R and rho of `spec` are used, not its phases).
+/// Throws std::invalid_argument unless traj.x has traj.u.size() + 1 states.
+double ocp_cost(const OcpSpec& spec, const Trajectory& traj);
 
 /// The paper's parameters W = diag(1/(h1 h2), 1, 1), R = I_3 (27b).
 Mat3 paper_W(const RobotParams& p);

@@ -105,12 +105,12 @@ struct MultipleShootingNlp::Impl {
   explicit Impl(const OcpSpec& s) : loaded(s.robot, true), unloaded(s.robot, false) {}
 
   RobotDynamics loaded, unloaded;
+  std::vector<OcpStage> stage;              // interval i: delta, model, balance rows
   std::vector<const RobotDynamics*> model;  // model of interval i (and of the balance check at knot i)
-  std::vector<double> delta;                // delta of interval i
+  std::vector<int> row0;                    // first row of interval i: 6 defect rows (+2 balance rows)
   std::vector<double> t;                    // knot times
 
   int n = 0, m = 0;
-  int rows_per_interval = 6;  // 6 defect rows (+2 balance rows)
   int row_ballistic = -1;     // -1: no ballistic row
   int row_final_velocity = -1;
   int k = -1;                 // release knot, -1 if none
@@ -122,18 +122,23 @@ struct MultipleShootingNlp::Impl {
   std::vector<IntervalCache> cache;
   Eigen::VectorXd guess;  // start point proposed by initial_point()
 
-  int row_defect(int i) const { return i * rows_per_interval; }
-  int row_balance(int i) const { return i * rows_per_interval + 6; }
+  int row_defect(int i) const { return row0[i]; }
+  int row_balance(int i) const { return row0[i] + 6; }
 };
 
 MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
     : spec_(std::move(spec)), integrator_(integrator), N_(spec_.num_intervals()) {
   const OcpSpec& s = spec_;
   // ---- input checks: one line naming the key ----
+  bool unloaded_before = false;
   for (const auto& ph : s.phases) {
     if (ph.intervals < 0) bad_spec(s, "phases." + ph.name + ".intervals", "must be >= 0 (got " + std::to_string(ph.intervals) + ")");
     if (ph.intervals > 0 && !(ph.delta > 0 && std::isfinite(ph.delta)))
       bad_spec(s, "phases." + ph.name + ".delta", "must be finite and > 0 (got " + std::to_string(ph.delta) + ")");
+    // The payload is released once (spec section 7): loaded phases first, so that loaded iff i < k.
+    if (ph.intervals > 0 && ph.loaded && unloaded_before)
+      bad_spec(s, "phases." + ph.name + ".loaded", "a loaded phase after an unloaded one (the payload is released once)");
+    unloaded_before = unloaded_before || (ph.intervals > 0 && !ph.loaded);
   }
   if (s.release_knot && (*s.release_knot < 0 || *s.release_knot > N_))
     bad_spec(s, "release_knot", "must lie in [0, " + std::to_string(N_) + "] (got " + std::to_string(*s.release_knot) + ")");
@@ -156,8 +161,17 @@ MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
   impl_ = std::make_shared<Impl>(s);
   Impl& d = *impl_;
   d.n = 9 * N_ + 6;
-  d.rows_per_interval = s.balance ? 8 : 6;
-  d.m = N_ * d.rows_per_interval;
+  d.stage = stages(s);
+  d.model.resize(N_);
+  d.row0.resize(N_);
+  d.t.resize(N_ + 1);
+  d.t[0] = 0;
+  for (int i = 0; i < N_; ++i) {
+    d.model[i] = d.stage[i].loaded ? &d.loaded : &d.unloaded;
+    d.row0[i] = d.m;
+    d.m += d.stage[i].balance ? 8 : 6;
+    d.t[i + 1] = d.t[i] + d.stage[i].delta;
+  }
   if (s.release_knot) {
     d.k = *s.release_knot;
     d.row_ballistic = d.m;
@@ -171,23 +185,15 @@ MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
   d.R2 = s.R + s.R.transpose();
   d.rho2 = 2 * s.rho;
 
-  d.model.resize(N_);
-  d.delta.resize(N_);
-  d.t.resize(N_ + 1);
-  d.t[0] = 0;
-  for (int i = 0; i < N_; ++i) {
-    d.model[i] = s.loaded_at(i) ? &d.loaded : &d.unloaded;
-    d.delta[i] = s.delta_at(i);
-    d.t[i + 1] = d.t[i] + d.delta[i];
-  }
   d.cache.resize(N_);
   for (auto& c : d.cache) c.z.setConstant(std::numeric_limits<double>::quiet_NaN());  // never equal: empty
 
   // ---- Jacobian pattern, row by row with ascending columns (CSR-friendly) ----
   auto& J = d.jac;
-  const int nnz_interval = 6 * 10 + (s.balance ? 18 : 0);
-  J.rows.reserve(N_ * nnz_interval + 9);
-  J.cols.reserve(N_ * nnz_interval + 9);
+  int nnz_intervals = 0;
+  for (const OcpStage& st : d.stage) nnz_intervals += 6 * 10 + (st.balance ? 18 : 0);
+  J.rows.reserve(nnz_intervals + 9);
+  J.cols.reserve(nnz_intervals + 9);
   auto add_j = [&J](int r, int c) {
     J.rows.push_back(r);
     J.cols.push_back(c);
@@ -197,7 +203,7 @@ MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
       for (int c = 0; c < 9; ++c) add_j(d.row_defect(i) + r, x_index(i) + c);
       add_j(d.row_defect(i) + r, x_index(i + 1) + r);
     }
-    if (s.balance)
+    if (d.stage[i].balance)
       for (int r = 0; r < 2; ++r)
         for (int c = 0; c < 9; ++c) add_j(d.row_balance(i) + r, x_index(i) + c);
   }
@@ -276,8 +282,8 @@ void MultipleShootingNlp::bounds(VecRef w_l, VecRef w_u, VecRef g_l, VecRef g_u)
   }
   g_l.setZero();
   g_u.setZero();
-  if (spec_.balance)
-    for (int i = 0; i < N_; ++i) g_u.segment<2>(d.row_balance(i)).setConstant(kInf);  // b >= 0 (eq. 11)
+  for (int i = 0; i < N_; ++i)
+    if (d.stage[i].balance) g_u.segment<2>(d.row_balance(i)).setConstant(kInf);  // b >= 0 (eq. 11)
 }
 
 void MultipleShootingNlp::initial_point(VecRef w0) const {
@@ -300,20 +306,12 @@ void MultipleShootingNlp::invalidate_cache() {
   for (auto& c : impl_->cache) c.z.setConstant(std::numeric_limits<double>::quiet_NaN());
 }
 
-// Cost (18a, 22a, 26a): sum_{i<N} (qd_i^T W qd_i + rho x_b,i^2 + u_i^T R u_i) + qd_N^T W qd_N.
+// The cost of spec section 7 (stage_cost, terminal_cost), read off w.
 double MultipleShootingNlp::objective(CVecRef w) {
   assert(w.size() == impl_->n);
-  const Mat3& W = spec_.W;
-  const Mat3& R = spec_.R;
   double f = 0;
-  for (int i = 0; i < N_; ++i) {
-    const auto qd = w.segment<3>(x_index(i) + 3);
-    const auto u = w.segment<3>(u_index(i));
-    const double xb = w(x_index(i));
-    f += qd.dot(W * qd) + spec_.rho * xb * xb + u.dot(R * u);
-  }
-  const auto qdN = w.segment<3>(x_index(N_) + 3);
-  return f + qdN.dot(W * qdN);
+  for (int i = 0; i < N_; ++i) f += stage_cost(spec_, w.segment<6>(x_index(i)), w.segment<3>(u_index(i)));
+  return f + terminal_cost(spec_, w.segment<6>(x_index(N_)));
 }
 
 void MultipleShootingNlp::gradient(CVecRef w, VecRef grad) {
@@ -339,11 +337,11 @@ void MultipleShootingNlp::constraints(CVecRef w, VecRef c) {
     IntervalCache& ic = d.cache[i];
     ic.key(w.segment<9>(x_index(i)));
     if (!ic.phi_ok) {
-      integrator_.step(*d.model[i], ic.z.head<6>(), ic.z.tail<3>(), d.delta[i], ic.phi, nullptr);
+      integrator_.step(*d.model[i], ic.z.head<6>(), ic.z.tail<3>(), d.stage[i].delta, ic.phi, nullptr);
       ic.phi_ok = true;
     }
     c.segment<6>(d.row_defect(i)) = w.segment<6>(x_index(i + 1)) - ic.phi;  // (26b, c)
-    if (spec_.balance) {
+    if (d.stage[i].balance) {
       if (!ic.b_ok) {
         const Vec6 x = ic.z.head<6>();
         const Vec3 u = ic.z.tail<3>();
@@ -370,14 +368,14 @@ void MultipleShootingNlp::jacobian_values(CVecRef w, VecRef values) {
     ic.key(w.segment<9>(x_index(i)));
     if (!ic.jac_ok) {
       ic.phi_ok = false;  // step() may leave phi half written if it throws
-      integrator_.step(*d.model[i], ic.z.head<6>(), ic.z.tail<3>(), d.delta[i], ic.phi, &ic.jac);
+      integrator_.step(*d.model[i], ic.z.head<6>(), ic.z.tail<3>(), d.stage[i].delta, ic.phi, &ic.jac);
       ic.phi_ok = ic.jac_ok = true;
     }
     for (int r = 0; r < 6; ++r) {
       for (int c = 0; c < 9; ++c) values(e++) = -ic.jac(r, c);
       values(e++) = 1.0;
     }
-    if (spec_.balance) {
+    if (d.stage[i].balance) {
       if (!ic.bjac_ok) {
         balance_jacobian(p, d.model[i]->loaded(), ic.z, ic.b, ic.bjac);
         ic.b_ok = ic.bjac_ok = true;
@@ -429,10 +427,10 @@ void MultipleShootingNlp::hessian_values(CVecRef w, double sigma, CVecRef lambda
     // Defect x_{i+1} - Phi_i: its second derivative is -Phi_i'' (x_{i+1} enters linearly).
     const Vec6 mu = lambda.segment<6>(d.row_defect(i));
     if (!mu.isZero(0.0)) {
-      integrator_.step_hessian(*d.model[i], z.head<6>(), z.tail<3>(), d.delta[i], mu, Hphi);
+      integrator_.step_hessian(*d.model[i], z.head<6>(), z.tail<3>(), d.stage[i].delta, mu, Hphi);
       H -= Hphi;
     }
-    if (spec_.balance) {
+    if (d.stage[i].balance) {
       const Vec2 lb = lambda.segment<2>(d.row_balance(i));
       if (!lb.isZero(0.0)) add_balance_hessian(p, d.model[i]->loaded(), z, lb, H);
     }

@@ -11,18 +11,12 @@
 
 namespace tb {
 
-/// Trajectory extracted from (or packed into) a decision vector.
-struct Trajectory {
-  std::vector<double> t;   ///< knot times, size N+1
-  std::vector<Vec6> x;     ///< states, size N+1
-  std::vector<Vec3> u;     ///< inputs, size N
-};
-
 /// The transcribed NLP. Decision vector w = [x_0 u_0 x_1 u_1 ... x_{N-1} u_{N-1} x_N] (9N+6 entries).
+/// Interval i is stage i of stages(spec): its delta, its model (loaded or not) and its balance rows.
 ///
 /// Constraint order (documented so that tests and reports can address rows):
 ///   for each interval i = 0..N-1: the defect x_{i+1} - Phi_i(x_i, u_i) = 0 (6 rows), then, if balance
-///   is on, b(x_i, u_i) >= 0 (2 rows: mu_r, mu_f);
+///   is on at stage i, b(x_i, u_i) >= 0 (2 rows: mu_r, mu_f);
 ///   then the event rows: ballistic g(x_k) = 0 (1 row) if release_knot, qd_N = 0 (3 rows) if
 ///   zero_final_velocity.
 /// Fixed x_0 / x_N are imposed through equal variable bounds (so every backend sees them as bounds);
@@ -30,7 +24,7 @@ struct Trajectory {
 ///
 /// Jacobian pattern (row by row, ascending columns): per defect row the 9 entries of -dPhi_i/d(x_i, u_i)
 /// then the 1 of x_{i+1}; per balance row 9 entries in (x_i, u_i); the ballistic row 6 entries in x_k;
-/// the final-velocity rows 1 entry each: nnz = N (60 + 18 [balance]) + 6 [ballistic] + 3 [qd_N].
+/// the final-velocity rows 1 entry each: nnz = 60 N + 18 [per balance stage] + 6 [ballistic] + 3 [qd_N].
 /// Hessian pattern: block diagonal (x_{i+1} enters every row linearly), the lower triangle of a dense
 /// 9x9 block on (x_i, u_i) per knot i < N and of a 6x6 block on x_N, each column by column:
 /// nnz = 45 N + 21.
@@ -42,8 +36,8 @@ class MultipleShootingNlp final : public Nlp {
   /// The integrator is borrowed (it must outlive the NLP); exact Hessians need
   /// integrator.has_second_derivatives(). Throws std::invalid_argument naming the spec and the key for
   /// an inconsistent spec (release_knot outside [0, N], x_min > x_max, non-finite x_init / x_final / W /
-  /// R / rho, a phase with intervals < 0 or delta <= 0, x_final together with zero_final_velocity, or
-  /// x_init and x_final both given with N = 0).
+  /// R / rho, a phase with intervals < 0 or delta <= 0, a loaded phase after an unloaded one, x_final
+  /// together with zero_final_velocity, or x_init and x_final both given with N = 0).
   MultipleShootingNlp(OcpSpec spec, Integrator& integrator);
 
   std::string name() const override;

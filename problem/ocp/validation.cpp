@@ -57,11 +57,12 @@ Validation validate_plan(const Scenario& s, const Trajectory& traj, int release_
   const RobotParams& p = s.robot;
   const RobotDynamics loaded(p, true), unloaded(p, false);
   const int k = release_knot;
+  const std::vector<OcpStage> stage = stages(traj, k);  // loaded iff i < k (spec section 7)
 
   Validation v;
   Range margin_knots, zmp_knots, margin_fine, zmp_fine;
 
-  // Planned knots: balance and ZMP with each knot's model (loaded iff i < k, spec section 7), bounds.
+  // Planned knots: balance and ZMP with each knot's model (its stage's), bounds.
   double bound_violation = 0;
   for (int i = 0; i <= N; ++i) {
     const Vec6& x = traj.x[static_cast<std::size_t>(i)];
@@ -69,7 +70,7 @@ Validation validate_plan(const Scenario& s, const Trajectory& traj, int release_
     if (i == N) break;
     const Vec3& u = traj.u[static_cast<std::size_t>(i)];
     bound_violation = std::max({bound_violation, (s.bounds.u_min - u).maxCoeff(), (u - s.bounds.u_max).maxCoeff()});
-    const Contact c = contact_at(p, x, u, i < k);
+    const Contact c = contact_at(p, x, u, stage[static_cast<std::size_t>(i)].loaded);
     margin_knots.add(c.margin);
     zmp_knots.add(c.zmp);
     if (!c.inside) v.knots_outside_support.push_back(i);
@@ -84,9 +85,9 @@ Validation validate_plan(const Scenario& s, const Trajectory& traj, int release_
     const std::size_t si = static_cast<std::size_t>(i);
     deviation = std::max(deviation, (x - traj.x[si]).cwiseAbs().maxCoeff());
     if (i == k) x_release = x;
-    const bool is_loaded = i < k;
+    const bool is_loaded = stage[si].loaded;
     const ContinuousDynamics& f = is_loaded ? static_cast<const ContinuousDynamics&>(loaded) : unloaded;
-    const double h = (traj.t[si + 1] - traj.t[si]) / kFine;
+    const double h = stage[si].delta / kFine;
     for (int j = 0; j < kFine; ++j) {
       const Contact c = contact_at(p, x, traj.u[si], is_loaded);
       margin_fine.add(c.margin);

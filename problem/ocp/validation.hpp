@@ -14,7 +14,8 @@ namespace tb {
 /// What a plan promises, measured. "Knots" are the planned knots i = 0..N-1 (they carry an input), with
 /// the planned state and input; "fine" is the re-simulated trajectory sampled 10 times per interval
 /// (t_i + j delta/10, j = 0..9, the interval's input and model). Margins and ZMP use the model of the
-/// interval (loaded iff i < k, spec section 7). Every figure is NaN when there is nothing to measure.
+/// interval (stages(traj, k): loaded iff i < k, spec section 7). Every figure is NaN when there is
+/// nothing to measure.
 struct Validation {
   double landing_error_m = 0;      ///< |x_land(re-simulated state at the release knot k) - goal| [m] (eq. 2)
   double min_margin_knots = 0;     ///< min over knots i < N of min(mu_r, mu_f) [N m], planned states (eqs. 10-11)
