@@ -365,6 +365,32 @@ TEST(Transcription, ObjectiveIsTheSpecCost) {
   EXPECT_DOUBLE_EQ(W(0, 0), 4.0);  // 1 / (h1 h2)
 }
 
+// The NLP's objective is ocp_cost, bit for bit (the pipeline's motion cost uses the same function).
+TEST(Transcription, ObjectiveIsOcpCostOfTheUnpackedTrajectory) {
+  Rk4Integrator rk4;
+  OcpSpec s = paper_a2();
+  s.R = Vec3(1.0, 2.0, 3.0).asDiagonal();
+  MultipleShootingNlp nlp(s, rk4);
+  for (unsigned seed : {3u, 4u}) {
+    const VectorXd w = near_guess(nlp, seed);
+    EXPECT_EQ(nlp.objective(w), ocp_cost(s, nlp.unpack(w)));
+  }
+}
+
+// Interval i is stage i of stages(spec): its delta sets the knot times, its balance flag the rows.
+TEST(Transcription, IntervalsAreTheStages) {
+  Rk4Integrator rk4;
+  OcpSpec s = paper_a2(3, 2);
+  s.phases[1].delta = 0.05;
+  MultipleShootingNlp nlp(s, rk4);
+  const std::vector<OcpStage> st = stages(s);
+  const Trajectory tr = nlp.unpack(VectorXd::Zero(nlp.num_variables()));
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(tr.t[i + 1], tr.t[i] + st[i].delta) << i;
+  EXPECT_EQ(nlp.num_constraints(), 5 * 8 + 1 + 3);
+  s.balance = false;
+  EXPECT_EQ(MultipleShootingNlp(s, rk4).num_constraints(), 5 * 6 + 1 + 3);
+}
+
 TEST(Transcription, PaperA2GradientAndJacobianMatchFiniteDifferences) {
   Rk4Integrator rk4;
   OcpSpec s = paper_a2();
@@ -601,6 +627,10 @@ TEST(Transcription, RejectsInconsistentSpecs) {
   s = paper_a2(3, 3);
   s.phases[1].delta = 0;
   EXPECT_EQ(spec_error(s), "OcpSpec (26): phases.stopping.delta: must be finite and > 0 (got 0.000000)");
+  s = paper_a2(3, 3);
+  std::swap(s.phases[0], s.phases[1]);
+  EXPECT_EQ(spec_error(s),
+            "OcpSpec (26): phases.throwing.loaded: a loaded phase after an unloaded one (the payload is released once)");
   s = paper_a2(3, 3);
   s.x_final = Vec6::Zero();
   EXPECT_EQ(spec_error(s),
