@@ -182,7 +182,8 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
     const ApproachNlp& a = pipeline[i];
     // Built from its predecessor's result, so attempted only after that one succeeded (the loop breaks).
     const Vec6 previous_end = i == 0 ? s.x_init : runner.last().x.back();
-    const bool ok = runner.run(a.make(s, previous_end), a.start_at_x_init ? std::optional<Vec6>(s.x_init) : std::nullopt);
+    const std::optional<Vec6> start = a.start_at_x_init ? std::optional<Vec6>(s.x_init) : std::nullopt;
+    const bool ok = runner.run(a.make(s, previous_end), start);
     if (a.provides == NlpProvides::kThrowing || a.provides == NlpProvides::kBoth) throwing = static_cast<int>(i);
     if (a.provides == NlpProvides::kStopping) stopping = static_cast<int>(i);
     if (!ok) break;

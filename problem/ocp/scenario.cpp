@@ -121,7 +121,8 @@ Scenario parse_scenario(std::string_view toml_text, const std::string& source) {
   const Vec3 q_min = vec3(b, "q_min"), q_max = vec3(b, "q_max"), qd_max = vec3(b, "qd_max"), u_max = vec3(b, "u_max");
   for (int j = 0; j < 3; ++j) {
     if (!(q_min(j) <= q_max(j)))
-      b.fail("q_min", std::string(kQNames[j]) + ": need q_min <= q_max (" + num(q_min(j)) + " > " + num(q_max(j)) + ")");
+      b.fail("q_min",
+             std::string(kQNames[j]) + ": need q_min <= q_max (" + num(q_min(j)) + " > " + num(q_max(j)) + ")");
     if (!(qd_max(j) > 0)) b.fail("qd_max", std::string(kQdNames[j]) + ": must be > 0");
     if (!(u_max(j) > 0)) b.fail("u_max", std::string(kUNames[j]) + ": must be > 0");
   }

@@ -137,7 +137,8 @@ MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
       bad_spec(s, "phases." + ph.name + ".delta", "must be finite and > 0 (got " + std::to_string(ph.delta) + ")");
     // The payload is released once (spec section 7): loaded phases first, so that loaded iff i < k.
     if (ph.intervals > 0 && ph.loaded && unloaded_before)
-      bad_spec(s, "phases." + ph.name + ".loaded", "a loaded phase after an unloaded one (the payload is released once)");
+      bad_spec(s, "phases." + ph.name + ".loaded",
+               "a loaded phase after an unloaded one (the payload is released once)");
     unloaded_before = unloaded_before || (ph.intervals > 0 && !ph.loaded);
   }
   if (s.release_knot && (*s.release_knot < 0 || *s.release_knot > N_))

@@ -46,7 +46,8 @@ TEST(Approach, EachNlpIsBuiltFromTheScenarioAndItsPredecessor) {
       SCOPED_TRACE(a.name);
       const OcpSpec o = a.make(s, x_rel);
       EXPECT_EQ(o.name, a.name);
-      EXPECT_EQ(o.num_intervals(), a.name == "(14)" ? 0 : a.name == "(26)" ? 90 : a.provides == NlpProvides::kThrowing ? 40 : 50);
+      const int N = a.name == "(14)" ? 0 : a.name == "(26)" ? 90 : a.provides == NlpProvides::kThrowing ? 40 : 50;
+      EXPECT_EQ(o.num_intervals(), N);
     }
   // The predecessor's last knot: the fixed x_N of (18), the fixed x_0 of (20) and (24).
   EXPECT_EQ(*approach_nlps(0)[1].make(s, x_rel).x_final, x_rel);
