@@ -1,4 +1,4 @@
-// `throwbench model`: the robot model (problem/model/model.hpp) at one state and input, as one JSON object.
+// `throwbench model`: parses a state and an input, prints bench/lib/model_report.hpp's JSON object.
 #include <CLI/CLI.hpp>
 #include <charconv>
 #include <cmath>
@@ -12,8 +12,7 @@
 
 #include "bench/cli/cli_args.hpp"
 #include "bench/cli/commands.hpp"
-#include "problem/model/model.hpp"
-#include "problem/model/robot.hpp"
+#include "bench/lib/model_report.hpp"
 
 namespace tb::cli {
 namespace {
@@ -57,21 +56,6 @@ std::vector<double> parse_list(const std::string& option, const std::string& tex
   std::vector<double> v;
   for (std::size_t i = 0; i < items.size(); ++i) v.push_back(parse_number(option, items[i], names[i] + ": "));
   return v;
-}
-
-template <class Derived>
-json to_json(const Eigen::MatrixBase<Derived>& m) {
-  json out = json::array();
-  if (m.cols() == 1) {
-    for (int i = 0; i < m.rows(); ++i) out.push_back(m(i, 0));
-    return out;
-  }
-  for (int i = 0; i < m.rows(); ++i) {
-    json row = json::array();
-    for (int j = 0; j < m.cols(); ++j) row.push_back(m(i, j));
-    out.push_back(row);
-  }
-  return out;
 }
 
 const char* kFooter = R"(
@@ -138,46 +122,14 @@ int run_model(const std::vector<std::string>& args) {
 
     Vec6 x;
     for (int i = 0; i < 6; ++i) x(i) = xv[i];
-    const Vec5 q = full_q<double>(x.head<3>().eval()), qd = full_q<double>(x.tail<3>().eval());
     Vec3 u;
     if (u_arg == "hold") {
-      const Vec5 n_rest = bias_forces<double>(p, q, Vec5::Zero().eval(), loaded);
-      u << 0.0, n_rest(3), n_rest(4);
+      u = holding_input(p, x, loaded);
     } else {
       const std::vector<double> uv = parse_list("--u", u_arg, {"uw", "u1", "u2"});
       u << uv[0], uv[1], uv[2];
     }
-
-    Mat5 B;
-    Vec5 n;
-    mass_matrix_and_bias<double>(p, q, qd, loaded, &B, &n);
-    const GroundDynamics<double> gd = ground_dynamics<double>(p, x, u, loaded);
-    const Vec2 mu = balance_margins_from_lambda<double>(p, gd.lambda);
-    const Ballistic<double> bal = ballistic<double>(p, x);
-
-    json out;
-    out["robot"] = p.name;
-    out["loaded"] = loaded;
-    out["x"] = to_json(x);
-    out["u"] = to_json(u);
-    out["B"] = to_json(B);
-    out["n"] = to_json(n);
-    out["M"] = to_json(gd.M);
-    out["qdd_r"] = to_json(gd.qdd_r);
-    out["lambda"] = to_json(gd.lambda);
-    out["mu_r"] = mu(0);
-    out["mu_f"] = mu(1);
-    out["zmp"] = zmp<double>(gd.lambda);
-    out["p_e"] = to_json(bal.p0);
-    out["v_e"] = to_json(bal.v0);
-    json b;
-    b["t_f"] = bal.t_f;
-    b["x_land"] = bal.x_land;
-    if (goal) b["residual"] = bal.x_land - *goal;
-    out["ballistic"] = b;
-    json params;
-    for (const std::string& name : robot_param_names()) params[name] = robot_param(p, name);
-    out["params"] = params;
+    const json out = model_report(p, x, u, loaded, goal);
     if (pretty) {
       std::string text = "{\n";
       for (auto it = out.begin(); it != out.end(); ++it)
