@@ -11,20 +11,9 @@ extern "C" {
 #include <ldl.h>
 }
 
+#include "problem/common/clock.hpp"
+
 namespace tb::sqp {
-namespace {
-
-using Clock = std::chrono::steady_clock;
-
-struct Timer {
-  double& acc;
-  Clock::time_point t0 = Clock::now();
-  explicit Timer(double& a) : acc(a) {}
-  ~Timer() { acc += std::chrono::duration<double>(Clock::now() - t0).count(); }
-};
-
-}  // namespace
-
 void SparseKkt::analyze(int n, int m, const Sparsity& hess, const Sparsity& jac, const std::vector<char>& var_fixed,
                         const std::vector<char>& row_free, KktOrdering ordering) {
   n_ = n;
@@ -149,7 +138,7 @@ void SparseKkt::set_values(const double* hess_values, double hess_scale, const d
 }
 
 bool SparseKkt::factor(const Eigen::VectorXd& dx, const Eigen::VectorXd& dy, Inertia* inertia) {
-  Timer t(seconds_);
+  ScopedTimer t(seconds_);
   ++factorizations_;
   std::copy(Ax0_.begin(), Ax0_.end(), Ax_.begin());
   for (int i = 0; i < n_; ++i)
@@ -182,7 +171,7 @@ bool SparseKkt::factor(const Eigen::VectorXd& dx, const Eigen::VectorXd& dy, Ine
 }
 
 void SparseKkt::solve(Eigen::VectorXd& x) {
-  Timer t(seconds_);
+  ScopedTimer t(seconds_);
   ++solves_;
   if (N_ == 0) return;
   double* w = work_.data();

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "problem/common/clock.hpp"
+
 namespace tb::sqp {
 
 using Eigen::VectorXd;
@@ -70,7 +72,7 @@ QpResult StepComputation::solve_qp(const SqpIterate& it, double nu_qp, double nu
   qp_.y0 = sig * it.lambda;
   qp_.z_l0 = sig * it.zl;
   qp_.z_u0 = sig * it.zu;
-  const auto tq = Clock::now();
+  const Stopwatch tq;
   QpResult r = qp_solver_.solve(qp_, &delta_last_, deadline_);
   stats_.qp_iterations += r.iterations;
   stats_.qp_predicted += r.predicted;
@@ -84,7 +86,7 @@ QpResult StepComputation::solve_qp(const SqpIterate& it, double nu_qp, double nu
     stats_.qp_iterations += r.iterations;
   }
   qp_.delta_floor = 0;
-  stats_.t_qp += std::chrono::duration<double>(Clock::now() - tq).count();
+  stats_.t_qp += tq.wall_s();
   r.y /= sig;
   r.z_l /= sig;
   r.z_u /= sig;

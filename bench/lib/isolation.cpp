@@ -16,6 +16,7 @@
 #include <thread>
 
 #include "bench/lib/csv.hpp"
+#include "problem/common/clock.hpp"
 
 namespace tb {
 namespace fs = std::filesystem;
@@ -23,9 +24,6 @@ using Json = nlohmann::json;
 
 namespace {
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 void write_text_file(const std::string& path, const std::string& text) {
   const std::string tmp = path + ".tmp";
@@ -115,7 +113,7 @@ ChildResult run_isolated(const std::function<Json()>& fn, double timeout_s, cons
   fs::remove(result_path, ec);
   std::fflush(stdout);
   std::fflush(stderr);
-  const auto t0 = std::chrono::steady_clock::now();
+  const Stopwatch t0;
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error(std::string("fork failed: ") + std::strerror(errno));
   if (pid == 0) run_child(fn, result_path, log_path);
@@ -129,7 +127,7 @@ ChildResult run_isolated(const std::function<Json()>& fn, double timeout_s, cons
     const pid_t r = wait4(pid, &status, WNOHANG, &ru);
     if (r == pid) break;
     if (r < 0 && errno != EINTR) throw std::runtime_error(std::string("wait4 failed: ") + std::strerror(errno));
-    if (seconds_since(t0) >= timeout_s) {
+    if (t0.wall_s() >= timeout_s) {
       ::kill(pid, SIGKILL);
       while (wait4(pid, &status, 0, &ru) < 0 && errno == EINTR) {
       }
@@ -139,7 +137,7 @@ ChildResult run_isolated(const std::function<Json()>& fn, double timeout_s, cons
     std::this_thread::sleep_for(nap);
     nap = std::min(nap * 2, std::chrono::microseconds(20000));
   }
-  res.wall_s = seconds_since(t0);
+  res.wall_s = t0.wall_s();
   res.cpu_s = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
               1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
   if (timed_out) {

@@ -12,6 +12,7 @@
 
 #include "bench/lib/isolation.hpp"
 #include "bench/lib/suite_meta.hpp"
+#include "problem/common/clock.hpp"
 
 namespace tb::suite {
 namespace fs = std::filesystem;
@@ -19,9 +20,6 @@ using Json = nlohmann::json;
 
 namespace {
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 void write_text_file(const std::string& path, const std::string& text) {
   const std::string tmp = path + ".tmp";
@@ -309,7 +307,7 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
 
   CsvAppender runs_out(runs_path, runs_columns());
   CsvAppender hist_out(hist_path, suite_history_columns());
-  const auto t0 = std::chrono::steady_clock::now();
+  const Stopwatch t0;
   int todo = 0;
   for (const RunSpec& r : runs) todo += !done.count(r.run_id);
   if (options.progress)
@@ -342,10 +340,10 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
       std::fprintf(stderr, "[%*d/%zu] %-58s %-18s %s %8.3f s | elapsed %s, ETA %s\n",
                    static_cast<int>(std::to_string(runs.size()).size()), index, runs.size(), run.run_id.c_str(),
                    detail.c_str(), record.success ? "verified" : "FAILED  ", wall,
-                   clock_text(seconds_since(t0)).c_str(), clock_text(eta).c_str());
+                   clock_text(t0.wall_s()).c_str(), clock_text(eta).c_str());
     }
   }
-  totals.elapsed_s = seconds_since(t0);
+  totals.elapsed_s = t0.wall_s();
 
   // objective_gap needs every run: filled in a final pass over the streamed file (atomic rewrite).
   CsvTable table = read_csv(runs_path);
