@@ -17,6 +17,7 @@ endif()
 option(THROWBENCH_WERROR "Treat warnings as errors" OFF)
 option(THROWBENCH_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(THROWBENCH_TESTS "Build the tests" ON)
+option(THROWBENCH_HEAVY_TESTS "Also define the heavy (paper-scale) tests; off in the sanitizer build" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(THROWBENCH_WERROR)
