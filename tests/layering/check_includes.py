@@ -40,10 +40,14 @@ def allowed_for(rel, folders, files):
     """The folders a file may include from, or None when it belongs to no layer."""
     if rel in files:
         return files[rel]
-    layer = folders.get(str(pathlib.PurePosixPath(rel).parent))
-    if layer is None:
-        return None
-    return layer["header" if pathlib.PurePosixPath(rel).suffix in HEADER_SUFFIXES else "source"]
+    path = pathlib.PurePosixPath(rel)
+    if path.suffix not in HEADER_SUFFIXES:  # a layer's sources: its folder's *.cpp, not below
+        layer = folders.get(str(path.parent))
+        return layer["source"] if layer else None
+    for folder in path.parents:  # a header below a layer folder is seen through that folder
+        if str(folder) in folders:
+            return folders[str(folder)]["header"]
+    return None
 
 
 def check_file(root, path, allowed):
