@@ -10,7 +10,7 @@ add_custom_target(tests_heavy)
 # list value ("heavy;bench" became LABELS heavy and a property named "bench"), so they are set here, from a
 # file ctest reads after the discovered tests; a test executable that is not built gets them too, so
 # `ctest -L <folder>` reports it as not built rather than skipping it.
-function(_throwbench_test_properties target labels timeout cost)
+function(_throwbench_test_properties target labels timeout)
   set(_file ${CMAKE_CURRENT_BINARY_DIR}/${target}_properties.cmake)
   file(CONFIGURE OUTPUT ${_file} CONTENT [[
 if(DEFINED @target@_TESTS)
@@ -18,15 +18,14 @@ if(DEFINED @target@_TESTS)
 else()
   set(_tests @target@_NOT_BUILT)
 endif()
-set_tests_properties(${_tests} PROPERTIES LABELS [==[@labels@]==] TIMEOUT @timeout@ COST @cost@)
+if(_tests)
+  set_tests_properties(${_tests} PROPERTIES LABELS [==[@labels@]==] TIMEOUT @timeout@)
+endif()
 ]] @ONLY)
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_file})
 endfunction()
 
-# COST: the seconds one test of the file takes in its build, roughly, so that ctest starts the longest
-# first and the other core is not left idle at the end.
 function(throwbench_add_tests folder)
-  cmake_parse_arguments(T "" "" "COSTS" ${ARGN})
   file(GLOB _tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/test_*.cpp)
   foreach(_src ${_tests})
     get_filename_component(_name ${_src} NAME_WE)
@@ -51,13 +50,7 @@ function(throwbench_add_tests folder)
     set_target_properties(${_target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
     gtest_discover_tests(${_target} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-    set(_cost 1)
-    list(FIND T_COSTS ${_name} _at)
-    if(_at GREATER -1)
-      math(EXPR _at "${_at} + 1")
-      list(GET T_COSTS ${_at} _cost)
-    endif()
-    _throwbench_test_properties(${_target} "${_labels}" 900 ${_cost})
+    _throwbench_test_properties(${_target} "${_labels}" 900)
   endforeach()
 endfunction()
 
