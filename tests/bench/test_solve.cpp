@@ -1,6 +1,7 @@
 // `throwbench solve` and the pipeline it runs, on coarse versions of the paper scenarios (few intervals,
 // so that every approach solves in seconds under the sanitizers). Paper-scale solves: test_solve_heavy.cpp.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -53,7 +54,8 @@ std::vector<std::string> split(const std::string& line) {
 
 class TempDir {
  public:
-  explicit TempDir(const std::string& name) : path_(fs::temp_directory_path() / ("tb_test_solve_" + name)) {
+  explicit TempDir(const std::string& name)
+      : path_(fs::temp_directory_path() / ("tb_test_solve_" + name + "_" + std::to_string(::getpid()))) {
     fs::remove_all(path_);
     fs::create_directories(path_);
   }
