@@ -99,6 +99,8 @@ class Solver {
  public:
   virtual ~Solver() = default;
   virtual std::string name() const = 0;
+  /// Whether the backend can iterate with the exact Lagrangian Hessian (SLSQP: never, its BFGS is NLopt's).
+  virtual bool uses_exact_hessian() const { return true; }
   virtual SolveSummary solve(Nlp& nlp, const SolverOptions& options) = 0;
 };
 

@@ -652,6 +652,7 @@ class SlsqpSolver final : public Solver {
  public:
   explicit SlsqpSolver(const SlsqpOptions& o) : o_(o) {}
   std::string name() const override { return "slsqp"; }
+  bool uses_exact_hessian() const override { return false; }
 
   SolveSummary solve(Nlp& raw, const SolverOptions& options) override {
     KktOptions ko;  // how every backend's point is judged

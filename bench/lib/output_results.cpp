@@ -60,7 +60,7 @@ std::string human_summary(const PipelineResult& r) {
   char buf[512];
   std::snprintf(buf, sizeof buf, "scenario %s (approach %d, goal %.4g m): backend %s, integrator %s, hessian %s\n",
                 r.scenario.name.c_str(), r.scenario.approach, r.scenario.goal, r.config.backend.c_str(),
-                r.config.integrator.c_str(), to_string(r.config.solver.hessian).c_str());
+                r.config.integrator.c_str(), to_string(r.hessian_used).c_str());
   os << buf;
   for (const NlpRun& run : r.nlps) {
     const SolveSummary& s = run.summary;

@@ -170,8 +170,6 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
                                 std::to_string(num_nlps) + " NLPs");
   std::unique_ptr<Solver> solver = create_solver(config.backend);
   std::unique_ptr<Integrator> integrator = create_integrator(config.integrator, config.integrator_options);
-  // An exact Hessian needs the integrator's second derivatives; CVODES has none (quasi-Newton then).
-  if (!integrator->has_second_derivatives()) r.config.solver.hessian = HessianMode::kQuasiNewton;
 
   r.status = Termination::kSuccess;
   Runner runner(r, *solver, *integrator);
@@ -189,6 +187,9 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
     if (a.provides == NlpProvides::kStopping) stopping = static_cast<int>(i);
     if (!ok) break;
   }
+  // What the backend iterated with: it falls back to quasi-Newton where the NLP has no exact Hessian (CVODES)
+  // or it has none of its own (SLSQP).
+  r.hessian_used = r.nlps.empty() ? r.hessian_given : r.nlps.front().summary.hessian_used;
   r.success = static_cast<int>(r.nlps.size()) == num_nlps &&
               std::all_of(r.nlps.begin(), r.nlps.end(), [](const NlpRun& n) { return n.success; });
 

@@ -71,6 +71,7 @@ struct PipelineResult {
   Scenario scenario;        ///< with the goal actually used
   RunConfig config;         ///< as used: the Hessian mode possibly downgraded (run_pipeline)
   HessianMode hessian_given = HessianMode::kExact;  ///< the Hessian mode of the RunConfig as given
+  HessianMode hessian_used = HessianMode::kExact;   ///< the mode the backend iterated with (SolveSummary::hessian_used)
   std::vector<NlpRun> nlps;
   Termination status = Termination::kUnknown;  ///< first non-success status, or success (the solvers' word)
   bool success = false;     ///< verified: every NLP of the pipeline attempted and NlpRun::success
@@ -92,8 +93,9 @@ struct PipelineResult {
 /// - Each NLP starts from its transcription's default point (knots at rest at x_init's configuration,
 ///   zero inputs), (14) from the scenario's x_init at rest clipped into its bounds, or from
 ///   config.warm_start[i] (primal; multipliers too when all their sizes fit).
-/// - The Hessian mode is config.solver.hessian, downgraded to quasi-Newton when the integrator has no
-///   second derivatives (CVODES); result.config holds the mode used.
+/// - The Hessian mode asked for is config.solver.hessian (result.hessian_given); the backend uses
+///   quasi-Newton where the NLP has no exact Hessian (CVODES) or it has none of its own (SLSQP):
+///   result.hessian_used, from the backends' summaries.
 /// - Verified KKT: measure_kkt with least-squares multipliers and verification_options(tol), at the
 ///   returned point of every NLP; result.success applies verified_success to every NLP.
 /// - If an NLP fails, later NLPs are not attempted (status of the first failure), but the result still

@@ -275,7 +275,7 @@ RunRecord make_run_record(const PipelineResult& r) {
   rec.backend = r.config.backend;
   rec.integrator = r.config.integrator;
   rec.hessian_given = r.hessian_given;
-  rec.hessian_used = r.config.solver.hessian;
+  rec.hessian_used = r.hessian_used;
   rec.tol = r.config.solver.tol;
   rec.max_iter = r.config.solver.max_iter;
   rec.time_limit_s = r.config.solver.time_limit_s;

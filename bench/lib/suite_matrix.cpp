@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "backends/nlp/solver.hpp"
+#include "integrators/integrator.hpp"
 #include "problem/common/toml_reader.hpp"
 #include "problem/model/robot.hpp"
 
@@ -35,8 +36,13 @@ void check_in(const std::vector<std::string>& values, const std::vector<std::str
   }
 }
 
-// Integrators that give second derivatives of the flow (see Integrator::has_second_derivatives).
-bool integrator_has_hessian(const std::string& name) { return name == "rk4"; }
+// The Hessian mode a run will use, as its components say: exact only when asked for, the integrator gives
+// second derivatives of the flow and the backend can iterate with them (SLSQP cannot).
+std::string hessian_used(const std::string& backend, const std::string& integrator, const std::string& asked) {
+  if (asked != "exact") return asked;
+  const bool exact = create_integrator(integrator)->has_second_derivatives() && create_solver(backend)->uses_exact_hessian();
+  return exact ? "exact" : "quasi-newton";
+}
 
 bool matches(const std::optional<std::string>& want, const std::string& have) { return !want || *want == have; }
 
@@ -237,7 +243,7 @@ std::vector<RunSpec> expand_runs(const Matrix& m, int repeat) {
                   r.goal = goal;
                   r.backend = be;
                   r.integrator = integ;
-                  r.hessian = (!integrator_has_hessian(integ) || be == "slsqp") ? "quasi-newton" : hess_in;
+                  r.hessian = hessian_used(be, integ, hess_in);
                   r.tol = tol;
                   r.warm_start = warm;
                   bool excluded = false;

@@ -196,7 +196,8 @@ TEST(Pipeline, CvodesUsesAQuasiNewtonHessian) {
   RunConfig c;
   c.integrator = "cvodes";
   const PipelineResult r = run_pipeline(coarse("paper-a2", 11.0), c);
-  EXPECT_EQ(r.config.solver.hessian, HessianMode::kQuasiNewton);
+  EXPECT_EQ(r.hessian_given, HessianMode::kExact);   // asked for
+  EXPECT_EQ(r.hessian_used, HessianMode::kQuasiNewton);  // CVODES gives no second derivatives
   EXPECT_EQ(r.nlps[0].summary.evals.hess, 0);
   EXPECT_EQ(r.status, Termination::kSuccess) << human_summary(r);
 }
