@@ -2,9 +2,9 @@
 # Installs dependencies, builds, and runs every test through ctest, each build making only what it runs:
 #  1. the test build (build/asan: ASan + UBSan, warnings as errors): every test executable but the heavy
 #     ones (target tests_light), and every test but those labelled "heavy", among them the layering tests;
-#  2. the optimized build (build/release): the heavy test executables, throwbench and throwbench-micro
-#     (build preset "heavy"), and the tests labelled "heavy" (paper-scale solves, e.g. dense SLSQP on
-#     816 variables).
+#  2. the optimized build (build/release): the heavy test executables and throwbench (build preset
+#     "heavy"; throwbench-micro is built by scripts/demo.sh, not here), and the tests labelled "heavy"
+#     (paper-scale solves, e.g. dense SLSQP on 816 variables).
 # The closing lines are ctest's own, of both runs (CI reads them).
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -48,6 +48,11 @@ function(throwbench_add_tests folder)
     target_include_directories(${_target} PRIVATE ${PROJECT_SOURCE_DIR})
     target_compile_definitions(${_target} PRIVATE THROWBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     set_target_properties(${_target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+    if(THROWBENCH_SANITIZE)
+      # The test files themselves unoptimized under the sanitizers: they are half the test build's compile
+      # time, while the time the tests run is spent in the (still -O1) libraries.
+      target_compile_options(${_target} PRIVATE -O0)
+    endif()
     gtest_discover_tests(${_target} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
     _throwbench_test_properties(${_target} "${_labels}" 900)

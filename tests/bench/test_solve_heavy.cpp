@@ -62,7 +62,7 @@ TEST(SolveHeavy, PaperA2) { expect_success(solved("paper-a2")); }
 TEST(SolveHeavy, PaperA2Torque70) { expect_success(solved("paper-a2-torque70")); }
 TEST(SolveHeavy, PaperA2Cvodes) {
   const PipelineResult& r = solved("paper-a2", "cvodes");
-  EXPECT_EQ(r.config.solver.hessian, HessianMode::kQuasiNewton);
+  EXPECT_EQ(r.hessian_used, HessianMode::kQuasiNewton);  // CVODES gives no second derivatives
   expect_success(r);
   // CVODES integrates the defects accurately: its plan lands where it aims when re-simulated.
   EXPECT_LT(r.validation.landing_error_m, 1e-3);
