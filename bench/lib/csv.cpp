@@ -170,11 +170,18 @@ void CsvAppender::append(const std::vector<std::string>& fields) {
 }
 
 void write_csv_atomic(const std::string& path, const CsvTable& table) {
+  std::ostringstream text;
+  write_csv(text, table.header, table.rows);
+  write_text_atomic(path, text.str());
+}
+
+void write_text_atomic(const std::string& path, const std::string& text) {
   const std::string tmp = path + ".tmp";
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw std::runtime_error(tmp + ": cannot open for writing");
-    write_csv(out, table.header, table.rows);
+    out << text;
+    out.flush();
     if (!out) throw std::runtime_error(tmp + ": write failed");
   }
   std::filesystem::rename(tmp, path);

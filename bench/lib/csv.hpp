@@ -71,5 +71,8 @@ class CsvAppender {
 
 /// Writes a whole table to `path` atomically (a temporary file renamed over it).
 void write_csv_atomic(const std::string& path, const CsvTable& table);
+/// Writes `text` to path + ".tmp" and renames it onto `path`, so a reader never sees half a file; throws
+/// std::runtime_error naming the file when it cannot be written.
+void write_text_atomic(const std::string& path, const std::string& text);
 
 }  // namespace tb

@@ -25,14 +25,6 @@ using Json = nlohmann::json;
 namespace {
 
 
-void write_text_file(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << text;
-  }
-  fs::rename(tmp, path);
-}
 
 // The child's side: never returns into the caller's stack (no destructors, no atexit handlers of the parent).
 [[noreturn]] void run_child(const std::function<Json()>& fn, const std::string& result_path,
@@ -57,7 +49,7 @@ void write_text_file(const std::string& path, const std::string& text) {
     code = 3;
   }
   try {
-    write_text_file(result_path, out.dump(-1, ' ', false, Json::error_handler_t::replace));
+    write_text_atomic(result_path, out.dump(-1, ' ', false, Json::error_handler_t::replace));
   } catch (...) {
     code = 4;
   }

@@ -21,14 +21,6 @@ using Json = nlohmann::json;
 namespace {
 
 
-void write_text_file(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << text;
-  }
-  fs::rename(tmp, path);
-}
 
 std::string clock_text(double s) {
   const long t = std::lround(std::max(0.0, s));
@@ -262,7 +254,7 @@ void write_meta(const std::string& meta_path, const Matrix& effective, const Sui
       // an unreadable meta.json is replaced
     }
   }
-  write_text_file(meta_path, meta.dump(2, ' ', false, Json::error_handler_t::replace) + "\n");
+  write_text_atomic(meta_path, meta.dump(2, ' ', false, Json::error_handler_t::replace) + "\n");
 }
 
 // One run in its child; its record as the parent reads it back (result.json).
