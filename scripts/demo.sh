@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 scripts/deps.sh
-cmake --preset release >/dev/null
+scripts/configure.sh release
 cmake --build --preset release -j "${JOBS:-$(nproc)}"
 
 # The model at the paper's initial state: loaded, at rest, arm torques that cancel gravity.

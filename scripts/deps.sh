@@ -4,7 +4,7 @@
 set -euo pipefail
 
 PACKAGES=(
-  build-essential cmake pkg-config git
+  build-essential cmake ninja-build pkg-config git  # Ninja: the presets' generator
   libeigen3-dev            # Eigen 3.4 (and its AutoDiff module)
   coinor-libipopt-dev      # Ipopt (with MUMPS)
   libnlopt-dev             # NLopt (SLSQP)

@@ -9,7 +9,7 @@ DIR=${1:-reports/results/paper}
 BACKENDS=${BACKENDS:-"ipopt sqp"}   # max-range backends
 
 scripts/deps.sh
-cmake --preset release >/dev/null
+scripts/configure.sh release
 cmake --build --preset release -j "${JOBS:-$(nproc)}" --target throwbench
 
 TB=./build/release/bin/throwbench

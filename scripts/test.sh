@@ -29,10 +29,10 @@ ctest_logged() {  # ctest_logged <log> <ctest args...>: ctest, its output also k
   ctest "$@" 2>&1 | tee "$log"
 }
 
-phase "configure asan" cmake --preset asan >/dev/null
+phase "configure asan" scripts/configure.sh asan
 phase "build asan (tests_light)" cmake --build --preset asan -j "$JOBS"
 phase "ctest asan" ctest_logged "$logs/asan.log" --preset asan -j "$JOBS"
-phase "configure release" cmake --preset release >/dev/null
+phase "configure release" scripts/configure.sh release
 phase "build release (heavy)" cmake --build --preset heavy -j "$JOBS"
 phase "ctest heavy" ctest_logged "$logs/heavy.log" --preset heavy -j "$JOBS"
 

@@ -327,4 +327,18 @@ S ballistic_residual(const RobotParams& p, const V6<S>& x, double x_goal) {
   return ballistic<S>(p, x).x_land - S(x_goal);
 }
 
+// The model's entry points for the three scalars are instantiated once, in model_instances.cpp: every
+// other file that calls them (the transcription, the integrators' users, the tests) links these instead of
+// compiling its own copy of the AD2 dynamics, which is most of the build's compile time.
+#define TB_MODEL_INSTANCES(EXTERN, S)                                                                  \
+  EXTERN template GroundDynamics<S> ground_dynamics<S>(const RobotParams&, const V6<S>&, const V3<S>&, bool); \
+  EXTERN template V6<S> state_derivative<S>(const RobotParams&, const V6<S>&, const V3<S>&, bool);       \
+  EXTERN template V2<S> balance_margins<S>(const RobotParams&, const V6<S>&, const V3<S>&, bool);        \
+  EXTERN template Ballistic<S> ballistic<S>(const RobotParams&, const V6<S>&);                            \
+  EXTERN template S ballistic_residual<S>(const RobotParams&, const V6<S>&, double);                      \
+  EXTERN template void mass_matrix_and_bias<S>(const RobotParams&, const V5<S>&, const V5<S>&, bool, M5<S>*, V5<S>*);
+TB_MODEL_INSTANCES(extern, double)
+TB_MODEL_INSTANCES(extern, AD1)
+TB_MODEL_INSTANCES(extern, AD2)
+
 }  // namespace tb
