@@ -29,7 +29,7 @@ std::string goal_text(double g) {
 void print_solve(const GoalSolve& g) {
   const RunRecord& r = g.record;
   std::fprintf(stderr, "  goal %7.3f  %-4s  %-18s %-9s %5.0f it  %8.3f s\n", g.goal, g.start.c_str(), r.status.c_str(),
-               r.success ? "reached" : "not", static_cast<double>(r.total.iterations), r.total.wall_s);
+               r.success() ? "reached" : r.nlp_solved ? "inconsistent" : "not", static_cast<double>(r.total.iterations), r.total.wall_s);
 }
 
 void print_result(const MaxRangeParams& p, const MaxRangeResult& res) {

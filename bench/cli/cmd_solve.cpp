@@ -24,9 +24,13 @@ int run_solve(const std::vector<std::string>& args) {
 
   CLI::App app{
       "Solves one scenario: the NLPs of its approach's pipeline (spec section 7), one after another, with one\n"
-      "backend and one integrator; re-simulates the plan with CVODES (rtol 1e-10) to validate it; writes\n"
+      "backend and one integrator; validates the plan with CVODES (rtol 1e-10, checked at 1e-8); writes\n"
       "trajectory.csv, summary.json and history.csv into --out and prints a summary.\n"
-      "Exit status: 0 verified success (README \"Verified success\"), 1 not solved (files still written), 2 bad input.",
+      "Verdicts (README \"Verdicts\"): nlp_solved = the verified KKT rule at every NLP's returned point;\n"
+      "plan_consistent = from each knot, its interval's exact flow meets the defect, bound, balance (fine grid\n"
+      "with interval ends), landing (<= 2 cm) and rest tolerances; executable = closed-loop execution (not run).\n"
+      "Exit status: 0 success (nlp_solved and plan_consistent), 1 not solved, 3 solved but the plan not\n"
+      "consistent (files written in both cases), 2 bad input.",
       "throwbench solve"};
   app.add_option("--scenario", scenario_arg, "built-in scenario name (problem/scenarios/NAME.toml) or a scenario file")
       ->required();
@@ -75,7 +79,9 @@ int run_solve(const std::vector<std::string>& args) {
     return 2;
   }
   std::cout << human_summary(result) << "files: " << dir << "/{trajectory.csv, summary.json, history.csv}\n";
-  return record.success ? 0 : 1;  // verified (tb::verified_success), whatever the solver says
+  // nlp_solved is verified (tb::verified_success), whatever the solver says.
+  if (!record.nlp_solved) return 1;
+  return record.plan_consistent ? 0 : 3;
 }
 
 }  // namespace tb::cli

@@ -21,8 +21,10 @@ namespace {
 const char* kFooter =
     "\nEach run is solved in a child process killed at --timeout (status 'timeout'); rows are appended to\n"
     "DIR/runs.csv as each run ends: one per NLP of the approach's pipeline and one overall row (nlp 'all').\n"
-    "'success' is verified from the returned point (README: Verified success), objective_gap is filled\n"
-    "when the suite ends. --summary DIR prints the backend comparison of an existing folder.\n"
+    "Verdicts (README: Verdicts): nlp_solved (the verified KKT rule at the returned points), plan_consistent\n"
+    "(each interval's exact flow from its knot within the plan tolerances), executable (empty: not run);\n"
+    "'success' = nlp_solved and plan_consistent ('all' rows; an NLP's row: its nlp_solved). objective_gap\n"
+    "(among nlp_solved rows) is filled when the suite ends. --summary DIR prints the backend comparison of an existing folder.\n"
     "Exit status: 0 when every run has its row (whatever the runs' statuses), 2 for bad input.";
 
 }  // namespace
@@ -69,7 +71,7 @@ int run_suite(const std::vector<std::string>& args) {
     const suite::SuiteTotals t = suite::run_suite_matrix(matrix, opt, suite::pipeline_run, suite::describe_scenario);
     std::cout << suite::summary_table(read_csv(opt.out_dir + "/runs.csv"));
     std::cout << "suite " << matrix.name << ": " << t.ran << " runs in " << t.elapsed_s << " s (" << t.skipped
-              << " resumed), " << t.succeeded << " verified, " << t.timeouts << " timeouts, " << t.errors
+              << " resumed), " << t.succeeded << " success (nlp_solved and plan_consistent), " << t.timeouts << " timeouts, " << t.errors
               << " errors\nresults: " << opt.out_dir << "\n";
     return 0;
   } catch (const std::invalid_argument& e) {

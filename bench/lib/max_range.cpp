@@ -74,7 +74,9 @@ std::vector<std::string> csv_row(const MaxRangeParams& p, const GoalSolve& g) {
       .set("goal", g.goal)
       .set("warm_start", g.start)
       .set("status", r.status.empty() ? std::string("unknown") : r.status)
-      .set("success", r.success)
+      .set("success", r.success())
+      .set("nlp_solved", r.nlp_solved)
+      .set("plan_consistent", r.plan_consistent)
       .set("iterations", r.total.iterations)
       .set("wall_s", r.total.wall_s)
       .set("objective", r.total.objective)
@@ -98,7 +100,8 @@ double median(std::vector<double> v) {
 const std::vector<std::string>& max_range_columns() {
   static const std::vector<std::string> c = {
       "scenario", "approach", "backend", "integrator", "start", "goal", "warm_start", "status", "success",
-      "iterations", "wall_s", "objective", "landing_error_m", "release_vx", "release_vz", "flight_time", "range"};
+      "iterations", "wall_s", "objective", "landing_error_m", "release_vx", "release_vz", "flight_time", "range",
+      "nlp_solved", "plan_consistent"};
   return c;
 }
 
@@ -132,7 +135,9 @@ MaxRangeResult search_max_range(const MaxRangeParams& p) {
       warm = solve_goal(p.scenario, wc, goal, p.timeout_s, tmp);
       record(goal, "warm", warm);
     }
-    const bool cold_ok = cold.record.success, warm_ok = warm_ran && warm.record.success;
+    // Reached: success (nlp_solved and plan_consistent). A solved but inconsistent goal still warm-starts the
+    // next one (its KKT point is the NLP's solution).
+    const bool cold_ok = cold.record.success(), warm_ok = warm_ran && warm.record.success();
     if (cold_ok) res.max_cold = goal;
     if (warm_ok) res.max_warm = goal;
     res.any_reached = res.any_reached || cold_ok || warm_ok;
@@ -143,11 +148,12 @@ MaxRangeResult search_max_range(const MaxRangeParams& p) {
       res.total_warm_s += tw;
       if (tw > 0) ratios.push_back(tc / tw);
     }
-    if (warm_ok)
+    if (warm_ran && warm.record.nlp_solved)
       previous = warm.solution;
-    else if (cold_ok)
+    else if (cold.record.nlp_solved)
       previous = cold.solution;
-    else if (res.any_reached || cold.record.status == "timeout")
+    if (cold_ok || warm_ok) continue;
+    if (res.any_reached || cold.record.status == "timeout")
       break;  // reached neither cold nor warm (or out of time): the search ends
     // (not reached yet: a lower goal can fail where higher ones solve, e.g. Approach 0's (14) returning a
     // release state at rest that (18) cannot reach; the search begins at the first goal reached)

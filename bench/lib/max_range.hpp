@@ -15,14 +15,15 @@
 namespace tb {
 
 /// The max-range CSV's columns: scenario, approach, backend, integrator, start, goal, warm_start, status,
-/// success, iterations, wall_s, objective, landing_error_m, release_vx, release_vz, flight_time, range.
+/// success (nlp_solved && plan_consistent), iterations, wall_s, objective, landing_error_m, release_vx,
+/// release_vz, flight_time, range, nlp_solved, plan_consistent.
 const std::vector<std::string>& max_range_columns();
 
 /// One solve of one goal, as the search hands it to on_solve (for progress lines).
 struct GoalSolve {
   double goal = 0;
   std::string start;  ///< "cold" or "warm"
-  RunRecord record;   ///< success: reached (verified, tb::verified_success)
+  RunRecord record;   ///< record.success(): reached (nlp_solved and plan_consistent)
 };
 
 struct MaxRangeParams {
@@ -48,9 +49,9 @@ struct MaxRangeResult {
 };
 
 /// Runs the search. The search begins at the first goal reached (lower goals are tried cold and recorded; a
-/// timeout there ends it) and stops at the first goal after it that is reached neither cold nor warm. The
-/// warm solve of goal g starts from the previous goal's verified solution (warm if verified, else cold),
-/// primal and multipliers. Throws std::runtime_error when the CSV cannot be written.
+/// timeout there ends it) and stops at the first goal after it that is reached neither cold nor warm; a goal is
+/// reached when its run is a success (nlp_solved and plan_consistent). The warm solve of goal g starts from
+/// the latest nlp_solved solution (warm if solved, else cold), primal and multipliers. Throws std::runtime_error when the CSV cannot be written.
 MaxRangeResult search_max_range(const MaxRangeParams& params);
 
 }  // namespace tb

@@ -71,9 +71,12 @@ std::string human_summary(const PipelineResult& r) {
                   run.verified.primal_inf, run.verified.dual_inf, run.success ? "solved" : "NOT solved", s.wall_s);
     os << buf;
   }
-  std::snprintf(buf, sizeof buf, "status %s (verified: %s), %.3f s wall, %.3f s cpu\n", to_string(r.status).c_str(),
-                r.success ? "success" : "failure", r.wall_s, r.cpu_s);
+  std::snprintf(buf, sizeof buf, "status %s, %.3f s wall, %.3f s cpu\n", to_string(r.status).c_str(), r.wall_s,
+                r.cpu_s);
   os << buf;
+  os << "verdicts: nlp_solved " << (r.nlp_solved ? "yes" : "NO") << ", plan_consistent "
+     << (r.plan_consistent ? "yes" : "NO (" + r.plan_check + ")") << ", executable not run => "
+     << (r.success() ? "success" : "failure") << "\n";
   if (std::isfinite(r.release.x_land)) {
     std::snprintf(buf, sizeof buf,
                   "release at knot %d: p = (%.4f, %.4f) m, v = (%.4f, %.4f) m/s, flight %.4f s, lands at x = %.4f m, "
@@ -83,13 +86,23 @@ std::string human_summary(const PipelineResult& r) {
     os << buf;
   }
   const Validation& v = r.validation;
+  if (std::isfinite(v.max_defect)) {
+    std::snprintf(buf, sizeof buf,
+                  "plan (each interval's CVODES flow from its knot): max defect %.2e (interval %d), min balance margin "
+                  "%.4g N m, min lambda_z %.4g N, ZMP in [%.4f, %.4f] m, relative bound violation %.2g, landing error "
+                  "of the exact release state %.3g m, final speed %.2g, %zu interval(s) and %zu knot(s) outside the support, "
+                  "re-simulation accuracy %.1e (states) %.1e N m %.1e m\n",
+                  v.max_defect, v.max_defect_interval, v.min_margin_interval, v.min_lambda_z_interval,
+                  v.zmp_min_interval, v.zmp_max_interval, v.max_rel_bound_violation_interval, v.landing_error_exact_m,
+                  v.final_speed_exact, v.intervals_outside_support.size(), v.knots_outside_support.size(),
+                  v.resim_state_diff, v.resim_margin_diff, v.resim_landing_diff);
+    os << buf;
+  }
   if (std::isfinite(v.landing_error_m)) {
     std::snprintf(buf, sizeof buf,
-                  "validation (CVODES re-simulation): landing error %.3g m, min balance margin %.4g N m (knots) / %.4g "
-                  "N m (fine), ZMP in [%.4f, %.4f] m (knots), bound violation %.2g, final speed %.2g, %zu knot(s) "
-                  "outside the support\n",
-                  v.landing_error_m, v.min_margin_knots, v.min_margin_fine, v.zmp_min_knots, v.zmp_max_knots,
-                  v.max_bound_violation, v.final_speed, v.knots_outside_support.size());
+                  "open-loop replay from x_0 (decides nothing): landing error %.3g m, min balance margin %.4g N m, "
+                  "final speed %.2g, max deviation from the knots %.2g\n",
+                  v.landing_error_m, v.min_margin_fine, v.final_speed, v.max_resim_deviation);
     os << buf;
   }
   if (!r.message.empty()) os << "note: " << r.message << "\n";

@@ -17,14 +17,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-Validation nan_validation() {
-  Validation v;
-  v.landing_error_m = v.min_margin_knots = v.min_margin_fine = kNaN;
-  v.zmp_min_knots = v.zmp_max_knots = v.zmp_min_fine = v.zmp_max_fine = kNaN;
-  v.max_bound_violation = v.final_speed = v.max_resim_deviation = kNaN;
-  return v;
-}
-
 // The throwing phase's knots followed by the stopping phase's, sharing the release knot.
 Trajectory concatenate(const Trajectory& throwing, const Trajectory& stopping) {
   Trajectory m = throwing;
@@ -129,6 +121,22 @@ bool verified_success(double primal_inf, double dual_inf, double objective, doub
          primal_inf <= kVerifyFactor * tol && dual_inf <= kVerifyFactor * tol;
 }
 
+IntegratorOptions resim_options() {
+  IntegratorOptions o;
+  o.rtol = 1e-10;
+  o.atol = 1e-12;
+  o.max_steps = 200000;
+  return o;
+}
+
+IntegratorOptions resim_check_options() {
+  IntegratorOptions o;
+  o.rtol = 1e-8;
+  o.atol = 1e-10;
+  o.max_steps = 200000;
+  return o;
+}
+
 KktOptions verification_options(double tol) {
   KktOptions o;
   o.active_tol = std::max(1e-4, kVerifyFactor * tol);
@@ -190,11 +198,12 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
   // What the backend iterated with: it falls back to quasi-Newton where the NLP has no exact Hessian (CVODES)
   // or it has none of its own (SLSQP).
   r.hessian_used = r.nlps.empty() ? r.hessian_given : r.nlps.front().summary.hessian_used;
-  r.success = static_cast<int>(r.nlps.size()) == num_nlps &&
+  r.nlp_solved = static_cast<int>(r.nlps.size()) == num_nlps &&
               std::all_of(r.nlps.begin(), r.nlps.end(), [](const NlpRun& n) { return n.success; });
 
   r.release_index = s.N_t();
   r.validation = nan_validation();
+  r.plan_check = "no plan to validate";
   r.release.p0.setConstant(kNaN);
   r.release.v0.setConstant(kNaN);
   r.release.t_f = r.release.x_land = r.range = r.motion_cost = kNaN;
@@ -212,17 +221,16 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
   r.motion_cost = ocp_cost(make_ocp_26(s), r.motion);  // (26a): one figure comparable across approaches
 
   // Physical validation with a tight CVODES, independent of the integrator the NLPs used.
-  IntegratorOptions vopt;
-  vopt.rtol = 1e-10;
-  vopt.atol = 1e-12;
-  vopt.max_steps = 200000;
   try {
-    CvodesIntegrator resim(vopt);
-    r.validation = validate_plan(s, r.motion, r.release_index, resim);
+    CvodesIntegrator resim(resim_options()), check(resim_check_options());
+    r.validation = validate_plan(s, r.motion, r.release_index, resim, &check);
+    r.plan_check = plan_inconsistency(r.validation);
   } catch (const std::exception& e) {
     r.validation = nan_validation();
     r.message = std::string("validation failed: ") + e.what();
+    r.plan_check = r.message;
   }
+  r.plan_consistent = r.plan_check.empty();
   return r;
 }
 

@@ -15,7 +15,8 @@
 
 namespace tb {
 
-/// The verified-success rule, one for every backend and every command (README "Verified success"): at the
+/// The verified-success rule, the verdict nlp_solved, one for every backend and every command (README
+/// "Verdicts"): at the
 /// returned point, the largest violation of variable bounds and constraints (path constraints,
 /// multiple-shooting defects, events) and the scaled stationarity error with least-squares multipliers
 /// (measure_kkt with verification_options) are both at most kVerifyFactor times the run's tolerance, and
@@ -23,6 +24,10 @@ namespace tb {
 /// same tolerance (Ipopt, e.g., relaxes bounds by 1e-8 relative and scales its constraints).
 inline constexpr double kVerifyFactor = 10.0;
 bool verified_success(double primal_inf, double dual_inf, double objective, double tol);
+
+/// The integrators of the plan validation: the re-simulation and the second tolerance that checks it.
+IntegratorOptions resim_options();
+IntegratorOptions resim_check_options();
 
 /// Options of the KKT measurement behind the verified success:
 /// - active_tol = max(1e-4, 10 tol): a bound or constraint side within active_tol * max(1, |b|) may carry a
@@ -62,7 +67,7 @@ struct NlpRun {
   int num_variables = 0, num_constraints = 0;
   SolveSummary summary;     ///< the backend's own report
   KktMeasure verified;      ///< measure_kkt at the returned point with verification_options(tol)
-  bool success = false;     ///< verified_success of `verified` and the objective
+  bool success = false;     ///< nlp_solved of this NLP: verified_success of `verified` and the objective
   IntegratorStats integrator_stats;
   Trajectory trajectory;    ///< this NLP's knots
 };
@@ -74,12 +79,22 @@ struct PipelineResult {
   HessianMode hessian_used = HessianMode::kExact;   ///< the mode the backend iterated with (SolveSummary::hessian_used)
   std::vector<NlpRun> nlps;
   Termination status = Termination::kUnknown;  ///< first non-success status, or success (the solvers' word)
-  bool success = false;     ///< verified: every NLP of the pipeline attempted and NlpRun::success
+  /// Verdict nlp_solved: every NLP of the pipeline attempted and NlpRun::success (verified_success).
+  bool nlp_solved = false;
+  /// Verdict plan_consistent: tb::plan_consistent(validation) with the default PlanTolerances; plan_check
+  /// says why not (empty when consistent).
+  bool plan_consistent = false;
+  std::string plan_check;
+  /// The run's success, the one that `solve`'s exit status, the suite's `success` column and max-range use:
+  /// the NLPs are solved and their plan is consistent.
+  bool success() const { return nlp_solved && plan_consistent; }
   Trajectory motion;        ///< the whole motion, knots 0..N_t+N_s (throwing then stopping)
   int release_index = 0;    ///< release knot k = N_t in `motion`
   Ballistic<double> release;  ///< release position/velocity, flight time, landing x
   double range = 0;         ///< x_land - x0
-  Validation validation;    ///< re-simulation with CVODES at rtol 1e-10, atol 1e-12 (NaN when not possible)
+  /// validate_plan with CVODES at rtol 1e-10, atol 1e-12, its accuracy checked by CVODES at rtol 1e-8,
+  /// atol 1e-10 (resim_options, resim_check_options; NaN when not possible)
+  Validation validation;
   double motion_cost = 0;   ///< (26a)'s cost (with the scenario's rho) on the whole motion: comparable across approaches
   double wall_s = 0, cpu_s = 0;  ///< sums over the NLPs
   std::string message;      ///< empty, or what went wrong outside the backends (e.g. the validation's integration)
@@ -97,7 +112,9 @@ struct PipelineResult {
 ///   quasi-Newton where the NLP has no exact Hessian (CVODES) or it has none of its own (SLSQP):
 ///   result.hessian_used, from the backends' summaries.
 /// - Verified KKT: measure_kkt with least-squares multipliers and verification_options(tol), at the
-///   returned point of every NLP; result.success applies verified_success to every NLP.
+///   returned point of every NLP; result.nlp_solved applies verified_success to every NLP.
+/// - The motion is validated (validate_plan, resim and check integrators as for `validation`); its verdict
+///   is result.plan_consistent.
 /// - If an NLP fails, later NLPs are not attempted (status of the first failure), but the result still
 ///   carries what was solved; the motion is then the failed NLP's returned point (throwing phase only
 ///   when the stopping NLP was not attempted), and validated all the same.

@@ -127,36 +127,67 @@ NlpRecord get_nlp(const Json& j) {
   return n;
 }
 
+// Validation's figures, by name: written and read from the one list.
+struct ValidationField {
+  const char* key;
+  double Validation::*field;
+};
+constexpr ValidationField kValidationFields[] = {
+    {"max_defect", &Validation::max_defect},
+    {"min_margin_interval", &Validation::min_margin_interval},
+    {"min_lambda_z_interval", &Validation::min_lambda_z_interval},
+    {"zmp_min_interval", &Validation::zmp_min_interval},
+    {"zmp_max_interval", &Validation::zmp_max_interval},
+    {"max_rel_bound_violation_interval", &Validation::max_rel_bound_violation_interval},
+    {"landing_error_exact_m", &Validation::landing_error_exact_m},
+    {"final_speed_exact", &Validation::final_speed_exact},
+    {"resim_state_diff", &Validation::resim_state_diff},
+    {"resim_margin_diff", &Validation::resim_margin_diff},
+    {"resim_landing_diff", &Validation::resim_landing_diff},
+    {"min_margin_knots", &Validation::min_margin_knots},
+    {"zmp_min_knots", &Validation::zmp_min_knots},
+    {"zmp_max_knots", &Validation::zmp_max_knots},
+    {"max_bound_violation", &Validation::max_bound_violation},
+    {"landing_error_m", &Validation::landing_error_m},
+    {"min_margin_fine", &Validation::min_margin_fine},
+    {"zmp_min_fine", &Validation::zmp_min_fine},
+    {"zmp_max_fine", &Validation::zmp_max_fine},
+    {"final_speed", &Validation::final_speed},
+    {"max_resim_deviation", &Validation::max_resim_deviation},
+};
+
+std::vector<int> get_ints(const Json& j, const char* key) {
+  std::vector<int> out;
+  const auto it = j.find(key);
+  if (it != j.end() && it->is_array())
+    for (const Json& k : *it)
+      if (k.is_number_integer()) out.push_back(k.get<int>());
+  return out;
+}
+
 Json validation_json(const Validation& v) {
-  return {{"landing_error_m", num(v.landing_error_m)},
-          {"min_margin_knots", num(v.min_margin_knots)},
-          {"min_margin_fine", num(v.min_margin_fine)},
-          {"zmp_min_knots", num(v.zmp_min_knots)},
-          {"zmp_max_knots", num(v.zmp_max_knots)},
-          {"zmp_min_fine", num(v.zmp_min_fine)},
-          {"zmp_max_fine", num(v.zmp_max_fine)},
-          {"max_bound_violation", num(v.max_bound_violation)},
-          {"final_speed", num(v.final_speed)},
-          {"max_resim_deviation", num(v.max_resim_deviation)},
-          {"knots_outside_support", v.knots_outside_support}};
+  Json j;
+  for (const ValidationField& f : kValidationFields) j[f.key] = num(v.*(f.field));
+  j["max_defect_interval"] = v.max_defect_interval;
+  j["bound_violation_interval"] = v.bound_violation_interval;
+  j["bound_violation_variable"] = v.bound_violation_variable;
+  j["intervals_outside_support"] = v.intervals_outside_support;
+  j["knots_outside_support"] = v.knots_outside_support;
+  return j;
 }
 
 Validation get_validation(const Json& j) {
   Validation v;
-  v.landing_error_m = get_num(j, "landing_error_m");
-  v.min_margin_knots = get_num(j, "min_margin_knots");
-  v.min_margin_fine = get_num(j, "min_margin_fine");
-  v.zmp_min_knots = get_num(j, "zmp_min_knots");
-  v.zmp_max_knots = get_num(j, "zmp_max_knots");
-  v.zmp_min_fine = get_num(j, "zmp_min_fine");
-  v.zmp_max_fine = get_num(j, "zmp_max_fine");
-  v.max_bound_violation = get_num(j, "max_bound_violation");
-  v.final_speed = get_num(j, "final_speed");
-  v.max_resim_deviation = get_num(j, "max_resim_deviation");
-  const auto it = j.find("knots_outside_support");
-  if (it != j.end() && it->is_array())
-    for (const Json& k : *it)
-      if (k.is_number_integer()) v.knots_outside_support.push_back(k.get<int>());
+  for (const ValidationField& f : kValidationFields) v.*(f.field) = get_num(j, f.key);
+  auto index = [&](const char* key) {
+    const auto it = j.find(key);
+    return it != j.end() && it->is_number_integer() ? it->get<int>() : -1;
+  };
+  v.max_defect_interval = index("max_defect_interval");
+  v.bound_violation_interval = index("bound_violation_interval");
+  v.bound_violation_variable = index("bound_violation_variable");
+  v.intervals_outside_support = get_ints(j, "intervals_outside_support");
+  v.knots_outside_support = get_ints(j, "knots_outside_support");
   return v;
 }
 
@@ -280,7 +311,9 @@ RunRecord make_run_record(const PipelineResult& r) {
   rec.max_iter = r.config.solver.max_iter;
   rec.time_limit_s = r.config.solver.time_limit_s;
   rec.status = to_string(r.status);
-  rec.success = r.success;
+  rec.nlp_solved = r.nlp_solved;
+  rec.plan_consistent = r.plan_consistent;
+  rec.plan_check = r.plan_check;
   for (const NlpRun& run : r.nlps) {
     rec.nlps.push_back(nlp_record(run));
     for (const IterationRecord& h : run.summary.history) rec.history.push_back({run.nlp, h});
@@ -313,10 +346,8 @@ RunRecord failed_record(const std::string& status, const std::string& message, d
   rec.verified.primal_inf = rec.verified.dual_inf = rec.verified.bound_violation = rec.verified.complementarity = kNaN;
   rec.goal = rec.motion_cost = rec.release_time = rec.flight_time = rec.landing_x = rec.range = kNaN;
   rec.release_position[0] = rec.release_position[1] = rec.release_velocity[0] = rec.release_velocity[1] = kNaN;
-  Validation& v = rec.validation;
-  v.landing_error_m = v.min_margin_knots = v.min_margin_fine = kNaN;
-  v.zmp_min_knots = v.zmp_max_knots = v.zmp_min_fine = v.zmp_max_fine = kNaN;
-  v.max_bound_violation = v.final_speed = v.max_resim_deviation = kNaN;
+  rec.validation = nan_validation();
+  rec.plan_check = "no plan: " + status;
   return rec;
 }
 
@@ -334,7 +365,11 @@ Json to_json(const RunRecord& r, RecordJson fields) {
   j["max_iter"] = r.max_iter;
   j["time_limit_s"] = r.time_limit_s;
   j["status"] = r.status;
-  j["success"] = r.success;
+  j["success"] = r.success();
+  j["nlp_solved"] = r.nlp_solved;
+  j["plan_consistent"] = r.plan_consistent;
+  j["plan_check"] = r.plan_check;
+  j["executable"] = r.executable ? Json(*r.executable) : Json(nullptr);
   j["solver_says_success"] = r.solver_says_success;
   Json nlps = Json::array();
   for (const NlpRecord& n : r.nlps) nlps.push_back(nlp_json(n));
@@ -376,7 +411,11 @@ RunRecord run_record_from_json(const Json& j) {
   r.max_iter = static_cast<int>(get_count(j, "max_iter"));
   r.time_limit_s = get_num(j, "time_limit_s");
   r.status = get_str(j, "status");
-  r.success = get_bool(j, "success");
+  // Records from before the three verdicts carry only "success" (then the verified KKT rule).
+  r.nlp_solved = j.contains("nlp_solved") ? get_bool(j, "nlp_solved") : get_bool(j, "success");
+  r.plan_consistent = get_bool(j, "plan_consistent");
+  r.plan_check = get_str(j, "plan_check");
+  if (j.contains("executable") && j["executable"].is_boolean()) r.executable = j["executable"].get<bool>();
   r.solver_says_success = get_bool(j, "solver_says_success");
   for (const Json& n : j["nlps"]) r.nlps.push_back(get_nlp(n));
   r.total = get_figures(j);

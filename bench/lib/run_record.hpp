@@ -72,9 +72,15 @@ struct RunRecord {
   HessianMode hessian_given = HessianMode::kExact, hessian_used = HessianMode::kExact;
   double tol = 0, time_limit_s = 0;
   int max_iter = 0;
-  // Verdicts.
+  // Verdicts (README "Verdicts").
   std::string status;  ///< the first failure of the pipeline or success; or timeout / crash / error
-  bool success = false;  ///< verified: PipelineResult::success
+  bool nlp_solved = false;       ///< PipelineResult::nlp_solved (verified KKT, tb::verified_success)
+  bool plan_consistent = false;  ///< PipelineResult::plan_consistent (tb::plan_consistent of `validation`)
+  std::string plan_check;        ///< why the plan is not consistent (empty when it is)
+  /// Closed-loop execution of the plan; nullopt = not run (JSON null, an empty CSV field).
+  std::optional<bool> executable;
+  /// success = nlp_solved && plan_consistent (PipelineResult::success).
+  bool success() const { return nlp_solved && plan_consistent; }
   bool solver_says_success = false;  ///< every NLP's backend said success
   std::vector<NlpRecord> nlps;
   SolveFigures total;  ///< sums over the NLPs; primal_inf, dual_inf: the solver's maxima
@@ -110,15 +116,15 @@ RunRecord failed_record(const std::string& status, const std::string& message, d
 enum class RecordJson { kSummary, kResult };
 
 /// summary.json: scenario, source, approach, goal, backend, integrator, hessian (the mode used),
-/// hessian_given, tol, max_iter, time_limit_s, status, success (verified), solver_says_success, nlps (each:
+/// hessian_given, tol, max_iter, time_limit_s, status, success (nlp_solved && plan_consistent), nlp_solved,
+/// plan_consistent, plan_check, executable (null: not run), solver_says_success, nlps (each:
 /// nlp, num_variables, num_constraints, status, native_status, message, solver_says_success, success,
 /// iterations, objective, primal_inf, dual_inf, wall_s, cpu_s, t_eval_s, t_linalg_s, f_evals, grad_evals,
 /// con_evals, jac_evals, hess_evals, rhs_evals, sens_evals, verified {primal_inf, bound_violation, dual_inf,
 /// complementarity, message}), the same figures over all NLPs (sums; primal_inf, dual_inf the solver's
 /// maxima), verified {primal_inf, dual_inf} (the maxima), motion_cost, release_index, release_time,
-/// release_position [x, z], release_velocity [vx, vz], flight_time, landing_x, range, validation (landing_error_m,
-/// min_margin_knots, min_margin_fine, zmp_min_knots, zmp_max_knots, zmp_min_fine, zmp_max_fine,
-/// max_bound_violation, final_speed, max_resim_deviation, knots_outside_support), message. NaN and
+/// release_position [x, z], release_velocity [vx, vz], flight_time, landing_x, range, validation (every field
+/// of tb::Validation under its name), message. NaN and
 /// infinities are written as null. result.json adds history (rows of history_fields), scenario_info and,
 /// for warm runs, warm_source {goal, status, used}.
 nlohmann::json to_json(const RunRecord& record, RecordJson fields = RecordJson::kSummary);

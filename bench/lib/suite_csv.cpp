@@ -15,7 +15,12 @@ const std::vector<std::string>& runs_columns() {
       "success",          "iterations",       "objective",       "primal_inf",    "dual_inf",      "wall_s",
       "cpu_s",            "f_evals",          "grad_evals",      "con_evals",     "jac_evals",     "hess_evals",
       "landing_error_m",  "min_margin_knots", "min_margin_fine", "max_bound_violation", "final_speed", "t_eval_s",
-      "t_linalg_s",       "rhs_evals",        "sens_evals",      "objective_gap", "solver_says_success"};
+      "t_linalg_s",       "rhs_evals",        "sens_evals",      "objective_gap", "solver_says_success",
+      // The verdicts (README "Verdicts"): success = nlp_solved && plan_consistent; executable empty = not run.
+      "nlp_solved",       "plan_consistent",  "executable",      "plan_check",
+      // The measures behind plan_consistent (tb::Validation).
+      "max_defect",       "max_rel_bound_violation_interval", "min_margin_interval", "min_lambda_z_interval", "landing_error_exact_m", "final_speed_exact",
+      "intervals_outside_support", "knots_outside_support", "resim_accuracy"};
   return kColumns;
 }
 
@@ -30,7 +35,7 @@ const std::vector<std::string>& suite_history_columns() {
 
 int fill_objective_gap(CsvTable& runs) {
   const int c_sc = runs.column("scenario"), c_goal = runs.column("goal"), c_nlp = runs.column("nlp"),
-            c_int = runs.column("integrator"), c_succ = runs.column("success"), c_obj = runs.column("objective"),
+            c_int = runs.column("integrator"), c_succ = runs.column("nlp_solved"), c_obj = runs.column("objective"),
             c_gap = runs.column("objective_gap");
   if (c_sc < 0 || c_goal < 0 || c_nlp < 0 || c_int < 0 || c_succ < 0 || c_obj < 0 || c_gap < 0) return 0;
   auto key = [&](const std::vector<std::string>& r) {

@@ -15,7 +15,7 @@ const std::vector<std::string>& runs_columns();
 const std::vector<std::string>& suite_history_columns();
 
 /// Fills objective_gap = |f - f_best| / max(1, |f_best|) in every row with an objective, f_best being the
-/// smallest objective among rows with success == 1 of the same NLP (scenario, goal, nlp, integrator);
+/// smallest objective among rows with nlp_solved == 1 of the same NLP (scenario, goal, nlp, integrator);
 /// rows of NLPs that no run solved get an empty gap. Returns how many rows got a gap.
 int fill_objective_gap(CsvTable& runs);
 

@@ -63,6 +63,12 @@ void set_figures(CsvRow& row, const SolveFigures& f) {
       .set("sens_evals", f.sens_evals);
 }
 
+// The progress line's verdict: success (nlp_solved and plan_consistent), or which one failed.
+const char* verdict_text(const RunRecord& r) {
+  if (r.success()) return "success     ";
+  return r.nlp_solved ? "INCONSISTENT" : "NOT SOLVED  ";
+}
+
 const std::string& or_unknown(const std::string& status) {
   static const std::string kUnknown = "unknown";
   return status.empty() ? kUnknown : status;
@@ -75,7 +81,8 @@ std::vector<CsvRow> rows_for_run(const RunSpec& run, const RunRecord& record) {
   CsvRow all = common_row(run, record);
   all.set("nlp", "all").set("status", or_unknown(record.status));
   if (!record.completed) {
-    all.set("success", false).set("solver_says_success", false);
+    all.set("success", false).set("nlp_solved", false).set("plan_consistent", false).set("solver_says_success", false);
+    all.set("plan_check", record.plan_check);
     all.set("wall_s", record.total.wall_s).set("cpu_s", record.total.cpu_s);
     rows.push_back(all);
     return rows;
@@ -86,7 +93,8 @@ std::vector<CsvRow> rows_for_run(const RunSpec& run, const RunRecord& record) {
     // The verified figures (measure_kkt with least-squares multipliers), not the solver's own.
     row.set("nlp", n.nlp.empty() ? "?" : n.nlp)
         .set("status", or_unknown(n.status))
-        .set("success", n.success)
+        .set("success", n.success)  // an NLP alone has no plan: its success is its nlp_solved
+        .set("nlp_solved", n.success)
         .set("objective", n.figures.objective)
         .set("primal_inf", n.verified.primal_inf)
         .set("dual_inf", n.verified.dual_inf)
@@ -99,7 +107,20 @@ std::vector<CsvRow> rows_for_run(const RunSpec& run, const RunRecord& record) {
   set_figures(all, record.total);
   // The (26a) cost of the whole motion; the NLPs' sum where the motion has none.
   const double objective = std::isfinite(record.motion_cost) ? record.motion_cost : record.total.objective;
-  all.set("success", record.success)
+  const Validation& v = record.validation;
+  all.set("success", record.success())
+      .set("nlp_solved", record.nlp_solved)
+      .set("plan_consistent", record.plan_consistent)
+      .set("plan_check", record.plan_check)
+      .set("max_defect", v.max_defect)
+      .set("max_rel_bound_violation_interval", v.max_rel_bound_violation_interval)
+      .set("min_margin_interval", v.min_margin_interval)
+      .set("min_lambda_z_interval", v.min_lambda_z_interval)
+      .set("landing_error_exact_m", v.landing_error_exact_m)
+      .set("final_speed_exact", v.final_speed_exact)
+      .set("intervals_outside_support", static_cast<long>(v.intervals_outside_support.size()))
+      .set("knots_outside_support", static_cast<long>(v.knots_outside_support.size()))
+      .set("resim_accuracy", v.resim_state_diff)
       .set("objective", any ? objective : nan)
       .set("primal_inf", any ? record.verified.primal_inf : nan)
       .set("dual_inf", any ? record.verified.dual_inf : nan)
@@ -109,6 +130,7 @@ std::vector<CsvRow> rows_for_run(const RunSpec& run, const RunRecord& record) {
       .set("min_margin_fine", record.validation.min_margin_fine)
       .set("max_bound_violation", record.validation.max_bound_violation)
       .set("final_speed", record.validation.final_speed);
+  if (record.executable) all.set("executable", *record.executable);
   rows.push_back(all);
   return rows;
 }
@@ -322,7 +344,7 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
 
     ++totals.ran;
     spent += wall;
-    totals.succeeded += record.success;
+    totals.succeeded += record.success();
     totals.timeouts += record.status == "timeout";
     totals.errors += !record.completed && record.status != "timeout";
     if (options.progress) {
@@ -331,7 +353,7 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
       if (!record.completed && !record.message.empty()) detail += " (" + record.message.substr(0, 120) + ")";
       std::fprintf(stderr, "[%*d/%zu] %-58s %-18s %s %8.3f s | elapsed %s, ETA %s\n",
                    static_cast<int>(std::to_string(runs.size()).size()), index, runs.size(), run.run_id.c_str(),
-                   detail.c_str(), record.success ? "verified" : "FAILED  ", wall,
+                   detail.c_str(), verdict_text(record), wall,
                    clock_text(t0.wall_s()).c_str(), clock_text(eta).c_str());
     }
   }

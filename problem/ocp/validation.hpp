@@ -1,8 +1,12 @@
-// Physical validation of a plan: re-simulate its inputs (zero-order hold) from x_0 with a tight
-// integrator, each phase with its model, and measure what the plan promises (issue: landing, balance,
-// bounds, final rest).
+// Physical validation of a plan (issue: landing, balance, bounds, final rest), in two parts:
+// - plan consistency: from EACH planned knot x_i with its input u_i, the exact flow of its interval only
+//   (a tight integrator, checked by a second tolerance) on a fine grid that includes the interval's end;
+//   the verdict plan_consistent (PlanTolerances) is decided on these figures alone;
+// - open-loop replay: the inputs (zero-order hold) replayed from x_0 without ever resetting to the knots,
+//   what an open-loop execution would do. These figures describe execution; they decide no verdict.
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "integrators/integrator.hpp"
@@ -11,30 +15,94 @@
 
 namespace tb {
 
+/// The tolerances of plan_consistent, each written once here. Units: states mixed (m, rad, m/s, rad/s),
+/// the max norm; margins N m; lengths m.
+struct PlanTolerances {
+  /// Max over intervals of ||flow_i(x_i, u_i) - x_{i+1}||_inf: the transcription's own error per interval.
+  /// 1e-3 is two orders below what changes a landing by 2 cm on the well-conditioned plans (paper-a2's
+  /// landing sensitivity ~70 m per unit state, docs/decisions.md), and above paper-a2's RK4 defects.
+  double defect = 1e-3;
+  /// Largest violation of the state bounds on the fine grid and of the input bounds at the knots, relative to
+  /// the bound (max_rel_bound_violation_interval): 1% of a limit. Between knots a zero-order-hold plan
+  /// overshoots the bounds it meets at the knots (paper-a2: q2 by 0.9 mrad above pi/2; paper-a2-torque70:
+  /// q1_dot by 0.034 rad/s above 5); an absolute 1e-3 would decide paper-a1 by 6e-6.
+  double bound = 1e-2;
+  /// min(mu_r, mu_f) >= -margin on the fine grid of every interval (eqs. 10-11); lambda_z > 0 too. The model
+  /// (a base standing on its supports) holds only there, so this is required whether or not the scenario
+  /// constrains balance.
+  double margin = 1e-2;
+  /// |x_land(flow of the last throwing interval from its knot) - goal| (eq. 2): no accumulated drift.
+  double landing = 0.02;
+  /// ||qd|| of the flow of the last interval from its knot (the plan ends at rest, Euclidean).
+  double rest = 1e-2;
+  /// The re-simulation's own accuracy: its difference to a second run at another tolerance must stay
+  /// below accuracy_fraction times each check tolerance (states vs defect, margins vs margin, landing vs
+  /// landing).
+  double accuracy_fraction = 1e-2;
+};
+
+/// Fine-grid points per interval: t_i + j delta_i / kFinePerInterval, j = 0..kFinePerInterval (the last one
+/// is the interval's end under its own input and model).
+inline constexpr int kFinePerInterval = 10;
+
 /// What a plan promises, measured. "Knots" are the planned knots i = 0..N-1 (they carry an input), with
-/// the planned state and input; "fine" is the re-simulated trajectory sampled 10 times per interval
-/// (t_i + j delta/10, j = 0..9, the interval's input and model). Margins and ZMP use the model of the
-/// interval (stages(traj, k): loaded iff i < k, spec section 7). Every figure is NaN when there is
-/// nothing to measure.
+/// the planned state and input. Margins and ZMP use the model of the interval (stages(traj, k): loaded iff
+/// i < k, spec section 7). Every figure is NaN when there is nothing to measure.
 struct Validation {
-  double landing_error_m = 0;      ///< |x_land(re-simulated state at the release knot k) - goal| [m] (eq. 2)
+  // --- plan consistency: each interval's exact flow from its own knot (decides plan_consistent) ---
+  double max_defect = 0;             ///< max_i ||flow_i(x_i, u_i) - x_{i+1}||_inf
+  int max_defect_interval = -1;      ///< the interval i of max_defect
+  double min_margin_interval = 0;    ///< min(mu_r, mu_f) over every interval's fine grid, ends included [N m]
+  double min_lambda_z_interval = 0;  ///< min lambda_z on the same grid [N] (eq. 6)
+  double zmp_min_interval = 0, zmp_max_interval = 0;  ///< ZMP range on the same grid [m] (eq. 13)
+  /// Largest bound violation, state bounds on the same grid and input bounds at the knots, each divided by
+  /// max(1, |the violated bound|) (0 when none).
+  double max_rel_bound_violation_interval = 0;
+  /// Where max_rel_bound_violation_interval is: the interval and the variable (0..5 the state x_b .. q2_dot,
+  /// 6..8 the input u_w, u1, u2); -1 when no bound is violated.
+  int bound_violation_interval = -1, bound_violation_variable = -1;
+  double landing_error_exact_m = 0;  ///< |x_land(flow_{k-1}(x_{k-1}, u_{k-1})) - goal| (x_0 when k = 0) [m]
+  double final_speed_exact = 0;      ///< ||qd|| of flow_{N-1}(x_{N-1}, u_{N-1})
+  /// Max difference between the re-simulation and the second-tolerance one: states on the fine grid
+  /// (max norm), margins [N m], landing [m]. NaN when no second integrator was given.
+  double resim_state_diff = 0, resim_margin_diff = 0, resim_landing_diff = 0;
+  /// Intervals i whose fine grid leaves the support: min(mu_r, mu_f) < -PlanTolerances::margin or lambda_z <= 0.
+  std::vector<int> intervals_outside_support;
+
+  // --- planned knots ---
   double min_margin_knots = 0;     ///< min over knots i < N of min(mu_r, mu_f) [N m], planned states (eqs. 10-11)
-  double min_margin_fine = 0;      ///< same on the re-simulated trajectory, grid 10x finer than delta
   double zmp_min_knots = 0, zmp_max_knots = 0;   ///< ZMP range at the knots [m], relative to the wheel contact (eq. 13)
-  double zmp_min_fine = 0, zmp_max_fine = 0;     ///< ZMP range on the fine grid [m]
   double max_bound_violation = 0;  ///< largest violation of state and input bounds (planned knots; 0 if none)
-  double final_speed = 0;          ///< ||qd_N|| of the re-simulated final state (Euclidean, mixed m/s and rad/s)
-  double max_resim_deviation = 0;  ///< max over knots of ||x_resim - x_planned||_inf
   /// Planned knots i < N whose ZMP leaves [p_r, p_f] by more than 1e-6 m, or with lambda_z <= 0
   /// (the robot tips over or lifts off).
   std::vector<int> knots_outside_support;
+
+  // --- open-loop replay from x_0 (describes open-loop execution; decides nothing) ---
+  double landing_error_m = 0;      ///< |x_land(replayed state at the release knot k) - goal| [m] (eq. 2)
+  double min_margin_fine = 0;      ///< min(mu_r, mu_f) on the replay, 10 points per interval (interval ends excluded)
+  double zmp_min_fine = 0, zmp_max_fine = 0;     ///< ZMP range on the replay [m]
+  double final_speed = 0;          ///< ||qd_N|| of the replayed final state (Euclidean, mixed m/s and rad/s)
+  double max_resim_deviation = 0;  ///< max over knots of ||x_replay - x_planned||_inf
 };
 
+/// A Validation with every figure NaN and no knots or intervals listed (nothing measured).
+Validation nan_validation();
+
 /// Validates the whole motion `traj` (knots 0..N, release knot k, model loaded for intervals i < k)
-/// of scenario `s` (its robot, bounds and goal) with the integrator `resim` (the caller creates CVODES
-/// with rtol = 1e-10). The re-simulation starts at traj.x[0] and never resets to the planned knots.
+/// of scenario `s` (its robot, bounds and goal). `resim` integrates both parts (the pipeline uses CVODES
+/// with rtol 1e-10, atol 1e-12); `check`, when given, re-integrates each interval's flow at another
+/// tolerance for the resim_*_diff figures (the pipeline: CVODES rtol 1e-8, atol 1e-10). `margin_tol`
+/// decides which intervals are outside the support (PlanTolerances::margin).
 /// Throws std::invalid_argument for inconsistent sizes or k outside [0, N]; lets the integrator's
 /// std::runtime_error through when the re-simulation fails.
-Validation validate_plan(const Scenario& s, const Trajectory& traj, int release_knot, Integrator& resim);
+Validation validate_plan(const Scenario& s, const Trajectory& traj, int release_knot, Integrator& resim,
+                         Integrator* check = nullptr, double margin_tol = PlanTolerances{}.margin);
+
+/// The verdict plan_consistent and why not: empty when every figure of the plan-consistency part is within
+/// `tol` (NaN figures fail), else the first failed check, e.g. "max defect 3.1e-02 > 1e-03 (interval 12)".
+std::string plan_inconsistency(const Validation& v, const PlanTolerances& tol = {});
+inline bool plan_consistent(const Validation& v, const PlanTolerances& tol = {}) {
+  return plan_inconsistency(v, tol).empty();
+}
 
 }  // namespace tb

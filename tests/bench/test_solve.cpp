@@ -103,7 +103,12 @@ TEST(Pipeline, Approach2AssemblesAndValidatesTheMotion) {
   // The verified KKT figures agree that the point is feasible and stationary.
   EXPECT_LT(r.nlps[0].verified.primal_inf, 1e-6);
   EXPECT_LE(r.nlps[0].verified.dual_inf, kVerifyFactor * 1e-6);
-  EXPECT_TRUE(r.success);
+  EXPECT_TRUE(r.nlp_solved);
+  // At delta = 0.125 s the RK4 plan is not the exact flow: interval 8 (the first unloaded one) ends 0.08
+  // from its next knot (measured 8.2e-2), so the plan is not consistent.
+  EXPECT_FALSE(r.plan_consistent);
+  EXPECT_GT(r.validation.max_defect, 0.05);
+  EXPECT_EQ(r.plan_check.rfind("max defect", 0), 0u) << r.plan_check;
   // Release: the planned release state lands at the goal (22d).
   EXPECT_NEAR(r.release.x_land, 11.5, 1e-6);
   EXPECT_NEAR(r.range, r.release.x_land - r.release.p0(0), 1e-12);
@@ -237,7 +242,8 @@ TEST(SolveCli, WritesTheThreeFilesWithTheDocumentedColumns) {
   TempDir dir("files");
   const std::string scenario = write_coarse_file(dir.path(), "paper-a2", 11.5);
   const fs::path out = dir.path() / "out";
-  ASSERT_EQ(solve_cli({"--scenario", scenario, "--out", out.string()}), 0);
+  // Solved, but the coarse plan is not consistent (Pipeline.Approach2AssemblesAndValidatesTheMotion): exit 3.
+  ASSERT_EQ(solve_cli({"--scenario", scenario, "--out", out.string()}), 3);
 
   const std::vector<std::string> traj = lines(read(out / "trajectory.csv"));
   ASSERT_EQ(traj.size(), 1u + 19u);
@@ -259,13 +265,19 @@ TEST(SolveCli, WritesTheThreeFilesWithTheDocumentedColumns) {
     EXPECT_TRUE(j.contains(key)) << key;
   for (const char* key : {"landing_error_m", "min_margin_knots", "min_margin_fine", "zmp_min_knots", "zmp_max_knots",
                           "zmp_min_fine", "zmp_max_fine", "max_bound_violation", "final_speed",
-                          "knots_outside_support"})
+                          "knots_outside_support", "max_defect", "min_margin_interval", "min_lambda_z_interval",
+                          "landing_error_exact_m", "final_speed_exact", "intervals_outside_support",
+                          "resim_state_diff", "resim_margin_diff", "resim_landing_diff"})
     EXPECT_TRUE(j["validation"].contains(key)) << key;
   EXPECT_EQ(j["scenario"], "paper-a2-coarse");
   EXPECT_EQ(j["status"], "success");
   EXPECT_EQ(j["nlps"][0]["status"], "success");
-  // the verified success: the pipeline's own measurement within 10 x tol
-  EXPECT_EQ(j["success"], true);
+  // nlp_solved: the pipeline's own measurement within 10 x tol; success needs plan_consistent too
+  EXPECT_EQ(j["nlp_solved"], true);
+  EXPECT_EQ(j["plan_consistent"], false);
+  EXPECT_EQ(j["success"], false);
+  EXPECT_TRUE(j["executable"].is_null());
+  EXPECT_EQ(j["plan_check"].get<std::string>().rfind("max defect", 0), 0u);
   EXPECT_EQ(j["nlps"][0]["success"], true);
   EXPECT_LE(j["nlps"][0]["verified"]["primal_inf"].get<double>(), kVerifyFactor * 1e-6);
   EXPECT_LE(j["nlps"][0]["verified"]["dual_inf"].get<double>(), kVerifyFactor * 1e-6);

@@ -30,7 +30,7 @@ const PipelineResult& solved(const std::string& scenario, const std::string& int
 
 void expect_success(const PipelineResult& r) {
   ASSERT_EQ(r.status, Termination::kSuccess) << human_summary(r);
-  EXPECT_TRUE(r.success) << "verified success (pipeline.hpp)";
+  EXPECT_TRUE(r.nlp_solved) << "verified KKT (pipeline.hpp)";
   for (const NlpRun& n : r.nlps) {
     SCOPED_TRACE(n.nlp);
     EXPECT_LE(n.verified.primal_inf, kVerifyFactor * 1e-6);

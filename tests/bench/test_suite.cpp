@@ -25,7 +25,10 @@ const std::vector<std::string> kDocumented = {
     "repeat", "status", "success", "iterations", "objective", "primal_inf", "dual_inf", "wall_s", "cpu_s",
     "f_evals", "grad_evals", "con_evals", "jac_evals", "hess_evals", "landing_error_m", "min_margin_knots",
     "min_margin_fine", "max_bound_violation", "final_speed", "t_eval_s", "t_linalg_s", "rhs_evals", "sens_evals",
-    "objective_gap", "solver_says_success"};
+    "objective_gap", "solver_says_success", "nlp_solved", "plan_consistent", "executable", "plan_check",
+    "max_defect", "max_rel_bound_violation_interval", "min_margin_interval", "min_lambda_z_interval",
+    "landing_error_exact_m", "final_speed_exact", "intervals_outside_support", "knots_outside_support",
+    "resim_accuracy"};
 
 fs::path fresh_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("tb_test_suite_" + name + "_" + std::to_string(::getpid()));
@@ -59,7 +62,8 @@ RunRecord fake_result(const RunSpec& run, const std::string& marker_file) {
   r.goal = 13.0;
   r.status = "success";
   r.nlps = {n};
-  r.success = n.success;  // the pipeline's one NLP
+  r.nlp_solved = n.success;  // the pipeline's one NLP
+  r.plan_consistent = true;
   sum_over_nlps(r);
   r.motion_cost = f;
   r.validation.landing_error_m = 0.004;
@@ -67,6 +71,9 @@ RunRecord fake_result(const RunSpec& run, const std::string& marker_file) {
   r.validation.min_margin_fine = 11.0;
   r.validation.max_bound_violation = 0.0;
   r.validation.final_speed = 1e-6;
+  r.validation.max_defect = 7e-5;
+  r.validation.min_margin_interval = 10.5;
+  r.validation.intervals_outside_support = {3, 4};
   r.history = {{"(26)", IterationRecord{0, 120, 1, 10, 0}}, {"(26)", IterationRecord{1, 110, 0.1, 1, 1}}};
   return r;
 }
@@ -115,6 +122,14 @@ TEST(SuiteCsv, TwoRunMatrixWritesExactlyTheDocumentedColumns) {
   EXPECT_EQ(runs.rows[1][runs.column("success")], "1");
   EXPECT_EQ(runs.rows[1][runs.column("status")], "success");
   EXPECT_EQ(runs.rows[1][runs.column("landing_error_m")], "0.004");
+  EXPECT_EQ(runs.rows[1][runs.column("nlp_solved")], "1");
+  EXPECT_EQ(runs.rows[1][runs.column("plan_consistent")], "1");
+  EXPECT_EQ(runs.rows[1][runs.column("executable")], "");  // not run
+  EXPECT_EQ(runs.rows[1][runs.column("max_defect")], "7e-05");
+  EXPECT_EQ(runs.rows[1][runs.column("min_margin_interval")], "10.5");
+  EXPECT_EQ(runs.rows[1][runs.column("intervals_outside_support")], "2");
+  EXPECT_EQ(runs.rows[0][runs.column("plan_consistent")], "");  // an NLP's row has no plan
+  EXPECT_EQ(runs.rows[0][runs.column("nlp_solved")], "1");
   EXPECT_EQ(runs.rows[0][runs.column("primal_inf")], "2e-09");  // the verified figure, not the solver's 1e-9
   EXPECT_EQ(runs.rows[1][runs.column("tol")], "1e-06");
   // objective_gap against the best verified objective (ipopt's 100): sqp's 100.5 is 0.5 / 100 off.
@@ -380,7 +395,10 @@ TEST(RunRecord, JsonRoundTripKeepsTheFiguresAndTheVerdict) {
   r.hessian_used = HessianMode::kQuasiNewton;
   r.nlps[0].verified.dual_inf = INFINITY;  // measure_kkt's value for a point it cannot measure
   r.nlps[0].success = false;
-  r.success = false;
+  r.nlp_solved = false;
+  r.plan_consistent = true;
+  r.plan_check = "";
+  r.executable = false;
   sum_over_nlps(r);
   r.history[1].it.step = INFINITY;
   r.warm_source = WarmSource{12.9, "success", true};
@@ -391,7 +409,13 @@ TEST(RunRecord, JsonRoundTripKeepsTheFiguresAndTheVerdict) {
   EXPECT_EQ(back.nlps[0].verified.primal_inf, 2e-9);
   EXPECT_EQ(back.nlps[0].verified.dual_inf, INFINITY);
   EXPECT_EQ(back.verified.dual_inf, INFINITY);
-  EXPECT_FALSE(back.success);
+  EXPECT_FALSE(back.nlp_solved);
+  EXPECT_TRUE(back.plan_consistent);
+  EXPECT_FALSE(back.success());
+  ASSERT_TRUE(back.executable.has_value());
+  EXPECT_FALSE(*back.executable);
+  EXPECT_EQ(back.validation.intervals_outside_support, (std::vector<int>{3, 4}));
+  EXPECT_EQ(back.validation.max_defect, 7e-5);
   EXPECT_TRUE(back.solver_says_success);
   EXPECT_EQ(back.total.iterations, 12);
   EXPECT_EQ(back.hessian_given, HessianMode::kExact);

@@ -38,7 +38,8 @@ TEST(SuiteHeavy, TwoRealRunsOnPaperA2) {
   for (const auto& r : runs.rows) {
     SCOPED_TRACE(r[runs.column("run_id")] + " " + r[runs.column("nlp")]);
     EXPECT_EQ(r[runs.column("status")], "success");
-    EXPECT_EQ(r[runs.column("success")], "1");  // verified
+    EXPECT_EQ(r[runs.column("success")], "1");  // nlp_solved (NLP rows), and plan_consistent (the overall row)
+    EXPECT_EQ(r[runs.column("nlp_solved")], "1");
     EXPECT_EQ(r[runs.column("solver_says_success")], "1");
     EXPECT_LE(num(r[runs.column("primal_inf")]), 1e-5);
     EXPECT_LE(num(r[runs.column("dual_inf")]), 1e-5);
@@ -48,6 +49,10 @@ TEST(SuiteHeavy, TwoRealRunsOnPaperA2) {
     if (r[runs.column("nlp")] == "all") {
       EXPECT_LT(num(r[runs.column("landing_error_m")]), 0.02);
       EXPECT_GE(num(r[runs.column("min_margin_knots")]), -1e-6);
+      EXPECT_EQ(r[runs.column("plan_consistent")], "1");
+      EXPECT_EQ(r[runs.column("executable")], "");  // not run
+      EXPECT_LT(num(r[runs.column("max_defect")]), 1e-3);
+      EXPECT_EQ(r[runs.column("intervals_outside_support")], "0");
     }
   }
   const CsvTable hist = read_csv((d / "out" / "history.csv").string());
@@ -58,7 +63,7 @@ TEST(SuiteHeavy, TwoRealRunsOnPaperA2) {
     EXPECT_TRUE(fs::exists(d / "out" / "runs" / id / "result.json"));
   }
   EXPECT_NE(summary.find("ipopt"), std::string::npos);
-  EXPECT_NE(summary.find("2 verified"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("2 success"), std::string::npos) << summary;
 
   // The report renders from a real folder too.
   const std::string cmd = std::string(THROWBENCH_SOURCE_DIR) + "/reports/render.sh " + (d / "out").string() +

@@ -5,6 +5,7 @@
 
 #include "integrators/rk4.hpp"
 #include "problem/model/model.hpp"
+#include "problem/ocp/robot_dynamics.hpp"
 #include "problem/ocp/scenario.hpp"
 #include "problem/ocp/validation.hpp"
 
@@ -70,6 +71,61 @@ TEST_F(Validate, RestWithHoldingTorques) {
   EXPECT_NEAR(v.final_speed, 0.0, 1e-12);
   EXPECT_NEAR(v.max_resim_deviation, 0.0, 1e-12);
   EXPECT_TRUE(v.knots_outside_support.empty());
+  // Each interval's flow from its knot stays at rest too: no defect, the same margins, nothing outside.
+  EXPECT_NEAR(v.max_defect, 0.0, 1e-12);
+  EXPECT_NEAR(v.min_margin_interval, expected, 1e-9);
+  EXPECT_NEAR(v.min_lambda_z_interval, s.robot.total_mass(false) * s.robot.g, 1e-9);
+  EXPECT_NEAR(v.zmp_min_interval, std::min(zl, zu), 1e-12);
+  EXPECT_EQ(v.max_rel_bound_violation_interval, 0.0);
+  EXPECT_EQ(v.bound_violation_variable, -1);
+  EXPECT_NEAR(v.landing_error_exact_m, 0.0, 1e-12);
+  EXPECT_NEAR(v.final_speed_exact, 0.0, 1e-12);
+  EXPECT_TRUE(v.intervals_outside_support.empty());
+  // No second integrator: its accuracy is unknown, so the plan is not consistent.
+  EXPECT_TRUE(std::isnan(v.resim_state_diff));
+  EXPECT_EQ(plan_inconsistency(v).rfind("re-simulation accuracy (states) nan", 0), 0u) << plan_inconsistency(v);
+}
+
+TEST_F(Validate, RestIsConsistentWithASecondIntegrator) {
+  Rk4Integrator check{1};
+  const Validation v = validate_plan(s, traj, s.N_t(), rk4, &check);
+  EXPECT_NEAR(v.resim_state_diff, 0.0, 1e-12);
+  EXPECT_NEAR(v.resim_margin_diff, 0.0, 1e-9);
+  EXPECT_NEAR(v.resim_landing_diff, 0.0, 1e-12);
+  EXPECT_TRUE(plan_consistent(v)) << plan_inconsistency(v);
+}
+
+TEST_F(Validate, APerturbedKnotFailsOnItsDefect) {
+  // Knot 20's q1 off by 0.05 rad: interval 19 (at rest) ends 0.05 from it; interval 20 starts there and,
+  // at rest under the holding torques of x_init, ends about 0.05 from knot 21.
+  traj.x[20](1) += 0.05;
+  Rk4Integrator check{1};
+  const Validation v = validate_plan(s, traj, s.N_t(), rk4, &check);
+  EXPECT_NEAR(v.max_defect, 0.05, 5e-3);
+  EXPECT_TRUE(v.max_defect_interval == 19 || v.max_defect_interval == 20) << v.max_defect_interval;
+  EXPECT_FALSE(plan_consistent(v));
+  EXPECT_EQ(plan_inconsistency(v).rfind("max defect", 0), 0u) << plan_inconsistency(v);
+  // The open-loop replay never sees knot 20's state, only its deviation from it.
+  EXPECT_NEAR(v.max_resim_deviation, 0.05, 1e-12);
+}
+
+TEST_F(Validate, TheFineGridIncludesTheIntervalEnd) {
+  // One input of the last throwing interval drives the arm hard: the interval's end (under that input)
+  // has the lowest margin of the grid, and the exact release state (that end) misses the goal.
+  const std::size_t i = static_cast<std::size_t>(s.N_t() - 1);
+  traj.u[i](1) += 30.0;
+  Rk4Integrator fine{40};
+  const Validation v = validate_plan(s, traj, s.N_t(), rk4, &fine);
+  // Independently: the flow over the whole interval, one RK4 with 40 substeps, its end's margin.
+  const RobotDynamics loaded(s.robot, true);
+  Vec6 end;
+  fine.step(loaded, traj.x[i], traj.u[i], s.delta, end, nullptr);
+  const Vec2 b = balance_margins<double>(s.robot, end, traj.u[i], true);
+  EXPECT_NEAR(v.max_defect, (end - traj.x[i + 1]).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_EQ(v.max_defect_interval, s.N_t() - 1);
+  EXPECT_LE(v.min_margin_interval, std::min(b(0), b(1)) + 1e-9);
+  EXPECT_NEAR(v.landing_error_exact_m, std::abs(ballistic<double>(s.robot, end).x_land - s.goal), 1e-9);
+  EXPECT_GT(v.landing_error_exact_m, 1e-3);
 }
 
 TEST_F(Validate, LandingErrorIsOfTheResimulatedReleaseState) {
@@ -108,6 +164,49 @@ TEST_F(Validate, BoundViolationAndKnotsOutsideTheSupport) {
   ASSERT_FALSE(outside.empty());
   EXPECT_EQ(v.knots_outside_support, outside);
   EXPECT_LT(v.min_margin_knots, 0.0);
+}
+
+TEST_F(Validate, TheRelativeBoundViolationNamesItsVariable) {
+  traj.u[3](1) = 39.0 + 2.5;  // u1 above (28c) by 2.5 N m: 2.5 / 39 relative
+  const Validation v = validate_plan(s, traj, s.N_t(), rk4);
+  EXPECT_DOUBLE_EQ(v.max_rel_bound_violation_interval, 2.5 / 39.0);
+  EXPECT_EQ(v.bound_violation_variable, 7);
+  EXPECT_EQ(v.bound_violation_interval, 3);
+}
+
+// The verdict on given figures: each tolerance decides on its own, NaN fails.
+TEST(PlanConsistent, EachToleranceDecides) {
+  Validation good;  // zeros, margins and lambda_z positive
+  good.min_margin_interval = 5.0;
+  good.min_lambda_z_interval = 400.0;
+  const PlanTolerances tol;
+  ASSERT_TRUE(plan_consistent(good, tol)) << plan_inconsistency(good, tol);
+  auto fails = [&](auto change, const char* prefix) {
+    Validation v = good;
+    change(v);
+    const std::string why = plan_inconsistency(v, tol);
+    EXPECT_EQ(why.rfind(prefix, 0), 0u) << why;
+  };
+  fails([&](Validation& v) { v.max_defect = 1.01 * tol.defect; }, "max defect");
+  fails([&](Validation& v) { v.max_defect = std::nan(""); }, "max defect");
+  fails([&](Validation& v) { v.max_rel_bound_violation_interval = 1.01 * tol.bound; }, "relative bound violation");
+  fails([&](Validation& v) { v.min_margin_interval = -1.01 * tol.margin; }, "min margin");
+  fails([&](Validation& v) { v.min_lambda_z_interval = 0.0; }, "min lambda_z");
+  fails([&](Validation& v) { v.landing_error_exact_m = 0.0201; }, "landing error of the exact release state");
+  fails([&](Validation& v) { v.final_speed_exact = 1.01 * tol.rest; }, "final speed");
+  fails([&](Validation& v) { v.resim_state_diff = 1.01 * tol.accuracy_fraction * tol.defect; },
+        "re-simulation accuracy (states)");
+  fails([&](Validation& v) { v.resim_margin_diff = 1.01 * tol.accuracy_fraction * tol.margin; },
+        "re-simulation accuracy (margins)");
+  fails([&](Validation& v) { v.resim_landing_diff = 1.01 * tol.accuracy_fraction * tol.landing; },
+        "re-simulation accuracy (landing)");
+  // At the tolerances themselves it holds.
+  Validation edge = good;
+  edge.max_defect = tol.defect;
+  edge.min_margin_interval = -tol.margin;
+  edge.landing_error_exact_m = tol.landing;
+  EXPECT_TRUE(plan_consistent(edge, tol)) << plan_inconsistency(edge, tol);
+  EXPECT_FALSE(plan_consistent(nan_validation(), tol));
 }
 
 TEST_F(Validate, RejectsInconsistentInput) {
