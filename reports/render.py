@@ -114,11 +114,57 @@ class Report:
             rows.append(("load average at the start", f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}" +
                          (" (**the machine was busy: wall times are inflated; compare `cpu_s`**)" if busy else "")))
         self.add(table(["", ""], rows))
-        self.add("**Verified success** (the `success` column): at the returned point, the largest violation of "
+        self.add("**Three verdicts** (README \"Verdicts\"), each its own column of `runs.csv`:\n\n"
+                 "- `nlp_solved`: at the returned point of every NLP of the pipeline, the largest violation of "
                  "bounds, path constraints and multiple-shooting defects and the scaled stationarity error with "
-                 "least-squares multipliers on the ε-active set (one code for every backend, README \"Verified "
-                 "success\") are both at most 10 × the run's tolerance. A run (overall row) is verified when every "
-                 "NLP of its pipeline is. The solver's own verdict is `solver_says_success`.\n")
+                 "least-squares multipliers on the ε-active set (one code for every backend) are both at most "
+                 "10 × the run's tolerance. The solver's own verdict is `solver_says_success`.\n"
+                 "- `plan_consistent`: from each planned knot with its input, the exact flow of its interval "
+                 "(CVODES, rtol 1e-10; its accuracy checked against rtol 1e-8) on 11 points per interval, the "
+                 "interval's end included: the defect to the next knot at most 1e-3 (max norm), state and "
+                 "input bounds violated by at most 1 % of the bound, balance margins min(μ_r, μ_f) ≥ −0.01 N m "
+                 "and λ_z > 0 on every point (whether or not the scenario constrains balance), the exact release "
+                 "state (the last throwing interval's flow from its knot) landing within 2 cm of the goal, the "
+                 "last interval's flow ending at rest (‖q̇‖ ≤ 0.01), and the re-simulation's accuracy below 1 % "
+                 "of each of these tolerances.\n"
+                 "- `executable`: closed-loop execution of the plan (empty: not run).\n\n"
+                 "`success` = `nlp_solved` and `plan_consistent`. **The backend comparisons (solved counts, "
+                 "times, profiles, means) use `nlp_solved`**: a backend's job is to solve the NLP; whether the "
+                 "transcription's plan is the robot's motion is the plan's verdict, shown per run in "
+                 "\"Verdicts per run\".\n")
+
+    def verdicts(self):
+        runs = [r for r in self.s.all]
+        if not runs:
+            return
+        self.add("## Verdicts per run\n")
+        self.add("One row per run (overall rows). The measures behind `plan_consistent`: the largest defect of an "
+                 "interval's exact flow to its next knot, the largest bound violation relative to the bound on "
+                 "the fine grid, the smallest balance margin and λ_z there, the landing error of the exact "
+                 "release state, the intervals and the knots outside the support, and the re-simulation's own "
+                 "accuracy (largest state difference between the two tolerances). `why not` names the first "
+                 "failed check. The open-loop replay's landing error (the inputs replayed from x_0 without the "
+                 "knots) describes open-loop execution and decides nothing.\n")
+
+        def yn(v):
+            return "—" if math.isnan(v) else ("yes" if v == 1 else "**no**")
+
+        rows = []
+        for r in sorted(runs, key=lambda r: (r.scenario, r.goal, BACKEND_ORDER.get(r.backend, 9), r.run_id)):
+            why = getattr(r, "plan_check", "") or ""
+            rows.append([r.run_id, yn(r.nlp_solved if "nlp_solved" in r.raw else r.success),
+                         yn(r.plan_consistent), yn(r.executable) if not math.isnan(r.executable) else "not run",
+                         fmt(r.max_defect, ".1e"), fmt(r.max_rel_bound_violation_interval, ".1e"),
+                         fmt(r.min_margin_interval, ".4g"), fmt(r.min_lambda_z_interval, ".4g"),
+                         fmt(r.landing_error_exact_m, ".1e"),
+                         f"{fmt(r.intervals_outside_support, '.0f')} / {fmt(r.knots_outside_support, '.0f')}",
+                         fmt(r.resim_accuracy, ".0e"), fmt(r.landing_error_m, ".1e"), why.replace("|", "/")])
+        self.add(table(["run", "nlp_solved", "plan_consistent", "executable", "max defect", "bound viol. (rel.)",
+                        "min margin [N m]", "min λ_z [N]", "landing, exact release [m]",
+                        "intervals / knots outside", "resim accuracy", "open-loop landing [m]", "why not"], rows))
+        n = len(runs)
+        self.add(f"{sum(r.ok for r in runs)}/{n} runs nlp_solved, {sum(r.consistent for r in runs)}/{n} "
+                 f"plan_consistent, {sum(r.ok and r.consistent for r in runs)}/{n} success.\n")
 
     def backend_summary(self):
         self.add("## Backends at a glance\n")
@@ -342,8 +388,9 @@ class Report:
                 g = groups[key]
                 status = Counter(r.status for r in g).most_common(1)[0][0]
                 ok = sum(r.ok for r in g)
+                cons = sum(r.consistent for r in g)
                 rows.append([fmt(key[0], "g"), key[1], key[2], key[3], fmt(key[4], "g"), key[5], status,
-                             f"{ok}/{len(g)}", fmt(stats.median([r.iterations for r in g]), ".0f"),
+                             f"{ok}/{len(g)}", f"{cons}/{len(g)}", fmt(stats.median([r.iterations for r in g]), ".0f"),
                              fmt(stats.median([r.wall_s for r in g]), ".4g"),
                              fmt(stats.median([r.objective for r in g]), ".8g"),
                              fmt(max(stats.finite([r.primal_inf for r in g]), default=math.nan), ".1e"),
@@ -351,23 +398,25 @@ class Report:
                              fmt(stats.median([r.landing_error_m for r in g]), ".2e"),
                              fmt(min(stats.finite([r.min_margin_knots for r in g]), default=math.nan), ".4g"),
                              fmt(min(stats.finite([r.min_margin_fine for r in g]), default=math.nan), ".4g")])
-            self.add(table(["goal", "backend", "integrator", "hessian", "tol", "start", "status", "verified",
-                            "iterations", "time [s]", "objective", "primal inf", "dual inf", "landing error [m]",
+            self.add(table(["goal", "backend", "integrator", "hessian", "tol", "start", "status", "nlp_solved",
+                            "plan_consistent", "iterations", "time [s]", "objective", "primal inf", "dual inf", "landing error [m]",
                             "min margin knots [N m]", "min margin fine [N m]"], rows))
             nl = [r for r in self.s.nlp_rows if r.scenario == lab]
             if len({r.nlp for r in nl}) > 1:
                 per = defaultdict(list)
                 for r in nl:
                     per[(r.nlp, r.solver)].append(r)
-                self.add(table(["NLP", "backend", "runs", "verified", "iterations", "time [s]", "objective"],
+                self.add(table(["NLP", "backend", "runs", "nlp_solved", "iterations", "time [s]", "objective"],
                                [[k[0], k[1], len(v), sum(r.ok for r in v),
                                  fmt(stats.median([r.iterations for r in v]), ".0f"),
                                  fmt(stats.median([r.wall_s for r in v]), ".4g"),
                                  fmt(stats.median([r.objective for r in v]), ".8g")]
                                 for k, v in sorted(per.items())]))
         self.add("Medians over repetitions (iterations, time, objective, landing error), maxima of the verified "
-                 "infeasibilities, minima of the balance margins (re-simulated at 10× the knot rate for "
-                 "'fine'). The objective of an overall row is the (26a) cost of the whole motion.\n")
+                 "infeasibilities, minima of the balance margins ('fine': the open-loop replay at 10× the knot "
+                 "rate). The landing error and 'fine' margin are the open-loop replay's (they decide nothing; "
+                 "the plan's own figures are in \"Verdicts per run\"). The objective of an overall row is the "
+                 "(26a) cost of the whole motion.\n")
 
     def motions(self):
         labels = sorted({r.scenario for r in self.s.all if "@" not in r.scenario})
@@ -393,12 +442,17 @@ class Report:
                 done = True
             title = f"{lab}: {r.backend}, {r.integrator}, goal {fmt(r.goal, 'g')} m"
             if not r.ok:
-                title += " (NOT verified)"
+                title += " (NOT nlp_solved)"
+            elif not r.consistent:
+                title += " (NOT plan_consistent)"
             self.add(f"### {lab}\n")
             rv = res.get("release_velocity") or [math.nan, math.nan]
-            self.add(f"Run `{r.run_id}`{'' if r.ok else ' (**not verified**: ' + r.status + ')'}: release at t = {fmt(res.get('release_time'), '.3f')} s with velocity "
+            verdict = ("" if r.consistent else f" (**not plan_consistent**: {getattr(r, 'plan_check', '')})") \
+                if r.ok else " (**not nlp_solved**: " + r.status + ")"
+            self.add(f"Run `{r.run_id}`{verdict}: release at t = {fmt(res.get('release_time'), '.3f')} s with velocity "
                      f"({fmt(rv[0], '.4f')}, {fmt(rv[1], '.4f')}) m/s, flight time {fmt(res.get('flight_time'), '.4f')} "
-                     f"s, range {fmt(res.get('range'), '.4f')} m, landing error {fmt(r.landing_error_m, '.2e')} m, "
+                     f"s, range {fmt(res.get('range'), '.4f')} m, landing error {fmt(r.landing_error_m, '.2e')} m "
+                     f"open loop ({fmt(r.landing_error_exact_m, '.2e')} m from the exact release state), "
                      f"minimum balance margin {fmt(r.min_margin_knots, '.4g')} N m at the knots.\n")
             name = f"motion_{safe(lab)}.png"
             figures.motion(robot, traj, rel, info.get("bounds"), self.fig(name), title)
@@ -527,10 +581,15 @@ class Report:
         if on and off:
             n_on = len((on[1].get("validation") or {}).get("knots_outside_support", []))
             n_off = len((off[1].get("validation") or {}).get("knots_outside_support", []))
+            # Between knots too: the intervals' exact flows from their knots (absent in older results).
+            i_on = (on[1].get("validation") or {}).get("intervals_outside_support")
+            i_off = (off[1].get("validation") or {}).get("intervals_outside_support")
+            between = "" if i_on is None or i_off is None else \
+                f"; intervals outside the support (exact flow from each knot): {len(i_on)} with, {len(i_off)} without"
             rows.append(["under (29), dropping balance lets the ZMP leave the support; keeping it is balance-safe",
                          f"knots outside the support: {n_on} with, {n_off} without; min margin "
-                         f"{on[0].min_margin_knots:.4g} / {off[0].min_margin_knots:.4g} N m",
-                         verdict(n_on == 0 and n_off > 0)])
+                         f"{on[0].min_margin_knots:.4g} / {off[0].min_margin_knots:.4g} N m{between}",
+                         verdict(n_on == 0 and n_off > 0 and (i_on is None or len(i_on) == 0))])
         for c in (1, 2, 3):
             s1, s2 = rep(f"aggressive-c{c}-s1"), rep(f"aggressive-c{c}-s2")
             if not (s1 and s2):
@@ -570,7 +629,7 @@ class Report:
         paper = self.section(self.paper_table)  # uses the max-range results and the motions' runs
         paper += self.section(self.findings)
         rest = []
-        for fn in (self.scenario_tables, self.repetitions, self.time_split, self.convergence, self.solution_distance,
+        for fn in (self.verdicts, self.scenario_tables, self.repetitions, self.time_split, self.convergence, self.solution_distance,
                    self.scaling):
             rest += self.section(fn)
         self.md = head + paper + summary + max_range + rest + motions

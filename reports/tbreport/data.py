@@ -11,7 +11,10 @@ import numpy as np
 NUMERIC = {"approach", "goal", "tol", "repeat", "success", "iterations", "objective", "primal_inf", "dual_inf",
            "wall_s", "cpu_s", "f_evals", "grad_evals", "con_evals", "jac_evals", "hess_evals", "landing_error_m",
            "min_margin_knots", "min_margin_fine", "max_bound_violation", "final_speed", "t_eval_s", "t_linalg_s",
-           "rhs_evals", "sens_evals", "objective_gap", "solver_says_success"}
+           "rhs_evals", "sens_evals", "objective_gap", "solver_says_success", "nlp_solved", "plan_consistent",
+           "executable", "max_defect", "max_rel_bound_violation_interval", "min_margin_interval",
+           "min_lambda_z_interval", "landing_error_exact_m", "final_speed_exact", "intervals_outside_support",
+           "knots_outside_support", "resim_accuracy"}
 
 
 def num(text):
@@ -31,7 +34,15 @@ class Run:
         self.raw = row
         for k, v in row.items():
             setattr(self, k, num(v) if k in NUMERIC else v)
-        self.ok = self.success == 1
+        # The three verdicts (README "Verdicts"). `ok` is nlp_solved, the backends' verdict: every count of
+        # solved runs, time and profile in the report uses it. A runs.csv from before the verdicts has only
+        # `success`, then the same KKT rule; plan_consistent and executable are NaN there (not measured).
+        self.ok = (self.nlp_solved if "nlp_solved" in row else self.success) == 1
+        for k in NUMERIC - set(row):
+            setattr(self, k, math.nan)
+        if "plan_check" not in row:
+            self.plan_check = ""
+        self.consistent = self.plan_consistent == 1
         self.says = self.solver_says_success == 1
 
     @property
