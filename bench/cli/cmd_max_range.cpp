@@ -74,10 +74,11 @@ int run_max_range(const std::vector<std::string>& args) {
                  "CSV file (default reports/results/max_range/<scenario>_<backend>_<integrator>.csv; put it in a "
                  "suite folder's max_range/ to have its report show it)");
   app.footer(
-      "\nA goal counts as reached when its solve is verified (README: Verified success). The search begins at the\n"
-      "first goal reached (goals below it are tried cold and recorded; a timeout there ends it) and stops at the\n"
-      "first goal after it that is reached neither cold nor warm. The warm solve of goal g starts from the verified solution of the\n"
-      "previous goal (warm if verified, else cold), primal and multipliers. Exit 0 when some goal is reached,\n"
+      "\nA goal counts as reached when its run is a success: nlp_solved and plan_consistent (README: Verdicts).\n"
+      "The search begins at the first goal reached (goals below it are tried cold and recorded; a timeout there\n"
+      "ends it) and stops at the first goal after it that is reached neither cold nor warm. The warm solve of goal\n"
+      "g starts from the latest nlp_solved solution (warm if solved, else cold), primal and multipliers.\n"
+      "Exit 0 when some goal is reached,\n"
       "1 when none is, 2 for bad input.");
   if (const std::optional<int> rc = parse_args(app, args, "throwbench max-range")) return *rc;
 
