@@ -114,19 +114,26 @@ class Report:
             rows.append(("load average at the start", f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}" +
                          (" (**the machine was busy: wall times are inflated; compare `cpu_s`**)" if busy else "")))
         self.add(table(["", ""], rows))
+        # plan_consistent's tolerances as the runs applied them (result.json's plan_tolerances).
+        tol = next((t for t in ((self.s.result(r.run_id) or {}).get("plan_tolerances") for r in self.s.all) if t), None)
+
+        def t(key, spec="g"):
+            return fmt(tol.get(key), spec) if tol else "(see README)"
+
+        pct = "(see README)" if not tol else f"{100 * tol['accuracy_fraction']:g} %"
         self.add("**Three verdicts** (README \"Verdicts\"), each its own column of `runs.csv`:\n\n"
                  "- `nlp_solved`: at the returned point of every NLP of the pipeline, the largest violation of "
                  "bounds, path constraints and multiple-shooting defects and the scaled stationarity error with "
                  "least-squares multipliers on the ε-active set (one code for every backend) are both at most "
                  "10 × the run's tolerance. The solver's own verdict is `solver_says_success`.\n"
                  "- `plan_consistent`: from each planned knot with its input, the exact flow of its interval "
-                 "(CVODES, rtol 1e-10; its accuracy checked against rtol 1e-8) on 11 points per interval, the "
-                 "interval's end included: the defect to the next knot at most 1e-3 (max norm), state and "
-                 "input bounds violated by at most 1 % of the bound, balance margins min(μ_r, μ_f) ≥ −0.01 N m "
-                 "and λ_z > 0 on every point (whether or not the scenario constrains balance), the exact release "
-                 "state (the last throwing interval's flow from its knot) landing within 2 cm of the goal, the "
-                 "last interval's flow ending at rest (‖q̇‖ ≤ 0.01), and the re-simulation's accuracy below 1 % "
-                 "of each of these tolerances.\n"
+                 "(CVODES, checked against a second tolerance) on a fine grid that includes the interval's end: "
+                 f"the defect to the next knot at most {t('defect')} (max norm), state and input bounds violated "
+                 f"by at most {t('bound')} relative to the bound, balance margins min(μ_r, μ_f) ≥ −{t('margin')} "
+                 "N m and λ_z > 0 on every point (whether or not the scenario constrains balance), the exact "
+                 f"release state (the last throwing interval's flow from its knot) landing within {t('landing')} m "
+                 f"of the goal, the last interval's flow ending at rest (‖q̇‖ ≤ {t('rest')}), and the "
+                 f"re-simulation's accuracy below {pct} of each of these tolerances.\n"
                  "- `executable`: closed-loop execution of the plan (empty: not run).\n\n"
                  "`success` = `nlp_solved` and `plan_consistent`. **The backend comparisons (solved counts, "
                  "times, profiles, means) use `nlp_solved`**: a backend's job is to solve the NLP; whether the "

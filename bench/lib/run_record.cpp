@@ -385,6 +385,9 @@ Json to_json(const RunRecord& r, RecordJson fields) {
   j["landing_x"] = num(r.landing_x);
   j["range"] = num(r.range);
   j["validation"] = validation_json(r.validation);
+  const PlanTolerances tol;  // the ones plan_consistent applied (run_pipeline's defaults)
+  j["plan_tolerances"] = {{"defect", tol.defect},   {"bound", tol.bound}, {"margin", tol.margin},
+                          {"landing", tol.landing}, {"rest", tol.rest}, {"accuracy_fraction", tol.accuracy_fraction}};
   j["message"] = r.message;
   if (fields == RecordJson::kResult) {
     j["history"] = history_json(r.history);

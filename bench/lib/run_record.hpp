@@ -124,7 +124,8 @@ enum class RecordJson { kSummary, kResult };
 /// complementarity, message}), the same figures over all NLPs (sums; primal_inf, dual_inf the solver's
 /// maxima), verified {primal_inf, dual_inf} (the maxima), motion_cost, release_index, release_time,
 /// release_position [x, z], release_velocity [vx, vz], flight_time, landing_x, range, validation (every field
-/// of tb::Validation under its name), message. NaN and
+/// of tb::Validation under its name), plan_tolerances (the PlanTolerances of plan_consistent: defect, bound,
+/// margin, landing, rest, accuracy_fraction; written, not read back), message. NaN and
 /// infinities are written as null. result.json adds history (rows of history_fields), scenario_info and,
 /// for warm runs, warm_source {goal, status, used}.
 nlohmann::json to_json(const RunRecord& record, RecordJson fields = RecordJson::kSummary);

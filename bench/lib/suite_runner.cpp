@@ -193,7 +193,7 @@ std::string summary_table(const CsvTable& runs) {
   for (const std::string& setting : order) {
     os << setting << "\n";
     char buf[256];
-    std::snprintf(buf, sizeof buf, "  %-22s %5s %9s %10s %10s %10s %8s %9s %9s\n", "backend", "runs", "verified",
+    std::snprintf(buf, sizeof buf, "  %-22s %5s %9s %10s %10s %10s %8s %9s %9s\n", "backend", "runs", "success",
                   "median_s", "min_s", "max_s", "iters", "x_best", "x_ipopt");
     os << buf;
     double best = INFINITY, ipopt = std::nan("");

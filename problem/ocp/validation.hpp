@@ -18,18 +18,16 @@ namespace tb {
 /// The tolerances of plan_consistent, each written once here. Units: states mixed (m, rad, m/s, rad/s),
 /// the max norm; margins N m; lengths m.
 struct PlanTolerances {
-  /// Max over intervals of ||flow_i(x_i, u_i) - x_{i+1}||_inf: the transcription's own error per interval.
-  /// 1e-3 is two orders below what changes a landing by 2 cm on the well-conditioned plans (paper-a2's
-  /// landing sensitivity ~70 m per unit state, docs/decisions.md), and above paper-a2's RK4 defects.
+  /// Max over intervals of ||flow_i(x_i, u_i) - x_{i+1}||_inf: the transcription's own error per interval
+  /// (values met and missed: docs/decisions.md "Verdicts").
   double defect = 1e-3;
   /// Largest violation of the state bounds on the fine grid and of the input bounds at the knots, relative to
-  /// the bound (max_rel_bound_violation_interval): 1% of a limit. Between knots a zero-order-hold plan
-  /// overshoots the bounds it meets at the knots (paper-a2: q2 by 0.9 mrad above pi/2; paper-a2-torque70:
-  /// q1_dot by 0.034 rad/s above 5); an absolute 1e-3 would decide paper-a1 by 6e-6.
+  /// the bound (max_rel_bound_violation_interval): 1% of a limit. Relative, because a zero-order-hold plan
+  /// overshoots between knots the bounds it meets at the knots, by an amount that scales with the limit.
   double bound = 1e-2;
   /// min(mu_r, mu_f) >= -margin on the fine grid of every interval (eqs. 10-11); lambda_z > 0 too. The model
   /// (a base standing on its supports) holds only there, so this is required whether or not the scenario
-  /// constrains balance.
+  /// constrains balance. A balance-constrained knot meets b >= 0 to the solver's tolerance only.
   double margin = 1e-2;
   /// |x_land(flow of the last throwing interval from its knot) - goal| (eq. 2): no accumulated drift.
   double landing = 0.02;
