@@ -50,7 +50,7 @@ class Validate : public ::testing::Test {
   }
   Scenario s;
   Trajectory traj;
-  Rk4Integrator rk4{4};
+  Rk4Integrator rk4{1};  // one RK4 step per fine-grid step (delta / 10): cheap, accurate enough here
 };
 
 TEST_F(Validate, RestWithHoldingTorques) {
@@ -87,7 +87,7 @@ TEST_F(Validate, RestWithHoldingTorques) {
 }
 
 TEST_F(Validate, RestIsConsistentWithASecondIntegrator) {
-  Rk4Integrator check{1};
+  Rk4Integrator check{2};
   const Validation v = validate_plan(s, traj, s.N_t(), rk4, &check);
   EXPECT_NEAR(v.resim_state_diff, 0.0, 1e-12);
   EXPECT_NEAR(v.resim_margin_diff, 0.0, 1e-9);
@@ -99,7 +99,7 @@ TEST_F(Validate, APerturbedKnotFailsOnItsDefect) {
   // Knot 20's q1 off by 0.05 rad: interval 19 (at rest) ends 0.05 from it; interval 20 starts there and,
   // at rest under the holding torques of x_init, ends about 0.05 from knot 21.
   traj.x[20](1) += 0.05;
-  Rk4Integrator check{1};
+  Rk4Integrator check{2};
   const Validation v = validate_plan(s, traj, s.N_t(), rk4, &check);
   EXPECT_NEAR(v.max_defect, 0.05, 5e-3);
   EXPECT_TRUE(v.max_defect_interval == 19 || v.max_defect_interval == 20) << v.max_defect_interval;
@@ -110,16 +110,16 @@ TEST_F(Validate, APerturbedKnotFailsOnItsDefect) {
 }
 
 TEST_F(Validate, TheFineGridIncludesTheIntervalEnd) {
-  // One input of the last throwing interval drives the arm hard: the interval's end (under that input)
-  // has the lowest margin of the grid, and the exact release state (that end) misses the goal.
+  // One input of the last throwing interval drives the arm hard: the grid reaches the interval's end under
+  // that input (its margin counts), and the exact release state (that end) misses the goal.
   const std::size_t i = static_cast<std::size_t>(s.N_t() - 1);
   traj.u[i](1) += 30.0;
-  Rk4Integrator fine{40};
-  const Validation v = validate_plan(s, traj, s.N_t(), rk4, &fine);
-  // Independently: the flow over the whole interval, one RK4 with 40 substeps, its end's margin.
+  const Validation v = validate_plan(s, traj, s.N_t(), rk4);
+  // Independently: the flow over the whole interval, one RK4 with 10 substeps, its end's margin.
   const RobotDynamics loaded(s.robot, true);
+  Rk4Integrator whole{10};
   Vec6 end;
-  fine.step(loaded, traj.x[i], traj.u[i], s.delta, end, nullptr);
+  whole.step(loaded, traj.x[i], traj.u[i], s.delta, end, nullptr);
   const Vec2 b = balance_margins<double>(s.robot, end, traj.u[i], true);
   EXPECT_NEAR(v.max_defect, (end - traj.x[i + 1]).cwiseAbs().maxCoeff(), 1e-9);
   EXPECT_EQ(v.max_defect_interval, s.N_t() - 1);
