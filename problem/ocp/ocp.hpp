@@ -44,6 +44,12 @@ struct OcpSpec {
 
   OcpBounds bounds;                 ///< applied at every knot (state) and interval (input)
   bool balance = true;              ///< b(x_i, u_i) >= 0 at i = 0..N-1
+  /// With balance on, also b(x_{i+1}, u_i) >= 0 with interval i's model at i = 0..N-1: the balance rows
+  /// (eqs. 10-13) at each interval's end under its own input. Without it b holds at the knots only and
+  /// the support force leaks negative inside the interval (u_i is held while the state moves, and at
+  /// x_{i+1} the next interval's input and, at release, its model differ). The state bounds need no
+  /// end rows: x_{i+1} is the interval's end state once its defect holds, and it is boxed as a variable.
+  bool constraints_at_interval_end = false;
 
   std::optional<Vec6> x_init;       ///< x_0 fixed (18c, 20c, 22c, 24c, 26e)
   std::optional<Vec6> x_final;      ///< x_N fixed (18d)
@@ -66,6 +72,7 @@ struct OcpStage {
   double delta = 0;     ///< interval length [s]
   bool loaded = true;   ///< dynamics and balance with the payload (loaded_before_release)
   bool balance = true;  ///< path constraint b(x_i, u_i) >= 0 imposed on this stage (eq. 11)
+  bool balance_end = false;  ///< also b(x_{i+1}, u_i) >= 0 with this stage's model (constraints_at_interval_end)
 };
 
 /// The N stages of `spec`, interval by interval (empty for (14)).

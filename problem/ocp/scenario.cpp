@@ -43,6 +43,32 @@ std::string scenarios_dir() { return source_dir() + "/problem/scenarios"; }
 
 }  // namespace
 
+const std::vector<std::string>& discretization_keys() {
+  static const std::vector<std::string> keys{"delta", "rk4_substeps", "rtol", "atol"};
+  return keys;
+}
+
+void set_discretization(Scenario& s, const std::string& key, double value, const std::string& where) {
+  auto fail = [&where](const std::string& reason) { throw std::invalid_argument(where + ": " + reason); };
+  if (!std::isfinite(value)) fail("must be finite (got " + num(value) + ")");
+  if (key == "delta") {
+    if (!(value > 0)) fail("must be > 0 (got " + num(value) + ")");
+    // The horizon is T_t + T_s in whole intervals of one delta (throwing, then stopping, spec section 7).
+    if (divide(s.T_t, value) < 0) fail(num(value) + " does not divide T_t = " + num(s.T_t) + " (within 1e-9 s)");
+    if (divide(s.T_s, value) < 0) fail(num(value) + " does not divide T_s = " + num(s.T_s) + " (within 1e-9 s)");
+    s.delta = value;
+  } else if (key == "rk4_substeps") {
+    if (value != std::round(value) || value < 1 || value > 1e6)
+      fail("must be an integer in [1, 1e6] (got " + num(value) + ")");
+    s.integrator_options.rk4_substeps = static_cast<int>(value);
+  } else if (key == "rtol" || key == "atol") {
+    if (!(value > 0)) fail("must be > 0 (got " + num(value) + ")");
+    (key == "rtol" ? s.integrator_options.rtol : s.integrator_options.atol) = value;
+  } else {
+    fail("unknown discretization key (known: delta, rk4_substeps, rtol, atol)");
+  }
+}
+
 int Scenario::N_t() const { return static_cast<int>(std::lround(T_t / delta)); }
 int Scenario::N_s() const { return static_cast<int>(std::lround(T_s / delta)); }
 
@@ -83,7 +109,8 @@ Scenario parse_scenario(std::string_view toml_text, const std::string& source) {
   s.name = fs::path(source).stem().string();
 
   const TomlReader top(tbl, source);
-  top.only({"description", "robot", "approach", "goal", "balance", "T_t", "T_s", "delta", "rho", "bounds", "initial"});
+  top.only({"description", "robot", "approach", "goal", "balance", "T_t", "T_s", "delta", "rho", "bounds", "initial",
+            "constraints_at_interval_end", "rk4_substeps", "rtol", "atol"});
   if (top.has("description")) (void)top.string("description");
 
   // Robot: a built-in name or a file, relative paths first against the scenario's folder.
@@ -104,15 +131,25 @@ Scenario parse_scenario(std::string_view toml_text, const std::string& source) {
   if (!(s.T_t > 0)) top.fail("T_t", "must be > 0 (got " + num(s.T_t) + ")");
   s.T_s = top.finite("T_s");
   if (!(s.T_s > 0)) top.fail("T_s", "must be > 0 (got " + num(s.T_s) + ")");
-  s.delta = top.finite("delta");
-  if (!(s.delta > 0)) top.fail("delta", "must be > 0 (got " + num(s.delta) + ")");
-  if (divide(s.T_t, s.delta) < 0)
-    top.fail("delta", num(s.delta) + " does not divide T_t = " + num(s.T_t) + " (within 1e-9 s)");
-  if (divide(s.T_s, s.delta) < 0)
-    top.fail("delta", num(s.delta) + " does not divide T_s = " + num(s.T_s) + " (within 1e-9 s)");
+  // The discretization: delta (required), the integrator settings (optional), one rule with the CLI's.
+  for (const std::string& key : discretization_keys()) {
+    if (key != "delta" && !top.has(key)) continue;
+    const double v = key == "rk4_substeps" ? static_cast<double>(top.integer(key, "must be an integer >= 1"))
+                                           : top.finite(key);
+    try {
+      set_discretization(s, key, v, key);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(source + ": " + e.what());
+    }
+  }
   s.rho = top.finite("rho");
   if (!(s.rho >= 0)) top.fail("rho", "must be >= 0 (got " + num(s.rho) + ")");
   s.balance = top.boolean("balance");
+  if (top.has("constraints_at_interval_end")) {
+    s.constraints_at_interval_end = top.boolean("constraints_at_interval_end");
+    if (s.constraints_at_interval_end && !s.balance)
+      top.fail("constraints_at_interval_end", "needs balance = true (it adds balance rows at the interval ends)");
+  }
 
   // [bounds]: q_min/q_max on (x_b, q1, q2), symmetric |qd| <= qd_max, |u| <= u_max (paper (28), (29)).
   const TomlReader b = top.table("bounds");
@@ -178,6 +215,7 @@ OcpSpec base_spec(const Scenario& s, const std::string& name) {
   o.rho = 0;
   o.bounds = s.bounds;
   o.balance = s.balance;
+  o.constraints_at_interval_end = s.constraints_at_interval_end;
   o.x_goal = s.goal;
   return o;
 }

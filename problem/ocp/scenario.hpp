@@ -6,6 +6,7 @@
 #include <string_view>
 #include <vector>
 
+#include "integrators/integrator.hpp"
 #include "problem/ocp/ocp.hpp"
 #include "problem/model/robot.hpp"
 
@@ -26,6 +27,11 @@ struct Scenario {
   Vec6 x_init;           ///< initial state (at rest)
   double goal = 0;       ///< x_goal [m]
   bool balance = true;   ///< balance constraint b >= 0 on/off
+  /// Balance also at each interval's end under its own input (OcpSpec::constraints_at_interval_end).
+  bool constraints_at_interval_end = false;
+  /// The discretization's integrator settings: rk4_substeps, CVODES rtol and atol (max_steps is not a
+  /// scenario key). Defaults: IntegratorOptions'.
+  IntegratorOptions integrator_options;
 
   int N_t() const;       ///< T_t / delta
   int N_s() const;       ///< T_s / delta
@@ -42,6 +48,10 @@ struct Scenario {
 ///     T_s = 1.25                   # stopping time [s]
 ///     delta = 0.025                # interval length [s]; must divide T_t and T_s (within 1e-9 s)
 ///     rho = 5.0                    # base-position weight of (22), (24), (26) (>= 0)
+///     constraints_at_interval_end = false  # optional: with balance on, b(x_{i+1}, u_i) >= 0 too (default false)
+///     rk4_substeps = 1             # optional: RK4 substeps per interval, integer >= 1 (default 1)
+///     rtol = 1e-8                  # optional: CVODES relative tolerance, > 0 (default 1e-8)
+///     atol = 1e-10                 # optional: CVODES absolute tolerance, > 0 (default 1e-10)
 ///     [bounds]
 ///     name   = "28"                # label: "28" or "29"
 ///     q_min  = [0.0, -0.785398, -0.785398]   # (x_b, q1, q2) lower bounds [m, rad, rad]
@@ -69,6 +79,14 @@ std::string resolve_scenario_path(const std::string& name_or_path);
 /// The built-in scenario names (problem/scenarios/*.toml stems), sorted.
 std::vector<std::string> scenario_names();
 
+/// The discretization keys that a scenario file, a suite matrix's sweep and the command line can set:
+/// "delta", "rk4_substeps", "rtol", "atol".
+const std::vector<std::string>& discretization_keys();
+/// Sets one of discretization_keys() on s, checked as the scenario file's key is: delta finite, > 0 and
+/// dividing T_t and T_s (within 1e-9 s); rk4_substeps an integer >= 1; rtol, atol finite and > 0.
+/// Throws std::invalid_argument("<where>: <reason>") otherwise (where: e.g. "--delta", "m.toml: sweep.rtol").
+void set_discretization(Scenario& s, const std::string& key, double value, const std::string& where);
+
 /// x of the end effector at the scenario's initial state [m].
 double initial_ee_x(const Scenario& s);
 /// Throws std::invalid_argument("<where>: <reason>") unless `goal` is finite and lies ahead of
@@ -76,7 +94,7 @@ double initial_ee_x(const Scenario& s);
 void check_goal(const Scenario& s, double goal, const std::string& where);
 
 /// The NLPs of the approaches (spec section 7). Each has its own objective; all share the scenario's
-/// robot, W = paper_W(robot), R = I_3 (27b), bounds, balance switch and goal.
+/// robot, W = paper_W(robot), R = I_3 (27b), bounds, balance switch, constraints_at_interval_end and goal.
 OcpSpec make_ocp_14(const Scenario& s);                      ///< kinematic throwing state, x_b <= 10 - d_b/2
 OcpSpec make_ocp_18(const Scenario& s, const Vec6& x_rel);   ///< throwing phase to the fixed x_rel
 OcpSpec make_ocp_20(const Scenario& s, const Vec6& x_rel);   ///< stopping phase from x_rel, no rho term

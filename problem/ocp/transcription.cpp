@@ -37,6 +37,28 @@ struct IntervalCache {
   }
 };
 
+// The interval-end balance rows b(x_{i+1}, u_i), keyed by their own variables in (x, u) order.
+struct EndBalanceCache {
+  Vec9 z;
+  bool b_ok = false, bjac_ok = false;
+  Vec2 b;
+  Mat29 bjac;
+
+  void key(const Vec9& znew) {
+    if (znew == z) return;
+    z = znew;
+    b_ok = bjac_ok = false;
+  }
+};
+
+// (x_{i+1}, u_i) in the (x, u) order of the balance functions, from w's (u_i, x_{i+1}) at u_index(i).
+Vec9 end_point(CVecRef w, int u0) {
+  Vec9 z;
+  z.head<6>() = w.segment<6>(u0 + 3);
+  z.tail<3>() = w.segment<3>(u0);
+  return z;
+}
+
 std::string spec_label(const OcpSpec& s) { return "OcpSpec " + (s.name.empty() ? std::string("(unnamed)") : s.name); }
 
 // ---- balance derivatives ----
@@ -107,7 +129,7 @@ struct MultipleShootingNlp::Impl {
   RobotDynamics loaded, unloaded;
   std::vector<OcpStage> stage;              // interval i: delta, model, balance rows
   std::vector<const RobotDynamics*> model;  // model of interval i (and of the balance check at knot i)
-  std::vector<int> row0;                    // first row of interval i: 6 defect rows (+2 balance rows)
+  std::vector<int> row0;                    // first row of interval i: 6 defect rows (+2 balance, +2 end rows)
   std::vector<double> t;                    // knot times
 
   int n = 0, m = 0;
@@ -120,10 +142,12 @@ struct MultipleShootingNlp::Impl {
 
   Sparsity jac, hess;
   std::vector<IntervalCache> cache;
+  std::vector<EndBalanceCache> end_cache;
   Eigen::VectorXd guess;  // start point proposed by initial_point()
 
   int row_defect(int i) const { return row0[i]; }
   int row_balance(int i) const { return row0[i] + 6; }
+  int row_balance_end(int i) const { return row0[i] + (stage[i].balance ? 8 : 6); }
 };
 
 MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
@@ -170,7 +194,7 @@ MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
   for (int i = 0; i < N_; ++i) {
     d.model[i] = d.stage[i].loaded ? &d.loaded : &d.unloaded;
     d.row0[i] = d.m;
-    d.m += d.stage[i].balance ? 8 : 6;
+    d.m += 6 + (d.stage[i].balance ? 2 : 0) + (d.stage[i].balance_end ? 2 : 0);
     d.t[i + 1] = d.t[i] + d.stage[i].delta;
   }
   if (s.release_knot) {
@@ -187,12 +211,13 @@ MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
   d.rho2 = 2 * s.rho;
 
   d.cache.resize(N_);
-  for (auto& c : d.cache) c.z.setConstant(std::numeric_limits<double>::quiet_NaN());  // never equal: empty
+  d.end_cache.resize(N_);
+  invalidate_cache();  // NaN keys: never equal, so empty
 
   // ---- Jacobian pattern, row by row with ascending columns (CSR-friendly) ----
   auto& J = d.jac;
   int nnz_intervals = 0;
-  for (const OcpStage& st : d.stage) nnz_intervals += 6 * 10 + (st.balance ? 18 : 0);
+  for (const OcpStage& st : d.stage) nnz_intervals += 6 * 10 + (st.balance ? 18 : 0) + (st.balance_end ? 18 : 0);
   J.rows.reserve(nnz_intervals + 9);
   J.cols.reserve(nnz_intervals + 9);
   auto add_j = [&J](int r, int c) {
@@ -207,24 +232,35 @@ MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
     if (d.stage[i].balance)
       for (int r = 0; r < 2; ++r)
         for (int c = 0; c < 9; ++c) add_j(d.row_balance(i) + r, x_index(i) + c);
+    if (d.stage[i].balance_end)  // b(x_{i+1}, u_i): the 9 contiguous columns u_i, x_{i+1}
+      for (int r = 0; r < 2; ++r)
+        for (int c = 0; c < 9; ++c) add_j(d.row_balance_end(i) + r, u_index(i) + c);
   }
   if (d.row_ballistic >= 0)
     for (int c = 0; c < 6; ++c) add_j(d.row_ballistic, x_index(d.k) + c);
   if (d.row_final_velocity >= 0)
     for (int r = 0; r < 3; ++r) add_j(d.row_final_velocity + r, x_index(N_) + 3 + r);
 
-  // ---- Hessian pattern: block diagonal (x_{i+1} enters every constraint linearly), lower triangle of a
-  // dense 9x9 block per knot i < N and a 6x6 block at knot N, column by column ----
+  // ---- Hessian pattern: block diagonal (x_{i+1} enters the defects linearly), lower triangle of a
+  // dense 9x9 block per knot i < N and a 6x6 block at knot N, column by column; an interval-end balance
+  // row couples u_i with x_{i+1}, which adds the 6x3 block (rows x_{i+1}, columns u_i) below knot i's
+  // block, each u_i column's entries after its in-block ones (so the pattern stays column-sorted) ----
   auto& H = d.hess;
-  H.rows.reserve(45 * N_ + 21);
-  H.cols.reserve(45 * N_ + 21);
+  H.rows.reserve(45 * N_ + 21 + 18 * N_);
+  H.cols.reserve(45 * N_ + 21 + 18 * N_);
   for (int i = 0; i <= N_; ++i) {
     const int b = i < N_ ? 9 : 6;
-    for (int c = 0; c < b; ++c)
+    for (int c = 0; c < b; ++c) {
       for (int r = c; r < b; ++r) {
         H.rows.push_back(x_index(i) + r);
         H.cols.push_back(x_index(i) + c);
       }
+      if (i < N_ && c >= 6 && d.stage[i].balance_end)
+        for (int r = 0; r < 6; ++r) {
+          H.rows.push_back(x_index(i + 1) + r);
+          H.cols.push_back(x_index(i) + c);
+        }
+    }
   }
 
   // ---- default start point: x_init (else x_final, else the box midpoint) held at rest, u = 0, clipped
@@ -283,8 +319,10 @@ void MultipleShootingNlp::bounds(VecRef w_l, VecRef w_u, VecRef g_l, VecRef g_u)
   }
   g_l.setZero();
   g_u.setZero();
-  for (int i = 0; i < N_; ++i)
+  for (int i = 0; i < N_; ++i) {
     if (d.stage[i].balance) g_u.segment<2>(d.row_balance(i)).setConstant(kInf);  // b >= 0 (eq. 11)
+    if (d.stage[i].balance_end) g_u.segment<2>(d.row_balance_end(i)).setConstant(kInf);
+  }
 }
 
 void MultipleShootingNlp::initial_point(VecRef w0) const {
@@ -305,6 +343,7 @@ bool MultipleShootingNlp::has_exact_hessian() const { return integrator_.has_sec
 
 void MultipleShootingNlp::invalidate_cache() {
   for (auto& c : impl_->cache) c.z.setConstant(std::numeric_limits<double>::quiet_NaN());
+  for (auto& c : impl_->end_cache) c.z.setConstant(std::numeric_limits<double>::quiet_NaN());
 }
 
 // The cost of spec section 7 (stage_cost, terminal_cost), read off w.
@@ -351,6 +390,17 @@ void MultipleShootingNlp::constraints(CVecRef w, VecRef c) {
       }
       c.segment<2>(d.row_balance(i)) = ic.b;
     }
+    if (d.stage[i].balance_end) {
+      EndBalanceCache& ec = d.end_cache[i];
+      ec.key(end_point(w, u_index(i)));
+      if (!ec.b_ok) {
+        const Vec6 x = ec.z.head<6>();
+        const Vec3 u = ec.z.tail<3>();
+        ec.b = balance_margins<double>(p, x, u, d.model[i]->loaded());  // (26i, j) at x_{i+1} under u_i
+        ec.b_ok = true;
+      }
+      c.segment<2>(d.row_balance_end(i)) = ec.b;
+    }
   }
   if (d.row_ballistic >= 0) {
     const Vec6 xk = w.segment<6>(x_index(d.k));
@@ -383,6 +433,18 @@ void MultipleShootingNlp::jacobian_values(CVecRef w, VecRef values) {
       }
       for (int r = 0; r < 2; ++r)
         for (int c = 0; c < 9; ++c) values(e++) = ic.bjac(r, c);
+    }
+    if (d.stage[i].balance_end) {
+      EndBalanceCache& ec = d.end_cache[i];
+      ec.key(end_point(w, u_index(i)));
+      if (!ec.bjac_ok) {
+        balance_jacobian(p, d.model[i]->loaded(), ec.z, ec.b, ec.bjac);
+        ec.b_ok = ec.bjac_ok = true;
+      }
+      for (int r = 0; r < 2; ++r) {  // columns u_i, then x_{i+1}
+        for (int c = 6; c < 9; ++c) values(e++) = ec.bjac(r, c);
+        for (int c = 0; c < 6; ++c) values(e++) = ec.bjac(r, c);
+      }
     }
   }
   if (d.row_ballistic >= 0) {
@@ -417,12 +479,15 @@ void MultipleShootingNlp::hessian_values(CVecRef w, double sigma, CVecRef lambda
   }
 
   int e = 0;
-  Mat9 H, Hphi;
+  Mat9 H, Hphi, Hend;
+  Mat6 carry = Mat6::Zero();  // the x_{i+1} x_{i+1} block of interval i's end rows, added to knot i+1's block
   for (int i = 0; i < N_; ++i) {
     const int xi = x_index(i);
     H.setZero();
-    H(0, 0) = sigma * d.rho2;
-    H.block<3, 3>(3, 3) = sigma * d.W2;
+    H.topLeftCorner<6, 6>() = carry;
+    carry.setZero();
+    H(0, 0) += sigma * d.rho2;
+    H.block<3, 3>(3, 3) += sigma * d.W2;
     H.block<3, 3>(6, 6) = sigma * d.R2;
     const Vec9 z = w.segment<9>(xi);
     // Defect x_{i+1} - Phi_i: its second derivative is -Phi_i'' (x_{i+1} enters linearly).
@@ -435,12 +500,25 @@ void MultipleShootingNlp::hessian_values(CVecRef w, double sigma, CVecRef lambda
       const Vec2 lb = lambda.segment<2>(d.row_balance(i));
       if (!lb.isZero(0.0)) add_balance_hessian(p, d.model[i]->loaded(), z, lb, H);
     }
+    // End rows b(x_{i+1}, u_i): l^T b'' in (x_{i+1}, u_i) order, split over knot i+1's block (x x),
+    // knot i's block (u u; zero, b is affine in u) and the coupling block (x_{i+1} rows, u_i columns).
+    const bool end_rows = d.stage[i].balance_end;
+    Hend.setZero();
+    if (end_rows) {
+      const Vec2 le = lambda.segment<2>(d.row_balance_end(i));
+      if (!le.isZero(0.0)) add_balance_hessian(p, d.model[i]->loaded(), end_point(w, u_index(i)), le, Hend);
+      H.bottomRightCorner<3, 3>() += Hend.bottomRightCorner<3, 3>();
+      carry = Hend.topLeftCorner<6, 6>();
+    }
     if (i == d.k) H.topLeftCorner<6, 6>() += Hg;
-    for (int c = 0; c < 9; ++c)
+    for (int c = 0; c < 9; ++c) {
       for (int r = c; r < 9; ++r) values(e++) = H(r, c);
+      if (end_rows && c >= 6)
+        for (int r = 0; r < 6; ++r) values(e++) = Hend(r, c);
+    }
   }
-  Mat6 HN = Mat6::Zero();
-  HN.block<3, 3>(3, 3) = sigma * d.W2;
+  Mat6 HN = carry;
+  HN.block<3, 3>(3, 3) += sigma * d.W2;
   if (d.k == N_) HN += Hg;
   for (int c = 0; c < 6; ++c)
     for (int r = c; r < 6; ++r) values(e++) = HN(r, c);

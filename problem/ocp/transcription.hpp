@@ -16,20 +16,24 @@ namespace tb {
 ///
 /// Constraint order (documented so that tests and reports can address rows):
 ///   for each interval i = 0..N-1: the defect x_{i+1} - Phi_i(x_i, u_i) = 0 (6 rows), then, if balance
-///   is on at stage i, b(x_i, u_i) >= 0 (2 rows: mu_r, mu_f);
+///   is on at stage i, b(x_i, u_i) >= 0 (2 rows: mu_r, mu_f), then, if balance_end is on at stage i
+///   (OcpSpec::constraints_at_interval_end), b(x_{i+1}, u_i) >= 0 with interval i's model (2 rows);
 ///   then the event rows: ballistic g(x_k) = 0 (1 row) if release_knot, qd_N = 0 (3 rows) if
 ///   zero_final_velocity.
 /// Fixed x_0 / x_N are imposed through equal variable bounds (so every backend sees them as bounds);
 /// a fixed value wins over the state box where it lies outside it.
 ///
 /// Jacobian pattern (row by row, ascending columns): per defect row the 9 entries of -dPhi_i/d(x_i, u_i)
-/// then the 1 of x_{i+1}; per balance row 9 entries in (x_i, u_i); the ballistic row 6 entries in x_k;
-/// the final-velocity rows 1 entry each: nnz = 60 N + 18 [per balance stage] + 6 [ballistic] + 3 [qd_N].
-/// Hessian pattern: block diagonal (x_{i+1} enters every row linearly), the lower triangle of a dense
-/// 9x9 block on (x_i, u_i) per knot i < N and of a 6x6 block on x_N, each column by column:
-/// nnz = 45 N + 21.
+/// then the 1 of x_{i+1}; per balance row 9 entries in (x_i, u_i); per end row 9 entries in (u_i, x_{i+1});
+/// the ballistic row 6 entries in x_k; the final-velocity rows 1 entry each:
+/// nnz = 60 N + 18 [per balance stage] + 18 [per end-row stage] + 6 [ballistic] + 3 [qd_N].
+/// Hessian pattern: the lower triangle of a dense 9x9 block on (x_i, u_i) per knot i < N and of a 6x6
+/// block on x_N, each column by column (x_{i+1} enters the defects linearly); a stage with end rows adds
+/// the 6x3 block (rows x_{i+1}, columns u_i), each u_i column's rows after its in-block ones (the pattern
+/// stays column-sorted): nnz = 45 N + 21 + 18 [per end-row stage].
 ///
-/// Phi_i and b(x_i, u_i) (and their first derivatives) are cached per interval, keyed by (x_i, u_i):
+/// Phi_i and b(x_i, u_i) (and their first derivatives) are cached per interval, keyed by (x_i, u_i), the
+/// end rows keyed by (x_{i+1}, u_i):
 /// constraints() and jacobian_values() at the same w integrate each interval once.
 class MultipleShootingNlp final : public Nlp {
  public:

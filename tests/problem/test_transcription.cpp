@@ -473,8 +473,22 @@ std::vector<SmallCase> small_cases() {
   return cases;
 }
 
+// The same NLP shapes with the balance rows also at each interval's end (constraints_at_interval_end).
+std::vector<SmallCase> small_cases_with_end_rows() {
+  std::vector<SmallCase> cases;
+  for (SmallCase sc : small_cases()) {
+    if (!sc.spec.balance) continue;
+    sc.spec.constraints_at_interval_end = true;
+    cases.push_back({sc.name + " with end rows", sc.spec});
+  }
+  return cases;
+}
+
 TEST(Transcription, SmallHorizonsExhaustiveDerivatives) {
-  for (const SmallCase& sc : small_cases()) {
+  std::vector<SmallCase> cases = small_cases();
+  for (const SmallCase& sc : small_cases_with_end_rows()) cases.push_back(sc);
+  ASSERT_EQ(cases.size(), 7u);
+  for (const SmallCase& sc : cases) {
     SCOPED_TRACE(sc.name);
     Rk4Integrator rk4;
     MultipleShootingNlp nlp(sc.spec, rk4);
@@ -484,6 +498,77 @@ TEST(Transcription, SmallHorizonsExhaustiveDerivatives) {
     check_jacobian(nlp, w, 1e-6);
     check_hessian(nlp, w, 1.7, lambda, 1e-6);
   }
+}
+
+// b(x_{i+1}, u_i) >= 0 with interval i's model: rows, values, bounds and patterns (constraints_at_interval_end).
+TEST(Transcription, BalanceAtIntervalEnds) {
+  OcpSpec s = paper_a2(3, 3, 11.0);
+  s.constraints_at_interval_end = true;
+  Rk4Integrator rk4;
+  MultipleShootingNlp nlp(s, rk4);
+  // Per interval 6 defect + 2 balance + 2 end rows; the pattern grows by 18 Jacobian and 18 Hessian entries each.
+  EXPECT_EQ(nlp.num_constraints(), 6 * 10 + 1 + 3);
+  EXPECT_EQ(nlp.num_variables(), 60);
+  EXPECT_EQ(nlp.jacobian_sparsity().nnz(), 6 * (78 + 18) + 9);
+  EXPECT_EQ(nlp.hessian_sparsity().nnz(), 6 * 45 + 21 + 6 * 18);
+  const VectorXd w = near_guess(nlp, 21);
+  const VectorXd c = eval_c(nlp, w);
+  for (int i = 0; i < 6; ++i) {
+    const Vec6 x1 = w.segment<6>(nlp.x_index(i + 1));
+    const Vec3 u = w.segment<3>(nlp.u_index(i));
+    const bool is_loaded = i < 3;  // interval 2 ends at the release knot 3, still with the ball
+    const Vec2 b = balance_margins<double>(s.robot, x1, u, is_loaded);
+    EXPECT_LT((c.segment<2>(10 * i + 8) - b).norm(), 1e-12) << "interval " << i;
+    EXPECT_GT((b - balance_margins<double>(s.robot, x1, u, !is_loaded)).norm(), 0.1);
+    // not the next knot's row (its input and, at release, its model differ)
+    if (i < 5) {
+      EXPECT_GT((c.segment<2>(10 * (i + 1) + 6) - b).norm(), 1e-3) << "interval " << i;
+    }
+  }
+  VectorXd wl(nlp.num_variables()), wu(nlp.num_variables()), gl(nlp.num_constraints()), gu(nlp.num_constraints());
+  nlp.bounds(wl, wu, gl, gu);
+  for (int i = 0; i < 6; ++i)
+    for (int r = 6; r < 10; ++r) {
+      EXPECT_EQ(gl(10 * i + r), 0.0);
+      EXPECT_EQ(gu(10 * i + r), kInf);
+    }
+  // The end rows read (u_i, x_{i+1}) only; the Hessian stays lower and column-sorted (CSC order).
+  const Sparsity& J = nlp.jacobian_sparsity();
+  for (int e = 0; e < J.nnz(); ++e)
+    if (J.rows[e] == 10 * 4 + 8) {
+      EXPECT_GE(J.cols[e], nlp.u_index(4));
+      EXPECT_LT(J.cols[e], nlp.x_index(5) + 6);
+    }
+  const Sparsity& H = nlp.hessian_sparsity();
+  EXPECT_EQ(pattern_set(H, false).size(), static_cast<size_t>(H.nnz()));
+  for (int e = 0; e < H.nnz(); ++e) {
+    ASSERT_GE(H.rows[e], H.cols[e]);
+    if (e > 0) {
+      ASSERT_TRUE(H.cols[e] > H.cols[e - 1] || (H.cols[e] == H.cols[e - 1] && H.rows[e] > H.rows[e - 1]));
+    }
+  }
+  // Balance off: no end rows whatever the option says.
+  s.balance = false;
+  EXPECT_EQ(MultipleShootingNlp(s, rk4).num_constraints(), 6 * 6 + 1 + 3);
+  EXPECT_FALSE(stages(s)[0].balance_end);
+}
+
+// With end rows the knot rows keep their values and the NLP keeps its other rows: the option only adds.
+TEST(Transcription, EndRowsOnlyAddRows) {
+  OcpSpec s = paper_a2(3, 3, 11.0);
+  Rk4Integrator rk4a, rk4b;
+  MultipleShootingNlp off(s, rk4a);
+  s.constraints_at_interval_end = true;
+  MultipleShootingNlp on(s, rk4b);
+  const VectorXd w = near_guess(off, 22);
+  const VectorXd c_off = eval_c(off, w), c_on = eval_c(on, w);
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(c_on.segment<8>(10 * i), c_off.segment<8>(8 * i)) << i;
+  EXPECT_EQ(c_on.tail<4>(), c_off.tail<4>());
+  // A zero multiplier on the end rows gives the Hessian of the NLP without them.
+  VectorXd l_off = random_vector(off.num_constraints(), 23, 2.0), l_on = VectorXd::Zero(on.num_constraints());
+  for (int i = 0; i < 6; ++i) l_on.segment<8>(10 * i) = l_off.segment<8>(8 * i);
+  l_on.tail<4>() = l_off.tail<4>();
+  EXPECT_EQ(dense_hessian(on, w, 0.8, l_on), dense_hessian(off, w, 0.8, l_off));
 }
 
 TEST(Transcription, KinematicThrowingStateWithoutIntervals) {
