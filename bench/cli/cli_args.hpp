@@ -7,6 +7,9 @@
 #include <string>
 #include <vector>
 
+#include "bench/lib/suite_matrix.hpp"
+#include "problem/ocp/scenario.hpp"
+
 namespace tb::cli {
 
 /// The text with line breaks turned into spaces and trailing spaces dropped (errors are one line).
@@ -15,5 +18,21 @@ std::string one_line(std::string s);
 /// Parses args (in order) into app. Returns 0 after printing --help, 2 after printing
 /// "<command>: <error> (see --help)" on stderr, nothing when the command should run.
 std::optional<int> parse_args(CLI::App& app, const std::vector<std::string>& args, const std::string& command);
+
+/// The discretization flags shared by `solve`, `suite` and `max-range`, each overriding the scenario's
+/// value (problem/scenarios/README keys): --delta, --rk4-substeps, --rtol, --atol and
+/// --constraints-at-interval-end on|off.
+struct DiscretizationFlags {
+  double delta = 0, rk4_substeps = 0, rtol = 0, atol = 0;
+  std::string at_end;
+  std::vector<std::pair<std::string, CLI::Option*>> given;  ///< scenario key -> its option
+};
+void add_discretization_flags(CLI::App& app, DiscretizationFlags& f);
+/// Applies the flags given to s (set_discretization); throws std::invalid_argument("--delta: ...") for a
+/// value the scenario file would refuse (delta must divide T_t and T_s).
+void apply_discretization_flags(const DiscretizationFlags& f, Scenario& s);
+/// Applies the flags given to every variant of m (override_variants); a delta not dividing a scenario's
+/// horizon is refused when the suite loads its scenarios, naming the option.
+void apply_discretization_flags(const DiscretizationFlags& f, suite::Matrix& m);
 
 }  // namespace tb::cli

@@ -73,6 +73,8 @@ int run_max_range(const std::vector<std::string>& args) {
   app.add_option("--out", out_arg,
                  "CSV file (default reports/results/max_range/<scenario>_<backend>_<integrator>.csv; put it in a "
                  "suite folder's max_range/ to have its report show it)");
+  DiscretizationFlags disc;
+  add_discretization_flags(app, disc);
   app.footer(
       "\nA goal counts as reached when its solve is verified (README: Verified success). The search begins at the\n"
       "first goal reached (goals below it are tried cold and recorded; a timeout there ends it) and stops at the\n"
@@ -84,10 +86,12 @@ int run_max_range(const std::vector<std::string>& args) {
   try {
     MaxRangeParams p;
     p.scenario = load_scenario(scenario_arg);
+    apply_discretization_flags(disc, p.scenario);
     (void)create_solver(backend);  // names checked here, before any child runs
     if (integrator != "rk4" && integrator != "cvodes")
       throw std::invalid_argument("--integrator: unknown integrator '" + integrator + "' (known: rk4, cvodes)");
     p.config = make_run_config(backend, integrator, hessian, tol, max_iter, timeout);
+    p.config.integrator_options = p.scenario.integrator_options;  // the scenario's discretization, flags applied
     p.step = step;
     p.start = std::isnan(start) ? std::round((p.scenario.goal - 1.0) / step) * step : start;
     p.stop = std::isnan(stop) ? p.start + 5.0 : stop;

@@ -49,14 +49,18 @@ int run_solve(const std::vector<std::string>& args) {
       ->capture_default_str();
   app.add_option("--out", out, "output folder (default: reports/results/solve-<scenario>-<backend>-<integrator>)");
   app.add_option("--print-level", print_level, "backend's own log on stdout (0 = silent)")->capture_default_str();
+  DiscretizationFlags disc;
+  add_discretization_flags(app, disc);
 
   if (const std::optional<int> rc = parse_args(app, args, "throwbench solve")) return *rc;
 
   PipelineResult result;
   std::string dir;
   try {
-    const Scenario scenario = load_scenario(scenario_arg);
+    Scenario scenario = load_scenario(scenario_arg);
+    apply_discretization_flags(disc, scenario);
     RunConfig config = make_run_config(backend, integrator, hessian, tol, max_iter, time_limit, print_level);
+    config.integrator_options = scenario.integrator_options;  // the scenario's discretization, flags applied
     if (app.count("--goal")) {
       check_goal(scenario, goal, "--goal");
       config.goal = goal;

@@ -47,6 +47,8 @@ int run_suite(const std::vector<std::string>& args) {
   app.add_option("--summary", summary_arg, "print the backend comparison of an existing results folder and exit")
       ->type_name("DIR");
   app.footer(kFooter);
+  DiscretizationFlags disc;
+  add_discretization_flags(app, disc);
   if (const std::optional<int> rc = parse_args(app, args, "throwbench suite")) return *rc;
 
   try {
@@ -57,7 +59,8 @@ int run_suite(const std::vector<std::string>& args) {
       return 0;
     }
     if (matrix_arg.empty()) throw std::invalid_argument("--matrix: required (a file or a name in bench/matrices/)");
-    const suite::Matrix matrix = suite::load_matrix(matrix_arg);
+    suite::Matrix matrix = suite::load_matrix(matrix_arg);
+    apply_discretization_flags(disc, matrix);  // every run's variant: the flags win over the matrix's sweep
     suite::SuiteOptions opt;
     opt.out_dir = out_arg.empty() ? source_dir() + "/reports/results/" + matrix.name : out_arg;
     opt.repeat = repeat;

@@ -57,9 +57,43 @@ TolTier tol_tier(const std::string& name) {
 
 std::string Variant::label() const {
   std::string s;
-  if (delta) s += "delta=" + number_text(*delta);
-  if (T_t) s += std::string(s.empty() ? "" : ",") + "T_t=" + number_text(*T_t);
+  auto add = [&s](const std::string& item) { s += (s.empty() ? "" : ",") + item; };
+  if (delta) add("delta=" + number_text(*delta));
+  if (T_t) add("T_t=" + number_text(*T_t));
+  if (rk4_substeps) add("rk4_substeps=" + std::to_string(*rk4_substeps));
+  if (rtol) add("rtol=" + number_text(*rtol));
+  if (atol) add("atol=" + number_text(*atol));
+  if (constraints_at_interval_end) add(std::string("constraints_at_interval_end=") + (*constraints_at_interval_end ? "true" : "false"));
   return s;
+}
+
+namespace {
+const char* kSweepKeys = "delta, T_t, rk4_substeps, rtol, atol, constraints_at_interval_end";
+
+// One sweep value into a variant; the checks that need no scenario (division by the horizon is the
+// scenario's, set_discretization in scenario_for).
+void set_axis(Variant& v, const std::string& key, double value, const std::string& where) {
+  auto fail = [&where](const std::string& reason) { throw std::invalid_argument(where + ": " + reason); };
+  if (key == "constraints_at_interval_end") {
+    v.constraints_at_interval_end = value != 0;
+    return;
+  }
+  if (!(value > 0) || !std::isfinite(value)) fail("each value must be a positive number (got " + number_text(value) + ")");
+  if (key == "delta") v.delta = value;
+  else if (key == "T_t") v.T_t = value;
+  else if (key == "rtol") v.rtol = value;
+  else if (key == "atol") v.atol = value;
+  else if (key == "rk4_substeps") {
+    if (value != std::round(value) || value > 1e6) fail("each value must be an integer >= 1 (got " + number_text(value) + ")");
+    v.rk4_substeps = static_cast<int>(value);
+  } else {
+    fail(std::string("unknown key (known: ") + kSweepKeys + ")");
+  }
+}
+}  // namespace
+
+void override_variants(Matrix& m, const std::string& key, double value, const std::string& where) {
+  for (Variant& v : m.variants) set_axis(v, key, value, where);
 }
 
 std::string RunSpec::scenario_label() const {
@@ -148,27 +182,38 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
       top.fail("warm_goal_offset", "must be a non-zero number");
   }
   if (top.has("sweep")) {
-    const TomlReader sw = top.table("sweep", "must be a table with delta and/or T_t arrays");
-    std::vector<double> deltas, tts;
-    for (const auto& [k, v] : sw.table()) {
-      const std::string key(k.str());
-      if (key == "delta")
-        deltas = sw.numbers(key);
-      else if (key == "T_t")
-        tts = sw.numbers(key);
-      else
-        sw.fail(key, "unknown key (known: delta, T_t)");
-      for (double d : sw.numbers(key))
-        if (!(d > 0) || !std::isfinite(d)) sw.fail(key, "values must be positive numbers");
+    const TomlReader sw = top.table("sweep", std::string("must be a table of arrays (") + kSweepKeys + ")");
+    sw.only({"delta", "T_t", "rk4_substeps", "rtol", "atol", "constraints_at_interval_end"},
+            std::string("unknown key (known: ") + kSweepKeys + ")");
+    // The cross product, axes in the order of kSweepKeys (delta outermost), values in the file's order.
+    std::vector<Variant> variants{Variant{}};
+    bool any = false;
+    for (const std::string key : {"delta", "T_t", "rk4_substeps", "rtol", "atol", "constraints_at_interval_end"}) {
+      if (!sw.has(key)) continue;
+      std::vector<double> values;
+      if (key == "constraints_at_interval_end") {
+        const toml::array* a = sw.node(key).as_array();
+        if (!a) sw.fail(key, "must be an array of booleans");
+        for (const toml::node& n : *a) {
+          if (!n.is_boolean()) sw.fail(key, "must be an array of booleans");
+          values.push_back(n.as_boolean()->get() ? 1.0 : 0.0);
+        }
+      } else {
+        values = sw.numbers(key);
+      }
+      if (values.empty()) continue;
+      any = true;
+      std::vector<Variant> next;
+      for (const Variant& base : variants)
+        for (double v : values) {
+          Variant var = base;
+          set_axis(var, key, v, source + ": sweep." + key);
+          next.push_back(var);
+        }
+      variants = next;
     }
-    if (deltas.empty() && tts.empty()) top.fail("sweep", "needs a non-empty delta or T_t array");
-    m.variants.clear();
-    const std::vector<std::optional<double>> dl = deltas.empty() ? std::vector<std::optional<double>>{std::nullopt}
-                                                                 : std::vector<std::optional<double>>(deltas.begin(), deltas.end());
-    const std::vector<std::optional<double>> tl = tts.empty() ? std::vector<std::optional<double>>{std::nullopt}
-                                                              : std::vector<std::optional<double>>(tts.begin(), tts.end());
-    for (const auto& d : dl)
-      for (const auto& t : tl) m.variants.push_back(Variant{d, t});
+    if (!any) top.fail("sweep", std::string("needs a non-empty array of one of ") + kSweepKeys);
+    m.variants = variants;
   }
   if (top.has("exclude")) {
     const toml::array* a = top.node("exclude").as_array();
@@ -217,6 +262,10 @@ std::string configuration_id(const RunSpec& r) {
   std::string id = std::filesystem::path(r.scenario).stem().string();
   if (r.variant.delta) id += "+delta" + number_text(*r.variant.delta);
   if (r.variant.T_t) id += "+Tt" + number_text(*r.variant.T_t);
+  if (r.variant.rk4_substeps) id += "+M" + std::to_string(*r.variant.rk4_substeps);
+  if (r.variant.rtol) id += "+rtol" + number_text(*r.variant.rtol);
+  if (r.variant.atol) id += "+atol" + number_text(*r.variant.atol);
+  if (r.variant.constraints_at_interval_end) id += *r.variant.constraints_at_interval_end ? "+end" : "+noend";
   if (r.goal) id += "+g" + number_text(*r.goal);
   return id + "_" + r.backend + "_" + r.integrator + "_" + (r.hessian == "exact" ? "exact" : "qn") + "_" + r.tol.name +
          "_" + (r.warm_start ? "warm" : "cold");

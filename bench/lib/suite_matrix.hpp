@@ -16,8 +16,10 @@
 //   timeout_s         hard wall-clock limit of one run [s], default 600 (the solver's own limit is the same)
 //   max_iter          iteration limit per NLP, default 3000
 //   warm_goal_offset  a warm run starts from the solution at goal + this offset [m], default -0.1
-//   [sweep]           horizon sweep for scaling: delta = [...] and/or T_t = [...] (the cross product);
-//                     each value replaces the scenario's, so include the base value to keep it
+//   [sweep]           sweep of the discretization and the horizon: any of delta = [...], T_t = [...],
+//                     rk4_substeps = [...] (integers >= 1), rtol = [...], atol = [...] (CVODES, > 0) and
+//                     constraints_at_interval_end = [false, true] (the cross product); each value replaces
+//                     the scenario's, so include the base value to keep it
 //   [[exclude]]       tables with any of scenario, variant, backend, integrator, hessian, tol, warm_start: a
 //                     run matching every key given is dropped (e.g. dense SLSQP on the large sweeps);
 //                     variant is a sweep label such as "delta=0.0125" ("" for no variant)
@@ -43,14 +45,21 @@ struct TolTier {
 /// Parses "low" | "default" | "high"; throws std::invalid_argument naming the value otherwise.
 TolTier tol_tier(const std::string& name);
 
-/// A horizon variant of a scenario (empty = the scenario as its file states it).
+/// A variant of a scenario: its discretization and horizon (empty = the scenario as its file states it).
 struct Variant {
   std::optional<double> delta;  ///< interval length [s]
   std::optional<double> T_t;    ///< throwing time [s]
-  bool empty() const { return !delta && !T_t; }
-  /// "" or e.g. "delta=0.0125", "T_t=2", "delta=0.05,T_t=2" (appended to the scenario column as "@...").
+  std::optional<int> rk4_substeps;
+  std::optional<double> rtol, atol;  ///< CVODES tolerances
+  std::optional<bool> constraints_at_interval_end;
+  bool empty() const {
+    return !delta && !T_t && !rk4_substeps && !rtol && !atol && !constraints_at_interval_end;
+  }
+  /// "" or e.g. "delta=0.0125", "T_t=2", "delta=0.05,T_t=2", "rk4_substeps=4", "rtol=1e-10",
+  /// "constraints_at_interval_end=true" (appended to the scenario column as "@...").
   std::string label() const;
 };
+
 
 struct Exclude {
   /// variant: a horizon variant's label ("delta=0.05"; "" for the scenario as its file states it).
@@ -76,6 +85,11 @@ struct Matrix {
   double warm_goal_offset = -0.1;
   std::vector<Exclude> excludes;
 };
+
+/// Sets `key` (a [sweep] key: delta, T_t, rk4_substeps, rtol, atol, constraints_at_interval_end, the last
+/// as 0 / 1) to `value` in every variant of m, e.g. for a command-line override. Throws
+/// std::invalid_argument("<where>: <reason>") for an unknown key or a value the sweep would refuse.
+void override_variants(Matrix& m, const std::string& key, double value, const std::string& where);
 
 /// One run of the suite: one scenario (variant, goal) solved once by one backend with one setting.
 struct RunSpec {

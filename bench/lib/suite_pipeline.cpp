@@ -25,12 +25,21 @@ void check_divides(const Scenario& s, double T, const char* what, const std::str
 
 Scenario scenario_for(const RunSpec& run) {
   Scenario s = load_scenario(run.scenario);
-  if (run.variant.delta) s.delta = *run.variant.delta;
-  if (run.variant.T_t) s.T_t = *run.variant.T_t;
-  const std::string key = run.variant.delta ? "sweep.delta" : "sweep.T_t";
-  if (!run.variant.empty()) {
+  const Variant& v = run.variant;
+  if (v.delta) s.delta = *v.delta;
+  if (v.T_t) s.T_t = *v.T_t;
+  const std::string key = v.delta ? "sweep.delta" : "sweep.T_t";
+  if (v.delta || v.T_t) {
     check_divides(s, s.T_t, "T_t", key);
     check_divides(s, s.T_s, "T_s", key);
+  }
+  if (v.rk4_substeps) set_discretization(s, "rk4_substeps", *v.rk4_substeps, s.name + ": sweep.rk4_substeps");
+  if (v.rtol) set_discretization(s, "rtol", *v.rtol, s.name + ": sweep.rtol");
+  if (v.atol) set_discretization(s, "atol", *v.atol, s.name + ": sweep.atol");
+  if (v.constraints_at_interval_end) {
+    if (*v.constraints_at_interval_end && !s.balance)
+      throw std::invalid_argument(s.name + ": sweep.constraints_at_interval_end: needs the scenario's balance = true");
+    s.constraints_at_interval_end = *v.constraints_at_interval_end;
   }
   return s;
 }
@@ -63,12 +72,16 @@ Json scenario_json(const Scenario& s) {
   return {{"name", s.name},   {"approach", s.approach}, {"T_t", s.T_t},     {"T_s", s.T_s},
           {"delta", s.delta}, {"N_t", s.N_t()},         {"N_s", s.N_s()},   {"rho", s.rho},
           {"balance", s.balance}, {"goal", s.goal},     {"bounds", b},      {"robot", robot},
+          {"constraints_at_interval_end", s.constraints_at_interval_end},
+          {"rk4_substeps", s.integrator_options.rk4_substeps},
+          {"rtol", s.integrator_options.rtol}, {"atol", s.integrator_options.atol},
           {"x_init", std::vector<double>(s.x_init.data(), s.x_init.data() + 6)}};
 }
 
 RunRecord pipeline_run(const RunSpec& run, const Matrix& matrix, const std::string& run_dir) {
   const Scenario s = scenario_for(run);
   RunConfig cfg = config_for(run, matrix);
+  cfg.integrator_options = s.integrator_options;  // the scenario's (and its variant's) discretization
   std::optional<WarmSource> warm_source;
   if (run.warm_start) {
     RunConfig prep = cfg;

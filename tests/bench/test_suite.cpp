@@ -12,6 +12,7 @@
 
 #include "bench/lib/suite_csv.hpp"
 #include "bench/lib/suite_matrix.hpp"
+#include "bench/lib/suite_pipeline.hpp"
 #include "bench/lib/suite_runner.hpp"
 
 namespace tb::suite {
@@ -290,6 +291,56 @@ TEST(SuiteMatrix, MalformedMatrixIsRejectedNamingTheKey) {
   EXPECT_NE(error_of(ok + "[[exclude]]\nsolver = \"ipopt\"\n").find("exclude.solver: unknown key"),
             std::string::npos);
   EXPECT_NE(error_of("scenarios = [\"a\"\n").find("bad.toml:1: TOML syntax error"), std::string::npos);
+}
+
+// The discretization as sweep axes: rk4_substeps, rtol, atol and constraints_at_interval_end.
+TEST(SuiteMatrix, DiscretizationSweepAxes) {
+  const Matrix m = parse_matrix(
+      "scenarios = [\"paper-a2\"]\nbackends = [\"ipopt\"]\nintegrators = [\"cvodes\"]\n"
+      "[sweep]\nrk4_substeps = [1, 2]\nrtol = [1e-8, 1e-10]\natol = [1e-12]\n"
+      "constraints_at_interval_end = [false, true]\n",
+      "m.toml");
+  const std::vector<RunSpec> runs = expand_runs(m);
+  ASSERT_EQ(runs.size(), 2u * 2u * 2u);
+  EXPECT_EQ(runs.front().scenario_label(),
+            "paper-a2@rk4_substeps=1,rtol=1e-08,atol=1e-12,constraints_at_interval_end=false");
+  EXPECT_EQ(runs.front().run_id, "paper-a2+M1+rtol1e-08+atol1e-12+noend_ipopt_cvodes_qn_default_cold_r1");
+  EXPECT_EQ(runs.back().run_id, "paper-a2+M2+rtol1e-10+atol1e-12+end_ipopt_cvodes_qn_default_cold_r1");
+  EXPECT_EQ(*runs.back().variant.rk4_substeps, 2);
+  EXPECT_EQ(*runs.back().variant.rtol, 1e-10);
+  EXPECT_TRUE(*runs.back().variant.constraints_at_interval_end);
+  // The run's scenario carries the variant's values (what the pipeline uses).
+  const Scenario s = scenario_for(runs.back());
+  EXPECT_EQ(s.integrator_options.rk4_substeps, 2);
+  EXPECT_EQ(s.integrator_options.rtol, 1e-10);
+  EXPECT_EQ(s.integrator_options.atol, 1e-12);
+  EXPECT_TRUE(s.constraints_at_interval_end);
+  EXPECT_FALSE(scenario_for(runs.front()).constraints_at_interval_end);
+  // A command-line override sets every variant.
+  Matrix o = m;
+  override_variants(o, "rtol", 1e-9, "--rtol");
+  for (const Variant& v : o.variants) EXPECT_EQ(*v.rtol, 1e-9);
+  EXPECT_THROW(override_variants(o, "rtol", -1, "--rtol"), std::invalid_argument);
+
+  const std::string ok = "scenarios = [\"paper-a2\"]\nbackends = [\"ipopt\"]\n";
+  EXPECT_EQ(error_of(ok + "[sweep]\nrk4_substeps = [0]\n"),
+            "bad.toml: sweep.rk4_substeps: each value must be a positive number (got 0)");
+  EXPECT_EQ(error_of(ok + "[sweep]\nrk4_substeps = [1.5]\n"),
+            "bad.toml: sweep.rk4_substeps: each value must be an integer >= 1 (got 1.5)");
+  EXPECT_NE(error_of(ok + "[sweep]\nrtol = [\"tight\"]\n").find("sweep.rtol"), std::string::npos);
+  EXPECT_NE(error_of(ok + "[sweep]\nconstraints_at_interval_end = [1]\n").find("sweep.constraints_at_interval_end: must be an array of booleans"),
+            std::string::npos);
+  EXPECT_NE(error_of(ok + "[sweep]\natol = [0.0]\n").find("sweep.atol: each value must be a positive number"),
+            std::string::npos);
+  // Balance off: the scenario refuses the end rows, naming the key.
+  RunSpec r = runs.back();
+  r.scenario = "paper-a2-torque70-nobalance";
+  try {
+    scenario_for(r);
+    ADD_FAILURE() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("sweep.constraints_at_interval_end"), std::string::npos) << e.what();
+  }
 }
 
 TEST(SuiteMatrix, ExpansionInterleavesRepeatsAndNormalisesHessians) {

@@ -135,8 +135,9 @@ TEST(Scenario, RejectsUnknownAndMissingKeys) {
   EXPECT_EQ(error_of(replace(kGood, "u_max = [6.0, 39.0, 39.0]", "")), "bad.toml: bounds.u_max: missing");
   EXPECT_EQ(error_of(replace(kGood, "qd = [0.0, 0.0, 0.0]", "")), "bad.toml: initial.qd: missing");
   EXPECT_EQ(error_of(replace(kGood, "[initial]", "[initial_]")), "bad.toml: initial_: unknown key (expected one of: "
-                                                                  "T_s, T_t, approach, balance, bounds, delta, "
-                                                                  "description, goal, initial, rho, robot)");
+                                                                  "T_s, T_t, approach, atol, balance, bounds, "
+                                                                  "constraints_at_interval_end, delta, description, "
+                                                                  "goal, initial, rho, rk4_substeps, robot, rtol)");
 }
 
 TEST(Scenario, RejectsWrongTypesAndValues) {
@@ -165,6 +166,71 @@ TEST(Scenario, RejectsDeltaNotDividingTheHorizons) {
   // Within 1e-9 s it divides (floating-point spellings of the same horizon).
   EXPECT_EQ(error_of(replace(kGood, "T_s = 1.25", "T_s = 1.2500000001")), "");
   EXPECT_EQ(error_of(replace(kGood, "delta = 0.025", "delta = 0.0")), "bad.toml: delta: must be > 0 (got 0)");
+}
+
+// The discretization as data: rk4_substeps, rtol, atol and constraints_at_interval_end, optional keys.
+TEST(Scenario, DiscretizationKeys) {
+  const Scenario plain = parse_scenario(kGood, "good.toml");
+  EXPECT_EQ(plain.integrator_options.rk4_substeps, 1);
+  EXPECT_EQ(plain.integrator_options.rtol, 1e-8);
+  EXPECT_EQ(plain.integrator_options.atol, 1e-10);
+  EXPECT_FALSE(plain.constraints_at_interval_end);
+  EXPECT_FALSE(make_ocp_26(plain).constraints_at_interval_end);
+  const Scenario s = parse_scenario(
+      replace(kGood, "rho = 5.0", "rho = 5.0\nrk4_substeps = 3\nrtol = 1e-9\natol = 1e-11\nconstraints_at_interval_end = true"),
+      "good.toml");
+  EXPECT_EQ(s.integrator_options.rk4_substeps, 3);
+  EXPECT_EQ(s.integrator_options.rtol, 1e-9);
+  EXPECT_EQ(s.integrator_options.atol, 1e-11);
+  EXPECT_TRUE(s.constraints_at_interval_end);
+  // Every NLP of the approaches carries it.
+  EXPECT_TRUE(make_ocp_26(s).constraints_at_interval_end);
+  EXPECT_TRUE(make_ocp_18(s, s.x_init).constraints_at_interval_end);
+  EXPECT_TRUE(make_ocp_24(s, s.x_init).constraints_at_interval_end);
+  Rk4Integrator rk4;
+  EXPECT_EQ(MultipleShootingNlp(make_ocp_26(s), rk4).num_constraints(), 90 * 10 + 1 + 3);
+  EXPECT_EQ(MultipleShootingNlp(make_ocp_26(plain), rk4).num_constraints(), 90 * 8 + 1 + 3);
+
+  auto with = [](const std::string& line) { return replace(kGood, "rho = 5.0", "rho = 5.0\n" + line); };
+  EXPECT_EQ(error_of(with("rk4_substeps = 0")), "bad.toml: rk4_substeps: must be an integer in [1, 1e6] (got 0)");
+  EXPECT_EQ(error_of(with("rk4_substeps = 2.5")), "bad.toml: rk4_substeps: must be an integer >= 1");
+  EXPECT_EQ(error_of(with("rk4_substeps = \"2\"")), "bad.toml: rk4_substeps: must be an integer >= 1");
+  EXPECT_EQ(error_of(with("rtol = 0.0")), "bad.toml: rtol: must be > 0 (got 0)");
+  EXPECT_EQ(error_of(with("atol = -1e-9")), "bad.toml: atol: must be > 0 (got -1e-09)");
+  EXPECT_EQ(error_of(with("rtol = \"tight\"")), "bad.toml: rtol: must be a number");
+  EXPECT_EQ(error_of(with("atol = inf")), "bad.toml: atol: must be finite");
+  EXPECT_EQ(error_of(with("constraints_at_interval_end = 1")),
+            "bad.toml: constraints_at_interval_end: must be true or false");
+  EXPECT_EQ(error_of(replace(with("constraints_at_interval_end = true"), "balance = true", "balance = false")),
+            "bad.toml: constraints_at_interval_end: needs balance = true (it adds balance rows at the interval ends)");
+}
+
+// One rule for the discretization wherever it is set (file, matrix sweep, command line).
+TEST(Scenario, SetDiscretizationChecksLikeTheFile) {
+  Scenario s = parse_scenario(kGood, "good.toml");
+  set_discretization(s, "delta", 0.0125, "--delta");
+  EXPECT_EQ(s.delta, 0.0125);
+  EXPECT_EQ(s.N_t(), 80);
+  EXPECT_EQ(s.N_s(), 100);
+  set_discretization(s, "rk4_substeps", 4, "--rk4-substeps");
+  EXPECT_EQ(s.integrator_options.rk4_substeps, 4);
+  auto error = [&s](const std::string& key, double v, const std::string& where) {
+    Scenario t = s;
+    try {
+      set_discretization(t, key, v, where);
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(t.delta, s.delta);  // unchanged on error
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(error("delta", 0.03, "--delta"), "--delta: 0.03 does not divide T_t = 1 (within 1e-9 s)");
+  EXPECT_EQ(error("delta", -0.025, "--delta"), "--delta: must be > 0 (got -0.025)");
+  EXPECT_EQ(error("delta", std::nan(""), "--delta"), "--delta: must be finite (got nan)");
+  EXPECT_EQ(error("rk4_substeps", 1.5, "--rk4-substeps"), "--rk4-substeps: must be an integer in [1, 1e6] (got 1.5)");
+  EXPECT_EQ(error("rtol", 0, "--rtol"), "--rtol: must be > 0 (got 0)");
+  EXPECT_EQ(error("max_steps", 1, "x"), "x: unknown discretization key (known: delta, rk4_substeps, rtol, atol)");
+  EXPECT_EQ(discretization_keys().size(), 4u);
 }
 
 TEST(Scenario, RejectsAGoalBehindTheRobot) {
