@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <limits>
+#include <string>
 
 #include "bench/lib/output_results.hpp"
 #include "bench/lib/pipeline.hpp"
@@ -47,8 +48,8 @@ double min_margin_between_knots(const PipelineResult& r, double& at_end) {
   return m;
 }
 
-PipelineResult solve_torque70(bool at_interval_end) {
-  Scenario s = load_scenario("paper-a2-torque70");
+PipelineResult solve(const std::string& scenario, bool at_interval_end) {
+  Scenario s = load_scenario(scenario);
   s.constraints_at_interval_end = at_interval_end;
   RunConfig c;
   c.solver.time_limit_s = 300;
@@ -58,8 +59,8 @@ PipelineResult solve_torque70(bool at_interval_end) {
 }
 
 TEST(IntervalEndHeavy, Torque70BalanceHoldsBetweenKnotsOnlyWithTheOption) {
-  const PipelineResult off = solve_torque70(false);
-  const PipelineResult on = solve_torque70(true);
+  const PipelineResult off = solve("paper-a2-torque70", false);
+  const PipelineResult on = solve("paper-a2-torque70", true);
   ASSERT_TRUE(off.success) << human_summary(off);
   ASSERT_TRUE(on.success) << human_summary(on);
   EXPECT_EQ(on.nlps.front().num_variables, off.nlps.front().num_variables);      // 816
@@ -82,6 +83,31 @@ TEST(IntervalEndHeavy, Torque70BalanceHoldsBetweenKnotsOnlyWithTheOption) {
   EXPECT_GE(on.validation.min_margin_fine, 0.0);  // the open-loop re-simulation: +0.52 N m measured
   // The price: a slightly higher cost (the set is smaller).
   EXPECT_GT(on.nlps.front().summary.objective, off.nlps.front().summary.objective);
+}
+
+// The aggressive S2 scenarios, whose balance constraint is active at the knots too (their files turn the end
+// rows on): measured on the exact flow from each knot, as above.
+TEST(IntervalEndHeavy, AggressiveS2BalanceHoldsBetweenKnotsWithTheOption) {
+  for (const std::string sc : {"aggressive-c2-s2", "aggressive-c3-s2"}) {
+    SCOPED_TRACE(sc);
+    EXPECT_TRUE(load_scenario(sc).constraints_at_interval_end) << "the file's default";
+    const PipelineResult off = solve(sc, false);
+    const PipelineResult on = solve(sc, true);
+    ASSERT_TRUE(off.success);
+    ASSERT_TRUE(on.success);
+    double end_off = 0, end_on = 0;
+    const double m_off = min_margin_between_knots(off, end_off);
+    const double m_on = min_margin_between_knots(on, end_on);
+    std::printf("%s: min support margin between knots [N m]: without %.4f (ends %.4f), with %.4f (ends %.4f)\n",
+                sc.c_str(), m_off, end_off, m_on, end_on);
+    // Without: -9.37 / -9.38 N m (measured). With: the ends hold (>= -1e-4), inside the intervals the margin
+    // dips below its end values by up to 0.014 N m (measured: -0.0138 / -0.0110), as rows at the ends
+    // alone allow; 0.15 % of the leak without them.
+    EXPECT_LT(m_off, -5.0);
+    EXPECT_LT(end_off, -5.0);
+    EXPECT_GE(end_on, -1e-3);
+    EXPECT_GE(m_on, -0.02);
+  }
 }
 
 }  // namespace
