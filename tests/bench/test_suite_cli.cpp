@@ -6,6 +6,10 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "bench/cli/commands.hpp"
 #include "bench/lib/suite_csv.hpp"
@@ -113,6 +117,78 @@ TEST(MaxRangeCli, AGoalThatTimesOutEndsTheSearchWithARow) {
   EXPECT_EQ(t.rows[0][t.column("goal")], "12");
   EXPECT_EQ(t.rows[0][t.column("warm_start")], "cold");
   EXPECT_NE(out.find("largest goal reached cold none"), std::string::npos) << out;
+  fs::remove_all(d);
+}
+
+// The discretization flags of solve, suite and max-range: one-line errors naming the option, and the values
+// reach the NLP (a coarse paper-a2, delta 0.125: 8 + 10 intervals).
+int quiet(int (*cmd)(const std::vector<std::string>&), const std::vector<std::string>& args, std::string& err) {
+  testing::internal::CaptureStdout();
+  testing::internal::CaptureStderr();
+  const int rc = cmd(args);
+  (void)testing::internal::GetCapturedStdout();
+  err = testing::internal::GetCapturedStderr();
+  return rc;
+}
+
+nlohmann::json summary_of(const fs::path& dir) {
+  std::ifstream in(dir / "summary.json");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return nlohmann::json::parse(ss.str());
+}
+
+TEST(DiscretizationCli, BadValuesAreRefusedNamingTheOption) {
+  using tb::cli::run_max_range;
+  using tb::cli::run_solve;
+  using tb::cli::run_suite;
+  std::string err;
+  EXPECT_EQ(quiet(run_solve, {"--scenario", "paper-a2", "--delta", "0.03"}, err), 2);
+  EXPECT_EQ(err, "throwbench solve: --delta: 0.03 does not divide T_t = 1 (within 1e-9 s)\n");
+  EXPECT_EQ(quiet(run_solve, {"--scenario", "paper-a2", "--delta", "0"}, err), 2);
+  EXPECT_EQ(err, "throwbench solve: --delta: must be > 0 (got 0)\n");
+  EXPECT_EQ(quiet(run_solve, {"--scenario", "paper-a2", "--rk4-substeps", "0"}, err), 2);
+  EXPECT_EQ(err, "throwbench solve: --rk4-substeps: must be an integer in [1, 1e6] (got 0)\n");
+  EXPECT_EQ(quiet(run_solve, {"--scenario", "paper-a2", "--rtol", "-1e-8"}, err), 2);
+  EXPECT_EQ(err, "throwbench solve: --rtol: must be > 0 (got -1e-08)\n");
+  EXPECT_EQ(quiet(run_solve, {"--scenario", "paper-a2", "--atol", "tight"}, err), 2);
+  EXPECT_NE(err.find("--atol"), std::string::npos) << err;
+  EXPECT_EQ(quiet(run_solve, {"--scenario", "paper-a2", "--constraints-at-interval-end", "yes"}, err), 2);
+  EXPECT_NE(err.find("--constraints-at-interval-end"), std::string::npos) << err;
+  EXPECT_EQ(quiet(run_solve, {"--scenario", "paper-a2-torque70-nobalance", "--constraints-at-interval-end", "on"}, err), 2);
+  EXPECT_NE(err.find("--constraints-at-interval-end: on needs a scenario with balance = true"), std::string::npos) << err;
+  EXPECT_EQ(quiet(run_max_range, {"--scenario", "paper-a2", "--delta", "0.3"}, err), 2);
+  EXPECT_EQ(err, "throwbench max-range: --delta: 0.3 does not divide T_t = 1 (within 1e-9 s)\n");
+  EXPECT_EQ(quiet(run_max_range, {"--scenario", "paper-a2", "--rtol", "0"}, err), 2);
+  EXPECT_EQ(err, "throwbench max-range: --rtol: must be > 0 (got 0)\n");
+  const fs::path d = fresh_dir("disc");
+  EXPECT_EQ(quiet(run_suite, {"--matrix", "quick", "--out", (d / "out").string(), "--rk4-substeps", "1.5"}, err), 2);
+  EXPECT_EQ(err, "throwbench suite: --rk4-substeps: each value must be an integer >= 1 (got 1.5)\n");
+  EXPECT_EQ(quiet(run_suite, {"--matrix", "quick", "--out", (d / "out").string(), "--delta", "0.03"}, err), 2);
+  EXPECT_NE(err.find("delta = 0.03"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(d / "out" / "runs.csv"));
+  fs::remove_all(d);
+}
+
+TEST(DiscretizationCli, ValuesReachTheNlp) {
+  const fs::path d = fresh_dir("disc_run");
+  std::string err;
+  auto solve = [&](const std::string& name, std::vector<std::string> extra) {
+    std::vector<std::string> args{"--scenario", "paper-a2", "--goal", "11.5", "--delta", "0.125", "--backend", "sqp",
+                                  "--out", (d / name).string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    EXPECT_EQ(quiet(tb::cli::run_solve, args, err), 0) << name << ": " << err;
+    return summary_of(d / name)["nlps"][0];
+  };
+  const nlohmann::json plain = solve("plain", {});
+  EXPECT_EQ(plain["num_variables"], 9 * 18 + 6);
+  EXPECT_EQ(plain["num_constraints"], 18 * 8 + 4);
+  const nlohmann::json ends = solve("ends", {"--constraints-at-interval-end", "on"});
+  EXPECT_EQ(ends["num_variables"], 9 * 18 + 6);
+  EXPECT_EQ(ends["num_constraints"], 18 * 10 + 4);
+  // Two RK4 substeps change the flow, so the defects and the optimum (a real effect, not a label).
+  const nlohmann::json m2 = solve("m2", {"--rk4-substeps", "2"});
+  EXPECT_GT(std::abs(m2["objective"].get<double>() - plain["objective"].get<double>()), 1e-6 * plain["objective"].get<double>());
   fs::remove_all(d);
 }
 
