@@ -279,6 +279,10 @@ RunRecord make_run_record(const PipelineResult& r) {
   rec.tol = r.config.solver.tol;
   rec.max_iter = r.config.solver.max_iter;
   rec.time_limit_s = r.config.solver.time_limit_s;
+  const IntegratorOptions& io = r.config.integrator_options;
+  rec.discretization = {{"delta", r.scenario.delta},       {"N_t", r.scenario.N_t()}, {"N_s", r.scenario.N_s()},
+                        {"rk4_substeps", io.rk4_substeps}, {"rtol", io.rtol},         {"atol", io.atol},
+                        {"constraints_at_interval_end", r.scenario.constraints_at_interval_end}};
   rec.status = to_string(r.status);
   rec.success = r.success;
   for (const NlpRun& run : r.nlps) {
@@ -333,6 +337,7 @@ Json to_json(const RunRecord& r, RecordJson fields) {
   j["tol"] = r.tol;
   j["max_iter"] = r.max_iter;
   j["time_limit_s"] = r.time_limit_s;
+  if (!r.discretization.is_null()) j["discretization"] = r.discretization;
   j["status"] = r.status;
   j["success"] = r.success;
   j["solver_says_success"] = r.solver_says_success;
@@ -375,6 +380,7 @@ RunRecord run_record_from_json(const Json& j) {
   r.tol = get_num(j, "tol");
   r.max_iter = static_cast<int>(get_count(j, "max_iter"));
   r.time_limit_s = get_num(j, "time_limit_s");
+  if (j.contains("discretization")) r.discretization = j["discretization"];
   r.status = get_str(j, "status");
   r.success = get_bool(j, "success");
   r.solver_says_success = get_bool(j, "solver_says_success");

@@ -187,7 +187,17 @@ TEST(DiscretizationCli, ValuesReachTheNlp) {
   EXPECT_EQ(ends["num_variables"], 9 * 18 + 6);
   EXPECT_EQ(ends["num_constraints"], 18 * 10 + 4);
   // Two RK4 substeps change the flow, so the defects and the optimum (a real effect, not a label).
-  const nlohmann::json m2 = solve("m2", {"--rk4-substeps", "2"});
+  const nlohmann::json m2 = solve("m2", {"--rk4-substeps", "2", "--rtol", "1e-9"});
+  // The run record says which discretization was used.
+  const nlohmann::json disc = summary_of(d / "m2")["discretization"];
+  EXPECT_EQ(disc["delta"], 0.125);
+  EXPECT_EQ(disc["N_t"], 8);
+  EXPECT_EQ(disc["N_s"], 10);
+  EXPECT_EQ(disc["rk4_substeps"], 2);
+  EXPECT_EQ(disc["rtol"], 1e-9);
+  EXPECT_EQ(disc["atol"], 1e-10);
+  EXPECT_EQ(disc["constraints_at_interval_end"], false);
+  EXPECT_EQ(summary_of(d / "ends")["discretization"]["constraints_at_interval_end"], true);
   EXPECT_GT(std::abs(m2["objective"].get<double>() - plain["objective"].get<double>()), 1e-6 * plain["objective"].get<double>());
   fs::remove_all(d);
 }
