@@ -28,10 +28,16 @@ std::optional<int> parse_args(CLI::App& app, const std::vector<std::string>& arg
 void add_discretization_flags(CLI::App& app, DiscretizationFlags& f) {
   // Taken as numbers and checked by set_discretization, so that a bad value gets the scenario file's rule.
   f.given = {
-      {"delta", app.add_option("--delta", f.delta, "interval length [s]; must divide T_t and T_s (default: the scenario's)")},
-      {"rk4_substeps", app.add_option("--rk4-substeps", f.rk4_substeps, "RK4 substeps per interval, integer >= 1 (default: the scenario's, else 1)")->type_name("INT")},
-      {"rtol", app.add_option("--rtol", f.rtol, "CVODES relative tolerance > 0 (default: the scenario's, else 1e-8)")},
-      {"atol", app.add_option("--atol", f.atol, "CVODES absolute tolerance > 0 (default: the scenario's, else 1e-10)")},
+      {"delta",
+       app.add_option("--delta", f.delta, "interval length [s]; must divide T_t and T_s (default: the scenario's)")},
+      {"rk4_substeps",
+       app.add_option("--rk4-substeps", f.rk4_substeps,
+                      "RK4 substeps per interval, integer >= 1 (default: the scenario's, else 1)")
+           ->type_name("INT")},
+      {"rtol",
+       app.add_option("--rtol", f.rtol, "CVODES relative tolerance > 0 (default: the scenario's, else 1e-8)")},
+      {"atol",
+       app.add_option("--atol", f.atol, "CVODES absolute tolerance > 0 (default: the scenario's, else 1e-10)")},
       {"constraints_at_interval_end",
        app.add_option("--constraints-at-interval-end", f.at_end,
                       "on: the balance rows also at each interval's end under its input (needs balance); off: at "
@@ -45,11 +51,15 @@ void apply_discretization_flags(const DiscretizationFlags& f, Scenario& s) {
     if (!opt->count()) continue;
     if (key == "constraints_at_interval_end") {
       if (f.at_end == "on" && !s.balance)
-        throw std::invalid_argument(opt->get_name() + ": on needs a scenario with balance = true (" + s.name + " has false)");
+        throw std::invalid_argument(opt->get_name() + ": on needs a scenario with balance = true (" + s.name +
+                                    " has false)");
       s.constraints_at_interval_end = f.at_end == "on";
       continue;
     }
-    const double v = key == "delta" ? f.delta : key == "rk4_substeps" ? f.rk4_substeps : key == "rtol" ? f.rtol : f.atol;
+    const double v = key == "delta"          ? f.delta
+                     : key == "rk4_substeps" ? f.rk4_substeps
+                     : key == "rtol"         ? f.rtol
+                                             : f.atol;
     set_discretization(s, key, v, opt->get_name());
   }
 }

@@ -113,7 +113,8 @@ RunRecord failed_record(const std::string& status, const std::string& message, d
 enum class RecordJson { kSummary, kResult };
 
 /// summary.json: scenario, source, approach, goal, backend, integrator, hessian (the mode used),
-/// hessian_given, tol, max_iter, time_limit_s, discretization (when known), status, success (verified), solver_says_success, nlps (each:
+/// hessian_given, tol, max_iter, time_limit_s, discretization (when known: delta, N_t, N_s, rk4_substeps,
+/// rtol, atol, constraints_at_interval_end), status, success (verified), solver_says_success, nlps (each:
 /// nlp, num_variables, num_constraints, status, native_status, message, solver_says_success, success,
 /// iterations, objective, primal_inf, dual_inf, wall_s, cpu_s, t_eval_s, t_linalg_s, f_evals, grad_evals,
 /// con_evals, jac_evals, hess_evals, rhs_evals, sens_evals, verified {primal_inf, bound_violation, dual_inf,

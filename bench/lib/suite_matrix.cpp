@@ -63,7 +63,8 @@ std::string Variant::label() const {
   if (rk4_substeps) add("rk4_substeps=" + std::to_string(*rk4_substeps));
   if (rtol) add("rtol=" + number_text(*rtol));
   if (atol) add("atol=" + number_text(*atol));
-  if (constraints_at_interval_end) add(std::string("constraints_at_interval_end=") + (*constraints_at_interval_end ? "true" : "false"));
+  if (constraints_at_interval_end)
+    add(std::string("constraints_at_interval_end=") + (*constraints_at_interval_end ? "true" : "false"));
   return s;
 }
 
@@ -78,13 +79,15 @@ void set_axis(Variant& v, const std::string& key, double value, const std::strin
     v.constraints_at_interval_end = value != 0;
     return;
   }
-  if (!(value > 0) || !std::isfinite(value)) fail("each value must be a positive number (got " + number_text(value) + ")");
+  if (!(value > 0) || !std::isfinite(value))
+    fail("each value must be a positive number (got " + number_text(value) + ")");
   if (key == "delta") v.delta = value;
   else if (key == "T_t") v.T_t = value;
   else if (key == "rtol") v.rtol = value;
   else if (key == "atol") v.atol = value;
   else if (key == "rk4_substeps") {
-    if (value != std::round(value) || value > 1e6) fail("each value must be an integer >= 1 (got " + number_text(value) + ")");
+    if (value != std::round(value) || value > 1e6)
+      fail("each value must be an integer >= 1 (got " + number_text(value) + ")");
     v.rk4_substeps = static_cast<int>(value);
   } else {
     fail(std::string("unknown key (known: ") + kSweepKeys + ")");

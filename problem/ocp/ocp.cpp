@@ -52,7 +52,8 @@ std::vector<OcpStage> stages(const OcpSpec& spec) {
   for (const auto& ph : spec.phases)
     for (int j = 0; j < ph.intervals; ++j) {
       const int i = static_cast<int>(st.size());
-      st.push_back({ph.delta, loaded_before_release(i, k), spec.balance, spec.balance && spec.constraints_at_interval_end});
+      st.push_back({ph.delta, loaded_before_release(i, k), spec.balance,
+                    spec.balance && spec.constraints_at_interval_end});
     }
   return st;
 }

@@ -328,7 +328,8 @@ TEST(SuiteMatrix, DiscretizationSweepAxes) {
   EXPECT_EQ(error_of(ok + "[sweep]\nrk4_substeps = [1.5]\n"),
             "bad.toml: sweep.rk4_substeps: each value must be an integer >= 1 (got 1.5)");
   EXPECT_NE(error_of(ok + "[sweep]\nrtol = [\"tight\"]\n").find("sweep.rtol"), std::string::npos);
-  EXPECT_NE(error_of(ok + "[sweep]\nconstraints_at_interval_end = [1]\n").find("sweep.constraints_at_interval_end: must be an array of booleans"),
+  EXPECT_NE(error_of(ok + "[sweep]\nconstraints_at_interval_end = [1]\n")
+                .find("sweep.constraints_at_interval_end: must be an array of booleans"),
             std::string::npos);
   EXPECT_NE(error_of(ok + "[sweep]\natol = [0.0]\n").find("sweep.atol: each value must be a positive number"),
             std::string::npos);

@@ -155,8 +155,10 @@ TEST(DiscretizationCli, BadValuesAreRefusedNamingTheOption) {
   EXPECT_NE(err.find("--atol"), std::string::npos) << err;
   EXPECT_EQ(quiet(run_solve, {"--scenario", "paper-a2", "--constraints-at-interval-end", "yes"}, err), 2);
   EXPECT_NE(err.find("--constraints-at-interval-end"), std::string::npos) << err;
-  EXPECT_EQ(quiet(run_solve, {"--scenario", "paper-a2-torque70-nobalance", "--constraints-at-interval-end", "on"}, err), 2);
-  EXPECT_NE(err.find("--constraints-at-interval-end: on needs a scenario with balance = true"), std::string::npos) << err;
+  EXPECT_EQ(quiet(run_solve, {"--scenario", "paper-a2-torque70-nobalance", "--constraints-at-interval-end", "on"}, err),
+            2);
+  EXPECT_NE(err.find("--constraints-at-interval-end: on needs a scenario with balance = true"), std::string::npos)
+      << err;
   EXPECT_EQ(quiet(run_max_range, {"--scenario", "paper-a2", "--delta", "0.3"}, err), 2);
   EXPECT_EQ(err, "throwbench max-range: --delta: 0.3 does not divide T_t = 1 (within 1e-9 s)\n");
   EXPECT_EQ(quiet(run_max_range, {"--scenario", "paper-a2", "--rtol", "0"}, err), 2);
@@ -198,7 +200,8 @@ TEST(DiscretizationCli, ValuesReachTheNlp) {
   EXPECT_EQ(disc["atol"], 1e-10);
   EXPECT_EQ(disc["constraints_at_interval_end"], false);
   EXPECT_EQ(summary_of(d / "ends")["discretization"]["constraints_at_interval_end"], true);
-  EXPECT_GT(std::abs(m2["objective"].get<double>() - plain["objective"].get<double>()), 1e-6 * plain["objective"].get<double>());
+  const double f1 = plain["objective"].get<double>(), f2 = m2["objective"].get<double>();
+  EXPECT_GT(std::abs(f2 - f1), 1e-6 * f1);
   fs::remove_all(d);
 }
 

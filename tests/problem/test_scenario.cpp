@@ -177,7 +177,8 @@ TEST(Scenario, DiscretizationKeys) {
   EXPECT_FALSE(plain.constraints_at_interval_end);
   EXPECT_FALSE(make_ocp_26(plain).constraints_at_interval_end);
   const Scenario s = parse_scenario(
-      replace(kGood, "rho = 5.0", "rho = 5.0\nrk4_substeps = 3\nrtol = 1e-9\natol = 1e-11\nconstraints_at_interval_end = true"),
+      replace(kGood, "rho = 5.0",
+              "rho = 5.0\nrk4_substeps = 3\nrtol = 1e-9\natol = 1e-11\nconstraints_at_interval_end = true"),
       "good.toml");
   EXPECT_EQ(s.integrator_options.rk4_substeps, 3);
   EXPECT_EQ(s.integrator_options.rtol, 1e-9);
