@@ -41,6 +41,7 @@ find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(benchmark REQUIRED)
+find_package(mujoco REQUIRED)  # bench/execute: plans executed with contacts (and the tests' reference model)
 include(cmake/SuiteSparse.cmake)
 include(cmake/Layers.cmake)
 
@@ -49,7 +50,7 @@ add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wno-deprecated-enum-enum-conversi
 
 # Layers, lowest first (each folder's CMakeLists.txt says what it may link):
 # problem/common -> problem/model -> integrators -> backends/nlp -> backends/{ipopt,slsqp,sqp} -> backends/factory
-#   -> problem/ocp -> bench/lib -> bench/cli, bench/micro
+#   -> problem/ocp -> bench/execute -> bench/lib -> bench/cli, bench/micro
 add_subdirectory(problem)
 add_subdirectory(integrators)
 add_subdirectory(backends)
@@ -59,7 +60,6 @@ add_subdirectory(bench)
 if(THROWBENCH_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
-  find_package(mujoco REQUIRED)
   include(GoogleTest)
   add_subdirectory(tests)
 endif()

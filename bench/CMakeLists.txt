@@ -1,9 +1,12 @@
+# execute/: a plan executed in MuJoCo with contacts (MJCF from RobotParams, tracking controller, verdict).
+throwbench_layer(throwbench_execute FOLDER bench/execute
+  DEPS throwbench_ocp mujoco::mujoco nlohmann_json::nlohmann_json)
 # lib/: the experiment library (approach pipelines, the verified rule, run records, suite, max-range);
 # cli/: argument parsing and printing; the executables `throwbench` and `throwbench-micro`.
 throwbench_layer(throwbench_lib FOLDER bench/lib
   DEPS throwbench_ocp throwbench_backends nlohmann_json::nlohmann_json
   PRIVATE_DEPS tomlplusplus::tomlplusplus)
-throwbench_layer(throwbench_cli FOLDER bench/cli DEPS throwbench_lib CLI11::CLI11)
+throwbench_layer(throwbench_cli FOLDER bench/cli DEPS throwbench_lib throwbench_execute CLI11::CLI11)
 
 add_executable(throwbench throwbench_main.cpp)
 target_link_libraries(throwbench PRIVATE throwbench_cli)

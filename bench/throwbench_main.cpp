@@ -15,7 +15,8 @@ const char* kUsage =
     "  model      evaluate the robot model at one state and input, print JSON\n"
     "  solve      solve one scenario (an approach's pipeline of NLPs) with one backend, write CSV/JSON\n"
     "  suite      run a benchmark matrix (scenarios x backends x integrators x settings), write runs.csv\n"
-    "  max-range  largest reachable goal of a scenario, cold and warm-started\n";
+    "  max-range  largest reachable goal of a scenario, cold and warm-started\n"
+    "  execute    execute a run's plan in MuJoCo with contacts (tracking controller), write execution.json\n";
 
 }  // namespace
 
@@ -31,11 +32,12 @@ int main(int argc, char** argv) {
     if (cmd == "solve") return tb::cli::run_solve(args);
     if (cmd == "suite") return tb::cli::run_suite(args);
     if (cmd == "max-range") return tb::cli::run_max_range(args);
+    if (cmd == "execute") return tb::cli::run_execute(args);
     if (cmd == "-h" || cmd == "--help" || cmd == "help") {
       std::fputs(kUsage, stdout);
       return 0;
     }
-    std::fprintf(stderr, "throwbench: unknown command '%s' (known: model, solve, suite, max-range)\n", cmd.c_str());
+    std::fprintf(stderr, "throwbench: unknown command '%s' (known: model, solve, suite, max-range, execute)\n", cmd.c_str());
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "throwbench %s: %s\n", cmd.c_str(), e.what());

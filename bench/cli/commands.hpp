@@ -12,5 +12,6 @@ int run_model(const std::vector<std::string>& args);      // bench/cli/cmd_model
 int run_solve(const std::vector<std::string>& args);      // bench/cli/cmd_solve.cpp
 int run_suite(const std::vector<std::string>& args);      // bench/cli/cmd_suite.cpp
 int run_max_range(const std::vector<std::string>& args);  // bench/cli/cmd_max_range.cpp
+int run_execute(const std::vector<std::string>& args);    // bench/cli/cmd_execute.cpp
 
 }  // namespace tb::cli
