@@ -119,7 +119,7 @@ void judge(ExecutionResult& r, const ExecuteOptions& o) {
 
 }  // namespace
 
-std::pair<double, int> landing_sensitivity(const Plan& plan) {
+std::vector<double> landing_sensitivities(const Plan& plan) {
   check_plan(plan);
   const RobotParams& r = plan.robot;
   const int k = plan.release_index;
@@ -134,8 +134,8 @@ std::pair<double, int> landing_sensitivity(const Plan& plan) {
     b(j) -= h;
     g(j) = (ballistic<double>(r, a).x_land - ballistic<double>(r, b).x_land) / (2 * h);
   }
-  double best = g.norm();
-  int knot = k;
+  std::vector<double> out(k + 1);
+  out[k] = g.norm();
   for (int i = k - 1; i >= 0; --i) {
     const Vec6& xi = plan.motion.x[i];
     Eigen::Matrix<double, 6, 6> A;
@@ -147,12 +147,9 @@ std::pair<double, int> landing_sensitivity(const Plan& plan) {
       A.col(j) = (flow(r, a, plan.motion.u[i], delta, true, 10) - flow(r, b, plan.motion.u[i], delta, true, 10)) / (2 * h);
     }
     g = g * A;
-    if (g.norm() > best) {
-      best = g.norm();
-      knot = i;
-    }
+    out[i] = g.norm();
   }
-  return {best, knot};
+  return out;
 }
 
 ExecutionResult execute_plan(const Plan& p, const ExecuteOptions& o) {
@@ -236,6 +233,7 @@ ExecutionResult execute_plan(const Plan& p, const ExecuteOptions& o) {
         s.f_wheel = f.wheel;
         s.f_rear = f.rear;
         s.f_front = f.front;
+        s.moment_supports = f.moment;
         const Vec2 lam = ground_dynamics<double>(p.robot, x, u, loaded).lambda;
         s.lambda_z = lam(0);
         s.lambda_theta = lam(1);
@@ -258,9 +256,10 @@ ExecutionResult execute_plan(const Plan& p, const ExecuteOptions& o) {
   r.steps = static_cast<int>(acc.steps);
   r.saturated_fraction = static_cast<double>(acc.saturated) / std::max(1L, acc.steps);
   r.warnings = sim.warnings();
-  const auto [sens, knot] = landing_sensitivity(p);
-  r.sensitivity = sens;
-  r.sensitivity_knot = knot;
+  const std::vector<double> sens = landing_sensitivities(p);
+  const auto it = std::max_element(sens.begin(), sens.end());
+  r.sensitivity = *it;
+  r.sensitivity_knot = static_cast<int>(it - sens.begin());
   judge(r, o);
   return r;
 }
@@ -319,7 +318,7 @@ const std::vector<std::string>& execution_columns() {
       "t",          "x_b_plan", "q1_plan",  "q2_plan",     "x_b",          "q1",       "q2",         "x_b_dot",
       "q1_dot",     "q2_dot",   "z_b",      "theta_y",     "ball_x_plan",  "ball_z_plan", "ball_x",  "ball_z",
       "u_w_plan",   "u1_plan",  "u2_plan",  "u_w",         "u1",           "u2",       "f_wheel",    "f_rear",
-      "f_front",    "lambda_z", "lambda_theta"};
+      "f_front",    "moment_supports", "lambda_z", "lambda_theta"};
   return c;
 }
 
@@ -327,7 +326,7 @@ std::vector<double> execution_fields(const ExecutionSample& s) {
   return {s.t,         s.x_plan(0), s.x_plan(1), s.x_plan(2), s.x(0),    s.x(1),      s.x(2),
           s.x(3),      s.x(4),      s.x(5),      s.z_b,       s.theta_y, s.ball_plan(0), s.ball_plan(1),
           s.ball(0),   s.ball(1),   s.u_plan(0), s.u_plan(1), s.u_plan(2), s.u(0),   s.u(1),
-          s.u(2),      s.f_wheel,   s.f_rear,    s.f_front,   s.lambda_z,  s.lambda_theta};
+          s.u(2),      s.f_wheel,   s.f_rear,    s.f_front,   s.moment_supports, s.lambda_z,  s.lambda_theta};
 }
 
 }  // namespace tb

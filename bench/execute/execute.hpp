@@ -48,6 +48,7 @@ struct ExecutionSample {
   Vec2 ball_plan, ball;           ///< planned (end effector, then the ballistic flight) and executed ball
   Vec3 u_plan, u;                 ///< feedforward and applied (clipped) torques
   double f_wheel = 0, f_rear = 0, f_front = 0;  ///< support normal forces [N]
+  double moment_supports = 0;                   ///< their moment about the wheel's contact [N m]
   double lambda_z = 0, lambda_theta = 0;        ///< the model's (eq. 6) at the executed state and torque
 };
 
@@ -88,10 +89,11 @@ struct ExecutionResult {
 /// law to x_N) while the ball is followed to z = 0. Throws std::invalid_argument for a malformed plan.
 ExecutionResult execute_plan(const Plan& plan, const ExecuteOptions& opt = {});
 
-/// max over knots i <= k of ||d x_land / d x_i||, the landing point's sensitivity to a state error at knot
-/// i under the plan's fixed torques: the ballistic gradient at x_k (eq. 16) times the product of the interval
-/// Jacobians of the model's flow (RK4, 10 substeps, central differences). Returns {value, knot}.
-std::pair<double, int> landing_sensitivity(const Plan& plan);
+/// ||d x_land / d x_i|| for the knots i = 0..k, the landing point's sensitivity to a state error at knot i
+/// under the plan's fixed torques: the ballistic gradient at x_k (eq. 16, central differences) times the
+/// product of the interval Jacobians of the model's flow (RK4, 10 substeps, central differences).
+/// ExecutionResult::sensitivity is its maximum.
+std::vector<double> landing_sensitivities(const Plan& plan);
 
 /// execution.json: every figure of r (not the samples), with the options' rule.
 nlohmann::ordered_json to_json(const ExecutionResult& r, const ExecuteOptions& opt);
