@@ -44,12 +44,9 @@ Plan load_plan(const std::string& dir) {
   for (const char* key : {"scenario", "goal", "release_index"})
     if (!s.contains(key) || s[key].is_null()) throw std::invalid_argument(sfile + ": no '" + key + "'");
   const std::string source = s.value("source", std::string());
-  const Scenario sc = load_scenario(!source.empty() && std::ifstream(source) ? source : s["scenario"].get<std::string>());
-  Plan p;
-  p.robot = sc.robot;
-  p.bounds = sc.bounds;
-  p.goal = s["goal"].get<double>();
-  p.release_index = s["release_index"].get<int>();
+  Scenario sc = load_scenario(!source.empty() && std::ifstream(source) ? source : s["scenario"].get<std::string>());
+  sc.goal = s["goal"].get<double>();  // the goal the run was solved for (solve --goal may override the file's)
+  Plan p = make_plan(sc, Trajectory{}, s["release_index"].get<int>());
   const CsvTable t = read_csv(tfile);
   if (t.rows.size() < 2) throw std::invalid_argument(tfile + ": missing or fewer than 2 knots");
   const char* xs[6] = {"x_b", "q1", "q2", "x_b_dot", "q1_dot", "q2_dot"};

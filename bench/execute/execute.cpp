@@ -119,6 +119,16 @@ void judge(ExecutionResult& r, const ExecuteOptions& o) {
 
 }  // namespace
 
+Plan make_plan(const Scenario& s, const Trajectory& motion, int release_index) {
+  Plan p;
+  p.robot = s.robot;
+  p.bounds = s.bounds;
+  p.motion = motion;
+  p.release_index = release_index;
+  p.goal = s.goal;
+  return p;
+}
+
 std::vector<double> landing_sensitivities(const Plan& plan) {
   check_plan(plan);
   const RobotParams& r = plan.robot;

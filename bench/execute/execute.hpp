@@ -10,6 +10,7 @@
 
 #include "bench/execute/mjcf.hpp"
 #include "problem/ocp/ocp.hpp"
+#include "problem/ocp/scenario.hpp"
 
 namespace tb {
 
@@ -21,6 +22,9 @@ struct Plan {
   int release_index = 0;  ///< the ball leaves at knot k: intervals i < k loaded (spec section 7)
   double goal = 0;        ///< x_goal [m]
 };
+
+/// The plan of a scenario's motion: its robot, bounds and goal (Scenario::goal: the goal the motion was solved for).
+Plan make_plan(const Scenario& s, const Trajectory& motion, int release_index);
 
 /// Options; the defaults are those of `throwbench execute`.
 struct ExecuteOptions {

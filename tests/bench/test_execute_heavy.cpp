@@ -20,13 +20,7 @@ const Plan& plan_of(const std::string& scenario) {
     RunConfig c;  // Ipopt, RK4: the cheapest solve
     const PipelineResult r = run_pipeline(load_scenario(scenario), c);
     EXPECT_TRUE(r.success) << scenario;
-    Plan p;
-    p.robot = r.scenario.robot;
-    p.bounds = r.scenario.bounds;
-    p.motion = r.motion;
-    p.release_index = r.release_index;
-    p.goal = r.scenario.goal;
-    it = cache.emplace(scenario, p).first;
+    it = cache.emplace(scenario, make_plan(r.scenario, r.motion, r.release_index)).first;
   }
   return it->second;
 }
