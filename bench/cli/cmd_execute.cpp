@@ -34,7 +34,7 @@ double field(const CsvTable& t, std::size_t row, const std::string& col, const s
 Plan load_plan(const std::string& dir) {
   const std::string sfile = dir + "/summary.json", tfile = dir + "/trajectory.csv";
   std::ifstream in(sfile);
-  if (!in) throw std::invalid_argument(sfile + ": cannot read (is " + dir + " a run folder of solve or suite?)");
+  if (!in) throw std::invalid_argument(sfile + ": cannot read (is " + dir + " a folder written by throwbench solve?)");
   nlohmann::json s;
   try {
     s = nlohmann::json::parse(in);
@@ -113,7 +113,7 @@ int run_execute(const std::vector<std::string>& args) {
       "||qd_r(T)|| <= --rest-tol, the planned torques within the bounds, no simulation warning.\n"
       "Exit status: 0 executable, 1 not executable (files written), 2 bad input.",
       "throwbench execute"};
-  app.add_option("RUN_DIR", dir, "run folder of solve/suite (summary.json, trajectory.csv)")->required();
+  app.add_option("RUN_DIR", dir, "run folder of throwbench solve (summary.json, trajectory.csv)")->required();
   app.add_flag("--open-loop", open_loop, "planned torques only, no tracking controller");
   app.add_option("--omega", o.omega, "tracking bandwidth [rad/s] (Kp = omega^2, Kd = 2 zeta omega)")
       ->check(CLI::PositiveNumber)
