@@ -255,7 +255,8 @@ ExecutionResult execute_plan(const Plan& p, const ExecuteOptions& o) {
   }
   r.end_state = sim.reduced_state();
   r.end_speed = r.end_state.tail<3>().norm();
-  // After T: the arm held at x_N while the ball is followed to the ground.
+  // After T: the arm held at x_N while the ball is followed to the ground (released now if k = N).
+  if (sim.holding()) sim.release();
   const Vec3 hold = holding_torque(p.robot, mo.x[N], false);
   for (int s = 0; std::isnan(r.landing_x) && s * dt < o.flight_limit; ++s) {
     sim.step(clip(hold + tracking_torque(p.robot, o, sim.reduced_state(), mo.x[N], false), p.bounds));

@@ -89,7 +89,7 @@ struct ExecutionResult {
 /// the tracking law; then for t in [t_i, t_{i+1}) the applied torque is clip(u_i + du, bounds), where (when
 /// tracking) du = E^{-1} M(x)(Kp (q_ref - q) + Kd (qd_ref - qd)), M the reduced inertia of eq. 5 at the
 /// measured state (loaded while the ball is held) and x_ref the plan's flow from x_i under u_i (RK4 at
-/// MuJoCo's step, the model of problem/model). The grip opens at t_k. After T the arm is held (tracking
+/// MuJoCo's step, the model of problem/model). The grip opens at t_k (at T when k = N). After T the arm is held (tracking
 /// law to x_N) while the ball is followed to z = 0. Throws std::invalid_argument for a malformed plan.
 ExecutionResult execute_plan(const Plan& plan, const ExecuteOptions& opt = {});
 
