@@ -34,7 +34,7 @@ struct ExecuteOptions {
   double omega = 15.0;    ///< [rad/s]
   double zeta = 1.0;
   double max_timestep = 2.5e-4;  ///< MuJoCo's step is delta / ceil(delta / max_timestep) [s]
-  double settle_time = 0.5;      ///< before t = 0 the robot settles on its contacts, held at x_0 [s]
+  double settle_time = 0.1;      ///< before t = 0 the robot settles on its contacts, held at x_0 [s] (50 contact time constants)
   double flight_limit = 5.0;     ///< after the motion's end the ball is followed at most this long [s]
   // The executable rule.
   double landing_tol = 0.02;     ///< |x_land - x_goal| <= landing_tol [m]

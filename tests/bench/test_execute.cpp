@@ -24,8 +24,8 @@ Vec3 hold(const RobotParams& r, const Vec6& x, bool loaded) {
   return u;
 }
 
-// The test's own RK4 of the model (eq. 5), fine enough to stand for the exact flow.
-Vec6 flow(const RobotParams& r, Vec6 x, const Vec3& u, double delta, bool loaded, int n = 100) {
+// The test's own RK4 of the model (eq. 5), 10 steps per interval as landing_sensitivities takes.
+Vec6 flow(const RobotParams& r, Vec6 x, const Vec3& u, double delta, bool loaded, int n = 10) {
   const double h = delta / n;
   for (int s = 0; s < n; ++s) {
     auto f = [&](const Vec6& y) { return state_derivative<double>(r, y, u, loaded); };
