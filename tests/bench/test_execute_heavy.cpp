@@ -19,7 +19,7 @@ const Plan& plan_of(const std::string& scenario) {
   if (it == cache.end()) {
     RunConfig c;  // Ipopt, RK4: the cheapest solve
     const PipelineResult r = run_pipeline(load_scenario(scenario), c);
-    EXPECT_TRUE(r.success) << scenario;
+    EXPECT_TRUE(r.nlp_solved) << scenario;
     it = cache.emplace(scenario, make_plan(r.scenario, r.motion, r.release_index)).first;
   }
   return it->second;

@@ -61,8 +61,11 @@ PipelineResult solve(const std::string& scenario, bool at_interval_end) {
 TEST(IntervalEndHeavy, Torque70BalanceHoldsBetweenKnotsOnlyWithTheOption) {
   const PipelineResult off = solve("paper-a2-torque70", false);
   const PipelineResult on = solve("paper-a2-torque70", true);
-  ASSERT_TRUE(off.success) << human_summary(off);
-  ASSERT_TRUE(on.success) << human_summary(on);
+  ASSERT_TRUE(off.nlp_solved) << human_summary(off);
+  ASSERT_TRUE(on.nlp_solved) << human_summary(on);
+  // The verdict (issue: "fails plan_consistent without the option and passes with it").
+  EXPECT_FALSE(off.plan_consistent) << off.plan_check;
+  EXPECT_TRUE(on.plan_consistent) << on.plan_check;
   EXPECT_EQ(on.nlps.front().num_variables, off.nlps.front().num_variables);      // 816
   EXPECT_EQ(on.nlps.front().num_constraints, off.nlps.front().num_constraints + 2 * 90);  // 904 vs 724
 
@@ -93,8 +96,8 @@ TEST(IntervalEndHeavy, AggressiveS2BalanceHoldsBetweenKnotsWithTheOption) {
     EXPECT_TRUE(load_scenario(sc).constraints_at_interval_end) << "the file's default";
     const PipelineResult off = solve(sc, false);
     const PipelineResult on = solve(sc, true);
-    ASSERT_TRUE(off.success);
-    ASSERT_TRUE(on.success);
+    ASSERT_TRUE(off.nlp_solved);
+    ASSERT_TRUE(on.nlp_solved);
     double end_off = 0, end_on = 0;
     const double m_off = min_margin_between_knots(off, end_off);
     const double m_on = min_margin_between_knots(on, end_on);

@@ -179,7 +179,11 @@ TEST(DiscretizationCli, ValuesReachTheNlp) {
     std::vector<std::string> args{"--scenario", "paper-a2", "--goal", "11.5", "--delta", "0.125", "--backend", "sqp",
                                   "--out", (d / name).string()};
     args.insert(args.end(), extra.begin(), extra.end());
-    EXPECT_EQ(quiet(tb::cli::run_solve, args, err), 0) << name << ": " << err;
+    // Exit 3: solved, but at delta = 0.125 one RK4 step per interval is far from the exact flow, so the plan is
+    // not consistent (README "Verdicts").
+    EXPECT_EQ(quiet(tb::cli::run_solve, args, err), 3) << name << ": " << err;
+    EXPECT_EQ(summary_of(d / name)["nlp_solved"], true) << name;
+    EXPECT_EQ(summary_of(d / name)["plan_consistent"], false) << name;
     return summary_of(d / name)["nlps"][0];
   };
   const nlohmann::json plain = solve("plain", {});

@@ -45,8 +45,12 @@ TEST(VerdictsHeavy, PaperA2IsSolvedAndConsistent) {
 }
 
 TEST(VerdictsHeavy, Torque70LeaksBetweenKnotsAndIsNotConsistent) {
-  // Under (29) the balance constraint is active at the knots; between them, the front margin goes negative.
-  const PipelineResult& r = solved("paper-a2-torque70");
+  // Under (29) the balance constraint is active at the knots; between them, the front margin goes negative
+  // unless the balance rows are also imposed at each interval's end (the file's default; its half "passes with
+  // the option" is in test_interval_end_heavy.cpp).
+  Scenario s = load_scenario("paper-a2-torque70");
+  s.constraints_at_interval_end = false;
+  const PipelineResult r = solve_scenario(s);
   EXPECT_TRUE(r.nlp_solved);
   EXPECT_TRUE(r.validation.knots_outside_support.empty());  // every knot is balanced
   EXPECT_GE(r.validation.min_margin_knots, -1e-6);
