@@ -4,9 +4,9 @@ throwbench_layer(throwbench_execute FOLDER bench/execute
 # lib/: the experiment library (approach pipelines, the verified rule, run records, suite, max-range);
 # cli/: argument parsing and printing; the executables `throwbench` and `throwbench-micro`.
 throwbench_layer(throwbench_lib FOLDER bench/lib
-  DEPS throwbench_ocp throwbench_backends nlohmann_json::nlohmann_json
+  DEPS throwbench_ocp throwbench_backends throwbench_execute nlohmann_json::nlohmann_json
   PRIVATE_DEPS tomlplusplus::tomlplusplus)
-throwbench_layer(throwbench_cli FOLDER bench/cli DEPS throwbench_lib throwbench_execute CLI11::CLI11)
+throwbench_layer(throwbench_cli FOLDER bench/cli DEPS throwbench_lib CLI11::CLI11)
 if(THROWBENCH_SANITIZE)
   # Records, CSV/JSON, scheduling and argument parsing unoptimized under the sanitizers, like the test files:
   # they are a third of the test build's compile time (nlohmann::json, CLI11), while the tests' run time

@@ -25,6 +25,13 @@ std::optional<int> parse_args(CLI::App& app, const std::vector<std::string>& arg
   return std::nullopt;
 }
 
+void add_execute_flag(CLI::App& app, std::string& value) {
+  app.add_option("--execute", value,
+                 "also execute each solved plan closed loop in MuJoCo with contacts: the verdict executable "
+                 "(default on; about 0.4 s a run)")
+      ->check(CLI::IsMember({"on", "off"}));
+}
+
 void add_discretization_flags(CLI::App& app, DiscretizationFlags& f) {
   // Taken as numbers and checked by set_discretization, so that a bad value gets the scenario file's rule.
   f.given = {

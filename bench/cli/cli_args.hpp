@@ -28,6 +28,10 @@ struct DiscretizationFlags {
   std::vector<std::pair<std::string, CLI::Option*>> given;  ///< scenario key -> its option
 };
 void add_discretization_flags(CLI::App& app, DiscretizationFlags& f);
+
+/// --execute on|off: each solved plan also executed closed loop in MuJoCo (RunConfig::execute, the verdict
+/// `executable`); `value` keeps its default when the flag is not given.
+void add_execute_flag(CLI::App& app, std::string& value);
 /// Applies the flags given to s (set_discretization); throws std::invalid_argument("--delta: ...") for a
 /// value the scenario file would refuse (delta must divide T_t and T_s).
 void apply_discretization_flags(const DiscretizationFlags& f, Scenario& s);

@@ -28,7 +28,9 @@ int run_solve(const std::vector<std::string>& args) {
       "trajectory.csv, summary.json and history.csv into --out and prints a summary.\n"
       "Verdicts (README \"Verdicts\"): nlp_solved = the verified KKT rule at every NLP's returned point;\n"
       "plan_consistent = from each knot, its interval's exact flow meets the defect, bound, balance (fine grid\n"
-      "with interval ends), landing (<= 2 cm) and rest tolerances; executable = closed-loop execution (not run).\n"
+      "with interval ends), landing (<= 2 cm) and rest tolerances; executable = the solved plan executed closed\n"
+      "loop in MuJoCo with contacts (--execute; `throwbench execute DIR` for the details) lands within 2 cm,\n"
+      "keeps every support loaded, ends at rest, with the plan's torques within their bounds.\n"
       "Exit status: 0 success (nlp_solved and plan_consistent), 1 not solved, 3 solved but the plan not\n"
       "consistent (files written in both cases), 2 bad input.",
       "throwbench solve"};
@@ -55,6 +57,8 @@ int run_solve(const std::vector<std::string>& args) {
   app.add_option("--print-level", print_level, "backend's own log on stdout (0 = silent)")->capture_default_str();
   DiscretizationFlags disc;
   add_discretization_flags(app, disc);
+  std::string execute = "on";
+  add_execute_flag(app, execute);
 
   if (const std::optional<int> rc = parse_args(app, args, "throwbench solve")) return *rc;
 
@@ -65,6 +69,7 @@ int run_solve(const std::vector<std::string>& args) {
     apply_discretization_flags(disc, scenario);
     RunConfig config = make_run_config(backend, integrator, hessian, tol, max_iter, time_limit, print_level);
     config.integrator_options = scenario.integrator_options;  // the scenario's discretization, flags applied
+    config.execute = execute == "on";
     if (app.count("--goal")) {
       check_goal(scenario, goal, "--goal");
       config.goal = goal;

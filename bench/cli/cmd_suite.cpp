@@ -51,6 +51,8 @@ int run_suite(const std::vector<std::string>& args) {
   app.footer(kFooter);
   DiscretizationFlags disc;
   add_discretization_flags(app, disc);
+  std::string execute;
+  add_execute_flag(app, execute);
   if (const std::optional<int> rc = parse_args(app, args, "throwbench suite")) return *rc;
 
   try {
@@ -63,6 +65,7 @@ int run_suite(const std::vector<std::string>& args) {
     if (matrix_arg.empty()) throw std::invalid_argument("--matrix: required (a file or a name in bench/matrices/)");
     suite::Matrix matrix = suite::load_matrix(matrix_arg);
     apply_discretization_flags(disc, matrix);  // every run's variant: the flags win over the matrix's sweep
+    if (!execute.empty()) matrix.execute = execute == "on";
     suite::SuiteOptions opt;
     opt.out_dir = out_arg.empty() ? source_dir() + "/reports/results/" + matrix.name : out_arg;
     opt.repeat = repeat;

@@ -75,8 +75,10 @@ std::string human_summary(const PipelineResult& r) {
                 r.cpu_s);
   os << buf;
   os << "verdicts: nlp_solved " << (r.nlp_solved ? "yes" : "NO") << ", plan_consistent "
-     << (r.plan_consistent ? "yes" : "NO (" + r.plan_check + ")") << ", executable not run => "
-     << (r.success() ? "success" : "failure") << "\n";
+     << (r.plan_consistent ? "yes" : "NO (" + r.plan_check + ")") << " => " << (r.success() ? "success" : "failure")
+     << "; executable " << (!r.execution ? "not run" : r.execution->executable ? "yes" : "NO (" + r.execution->reasons + ")")
+     << "\n";
+  if (r.execution) os << "execution in MuJoCo: " << one_line_summary(*r.execution) << "\n";
   if (std::isfinite(r.release.x_land)) {
     std::snprintf(buf, sizeof buf,
                   "release at knot %d: p = (%.4f, %.4f) m, v = (%.4f, %.4f) m/s, flight %.4f s, lands at x = %.4f m, "

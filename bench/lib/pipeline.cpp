@@ -231,6 +231,14 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
     r.plan_check = r.message;
   }
   r.plan_consistent = r.plan_check.empty();
+  if (config.execute && r.nlp_solved) {
+    try {
+      r.execution = execute_plan(make_plan(s, r.motion, r.release_index));
+      r.execution->samples.clear();
+    } catch (const std::exception& e) {
+      r.message += (r.message.empty() ? "" : "; ") + std::string("execution failed: ") + e.what();
+    }
+  }
   return r;
 }
 

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "backends/nlp/kkt.hpp"
+#include "bench/execute/execute.hpp"
 #include "backends/nlp/solver.hpp"
 #include "integrators/integrator.hpp"
 #include "problem/ocp/scenario.hpp"
@@ -54,6 +55,9 @@ struct RunConfig {
   /// Warm start: the solutions (primal, and multipliers when present) of a previous run of the same
   /// scenario, one per NLP of the pipeline, in order. Empty = cold start.
   std::vector<SolveSummary> warm_start;
+  /// Also execute the solved plan in MuJoCo, closed loop with execute_plan's defaults (the verdict
+  /// `executable`, PipelineResult::execution). Off here; `solve` and `suite` turn it on (--execute).
+  bool execute = false;
 };
 
 /// A RunConfig from the flags that `solve` and `max-range` share (cold start, the scenario's goal).
@@ -96,6 +100,9 @@ struct PipelineResult {
   /// atol 1e-10 (resim_options, resim_check_options; NaN when not possible)
   Validation validation;
   double motion_cost = 0;   ///< (26a)'s cost (with the scenario's rho) on the whole motion: comparable across approaches
+  /// Verdict executable: closed-loop execution in MuJoCo (bench/execute), run when config.execute and
+  /// nlp_solved; nullopt = not run. Its samples are dropped (`throwbench execute RUN_DIR` writes them).
+  std::optional<ExecutionResult> execution;
   double wall_s = 0, cpu_s = 0;  ///< sums over the NLPs
   std::string message;      ///< empty, or what went wrong outside the backends (e.g. the validation's integration)
 };

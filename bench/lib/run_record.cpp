@@ -318,6 +318,16 @@ RunRecord make_run_record(const PipelineResult& r) {
   rec.nlp_solved = r.nlp_solved;
   rec.plan_consistent = r.plan_consistent;
   rec.plan_check = r.plan_check;
+  if (r.execution) {
+    const ExecutionResult& e = *r.execution;
+    rec.executable = e.executable;
+    rec.execution.check = e.reasons;
+    rec.execution.landing_error_m = e.landing_error;
+    rec.execution.min_support_force = std::min({e.min_f_wheel, e.min_f_rear, e.min_f_front});
+    rec.execution.tracking_torque_max = e.du_max.cwiseAbs().maxCoeff();
+    rec.execution.end_speed = e.end_speed;
+    rec.execution.sensitivity = e.sensitivity;
+  }
   for (const NlpRun& run : r.nlps) {
     rec.nlps.push_back(nlp_record(run));
     for (const IterationRecord& h : run.summary.history) rec.history.push_back({run.nlp, h});
@@ -375,6 +385,13 @@ Json to_json(const RunRecord& r, RecordJson fields) {
   j["plan_consistent"] = r.plan_consistent;
   j["plan_check"] = r.plan_check;
   j["executable"] = r.executable ? Json(*r.executable) : Json(nullptr);
+  if (r.executable)
+    j["execution"] = {{"check", r.execution.check},
+                      {"landing_error_m", num(r.execution.landing_error_m)},
+                      {"min_support_force", num(r.execution.min_support_force)},
+                      {"tracking_torque_max", num(r.execution.tracking_torque_max)},
+                      {"end_speed", num(r.execution.end_speed)},
+                      {"sensitivity", num(r.execution.sensitivity)}};
   j["solver_says_success"] = r.solver_says_success;
   Json nlps = Json::array();
   for (const NlpRecord& n : r.nlps) nlps.push_back(nlp_json(n));
@@ -424,7 +441,16 @@ RunRecord run_record_from_json(const Json& j) {
   r.nlp_solved = j.contains("nlp_solved") ? get_bool(j, "nlp_solved") : get_bool(j, "success");
   r.plan_consistent = get_bool(j, "plan_consistent");
   r.plan_check = get_str(j, "plan_check");
-  if (j.contains("executable") && j["executable"].is_boolean()) r.executable = j["executable"].get<bool>();
+  if (j.contains("executable") && j["executable"].is_boolean()) {
+    r.executable = j["executable"].get<bool>();
+    const Json& e = get_obj(j, "execution");
+    r.execution.check = get_str(e, "check");
+    r.execution.landing_error_m = get_num(e, "landing_error_m");
+    r.execution.min_support_force = get_num(e, "min_support_force");
+    r.execution.tracking_torque_max = get_num(e, "tracking_torque_max");
+    r.execution.end_speed = get_num(e, "end_speed");
+    r.execution.sensitivity = get_num(e, "sensitivity");
+  }
   r.solver_says_success = get_bool(j, "solver_says_success");
   for (const Json& n : j["nlps"]) r.nlps.push_back(get_nlp(n));
   r.total = get_figures(j);

@@ -5,6 +5,7 @@
 // same record and compute nothing again.
 #pragma once
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -82,6 +83,14 @@ struct RunRecord {
   std::string plan_check;        ///< why the plan is not consistent (empty when it is)
   /// Closed-loop execution of the plan; nullopt = not run (JSON null, an empty CSV field).
   std::optional<bool> executable;
+  /// Its figures (ExecutionResult; NaN and empty when not run): why not executable, the landing error,
+  /// the smallest normal force of any support, the largest tracking torque added to the plan, the end
+  /// speed, and the plan's landing sensitivity max_i ||d x_land / d x_i||.
+  struct Execution {
+    std::string check;
+    double landing_error_m = std::nan(""), min_support_force = std::nan(""), tracking_torque_max = std::nan("");
+    double end_speed = std::nan(""), sensitivity = std::nan("");
+  } execution;
   /// success = nlp_solved && plan_consistent (PipelineResult::success).
   bool success() const { return nlp_solved && plan_consistent; }
   bool solver_says_success = false;  ///< every NLP's backend said success

@@ -20,7 +20,10 @@ const std::vector<std::string>& runs_columns() {
       "nlp_solved",       "plan_consistent",  "executable",      "plan_check",
       // The measures behind plan_consistent (tb::Validation).
       "max_defect",       "max_rel_bound_violation_interval", "min_margin_interval", "min_lambda_z_interval", "landing_error_exact_m", "final_speed_exact",
-      "intervals_outside_support", "knots_outside_support", "resim_accuracy"};
+      "intervals_outside_support", "knots_outside_support", "resim_accuracy",
+      // The measures behind executable (closed loop in MuJoCo, bench/execute; empty when not run).
+      "exec_check", "exec_landing_error_m", "exec_min_support_force", "exec_tracking_torque_max", "exec_end_speed",
+      "landing_sensitivity"};
   return kColumns;
 }
 

@@ -112,7 +112,7 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
   m.name = std::filesystem::path(source).stem().string();
 
   top.only({"name", "description", "scenarios", "backends", "integrators", "hessian", "tol", "warm_start", "goals",
-            "repeat", "timeout_s", "max_iter", "warm_goal_offset", "sweep", "exclude"},
+            "repeat", "timeout_s", "max_iter", "warm_goal_offset", "execute", "sweep", "exclude"},
            "unknown key (known: name, description, scenarios, backends, integrators, hessian, tol, warm_start, goals, "
            "repeat, timeout_s, max_iter, warm_goal_offset, sweep, exclude)");
 
@@ -154,6 +154,7 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
       }
     }
   }
+  if (top.has("execute")) m.execute = top.boolean("execute");
   if (top.has("warm_start")) {
     const std::vector<std::string> v = top.strings("warm_start");
     check_in(v, {"cold", "warm"}, top, "warm_start");

@@ -83,6 +83,7 @@ struct Matrix {
   double timeout_s = 600;
   int max_iter = 3000;
   double warm_goal_offset = -0.1;
+  bool execute = true;  ///< key `execute`: each solved plan also executed in MuJoCo (RunConfig::execute)
   std::vector<Exclude> excludes;
 };
 

@@ -53,6 +53,7 @@ RunConfig config_for(const RunSpec& run, const Matrix& matrix) {
   c.solver.time_limit_s = matrix.timeout_s;
   c.solver.hessian = parse_hessian_mode(run.hessian);
   c.goal = run.goal;
+  c.execute = matrix.execute;
   return c;
 }
 

@@ -130,7 +130,16 @@ std::vector<CsvRow> rows_for_run(const RunSpec& run, const RunRecord& record) {
       .set("min_margin_fine", record.validation.min_margin_fine)
       .set("max_bound_violation", record.validation.max_bound_violation)
       .set("final_speed", record.validation.final_speed);
-  if (record.executable) all.set("executable", *record.executable);
+  if (record.executable) {
+    const RunRecord::Execution& e = record.execution;
+    all.set("executable", *record.executable)
+        .set("exec_check", e.check)
+        .set("exec_landing_error_m", e.landing_error_m)
+        .set("exec_min_support_force", e.min_support_force)
+        .set("exec_tracking_torque_max", e.tracking_torque_max)
+        .set("exec_end_speed", e.end_speed)
+        .set("landing_sensitivity", e.sensitivity);
+  }
   rows.push_back(all);
   return rows;
 }

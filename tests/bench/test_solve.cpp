@@ -276,7 +276,11 @@ TEST(SolveCli, WritesTheThreeFilesWithTheDocumentedColumns) {
   EXPECT_EQ(j["nlp_solved"], true);
   EXPECT_EQ(j["plan_consistent"], false);
   EXPECT_EQ(j["success"], false);
-  EXPECT_TRUE(j["executable"].is_null());
+  // Solved, so executed in MuJoCo (--execute on by default): the verdict and its figures are recorded.
+  ASSERT_TRUE(j["executable"].is_boolean());
+  for (const char* key : {"check", "landing_error_m", "min_support_force", "tracking_torque_max", "end_speed", "sensitivity"})
+    EXPECT_TRUE(j["execution"].contains(key)) << key;
+  EXPECT_GT(j["execution"]["sensitivity"].get<double>(), 1.0);  // the landing point moves with every knot's state
   EXPECT_EQ(j["plan_check"].get<std::string>().rfind("max defect", 0), 0u);
   EXPECT_EQ(j["nlps"][0]["success"], true);
   EXPECT_LE(j["nlps"][0]["verified"]["primal_inf"].get<double>(), kVerifyFactor * 1e-6);

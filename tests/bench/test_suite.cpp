@@ -29,7 +29,8 @@ const std::vector<std::string> kDocumented = {
     "objective_gap", "solver_says_success", "nlp_solved", "plan_consistent", "executable", "plan_check",
     "max_defect", "max_rel_bound_violation_interval", "min_margin_interval", "min_lambda_z_interval",
     "landing_error_exact_m", "final_speed_exact", "intervals_outside_support", "knots_outside_support",
-    "resim_accuracy"};
+    "resim_accuracy", "exec_check", "exec_landing_error_m", "exec_min_support_force", "exec_tracking_torque_max",
+    "exec_end_speed", "landing_sensitivity"};
 
 fs::path fresh_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("tb_test_suite_" + name + "_" + std::to_string(::getpid()));
