@@ -6,7 +6,9 @@ Usage: reports/render.sh DIR [--shift SECONDS]   (see README "Reports")
 import argparse
 import csv
 import math
+import json
 import os
+import subprocess
 import sys
 from collections import Counter, defaultdict
 
@@ -625,6 +627,48 @@ class Report:
             self.add("### The paper's qualitative findings\n")
             self.add(table(["finding", "ours", "reproduced"], rows))
 
+    def executions(self):
+        """Plans executed in MuJoCo: every DIR/executions/<plan>/ holding execution.json (closed loop) and
+        execution-open-loop.json (`throwbench execute`, scripts/demo.sh), a table and one figure each."""
+        root = os.path.join(self.folder, "executions")
+        plans = sorted(d for d in (os.listdir(root) if os.path.isdir(root) else [])
+                       if os.path.exists(os.path.join(root, d, "execution.json")))
+        if not plans:
+            return
+        self.add("## Plans executed in MuJoCo\n")
+        self.add("The planned torques as feedforward plus the tracking law (closed loop) or alone (open loop), on the "
+                 "robot with a free planar base standing on its wheel and two casters (real contacts), the ball "
+                 "held until the release time (README \"throwbench execute\"). `executable` needs a landing within "
+                 "2 cm of the goal, every support loaded throughout, rest at the end and the plan's torques within "
+                 "their bounds.\n")
+        rows = []
+        for plan in plans:
+            for stem, loop in (("execution", "closed"), ("execution-open-loop", "open")):
+                path = os.path.join(root, plan, stem + ".json")
+                if not os.path.exists(path):
+                    continue
+                with open(path) as f:
+                    e = json.load(f)
+                fz = e.get("min_support_force_N", {})
+                du = e.get("tracking_torque_max") or [None] * 3
+                rows.append([plan, loop, "yes" if e.get("executable") else "**no**", fmt(e.get("landing_error_m")),
+                             " / ".join(fmt(fz.get(k), ".4g") for k in ("wheel", "rear", "front")),
+                             " / ".join(fmt(v) for v in du), fmt(e.get("end_speed")), fmt(e.get("sensitivity")),
+                             e.get("reasons", "")])
+        self.add(table(["plan", "loop", "executable", "landing error [m]", "min normal force wheel / rear / front [N]",
+                        "tracking torque max [N m]", "end speed", "landing sensitivity", "why not"], rows))
+        for plan in plans:
+            name = f"execution-{safe(plan)}.png"
+            out = self.fig(name)
+            script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "plot_execution.py")
+            done = subprocess.run([sys.executable, script, os.path.join(root, plan), "--out", out],
+                                  capture_output=True, text=True)
+            if done.returncode == 0:
+                self.image(name, f"{plan}: planned vs executed (closed loop)")
+            else:
+                self.figures.remove(name)
+                self.add(f"(no figure for {plan}: {done.stderr.strip()})\n")
+
     def section(self, fn):
         """Runs one section into its own buffer (so sections can be computed in one order, printed in another)."""
         keep, self.md = self.md, []
@@ -640,7 +684,7 @@ class Report:
         paper = self.section(self.paper_table)  # uses the max-range results and the motions' runs
         paper += self.section(self.findings)
         rest = []
-        for fn in (self.verdicts, self.scenario_tables, self.repetitions, self.time_split, self.convergence, self.solution_distance,
+        for fn in (self.verdicts, self.executions, self.scenario_tables, self.repetitions, self.time_split, self.convergence, self.solution_distance,
                    self.scaling):
             rest += self.section(fn)
         self.md = head + paper + summary + max_range + rest + motions

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs dependencies, builds the optimized binaries, prints the model at the paper's initial state,
-# runs the quick benchmark matrix
-# (bench/matrices/quick.toml) and renders its report.
+# runs the quick benchmark matrix (bench/matrices/quick.toml), executes two plans in MuJoCo and renders
+# the report.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -16,5 +16,14 @@ echo "demo: the model at the paper's initial state (throwbench model --u hold):"
 OUT=${OUT:-reports/results/quick}
 rm -rf "$OUT"  # a fresh measurement each time (reports/results/ is not tracked)
 ./build/release/bin/throwbench suite --matrix quick --out "$OUT"
+# Two plans executed in MuJoCo with contacts, closed and open loop: paper-a2 (little feedback needed) and
+# aggressive-c2-s1 (an arm held upright while the base accelerates: open loop it misses). Exit status 1 of
+# execute = not executable, 3 of solve = solved but not consistent: results, not errors.
+for plan in paper-a2 aggressive-c2-s1; do
+  dir="$OUT/executions/$plan"
+  ./build/release/bin/throwbench solve --scenario "$plan" --out "$dir" --execute off >/dev/null || [ $? -eq 3 ]
+  ./build/release/bin/throwbench execute "$dir" || [ $? -eq 1 ]
+  ./build/release/bin/throwbench execute "$dir" --open-loop || [ $? -eq 1 ]
+done
 reports/render.sh "$OUT"
 echo "demo: report in $OUT/report.md (figures in $OUT/figures/, data in $OUT/runs.csv)"
