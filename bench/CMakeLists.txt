@@ -7,13 +7,18 @@ throwbench_layer(throwbench_lib FOLDER bench/lib
   DEPS throwbench_ocp throwbench_backends throwbench_execute nlohmann_json::nlohmann_json
   PRIVATE_DEPS tomlplusplus::tomlplusplus)
 throwbench_layer(throwbench_cli FOLDER bench/cli DEPS throwbench_lib CLI11::CLI11)
+# Records, CSV/JSON, scheduling and argument parsing (nlohmann::json, CLI11's header-only parser) are cold code
+# and the larger part of the compile time: unoptimized under the sanitizers, like the test files, and at -O1 in
+# the optimized builds. The run time of tests and benchmarks is in the model, integrators, transcription and
+# backends, which keep the build type's optimization.
 if(THROWBENCH_SANITIZE)
-  # Records, CSV/JSON, scheduling and argument parsing unoptimized under the sanitizers, like the test files:
-  # they are a third of the test build's compile time (nlohmann::json, CLI11), while the tests' run time
-  # is spent in the model, integrators, transcription and backends (still -O1).
-  target_compile_options(throwbench_lib PRIVATE -O0)
-  target_compile_options(throwbench_cli PRIVATE -O0)
+  set(_cold_opt -O0)
+else()
+  set(_cold_opt $<$<NOT:$<CONFIG:Debug>>:-O1>)
 endif()
+foreach(_cold throwbench_lib throwbench_cli)
+  target_compile_options(${_cold} PRIVATE ${_cold_opt})
+endforeach()
 
 add_executable(throwbench throwbench_main.cpp)
 target_link_libraries(throwbench PRIVATE throwbench_cli)
