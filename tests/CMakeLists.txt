@@ -25,31 +25,6 @@ endif()
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_file})
 endfunction()
 
-# What every test file is compiled and linked with (the libraries, the repository root for tests/ headers,
-# THROWBENCH_SOURCE_DIR), written once for the test executables and the precompiled header they share.
-function(_throwbench_test_settings target)
-  target_link_libraries(${target} PRIVATE throwbench_cli throwbench_ipopt throwbench_slsqp throwbench_sqp GTest::gtest mujoco::mujoco)
-  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR})
-  target_compile_definitions(${target} PRIVATE THROWBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  if(THROWBENCH_SANITIZE)
-    # The test files themselves unoptimized under the sanitizers: they are half the test build's compile
-    # time, while the time the tests run is spent in the (still -O1) libraries.
-    target_compile_options(${target} PRIVATE -O0)
-  endif()
-endfunction()
-
-# One precompiled header for every test file: GoogleTest, Eigen, nlohmann::json and the project headers most
-# tests include, parsed once instead of in each of the ~35 files (a third of a test file's compile time).
-# Its owner is an object library of one empty file, so it is built for whichever test set a build makes.
-set(_pch_source ${CMAKE_CURRENT_BINARY_DIR}/tests_pch.cpp)
-file(CONFIGURE OUTPUT ${_pch_source} CONTENT "// The owner of the tests' precompiled header (tests/CMakeLists.txt).\n")
-add_library(tests_pch OBJECT ${_pch_source})
-_throwbench_test_settings(tests_pch)
-target_precompile_headers(tests_pch PRIVATE
-  <gtest/gtest.h> <nlohmann/json.hpp> <algorithm> <cmath> <cstdio> <filesystem> <fstream> <map> <memory>
-  <sstream> <stdexcept> <string> <vector>
-  [["problem/model/model.hpp"]] [["problem/ocp/transcription.hpp"]] [["bench/lib/pipeline.hpp"]])
-
 function(throwbench_add_tests folder)
   file(GLOB _tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/test_*.cpp)
   foreach(_src ${_tests})
@@ -69,10 +44,15 @@ function(throwbench_add_tests folder)
     else()
       add_dependencies(tests_light ${_target})
     endif()
-    _throwbench_test_settings(${_target})
-    target_link_libraries(${_target} PRIVATE GTest::gtest_main)
-    target_precompile_headers(${_target} REUSE_FROM tests_pch)
+    target_link_libraries(${_target} PRIVATE throwbench_cli throwbench_ipopt throwbench_slsqp throwbench_sqp GTest::gtest GTest::gtest_main mujoco::mujoco)
+    target_include_directories(${_target} PRIVATE ${PROJECT_SOURCE_DIR})
+    target_compile_definitions(${_target} PRIVATE THROWBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     set_target_properties(${_target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+    if(THROWBENCH_SANITIZE)
+      # The test files themselves unoptimized under the sanitizers: they are half the test build's compile
+      # time, while the time the tests run is spent in the (still -O1) libraries.
+      target_compile_options(${_target} PRIVATE -O0)
+    endif()
     gtest_discover_tests(${_target} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
       WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
     _throwbench_test_properties(${_target} "${_labels}" 900)
