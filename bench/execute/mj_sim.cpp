@@ -17,17 +17,21 @@ int id_of(const mjModel* m, mjtObj type, const char* name) {
 
 }  // namespace
 
-MjSim::MjSim(const RobotParams& p, const MjcfOptions& o) : r_w_(p.r_w) {
-  const std::string xml = robot_mjcf(p, o);
+mjModel* load_mjcf(const std::string& xml) {
   auto vfs = std::make_unique<mjVFS>();  // ~2 MB: not on the stack
   mj_defaultVFS(vfs.get());
   if (mj_makeEmptyFileVFS(vfs.get(), "robot.xml", static_cast<int>(xml.size())) != 0)
     throw std::runtime_error("mujoco: cannot create the in-memory file");
   std::memcpy(vfs->filedata[mj_findFileVFS(vfs.get(), "robot.xml")], xml.data(), xml.size());
   char error[1000] = "";
-  m_ = mj_loadXML("robot.xml", vfs.get(), error, sizeof error);
+  mjModel* m = mj_loadXML("robot.xml", vfs.get(), error, sizeof error);
   mj_deleteVFS(vfs.get());
-  if (!m_) throw std::runtime_error(std::string("mujoco: cannot load the robot's MJCF: ") + error);
+  if (!m) throw std::runtime_error(std::string("mujoco: cannot load the robot's MJCF: ") + error);
+  return m;
+}
+
+MjSim::MjSim(const RobotParams& p, const MjcfOptions& o) : r_w_(p.r_w) {
+  m_ = load_mjcf(robot_mjcf(p, o));
   d_ = mj_makeData(m_);
   const char* joints[5] = {"x_b", "z_b", "theta_y", "q1", "q2"};
   for (int i = 0; i < 5; ++i) {

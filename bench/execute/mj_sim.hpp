@@ -22,6 +22,10 @@ struct SupportForces {
   double moment = 0;
 };
 
+/// Compiles an MJCF text with MuJoCo (from an in-memory file); the caller owns the model (mj_deleteModel).
+/// Throws std::runtime_error with MuJoCo's message when it does not compile.
+mjModel_* load_mjcf(const std::string& xml);
+
 class MjSim {
  public:
   explicit MjSim(const RobotParams& p, const MjcfOptions& o = {});

@@ -121,21 +121,18 @@ bool verified_success(double primal_inf, double dual_inf, double objective, doub
          primal_inf <= kVerifyFactor * tol && dual_inf <= kVerifyFactor * tol;
 }
 
-IntegratorOptions resim_options() {
+namespace {
+IntegratorOptions cvodes_options(double rtol, double atol) {
   IntegratorOptions o;
-  o.rtol = 1e-10;
-  o.atol = 1e-12;
+  o.rtol = rtol;
+  o.atol = atol;
   o.max_steps = 200000;
   return o;
 }
+}  // namespace
 
-IntegratorOptions resim_check_options() {
-  IntegratorOptions o;
-  o.rtol = 1e-8;
-  o.atol = 1e-10;
-  o.max_steps = 200000;
-  return o;
-}
+IntegratorOptions resim_options() { return cvodes_options(1e-10, 1e-12); }
+IntegratorOptions resim_check_options() { return cvodes_options(1e-8, 1e-10); }
 
 KktOptions verification_options(double tol) {
   KktOptions o;

@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "bench/execute/mj_sim.hpp"
 #include "problem/model/model.hpp"
 #include "tests/problem/test_model_fixtures.hpp"
 
@@ -59,16 +60,7 @@ std::string robot_mjcf(const RobotParams& p, bool loaded) {
 class MjRobot {
  public:
   MjRobot(const RobotParams& p, bool loaded) {
-    const std::string xml = robot_mjcf(p, loaded);
-    auto vfs = std::make_unique<mjVFS>();  // ~2 MB: not on the stack
-    mj_defaultVFS(vfs.get());
-    if (mj_makeEmptyFileVFS(vfs.get(), "robot.xml", static_cast<int>(xml.size())) != 0)
-      throw std::runtime_error("mujoco: cannot create the in-memory file");
-    std::memcpy(vfs->filedata[mj_findFileVFS(vfs.get(), "robot.xml")], xml.data(), xml.size());
-    char error[1000] = "";
-    model_ = mj_loadXML("robot.xml", vfs.get(), error, sizeof error);
-    mj_deleteVFS(vfs.get());
-    if (!model_) throw std::runtime_error(std::string("mujoco: ") + error + "\n" + xml);
+    model_ = load_mjcf(robot_mjcf(p, loaded));
     data_ = mj_makeData(model_);
   }
   ~MjRobot() {
