@@ -209,4 +209,28 @@ TEST(DiscretizationCli, ValuesReachTheNlp) {
   fs::remove_all(d);
 }
 
+TEST(ExecuteCli, OffLeavesTheVerdictUnmeasuredAndBadValuesAreRefused) {
+  const fs::path d = fresh_dir("exec");
+  std::string err;
+  // Coarse, so solved but not consistent (exit 3); --execute off: no MuJoCo run, executable null.
+  EXPECT_EQ(quiet(tb::cli::run_solve,
+                  {"--scenario", "paper-a2", "--goal", "11.5", "--delta", "0.125", "--backend", "sqp", "--execute",
+                   "off", "--out", (d / "off").string()},
+                  err),
+            3)
+      << err;
+  const nlohmann::json off = summary_of(d / "off");
+  EXPECT_TRUE(off["executable"].is_null());
+  EXPECT_FALSE(off.contains("execution"));
+  EXPECT_EQ(quiet(tb::cli::run_solve, {"--scenario", "paper-a2", "--execute", "maybe"}, err), 2);
+  EXPECT_NE(err.find("--execute"), std::string::npos) << err;
+  // A matrix's execute key must be a boolean, named with its file.
+  const std::string m = (d / "bad.toml").string();
+  std::ofstream(m) << "scenarios = [\"paper-a2\"]\nbackends = [\"ipopt\"]\nexecute = \"yes\"\n";
+  EXPECT_EQ(quiet(tb::cli::run_suite, {"--matrix", m, "--out", (d / "out").string()}, err), 2);
+  EXPECT_NE(err.find("bad.toml: execute"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(d / "out" / "runs.csv"));
+  fs::remove_all(d);
+}
+
 }  // namespace
