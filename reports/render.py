@@ -208,7 +208,7 @@ class Report:
                          f"{100 * correct / len(runs):.0f} %", false_ok, false_fail, timeouts,
                          fmt(sgm[s], ".4g"), fmt(norm, ".2f")])
             export.append([s, len(runs), ok, correct, false_ok, false_fail, timeouts, sgm[s], norm])
-        self.add(table(["backend", "runs", "verified success", "status correct", "says success, is not",
+        self.add(table(["backend", "runs", "nlp_solved", "status correct", "says success, is not",
                         "says failure, is solved", "timeouts", "SGM time [s]", "SGM / best"], rows))
         left_out = [s for s in self.solvers if s not in compared]
         self.add(f"Status correct: the solver's verdict agrees with the verification. SGM: shifted geometric mean "
