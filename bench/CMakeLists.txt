@@ -19,6 +19,11 @@ endif()
 foreach(_cold throwbench_lib throwbench_cli)
   target_compile_options(${_cold} PRIVATE ${_cold_opt})
 endforeach()
+if(THROWBENCH_UNITY_BUILD)
+  # The CLI's files all include CLI11, which costs more to parse than they cost to compile: one unit.
+  set_target_properties(throwbench_lib PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 4)
+  set_target_properties(throwbench_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
+endif()
 
 add_executable(throwbench throwbench_main.cpp)
 target_link_libraries(throwbench PRIVATE throwbench_cli)

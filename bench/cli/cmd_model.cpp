@@ -58,7 +58,7 @@ std::vector<double> parse_list(const std::string& option, const std::string& tex
   return v;
 }
 
-const char* kFooter = R"(
+const char* kModelFooter = R"(
 Evaluates the robot model (model specification sections 2-5) at the state x and input u on the
 ground (z_b = theta_y = 0) and prints ONE JSON object (one line; --pretty: one key per line):
   robot, loaded, x, u  the inputs (robot name; u with 'hold' resolved)
@@ -98,7 +98,7 @@ int run_model(const std::vector<std::string>& args) {
       ->capture_default_str();
   app.add_option("--goal", goal_arg, "goal x [m]: also print the ballistic residual x_land - goal")->type_name("X");
   app.add_flag("--pretty", pretty, "one key per line");
-  app.footer(kFooter);
+  app.footer(kModelFooter);
 
   if (const std::optional<int> rc = parse_args(app, args, "throwbench model")) return *rc;
 

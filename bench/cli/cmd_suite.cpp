@@ -18,7 +18,7 @@
 namespace tb::cli {
 namespace {
 
-const char* kFooter =
+const char* kSuiteFooter =
     "\nEach run is solved in a child process killed at --timeout (status 'timeout'); rows are appended to\n"
     "DIR/runs.csv as each run ends: one per NLP of the approach's pipeline and one overall row (nlp 'all').\n"
     "Verdicts (README: Verdicts): nlp_solved (the verified KKT rule at the returned points), plan_consistent\n"
@@ -48,7 +48,7 @@ int run_suite(const std::vector<std::string>& args) {
   app.add_flag("--quiet", quiet, "no progress lines on stderr");
   app.add_option("--summary", summary_arg, "print the backend comparison of an existing results folder and exit")
       ->type_name("DIR");
-  app.footer(kFooter);
+  app.footer(kSuiteFooter);
   DiscretizationFlags disc;
   add_discretization_flags(app, disc);
   std::string execute;

@@ -15,7 +15,7 @@ namespace tb {
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kNotComputed = std::numeric_limits<double>::quiet_NaN();  // a figure of a phase that did not run
 
 // The throwing phase's knots followed by the stopping phase's, sharing the release knot.
 Trajectory concatenate(const Trajectory& throwing, const Trajectory& stopping) {
@@ -201,9 +201,9 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
   r.release_index = s.N_t();
   r.validation = nan_validation();
   r.plan_check = "no plan to validate";
-  r.release.p0.setConstant(kNaN);
-  r.release.v0.setConstant(kNaN);
-  r.release.t_f = r.release.x_land = r.range = r.motion_cost = kNaN;
+  r.release.p0.setConstant(kNotComputed);
+  r.release.v0.setConstant(kNotComputed);
+  r.release.t_f = r.release.x_land = r.range = r.motion_cost = kNotComputed;
   if (throwing < 0) {
     r.message = "no throwing phase was attempted";
     return r;

@@ -16,7 +16,7 @@
 #include "backends/nlp/solver.hpp"
 #include "tests/backends/classic_problems.hpp"
 
-namespace tb {
+namespace tb::test_ipopt {
 namespace {
 
 using testing::DenseNlp;
@@ -310,4 +310,4 @@ TEST(Ipopt, PrintLevelZeroIsSilent) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_ipopt

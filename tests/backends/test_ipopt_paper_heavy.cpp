@@ -12,7 +12,7 @@
 #include "problem/ocp/scenario.hpp"
 #include "problem/ocp/transcription.hpp"
 
-namespace tb {
+namespace tb::test_ipopt_paper_heavy {
 namespace {
 
 SolveSummary solve(Nlp& nlp, const SolverOptions& o) {
@@ -21,11 +21,11 @@ SolveSummary solve(Nlp& nlp, const SolverOptions& o) {
   return s;
 }
 
-struct PaperA2 : ::testing::Test {
+struct PaperA2Ipopt : ::testing::Test {
   Rk4Integrator rk4;
   MultipleShootingNlp nlp{make_ocp_26(load_scenario("paper-a2")), rk4};
   SolverOptions options;
-  PaperA2() { options.time_limit_s = 300; }
+  PaperA2Ipopt() { options.time_limit_s = 300; }
   /// The cold exact-Hessian solve, once for all tests.
   const SolveSummary& cold() {
     static const SolveSummary s = solve(nlp, options);
@@ -33,7 +33,7 @@ struct PaperA2 : ::testing::Test {
   }
 };
 
-TEST_F(PaperA2, ExactHessianSolvesWithMultipliersTheKktMeasureAccepts) {
+TEST_F(PaperA2Ipopt, ExactHessianSolvesWithMultipliersTheKktMeasureAccepts) {
   const SolveSummary& s = cold();
   ASSERT_EQ(s.status, Termination::kSuccess) << s.FullReport();
   EXPECT_GT(s.iterations, 0);
@@ -64,7 +64,7 @@ TEST_F(PaperA2, ExactHessianSolvesWithMultipliersTheKktMeasureAccepts) {
   EXPECT_LT(v.primal_inf, 1e-6);
 }
 
-TEST_F(PaperA2, LimitedMemoryReachesTheSameObjective) {
+TEST_F(PaperA2Ipopt, LimitedMemoryReachesTheSameObjective) {
   const SolveSummary& exact = cold();
   ASSERT_EQ(exact.status, Termination::kSuccess);
   SolverOptions qn = options;
@@ -75,7 +75,7 @@ TEST_F(PaperA2, LimitedMemoryReachesTheSameObjective) {
   EXPECT_NEAR(s.objective, exact.objective, 1e-4 * std::abs(exact.objective));
 }
 
-TEST_F(PaperA2, WarmStartFromTheOptimumTakesFewerIterations) {
+TEST_F(PaperA2Ipopt, WarmStartFromTheOptimumTakesFewerIterations) {
   const SolveSummary& c = cold();
   ASSERT_EQ(c.status, Termination::kSuccess);
   SolverOptions o = options;
@@ -91,7 +91,7 @@ TEST_F(PaperA2, WarmStartFromTheOptimumTakesFewerIterations) {
   EXPECT_NEAR(warm.objective, c.objective, 1e-6 * std::abs(c.objective));
 }
 
-TEST_F(PaperA2, WarmStartFromTheNeighbouringGoalSavesIterations) {
+TEST_F(PaperA2Ipopt, WarmStartFromTheNeighbouringGoalSavesIterations) {
   // max-range's use: the solution at goal 12.9 m starts the solve at 13 m (measured: 12 iterations
   // against 23 cold; with pushes and mu_init of 1e-9 it took 34).
   const SolveSummary& c = cold();
@@ -113,4 +113,4 @@ TEST_F(PaperA2, WarmStartFromTheNeighbouringGoalSavesIterations) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_ipopt_paper_heavy

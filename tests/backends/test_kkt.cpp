@@ -10,7 +10,7 @@
 #include "backends/nlp/kkt.hpp"
 #include "tests/backends/classic_problems.hpp"
 
-namespace tb {
+namespace tb::test_kkt {
 namespace {
 
 using testing::DenseNlp;
@@ -401,4 +401,4 @@ TEST(Kkt, PaperScaleNonStationaryPointIsSeen) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_kkt

@@ -9,7 +9,7 @@
 #include "backends/nlp/solver.hpp"
 #include "tests/backends/classic_problems.hpp"
 
-namespace tb {
+namespace tb::test_nlp_scaling {
 namespace {
 
 using Vec = Eigen::VectorXd;
@@ -89,4 +89,4 @@ TEST_P(ScaledBackends, ReturnTheUnscaledNlpsResults) {
 INSTANTIATE_TEST_SUITE_P(SlsqpAndSqp, ScaledBackends, ::testing::Values("slsqp", "sqp"));
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_nlp_scaling

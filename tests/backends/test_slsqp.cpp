@@ -14,7 +14,7 @@
 #include "backends/nlp/solver.hpp"
 #include "tests/backends/classic_problems.hpp"
 
-namespace tb {
+namespace tb::test_slsqp {
 namespace {
 
 using testing::DenseNlp;
@@ -324,4 +324,4 @@ TEST(Slsqp, BadInputIsAStatus) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_slsqp

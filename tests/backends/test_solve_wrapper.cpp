@@ -11,7 +11,7 @@
 #include "backends/nlp/run_solve.hpp"
 #include "tests/backends/classic_problems.hpp"
 
-namespace tb {
+namespace tb::test_solve_wrapper {
 namespace {
 
 using testing::DenseNlp;
@@ -163,4 +163,4 @@ TEST(SolveWrapper, EveryBackendIsMeasuredTheSameWay) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_solve_wrapper

@@ -11,7 +11,7 @@
 #include "backends/sqp/sqp_solver.hpp"
 #include "tests/backends/classic_problems.hpp"
 
-namespace tb {
+namespace tb::test_sqp {
 namespace {
 
 using testing::DenseNlp;
@@ -233,4 +233,4 @@ TEST(Sqp, BothOrderingsAgree) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_sqp

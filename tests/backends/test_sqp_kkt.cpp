@@ -9,7 +9,7 @@
 
 #include "backends/sqp/sqp_kkt.hpp"
 
-namespace tb {
+namespace tb::test_sqp_kkt {
 namespace {
 
 using Eigen::MatrixXd;
@@ -96,4 +96,4 @@ INSTANTIATE_TEST_SUITE_P(Orderings, SparseKktOrderings,
                          ::testing::Values(sqp::KktOrdering::kDualFirst, sqp::KktOrdering::kAmd));
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_sqp_kkt

@@ -13,7 +13,7 @@
 #include "problem/ocp/scenario.hpp"
 #include "problem/ocp/transcription.hpp"
 
-namespace tb {
+namespace tb::test_sqp_paper_heavy {
 namespace {
 
 SolveSummary solve(const std::string& backend, Nlp& nlp, const SolverOptions& o) {
@@ -30,11 +30,11 @@ KktMeasure verify(Nlp& nlp, const SolveSummary& s) {
   return measure_kkt(nlp, s.w, nullptr, ko);
 }
 
-struct PaperA2 : ::testing::Test {
+struct PaperA2Sparse : ::testing::Test {
   Rk4Integrator rk4;
   MultipleShootingNlp nlp{make_ocp_26(load_scenario("paper-a2")), rk4};
   SolverOptions options;
-  PaperA2() { options.time_limit_s = 300; }
+  PaperA2Sparse() { options.time_limit_s = 300; }
   double ipopt_objective() {
     static const double f = [this] {
       const SolveSummary s = solve("ipopt", nlp, options);
@@ -45,7 +45,7 @@ struct PaperA2 : ::testing::Test {
   }
 };
 
-TEST_F(PaperA2, SparseSqpReachesIpoptsObjective) {
+TEST_F(PaperA2Sparse, SparseSqpReachesIpoptsObjective) {
   ASSERT_EQ(nlp.num_variables(), 816);
   const double f_ipopt = ipopt_objective();
   const SolveSummary s = solve("sqp", nlp, options);
@@ -58,7 +58,7 @@ TEST_F(PaperA2, SparseSqpReachesIpoptsObjective) {
   EXPECT_LT(s.iterations, 100);
 }
 
-TEST_F(PaperA2, DenseSlsqpReachesIpoptsMinimumWithCurvatureScaledRestarts) {
+TEST_F(PaperA2Sparse, DenseSlsqpReachesIpoptsMinimumWithCurvatureScaledRestarts) {
   // Dense SLSQP, a second or more per iteration at n = 816. Its first run stops by its step test at a
   // scaled stationarity of 4.2e-4 (23 iterations). Fresh-BFGS restarts with B0 = I stalled at 1.4e-5
   // (verified; 33 iterations); with B0 = gamma I, gamma = s^T H s / s^T s of the last step (about 2 at the
@@ -92,4 +92,4 @@ TEST(AggressiveManoeuvre, SparseSqpSolvesTwoSecondThrowing) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_sqp_paper_heavy

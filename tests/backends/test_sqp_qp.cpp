@@ -15,7 +15,7 @@
 
 #include "backends/sqp/sqp_qp.hpp"
 
-namespace tb {
+namespace tb::test_sqp_qp {
 namespace {
 
 using Eigen::VectorXd;
@@ -177,4 +177,4 @@ TEST(SqpQp, PredictionCanBeSwitchedOff) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_sqp_qp

@@ -15,7 +15,7 @@
 #include "bench/cli/commands.hpp"
 #include "problem/model/model.hpp"
 
-namespace tb {
+namespace tb::test_cli_model {
 namespace {
 
 // A temporary file name of this process (test binaries of several builds may run at once).
@@ -207,4 +207,4 @@ TEST(CliModel, BadRobotFileExitsWithStatus2NamingFileAndKey) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_cli_model

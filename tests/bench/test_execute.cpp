@@ -15,7 +15,7 @@
 #include "problem/model/model.hpp"
 #include "problem/ocp/scenario.hpp"
 
-namespace tb {
+namespace tb::test_execute {
 namespace {
 
 Vec3 hold(const RobotParams& r, const Vec6& x, bool loaded) {
@@ -153,4 +153,4 @@ TEST(Execute, CommandRejectsAFolderWithoutARun) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_execute

@@ -10,7 +10,7 @@
 #include "bench/execute/execute.hpp"
 #include "bench/lib/pipeline.hpp"
 
-namespace tb {
+namespace tb::test_execute_heavy {
 namespace {
 
 const Plan& plan_of(const std::string& scenario) {
@@ -56,4 +56,4 @@ TEST(ExecuteHeavy, AggressiveC2S1IsNotExecutableOpenLoop) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_execute_heavy

@@ -13,7 +13,7 @@
 #include "integrators/cvodes.hpp"
 #include "problem/model/model.hpp"
 
-namespace tb {
+namespace tb::test_interval_end_heavy {
 namespace {
 
 // Smallest support margin min(mu_r, mu_f) (eqs. 10-11) of a plan on the exact flow of each interval from
@@ -114,4 +114,4 @@ TEST(IntervalEndHeavy, AggressiveS2BalanceHoldsBetweenKnotsWithTheOption) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_interval_end_heavy

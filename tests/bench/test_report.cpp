@@ -12,7 +12,7 @@
 
 #include "bench/lib/suite_csv.hpp"
 
-namespace {
+namespace test_report {
 namespace fs = std::filesystem;
 
 std::string read(const fs::path& p) {
@@ -85,4 +85,4 @@ TEST(Report, RendersFromTheFixtureFolder) {
   fs::remove_all(dir);
 }
 
-}  // namespace
+}  // namespace test_report

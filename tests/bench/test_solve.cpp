@@ -17,7 +17,7 @@
 #include "bench/lib/pipeline.hpp"
 #include "problem/model/model.hpp"
 
-namespace tb {
+namespace tb::test_solve {
 namespace {
 
 namespace fs = std::filesystem;
@@ -313,4 +313,4 @@ TEST(SolveCli, AFailedSolveExitsOneAndStillWritesFiles) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_solve

@@ -10,7 +10,7 @@
 #include "bench/lib/output_results.hpp"
 #include "bench/lib/pipeline.hpp"
 
-namespace tb {
+namespace tb::test_solve_heavy {
 namespace {
 
 // Each scenario solved once per integrator, shared by the tests below.
@@ -112,4 +112,4 @@ TEST(SolveHeavy, Torque70KeepsTheZmpInsideAndNoBalanceLeavesIt) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_solve_heavy

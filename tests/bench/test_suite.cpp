@@ -15,7 +15,7 @@
 #include "bench/lib/suite_pipeline.hpp"
 #include "bench/lib/suite_runner.hpp"
 
-namespace tb::suite {
+namespace tb::suite::test_suite {
 namespace {
 namespace fs = std::filesystem;
 using Json = nlohmann::json;
@@ -512,9 +512,9 @@ TEST(SuiteCsv, SummaryTableGivesMediansAndRatios) {
 }
 
 }  // namespace
-}  // namespace tb::suite
+}  // namespace tb::suite::test_suite
 
-namespace tb::suite {
+namespace tb::suite::test_suite {
 namespace {
 
 // Every matrix shipped in bench/matrices/ parses and expands (its scenarios are checked when it runs).
@@ -539,4 +539,4 @@ TEST(SuiteMatrix, ShippedMatricesParse) {
 }
 
 }  // namespace
-}  // namespace tb::suite
+}  // namespace tb::suite::test_suite

@@ -14,7 +14,7 @@
 #include "bench/cli/commands.hpp"
 #include "bench/lib/suite_csv.hpp"
 
-namespace {
+namespace test_suite_cli {
 namespace fs = std::filesystem;
 using tb::read_csv;
 
@@ -233,4 +233,4 @@ TEST(ExecuteCli, OffLeavesTheVerdictUnmeasuredAndBadValuesAreRefused) {
   fs::remove_all(d);
 }
 
-}  // namespace
+}  // namespace test_suite_cli

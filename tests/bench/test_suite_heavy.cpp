@@ -10,7 +10,7 @@
 #include "bench/cli/commands.hpp"
 #include "bench/lib/suite_csv.hpp"
 
-namespace {
+namespace test_suite_heavy {
 namespace fs = std::filesystem;
 using tb::CsvTable;
 using tb::read_csv;
@@ -100,4 +100,4 @@ TEST(SuiteHeavy, MaxRangeColdAndWarm) {
   fs::remove_all(d);
 }
 
-}  // namespace
+}  // namespace test_suite_heavy

@@ -10,7 +10,7 @@
 #include "bench/lib/pipeline.hpp"
 #include "integrators/cvodes.hpp"
 
-namespace tb {
+namespace tb::test_verdicts_heavy {
 namespace {
 
 // Solves `s` with Ipopt and RK4 (the defaults) and prints its summary; the verdicts are the result's.
@@ -74,4 +74,4 @@ TEST(VerdictsHeavy, APerturbedKnotOfAGoodPlanFailsOnItsDefect) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_verdicts_heavy

@@ -13,7 +13,7 @@
 #include "problem/ocp/robot_dynamics.hpp"
 #include "tests/integrators/test_systems.hpp"
 
-namespace tb {
+namespace tb::test_cvodes {
 namespace {
 
 using test::rel_err;
@@ -266,4 +266,4 @@ TEST(Cvodes, PrintsTheCostOfOneCall) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_cvodes

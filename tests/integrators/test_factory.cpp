@@ -10,7 +10,7 @@
 #include "problem/ocp/robot_dynamics.hpp"
 #include "tests/integrators/test_systems.hpp"
 
-namespace tb {
+namespace tb::test_factory {
 namespace {
 
 TEST(IntegratorFactory, CreatesRk4WithItsSubsteps) {
@@ -74,4 +74,4 @@ TEST(IntegratorFactory, UnknownNameThrowsNamingIt) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_factory

@@ -9,7 +9,7 @@
 #include "problem/ocp/robot_dynamics.hpp"
 #include "tests/integrators/test_systems.hpp"
 
-namespace tb {
+namespace tb::test_rk4 {
 namespace {
 
 using test::rel_err;
@@ -166,4 +166,4 @@ TEST(Rk4, FourthOrderConvergenceOnTheLinearSystem) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_rk4

@@ -7,7 +7,7 @@
 
 #include "problem/ocp/approach.hpp"
 
-namespace tb {
+namespace tb::test_approach {
 namespace {
 
 std::vector<std::string> names(int approach) {
@@ -59,4 +59,4 @@ TEST(Approach, EachNlpIsBuiltFromTheScenarioAndItsPredecessor) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_approach

@@ -9,7 +9,7 @@
 
 #include "problem/model/hyperdual.hpp"
 
-namespace tb {
+namespace tb::test_hyperdual {
 namespace {
 
 constexpr int N = 3;
@@ -107,4 +107,4 @@ TEST(HyperDual, ConstantsStayConstantAndVariablesDoNot) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_hyperdual

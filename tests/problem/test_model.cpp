@@ -11,7 +11,7 @@
 #include "problem/model/model.hpp"
 #include "tests/problem/test_model_fixtures.hpp"
 
-namespace tb {
+namespace tb::test_model {
 namespace {
 
 Vec2 e(double a) { return Vec2(std::cos(a), std::sin(a)); }
@@ -352,4 +352,4 @@ TEST(Model, BallisticLandingPoint) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_model

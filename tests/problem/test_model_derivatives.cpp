@@ -19,7 +19,7 @@
 #include "problem/model/model.hpp"
 #include "tests/problem/test_model_fixtures.hpp"
 
-namespace tb {
+namespace tb::test_model_derivatives {
 namespace {
 
 // One model function z -> outputs, instantiated for the three scalar types.
@@ -196,4 +196,4 @@ TEST(ModelDerivatives, KnownDerivatives) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_model_derivatives

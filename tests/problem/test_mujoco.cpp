@@ -16,7 +16,7 @@
 #include "problem/model/model.hpp"
 #include "tests/problem/test_model_fixtures.hpp"
 
-namespace tb {
+namespace tb::test_mujoco {
 namespace {
 
 std::string num(double v) {
@@ -198,4 +198,4 @@ TEST(MuJoCo, GravityAndVelocityTermsMatchSeparately) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_mujoco

@@ -6,7 +6,7 @@
 #include "problem/ocp/ocp.hpp"
 #include "problem/ocp/scenario.hpp"
 
-namespace tb {
+namespace tb::test_ocp {
 namespace {
 
 TEST(Ocp, PayloadRule) {
@@ -124,4 +124,4 @@ TEST(Ocp, CostOfATwoIntervalTrajectory) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_ocp

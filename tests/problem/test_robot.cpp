@@ -5,7 +5,7 @@
 
 #include "problem/model/robot.hpp"
 
-namespace tb {
+namespace tb::test_robot {
 namespace {
 
 std::string paper_text() {
@@ -68,4 +68,4 @@ TEST(Robot, LoadNamesTheFile) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_robot

@@ -12,7 +12,7 @@
 #include "problem/ocp/scenario.hpp"
 #include "problem/ocp/transcription.hpp"
 
-namespace tb {
+namespace tb::test_scenario {
 namespace {
 
 // A valid scenario text (paper-a2's content) to break one key at a time.
@@ -405,4 +405,4 @@ TEST(Ocp, FlagsOfEachNlp) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_scenario

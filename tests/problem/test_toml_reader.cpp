@@ -8,7 +8,7 @@
 
 #include "problem/common/toml_reader.hpp"
 
-namespace tb {
+namespace tb::test_toml_reader {
 namespace {
 
 const char* kText = R"(n = 2.5
@@ -122,4 +122,4 @@ TEST_F(Reader, OnlyTheAllowedKeys) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_toml_reader

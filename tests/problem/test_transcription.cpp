@@ -12,7 +12,7 @@
 #include "integrators/rk4.hpp"
 #include "problem/model/model.hpp"
 
-namespace tb {
+namespace tb::test_transcription {
 namespace {
 
 using Eigen::MatrixXd;
@@ -786,4 +786,4 @@ TEST(Transcription, NoExactHessianWithoutSecondDerivatives) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_transcription

@@ -9,7 +9,7 @@
 #include "problem/ocp/scenario.hpp"
 #include "problem/ocp/validation.hpp"
 
-namespace tb {
+namespace tb::test_validation {
 namespace {
 
 // Gravity-compensating input at rest: E u = m, so qdd_r = 0 (eq. 5).
@@ -217,4 +217,4 @@ TEST_F(Validate, RejectsInconsistentInput) {
 }
 
 }  // namespace
-}  // namespace tb
+}  // namespace tb::test_validation
