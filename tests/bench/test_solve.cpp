@@ -16,6 +16,7 @@
 #include "bench/lib/output_results.hpp"
 #include "bench/lib/pipeline.hpp"
 #include "problem/model/model.hpp"
+#include "problem/ocp/robot_dynamics.hpp"
 
 namespace tb::test_solve {
 namespace {
@@ -28,6 +29,20 @@ Scenario coarse(const std::string& name, double goal) {
   s.delta = 0.125;
   s.goal = goal;
   return s;
+}
+
+// The exact flow of interval i of `motion` from its own knot under its own input and model, by a CVODES of
+// the test's own at a tolerance 100x tighter than the validation's.
+Vec6 exact_flow(const Scenario& s, const Trajectory& motion, int release, int i) {
+  IntegratorOptions o;
+  o.rtol = 1e-12;
+  o.atol = 1e-14;
+  auto cvodes = create_integrator("cvodes", o);
+  const RobotDynamics f(s.robot, i < release);
+  const std::size_t k = static_cast<std::size_t>(i);
+  Vec6 end;
+  cvodes->step(f, motion.x[k], motion.u[k], motion.t[k + 1] - motion.t[k], end, nullptr);
+  return end;
 }
 
 std::string read(const fs::path& p) {
@@ -109,6 +124,17 @@ TEST(Pipeline, Approach2AssemblesAndValidatesTheMotion) {
   EXPECT_FALSE(r.plan_consistent);
   EXPECT_GT(r.validation.max_defect, 0.05);
   EXPECT_EQ(r.plan_check.rfind("max defect", 0), 0u) << r.plan_check;
+  // The plan-consistency figures are those of each interval's exact flow from its knot, recomputed here:
+  // the largest defect, the exact release state's landing error and the exact end speed.
+  double defect = 0;
+  for (int i = 0; i < 18; ++i)
+    defect = std::max(defect, (exact_flow(s, r.motion, 8, i) - r.motion.x[static_cast<std::size_t>(i) + 1])
+                                  .cwiseAbs()
+                                  .maxCoeff());
+  EXPECT_NEAR(r.validation.max_defect, defect, 1e-7);
+  const double landing = std::abs(ballistic<double>(s.robot, exact_flow(s, r.motion, 8, 7)).x_land - 11.5);
+  EXPECT_NEAR(r.validation.landing_error_exact_m, landing, 1e-7);
+  EXPECT_NEAR(r.validation.final_speed_exact, exact_flow(s, r.motion, 8, 17).tail<3>().norm(), 1e-7);
   // Release: the planned release state lands at the goal (22d).
   EXPECT_NEAR(r.release.x_land, 11.5, 1e-6);
   EXPECT_NEAR(r.range, r.release.x_land - r.release.p0(0), 1e-12);

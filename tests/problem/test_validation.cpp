@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
+#include "integrators/integrator.hpp"
 #include "integrators/rk4.hpp"
 #include "problem/model/model.hpp"
 #include "problem/ocp/robot_dynamics.hpp"
@@ -175,6 +177,71 @@ TEST_F(Validate, TheRelativeBoundViolationNamesItsVariable) {
 }
 
 // The verdict on given figures: each tolerance decides on its own, NaN fails.
+// A moving plan whose knots are the exact flow of their inputs (CVODES at rtol 1e-12): 12 intervals on
+// paper-a2's robot, the ball released at knot 6, the arm swung by inputs around the holding torques. From
+// each knot the validation's flow reaches the next knot, so there is no defect and no drift; the ball lands
+// at the goal (the landing point of knot 6); the plan ends moving, so it is not at rest; the fine grid's
+// margins are the balance margins (eqs. 10-11) of states the test integrates itself.
+TEST(ValidateExactFlow, KnotsOfTheExactFlowHaveNoDefectAndTheFineGridsOwnMargins) {
+  Scenario s = load_scenario("paper-a2");
+  const RobotParams& p = s.robot;
+  const int N = 12, k = 6;
+  const double d = 0.025;
+  IntegratorOptions tight;
+  tight.rtol = 1e-12;
+  tight.atol = 1e-14;
+  auto flow = create_integrator("cvodes", tight);
+  Trajectory t;
+  t.t.push_back(0.0);
+  t.x.push_back(s.x_init);
+  for (int i = 0; i < N; ++i) {
+    const bool loaded = i < k;
+    const Vec3 u = holding_torques(p, t.x.back(), loaded) + Vec3(0.2, 3.0 * std::cos(0.5 * i), -2.0);
+    Vec6 next;
+    flow->step(RobotDynamics(p, loaded), t.x.back(), u, d, next, nullptr);
+    t.u.push_back(u);
+    t.x.push_back(next);
+    t.t.push_back((i + 1) * d);
+  }
+  s.goal = ballistic<double>(p, t.x[k]).x_land;
+
+  IntegratorOptions resim_o, check_o;
+  resim_o.rtol = 1e-10;
+  resim_o.atol = 1e-12;
+  check_o.rtol = 1e-8;
+  check_o.atol = 1e-10;
+  auto resim = create_integrator("cvodes", resim_o);
+  auto check = create_integrator("cvodes", check_o);
+  const Validation v = validate_plan(s, t, k, *resim, check.get());
+
+  // The validation integrates at rtol 1e-10: its states agree with the knots to ~1e-8 relative.
+  EXPECT_LT(v.max_defect, 1e-6);
+  EXPECT_LT(v.max_resim_deviation, 1e-6);
+  EXPECT_LT(v.landing_error_exact_m, 1e-6);
+  EXPECT_LT(v.landing_error_m, 1e-6);
+  const double end_speed = t.x[N].tail<3>().norm();
+  EXPECT_GT(end_speed, 0.1);
+  EXPECT_NEAR(v.final_speed_exact, end_speed, 1e-6);
+  EXPECT_NEAR(v.final_speed, end_speed, 1e-6);
+
+  double margin = INFINITY, lambda_z = INFINITY;
+  for (int i = 0; i < N; ++i) {
+    const bool loaded = i < k;
+    const std::size_t ii = static_cast<std::size_t>(i);
+    Vec6 x = t.x[ii];
+    for (int j = 0; j <= kFinePerInterval; ++j) {
+      if (j > 0) flow->step(RobotDynamics(p, loaded), Vec6(x), t.u[ii], d / kFinePerInterval, x, nullptr);
+      const Vec2 b = balance_margins<double>(p, x, t.u[ii], loaded);
+      margin = std::min({margin, b(0), b(1)});
+      lambda_z = std::min(lambda_z, ground_dynamics<double>(p, x, t.u[ii], loaded).lambda(0));
+    }
+  }
+  EXPECT_NEAR(v.min_margin_interval, margin, 1e-5);  // N m, of margins ~100 N m
+  EXPECT_NEAR(v.min_lambda_z_interval, lambda_z, 1e-5);  // N, of ~400 N
+  EXPECT_GT(margin, 0.0);  // inside the support throughout: only the end speed is off
+  EXPECT_EQ(plan_inconsistency(v).rfind("final speed", 0), 0u) << plan_inconsistency(v);
+}
+
 TEST(PlanConsistent, EachToleranceDecides) {
   Validation good;  // zeros, margins and lambda_z positive
   good.min_margin_interval = 5.0;
