@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -260,7 +261,7 @@ TEST(Scenario, RejectsAnInitialStateOutsideItsBounds) {
 }
 
 TEST(Scenario, LoadNamesTheFileAndResolvesNames) {
-  const std::string dir = std::filesystem::temp_directory_path() / "tb_test_scenario";
+  const std::string dir = std::filesystem::temp_directory_path() / ("tb_test_scenario_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string path = dir + "/broken.toml";
   {
