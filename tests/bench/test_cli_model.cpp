@@ -16,7 +16,7 @@
 #include "problem/model/model.hpp"
 
 namespace tb {
-namespace {
+namespace test_cli_model {
 
 // A temporary file name of this process (test binaries of several builds may run at once).
 std::string temp_path(const std::string& stem) {
@@ -45,6 +45,29 @@ nlohmann::json parse_one_object(const std::string& out) {
 
 const std::string kPaperX = "9.3647,1.4062,1.5707963267948966,0,0,0";
 
+/// Statics of the loaded robot at rest on the ground (theta_y = 0), from masses and lever arms alone: the
+/// horizontal positions of the bodies' centres of mass relative to the driving-wheel contact (spec section
+/// 2), the joint torques that hold the arm (u_i = dV/dq_i: each weight times its horizontal lever arm from
+/// the joint), the ground's normal force (the weight) and its moment about the contact (the weights'
+/// moments, spec section 3).
+struct HandStatics {
+  double u1, u2, lambda_z, lambda_theta;
+};
+HandStatics hand_statics(const RobotParams& p, double q1, double q2) {
+  const double c1 = std::cos(q1), c12 = std::cos(q1 + q2);
+  const double x_shoulder = p.a3 * std::cos(p.psi);
+  const double x_link1 = x_shoulder + p.c1 * c1;
+  const double x_elbow = x_shoulder + p.h1 * c1;
+  const double x_link2 = x_elbow + p.c2 * c12;
+  const double x_ball = x_elbow + p.h2 * c12;
+  HandStatics s{};
+  s.u2 = p.g * (p.m2 * p.c2 + p.m_p * p.h2) * c12;
+  s.u1 = p.g * (p.m1 * p.c1 * c1 + (p.m2 + p.m_p) * p.h1 * c1) + s.u2;
+  s.lambda_z = p.g * (p.m_b + p.m1 + p.m2 + p.m_p);
+  s.lambda_theta = p.g * (p.m_b * p.c_bx + p.m1 * x_link1 + p.m2 * x_link2 + p.m_p * x_ball);
+  return s;
+}
+
 TEST(CliModel, PaperInitialStateHeldAgainstGravity) {
   const CliRun r = run({"--x", kPaperX, "--u", "hold", "--loaded", "1", "--goal", "12"});
   ASSERT_EQ(r.status, 0) << r.err;
@@ -53,18 +76,26 @@ TEST(CliModel, PaperInitialStateHeldAgainstGravity) {
   for (const char* key : {"B", "n", "M", "qdd_r", "lambda", "mu_r", "mu_f", "zmp", "p_e", "v_e", "ballistic", "params"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["robot"], "paper-mm");
-  // Statics at the paper's start: the weight of 58 kg on the ground, ZMP at the CoM (spec sections 3-4).
-  EXPECT_NEAR(j["lambda"][0].get<double>(), 58.0 * 9.81, 1e-10);
-  EXPECT_NEAR(j["lambda"][1].get<double>(), -1.2714763581, 1e-9);
-  EXPECT_NEAR(j["zmp"].get<double>(), -0.0022346591411, 1e-12);
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(j["qdd_r"][i].get<double>(), 0.0, 1e-12);
-  EXPECT_EQ(j["u"][0].get<double>(), 0.0);
-  EXPECT_NEAR(j["u"][1].get<double>(), -14.1307482419, 1e-9);
-  EXPECT_NEAR(j["u"][2].get<double>(), -19.3548274447, 1e-9);
-  EXPECT_NEAR(j["mu_r"].get<double>(), -1.2714763581 + 0.25 * 568.98, 1e-9);
-  EXPECT_NEAR(j["mu_f"].get<double>(), 0.25 * 568.98 + 1.2714763581, 1e-9);
-  // Nested 5x5 rows equal to the model's B.
+  // Statics at the paper's start (spec sections 3-4), derived by hand: the weight of 58 kg on the ground,
+  // the ZMP at the centre of mass, the holding torques of the weights' lever arms.
   const RobotParams p = paper_robot();
+  const HandStatics h = hand_statics(p, 1.4062, M_PI / 2);
+  EXPECT_NEAR(h.lambda_z, 58.0 * 9.81, 1e-12);
+  EXPECT_NEAR(j["lambda"][0].get<double>(), h.lambda_z, 1e-10);
+  EXPECT_NEAR(j["lambda"][1].get<double>(), h.lambda_theta, 1e-10);
+  EXPECT_NEAR(j["zmp"].get<double>(), h.lambda_theta / h.lambda_z, 1e-12);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(j["qdd_r"][i].get<double>(), 0.0, 1e-12);
+  EXPECT_EQ(j["u"][0].get<double>(), 0.0);  // nothing pulls the base along at rest
+  EXPECT_NEAR(j["u"][1].get<double>(), h.u1, 1e-10);
+  EXPECT_NEAR(j["u"][2].get<double>(), h.u2, 1e-10);
+  EXPECT_NEAR(j["mu_r"].get<double>(), h.lambda_theta - p.p_r * h.lambda_z, 1e-10);
+  EXPECT_NEAR(j["mu_f"].get<double>(), p.p_f * h.lambda_z - h.lambda_theta, 1e-10);
+  // Orders of magnitude as a reader checks them: the ball's arm (-0.25 m) nearly cancels link 1's
+  // (+0.20 m), so the ZMP sits 2 mm behind the wheel; the elbow holds m2 c2 + m_p h2 = 2 kg m on a
+  // link 2 pointing back, 9 degrees above the horizontal.
+  EXPECT_NEAR(j["zmp"].get<double>(), -0.0022, 1e-4);
+  EXPECT_NEAR(j["u"][2].get<double>(), -19.35, 0.01);
+  // Nested 5x5 rows equal to the model's B.
   const Vec3 q_r(9.3647, 1.4062, M_PI / 2);
   const Mat5 B = mass_matrix<double>(p, full_q<double>(q_r), true);
   ASSERT_EQ(j["B"].size(), 5u);
@@ -83,6 +114,28 @@ TEST(CliModel, PaperInitialStateHeldAgainstGravity) {
   // Every spec symbol, by name.
   ASSERT_EQ(j["params"].size(), robot_param_names().size());
   for (const std::string& name : robot_param_names()) EXPECT_EQ(j["params"][name].get<double>(), robot_param(p, name));
+}
+
+TEST(CliModel, HoldingTorquesOfTheAggressiveStartsFromLeverArms) {
+  // C1 stretched down, C2 stretched forward, C3 stretched up (spec section 7), loaded, at rest.
+  const RobotParams p = paper_robot();
+  for (const double q1 : {-M_PI / 4, 0.0, M_PI / 2}) {
+    SCOPED_TRACE(q1);
+    char x[96];
+    std::snprintf(x, sizeof x, "9.3647,%.17g,0,0,0,0", q1);
+    const CliRun r = run({"--x", x, "--u", "hold", "--loaded", "1"});
+    ASSERT_EQ(r.status, 0) << r.err;
+    const auto j = parse_one_object(r.out);
+    const HandStatics h = hand_statics(p, q1, 0.0);
+    EXPECT_NEAR(j["u"][1].get<double>(), h.u1, 1e-10);
+    EXPECT_NEAR(j["u"][2].get<double>(), h.u2, 1e-10);
+    EXPECT_NEAR(j["lambda"][0].get<double>(), h.lambda_z, 1e-10);
+    EXPECT_NEAR(j["lambda"][1].get<double>(), h.lambda_theta, 1e-10);
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(j["qdd_r"][i].get<double>(), 0.0, 1e-12);
+  }
+  // Stretched up, the arm's weights lie on the vertical through both joints: no holding torque.
+  EXPECT_NEAR(hand_statics(p, M_PI / 2, 0.0).u1, 0.0, 1e-12);
+  EXPECT_NEAR(hand_statics(p, M_PI / 2, 0.0).u2, 0.0, 1e-12);
 }
 
 TEST(CliModel, MovingUnloadedStateMatchesTheModel) {
@@ -206,5 +259,5 @@ TEST(CliModel, BadRobotFileExitsWithStatus2NamingFileAndKey) {
   EXPECT_EQ(r.err, "throwbench model: --robot: " + path + ": m1: must be > 0 (got -3.000000)\n");
 }
 
-}  // namespace
+}  // namespace test_cli_model
 }  // namespace tb
