@@ -2,14 +2,12 @@
 // statuses for infeasible, iteration- and time-limited and failing problems, warm start.
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
 #include <stdexcept>
 #include <string>
-#include <thread>
 
 #include "backends/factory/factory.hpp"
 #include "backends/ipopt/ipopt_solver.hpp"
@@ -17,7 +15,7 @@
 #include "tests/backends/classic_problems.hpp"
 
 namespace tb {
-namespace {
+namespace test_ipopt {
 
 using testing::DenseNlp;
 
@@ -165,26 +163,19 @@ TEST(Ipopt, IterationLimit) {
 }
 
 TEST(Ipopt, WallClockLimitStopsQuickly) {
+  // The limit is checked in Ipopt's intermediate callback: a limit of 1 ns has passed at the first one
+  // (iteration 0), so Ipopt stops there (no clock read here; a positive limit is required).
   auto p = testing::extended_rosenbrock();
-  auto f = p->f;
-  p->f = [f](const Eigen::VectorXd& x) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    return f(x);
-  };
   SolverOptions o;
-  o.time_limit_s = 0.05;
-  const auto t0 = std::chrono::steady_clock::now();
+  o.time_limit_s = 1e-9;
   const SolveSummary s = solve(*p, o);
-  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_EQ(s.status, Termination::kTimeLimit) << s.FullReport();
   EXPECT_EQ(s.native_status, "User_Requested_Stop");
-  EXPECT_GE(s.wall_s, o.time_limit_s);
-  // A guard against hanging, not a speed claim: it stops within an iteration or so of the limit.
-  EXPECT_LT(elapsed, 5.0);
-  EXPECT_LT(s.iterations, 100);
-  EXPECT_FALSE(s.history.empty());
+  EXPECT_EQ(s.iterations, 0);
+  EXPECT_EQ(s.history.size(), 1u);
   ASSERT_EQ(s.w.size(), p->n);
   EXPECT_NE(s.message.find("wall-clock"), std::string::npos) << s.message;
+  EXPECT_EQ(solve(*p).status, Termination::kSuccess);  // the default limit: solved, so the limit was the reason
 }
 
 TEST(Ipopt, PrimalDualWarmStartFromOptimumTakesFewIterations) {
@@ -309,5 +300,5 @@ TEST(Ipopt, PrintLevelZeroIsSilent) {
   EXPECT_NE(log.find("EXIT: Optimal Solution Found"), std::string::npos) << log;
 }
 
-}  // namespace
+}  // namespace test_ipopt
 }  // namespace tb

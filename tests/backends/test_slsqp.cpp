@@ -1,11 +1,9 @@
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
-#include <thread>
 #include <vector>
 
 #include "backends/factory/factory.hpp"
@@ -15,7 +13,7 @@
 #include "tests/backends/classic_problems.hpp"
 
 namespace tb {
-namespace {
+namespace test_slsqp {
 
 using testing::DenseNlp;
 using Vec = Eigen::VectorXd;
@@ -244,25 +242,22 @@ TEST(Slsqp, IterationLimit) {
   EXPECT_EQ(z.w, p->w0);
 }
 
-// A problem whose every evaluation takes 20 ms.
-class Slow final : public DenseNlp {
- public:
-  explicit Slow(const DenseNlp& d) : DenseNlp(d) {}
-  double objective(CVecRef x) override {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    return DenseNlp::objective(x);
-  }
-};
-
 TEST(Slsqp, TimeLimitIsHonoured) {
-  Slow p(*testing::extended_rosenbrock());
+  // NLopt checks its maxtime after each evaluation, on a clock of microsecond resolution: a limit of 1 ns
+  // has passed by the first check after a tick, at the latest after the first QP (tens of microseconds
+  // for n = 20), so the solve stops before its first full iteration (no clock read here; a positive limit
+  // is required).
+  auto p = testing::extended_rosenbrock();
   SolverOptions o;
-  o.time_limit_s = 0.3;
-  const SolveSummary s = solve(p, o);
+  o.time_limit_s = 1e-9;
+  const SolveSummary s = solve(*p, o);
   SCOPED_TRACE(s.FullReport());
   EXPECT_EQ(s.status, Termination::kTimeLimit);
-  EXPECT_GE(s.wall_s, 0.3);
-  EXPECT_LT(s.wall_s, 3.0);  // NLopt checks after each evaluation: the overshoot is one evaluation + one QP
+  EXPECT_LE(s.iterations, 1);
+  EXPECT_LE(s.evals.f, 3);
+  ASSERT_EQ(s.w.size(), p->n);
+  EXPECT_GT(s.objective, 1.0);  // far from f* = 0
+  EXPECT_EQ(solve(*p).status, Termination::kSuccess);  // the default limit: solved, so the limit was the reason
 }
 
 TEST(Slsqp, ThrowingNlpIsNumericalTroubleNotACrash) {
@@ -323,5 +318,5 @@ TEST(Slsqp, BadInputIsAStatus) {
   EXPECT_NE(b.message.find("w[2]"), std::string::npos);
 }
 
-}  // namespace
+}  // namespace test_slsqp
 }  // namespace tb

@@ -2,17 +2,15 @@
 // failing evaluations, warm start).
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 #include <stdexcept>
-#include <thread>
 
 #include "backends/factory/factory.hpp"
 #include "backends/sqp/sqp_solver.hpp"
 #include "tests/backends/classic_problems.hpp"
 
 namespace tb {
-namespace {
+namespace test_sqp {
 
 using testing::DenseNlp;
 
@@ -148,26 +146,22 @@ TEST(Sqp, ExtendedRosenbrockSolves) {
   EXPECT_TRUE(std::abs(s.objective) < 1e-8 || std::abs(s.objective - 3.9866) < 1e-3) << s.objective;
 }
 
-/// Slows every evaluation down, so that a time limit is reached long before convergence.
-class SlowNlp : public DenseNlp {
- public:
-  double objective(CVecRef x) override {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    return DenseNlp::objective(x);
-  }
-};
-
 TEST(Sqp, TimeLimitIsHonoured) {
-  auto base = testing::extended_rosenbrock(20);
-  SlowNlp p;
-  static_cast<DenseNlp&>(p) = *base;
+  // A limit of 1 ns has passed by the first check, after the start point's evaluation: the solve stops
+  // before its first iteration with the start point (no clock read here; a positive limit is required).
+  auto p = testing::extended_rosenbrock(20);
   SolverOptions o;
-  o.time_limit_s = 0.3;
-  const auto t0 = std::chrono::steady_clock::now();
-  const SolveSummary s = run_sqp(p, o);
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  o.time_limit_s = 1e-9;
+  const SolveSummary s = run_sqp(*p, o);
   EXPECT_EQ(s.status, Termination::kTimeLimit) << s.BriefReport();
-  EXPECT_LT(wall, 0.3 + 1.0);  // one evaluation (20 ms) and one QP past the limit at most, with margin
+  EXPECT_EQ(s.native_status, "time_limit");
+  EXPECT_NE(s.message.find("wall-clock limit"), std::string::npos) << s.message;
+  EXPECT_EQ(s.iterations, 0);
+  EXPECT_EQ(s.history.size(), 1u);
+  EXPECT_EQ(s.w, p->w0);
+  EXPECT_EQ(s.evals.hess, 0);  // no step was computed
+  // The same problem under the default limit converges, so the limit was the reason.
+  EXPECT_EQ(run_sqp(*p).status, Termination::kSuccess);
 }
 
 TEST(Sqp, ThrowingNlpIsAStatus) {
@@ -232,5 +226,5 @@ TEST(Sqp, BothOrderingsAgree) {
   }
 }
 
-}  // namespace
+}  // namespace test_sqp
 }  // namespace tb

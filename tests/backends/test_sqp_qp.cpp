@@ -16,7 +16,7 @@
 #include "backends/sqp/sqp_qp.hpp"
 
 namespace tb {
-namespace {
+namespace test_sqp_qp {
 
 using Eigen::VectorXd;
 using sqp::InteriorPointQp;
@@ -63,7 +63,7 @@ struct SmallQp {
     solver.analyze(3, m, h, a, {}, {}, sqp::KktOrdering::kDualFirst, options);
   }
   QpResult solve() {
-    return solver.solve(qp, &delta_last, std::chrono::steady_clock::now() + std::chrono::seconds(30));
+    return solver.solve(qp, &delta_last, std::chrono::steady_clock::time_point::max());  // no deadline
   }
   /// The initial multipliers, from which the active set is predicted.
   void start_from(VectorXd y0, VectorXd z_l0, VectorXd z_u0) {
@@ -176,5 +176,5 @@ TEST(SqpQp, PredictionCanBeSwitchedOff) {
   EXPECT_GT(r.iterations, 1);
 }
 
-}  // namespace
+}  // namespace test_sqp_qp
 }  // namespace tb

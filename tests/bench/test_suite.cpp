@@ -3,12 +3,10 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <thread>
 
 #include "bench/lib/suite_csv.hpp"
 #include "bench/lib/suite_matrix.hpp"
@@ -16,7 +14,7 @@
 #include "bench/lib/suite_runner.hpp"
 
 namespace tb::suite {
-namespace {
+namespace test_suite {
 namespace fs = std::filesystem;
 using Json = nlohmann::json;
 
@@ -216,25 +214,29 @@ TEST(SuiteRunner, ARunStoppedByItsTimeoutIsARowWithStatusTimeout) {
   const fs::path out = fresh_dir("timeout");
   const Matrix m = two_run_matrix();
   SuiteOptions o = quiet_options(out);
-  o.timeout_s = 0.5;
-  const auto t0 = std::chrono::steady_clock::now();
+  o.timeout_s = 0.2;
   const SuiteTotals t = run_suite_matrix(
       m, o,
       [](const RunSpec& r, const Matrix&, const std::string&) {
-        if (r.backend == "ipopt") std::this_thread::sleep_for(std::chrono::seconds(30));  // a hanging solver
+        // A hanging solver: blocks until a signal. Were the kill to fail, the alarm would end the child
+        // after 60 s as a crash, and the row's status would say so.
+        if (r.backend == "ipopt") {
+          ::alarm(60);
+          ::pause();
+        }
         return fake_result(r, "");
       },
       fake_describe);
-  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  EXPECT_LT(elapsed, 20.0);  // the hanging run was killed, the suite went on
   EXPECT_EQ(t.timeouts, 1);
+  EXPECT_EQ(t.errors, 0);
   const CsvTable runs = read_csv((out / "runs.csv").string());
   ASSERT_EQ(runs.rows.size(), 3u);  // timeout: one overall row; the next run: two rows
   EXPECT_EQ(runs.rows[0][runs.column("status")], "timeout");
   EXPECT_EQ(runs.rows[0][runs.column("nlp")], "all");
   EXPECT_EQ(runs.rows[0][runs.column("success")], "0");
   EXPECT_EQ(runs.rows[0][runs.column("approach")], "2");
-  EXPECT_GE(std::stod(runs.rows[0][runs.column("wall_s")]), 0.5);
+  // The child's lifetime as recorded: it was killed once the timeout had passed, never before.
+  EXPECT_GE(std::stod(runs.rows[0][runs.column("wall_s")]), 0.2);
   EXPECT_EQ(runs.rows[2][runs.column("status")], "success");
   fs::remove_all(out);
 }
@@ -511,11 +513,11 @@ TEST(SuiteCsv, SummaryTableGivesMediansAndRatios) {
   EXPECT_NE(s.find("0.25"), std::string::npos) << s;
 }
 
-}  // namespace
+}  // namespace test_suite
 }  // namespace tb::suite
 
 namespace tb::suite {
-namespace {
+namespace test_suite {
 
 // Every matrix shipped in bench/matrices/ parses and expands (its scenarios are checked when it runs).
 TEST(SuiteMatrix, ShippedMatricesParse) {
@@ -538,5 +540,5 @@ TEST(SuiteMatrix, ShippedMatricesParse) {
   EXPECT_EQ(scaling.variants.size(), 4u);
 }
 
-}  // namespace
+}  // namespace test_suite
 }  // namespace tb::suite

@@ -1,6 +1,5 @@
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cstdio>
 #include <limits>
 #include <stdexcept>
@@ -14,7 +13,7 @@
 #include "tests/integrators/test_systems.hpp"
 
 namespace tb {
-namespace {
+namespace test_cvodes {
 
 using test::rel_err;
 
@@ -243,27 +242,26 @@ TEST(Cvodes, FailedIntegrationsThrowAndTheIntegratorRecovers) {
   EXPECT_LT(rel_err(J, J_exact), 1e-6);
 }
 
-// Rough cost per call, printed for the record (not asserted: benchmarks live in bench/).
-TEST(Cvodes, PrintsTheCostOfOneCall) {
+// Right-hand-side evaluations per call, printed for the record; the cost of a call in time is measured by
+// bench/micro (integrator_step/cvodes_value, cvodes_sensitivities), not here.
+TEST(Cvodes, CountsTheEvaluationsOfOneCall) {
   const RobotDynamics robot(paper_robot(), true);
   for (double rtol : {1e-8, 1e-10}) {
     CvodesIntegrator cv(tight(rtol, rtol * 1e-2));
-    Rk4Integrator rk4(1);
     const int n = 50;
     Vec6 xn;
     Mat69 J;
     for (bool with_jac : {false, true}) {
       cv.reset_stats();
-      const auto t0 = std::chrono::steady_clock::now();
       for (int i = 0; i < n; ++i)
         cv.step(robot, test::robot_state(), test::robot_input(), kDelta, xn, with_jac ? &J : nullptr);
-      const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() / n;
-      std::printf("cvodes rtol=%.0e %s: %.1f us/call, %.1f rhs evals/call\n", rtol, with_jac ? "with sens" : "no sens",
-                  us, double(cv.stats().rhs_evals) / n);
+      std::printf("cvodes rtol=%.0e %s: %.1f rhs evals/call\n", rtol, with_jac ? "with sens" : "no sens",
+                  double(cv.stats().rhs_evals) / n);
       EXPECT_EQ(cv.stats().sens_evals, with_jac ? n : 0);
+      EXPECT_GE(cv.stats().rhs_evals, 2 * n);  // a variable-step method: several evaluations per interval
     }
   }
 }
 
-}  // namespace
+}  // namespace test_cvodes
 }  // namespace tb
