@@ -7,10 +7,11 @@
 #include "integrators/rk4.hpp"
 #include "problem/model/robot.hpp"
 #include "problem/ocp/robot_dynamics.hpp"
+#include "tests/derivative_check.hpp"
 #include "tests/integrators/test_systems.hpp"
 
 namespace tb {
-namespace {
+namespace test_rk4 {
 
 using test::rel_err;
 
@@ -48,6 +49,20 @@ TEST(Rk4, JacobianMatchesCentralDifferencesOnTheRobot) {
       const double err = rel_err(J, Jfd);
       std::printf("rk4 loaded=%d M=%d: |J_ad - J_fd| / |J| = %.2e\n", loaded, substeps, err);
       EXPECT_LT(err, 1e-6) << "loaded=" << loaded << " substeps=" << substeps;
+      // Every entry relative to itself (tests/derivative_check.hpp), the O(delta^2) input columns included.
+      Vec9 z;
+      z << test::robot_state(), test::robot_input();
+      const derivative_check::Fn phi = [&](const Eigen::VectorXd& y) {
+        Vec6 x1;
+        rk4.step(robot, y.head<kNx>(), y.tail<kNu>(), kDelta, x1, nullptr);
+        return Eigen::VectorXd(x1);
+      };
+      const Eigen::MatrixXd A = J;
+      const derivative_check::Report r =
+          derivative_check::check_dense(phi, z, A, [&](int i, int j) { return A(i, j) != 0.0; });
+      std::printf("rk4 loaded=%d M=%d: %s\n", loaded, substeps, r.describe().c_str());
+      EXPECT_LT(r.worst, 1e-6) << r.describe();
+      EXPECT_EQ(r.nonzero_outside, 0) << r.describe();
     }
   }
 }
@@ -165,5 +180,5 @@ TEST(Rk4, FourthOrderConvergenceOnTheLinearSystem) {
   EXPECT_LT(prev, 1e-6);  // and it converges to the exact flow, not to something else
 }
 
-}  // namespace
+}  // namespace test_rk4
 }  // namespace tb

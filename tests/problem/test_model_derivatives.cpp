@@ -5,8 +5,9 @@
 //
 // First derivatives: AD1 Jacobian vs central differences of the double evaluation.
 // Second derivatives: AD2 Hessian vs central differences of the AD1 gradient (itself checked above).
-// Error of an entry: |ad - fd| / (largest |ad| of that output's Jacobian row or Hessian), so a
-// structurally small entry is judged on the scale of the function it belongs to.
+// Error of an entry: relative to itself, |ad - fd| / max(|ad|, 1e-6 * largest |ad| of its row), with
+// Richardson differences at a step sweep (tests/derivative_check.hpp); exact zeros must have vanishing
+// differences.
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
@@ -17,10 +18,11 @@
 #include <vector>
 
 #include "problem/model/model.hpp"
+#include "tests/derivative_check.hpp"
 #include "tests/problem/test_model_fixtures.hpp"
 
 namespace tb {
-namespace {
+namespace test_model_derivatives {
 
 // One model function z -> outputs, instantiated for the three scalar types.
 struct Function {
@@ -85,9 +87,6 @@ std::vector<Function> functions(const RobotParams& p) {
   return fs;
 }
 
-// Step of the central differences for coordinate j.
-double step(const Vec9& z, int j, double rel) { return rel * std::max(1.0, std::abs(z(j))); }
-
 // A state in the bounds (28) with the end effector well above the ground (the ballistic formulas).
 Vec9 random_z(test::Rng& rng, const RobotParams& p) {
   for (;;) {
@@ -114,50 +113,44 @@ TEST(ModelDerivatives, FirstAndSecondDerivativesEqualCentralDifferences) {
         ASSERT_EQ(v1.size(), v0.size());
         ASSERT_EQ(v2.size(), v0.size());
 
-        // Central differences of values (first derivatives) and of AD1 gradients (second).
-        std::vector<Vec9> grad_fd(m, Vec9::Zero());
-        std::vector<Mat9> hess_fd(m, Mat9::Zero());
-        for (int j = 0; j < kNz; ++j) {
-          const double h = step(z, j, 1e-5);
-          Vec9 zp = z, zm = z;
-          zp(j) += h;
-          zm(j) -= h;
-          const auto fp = fn.f0(zp), fm = fn.f0(zm);
-          const auto gp = fn.f1(seed_ad1(zp)), gm = fn.f1(seed_ad1(zm));
-          for (int i = 0; i < m; ++i) {
-            grad_fd[i](j) = (fp[i] - fm[i]) / (2 * h);
-            hess_fd[i].col(j) = (gradient_of(gp[i]) - gradient_of(gm[i])) / (2 * h);
-          }
-        }
-
+        // Values agree across scalar types; AD2's gradient is AD1's.
         for (int i = 0; i < m; ++i) {
           const std::string what = fn.name + " output " + std::to_string(i) + ", " + at.str();
-          // Values agree across scalar types; AD2's gradient is AD1's.
           EXPECT_NEAR(value_of(v1[i]), v0[i], 1e-13 * (1 + std::abs(v0[i]))) << what;
           EXPECT_NEAR(value_of(v2[i]), v0[i], 1e-13 * (1 + std::abs(v0[i]))) << what;
           const Vec9 g1 = gradient_of(v1[i]), g2 = gradient_of(v2[i]);
-          const double gs = g1.cwiseAbs().maxCoeff();
-          EXPECT_LE((g2 - g1).cwiseAbs().maxCoeff(), 1e-13 * (1 + gs)) << what;
-
-          if (gs > 0) {
-            const double eg = (g1 - grad_fd[i]).cwiseAbs().maxCoeff() / gs;
-            worst_grad = std::max(worst_grad, eg);
-            EXPECT_LT(eg, 1e-6) << what << "\n AD1 " << g1.transpose() << "\n FD  " << grad_fd[i].transpose();
-          } else {
-            EXPECT_EQ(grad_fd[i].cwiseAbs().maxCoeff(), 0.0) << what;
-          }
-
+          EXPECT_LE((g2 - g1).cwiseAbs().maxCoeff(), 1e-13 * (1 + g1.cwiseAbs().maxCoeff())) << what;
           const Mat9 H = hessian_of(v2[i]);
           EXPECT_LE((H - H.transpose()).cwiseAbs().maxCoeff(), 1e-12 * (1 + H.cwiseAbs().maxCoeff())) << what;
-          const double hs = H.cwiseAbs().maxCoeff();
-          if (hs > 0) {
-            const double eh = (H - hess_fd[i]).cwiseAbs().maxCoeff() / hs;
-            worst_hess = std::max(worst_hess, eh);
-            EXPECT_LT(eh, 1e-6) << what << "\n AD2\n" << H << "\n FD\n" << hess_fd[i];
-          } else {
-            EXPECT_LT(hess_fd[i].cwiseAbs().maxCoeff(), 1e-9) << what;
-          }
         }
+        // Every entry relative to itself (tests/derivative_check.hpp): the AD1 Jacobian against
+        // differences of the values, the AD2 Hessians (stacked, row i * 9 + j) against differences of the
+        // AD1 gradients (checked first). An entry that is exactly zero must have vanishing differences.
+        Eigen::MatrixXd J(m, kNz), H(m * kNz, kNz);
+        for (int i = 0; i < m; ++i) {
+          J.row(i) = gradient_of(v1[i]).transpose();
+          H.middleRows(i * kNz, kNz) = hessian_of(v2[i]);
+        }
+        const derivative_check::Fn values = [&](const Eigen::VectorXd& y) {
+          const std::vector<double> v = fn.f0(Vec9(y));
+          return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(v.data(), m));
+        };
+        const derivative_check::Fn gradients = [&](const Eigen::VectorXd& y) {
+          const std::vector<AD1> g = fn.f1(seed_ad1(Vec9(y)));
+          Eigen::VectorXd out(m * kNz);
+          for (int i = 0; i < m; ++i) out.segment<kNz>(i * kNz) = gradient_of(g[i]);
+          return out;
+        };
+        const derivative_check::Report rg =
+            derivative_check::check_dense(values, z, J, [&](int r, int c) { return J(r, c) != 0.0; });
+        const derivative_check::Report rh =
+            derivative_check::check_dense(gradients, z, H, [&](int r, int c) { return H(r, c) != 0.0; });
+        worst_grad = std::max(worst_grad, rg.worst);
+        worst_hess = std::max(worst_hess, rh.worst);
+        EXPECT_LT(rg.worst, 1e-6) << fn.name << " first derivatives, " << at.str() << ": " << rg.describe();
+        EXPECT_EQ(rg.nonzero_outside, 0) << fn.name << " first derivatives, " << at.str() << ": " << rg.describe();
+        EXPECT_LT(rh.worst, 1e-6) << fn.name << " second derivatives, " << at.str() << ": " << rh.describe();
+        EXPECT_EQ(rh.nonzero_outside, 0) << fn.name << " second derivatives, " << at.str() << ": " << rh.describe();
       }
     }
   }
@@ -195,5 +188,5 @@ TEST(ModelDerivatives, KnownDerivatives) {
   }
 }
 
-}  // namespace
+}  // namespace test_model_derivatives
 }  // namespace tb
