@@ -103,52 +103,76 @@ inline void judge(Report& r, int row, int col, double exact, double numeric, dou
 }
 }  // namespace detail
 
-/// Checks the entries `a` (in the order of pattern p; duplicates summed) of the m x n Jacobian of f at w,
-/// by groups of structurally orthogonal columns.
-inline Report check_sparse(const Fn& f, const Eigen::VectorXd& w, int m, const Sparsity& p, std::vector<double> a,
-                           const Options& o = {}) {
+/// Finite differences of the entries of a sparse m x n Jacobian of f at w: for each step of the sweep, one
+/// Richardson difference per group of structurally orthogonal columns, read back through the pattern.
+struct SparseDifferences {
+  int m = 0;
+  Sparsity q;                          ///< the pattern's distinct entries, in column order
+  std::vector<std::vector<double>> d;  ///< per step, per entry of q
+};
+
+inline SparseDifferences sparse_differences(const Fn& f, const Eigen::VectorXd& w, int m, const Sparsity& p,
+                                            const Options& o = {}) {
   const int n = static_cast<int>(w.size());
-  // Sum duplicates: one value per (row, col).
-  std::vector<std::vector<std::pair<int, double>>> by_col(n);
+  std::vector<std::vector<int>> rows_of(n);
   for (int k = 0; k < p.nnz(); ++k) {
-    auto& c = by_col[p.cols[k]];
-    auto it = std::find_if(c.begin(), c.end(), [&](const auto& e) { return e.first == p.rows[k]; });
-    if (it == c.end())
-      c.push_back({p.rows[k], a[k]});
-    else
-      it->second += a[k];
+    auto& c = rows_of[p.cols[k]];
+    if (std::find(c.begin(), c.end(), p.rows[k]) == c.end()) c.push_back(p.rows[k]);
   }
-  Sparsity q;
-  std::vector<double> qa;
-  for (int j = 0; j < n; ++j)
-    for (const auto& [r, v] : by_col[j]) q.rows.push_back(r), q.cols.push_back(j), qa.push_back(v);
-  const std::vector<double> scale = detail::row_scales(q, qa, m);
-  // Per entry of q: the best relative error over the sweep.
-  std::vector<double> best(q.nnz(), std::numeric_limits<double>::infinity()), best_d(q.nnz(), 0.0);
-  std::vector<int> entry_start(n + 1, 0);  // q is in column order: column j's entries are contiguous
-  for (int k = 0; k < q.nnz(); ++k) ++entry_start[q.cols[k] + 1];
-  for (int j = 0; j < n; ++j) entry_start[j + 1] += entry_start[j];
-  const auto groups = column_groups(q, m, n);
-  for (double step : o.steps)
+  SparseDifferences out;
+  out.m = m;
+  std::vector<int> start(n + 1, 0);
+  for (int j = 0; j < n; ++j) {
+    for (int r : rows_of[j]) out.q.rows.push_back(r), out.q.cols.push_back(j);
+    start[j + 1] = out.q.nnz();
+  }
+  const auto groups = column_groups(out.q, m, n);
+  for (double step : o.steps) {
+    std::vector<double> dk(out.q.nnz(), 0.0);
     for (const auto& g : groups) {
       Eigen::VectorXd d = Eigen::VectorXd::Zero(n);
       for (int j : g) d(j) = step * std::max(1.0, std::abs(w(j)));
       const Eigen::VectorXd D = richardson(f, w, d);
+      // Each row of the group's columns belongs to one of them only.
       for (int j : g)
-        for (int k = entry_start[j]; k < entry_start[j + 1]; ++k) {
-          const double size = std::max(std::abs(qa[k]), o.floor * std::max(scale[q.rows[k]], 1e-300));
-          const double dk = D(q.rows[k]) / d(j);  // the only column of the group in this row
-          const double err = std::abs(qa[k] - dk) / size;
-          if (err < best[k]) best[k] = err, best_d[k] = dk;
-        }
+        for (int k = start[j]; k < start[j + 1]; ++k) dk[k] = D(out.q.rows[k]) / d(j);
     }
+    out.d.push_back(std::move(dk));
+  }
+  return out;
+}
+
+/// Judges the entries `a` (in the order of pattern p, duplicates summed; p the pattern the differences were
+/// taken with) against the differences: each entry's smallest relative error over the sweep.
+inline Report judge_sparse(const SparseDifferences& diff, const Sparsity& p, const std::vector<double>& a,
+                           const Options& o = {}) {
+  const Sparsity& q = diff.q;
+  std::vector<double> qa(q.nnz(), 0.0);
+  std::vector<std::vector<int>> entries_of_col;
+  for (int k = 0; k < q.nnz(); ++k) {
+    if (q.cols[k] >= static_cast<int>(entries_of_col.size())) entries_of_col.resize(q.cols[k] + 1);
+    entries_of_col[q.cols[k]].push_back(k);
+  }
+  for (int k = 0; k < p.nnz(); ++k)
+    for (int e : entries_of_col.at(p.cols[k]))
+      if (q.rows[e] == p.rows[k]) qa[e] += a[k];
+  const std::vector<double> scale = detail::row_scales(q, qa, diff.m);
   Report r;
   for (int k = 0; k < q.nnz(); ++k) {
     const double size = std::max(std::abs(qa[k]), o.floor * std::max(scale[q.rows[k]], 1e-300));
-    detail::judge(r, q.rows[k], q.cols[k], qa[k], best_d[k], size);
+    double best = std::numeric_limits<double>::infinity(), best_d = 0;
+    for (const auto& d : diff.d)
+      if (std::abs(qa[k] - d[k]) / size < best) best = std::abs(qa[k] - d[k]) / size, best_d = d[k];
+    detail::judge(r, q.rows[k], q.cols[k], qa[k], best_d, size);
     ++r.checked;
   }
   return r;
+}
+
+/// Checks the entries `a` (in the order of pattern p; duplicates summed) of the m x n Jacobian of f at w.
+inline Report check_sparse(const Fn& f, const Eigen::VectorXd& w, int m, const Sparsity& p,
+                           const std::vector<double>& a, const Options& o = {}) {
+  return judge_sparse(sparse_differences(f, w, m, p, o), p, a, o);
 }
 
 /// Checks a dense m x n Jacobian A of f at w, one column at a time; entries outside `in_pattern` must be

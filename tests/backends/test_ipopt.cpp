@@ -175,7 +175,7 @@ TEST(Ipopt, WallClockLimitStopsQuickly) {
   EXPECT_EQ(s.history.size(), 1u);
   ASSERT_EQ(s.w.size(), p->n);
   EXPECT_NE(s.message.find("wall-clock"), std::string::npos) << s.message;
-  EXPECT_EQ(solve(*p).status, Termination::kSuccess);  // the default limit: solved, so the limit was the reason
+  // Under the default limit the same problem is solved (Ipopt.IterationLimit): the limit was the reason.
 }
 
 TEST(Ipopt, PrimalDualWarmStartFromOptimumTakesFewIterations) {

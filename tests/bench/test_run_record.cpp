@@ -44,7 +44,8 @@ NlpRun nlp_run(const std::string& name, int iterations, double objective, double
   r.summary.t_eval_s = 0.1 * iterations;
   r.summary.t_linalg_s = 0.2 * iterations;
   r.summary.evals = EvalCounts{iterations + 1, iterations + 2, iterations + 3, iterations + 4, iterations};
-  for (int k = 0; k <= 1; ++k) r.summary.history.push_back(IterationRecord{k, objective + 1 - k, 0.5 / (k + 1), 0.25, 0.5 * k});
+  for (int k = 0; k <= 1; ++k)
+    r.summary.history.push_back(IterationRecord{k, objective + 1 - k, 0.5 / (k + 1), 0.25, 0.5 * k});
   r.verified.primal_inf = verified_primal;
   r.verified.dual_inf = verified_dual;
   r.verified.bound_violation = 1e-12;
@@ -239,7 +240,8 @@ TEST(RunRecordWriters, RunsThatReturnedNothing) {
 }
 
 TEST(RunRecordWriters, HistoryFieldsInTheirColumnOrder) {
-  EXPECT_EQ(history_columns(), (std::vector<std::string>{"nlp", "iter", "objective", "primal_inf", "dual_inf", "step"}));
+  EXPECT_EQ(history_columns(),
+            (std::vector<std::string>{"nlp", "iter", "objective", "primal_inf", "dual_inf", "step"}));
   const HistoryRow h{"(26)", IterationRecord{3, 123.25, 1e-7, kNaN, 0.5}};
   EXPECT_EQ(history_fields(h), (std::vector<std::string>{"(26)", "3", "123.25", "1e-07", "nan", "0.5"}));
   const HistoryRow inf{"(14)", IterationRecord{0, -2.0, kInfinity, 0.0, 0.0}};

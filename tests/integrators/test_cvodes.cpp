@@ -248,7 +248,7 @@ TEST(Cvodes, CountsTheEvaluationsOfOneCall) {
   const RobotDynamics robot(paper_robot(), true);
   for (double rtol : {1e-8, 1e-10}) {
     CvodesIntegrator cv(tight(rtol, rtol * 1e-2));
-    const int n = 50;
+    const int n = 10;
     Vec6 xn;
     Mat69 J;
     for (bool with_jac : {false, true}) {

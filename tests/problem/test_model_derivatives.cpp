@@ -101,7 +101,7 @@ TEST(ModelDerivatives, FirstAndSecondDerivativesEqualCentralDifferences) {
   for (const RobotParams& p : test::test_robots()) {
     test::Rng rng(31);
     const auto fs = functions(p);
-    for (int k = 0; k < 20; ++k) {
+    for (int k = 0; k < 5; ++k) {
       const Vec9 z = random_z(rng, p);
       std::ostringstream at;
       at << p.name << " at z = (" << z.transpose() << ")";

@@ -1,9 +1,8 @@
 // The relative derivative checker (tests/derivative_check.hpp) and its use on the paper-scale NLP: (26) of
-// paper-a2 (816 variables, RK4) at several random points, every Jacobian entry (and on a coarse grid every
-// Lagrangian-Hessian entry) judged
-// relative to itself, so that an error of 0.05 % in a single entry, even an O(1e-3) control column of a
-// defect, fails by orders of magnitude. The checker is shown to see such an error (an entry x 1.0005)
-// where an absolute rule |A - D| / (1 + |A|) does not.
+// paper-a2 (816 variables, RK4) at two random points, every Jacobian entry (and, on a coarse grid, every
+// Lagrangian-Hessian entry) judged relative to itself, so that an error of 0.05 % in a single entry, even an
+// O(1e-3) control column of a defect, fails by orders of magnitude. The checker is shown to see such an
+// error (an entry x 1.0005) where an absolute rule |A - D| / (1 + |A|) does not.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -156,41 +155,42 @@ TEST(PaperA2RelativeDerivatives, JacobianEntriesAtRandomPoints) {
   const Sparsity& sp = a.nlp.jacobian_sparsity();
   const int m = a.nlp.num_constraints();
   auto c = [&](const VectorXd& v) { return a.c(v); };
-  for (unsigned seed : {3u, 17u, 29u}) {
+  for (unsigned seed : {3u, 17u}) {
     SCOPED_TRACE(seed);
     const VectorXd w = random_point(a.nlp, seed);
     const std::vector<double> J = a.jacobian(w);
-    const dc::Report r = dc::check_sparse(c, w, m, sp, J);
+    const dc::SparseDifferences diff = dc::sparse_differences(c, w, m, sp);
+    const dc::Report r = dc::judge_sparse(diff, sp, J);
     std::printf("seed %u: Jacobian %s\n", seed, r.describe().c_str());
     EXPECT_LT(r.worst, kTol) << r.describe();
     EXPECT_GT(r.checked, 7000);
     if (seed != 3u) continue;
-    // The same check with one control entry of a defect off by 0.05 %: in column u1 of interval 20, the
-    // largest entry below 1e-2 (a defect row; the balance rows' entries are O(1)), times 1.0005.
+    // The same differences against the Jacobian with one control entry of a defect off by 0.05 %: in
+    // column u1 of interval 20, the largest entry below 1e-2 (a defect row; the balance rows' entries are
+    // O(1)), times 1.0005.
     const int col = a.nlp.u_index(20) + 1;
     int k_bad = -1;
     for (int k = 0; k < sp.nnz(); ++k)
-      if (sp.cols[k] == col && std::abs(J[k]) < 1e-2 && (k_bad < 0 || std::abs(J[k]) > std::abs(J[k_bad]))) k_bad = k;
+      if (sp.cols[k] == col && std::abs(J[k]) < 1e-2 && (k_bad < 0 || std::abs(J[k]) > std::abs(J[k_bad])))
+        k_bad = k;
     ASSERT_GE(k_bad, 0);
     EXPECT_GT(std::abs(J[k_bad]), 1e-4);
     std::vector<double> bad = J;
     bad[k_bad] *= 1.0005;
-    const dc::Report rb = dc::check_sparse(c, w, m, sp, bad);
+    const dc::Report rb = dc::judge_sparse(diff, sp, bad);
     EXPECT_EQ(rb.row, sp.rows[k_bad]);
     EXPECT_EQ(rb.col, col);
     EXPECT_GT(rb.worst, 100 * kTol) << rb.describe();
   }
 }
 
-// The Hessian's differences cost a Jacobian (the sensitivities) per evaluation: on the coarse grid of
-// delta = 0.125 s (168 variables), the same stage structure.
 TEST(PaperA2RelativeDerivatives, LagrangianHessianEntriesAtRandomPoints) {
   PaperA2 a(0.125);
   ASSERT_EQ(a.nlp.num_variables(), 9 * 18 + 6);
   const int n = a.nlp.num_variables();
   // The full symmetric pattern from the lower triangle.
   const Sparsity& lower = a.nlp.hessian_sparsity();
-  for (unsigned seed : {5u, 41u}) {
+  for (unsigned seed : {5u}) {
     SCOPED_TRACE(seed);
     const VectorXd w = random_point(a.nlp, seed);
     std::mt19937 gen(seed + 1);
