@@ -95,6 +95,19 @@ TEST(Rk4, HessianMatchesDifferencesOfTheContractedJacobian) {
     EXPECT_LT(err, 1e-6);
     EXPECT_LT((H - H.transpose()).cwiseAbs().maxCoeff(), 1e-12 * H.cwiseAbs().maxCoeff());
     EXPECT_GT(H.cwiseAbs().maxCoeff(), 1e-6);  // the robot's flow is nonlinear: H is not zero
+    // Every entry relative to itself (tests/derivative_check.hpp): H = d/dz (dPhi/dz^T mu).
+    const derivative_check::Fn contracted = [&](const Eigen::VectorXd& y) {
+      Vec6 xn;
+      Mat69 Jy;
+      rk4.step(robot, y.head<kNx>(), y.tail<kNu>(), kDelta, xn, &Jy);
+      return Eigen::VectorXd(Jy.transpose() * mu);
+    };
+    const Eigen::MatrixXd A = H;
+    const derivative_check::Report r =
+        derivative_check::check_dense(contracted, z, A, [&](int i, int j) { return A(i, j) != 0.0; });
+    std::printf("rk4 M=%d: Hessian %s\n", substeps, r.describe().c_str());
+    EXPECT_LT(r.worst, 1e-6) << r.describe();
+    EXPECT_EQ(r.nonzero_outside, 0) << r.describe();
   }
 }
 
