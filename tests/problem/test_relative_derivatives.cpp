@@ -214,5 +214,45 @@ TEST(PaperA2RelativeDerivatives, LagrangianHessianEntriesAtRandomPoints) {
   }
 }
 
+// Every entry of the dense Jacobian and Lagrangian Hessian, one column at a time, on the coarsest grid
+// (delta = 0.25 s, 87 variables): entries outside the patterns must be zero and have vanishing differences.
+TEST(PaperA2RelativeDerivatives, DenseCheckWithStructuralZerosOnACoarseGrid) {
+  PaperA2 a(0.25);
+  const int n = a.nlp.num_variables(), m = a.nlp.num_constraints();
+  ASSERT_EQ(n, 9 * 9 + 6);
+  const VectorXd w = random_point(a.nlp, 13);
+  const Sparsity& js = a.nlp.jacobian_sparsity();
+  const std::vector<double> jv = a.jacobian(w);
+  MatrixXd J = MatrixXd::Zero(m, n);
+  std::set<std::pair<int, int>> jp;
+  for (int e = 0; e < js.nnz(); ++e) J(js.rows[e], js.cols[e]) += jv[e], jp.insert({js.rows[e], js.cols[e]});
+  const dc::Report rj = dc::check_dense([&](const VectorXd& v) { return a.c(v); }, w, J,
+                                        [&](int r, int c) { return jp.count({r, c}) > 0; });
+  std::printf("coarse Jacobian %s\n", rj.describe().c_str());
+  EXPECT_LT(rj.worst, kTol) << rj.describe();
+  EXPECT_EQ(rj.nonzero_outside, 0) << rj.describe();
+
+  std::mt19937 gen(14);
+  std::uniform_real_distribution<double> U(-2.0, 2.0);
+  VectorXd lambda(m);
+  for (int i = 0; i < m; ++i) lambda(i) = U(gen);
+  const Sparsity& hs = a.nlp.hessian_sparsity();
+  VectorXd hv(hs.nnz());
+  a.nlp.hessian_values(w, 1.3, lambda, hv);
+  MatrixXd H = MatrixXd::Zero(n, n);
+  std::set<std::pair<int, int>> hp;
+  for (int e = 0; e < hs.nnz(); ++e) {
+    H(hs.rows[e], hs.cols[e]) += hv(e);
+    if (hs.rows[e] != hs.cols[e]) H(hs.cols[e], hs.rows[e]) += hv(e);
+    hp.insert({hs.rows[e], hs.cols[e]});
+    hp.insert({hs.cols[e], hs.rows[e]});
+  }
+  const dc::Report rh = dc::check_dense([&](const VectorXd& v) { return a.grad_lagrangian(v, 1.3, lambda); }, w, H,
+                                        [&](int r, int c) { return hp.count({r, c}) > 0; });
+  std::printf("coarse Hessian %s\n", rh.describe().c_str());
+  EXPECT_LT(rh.worst, kTol) << rh.describe();
+  EXPECT_EQ(rh.nonzero_outside, 0) << rh.describe();
+}
+
 }  // namespace test_relative_derivatives
 }  // namespace tb
