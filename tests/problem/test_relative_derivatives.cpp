@@ -1,8 +1,8 @@
 // The relative derivative checker (tests/derivative_check.hpp) and its use on the paper-scale NLP: (26) of
-// paper-a2 (816 variables, RK4) at two random points, every Jacobian entry (and, on a coarse grid, every
-// Lagrangian-Hessian entry) judged relative to itself, so that an error of 0.05 % in a single entry, even an
-// O(1e-3) control column of a defect, fails by orders of magnitude. The checker is shown to see such an
-// error (an entry x 1.0005) where an absolute rule |A - D| / (1 + |A|) does not.
+// paper-a2 (816 variables, RK4) at two random points, every Jacobian entry judged relative to itself, so
+// that an error of 0.05 % in a single entry, even an O(1e-3) control column of a defect, fails by orders of
+// magnitude; on a coarse grid also every Lagrangian-Hessian entry and every structural zero. The checker is
+// shown to see such an error (an entry x 1.0005) where an absolute rule |A - D| / (1 + |A|) does not.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -184,38 +184,9 @@ TEST(PaperA2RelativeDerivatives, JacobianEntriesAtRandomPoints) {
   }
 }
 
-TEST(PaperA2RelativeDerivatives, LagrangianHessianEntriesAtRandomPoints) {
-  PaperA2 a(0.125);
-  ASSERT_EQ(a.nlp.num_variables(), 9 * 18 + 6);
-  const int n = a.nlp.num_variables();
-  // The full symmetric pattern from the lower triangle.
-  const Sparsity& lower = a.nlp.hessian_sparsity();
-  for (unsigned seed : {5u}) {
-    SCOPED_TRACE(seed);
-    const VectorXd w = random_point(a.nlp, seed);
-    std::mt19937 gen(seed + 1);
-    std::uniform_real_distribution<double> U(-2.0, 2.0);
-    VectorXd lambda(a.nlp.num_constraints());
-    for (int i = 0; i < lambda.size(); ++i) lambda(i) = U(gen);
-    const double sigma = 0.37;
-    VectorXd h(lower.nnz());
-    a.nlp.hessian_values(w, sigma, lambda, h);
-    Sparsity full;
-    std::vector<double> v;
-    for (int k = 0; k < lower.nnz(); ++k) {
-      full.rows.push_back(lower.rows[k]), full.cols.push_back(lower.cols[k]), v.push_back(h(k));
-      if (lower.rows[k] != lower.cols[k])
-        full.rows.push_back(lower.cols[k]), full.cols.push_back(lower.rows[k]), v.push_back(h(k));
-    }
-    const dc::Report r = dc::check_sparse([&](const VectorXd& x) { return a.grad_lagrangian(x, sigma, lambda); }, w, n,
-                                          full, v);
-    std::printf("seed %u: Hessian %s\n", seed, r.describe().c_str());
-    EXPECT_LT(r.worst, kTol) << r.describe();
-  }
-}
-
-// Every entry of the dense Jacobian and Lagrangian Hessian, one column at a time, on the coarsest grid
-// (delta = 0.25 s, 87 variables): entries outside the patterns must be zero and have vanishing differences.
+// Every entry of the dense Jacobian and Lagrangian Hessian, one column at a time, on a coarse grid (delta =
+// 0.25 s, 87 variables; the Hessian's differences cost a Jacobian, the sensitivities, per evaluation):
+// entries outside the patterns must be zero and have vanishing differences.
 TEST(PaperA2RelativeDerivatives, DenseCheckWithStructuralZerosOnACoarseGrid) {
   PaperA2 a(0.25);
   const int n = a.nlp.num_variables(), m = a.nlp.num_constraints();
