@@ -7,10 +7,13 @@
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <cstdio>
+#include <functional>
 #include <utility>
 
 #include "integrators/rk4.hpp"
 #include "problem/model/model.hpp"
+#include "tests/derivative_check.hpp"
 
 namespace tb::test_transcription {
 namespace {
@@ -119,48 +122,14 @@ VectorXd lagrangian_gradient(MultipleShootingNlp& nlp, const VectorXd& w, double
   return g;
 }
 
-// Central differences of F (R^n -> R^m) at w, one column per variable, step rel_step * max(1, |w_j|).
-template <class F>
-MatrixXd fd_jacobian(const VectorXd& w, int m, F&& F_of, double rel_step = 1e-5) {
-  MatrixXd D(m, w.size());
-  VectorXd wp = w;
-  for (int j = 0; j < w.size(); ++j) {
-    const double h = rel_step * std::max(1.0, std::abs(w(j)));
-    wp(j) = w(j) + h;
-    const VectorXd fp = F_of(wp);
-    wp(j) = w(j) - h;
-    const VectorXd fm = F_of(wp);
-    wp(j) = w(j);
-    D.col(j) = (fp - fm) / (2 * h);
-  }
-  return D;
-}
-
-// Every entry of an exact derivative A against its finite-difference estimate D: |A - D| <= tol (1 + |A|);
-// where A is structurally zero (not in the pattern `in_pattern`) D must vanish too.
-template <class P>
-void expect_matches_fd(const MatrixXd& A, const MatrixXd& D, double tol, P&& in_pattern, const std::string& what) {
-  ASSERT_EQ(A.rows(), D.rows());
-  ASSERT_EQ(A.cols(), D.cols());
-  double worst = 0;
-  int bad = 0, r_worst = -1, c_worst = -1;
-  for (int c = 0; c < A.cols(); ++c)
-    for (int r = 0; r < A.rows(); ++r) {
-      if (!in_pattern(r, c)) {
-        if (A(r, c) != 0.0 || std::abs(D(r, c)) > 1e-12) ++bad;
-        continue;
-      }
-      const double err = std::abs(A(r, c) - D(r, c)) / (1.0 + std::abs(A(r, c)));
-      if (err > worst) {
-        worst = err;
-        r_worst = r;
-        c_worst = c;
-      }
-    }
-  EXPECT_EQ(bad, 0) << what << ": structurally zero entries with a nonzero value";
-  EXPECT_LT(worst, tol) << what << ": worst entry (" << r_worst << ", " << c_worst << "): exact "
-                        << (r_worst >= 0 ? A(r_worst, c_worst) : 0.0) << " vs fd "
-                        << (r_worst >= 0 ? D(r_worst, c_worst) : 0.0);
+// Every entry of an exact derivative A of F at w against Richardson-extrapolated differences, relatively
+// (tests/derivative_check.hpp); where A is structurally zero (not in `in_pattern`) the differences must vanish.
+void expect_matches_fd(const derivative_check::Fn& F, const VectorXd& w, const MatrixXd& A, double tol,
+                       const std::function<bool(int, int)>& in_pattern, const std::string& what,
+                       const derivative_check::Options& o = {}) {
+  const derivative_check::Report r = derivative_check::check_dense(F, w, A, in_pattern, o);
+  EXPECT_EQ(r.nonzero_outside, 0) << what << ": structurally zero entries with a nonzero value";
+  EXPECT_LT(r.worst, tol) << what << ": " << r.describe();
 }
 
 std::set<std::pair<int, int>> pattern_set(const Sparsity& sp, bool symmetric) {
@@ -175,18 +144,17 @@ std::set<std::pair<int, int>> pattern_set(const Sparsity& sp, bool symmetric) {
 // Checks J against central differences of c, entry by entry.
 void check_jacobian(MultipleShootingNlp& nlp, const VectorXd& w, double tol) {
   const MatrixXd J = dense_jacobian(nlp, w);
-  const MatrixXd D = fd_jacobian(w, nlp.num_constraints(), [&](const VectorXd& v) { return eval_c(nlp, v); });
   const auto pat = pattern_set(nlp.jacobian_sparsity(), false);
-  expect_matches_fd(J, D, tol, [&](int r, int c) { return pat.count({r, c}) > 0; }, "Jacobian");
+  expect_matches_fd([&](const VectorXd& v) { return eval_c(nlp, v); }, w, J, tol,
+                    [&](int r, int c) { return pat.count({r, c}) > 0; }, "Jacobian");
 }
 
 // Checks the full Lagrangian Hessian against central differences of grad L, entry by entry.
 void check_hessian(MultipleShootingNlp& nlp, const VectorXd& w, double sigma, const VectorXd& lambda, double tol) {
   const MatrixXd H = dense_hessian(nlp, w, sigma, lambda);
-  const MatrixXd D = fd_jacobian(w, nlp.num_variables(),
-                                 [&](const VectorXd& v) { return lagrangian_gradient(nlp, v, sigma, lambda); });
   const auto pat = pattern_set(nlp.hessian_sparsity(), true);
-  expect_matches_fd(H, D, tol, [&](int r, int c) { return pat.count({r, c}) > 0; }, "Lagrangian Hessian");
+  expect_matches_fd([&](const VectorXd& v) { return lagrangian_gradient(nlp, v, sigma, lambda); }, w, H, tol,
+                    [&](int r, int c) { return pat.count({r, c}) > 0; }, "Lagrangian Hessian");
 }
 
 void check_gradient(MultipleShootingNlp& nlp, const VectorXd& w, double tol) {
@@ -194,9 +162,10 @@ void check_gradient(MultipleShootingNlp& nlp, const VectorXd& w, double tol) {
   nlp.gradient(w, g);
   // f is quadratic, so central differences are exact up to round-off: a long step keeps that small
   // against f's size (the rho term makes f ~ 4e4 on paper-a2).
-  const MatrixXd D =
-      fd_jacobian(w, 1, [&](const VectorXd& v) { return VectorXd::Constant(1, nlp.objective(v)); }, 1e-2);
-  expect_matches_fd(g.transpose(), D, tol, [](int, int) { return true; }, "gradient");
+  derivative_check::Options o;
+  o.steps = {1.0, 0.1};
+  expect_matches_fd([&](const VectorXd& v) { return VectorXd::Constant(1, nlp.objective(v)); }, w, g.transpose(), tol,
+                    [](int, int) { return true; }, "gradient", o);
 }
 
 // ---------------------------------------------------------------------------------------------------------
@@ -397,8 +366,8 @@ TEST(Transcription, PaperA2GradientAndJacobianMatchFiniteDifferences) {
   s.R << 1.0, 0.2, 0.0, 0.0, 2.0, 0.1, 0.0, 0.0, 1.5;  // non-symmetric: the cost is u^T R u all the same
   MultipleShootingNlp nlp(s, rk4);
   const VectorXd w = near_guess(nlp, 3);
-  check_gradient(nlp, w, 1e-7);
-  check_jacobian(nlp, w, 1e-6);
+  check_gradient(nlp, w, 1e-6);
+  check_jacobian(nlp, w, 1e-6);  // more points, by grouped columns: test_relative_derivatives.cpp
 }
 
 TEST(Transcription, PaperA2HessianAlongRandomDirections) {
@@ -411,11 +380,14 @@ TEST(Transcription, PaperA2HessianAlongRandomDirections) {
   const MatrixXd H = dense_hessian(nlp, w, sigma, lambda);
   for (unsigned k = 0; k < 3; ++k) {
     const VectorXd d = random_vector(nlp.num_variables(), 10 + k);
-    const double h = 1e-5;
-    const VectorXd D = (lagrangian_gradient(nlp, w + h * d, sigma, lambda) -
-                        lagrangian_gradient(nlp, w - h * d, sigma, lambda)) / (2 * h);
+    const double h = 1e-3;
+    const VectorXd D = derivative_check::richardson(
+                           [&](const VectorXd& v) { return lagrangian_gradient(nlp, v, sigma, lambda); }, w, h * d) /
+                       h;
     const VectorXd Hd = H * d;
-    const double err = ((Hd - D).array().abs() / (1.0 + Hd.array().abs())).maxCoeff();
+    // Each entry relative to itself, down to 1e-6 of the largest (tests/derivative_check.hpp's rule).
+    const double floor = 1e-6 * Hd.cwiseAbs().maxCoeff();
+    const double err = ((Hd - D).array().abs() / Hd.array().abs().max(floor)).maxCoeff();
     EXPECT_LT(err, 1e-6) << "direction " << k;
     EXPECT_GT(Hd.norm(), 1.0);
   }
@@ -494,7 +466,7 @@ TEST(Transcription, SmallHorizonsExhaustiveDerivatives) {
     MultipleShootingNlp nlp(sc.spec, rk4);
     const VectorXd w = near_guess(nlp, 7);
     VectorXd lambda = random_vector(nlp.num_constraints(), 8, 3.0);
-    check_gradient(nlp, w, 1e-7);
+    check_gradient(nlp, w, 1e-6);
     check_jacobian(nlp, w, 1e-6);
     check_hessian(nlp, w, 1.7, lambda, 1e-6);
   }
@@ -608,7 +580,7 @@ TEST(Transcription, KinematicThrowingStateWithoutIntervals) {
   const Ballistic<double> bl = ballistic<double>(s.robot, w);
   EXPECT_NEAR(c(0), bl.x_land - 11.9, 1e-12);
   EXPECT_GT(bl.x_land - bl.p0(0), 1.0);  // a real forward throw
-  check_gradient(nlp, w, 1e-7);
+  check_gradient(nlp, w, 1e-6);
   check_jacobian(nlp, w, 1e-6);
   check_hessian(nlp, w, 0.6, VectorXd::Constant(1, -2.5), 1e-6);
 }
