@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Mutation check: how many small deliberate bugs the default (non-heavy) tests catch.
 
-Copies the working tree (tracked and untracked, not ignored, files) to a scratch folder, builds it optimized
+Copies the working tree (tracked and untracked, not ignored, files) to a scratch folder, builds it at -O1
 without the heavy tests, checks that the unmutated tree passes `ctest -LE heavy`, then applies each mutant of
 tests/mutation/mutants.toml alone (one exact text replacement), rebuilds and runs the tests again. A mutant is
 `killed` when a test fails, `survived` when all pass. Prints one line per mutant as it finishes and a table at
@@ -104,8 +104,10 @@ def main():
         if n != 1:
             die(f"{args.mutants}: mutant '{m['name']}': `from` occurs {n} times in {m['file']} (must be once)")
 
+    # -O1 and unity builds: most mutants are in headers that every test includes, so each one rebuilds most of
+    # the tree; compiling fast matters more than running fast here.
     cfg = ["cmake", "-S", str(src), "-B", str(build), "-G", "Ninja", "-DCMAKE_BUILD_TYPE=Release",
-           "-DTHROWBENCH_HEAVY_TESTS=OFF", "-DTHROWBENCH_UNITY_BUILD=OFF"]
+           "-DCMAKE_CXX_FLAGS_RELEASE=-O1 -DNDEBUG", "-DTHROWBENCH_HEAVY_TESTS=OFF", "-DTHROWBENCH_UNITY_BUILD=ON"]
     if shutil.which("ccache"):
         cfg.append("-DCMAKE_CXX_COMPILER_LAUNCHER=ccache")
     bld = ["cmake", "--build", str(build), "-j", str(args.jobs), "--target", "tests_light", "throwbench"]
