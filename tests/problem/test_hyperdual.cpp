@@ -8,6 +8,7 @@
 #include <unsupported/Eigen/AutoDiff>
 
 #include "problem/model/hyperdual.hpp"
+#include "tests/derivative_check.hpp"
 
 namespace tb::test_hyperdual {
 namespace {
@@ -56,18 +57,19 @@ TEST(HyperDual, ValueGradientAndHessianMatchCentralDifferences) {
   for (const V& w : {V(0.8, 1.3, 2.1), V(2.5, 0.4, -1.7), V(0.3, 3.0, 0.9)}) {
     SCOPED_TRACE(w.transpose());
     EXPECT_NEAR(f_hd(w).v, f_double(w), 1e-15 * std::max(1.0, std::abs(f_double(w))));
-    const double h = 1e-6;
-    V g_fd;
-    M H_fd;
-    for (int i = 0; i < N; ++i) {
-      V e = V::Zero();
-      e(i) = h;
-      g_fd(i) = (f_double(w + e) - f_double(w - e)) / (2 * h);
-      H_fd.col(i) = (grad_hd(w + e) - grad_hd(w - e)) / (2 * h);
-    }
-    EXPECT_LT((grad_hd(w) - g_fd).cwiseAbs().maxCoeff(), 1e-8 * std::max(1.0, g_fd.cwiseAbs().maxCoeff()));
+    // Entry by entry, relatively (tests/derivative_check.hpp): the gradient against differences of the
+    // double function, the Hessian against differences of the HyperDual gradient.
+    const Eigen::VectorXd wx = w;
+    const Eigen::MatrixXd g = grad_hd(w).transpose();
+    const derivative_check::Report rg = derivative_check::check_dense(
+        [](const Eigen::VectorXd& v) { return Eigen::VectorXd::Constant(1, f_double(V(v))); }, wx, g,
+        [](int, int) { return true; });
+    EXPECT_LT(rg.worst, 1e-8) << rg.describe();
     const M H = hess_hd(w);
-    EXPECT_LT((H - H_fd).cwiseAbs().maxCoeff(), 1e-7 * std::max(1.0, H_fd.cwiseAbs().maxCoeff())) << H << "\n" << H_fd;
+    const derivative_check::Report rh = derivative_check::check_dense(
+        [](const Eigen::VectorXd& v) { return Eigen::VectorXd(grad_hd(V(v))); }, wx, Eigen::MatrixXd(H),
+        [](int, int) { return true; });
+    EXPECT_LT(rh.worst, 1e-8) << rh.describe();
     EXPECT_GT(H.cwiseAbs().minCoeff(), 1e-3);  // every pair is coupled: no entry is trivially right
   }
 }
