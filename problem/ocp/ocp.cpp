@@ -53,7 +53,7 @@ std::vector<OcpStage> stages(const OcpSpec& spec) {
     for (int j = 0; j < ph.intervals; ++j) {
       const int i = static_cast<int>(st.size());
       st.push_back({ph.delta, loaded_before_release(i, k), spec.balance,
-                    spec.balance && spec.constraints_at_interval_end});
+                    spec.balance && spec.constraints_at_interval_end, spec.constraints_at_subpoints});
     }
   return st;
 }
@@ -64,7 +64,7 @@ std::vector<OcpStage> stages(const Trajectory& traj, int release_knot) {
                                 std::to_string(traj.u.size()) + " inputs (needs one more time than inputs)");
   std::vector<OcpStage> st(traj.u.size());
   for (std::size_t i = 0; i < st.size(); ++i)
-    st[i] = {traj.t[i + 1] - traj.t[i], loaded_before_release(static_cast<int>(i), release_knot), true, false};
+    st[i] = {traj.t[i + 1] - traj.t[i], loaded_before_release(static_cast<int>(i), release_knot), true, false, 0};
   return st;
 }
 

@@ -50,6 +50,14 @@ struct OcpSpec {
   /// x_{i+1} the next interval's input and, at release, its model differ). The state bounds need no
   /// end rows: x_{i+1} is the interval's end state once its defect holds, and it is boxed as a variable.
   bool constraints_at_interval_end = false;
+  /// P >= 0 sub-points inside each interval at which the state box (paper (28), (29): every component with
+  /// a finite bound, the velocity bounds qd_max among them) and, with balance on, b >= 0 (eqs. 10-13) also
+  /// hold: the states s_ij = Phi_i(x_i, u_i; j delta_i / (P + 1)), j = 1..P, each the integrator's flow of
+  /// interval i over that shorter time under u_i with interval i's model (so a function of (x_i, u_i)
+  /// only). Without them the box and b hold at the knots only and the velocity peaks and the support
+  /// force leak past them inside the interval. P = rk4_substeps - 1 puts them at the RK4 substep
+  /// boundaries; the interval's end is x_{i+1} (boxed) and, for b, constraints_at_interval_end.
+  int constraints_at_subpoints = 0;
 
   std::optional<Vec6> x_init;       ///< x_0 fixed (18c, 20c, 22c, 24c, 26e)
   std::optional<Vec6> x_final;      ///< x_N fixed (18d)
@@ -73,6 +81,7 @@ struct OcpStage {
   bool loaded = true;   ///< dynamics and balance with the payload (loaded_before_release)
   bool balance = true;  ///< path constraint b(x_i, u_i) >= 0 imposed on this stage (eq. 11)
   bool balance_end = false;  ///< also b(x_{i+1}, u_i) >= 0 with this stage's model (constraints_at_interval_end)
+  int subpoints = 0;  ///< box (and, with balance, b) rows at P interior sub-points (constraints_at_subpoints)
 };
 
 /// The N stages of `spec`, interval by interval (empty for (14)).

@@ -18,6 +18,15 @@ using Mat29 = Eigen::Matrix<double, 2, 9>;
 // on nothing else, so a value is reusable whenever z_i is bitwise unchanged. This lets jacobian_values()
 // reuse nothing it cannot, and lets constraints() after jacobian_values() at the same w (and finite
 // differences that move one variable) skip the integrator.
+// One sub-point s_ij = Phi_i(z; tau_j) of the interval and b(s_ij, u_i): functions of z_i too.
+struct SubPointCache {
+  bool s_ok = false, jac_ok = false, b_ok = false, bjac_ok = false;
+  Vec6 s;
+  Mat69 jac;    // ds/dz
+  Vec2 b;
+  Mat29 bjac;   // db/d(s, u) at (s, u_i): the balance function's own derivative, before the chain rule
+};
+
 struct IntervalCache {
   Vec9 z;
   bool phi_ok = false;   // phi holds Phi_i(z)
@@ -28,12 +37,14 @@ struct IntervalCache {
   Mat69 jac;
   Vec2 b;
   Mat29 bjac;
+  std::vector<SubPointCache> sub;  // the interval's sub-points j = 1..P
 
   // Forgets everything unless z is the cached key.
   void key(const Vec9& znew) {
     if (znew == z) return;
     z = znew;
     phi_ok = jac_ok = b_ok = bjac_ok = false;
+    for (SubPointCache& c : sub) c.s_ok = c.jac_ok = c.b_ok = c.bjac_ok = false;
   }
 };
 
@@ -129,7 +140,9 @@ struct MultipleShootingNlp::Impl {
   RobotDynamics loaded, unloaded;
   std::vector<OcpStage> stage;              // interval i: delta, model, balance rows
   std::vector<const RobotDynamics*> model;  // model of interval i (and of the balance check at knot i)
-  std::vector<int> row0;                    // first row of interval i: 6 defect rows (+2 balance, +2 end rows)
+  std::vector<int> row0;                    // first row of interval i: 6 defect rows (+2 balance, +2 end rows,
+                                            // + P sub-point blocks)
+  std::vector<int> boxed;                   // the state components with a finite bound: sub-point box rows
   std::vector<double> t;                    // knot times
 
   int n = 0, m = 0;
@@ -148,6 +161,12 @@ struct MultipleShootingNlp::Impl {
   int row_defect(int i) const { return row0[i]; }
   int row_balance(int i) const { return row0[i] + 6; }
   int row_balance_end(int i) const { return row0[i] + (stage[i].balance ? 8 : 6); }
+  // Sub-point j = 1..P of interval i: |boxed| box rows, then 2 balance rows if balance is on.
+  int subpoint_rows(int i) const { return static_cast<int>(boxed.size()) + (stage[i].balance ? 2 : 0); }
+  int row_subpoint(int i, int j) const {
+    return row0[i] + 6 + (stage[i].balance ? 2 : 0) + (stage[i].balance_end ? 2 : 0) + (j - 1) * subpoint_rows(i);
+  }
+  double tau(int i, int j) const { return stage[i].delta * j / (stage[i].subpoints + 1); }
 };
 
 MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
@@ -182,6 +201,8 @@ MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
   if (!s.W.allFinite()) bad_spec(s, "W", "must be finite");
   if (!s.R.allFinite()) bad_spec(s, "R", "must be finite");
   if (!std::isfinite(s.rho)) bad_spec(s, "rho", "must be finite");
+  if (s.constraints_at_subpoints < 0 || s.constraints_at_subpoints > 64)
+    bad_spec(s, "constraints_at_subpoints", "must lie in [0, 64] (got " + std::to_string(s.constraints_at_subpoints) + ")");
 
   impl_ = std::make_shared<Impl>(s);
   Impl& d = *impl_;
@@ -191,10 +212,12 @@ MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
   d.row0.resize(N_);
   d.t.resize(N_ + 1);
   d.t[0] = 0;
+  for (int j = 0; j < kNx; ++j)
+    if (std::isfinite(s.bounds.x_min(j)) || std::isfinite(s.bounds.x_max(j))) d.boxed.push_back(j);
   for (int i = 0; i < N_; ++i) {
     d.model[i] = d.stage[i].loaded ? &d.loaded : &d.unloaded;
     d.row0[i] = d.m;
-    d.m += 6 + (d.stage[i].balance ? 2 : 0) + (d.stage[i].balance_end ? 2 : 0);
+    d.m += 6 + (d.stage[i].balance ? 2 : 0) + (d.stage[i].balance_end ? 2 : 0) + d.stage[i].subpoints * d.subpoint_rows(i);
     d.t[i + 1] = d.t[i] + d.stage[i].delta;
   }
   if (s.release_knot) {
@@ -211,13 +234,16 @@ MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
   d.rho2 = 2 * s.rho;
 
   d.cache.resize(N_);
+  for (int i = 0; i < N_; ++i) d.cache[i].sub.resize(d.stage[i].subpoints);
   d.end_cache.resize(N_);
   invalidate_cache();  // NaN keys: never equal, so empty
 
   // ---- Jacobian pattern, row by row with ascending columns (CSR-friendly) ----
   auto& J = d.jac;
   int nnz_intervals = 0;
-  for (const OcpStage& st : d.stage) nnz_intervals += 6 * 10 + (st.balance ? 18 : 0) + (st.balance_end ? 18 : 0);
+  for (int i = 0; i < N_; ++i)
+    nnz_intervals += 6 * 10 + (d.stage[i].balance ? 18 : 0) + (d.stage[i].balance_end ? 18 : 0) +
+                     9 * d.stage[i].subpoints * d.subpoint_rows(i);
   J.rows.reserve(nnz_intervals + 9);
   J.cols.reserve(nnz_intervals + 9);
   auto add_j = [&J](int r, int c) {
@@ -235,6 +261,9 @@ MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
     if (d.stage[i].balance_end)  // b(x_{i+1}, u_i): the 9 contiguous columns u_i, x_{i+1}
       for (int r = 0; r < 2; ++r)
         for (int c = 0; c < 9; ++c) add_j(d.row_balance_end(i) + r, u_index(i) + c);
+    for (int j = 1; j <= d.stage[i].subpoints; ++j)  // s_ij and b(s_ij, u_i): dense in (x_i, u_i)
+      for (int r = 0; r < d.subpoint_rows(i); ++r)
+        for (int c = 0; c < 9; ++c) add_j(d.row_subpoint(i, j) + r, x_index(i) + c);
   }
   if (d.row_ballistic >= 0)
     for (int c = 0; c < 6; ++c) add_j(d.row_ballistic, x_index(d.k) + c);
@@ -322,6 +351,14 @@ void MultipleShootingNlp::bounds(VecRef w_l, VecRef w_u, VecRef g_l, VecRef g_u)
   for (int i = 0; i < N_; ++i) {
     if (d.stage[i].balance) g_u.segment<2>(d.row_balance(i)).setConstant(kInf);  // b >= 0 (eq. 11)
     if (d.stage[i].balance_end) g_u.segment<2>(d.row_balance_end(i)).setConstant(kInf);
+    for (int j = 1; j <= d.stage[i].subpoints; ++j) {
+      const int r0 = d.row_subpoint(i, j);
+      for (std::size_t a = 0; a < d.boxed.size(); ++a) {  // x_min <= s_ij <= x_max, component by component
+        g_l(r0 + static_cast<int>(a)) = b.x_min(d.boxed[a]);
+        g_u(r0 + static_cast<int>(a)) = b.x_max(d.boxed[a]);
+      }
+      if (d.stage[i].balance) g_u.segment<2>(r0 + static_cast<int>(d.boxed.size())).setConstant(kInf);
+    }
   }
 }
 
@@ -401,6 +438,23 @@ void MultipleShootingNlp::constraints(CVecRef w, VecRef c) {
       }
       c.segment<2>(d.row_balance_end(i)) = ec.b;
     }
+    for (int j = 1; j <= d.stage[i].subpoints; ++j) {
+      SubPointCache& sc = ic.sub[j - 1];
+      if (!sc.s_ok) {
+        integrator_.step(*d.model[i], ic.z.head<6>(), ic.z.tail<3>(), d.tau(i, j), sc.s, nullptr);
+        sc.s_ok = true;
+      }
+      const int r0 = d.row_subpoint(i, j);
+      for (std::size_t a = 0; a < d.boxed.size(); ++a) c(r0 + static_cast<int>(a)) = sc.s(d.boxed[a]);
+      if (d.stage[i].balance) {
+        if (!sc.b_ok) {
+          const Vec3 u = ic.z.tail<3>();
+          sc.b = balance_margins<double>(p, sc.s, u, d.model[i]->loaded());  // (26i, j) at s_ij under u_i
+          sc.b_ok = true;
+        }
+        c.segment<2>(r0 + static_cast<int>(d.boxed.size())) = sc.b;
+      }
+    }
   }
   if (d.row_ballistic >= 0) {
     const Vec6 xk = w.segment<6>(x_index(d.k));
@@ -444,6 +498,19 @@ void MultipleShootingNlp::jacobian_values(CVecRef w, VecRef values) {
       for (int r = 0; r < 2; ++r) {  // columns u_i, then x_{i+1}
         for (int c = 6; c < 9; ++c) values(e++) = ec.bjac(r, c);
         for (int c = 0; c < 6; ++c) values(e++) = ec.bjac(r, c);
+      }
+    }
+    for (int j = 1; j <= d.stage[i].subpoints; ++j) {
+      subpoint_derivatives(i, j);
+      const SubPointCache& sc = ic.sub[j - 1];
+      for (int a : d.boxed)
+        for (int c = 0; c < 9; ++c) values(e++) = sc.jac(a, c);
+      if (d.stage[i].balance) {
+        // d b(s(z), u)/dz = db/ds ds/dz + [0 db/du] (chain rule)
+        Mat29 D = sc.bjac.leftCols<6>() * sc.jac;
+        D.rightCols<3>() += sc.bjac.rightCols<3>();
+        for (int r = 0; r < 2; ++r)
+          for (int c = 0; c < 9; ++c) values(e++) = D(r, c);
       }
     }
   }
@@ -490,6 +557,7 @@ void MultipleShootingNlp::hessian_values(CVecRef w, double sigma, CVecRef lambda
     H.block<3, 3>(3, 3) += sigma * d.W2;
     H.block<3, 3>(6, 6) = sigma * d.R2;
     const Vec9 z = w.segment<9>(xi);
+    if (d.stage[i].subpoints > 0) d.cache[i].key(z);
     // Defect x_{i+1} - Phi_i: its second derivative is -Phi_i'' (x_{i+1} enters linearly).
     const Vec6 mu = lambda.segment<6>(d.row_defect(i));
     if (!mu.isZero(0.0)) {
@@ -510,6 +578,7 @@ void MultipleShootingNlp::hessian_values(CVecRef w, double sigma, CVecRef lambda
       H.bottomRightCorner<3, 3>() += Hend.bottomRightCorner<3, 3>();
       carry = Hend.topLeftCorner<6, 6>();
     }
+    for (int j = 1; j <= d.stage[i].subpoints; ++j) add_subpoint_hessian(i, j, lambda, H);
     if (i == d.k) H.topLeftCorner<6, 6>() += Hg;
     for (int c = 0; c < 9; ++c) {
       for (int r = c; r < 9; ++r) values(e++) = H(r, c);
@@ -523,6 +592,57 @@ void MultipleShootingNlp::hessian_values(CVecRef w, double sigma, CVecRef lambda
   for (int c = 0; c < 6; ++c)
     for (int r = c; r < 6; ++r) values(e++) = HN(r, c);
   assert(e == d.hess.nnz());
+}
+
+// s_ij, ds_ij/dz_i and (with balance) db/d(s, u) at (s_ij, u_i), for the cached z_i (key() called).
+void MultipleShootingNlp::subpoint_derivatives(int i, int j) {
+  Impl& d = *impl_;
+  IntervalCache& ic = d.cache[i];
+  SubPointCache& sc = ic.sub[j - 1];
+  if (!sc.jac_ok) {
+    sc.s_ok = false;  // step() may leave s half written if it throws
+    integrator_.step(*d.model[i], ic.z.head<6>(), ic.z.tail<3>(), d.tau(i, j), sc.s, &sc.jac);
+    sc.s_ok = sc.jac_ok = true;
+  }
+  if (d.stage[i].balance && !sc.bjac_ok) {
+    Vec9 zs;
+    zs << sc.s, ic.z.tail<3>();
+    balance_jacobian(spec_.robot, d.model[i]->loaded(), zs, sc.b, sc.bjac);
+    sc.b_ok = sc.bjac_ok = true;
+  }
+}
+
+// Adds the second derivative of the sub-point rows' l^T [s_ij(z)_boxed; b(s_ij(z), u_i)] to H (9x9 in z_i):
+// with mu = l_box (scattered on the boxed components) + db/ds^T l_b, it is mu^T s'' (the integrator's
+// step_hessian over tau_j) + J^T (l_b^T b'') J, where J = d(s, u)/dz = [ds/dz; 0 I].
+void MultipleShootingNlp::add_subpoint_hessian(int i, int j, CVecRef lambda, Mat9& H) {
+  Impl& d = *impl_;
+  const int r0 = d.row_subpoint(i, j);
+  const int nb = static_cast<int>(d.boxed.size());
+  const bool bal = d.stage[i].balance;
+  const Vec2 lb = bal ? Vec2(lambda.segment<2>(r0 + nb)) : Vec2::Zero();
+  Vec6 mu = Vec6::Zero();
+  for (int a = 0; a < nb; ++a) mu(d.boxed[a]) += lambda(r0 + a);
+  if (mu.isZero(0.0) && lb.isZero(0.0)) return;
+  subpoint_derivatives(i, j);  // the caller has keyed interval i's cache at w
+  const SubPointCache& sc = d.cache[i].sub[j - 1];
+  const Vec9& z = d.cache[i].z;
+  if (bal) mu += sc.bjac.leftCols<6>().transpose() * lb;
+  if (!mu.isZero(0.0)) {
+    Mat9 Hs;
+    integrator_.step_hessian(*d.model[i], z.head<6>(), z.tail<3>(), d.tau(i, j), mu, Hs);
+    H += Hs;
+  }
+  if (!lb.isZero(0.0)) {
+    Mat9 Hb = Mat9::Zero();
+    Vec9 zs;
+    zs << sc.s, z.tail<3>();
+    add_balance_hessian(spec_.robot, d.model[i]->loaded(), zs, lb, Hb);
+    Mat9 J = Mat9::Zero();
+    J.topRows<6>() = sc.jac;
+    J.bottomRightCorner<3, 3>().setIdentity();
+    H.noalias() += J.transpose() * Hb * J;
+  }
 }
 
 Trajectory MultipleShootingNlp::unpack(const Eigen::VectorXd& w) const {

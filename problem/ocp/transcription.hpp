@@ -17,7 +17,10 @@ namespace tb {
 /// Constraint order (documented so that tests and reports can address rows):
 ///   for each interval i = 0..N-1: the defect x_{i+1} - Phi_i(x_i, u_i) = 0 (6 rows), then, if balance
 ///   is on at stage i, b(x_i, u_i) >= 0 (2 rows: mu_r, mu_f), then, if balance_end is on at stage i
-///   (OcpSpec::constraints_at_interval_end), b(x_{i+1}, u_i) >= 0 with interval i's model (2 rows);
+///   (OcpSpec::constraints_at_interval_end), b(x_{i+1}, u_i) >= 0 with interval i's model (2 rows), then
+///   for each sub-point j = 1..P (OcpSpec::constraints_at_subpoints) x_min <= s_ij <= x_max on the n_box
+///   state components with a finite bound, in component order (n_box rows), and, if balance is on at
+///   stage i, b(s_ij, u_i) >= 0 (2 rows), where s_ij = Phi_i(x_i, u_i; j delta_i / (P + 1));
 ///   then the event rows: ballistic g(x_k) = 0 (1 row) if release_knot, qd_N = 0 (3 rows) if
 ///   zero_final_velocity.
 /// Fixed x_0 / x_N are imposed through equal variable bounds (so every backend sees them as bounds);
@@ -25,22 +28,26 @@ namespace tb {
 ///
 /// Jacobian pattern (row by row, ascending columns): per defect row the 9 entries of -dPhi_i/d(x_i, u_i)
 /// then the 1 of x_{i+1}; per balance row 9 entries in (x_i, u_i); per end row 9 entries in (u_i, x_{i+1});
+/// per sub-point row 9 entries in (x_i, u_i) (s_ij depends on them only);
 /// the ballistic row 6 entries in x_k; the final-velocity rows 1 entry each:
-/// nnz = 60 N + 18 [per balance stage] + 18 [per end-row stage] + 6 [ballistic] + 3 [qd_N].
+/// nnz = 60 N + 18 [per balance stage] + 18 [per end-row stage] + 9 P (n_box + 2 [with balance]) [per
+/// stage] + 6 [ballistic] + 3 [qd_N].
 /// Hessian pattern: the lower triangle of a dense 9x9 block on (x_i, u_i) per knot i < N and of a 6x6
-/// block on x_N, each column by column (x_{i+1} enters the defects linearly); a stage with end rows adds
+/// block on x_N, each column by column (x_{i+1} enters the defects linearly; the sub-point rows add no
+/// entry, their second derivatives lie in knot i's block); a stage with end rows adds
 /// the 6x3 block (rows x_{i+1}, columns u_i), each u_i column's rows after its in-block ones (the pattern
 /// stays column-sorted): nnz = 45 N + 21 + 18 [per end-row stage].
 ///
-/// Phi_i and b(x_i, u_i) (and their first derivatives) are cached per interval, keyed by (x_i, u_i), the
-/// end rows keyed by (x_{i+1}, u_i):
+/// Phi_i, b(x_i, u_i) and the sub-points (and their first derivatives) are cached per interval, keyed by
+/// (x_i, u_i), the end rows keyed by (x_{i+1}, u_i). Each sub-point costs one more integration of its
+/// interval (over tau_j) with first and, in hessian_values(), second derivatives:
 /// constraints() and jacobian_values() at the same w integrate each interval once.
 class MultipleShootingNlp final : public Nlp {
  public:
   /// The integrator is borrowed (it must outlive the NLP); exact Hessians need
   /// integrator.has_second_derivatives(). Throws std::invalid_argument naming the spec and the key for
   /// an inconsistent spec (release_knot outside [0, N], x_min > x_max, non-finite x_init / x_final / W /
-  /// R / rho, a phase with intervals < 0 or delta <= 0, a loaded phase after an unloaded one, x_final
+  /// R / rho, constraints_at_subpoints outside [0, 64], a phase with intervals < 0 or delta <= 0, a loaded phase after an unloaded one, x_final
   /// together with zero_final_velocity, or x_init and x_final both given with N = 0).
   MultipleShootingNlp(OcpSpec spec, Integrator& integrator);
 
@@ -81,6 +88,11 @@ class MultipleShootingNlp final : public Nlp {
   Integrator& integrator_;
   int N_ = 0;
   std::shared_ptr<Impl> impl_;
+
+  // Sub-point j of interval i (interval i's cache keyed at w): fills s_ij, ds_ij/dz_i and db/d(s, u).
+  void subpoint_derivatives(int i, int j);
+  // H += second derivative of lambda^T (interval i's sub-point j rows) in z_i.
+  void add_subpoint_hessian(int i, int j, CVecRef lambda, Mat9& H);
 };
 
 }  // namespace tb

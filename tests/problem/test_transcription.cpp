@@ -785,5 +785,97 @@ TEST(Transcription, NoExactHessianWithoutSecondDerivatives) {
   check_jacobian(nlp, w, 1e-6);
 }
 
+// ---- the state box and balance at sub-points inside each interval (constraints_at_subpoints) ----
+
+// Every entry of J and H against finite differences with P sub-points, with and without balance and end
+// rows: the sub-point rows are compositions s_ij(z_i) and b(s_ij(z_i), u_i), each derivative by the chain rule.
+TEST(TranscriptionSubpoints, ExhaustiveDerivatives) {
+  std::vector<SmallCase> cases;
+  for (SmallCase sc : small_cases()) {
+    if (sc.name != "(26) 3+3" && sc.name != "(18) 3") continue;
+    sc.spec.constraints_at_subpoints = 2;
+    cases.push_back({sc.name + " with 2 sub-points", sc.spec});
+  }
+  OcpSpec both = paper_a2(2, 2, 11.0);
+  both.constraints_at_subpoints = 1;
+  both.constraints_at_interval_end = true;
+  cases.push_back({"(26) 2+2 with 1 sub-point and end rows", both});
+  ASSERT_EQ(cases.size(), 3u);
+  for (const SmallCase& sc : cases) {
+    SCOPED_TRACE(sc.name);
+    Rk4Integrator rk4(2);
+    MultipleShootingNlp nlp(sc.spec, rk4);
+    const VectorXd w = near_guess(nlp, 31);
+    const VectorXd lambda = random_vector(nlp.num_constraints(), 32, 3.0);
+    check_jacobian(nlp, w, 1e-6);
+    check_hessian(nlp, w, 1.3, lambda, 1e-6);
+  }
+}
+
+// Rows, values, bounds and patterns: s_ij is the integrator's flow of interval i over j delta / (P + 1)
+// from (x_i, u_i), boxed on the components with a finite bound (x_b has none above, but 0 below: all 6).
+TEST(TranscriptionSubpoints, RowsAreTheFlowAtTheSubpoints) {
+  OcpSpec s = paper_a2(3, 3, 11.0);
+  s.constraints_at_subpoints = 2;
+  Rk4Integrator rk4(2);
+  MultipleShootingNlp nlp(s, rk4);
+  // Per interval 6 defect + 2 balance rows, then 2 sub-points of 6 box + 2 balance rows.
+  const int per = 8 + 2 * 8;
+  EXPECT_EQ(nlp.num_constraints(), 6 * per + 1 + 3);
+  EXPECT_EQ(nlp.jacobian_sparsity().nnz(), 6 * (78 + 2 * 8 * 9) + 9);
+  EXPECT_EQ(nlp.hessian_sparsity().nnz(), 6 * 45 + 21);  // no new entry: all in knot i's block
+  const VectorXd w = near_guess(nlp, 33);
+  const VectorXd c = eval_c(nlp, w);
+  VectorXd wl(nlp.num_variables()), wu(nlp.num_variables()), gl(nlp.num_constraints()), gu(nlp.num_constraints());
+  nlp.bounds(wl, wu, gl, gu);
+  Rk4Integrator ref(2);
+  for (int i = 0; i < 6; ++i)
+    for (int j = 1; j <= 2; ++j) {
+      const Vec6 x = w.segment<6>(nlp.x_index(i));
+      const Vec3 u = w.segment<3>(nlp.u_index(i));
+      const bool is_loaded = i < 3;
+      Vec6 sij;
+      ref.step(is_loaded ? RobotDynamics(s.robot, true) : RobotDynamics(s.robot, false), x, u, 0.025 * j / 3, sij,
+               nullptr);
+      const int r0 = per * i + 8 + 8 * (j - 1);
+      EXPECT_LT((c.segment<6>(r0) - sij).norm(), 1e-14) << i << " " << j;
+      EXPECT_LT((c.segment<2>(r0 + 6) - balance_margins<double>(s.robot, sij, u, is_loaded)).norm(), 1e-12);
+      EXPECT_GT((sij - x).norm(), 1e-3);  // a point inside the interval, not the knot
+      EXPECT_EQ(Vec6(gl.segment<6>(r0)), s.bounds.x_min);
+      EXPECT_EQ(Vec6(gu.segment<6>(r0)), s.bounds.x_max);
+      EXPECT_EQ(gl.segment<2>(r0 + 6), Vec2::Zero());
+      EXPECT_EQ(gu.segment<2>(r0 + 6), Vec2::Constant(kInf));
+    }
+  // Balance off: the box rows only; an unbounded component gets no row.
+  s.balance = false;
+  s.bounds.x_min(0) = -kInf;
+  EXPECT_EQ(MultipleShootingNlp(s, rk4).num_constraints(), 6 * (6 + 2 * 5) + 1 + 3);
+  s.constraints_at_subpoints = -1;
+  try {
+    MultipleShootingNlp bad(s, rk4);
+    ADD_FAILURE() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "OcpSpec (26): constraints_at_subpoints: must lie in [0, 64] (got -1)");
+  }
+}
+
+// The sub-point rows only add rows: with zero multipliers on them the NLP's values and Hessian are those
+// of the NLP without them.
+TEST(TranscriptionSubpoints, OnlyAddRows) {
+  OcpSpec s = paper_a2(3, 3, 11.0);
+  Rk4Integrator rk4a, rk4b;
+  MultipleShootingNlp off(s, rk4a);
+  s.constraints_at_subpoints = 1;
+  MultipleShootingNlp on(s, rk4b);
+  const VectorXd w = near_guess(off, 34);
+  const VectorXd c_off = eval_c(off, w), c_on = eval_c(on, w);
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(c_on.segment<8>(16 * i), c_off.segment<8>(8 * i)) << i;
+  EXPECT_EQ(c_on.tail<4>(), c_off.tail<4>());
+  VectorXd l_off = random_vector(off.num_constraints(), 35, 2.0), l_on = VectorXd::Zero(on.num_constraints());
+  for (int i = 0; i < 6; ++i) l_on.segment<8>(16 * i) = l_off.segment<8>(8 * i);
+  l_on.tail<4>() = l_off.tail<4>();
+  EXPECT_EQ(dense_hessian(on, w, 0.8, l_on), dense_hessian(off, w, 0.8, l_off));
+}
+
 }  // namespace
 }  // namespace tb
