@@ -50,6 +50,12 @@ void add_discretization_flags(CLI::App& app, DiscretizationFlags& f) {
                       "on: the balance rows also at each interval's end under its input (needs balance); off: at "
                       "the knots only (default: the scenario's)")
            ->check(CLI::IsMember({"on", "off"}))},
+      {"constraints_at_subpoints",
+       app.add_option("--constraints-at-subpoints", f.subpoints,
+                      "P sub-points inside each interval (at j delta / (P + 1)) where the velocity bounds and, with "
+                      "balance, b >= 0 also hold, integer in [0, 64]; 0: at the knots only (default: the scenario's, "
+                      "else 0)")
+           ->type_name("INT")},
   };
 }
 
@@ -63,10 +69,11 @@ void apply_discretization_flags(const DiscretizationFlags& f, Scenario& s) {
       s.constraints_at_interval_end = f.at_end == "on";
       continue;
     }
-    const double v = key == "delta"          ? f.delta
-                     : key == "rk4_substeps" ? f.rk4_substeps
-                     : key == "rtol"         ? f.rtol
-                                             : f.atol;
+    const double v = key == "delta"                      ? f.delta
+                     : key == "rk4_substeps"             ? f.rk4_substeps
+                     : key == "rtol"                     ? f.rtol
+                     : key == "constraints_at_subpoints" ? f.subpoints
+                                                         : f.atol;
     set_discretization(s, key, v, opt->get_name());
   }
 }
@@ -78,6 +85,7 @@ void apply_discretization_flags(const DiscretizationFlags& f, suite::Matrix& m) 
                      : key == "delta"                     ? f.delta
                      : key == "rk4_substeps"              ? f.rk4_substeps
                      : key == "rtol"                      ? f.rtol
+                     : key == "constraints_at_subpoints"  ? f.subpoints
                                                           : f.atol;
     override_variants(m, key, v, opt->get_name());
   }

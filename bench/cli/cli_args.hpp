@@ -21,9 +21,9 @@ std::optional<int> parse_args(CLI::App& app, const std::vector<std::string>& arg
 
 /// The discretization flags shared by `solve`, `suite` and `max-range`, each overriding the scenario's
 /// value (problem/scenarios/README keys): --delta, --rk4-substeps, --rtol, --atol and
-/// --constraints-at-interval-end on|off.
+/// --constraints-at-interval-end on|off and --constraints-at-subpoints P.
 struct DiscretizationFlags {
-  double delta = 0, rk4_substeps = 0, rtol = 0, atol = 0;
+  double delta = 0, rk4_substeps = 0, rtol = 0, atol = 0, subpoints = 0;
   std::string at_end;
   std::vector<std::pair<std::string, CLI::Option*>> given;  ///< scenario key -> its option
 };

@@ -313,7 +313,8 @@ RunRecord make_run_record(const PipelineResult& r) {
   const IntegratorOptions& io = r.config.integrator_options;
   rec.discretization = {{"delta", r.scenario.delta},       {"N_t", r.scenario.N_t()}, {"N_s", r.scenario.N_s()},
                         {"rk4_substeps", io.rk4_substeps}, {"rtol", io.rtol},         {"atol", io.atol},
-                        {"constraints_at_interval_end", r.scenario.constraints_at_interval_end}};
+                        {"constraints_at_interval_end", r.scenario.constraints_at_interval_end},
+                        {"constraints_at_subpoints", r.scenario.constraints_at_subpoints}};
   rec.status = to_string(r.status);
   rec.nlp_solved = r.nlp_solved;
   rec.plan_consistent = r.plan_consistent;

@@ -65,11 +65,12 @@ std::string Variant::label() const {
   if (atol) add("atol=" + number_text(*atol));
   if (constraints_at_interval_end)
     add(std::string("constraints_at_interval_end=") + (*constraints_at_interval_end ? "true" : "false"));
+  if (constraints_at_subpoints) add("constraints_at_subpoints=" + std::to_string(*constraints_at_subpoints));
   return s;
 }
 
 namespace {
-const char* kSweepKeys = "delta, T_t, rk4_substeps, rtol, atol, constraints_at_interval_end";
+const char* kSweepKeys = "delta, T_t, rk4_substeps, rtol, atol, constraints_at_interval_end, constraints_at_subpoints";
 
 // One sweep value into a variant; the checks that need no scenario (division by the horizon is the
 // scenario's, set_discretization in scenario_for).
@@ -77,6 +78,12 @@ void set_axis(Variant& v, const std::string& key, double value, const std::strin
   auto fail = [&where](const std::string& reason) { throw std::invalid_argument(where + ": " + reason); };
   if (key == "constraints_at_interval_end") {
     v.constraints_at_interval_end = value != 0;
+    return;
+  }
+  if (key == "constraints_at_subpoints") {
+    if (value != std::round(value) || !(value >= 0 && value <= 64))
+      fail("each value must be an integer in [0, 64] (got " + number_text(value) + ")");
+    v.constraints_at_subpoints = static_cast<int>(value);
     return;
   }
   if (!(value > 0) || !std::isfinite(value))
@@ -187,12 +194,13 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
   }
   if (top.has("sweep")) {
     const TomlReader sw = top.table("sweep", std::string("must be a table of arrays (") + kSweepKeys + ")");
-    sw.only({"delta", "T_t", "rk4_substeps", "rtol", "atol", "constraints_at_interval_end"},
+    sw.only({"delta", "T_t", "rk4_substeps", "rtol", "atol", "constraints_at_interval_end", "constraints_at_subpoints"},
             std::string("unknown key (known: ") + kSweepKeys + ")");
     // The cross product, axes in the order of kSweepKeys (delta outermost), values in the file's order.
     std::vector<Variant> variants{Variant{}};
     bool any = false;
-    for (const std::string key : {"delta", "T_t", "rk4_substeps", "rtol", "atol", "constraints_at_interval_end"}) {
+    for (const std::string key :
+         {"delta", "T_t", "rk4_substeps", "rtol", "atol", "constraints_at_interval_end", "constraints_at_subpoints"}) {
       if (!sw.has(key)) continue;
       std::vector<double> values;
       if (key == "constraints_at_interval_end") {
@@ -270,6 +278,7 @@ std::string configuration_id(const RunSpec& r) {
   if (r.variant.rtol) id += "+rtol" + number_text(*r.variant.rtol);
   if (r.variant.atol) id += "+atol" + number_text(*r.variant.atol);
   if (r.variant.constraints_at_interval_end) id += *r.variant.constraints_at_interval_end ? "+end" : "+noend";
+  if (r.variant.constraints_at_subpoints) id += "+P" + std::to_string(*r.variant.constraints_at_subpoints);
   if (r.goal) id += "+g" + number_text(*r.goal);
   return id + "_" + r.backend + "_" + r.integrator + "_" + (r.hessian == "exact" ? "exact" : "qn") + "_" + r.tol.name +
          "_" + (r.warm_start ? "warm" : "cold");

@@ -18,7 +18,8 @@
 //   warm_goal_offset  a warm run starts from the solution at goal + this offset [m], default -0.1
 //   [sweep]           sweep of the discretization and the horizon: any of delta = [...], T_t = [...],
 //                     rk4_substeps = [...] (integers >= 1), rtol = [...], atol = [...] (CVODES, > 0) and
-//                     constraints_at_interval_end = [false, true] (the cross product); each value replaces
+//                     constraints_at_interval_end = [false, true], constraints_at_subpoints = [...] (integers
+//                     in [0, 64]) (the cross product); each value replaces
 //                     the scenario's, so include the base value to keep it
 //   [[exclude]]       tables with any of scenario, variant, backend, integrator, hessian, tol, warm_start: a
 //                     run matching every key given is dropped (e.g. dense SLSQP on the large sweeps);
@@ -52,11 +53,13 @@ struct Variant {
   std::optional<int> rk4_substeps;
   std::optional<double> rtol, atol;  ///< CVODES tolerances
   std::optional<bool> constraints_at_interval_end;
+  std::optional<int> constraints_at_subpoints;
   bool empty() const {
-    return !delta && !T_t && !rk4_substeps && !rtol && !atol && !constraints_at_interval_end;
+    return !delta && !T_t && !rk4_substeps && !rtol && !atol && !constraints_at_interval_end &&
+           !constraints_at_subpoints;
   }
   /// "" or e.g. "delta=0.0125", "T_t=2", "delta=0.05,T_t=2", "rk4_substeps=4", "rtol=1e-10",
-  /// "constraints_at_interval_end=true" (appended to the scenario column as "@...").
+  /// "constraints_at_interval_end=true", "constraints_at_subpoints=1" (appended to the scenario column as "@...").
   std::string label() const;
 };
 
@@ -87,8 +90,8 @@ struct Matrix {
   std::vector<Exclude> excludes;
 };
 
-/// Sets `key` (a [sweep] key: delta, T_t, rk4_substeps, rtol, atol, constraints_at_interval_end, the last
-/// as 0 / 1) to `value` in every variant of m, e.g. for a command-line override. Throws
+/// Sets `key` (a [sweep] key: delta, T_t, rk4_substeps, rtol, atol, constraints_at_interval_end as 0 / 1,
+/// constraints_at_subpoints) to `value` in every variant of m, e.g. for a command-line override. Throws
 /// std::invalid_argument("<where>: <reason>") for an unknown key or a value the sweep would refuse.
 void override_variants(Matrix& m, const std::string& key, double value, const std::string& where);
 

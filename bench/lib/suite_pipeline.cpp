@@ -36,6 +36,8 @@ Scenario scenario_for(const RunSpec& run) {
   if (v.rk4_substeps) set_discretization(s, "rk4_substeps", *v.rk4_substeps, s.name + ": sweep.rk4_substeps");
   if (v.rtol) set_discretization(s, "rtol", *v.rtol, s.name + ": sweep.rtol");
   if (v.atol) set_discretization(s, "atol", *v.atol, s.name + ": sweep.atol");
+  if (v.constraints_at_subpoints)
+    set_discretization(s, "constraints_at_subpoints", *v.constraints_at_subpoints, s.name + ": sweep.constraints_at_subpoints");
   if (v.constraints_at_interval_end) {
     if (*v.constraints_at_interval_end && !s.balance)
       throw std::invalid_argument(s.name + ": sweep.constraints_at_interval_end: needs the scenario's balance = true");
@@ -74,6 +76,7 @@ Json scenario_json(const Scenario& s) {
           {"delta", s.delta}, {"N_t", s.N_t()},         {"N_s", s.N_s()},   {"rho", s.rho},
           {"balance", s.balance}, {"goal", s.goal},     {"bounds", b},      {"robot", robot},
           {"constraints_at_interval_end", s.constraints_at_interval_end},
+          {"constraints_at_subpoints", s.constraints_at_subpoints},
           {"rk4_substeps", s.integrator_options.rk4_substeps},
           {"rtol", s.integrator_options.rtol}, {"atol", s.integrator_options.atol},
           {"x_init", std::vector<double>(s.x_init.data(), s.x_init.data() + 6)}};

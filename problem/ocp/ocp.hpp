@@ -50,13 +50,17 @@ struct OcpSpec {
   /// x_{i+1} the next interval's input and, at release, its model differ). The state bounds need no
   /// end rows: x_{i+1} is the interval's end state once its defect holds, and it is boxed as a variable.
   bool constraints_at_interval_end = false;
-  /// P >= 0 sub-points inside each interval at which the state box (paper (28), (29): every component with
-  /// a finite bound, the velocity bounds qd_max among them) and, with balance on, b >= 0 (eqs. 10-13) also
-  /// hold: the states s_ij = Phi_i(x_i, u_i; j delta_i / (P + 1)), j = 1..P, each the integrator's flow of
-  /// interval i over that shorter time under u_i with interval i's model (so a function of (x_i, u_i)
-  /// only). Without them the box and b hold at the knots only and the velocity peaks and the support
-  /// force leak past them inside the interval. P = rk4_substeps - 1 puts them at the RK4 substep
-  /// boundaries; the interval's end is x_{i+1} (boxed) and, for b, constraints_at_interval_end.
+  /// P >= 0 sub-points inside each interval at which the velocity bounds (28b: every velocity component
+  /// with a finite bound) and, with balance on, b >= 0 (eqs. 10-13) also hold: the states
+  /// s_ij = Phi_i(x_i, u_i; j delta_i / (P + 1)), j = 1..P, each the integrator's flow of interval i over
+  /// that shorter time under u_i with interval i's model (so a function of (x_i, u_i) only). Without them
+  /// the bounds and b hold at the knots only, and velocity peaks and the support force leak past them
+  /// inside the interval. The position bounds get no sub-point rows: a position can pass its bound inside
+  /// an interval only where its velocity changes sign there (second order in delta), and where a joint
+  /// rests at its bound over an interval (paper-a2-torque70: q2 = pi/2) the sub-point row and the knots'
+  /// variable bounds have dependent gradients, so the multipliers are not unique and the least-squares
+  /// KKT check (measure_kkt) cannot confirm the optimum. The interval's end is x_{i+1} (boxed as a
+  /// variable) and, for b, constraints_at_interval_end.
   int constraints_at_subpoints = 0;
 
   std::optional<Vec6> x_init;       ///< x_0 fixed (18c, 20c, 22c, 24c, 26e)

@@ -44,7 +44,7 @@ std::string scenarios_dir() { return source_dir() + "/problem/scenarios"; }
 }  // namespace
 
 const std::vector<std::string>& discretization_keys() {
-  static const std::vector<std::string> keys{"delta", "rk4_substeps", "rtol", "atol"};
+  static const std::vector<std::string> keys{"delta", "rk4_substeps", "rtol", "atol", "constraints_at_subpoints"};
   return keys;
 }
 
@@ -64,8 +64,12 @@ void set_discretization(Scenario& s, const std::string& key, double value, const
   } else if (key == "rtol" || key == "atol") {
     if (!(value > 0)) fail("must be > 0 (got " + num(value) + ")");
     (key == "rtol" ? s.integrator_options.rtol : s.integrator_options.atol) = value;
+  } else if (key == "constraints_at_subpoints") {
+    if (value != std::round(value) || value < 0 || value > 64)
+      fail("must be an integer in [0, 64] (got " + num(value) + ")");
+    s.constraints_at_subpoints = static_cast<int>(value);
   } else {
-    fail("unknown discretization key (known: delta, rk4_substeps, rtol, atol)");
+    fail("unknown discretization key (known: delta, rk4_substeps, rtol, atol, constraints_at_subpoints)");
   }
 }
 
@@ -110,7 +114,7 @@ Scenario parse_scenario(std::string_view toml_text, const std::string& source) {
 
   const TomlReader top(tbl, source);
   top.only({"description", "robot", "approach", "goal", "balance", "T_t", "T_s", "delta", "rho", "bounds", "initial",
-            "constraints_at_interval_end", "rk4_substeps", "rtol", "atol"});
+            "constraints_at_interval_end", "constraints_at_subpoints", "rk4_substeps", "rtol", "atol"});
   if (top.has("description")) (void)top.string("description");
 
   // Robot: a built-in name or a file, relative paths first against the scenario's folder.
@@ -134,8 +138,9 @@ Scenario parse_scenario(std::string_view toml_text, const std::string& source) {
   // The discretization: delta (required), the integrator settings (optional), one rule with the CLI's.
   for (const std::string& key : discretization_keys()) {
     if (key != "delta" && !top.has(key)) continue;
-    const double v = key == "rk4_substeps" ? static_cast<double>(top.integer(key, "must be an integer >= 1"))
-                                           : top.finite(key);
+    const double v = key == "rk4_substeps"               ? static_cast<double>(top.integer(key, "must be an integer >= 1"))
+                     : key == "constraints_at_subpoints" ? static_cast<double>(top.integer(key, "must be an integer in [0, 64]"))
+                                                         : top.finite(key);
     try {
       set_discretization(s, key, v, key);
     } catch (const std::invalid_argument& e) {
@@ -216,6 +221,7 @@ OcpSpec base_spec(const Scenario& s, const std::string& name) {
   o.bounds = s.bounds;
   o.balance = s.balance;
   o.constraints_at_interval_end = s.constraints_at_interval_end;
+  o.constraints_at_subpoints = s.constraints_at_subpoints;
   o.x_goal = s.goal;
   return o;
 }

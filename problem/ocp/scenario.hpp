@@ -29,6 +29,8 @@ struct Scenario {
   bool balance = true;   ///< balance constraint b >= 0 on/off
   /// Balance also at each interval's end under its own input (OcpSpec::constraints_at_interval_end).
   bool constraints_at_interval_end = false;
+  /// Sub-points per interval with the velocity-bound and balance rows (OcpSpec::constraints_at_subpoints).
+  int constraints_at_subpoints = 0;
   /// The discretization's integrator settings: rk4_substeps, CVODES rtol and atol (max_steps is not a
   /// scenario key). Defaults: IntegratorOptions'.
   IntegratorOptions integrator_options;
@@ -49,6 +51,8 @@ struct Scenario {
 ///     delta = 0.025                # interval length [s]; must divide T_t and T_s (within 1e-9 s)
 ///     rho = 5.0                    # base-position weight of (22), (24), (26) (>= 0)
 ///     constraints_at_interval_end = false  # optional: with balance on, b(x_{i+1}, u_i) >= 0 too (default false)
+///     constraints_at_subpoints = 0 # optional: P interior sub-points per interval with the velocity bounds and
+///                                  #   (with balance) b >= 0, integer in [0, 64] (default 0)
 ///     rk4_substeps = 1             # optional: RK4 substeps per interval, integer >= 1 (default 1)
 ///     rtol = 1e-8                  # optional: CVODES relative tolerance, > 0 (default 1e-8)
 ///     atol = 1e-10                 # optional: CVODES absolute tolerance, > 0 (default 1e-10)
@@ -80,10 +84,11 @@ std::string resolve_scenario_path(const std::string& name_or_path);
 std::vector<std::string> scenario_names();
 
 /// The discretization keys that a scenario file, a suite matrix's sweep and the command line can set:
-/// "delta", "rk4_substeps", "rtol", "atol".
+/// "delta", "rk4_substeps", "rtol", "atol", "constraints_at_subpoints".
 const std::vector<std::string>& discretization_keys();
 /// Sets one of discretization_keys() on s, checked as the scenario file's key is: delta finite, > 0 and
-/// dividing T_t and T_s (within 1e-9 s); rk4_substeps an integer >= 1; rtol, atol finite and > 0.
+/// dividing T_t and T_s (within 1e-9 s); rk4_substeps an integer >= 1; rtol, atol finite and > 0;
+/// constraints_at_subpoints an integer in [0, 64].
 /// Throws std::invalid_argument("<where>: <reason>") otherwise (where: e.g. "--delta", "m.toml: sweep.rtol").
 void set_discretization(Scenario& s, const std::string& key, double value, const std::string& where);
 
@@ -94,7 +99,8 @@ double initial_ee_x(const Scenario& s);
 void check_goal(const Scenario& s, double goal, const std::string& where);
 
 /// The NLPs of the approaches (spec section 7). Each has its own objective; all share the scenario's
-/// robot, W = paper_W(robot), R = I_3 (27b), bounds, balance switch, constraints_at_interval_end and goal.
+/// robot, W = paper_W(robot), R = I_3 (27b), bounds, balance switch, constraints_at_interval_end,
+/// constraints_at_subpoints and goal.
 OcpSpec make_ocp_14(const Scenario& s);                      ///< kinematic throwing state, x_b <= 10 - d_b/2
 OcpSpec make_ocp_18(const Scenario& s, const Vec6& x_rel);   ///< throwing phase to the fixed x_rel
 OcpSpec make_ocp_20(const Scenario& s, const Vec6& x_rel);   ///< stopping phase from x_rel, no rho term

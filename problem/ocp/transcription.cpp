@@ -142,7 +142,7 @@ struct MultipleShootingNlp::Impl {
   std::vector<const RobotDynamics*> model;  // model of interval i (and of the balance check at knot i)
   std::vector<int> row0;                    // first row of interval i: 6 defect rows (+2 balance, +2 end rows,
                                             // + P sub-point blocks)
-  std::vector<int> boxed;                   // the state components with a finite bound: sub-point box rows
+  std::vector<int> boxed;                   // the velocity components with a finite bound: sub-point box rows
   std::vector<double> t;                    // knot times
 
   int n = 0, m = 0;
@@ -212,7 +212,7 @@ MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
   d.row0.resize(N_);
   d.t.resize(N_ + 1);
   d.t[0] = 0;
-  for (int j = 0; j < kNx; ++j)
+  for (int j = 3; j < kNx; ++j)  // the velocities (OcpSpec::constraints_at_subpoints says why not the positions)
     if (std::isfinite(s.bounds.x_min(j)) || std::isfinite(s.bounds.x_max(j))) d.boxed.push_back(j);
   for (int i = 0; i < N_; ++i) {
     d.model[i] = d.stage[i].loaded ? &d.loaded : &d.unloaded;

@@ -19,7 +19,7 @@ namespace tb {
 ///   is on at stage i, b(x_i, u_i) >= 0 (2 rows: mu_r, mu_f), then, if balance_end is on at stage i
 ///   (OcpSpec::constraints_at_interval_end), b(x_{i+1}, u_i) >= 0 with interval i's model (2 rows), then
 ///   for each sub-point j = 1..P (OcpSpec::constraints_at_subpoints) x_min <= s_ij <= x_max on the n_box
-///   state components with a finite bound, in component order (n_box rows), and, if balance is on at
+///   velocity components (3..5) with a finite bound, in component order (n_box rows), and, if balance is on at
 ///   stage i, b(s_ij, u_i) >= 0 (2 rows), where s_ij = Phi_i(x_i, u_i; j delta_i / (P + 1));
 ///   then the event rows: ballistic g(x_k) = 0 (1 row) if release_knot, qd_N = 0 (3 rows) if
 ///   zero_final_velocity.

@@ -360,6 +360,28 @@ TEST(SuiteMatrix, DiscretizationSweepAxes) {
   }
 }
 
+// constraints_at_subpoints as a sweep axis: integers in [0, 64], 0 included (the knots only).
+TEST(SuiteMatrixSubpoints, SweepAxis) {
+  const Matrix m = parse_matrix(
+      "scenarios = [\"paper-a2\"]\nbackends = [\"ipopt\"]\n[sweep]\nrk4_substeps = [2]\n"
+      "constraints_at_subpoints = [0, 1]\n",
+      "m.toml");
+  const std::vector<RunSpec> runs = expand_runs(m);
+  ASSERT_EQ(runs.size(), 2u);
+  EXPECT_EQ(runs.front().scenario_label(), "paper-a2@rk4_substeps=2,constraints_at_subpoints=0");
+  EXPECT_EQ(runs.back().run_id, "paper-a2+M2+P1_ipopt_rk4_exact_default_cold_r1");
+  EXPECT_EQ(scenario_for(runs.front()).constraints_at_subpoints, 0);
+  EXPECT_EQ(scenario_for(runs.back()).constraints_at_subpoints, 1);
+  Matrix o = m;
+  override_variants(o, "constraints_at_subpoints", 3, "--constraints-at-subpoints");
+  for (const Variant& v : o.variants) EXPECT_EQ(*v.constraints_at_subpoints, 3);
+  const std::string ok = "scenarios = [\"paper-a2\"]\nbackends = [\"ipopt\"]\n";
+  EXPECT_EQ(error_of(ok + "[sweep]\nconstraints_at_subpoints = [-1]\n"),
+            "bad.toml: sweep.constraints_at_subpoints: each value must be an integer in [0, 64] (got -1)");
+  EXPECT_EQ(error_of(ok + "[sweep]\nconstraints_at_subpoints = [0.5]\n"),
+            "bad.toml: sweep.constraints_at_subpoints: each value must be an integer in [0, 64] (got 0.5)");
+}
+
 TEST(SuiteMatrix, ExpansionInterleavesRepeatsAndNormalisesHessians) {
   const Matrix m = parse_matrix(
       "scenarios = [\"paper-a2\"]\n"

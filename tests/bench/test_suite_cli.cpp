@@ -209,6 +209,26 @@ TEST(DiscretizationCli, ValuesReachTheNlp) {
   fs::remove_all(d);
 }
 
+// --constraints-at-subpoints: refused outside [0, 64] naming the flag; a value reaches the NLP and the record.
+TEST(DiscretizationCliSubpoints, FlagReachesTheNlp) {
+  std::string err;
+  EXPECT_EQ(quiet(tb::cli::run_solve, {"--scenario", "paper-a2", "--constraints-at-subpoints", "-1"}, err), 2);
+  EXPECT_EQ(err, "throwbench solve: --constraints-at-subpoints: must be an integer in [0, 64] (got -1)\n");
+  EXPECT_EQ(quiet(tb::cli::run_solve, {"--scenario", "paper-a2", "--constraints-at-subpoints", "1.5"}, err), 2);
+  EXPECT_NE(err.find("--constraints-at-subpoints"), std::string::npos) << err;
+  const fs::path d = fresh_dir("disc_sub");
+  const int rc = quiet(tb::cli::run_solve,
+                       {"--scenario", "paper-a2", "--goal", "11.5", "--delta", "0.125", "--backend", "sqp",
+                        "--execute", "off", "--constraints-at-subpoints", "1", "--out", (d / "sub").string()},
+                       err);
+  EXPECT_TRUE(rc == 0 || rc == 1 || rc == 3) << rc << ": " << err;
+  const nlohmann::json s = summary_of(d / "sub");
+  // 18 intervals: 6 defect + 2 balance rows, and one sub-point with 3 velocity + 2 balance rows each
+  EXPECT_EQ(s["nlps"][0]["num_constraints"], 18 * (8 + 5) + 4);
+  EXPECT_EQ(s["discretization"]["constraints_at_subpoints"], 1);
+  fs::remove_all(d);
+}
+
 TEST(ExecuteCli, OffLeavesTheVerdictUnmeasuredAndBadValuesAreRefused) {
   const fs::path d = fresh_dir("exec");
   std::string err;

@@ -136,7 +136,8 @@ TEST(Scenario, RejectsUnknownAndMissingKeys) {
   EXPECT_EQ(error_of(replace(kGood, "qd = [0.0, 0.0, 0.0]", "")), "bad.toml: initial.qd: missing");
   EXPECT_EQ(error_of(replace(kGood, "[initial]", "[initial_]")), "bad.toml: initial_: unknown key (expected one of: "
                                                                   "T_s, T_t, approach, atol, balance, bounds, "
-                                                                  "constraints_at_interval_end, delta, description, "
+                                                                  "constraints_at_interval_end, constraints_at_subpoints, "
+                                                                  "delta, description, "
                                                                   "goal, initial, rho, rk4_substeps, robot, rtol)");
 }
 
@@ -230,8 +231,41 @@ TEST(Scenario, SetDiscretizationChecksLikeTheFile) {
   EXPECT_EQ(error("delta", std::nan(""), "--delta"), "--delta: must be finite (got nan)");
   EXPECT_EQ(error("rk4_substeps", 1.5, "--rk4-substeps"), "--rk4-substeps: must be an integer in [1, 1e6] (got 1.5)");
   EXPECT_EQ(error("rtol", 0, "--rtol"), "--rtol: must be > 0 (got 0)");
-  EXPECT_EQ(error("max_steps", 1, "x"), "x: unknown discretization key (known: delta, rk4_substeps, rtol, atol)");
-  EXPECT_EQ(discretization_keys().size(), 4u);
+  EXPECT_EQ(error("max_steps", 1, "x"),
+            "x: unknown discretization key (known: delta, rk4_substeps, rtol, atol, constraints_at_subpoints)");
+  EXPECT_EQ(discretization_keys().size(), 5u);
+}
+
+// constraints_at_subpoints: an optional integer in [0, 64], carried into every NLP of the approaches.
+TEST(ScenarioSubpoints, KeyReachesEveryNlp) {
+  const Scenario plain = parse_scenario(kGood, "good.toml");
+  EXPECT_EQ(plain.constraints_at_subpoints, 0);
+  const Scenario s = parse_scenario(replace(kGood, "rho = 5.0", "rho = 5.0\nconstraints_at_subpoints = 2"), "good.toml");
+  EXPECT_EQ(s.constraints_at_subpoints, 2);
+  EXPECT_EQ(make_ocp_26(s).constraints_at_subpoints, 2);
+  EXPECT_EQ(make_ocp_18(s, s.x_init).constraints_at_subpoints, 2);
+  EXPECT_EQ(make_ocp_24(s, s.x_init).constraints_at_subpoints, 2);
+  Rk4Integrator rk4;
+  // per interval 6 defect + 2 balance rows and 2 sub-points of 3 velocity + 2 balance rows
+  EXPECT_EQ(MultipleShootingNlp(make_ocp_26(s), rk4).num_constraints(), 90 * (8 + 2 * 5) + 1 + 3);
+  Scenario t = plain;
+  set_discretization(t, "constraints_at_subpoints", 3, "--constraints-at-subpoints");
+  EXPECT_EQ(t.constraints_at_subpoints, 3);
+  auto with = [](const std::string& line) { return replace(kGood, "rho = 5.0", "rho = 5.0\n" + line); };
+  EXPECT_EQ(error_of(with("constraints_at_subpoints = -1")),
+            "bad.toml: constraints_at_subpoints: must be an integer in [0, 64] (got -1)");
+  EXPECT_EQ(error_of(with("constraints_at_subpoints = 65")),
+            "bad.toml: constraints_at_subpoints: must be an integer in [0, 64] (got 65)");
+  EXPECT_EQ(error_of(with("constraints_at_subpoints = 1.5")),
+            "bad.toml: constraints_at_subpoints: must be an integer in [0, 64]");
+  EXPECT_EQ(error_of(with("constraints_at_subpoints = true")),
+            "bad.toml: constraints_at_subpoints: must be an integer in [0, 64]");
+  try {
+    set_discretization(t, "constraints_at_subpoints", 0.5, "--constraints-at-subpoints");
+    ADD_FAILURE() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "--constraints-at-subpoints: must be an integer in [0, 64] (got 0.5)");
+  }
 }
 
 TEST(Scenario, RejectsAGoalBehindTheRobot) {

@@ -813,16 +813,16 @@ TEST(TranscriptionSubpoints, ExhaustiveDerivatives) {
 }
 
 // Rows, values, bounds and patterns: s_ij is the integrator's flow of interval i over j delta / (P + 1)
-// from (x_i, u_i), boxed on the components with a finite bound (x_b has none above, but 0 below: all 6).
+// from (x_i, u_i), boxed on the velocity components with a finite bound (all 3 here; no position rows).
 TEST(TranscriptionSubpoints, RowsAreTheFlowAtTheSubpoints) {
   OcpSpec s = paper_a2(3, 3, 11.0);
   s.constraints_at_subpoints = 2;
   Rk4Integrator rk4(2);
   MultipleShootingNlp nlp(s, rk4);
-  // Per interval 6 defect + 2 balance rows, then 2 sub-points of 6 box + 2 balance rows.
-  const int per = 8 + 2 * 8;
+  // Per interval 6 defect + 2 balance rows, then 2 sub-points of 3 box + 2 balance rows.
+  const int per = 8 + 2 * 5;
   EXPECT_EQ(nlp.num_constraints(), 6 * per + 1 + 3);
-  EXPECT_EQ(nlp.jacobian_sparsity().nnz(), 6 * (78 + 2 * 8 * 9) + 9);
+  EXPECT_EQ(nlp.jacobian_sparsity().nnz(), 6 * (78 + 2 * 5 * 9) + 9);
   EXPECT_EQ(nlp.hessian_sparsity().nnz(), 6 * 45 + 21);  // no new entry: all in knot i's block
   const VectorXd w = near_guess(nlp, 33);
   const VectorXd c = eval_c(nlp, w);
@@ -837,19 +837,20 @@ TEST(TranscriptionSubpoints, RowsAreTheFlowAtTheSubpoints) {
       Vec6 sij;
       ref.step(is_loaded ? RobotDynamics(s.robot, true) : RobotDynamics(s.robot, false), x, u, 0.025 * j / 3, sij,
                nullptr);
-      const int r0 = per * i + 8 + 8 * (j - 1);
-      EXPECT_LT((c.segment<6>(r0) - sij).norm(), 1e-14) << i << " " << j;
-      EXPECT_LT((c.segment<2>(r0 + 6) - balance_margins<double>(s.robot, sij, u, is_loaded)).norm(), 1e-12);
+      const int r0 = per * i + 8 + 5 * (j - 1);
+      EXPECT_LT((c.segment<3>(r0) - sij.tail<3>()).norm(), 1e-14) << i << " " << j;
+      EXPECT_LT((c.segment<2>(r0 + 3) - balance_margins<double>(s.robot, sij, u, is_loaded)).norm(), 1e-12);
       EXPECT_GT((sij - x).norm(), 1e-3);  // a point inside the interval, not the knot
-      EXPECT_EQ(Vec6(gl.segment<6>(r0)), s.bounds.x_min);
-      EXPECT_EQ(Vec6(gu.segment<6>(r0)), s.bounds.x_max);
-      EXPECT_EQ(gl.segment<2>(r0 + 6), Vec2::Zero());
-      EXPECT_EQ(gu.segment<2>(r0 + 6), Vec2::Constant(kInf));
+      EXPECT_EQ(Vec3(gl.segment<3>(r0)), s.bounds.x_min.tail<3>());
+      EXPECT_EQ(Vec3(gu.segment<3>(r0)), s.bounds.x_max.tail<3>());
+      EXPECT_EQ(gl.segment<2>(r0 + 3), Vec2::Zero());
+      EXPECT_EQ(gu.segment<2>(r0 + 3), Vec2::Constant(kInf));
     }
-  // Balance off: the box rows only; an unbounded component gets no row.
+  // Balance off: the box rows only; an unbounded velocity gets no row.
   s.balance = false;
-  s.bounds.x_min(0) = -kInf;
-  EXPECT_EQ(MultipleShootingNlp(s, rk4).num_constraints(), 6 * (6 + 2 * 5) + 1 + 3);
+  s.bounds.x_min(3) = -kInf;
+  s.bounds.x_max(3) = kInf;
+  EXPECT_EQ(MultipleShootingNlp(s, rk4).num_constraints(), 6 * (6 + 2 * 2) + 1 + 3);
   s.constraints_at_subpoints = -1;
   try {
     MultipleShootingNlp bad(s, rk4);
@@ -869,10 +870,10 @@ TEST(TranscriptionSubpoints, OnlyAddRows) {
   MultipleShootingNlp on(s, rk4b);
   const VectorXd w = near_guess(off, 34);
   const VectorXd c_off = eval_c(off, w), c_on = eval_c(on, w);
-  for (int i = 0; i < 6; ++i) EXPECT_EQ(c_on.segment<8>(16 * i), c_off.segment<8>(8 * i)) << i;
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(c_on.segment<8>(13 * i), c_off.segment<8>(8 * i)) << i;
   EXPECT_EQ(c_on.tail<4>(), c_off.tail<4>());
   VectorXd l_off = random_vector(off.num_constraints(), 35, 2.0), l_on = VectorXd::Zero(on.num_constraints());
-  for (int i = 0; i < 6; ++i) l_on.segment<8>(16 * i) = l_off.segment<8>(8 * i);
+  for (int i = 0; i < 6; ++i) l_on.segment<8>(13 * i) = l_off.segment<8>(8 * i);
   l_on.tail<4>() = l_off.tail<4>();
   EXPECT_EQ(dense_hessian(on, w, 0.8, l_on), dense_hessian(off, w, 0.8, l_off));
 }
