@@ -59,6 +59,14 @@ int run_solve(const std::vector<std::string>& args) {
   add_discretization_flags(app, disc);
   std::string execute = "on";
   add_execute_flag(app, execute);
+  int refine = 1;
+  app.add_option("--refine", refine,
+                 "up to LEVELS solves: while the NLPs are solved but the plan is not plan_consistent, solve again "
+                 "with twice the rk4_substeps, warm started from the last solution (needs rk4; the levels tried "
+                 "are recorded in summary.json's discretization.refine_levels); 1: no refinement")
+      ->type_name("LEVELS")
+      ->check(CLI::Range(1, 10))
+      ->capture_default_str();
 
   if (const std::optional<int> rc = parse_args(app, args, "throwbench solve")) return *rc;
 
@@ -75,7 +83,7 @@ int run_solve(const std::vector<std::string>& args) {
       config.goal = goal;
     }
     dir = out.empty() ? "reports/results/solve-" + scenario.name + "-" + backend + "-" + integrator : out;
-    result = run_pipeline(scenario, config);
+    result = refine > 1 ? run_pipeline_refined(scenario, config, refine) : run_pipeline(scenario, config);
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "throwbench solve: %s\n", e.what());
     return 2;

@@ -74,6 +74,11 @@ std::string human_summary(const PipelineResult& r) {
   std::snprintf(buf, sizeof buf, "status %s, %.3f s wall, %.3f s cpu\n", to_string(r.status).c_str(), r.wall_s,
                 r.cpu_s);
   os << buf;
+  if (!r.refine_levels.empty()) {  // run_pipeline_refined: the substeps tried, the times above summed over them
+    os << "refinement: rk4_substeps";
+    for (std::size_t i = 0; i < r.refine_levels.size(); ++i) os << (i ? " -> " : " ") << r.refine_levels[i];
+    os << "\n";
+  }
   os << "verdicts: nlp_solved " << (r.nlp_solved ? "yes" : "NO") << ", plan_consistent "
      << (r.plan_consistent ? "yes" : "NO (" + r.plan_check + ")") << " => " << (r.success() ? "success" : "failure")
      << "; executable " << (!r.execution ? "not run" : r.execution->executable ? "yes" : "NO (" + r.execution->reasons + ")")

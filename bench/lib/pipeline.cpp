@@ -239,4 +239,30 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
   return r;
 }
 
+PipelineResult run_pipeline_refined(const Scenario& scenario, const RunConfig& config, int max_levels) {
+  if (max_levels < 1) throw std::invalid_argument("refine: needs at least 1 level (got " + std::to_string(max_levels) + ")");
+  if (max_levels > 1 && config.integrator != "rk4")
+    throw std::invalid_argument("refine: doubles rk4_substeps, so needs --integrator rk4 (got " + config.integrator + ")");
+  Scenario s = scenario;
+  RunConfig c = config;
+  std::vector<int> levels;
+  double wall = 0, cpu = 0;
+  for (int level = 1;; ++level) {
+    c.integrator_options.rk4_substeps = s.integrator_options.rk4_substeps = config.integrator_options.rk4_substeps
+                                                                             << (level - 1);
+    levels.push_back(c.integrator_options.rk4_substeps);
+    PipelineResult r = run_pipeline(s, c);
+    wall += r.wall_s;
+    cpu += r.cpu_s;
+    if (level == max_levels || !r.nlp_solved || r.plan_consistent) {
+      r.refine_levels = levels;
+      r.wall_s = wall;
+      r.cpu_s = cpu;
+      return r;
+    }
+    c.warm_start.clear();
+    for (const NlpRun& n : r.nlps) c.warm_start.push_back(n.summary);
+  }
+}
+
 }  // namespace tb

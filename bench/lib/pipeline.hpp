@@ -104,6 +104,9 @@ struct PipelineResult {
   /// nlp_solved; nullopt = not run. Its samples are dropped (`throwbench execute RUN_DIR` writes them).
   std::optional<ExecutionResult> execution;
   double wall_s = 0, cpu_s = 0;  ///< sums over the NLPs
+  /// run_pipeline_refined: the rk4_substeps of every level tried, in order (the last one is this result's);
+  /// empty when the run was not refined.
+  std::vector<int> refine_levels;
   std::string message;      ///< empty, or what went wrong outside the backends (e.g. the validation's integration)
 };
 
@@ -126,5 +129,13 @@ struct PipelineResult {
 ///   carries what was solved; the motion is then the failed NLP's returned point (throwing phase only
 ///   when the stopping NLP was not attempted), and validated all the same.
 PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config);
+
+/// Refinement of the discretization until the plan is consistent (`solve --refine LEVELS`): run_pipeline
+/// with the scenario's rk4_substeps M, and while its NLPs are solved but the plan is not plan_consistent,
+/// again with 2M substeps, warm started from the previous level's solutions (primal and multipliers: the
+/// NLPs' sizes do not depend on M), up to max_levels levels in all. Returns the last level's result, with
+/// refine_levels listing the substeps of every level tried and wall_s / cpu_s summed over the levels.
+/// Throws std::invalid_argument unless max_levels >= 1 and, for max_levels > 1, the integrator is rk4.
+PipelineResult run_pipeline_refined(const Scenario& scenario, const RunConfig& config, int max_levels);
 
 }  // namespace tb

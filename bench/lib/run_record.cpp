@@ -315,6 +315,7 @@ RunRecord make_run_record(const PipelineResult& r) {
                         {"rk4_substeps", io.rk4_substeps}, {"rtol", io.rtol},         {"atol", io.atol},
                         {"constraints_at_interval_end", r.scenario.constraints_at_interval_end},
                         {"constraints_at_subpoints", r.scenario.constraints_at_subpoints}};
+  if (!r.refine_levels.empty()) rec.discretization["refine_levels"] = r.refine_levels;
   rec.status = to_string(r.status);
   rec.nlp_solved = r.nlp_solved;
   rec.plan_consistent = r.plan_consistent;

@@ -74,7 +74,8 @@ struct RunRecord {
   double tol = 0, time_limit_s = 0;
   int max_iter = 0;
   /// The discretization used: {delta, N_t, N_s, rk4_substeps, rtol, atol, constraints_at_interval_end,
-  /// constraints_at_subpoints}
+  /// constraints_at_subpoints} and, for a refined run (run_pipeline_refined), refine_levels: the
+  /// rk4_substeps of every level tried (the last is rk4_substeps)
   /// (null for a run that returned nothing).
   nlohmann::json discretization;
   // Verdicts (README "Verdicts").
@@ -130,7 +131,7 @@ enum class RecordJson { kSummary, kResult };
 
 /// summary.json: scenario, source, approach, goal, backend, integrator, hessian (the mode used),
 /// hessian_given, tol, max_iter, time_limit_s, discretization (when known: delta, N_t, N_s, rk4_substeps,
-/// rtol, atol, constraints_at_interval_end, constraints_at_subpoints), status, success (nlp_solved && plan_consistent), nlp_solved,
+/// rtol, atol, constraints_at_interval_end, constraints_at_subpoints, refine_levels when refined), status, success (nlp_solved && plan_consistent), nlp_solved,
 /// plan_consistent, plan_check, executable (null: not run), solver_says_success, nlps (each:
 /// nlp, num_variables, num_constraints, status, native_status, message, solver_says_success, success,
 /// iterations, objective, primal_inf, dual_inf, wall_s, cpu_s, t_eval_s, t_linalg_s, f_evals, grad_evals,

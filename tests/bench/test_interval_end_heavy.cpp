@@ -51,7 +51,12 @@ double min_margin_between_knots(const PipelineResult& r, double& at_end) {
 PipelineResult solve(const std::string& scenario, bool at_interval_end) {
   Scenario s = load_scenario(scenario);
   s.constraints_at_interval_end = at_interval_end;
+  // The end rows alone, at the paper's discretization (one RK4 step, no sub-points; the sub-points' own
+  // test is test_subpoints_heavy.cpp).
+  s.constraints_at_subpoints = 0;
+  s.integrator_options.rk4_substeps = 1;
   RunConfig c;
+  c.integrator_options = s.integrator_options;
   c.solver.time_limit_s = 300;
   const PipelineResult r = run_pipeline(s, c);
   std::printf("%s", human_summary(r).c_str());

@@ -106,6 +106,10 @@ TEST(SolveHeavy, Torque70KeepsTheZmpInsideAndNoBalanceLeavesIt) {
   ASSERT_EQ(off.status, Termination::kSuccess) << human_summary(off);
   EXPECT_FALSE(off.validation.knots_outside_support.empty());
   EXPECT_LT(off.validation.min_margin_knots, 0.0);
+  // Not plan_consistent by design: the verdict requires the margins also without balance rows (README
+  // "Verdicts": a plan that tips is not a motion of the model).
+  EXPECT_FALSE(off.plan_consistent);
+  EXPECT_NE(off.plan_check.find("min margin"), std::string::npos) << off.plan_check;
   std::printf("paper-a2-torque70-nobalance: %zu knots outside the support, first %d, ZMP in [%.4f, %.4f] m\n",
               off.validation.knots_outside_support.size(), off.validation.knots_outside_support.front(),
               off.validation.zmp_min_knots, off.validation.zmp_max_knots);

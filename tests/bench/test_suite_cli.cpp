@@ -229,6 +229,34 @@ TEST(DiscretizationCliSubpoints, FlagReachesTheNlp) {
   fs::remove_all(d);
 }
 
+// --refine LEVELS: a coarse plan (delta 0.125, one RK4 step: not consistent) solved again with doubled
+// substeps, warm started, until consistent or LEVELS levels; the levels tried are in the record.
+TEST(RefineCli, DoublesTheSubstepsAndRecordsTheLevels) {
+  std::string err;
+  EXPECT_EQ(quiet(tb::cli::run_solve, {"--scenario", "paper-a2", "--refine", "0"}, err), 2);
+  EXPECT_NE(err.find("--refine"), std::string::npos) << err;
+  EXPECT_EQ(quiet(tb::cli::run_solve, {"--scenario", "paper-a2", "--integrator", "cvodes", "--refine", "2"}, err), 2);
+  EXPECT_NE(err.find("refine: doubles rk4_substeps, so needs --integrator rk4"), std::string::npos) << err;
+  const fs::path d = fresh_dir("refine");
+  const int rc = quiet(tb::cli::run_solve,
+                       {"--scenario", "paper-a2", "--goal", "11.5", "--delta", "0.125", "--backend", "sqp", "--execute",
+                        "off", "--refine", "3", "--out", (d / "r").string()},
+                       err);
+  const nlohmann::json s = summary_of(d / "r");
+  const nlohmann::json levels = s["discretization"]["refine_levels"];
+  ASSERT_TRUE(levels.is_array()) << s.dump();
+  ASSERT_GE(levels.size(), 2u);  // level 1 is not consistent at this delta (DiscretizationCli.ValuesReachTheNlp)
+  ASSERT_LE(levels.size(), 3u);
+  for (std::size_t i = 0; i < levels.size(); ++i) EXPECT_EQ(levels[i], 1 << i);
+  EXPECT_EQ(s["discretization"]["rk4_substeps"], levels.back());
+  // It stops at the first consistent level, or at the last one.
+  if (levels.size() < 3u) {
+    EXPECT_EQ(s["plan_consistent"], true);
+  }
+  EXPECT_EQ(rc, s["plan_consistent"] == true ? 0 : 3);
+  fs::remove_all(d);
+}
+
 TEST(ExecuteCli, OffLeavesTheVerdictUnmeasuredAndBadValuesAreRefused) {
   const fs::path d = fresh_dir("exec");
   std::string err;
