@@ -37,8 +37,8 @@ TEST(SubpointsHeavy, VelocityBoundHoldsInsideIntervalsOnlyWithSubpoints) {
   const Validation& b = on.validation;
   std::printf("largest relative bound violation on the fine grid: without %.4f (variable %d), with %.4f\n",
               a.max_rel_bound_violation_interval, a.bound_violation_variable, b.max_rel_bound_violation_interval);
-  // Without: q2_dot (variable 5) passes its bound inside an interval by more than the 1 % tolerance, which
-  // fails the verdict; the knots themselves are within their bounds.
+  // Without: q2_dot (variable 5) passes its bound inside an interval by 1.10 % (measured), more than the 1 %
+  // tolerance, which fails the verdict; the knots themselves are within their bounds.
   EXPECT_GT(a.max_rel_bound_violation_interval, PlanTolerances{}.bound);
   EXPECT_EQ(a.bound_violation_variable, 5);
   EXPECT_LT(a.max_bound_violation, 1e-6);
