@@ -209,6 +209,54 @@ TEST(DiscretizationCli, ValuesReachTheNlp) {
   fs::remove_all(d);
 }
 
+// --constraints-at-subpoints: refused outside [0, 64] naming the flag; a value reaches the NLP and the record.
+TEST(DiscretizationCliSubpoints, FlagReachesTheNlp) {
+  std::string err;
+  EXPECT_EQ(quiet(tb::cli::run_solve, {"--scenario", "paper-a2", "--constraints-at-subpoints", "-1"}, err), 2);
+  EXPECT_EQ(err, "throwbench solve: --constraints-at-subpoints: must be an integer in [0, 64] (got -1)\n");
+  EXPECT_EQ(quiet(tb::cli::run_solve, {"--scenario", "paper-a2", "--constraints-at-subpoints", "1.5"}, err), 2);
+  EXPECT_NE(err.find("--constraints-at-subpoints"), std::string::npos) << err;
+  const fs::path d = fresh_dir("disc_sub");
+  const int rc = quiet(tb::cli::run_solve,
+                       {"--scenario", "paper-a2", "--goal", "11.5", "--delta", "0.125", "--backend", "sqp",
+                        "--execute", "off", "--constraints-at-subpoints", "1", "--out", (d / "sub").string()},
+                       err);
+  EXPECT_TRUE(rc == 0 || rc == 1 || rc == 3) << rc << ": " << err;
+  const nlohmann::json s = summary_of(d / "sub");
+  // 18 intervals: 6 defect + 2 balance rows, and one sub-point with 3 velocity + 2 balance rows each
+  EXPECT_EQ(s["nlps"][0]["num_constraints"], 18 * (8 + 5) + 4);
+  EXPECT_EQ(s["discretization"]["constraints_at_subpoints"], 1);
+  fs::remove_all(d);
+}
+
+// --refine LEVELS: a coarse plan (delta 0.125, one RK4 step: not consistent) solved again with doubled
+// substeps, warm started, until consistent or LEVELS levels; the levels tried are in the record.
+TEST(RefineCli, DoublesTheSubstepsAndRecordsTheLevels) {
+  std::string err;
+  EXPECT_EQ(quiet(tb::cli::run_solve, {"--scenario", "paper-a2", "--refine", "0"}, err), 2);
+  EXPECT_NE(err.find("--refine"), std::string::npos) << err;
+  EXPECT_EQ(quiet(tb::cli::run_solve, {"--scenario", "paper-a2", "--integrator", "cvodes", "--refine", "2"}, err), 2);
+  EXPECT_NE(err.find("refine: doubles rk4_substeps, so needs --integrator rk4"), std::string::npos) << err;
+  const fs::path d = fresh_dir("refine");
+  const int rc = quiet(tb::cli::run_solve,
+                       {"--scenario", "paper-a2", "--goal", "11.5", "--delta", "0.125", "--backend", "sqp", "--execute",
+                        "off", "--refine", "3", "--out", (d / "r").string()},
+                       err);
+  const nlohmann::json s = summary_of(d / "r");
+  const nlohmann::json levels = s["discretization"]["refine_levels"];
+  ASSERT_TRUE(levels.is_array()) << s.dump();
+  ASSERT_GE(levels.size(), 2u);  // level 1 is not consistent at this delta (DiscretizationCli.ValuesReachTheNlp)
+  ASSERT_LE(levels.size(), 3u);
+  for (std::size_t i = 0; i < levels.size(); ++i) EXPECT_EQ(levels[i], 1 << i);
+  EXPECT_EQ(s["discretization"]["rk4_substeps"], levels.back());
+  // It stops at the first consistent level, or at the last one.
+  if (levels.size() < 3u) {
+    EXPECT_EQ(s["plan_consistent"], true);
+  }
+  EXPECT_EQ(rc, s["plan_consistent"] == true ? 0 : 3);
+  fs::remove_all(d);
+}
+
 TEST(ExecuteCli, OffLeavesTheVerdictUnmeasuredAndBadValuesAreRefused) {
   const fs::path d = fresh_dir("exec");
   std::string err;
