@@ -155,7 +155,8 @@ TEST(RunRecordWriters, SummaryJsonCarriesTheDocumentedKeysAndReadsBack) {
             (std::set<std::string>{"primal_inf", "bound_violation", "dual_inf", "complementarity", "message"}));
   EXPECT_EQ(keys(j["verified"]), (std::set<std::string>{"primal_inf", "dual_inf"}));
   EXPECT_EQ(keys(j["discretization"]), (std::set<std::string>{"delta", "N_t", "N_s", "rk4_substeps", "rtol", "atol",
-                                                              "constraints_at_interval_end"}));
+                                                              "constraints_at_interval_end",
+                                                              "constraints_at_subpoints"}));
   EXPECT_EQ(keys(j["plan_tolerances"]),
             (std::set<std::string>{"defect", "bound", "margin", "landing", "rest", "accuracy_fraction"}));
   EXPECT_EQ(j["hessian"], "quasi-newton");
