@@ -211,4 +211,18 @@ inline Report check_dense(const Fn& f, const Eigen::VectorXd& w, const Eigen::Ma
   return r;
 }
 
+/// Judges a derivative A against a reference B computed another way (no differences: e.g. CVODES's forward
+/// sensitivities against the AD Jacobian of RK4 with many substeps), entry by entry with the same rule.
+inline Report compare(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Options& o = {}) {
+  Report r;
+  for (int i = 0; i < A.rows(); ++i) {
+    const double scale = std::max(A.row(i).cwiseAbs().maxCoeff(), 1e-300);
+    for (int j = 0; j < A.cols(); ++j) {
+      detail::judge(r, i, j, A(i, j), B(i, j), std::max(std::abs(A(i, j)), o.floor * scale));
+      ++r.checked;
+    }
+  }
+  return r;
+}
+
 }  // namespace tb::derivative_check

@@ -10,6 +10,7 @@
 #include "integrators/rk4.hpp"
 #include "problem/model/robot.hpp"
 #include "problem/ocp/robot_dynamics.hpp"
+#include "tests/derivative_check.hpp"
 #include "tests/integrators/test_systems.hpp"
 
 namespace tb {
@@ -113,13 +114,14 @@ TEST(Cvodes, RobotFlowAndSensitivitiesMatchRk4WithManySubsteps) {
       cv.step(robot, c.x, c.u, kDelta, xv, nullptr);
       return (xv - x_rk).cwiseAbs().cwiseQuotient(scale).maxCoeff();
     }();
-    const double dj = rel_err(J_cv, J_rk);
+    const derivative_check::Report rj = derivative_check::compare(J_cv, J_rk);  // entry by entry
+    const double dj = rj.worst;
     std::printf("cvodes vs rk4 loaded=%d: |x_cv - x_rk4(50)|_rel = %.2e (no sens %.2e), "
-                "|J_cv - J_rk4(200)|/|J| = %.2e\n",
+                "J_cv vs J_rk4(200): worst relative entry %.2e\n",
                 c.loaded, dx, dx_sens_off, dj);
     EXPECT_LT(dx, 1e-8);
     EXPECT_LT(dx_sens_off, 1e-8);
-    EXPECT_LT(dj, 1e-6);
+    EXPECT_LT(dj, 1e-6) << rj.describe();
     EXPECT_GT((x_cv - c.x).cwiseAbs().maxCoeff(), 1e-4);  // the state moved: the comparison means something
   }
 }
