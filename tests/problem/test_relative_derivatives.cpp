@@ -13,6 +13,7 @@
 #include "problem/ocp/scenario.hpp"
 #include "problem/ocp/transcription.hpp"
 #include "tests/derivative_check.hpp"
+#include "tests/problem/nlp_points.hpp"
 
 namespace tb {
 namespace test_relative_derivatives {
@@ -95,24 +96,7 @@ TEST(RelativeDerivativeChecker, ColumnGroupsShareNoRow) {
   EXPECT_EQ(total, 8);
 }
 
-// A point away from rest: configurations moved by up to 0.1, velocities up to 0.5, inputs up to 20 % of
-// their bounds (39 N m, 6 N m).
-VectorXd random_point(const MultipleShootingNlp& nlp, unsigned seed) {
-  std::mt19937 gen(seed);
-  std::uniform_real_distribution<double> U(-1.0, 1.0);
-  VectorXd w(nlp.num_variables());
-  nlp.initial_point(w);
-  for (int i = 0; i <= nlp.num_intervals(); ++i) {
-    for (int j = 0; j < 3; ++j) w(nlp.x_index(i) + j) += 0.1 * U(gen);
-    for (int j = 3; j < 6; ++j) w(nlp.x_index(i) + j) += 0.5 * U(gen);
-    if (i < nlp.num_intervals()) {
-      w(nlp.u_index(i)) = 1.2 * U(gen);
-      w(nlp.u_index(i) + 1) = 8.0 * U(gen);
-      w(nlp.u_index(i) + 2) = 8.0 * U(gen);
-    }
-  }
-  return w;
-}
+using test_points::near_guess;
 
 /// (26) of paper-a2, at the paper's delta = 0.025 s or a coarser one.
 Scenario paper_a2(double delta) {
@@ -157,7 +141,7 @@ TEST(PaperA2RelativeDerivatives, JacobianEntriesAtRandomPoints) {
   auto c = [&](const VectorXd& v) { return a.c(v); };
   for (unsigned seed : {3u, 17u}) {
     SCOPED_TRACE(seed);
-    const VectorXd w = random_point(a.nlp, seed);
+    const VectorXd w = near_guess(a.nlp, seed);
     const std::vector<double> J = a.jacobian(w);
     const dc::SparseDifferences diff = dc::sparse_differences(c, w, m, sp);
     const dc::Report r = dc::judge_sparse(diff, sp, J);
@@ -191,7 +175,7 @@ TEST(PaperA2RelativeDerivatives, DenseCheckWithStructuralZerosOnACoarseGrid) {
   PaperA2 a(0.25);
   const int n = a.nlp.num_variables(), m = a.nlp.num_constraints();
   ASSERT_EQ(n, 9 * 9 + 6);
-  const VectorXd w = random_point(a.nlp, 13);
+  const VectorXd w = near_guess(a.nlp, 13);
   const Sparsity& js = a.nlp.jacobian_sparsity();
   const std::vector<double> jv = a.jacobian(w);
   MatrixXd J = MatrixXd::Zero(m, n);

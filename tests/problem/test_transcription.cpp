@@ -14,6 +14,7 @@
 #include "integrators/rk4.hpp"
 #include "problem/model/model.hpp"
 #include "tests/derivative_check.hpp"
+#include "tests/problem/nlp_points.hpp"
 
 namespace tb::test_transcription {
 namespace {
@@ -56,24 +57,7 @@ OcpSpec paper_a2(int Nt = 40, int Ns = 50, double goal = 12.5) {
   return s;
 }
 
-// A point near the default guess: configurations moved by up to 0.1, velocities up to 0.5, inputs up to
-// 20 % of their bounds.
-VectorXd near_guess(const MultipleShootingNlp& nlp, unsigned seed) {
-  std::mt19937 gen(seed);
-  std::uniform_real_distribution<double> U(-1.0, 1.0);
-  VectorXd w(nlp.num_variables());
-  nlp.initial_point(w);
-  for (int i = 0; i <= nlp.num_intervals(); ++i) {
-    for (int j = 0; j < 3; ++j) w(nlp.x_index(i) + j) += 0.1 * U(gen);
-    for (int j = 3; j < 6; ++j) w(nlp.x_index(i) + j) += 0.5 * U(gen);
-    if (i < nlp.num_intervals()) {
-      w(nlp.u_index(i)) = 1.2 * U(gen);
-      w(nlp.u_index(i) + 1) = 8.0 * U(gen);
-      w(nlp.u_index(i) + 2) = 8.0 * U(gen);
-    }
-  }
-  return w;
-}
+using test_points::near_guess;
 
 VectorXd random_vector(int n, unsigned seed, double scale = 1.0) {
   std::mt19937 gen(seed);
