@@ -5,40 +5,72 @@
 #  2. the optimized build (build/release): the heavy test executables and throwbench (build preset
 #     "heavy"; throwbench-micro is built by scripts/demo.sh, not here), and the tests labelled "heavy"
 #     (paper-scale solves, e.g. dense SLSQP on 816 variables).
-# The closing lines are ctest's own, of both runs (CI reads them).
+# The two halves run side by side (HALVES=serial runs them one after the other): each alone leaves a core
+# idle for long stretches (the last link of a build, a minute-long heavy test), and no test reads a clock,
+# so sharing the machine changes no result. The optimized half's output goes to build/test-logs/heavy.out
+# and is printed when it fails. The closing lines are ctest's own, of both runs (CI reads them).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 scripts/deps.sh
 JOBS=${JOBS:-$(nproc)}
+HALVES=${HALVES:-parallel}
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1}
 logs=build/test-logs
 mkdir -p "$logs"
+rm -f "$logs"/*.phases
 
 start=$(date +%s)
-summary=()
-phase() {  # phase <name> <command...>: runs it, records its wall time
-  local name=$1 t0; shift
+phase() {  # phase <half> <name> <command...>: runs it, records its wall time in <half>.phases
+  local half=$1 name=$2 t0; shift 2
   t0=$(date +%s)
   "$@"
-  summary+=("$(printf '  %-28s %5d s' "$name" $(( $(date +%s) - t0 )))")
+  printf '  %-28s %5d s\n' "$name" $(( $(date +%s) - t0 )) >> "$logs/$half.phases"
 }
 ctest_logged() {  # ctest_logged <log> <ctest args...>: ctest, its output also kept for the summary
   local log=$1; shift
   ctest "$@" 2>&1 | tee "$log"
 }
+optimized_half() {
+  phase heavy "build release (heavy)" cmake --build --preset heavy -j "$JOBS"
+  phase heavy "ctest heavy" ctest_logged "$logs/heavy.log" --preset heavy -j "$JOBS"
+}
 
-phase "configure asan" scripts/configure.sh asan
-phase "build asan (tests_light)" cmake --build --preset asan -j "$JOBS"
-phase "ctest asan" ctest_logged "$logs/asan.log" --preset asan -j "$JOBS"
-phase "configure release" scripts/configure.sh release
-phase "build release (heavy)" cmake --build --preset heavy -j "$JOBS"
-phase "ctest heavy" ctest_logged "$logs/heavy.log" --preset heavy -j "$JOBS"
+phase asan "configure asan" scripts/configure.sh asan
+phase heavy "configure release" scripts/configure.sh release
+heavy_pid=
+if [ "$HALVES" = serial ]; then
+  optimized_half
+else
+  # In a process group of its own (job control on for this one job), so that it can be ended whole: it
+  # does not outlive this script, whichever way the script ends.
+  set -m
+  optimized_half > "$logs/heavy.out" 2>&1 &
+  heavy_pid=$!
+  set +m
+  trap 'if [ -n "$heavy_pid" ]; then kill -- -"$heavy_pid" 2>/dev/null || true; fi' EXIT
+  trap 'exit 130' INT
+  trap 'exit 143' TERM
+  trap 'exit 129' HUP
+fi
+phase asan "build asan (tests_light)" cmake --build --preset asan -j "$JOBS"
+phase asan "ctest asan" ctest_logged "$logs/asan.log" --preset asan -j "$JOBS"
+if [ -n "$heavy_pid" ]; then
+  heavy_status=0
+  wait "$heavy_pid" || heavy_status=$?
+  heavy_pid=
+  if [ "$heavy_status" -ne 0 ]; then
+    echo "test.sh: the optimized half (heavy tests) failed; the end of $logs/heavy.out:"
+    tail -n 60 "$logs/heavy.out"
+    exit "$heavy_status"
+  fi
+fi
 
 echo
-echo "test.sh: all tests passed in $(( $(date +%s) - start )) s"
-printf '%s\n' "${summary[@]}"
+echo "test.sh: all tests passed in $(( $(date +%s) - start )) s (halves: $HALVES)"
+cat "$logs/asan.phases"
+cat "$logs/heavy.phases"
 for run in asan heavy; do
   echo "-- ctest $run:"
   sed -n '/tests passed, /,$p' "$logs/$run.log"
