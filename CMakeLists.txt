@@ -20,7 +20,7 @@ option(THROWBENCH_TESTS "Build the tests" ON)
 option(THROWBENCH_HEAVY_TESTS "Also define the heavy (paper-scale) tests; off in the sanitizer build" ON)
 # On in the presets (scripts/test.sh, scripts/demo.sh) to cut build time; off by default, so that a plain build
 # compiles every file alone and catches a file that relies on another's includes.
-option(THROWBENCH_UNITY_BUILD "Compile the tests, the experiment library and the CLI a few files per translation unit" OFF)
+option(THROWBENCH_UNITY_BUILD "Compile the tests and every layer a few files per translation unit" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(THROWBENCH_WERROR)

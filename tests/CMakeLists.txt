@@ -8,22 +8,39 @@
 add_custom_target(tests_light)
 add_custom_target(tests_heavy)
 
-# Properties of the tests gtest_discover_tests finds when ctest runs. Its PROPERTIES option splits a
-# list value ("heavy;bench" became LABELS heavy and a property named "bench"), so they are set here, from a
-# file ctest reads after the discovered tests; a test executable that is not built gets them too, so
-# `ctest -L <folder>` reports it as not built rather than skipping it.
-function(_throwbench_test_properties target labels timeout)
-  set(_file ${CMAKE_CURRENT_BINARY_DIR}/${target}_properties.cmake)
-  file(CONFIGURE OUTPUT ${_file} CONTENT [[
-if(DEFINED @target@_TESTS)
-  set(_tests ${@target@_TESTS})
-else()
-  set(_tests @target@_NOT_BUILT)
+# One ctest test per GoogleTest suite, `<target>/<Suite>` running `<target> --gtest_filter=<Suite>.*`, listed
+# when ctest starts (the executable's --gtest_list_tests), so a new TEST needs no CMake change. Not one per
+# TEST as gtest_discover_tests makes them: every process of a sanitized test executable costs about 0.25 CPU-s
+# before its first test (the shadow memory, 44 shared libraries), which for 264 tests was a third of the
+# sanitized tests' CPU time. A test executable that is not built becomes the failing test
+# `<target>/NOT_BUILT`, so `ctest -L <folder>` reports it rather than skipping it.
+function(_throwbench_test_suites target labels timeout)
+  set(_file ${CMAKE_CURRENT_BINARY_DIR}/${target}_suites.cmake)
+  set(_exe $<TARGET_FILE:${target}>)
+  set(_wd ${PROJECT_SOURCE_DIR})
+  file(CONFIGURE OUTPUT ${_file}.in CONTENT [[
+set(_exe [==[@_exe@]==])
+set(_props LABELS [==[@labels@]==] TIMEOUT @timeout@ WORKING_DIRECTORY [==[@_wd@]==])
+if(NOT EXISTS "${_exe}")
+  add_test(@target@/NOT_BUILT @target@_NOT_BUILT)
+  set_tests_properties(@target@/NOT_BUILT PROPERTIES ${_props})
+  return()
 endif()
-if(_tests)
-  set_tests_properties(${_tests} PROPERTIES LABELS [==[@labels@]==] TIMEOUT @timeout@)
+execute_process(COMMAND "${_exe}" --gtest_list_tests WORKING_DIRECTORY [==[@_wd@]==] TIMEOUT 60
+                OUTPUT_VARIABLE _out ERROR_VARIABLE _err RESULT_VARIABLE _rc)
+if(NOT _rc EQUAL 0)
+  message(FATAL_ERROR "${_exe} --gtest_list_tests failed (${_rc}): ${_err}")
 endif()
+string(REPLACE "\n" ";" _lines "${_out}")
+foreach(_line IN LISTS _lines)
+  # A suite's line is its name and a dot at the start of the line (typed suites add "  # TypeParam = ...").
+  if(_line MATCHES "^([A-Za-z_][A-Za-z0-9_/]*)\\.")
+    add_test(@target@/${CMAKE_MATCH_1} "${_exe}" "--gtest_filter=${CMAKE_MATCH_1}.*")
+    set_tests_properties(@target@/${CMAKE_MATCH_1} PROPERTIES ${_props})
+  endif()
+endforeach()
 ]] @ONLY)
+  file(GENERATE OUTPUT ${_file} INPUT ${_file}.in)
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${_file})
 endfunction()
 
@@ -65,9 +82,7 @@ function(_throwbench_test_executable target set labels sources)
     # time, while the time the tests run is spent in the (still -O1) libraries.
     target_compile_options(${target} PRIVATE -O0)
   endif()
-  gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  _throwbench_test_properties(${target} "${labels}" 900)
+  _throwbench_test_suites(${target} "${labels}" 900)
 endfunction()
 
 throwbench_add_tests(problem)

@@ -8,10 +8,6 @@
 
 namespace tb::sqp {
 
-namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
-}  // namespace
-
 bool SqpRun::steer(SolveSummary& s, double theta, double nu_ref, double elastic_tol, QpResult& res, double& nu_qp) {
   // After Byrd, Nocedal & Waltz 2008: compare with the best achievable linearized violation m_inf and
   // raise the elastic weight until the step achieves a tenth of that reduction; failing that, take the

@@ -8,10 +8,6 @@
 
 namespace tb::sqp {
 
-namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
-}  // namespace
-
 SqpRun::SqpRun(Nlp& nlp, const SolverOptions& so, const SqpOptions& o, Clock::time_point t0)
     : so_(so),
       o_(o),
