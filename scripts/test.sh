@@ -14,6 +14,9 @@ cd "$(dirname "$0")/.."
 
 scripts/deps.sh
 JOBS=${JOBS:-$(nproc)}
+# Tests at twice as many at once as cores: a long suite that starts late then shares the machine instead
+# of running on alone at the end (no test reads a clock, so sharing changes no result).
+CTEST_JOBS=${CTEST_JOBS:-$(( 2 * JOBS ))}
 HALVES=${HALVES:-parallel}
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1}
@@ -34,7 +37,7 @@ ctest_logged() {  # ctest_logged <log> <ctest args...>: ctest, its output also k
 }
 optimized_half() {
   phase heavy "build release (heavy)" cmake --build --preset heavy -j "$JOBS"
-  phase heavy "ctest heavy" ctest_logged "$logs/heavy.log" --preset heavy -j "$JOBS"
+  phase heavy "ctest heavy" ctest_logged "$logs/heavy.log" --preset heavy -j "$CTEST_JOBS"
 }
 
 phase asan "configure asan" scripts/configure.sh asan
@@ -55,7 +58,7 @@ else
   trap 'exit 129' HUP
 fi
 phase asan "build asan (tests_light)" cmake --build --preset asan -j "$JOBS"
-phase asan "ctest asan" ctest_logged "$logs/asan.log" --preset asan -j "$JOBS"
+phase asan "ctest asan" ctest_logged "$logs/asan.log" --preset asan -j "$CTEST_JOBS"
 if [ -n "$heavy_pid" ]; then
   heavy_status=0
   wait "$heavy_pid" || heavy_status=$?

@@ -32,12 +32,23 @@ if(NOT _rc EQUAL 0)
   message(FATAL_ERROR "${_exe} --gtest_list_tests failed (${_rc}): ${_err}")
 endif()
 string(REPLACE "\n" ";" _lines "${_out}")
+set(_suites)
 foreach(_line IN LISTS _lines)
-  # A suite's line is its name and a dot at the start of the line (typed suites add "  # TypeParam = ...").
+  # A suite's line is its name and a dot at the start of the line (typed suites add "  # TypeParam = ..."),
+  # each of its tests an indented line below it.
   if(_line MATCHES "^([A-Za-z_][A-Za-z0-9_/]*)\\.")
-    add_test(@target@/${CMAKE_MATCH_1} "${_exe}" "--gtest_filter=${CMAKE_MATCH_1}.*")
-    set_tests_properties(@target@/${CMAKE_MATCH_1} PROPERTIES ${_props})
+    set(_suite ${CMAKE_MATCH_1})
+    list(APPEND _suites ${_suite})
+    set(_count_${_suite} 0)
+  elseif(_line MATCHES "^  [A-Za-z_]" AND DEFINED _suite)
+    math(EXPR _count_${_suite} "${_count_${_suite}} + 1")
   endif()
+endforeach()
+foreach(_suite IN LISTS _suites)
+  add_test(@target@/${_suite} "${_exe}" "--gtest_filter=${_suite}.*")
+  # COST orders a run without timings of earlier runs (a clean clone): suites with more tests start first,
+  # so that no long suite starts last.
+  set_tests_properties(@target@/${_suite} PROPERTIES ${_props} COST ${_count_${_suite}})
 endforeach()
 ]] @ONLY)
   file(GENERATE OUTPUT ${_file} INPUT ${_file}.in)
