@@ -85,8 +85,10 @@ function(_throwbench_test_executable target set labels sources)
   target_compile_definitions(${target} PRIVATE THROWBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
   if(THROWBENCH_UNITY_BUILD)
-    # A few test files per translation unit: each parses GoogleTest, Eigen and the layers' headers once.
-    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 3)
+    # Six test files per translation unit: each parses GoogleTest, Eigen and the layers' headers, and
+    # instantiates what its files share, once (problem's tests: 98 CPU-s as two units, 127 as four; 2.1 GB
+    # for the largest unit).
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
   endif()
   if(THROWBENCH_SANITIZE)
     # The test files themselves unoptimized under the sanitizers: they are half the test build's compile
