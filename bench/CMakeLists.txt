@@ -25,7 +25,17 @@ if(THROWBENCH_UNITY_BUILD)
   set_target_properties(throwbench_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
 endif()
 
-add_executable(throwbench throwbench_main.cpp)
+# `throwbench --version`: the project's version and the source tree's git commit, read at every build by
+# cmake/VersionInfo.cmake (no network; "unknown" outside a git checkout); the file changes only with the commit.
+set(_version_cpp ${CMAKE_CURRENT_BINARY_DIR}/version_info.cpp)
+add_custom_target(throwbench_version_info
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DVERSION=${PROJECT_VERSION} -DOUT=${_version_cpp}
+          -P ${PROJECT_SOURCE_DIR}/cmake/VersionInfo.cmake
+  BYPRODUCTS ${_version_cpp}
+  COMMENT "throwbench version and git commit"
+  VERBATIM)
+add_executable(throwbench throwbench_main.cpp ${_version_cpp})
+add_dependencies(throwbench throwbench_version_info)
 target_link_libraries(throwbench PRIVATE throwbench_cli)
 
 file(GLOB THROWBENCH_MICRO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/micro/*.cpp)

@@ -6,17 +6,23 @@
 
 #include "bench/cli/commands.hpp"
 
+namespace tb {
+std::string version_text();  // generated at build time by cmake/VersionInfo.cmake (bench/CMakeLists.txt)
+}  // namespace tb
+
 namespace {
 
 const char* kUsage =
     "usage: throwbench <command> [options]   (throwbench <command> --help for its options)\n"
+    "       throwbench --version              (the version and the git commit it was built from)\n"
     "\n"
     "commands:\n"
     "  model      evaluate the robot model at one state and input, print JSON\n"
     "  solve      solve one scenario (an approach's pipeline of NLPs) with one backend, write CSV/JSON\n"
     "  suite      run a benchmark matrix (scenarios x backends x integrators x settings), write runs.csv\n"
     "  max-range  largest reachable goal of a scenario, cold and warm-started\n"
-    "  execute    execute a run's plan in MuJoCo with contacts (tracking controller), write execution.json\n";
+    "  execute    execute a run's plan in MuJoCo with contacts (tracking controller), write execution.json\n"
+    "  list       list scenarios|robots|matrices|backends|integrators: the names the commands accept\n";
 
 }  // namespace
 
@@ -33,11 +39,16 @@ int main(int argc, char** argv) {
     if (cmd == "suite") return tb::cli::run_suite(args);
     if (cmd == "max-range") return tb::cli::run_max_range(args);
     if (cmd == "execute") return tb::cli::run_execute(args);
+    if (cmd == "list") return tb::cli::run_list(args);
+    if (cmd == "--version" || cmd == "version") {
+      std::printf("%s\n", tb::version_text().c_str());
+      return 0;
+    }
     if (cmd == "-h" || cmd == "--help" || cmd == "help") {
       std::fputs(kUsage, stdout);
       return 0;
     }
-    std::fprintf(stderr, "throwbench: unknown command '%s' (known: model, solve, suite, max-range, execute)\n", cmd.c_str());
+    std::fprintf(stderr, "throwbench: unknown command '%s' (known: model, solve, suite, max-range, execute, list, --version)\n", cmd.c_str());
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "throwbench %s: %s\n", cmd.c_str(), e.what());

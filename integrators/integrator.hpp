@@ -4,6 +4,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "integrators/dynamics.hpp"
 
@@ -53,5 +54,7 @@ class Integrator {
 
 /// Creates "rk4" or "cvodes"; throws std::invalid_argument naming the unknown integrator and the known ones.
 std::unique_ptr<Integrator> create_integrator(const std::string& name, const IntegratorOptions& options = {});
+/// The names create_integrator() knows.
+std::vector<std::string> integrator_names();
 
 }  // namespace tb

@@ -514,11 +514,11 @@ class Report:
                 self.savings.append((f"{scen} {mr[0].get('backend', '')}", saving))
             self.mr.setdefault(scen, []).append(max(out["cold"], out["warm"]) if not all(
                 math.isnan(v) for v in out.values()) else math.nan)
-            rows.append([scen, mr[0].get("backend", ""), mr[0].get("integrator", ""), mr[0].get("start", ""),
+            rows.append([scen, mr[0].get("backend", ""), mr[0].get("integrator", ""), mr[0].get("first_goal_m", ""),
                          fmt(out["cold"], "g"), fmt(out["warm"], "g"), len(pairs), fmt(total_c, ".3g"),
                          fmt(total_w, ".3g"), fmt(saving, ".2f") + "×", fmt(med, ".2f") + "×"])
             figs.append((f"max_range_{safe(name)}.png", mr, f"{scen}, {mr[0].get('backend', '')}"))
-        self.add(table(["scenario", "backend", "integrator", "start goal", "max goal cold", "max goal warm",
+        self.add(table(["scenario", "backend", "integrator", "first goal [m]", "max goal cold", "max goal warm",
                         "goals solved both ways", "cold total [s]", "warm total [s]", "saving (totals)",
                         "saving (median ratio)"], rows))
         self.add("Goals increase in fixed steps from the start goal; the search begins at the first goal solved "

@@ -14,7 +14,11 @@ echo "demo: the model at the paper's initial state (throwbench model --u hold):"
 ./build/release/bin/throwbench model --x 9.3647,1.4062,1.5707963267948966,0,0,0 --u hold --loaded 1
 
 OUT=${OUT:-reports/results/quick}
-rm -rf "$OUT"  # a fresh measurement each time (reports/results/ is not tracked)
+# A fresh measurement each time (reports/results/ is not tracked): the previous demo's folder is removed.
+if [ -e "$OUT" ]; then
+  echo "demo: removing $OUT (the previous demo's results) for a fresh measurement"
+  rm -rf "$OUT"
+fi
 ./build/release/bin/throwbench suite --matrix quick --out "$OUT"
 # Two plans executed in MuJoCo with contacts, closed and open loop: paper-a2 (little feedback needed) and
 # aggressive-c2-s1 (an arm held upright while the base accelerates: open loop it misses). Exit status 1 of

@@ -14,7 +14,9 @@ std::unique_ptr<Solver> create_solver(const std::string& name) {
   if (name == "ipopt") return make_ipopt_solver();
   if (name == "slsqp") return make_slsqp_solver();
   if (name == "sqp") return make_sqp_solver();
-  throw std::invalid_argument("--backend: unknown backend '" + name + "' (known: ipopt, slsqp, sqp)");
+  std::string known;
+  for (const std::string& n : solver_names()) known += (known.empty() ? "" : ", ") + n;
+  throw std::invalid_argument("--backend: unknown backend '" + name + "' (known: " + known + ")");
 }
 
 }  // namespace tb

@@ -14,6 +14,7 @@
 #include "bench/cli/commands.hpp"
 #include "bench/lib/max_range.hpp"
 #include "bench/lib/pipeline.hpp"
+#include "integrators/integrator.hpp"
 #include "problem/model/robot.hpp"
 #include "problem/ocp/scenario.hpp"
 
@@ -43,6 +44,7 @@ void print_result(const MaxRangeParams& p, const MaxRangeResult& res) {
   } else {
     std::printf("\n");
   }
+  std::printf("%s\n", search_end_text(res).c_str());
   std::printf("csv: %s\n", p.out_csv.c_str());
 }
 
@@ -89,8 +91,7 @@ int run_max_range(const std::vector<std::string>& args) {
     p.scenario = load_scenario(scenario_arg);
     apply_discretization_flags(disc, p.scenario);
     (void)create_solver(backend);  // names checked here, before any child runs
-    if (integrator != "rk4" && integrator != "cvodes")
-      throw std::invalid_argument("--integrator: unknown integrator '" + integrator + "' (known: rk4, cvodes)");
+    (void)create_integrator(integrator);
     p.config = make_run_config(backend, integrator, hessian, tol, max_iter, timeout);
     p.config.integrator_options = p.scenario.integrator_options;  // the scenario's discretization, flags applied
     p.step = step;

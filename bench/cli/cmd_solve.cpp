@@ -13,6 +13,7 @@
 #include "bench/lib/output_results.hpp"
 #include "bench/lib/pipeline.hpp"
 #include "bench/lib/run_record.hpp"
+#include "integrators/integrator.hpp"
 
 namespace tb::cli {
 
@@ -39,7 +40,7 @@ int run_solve(const std::vector<std::string>& args) {
   app.add_option("--goal", goal, "x_goal [m], overrides the scenario's goal (default: the scenario's)");
   app.add_option("--backend", backend, "NLP backend")->check(CLI::IsMember(solver_names()))->capture_default_str();
   app.add_option("--integrator", integrator, "integrator of the multiple-shooting defects")
-      ->check(CLI::IsMember({"rk4", "cvodes"}))
+      ->check(CLI::IsMember(integrator_names()))
       ->capture_default_str();
   app.add_option("--hessian", hessian,
                  "Lagrangian Hessian: exact (by AD) or quasi-newton; exact needs second derivatives, so with "

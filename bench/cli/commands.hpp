@@ -13,5 +13,6 @@ int run_solve(const std::vector<std::string>& args);      // bench/cli/cmd_solve
 int run_suite(const std::vector<std::string>& args);      // bench/cli/cmd_suite.cpp
 int run_max_range(const std::vector<std::string>& args);  // bench/cli/cmd_max_range.cpp
 int run_execute(const std::vector<std::string>& args);    // bench/cli/cmd_execute.cpp
+int run_list(const std::vector<std::string>& args);       // bench/cli/cmd_list.cpp
 
 }  // namespace tb::cli

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -70,7 +71,7 @@ std::vector<std::string> csv_row(const MaxRangeParams& p, const GoalSolve& g) {
       .set("approach", p.scenario.approach)
       .set("backend", p.config.backend)
       .set("integrator", p.config.integrator)
-      .set("start", p.start)
+      .set("first_goal_m", p.start)
       .set("goal", g.goal)
       .set("warm_start", g.start)
       .set("status", r.status.empty() ? std::string("unknown") : r.status)
@@ -99,10 +100,27 @@ double median(std::vector<double> v) {
 
 const std::vector<std::string>& max_range_columns() {
   static const std::vector<std::string> c = {
-      "scenario", "approach", "backend", "integrator", "start", "goal", "warm_start", "status", "success",
+      "scenario", "approach", "backend", "integrator", "first_goal_m", "goal", "warm_start", "status", "success",
       "iterations", "wall_s", "objective", "landing_error_m", "release_vx", "release_vz", "flight_time", "range",
       "nlp_solved", "plan_consistent"};
   return c;
+}
+
+std::string search_end_text(const MaxRangeResult& res) {
+  char goal[32];
+  std::snprintf(goal, sizeof goal, "%.4g", res.end_goal);
+  const std::string at = goal;
+  switch (res.end) {
+    case MaxRangeResult::End::kStop:
+      return res.end_goal_reached ? "search stopped at --stop " + at +
+                                        " m, which was reached: the largest reachable goal may be larger (raise --stop)"
+                                  : "search stopped at --stop " + at + " m";
+    case MaxRangeResult::End::kNotReached:
+      return "search ended at goal " + at + " m, reached neither cold nor warm";
+    case MaxRangeResult::End::kTimeout:
+      return "search ended at goal " + at + " m: its cold solve timed out before any goal was reached";
+  }
+  return "";
 }
 
 MaxRangeResult search_max_range(const MaxRangeParams& p) {
@@ -124,7 +142,8 @@ MaxRangeResult search_max_range(const MaxRangeParams& p) {
   };
   for (int i = 0;; ++i) {
     const double goal = std::round((p.start + i * p.step) * 1e9) / 1e9;
-    if (goal > p.stop + 1e-9) break;
+    if (goal > p.stop + 1e-9) break;  // res.end stays kStop
+    res.end_goal = goal;
     const Solved cold = solve_goal(p.scenario, p.config, goal, p.timeout_s, tmp);
     record(goal, "cold", cold);
     Solved warm;
@@ -152,9 +171,12 @@ MaxRangeResult search_max_range(const MaxRangeParams& p) {
       previous = warm.solution;
     else if (cold.record.nlp_solved)
       previous = cold.solution;
+    res.end_goal_reached = cold_ok || warm_ok;
     if (cold_ok || warm_ok) continue;
-    if (res.any_reached || cold.record.status == "timeout")
-      break;  // reached neither cold nor warm (or out of time): the search ends
+    if (res.any_reached || cold.record.status == "timeout") {  // reached neither cold nor warm (or out of time)
+      res.end = res.any_reached ? MaxRangeResult::End::kNotReached : MaxRangeResult::End::kTimeout;
+      break;
+    }
     // (not reached yet: a lower goal can fail where higher ones solve, e.g. Approach 0's (14) returning a
     // release state at rest that (18) cannot reach; the search begins at the first goal reached)
   }

@@ -14,7 +14,8 @@
 
 namespace tb {
 
-/// The max-range CSV's columns: scenario, approach, backend, integrator, start, goal, warm_start, status,
+/// The max-range CSV's columns: scenario, approach, backend, integrator, first_goal_m (the search's first
+/// goal, --start), goal, warm_start (cold or warm), status,
 /// success (nlp_solved && plan_consistent), iterations, wall_s, objective, landing_error_m, release_vx,
 /// release_vz, flight_time, range, nlp_solved, plan_consistent.
 const std::vector<std::string>& max_range_columns();
@@ -46,6 +47,14 @@ struct MaxRangeResult {
   int both = 0;
   double total_cold_s = 0, total_warm_s = 0, median_ratio = kNone;
   double saving() const { return total_warm_s > 0 ? total_cold_s / total_warm_s : kNone; }
+  /// Why the search ended, at goal `end_goal`: kStop, every goal up to --stop tried (the last one reached or
+  /// not: a reached last goal means the largest reachable goal may lie beyond it); kNotReached, the first goal
+  /// after a reached one that was reached neither cold nor warm; kTimeout, a cold solve timed out before any
+  /// goal was reached.
+  enum class End { kStop, kNotReached, kTimeout };
+  End end = End::kStop;
+  double end_goal = kNone;
+  bool end_goal_reached = false;  ///< kStop only: the last goal tried was reached (cold or warm)
 };
 
 /// Runs the search. The search begins at the first goal reached (lower goals are tried cold and recorded; a
@@ -53,5 +62,9 @@ struct MaxRangeResult {
 /// reached when its run is a success (nlp_solved and plan_consistent). The warm solve of goal g starts from
 /// the latest nlp_solved solution (warm if solved, else cold), primal and multipliers. Throws std::runtime_error when the CSV cannot be written.
 MaxRangeResult search_max_range(const MaxRangeParams& params);
+
+/// One line on where the search ended: whether the largest goal reached is the largest reachable one or only
+/// where --stop told the search to end.
+std::string search_end_text(const MaxRangeResult& result);
 
 }  // namespace tb

@@ -1,6 +1,7 @@
 #include "backends/factory/factory.hpp"
 #include "bench/lib/suite_matrix.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -135,7 +136,7 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
   check_in(m.backends, solver_names(), top, "backends");
   if (top.has("integrators")) {
     m.integrators = top.strings("integrators");
-    check_in(m.integrators, {"rk4", "cvodes"}, top, "integrators");
+    check_in(m.integrators, integrator_names(), top, "integrators");
   }
   if (top.has("hessian")) {
     m.hessian = top.strings("hessian");
@@ -260,13 +261,27 @@ Matrix load_matrix(const std::string& name_or_path) {
   if (!std::filesystem::is_regular_file(path)) {
     const std::string builtin = source_dir() + "/bench/matrices/" + name_or_path + ".toml";
     if (std::filesystem::exists(builtin)) path = builtin;
-    else throw std::invalid_argument("--matrix: no such file '" + name_or_path + "'");
+    else {
+      std::string known;
+      for (const std::string& n : matrix_names()) known += (known.empty() ? "" : ", ") + n;
+      throw std::invalid_argument("--matrix: no such file or built-in matrix '" + name_or_path + "' (built-in: " +
+                                  known + ")");
+    }
   }
   std::ifstream in(path);
   if (!in) throw std::invalid_argument("--matrix: cannot read '" + path + "'");
   std::stringstream ss;
   ss << in.rdbuf();
   return parse_matrix(ss.str(), path);
+}
+
+std::vector<std::string> matrix_names() {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(source_dir() + "/bench/matrices", ec))
+    if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
 }
 
 std::string configuration_id(const RunSpec& r) {

@@ -119,6 +119,8 @@ Matrix parse_matrix(std::string_view text, const std::string& source);
 
 /// Reads a matrix file: a path, or the name of one in bench/matrices/ ("quick" -> bench/matrices/quick.toml).
 Matrix load_matrix(const std::string& name_or_path);
+/// The built-in matrix names (bench/matrices/*.toml stems), sorted.
+std::vector<std::string> matrix_names();
 
 /// The matrix's runs in execution order: repetition r of every configuration before repetition r + 1
 /// (so timings of different backends interleave), configurations in the order scenario, variant, goal,

@@ -1,5 +1,6 @@
 #include "problem/model/robot.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -99,7 +100,18 @@ std::string resolve_robot_path(const std::string& name_or_path) {
   if (std::filesystem::is_regular_file(name_or_path)) return name_or_path;
   const std::string builtin = source_dir() + "/problem/robots/" + name_or_path + ".toml";
   if (std::filesystem::exists(builtin)) return builtin;
-  throw std::invalid_argument(name_or_path + ": no such robot file or built-in robot");
+  std::string known;
+  for (const std::string& n : robot_names()) known += (known.empty() ? "" : ", ") + n;
+  throw std::invalid_argument(name_or_path + ": no such robot file or built-in robot (built-in: " + known + ")");
+}
+
+std::vector<std::string> robot_names() {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(source_dir() + "/problem/robots", ec))
+    if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
 }
 
 RobotParams paper_robot() { return load_robot(resolve_robot_path("paper-mm")); }

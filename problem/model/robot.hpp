@@ -55,6 +55,9 @@ RobotParams load_robot(const std::string& path);
 /// or the argument itself when it names an existing file.
 std::string resolve_robot_path(const std::string& name_or_path);
 
+/// The built-in robot names (problem/robots/*.toml stems), sorted.
+std::vector<std::string> robot_names();
+
 /// The spec's default robot, loaded from problem/robots/paper-mm.toml.
 RobotParams paper_robot();
 

@@ -225,7 +225,7 @@ TEST(CliModel, BadInputExitsWithStatus2AndOneLineNamingTheOption) {
       {{"--x", "1,2,3,4,5,6", "--u", "0,0,0", "--goal", "far"}, "throwbench model: --goal: 'far' is not a number"},
       {{"--x", "1,2,3,4,5,6"}, "throwbench model: --u is required (see --help)"},
       {{"--x", "1,2,3,4,5,6", "--u", "0,0,0", "--robot", "no-such-robot"},
-       "throwbench model: --robot: no-such-robot: no such robot file or built-in robot"},
+       "throwbench model: --robot: no-such-robot: no such robot file or built-in robot (built-in: paper-mm)"},
   };
   for (const BadCase& c : cases) {
     const CliRun r = run(c.args);

@@ -116,7 +116,11 @@ TEST(MaxRangeCli, AGoalThatTimesOutEndsTheSearchWithARow) {
   EXPECT_EQ(t.rows[0][t.column("status")], "timeout");
   EXPECT_EQ(t.rows[0][t.column("goal")], "12");
   EXPECT_EQ(t.rows[0][t.column("warm_start")], "cold");
+  EXPECT_EQ(t.rows[0][t.column("first_goal_m")], "12");  // the search's first goal, not a kind of start
   EXPECT_NE(out.find("largest goal reached cold none"), std::string::npos) << out;
+  EXPECT_NE(out.find("search ended at goal 12 m: its cold solve timed out before any goal was reached"),
+            std::string::npos)
+      << out;
   fs::remove_all(d);
 }
 
