@@ -163,12 +163,12 @@ class Report:
             return "—" if math.isnan(v) else ("yes" if v == 1 else "**no**")
 
         rows = []
-        for r in sorted(runs, key=lambda r: (r.scenario, r.goal, BACKEND_ORDER.get(r.backend, 9), r.run_id)):
+        for r in sorted(runs, key=lambda r: (r.scenario, r.goal_m, BACKEND_ORDER.get(r.backend, 9), r.run_id)):
             why = getattr(r, "plan_check", "") or ""
             rows.append([r.run_id, yn(r.nlp_solved if "nlp_solved" in r.raw else r.success),
                          yn(r.plan_consistent), yn(r.executable) if not math.isnan(r.executable) else "not run",
                          fmt(r.max_defect, ".1e"), fmt(r.max_rel_bound_violation_interval, ".1e"),
-                         fmt(r.min_margin_interval, ".4g"), fmt(r.min_lambda_z_interval, ".4g"),
+                         fmt(r.min_margin_interval_Nm, ".4g"), fmt(r.min_lambda_z_interval_N, ".4g"),
                          fmt(r.landing_error_exact_m, ".1e"),
                          f"{fmt(r.intervals_outside_support, '.0f')} / {fmt(r.knots_outside_support, '.0f')}",
                          fmt(r.resim_accuracy, ".0e"), fmt(r.landing_error_m, ".1e"), why.replace("|", "/")])
@@ -358,7 +358,7 @@ class Report:
     def scaling(self):
         groups = defaultdict(list)  # (base scenario, goal, integrator, tol, warm) -> scenario labels
         for r in self.s.all:
-            groups[(r.base_scenario, r.goal, r.integrator, r.tol, r.warm_start)].append(r)
+            groups[(r.base_scenario, r.goal_m, r.integrator, r.tol, r.warm_start)].append(r)
         done = False
         for key, runs in sorted(groups.items(), key=lambda kv: str(kv[0])):
             labels = {r.scenario for r in runs}
@@ -395,7 +395,7 @@ class Report:
             self.add(f"### {lab}\n")
             groups = defaultdict(list)
             for r in runs:
-                groups[(r.goal, r.solver, r.integrator, r.hessian, r.tol, r.warm_start)].append(r)
+                groups[(r.goal_m, r.solver, r.integrator, r.hessian, r.tol, r.warm_start)].append(r)
             rows = []
             for key in sorted(groups, key=lambda k: (k[0], k[2], k[4], k[5], BACKEND_ORDER.get(k[1], 9), k[1])):
                 g = groups[key]
@@ -409,8 +409,8 @@ class Report:
                              fmt(max(stats.finite([r.primal_inf for r in g]), default=math.nan), ".1e"),
                              fmt(max(stats.finite([r.dual_inf for r in g]), default=math.nan), ".1e"),
                              fmt(stats.median([r.landing_error_m for r in g]), ".2e"),
-                             fmt(min(stats.finite([r.min_margin_knots for r in g]), default=math.nan), ".4g"),
-                             fmt(min(stats.finite([r.min_margin_fine for r in g]), default=math.nan), ".4g")])
+                             fmt(min(stats.finite([r.min_margin_knots_Nm for r in g]), default=math.nan), ".4g"),
+                             fmt(min(stats.finite([r.min_margin_fine_Nm for r in g]), default=math.nan), ".4g")])
             self.add(table(["goal", "backend", "integrator", "hessian", "tol", "start", "status", "nlp_solved",
                             "plan_consistent", "iterations", "time [s]", "objective", "primal inf", "dual inf", "landing error [m]",
                             "min margin knots [N m]", "min margin fine [N m]"], rows))
@@ -453,7 +453,7 @@ class Report:
                          "when no run of a scenario is verified, the first the solver called a success, marked "
                          "as not verified.\n")
                 done = True
-            title = f"{lab}: {r.backend}, {r.integrator}, goal {fmt(r.goal, 'g')} m"
+            title = f"{lab}: {r.backend}, {r.integrator}, goal {fmt(r.goal_m, 'g')} m"
             if not r.ok:
                 title += " (NOT nlp_solved)"
             elif not r.consistent:
@@ -466,12 +466,12 @@ class Report:
                      f"({fmt(rv[0], '.4f')}, {fmt(rv[1], '.4f')}) m/s, flight time {fmt(res.get('flight_time'), '.4f')} "
                      f"s, range {fmt(res.get('range'), '.4f')} m, landing error {fmt(r.landing_error_m, '.2e')} m "
                      f"open loop ({fmt(r.landing_error_exact_m, '.2e')} m from the exact release state), "
-                     f"minimum balance margin {fmt(r.min_margin_knots, '.4g')} N m at the knots.\n")
+                     f"minimum balance margin {fmt(r.min_margin_knots_Nm, '.4g')} N m at the knots.\n")
             name = f"motion_{safe(lab)}.png"
             figures.motion(robot, traj, rel, info.get("bounds"), self.fig(name), title)
             self.image(name, f"motion of {lab}")
             name = f"snapshots_{safe(lab)}.png"
-            figures.snapshots(robot, traj, rel, r.goal, self.fig(name), title)
+            figures.snapshots(robot, traj, rel, r.goal_m, self.fig(name), title)
             self.image(name, f"snapshots of {lab}")
         # Balance on/off (Fig. 9): a scenario and its "-nobalance" twin.
         for lab in labels:
@@ -584,7 +584,7 @@ class Report:
         if not math.isnan(e1) and not math.isnan(e2):
             rows.append(["A2 spends less stopping effort on u1, u2 than A1",
                          f"∫(u1² + u2²) dt over the stopping phase: A1 {e1:.4g}, A2 {e2:.4g} N² m² s", verdict(e2 < e1)])
-        margins = [(lab, self.reps[lab][0].min_margin_knots) for lab in ("paper-a0", "paper-a1", "paper-a2")
+        margins = [(lab, self.reps[lab][0].min_margin_knots_Nm) for lab in ("paper-a0", "paper-a1", "paper-a2")
                    if lab in getattr(self, "reps", {})]
         if margins:
             rows.append(["under (28) the balance constraint is inactive",
@@ -601,7 +601,7 @@ class Report:
                 f"; intervals outside the support (exact flow from each knot): {len(i_on)} with, {len(i_off)} without"
             rows.append(["under (29), dropping balance lets the ZMP leave the support; keeping it is balance-safe",
                          f"knots outside the support: {n_on} with, {n_off} without; min margin "
-                         f"{on[0].min_margin_knots:.4g} / {off[0].min_margin_knots:.4g} N m{between}",
+                         f"{on[0].min_margin_knots_Nm:.4g} / {off[0].min_margin_knots_Nm:.4g} N m{between}",
                          verdict(n_on == 0 and n_off > 0 and (i_on is None or len(i_on) == 0))])
         for c in (1, 2, 3):
             s1, s2 = rep(f"aggressive-c{c}-s1"), rep(f"aggressive-c{c}-s2")
@@ -609,7 +609,7 @@ class Report:
                 continue
 
             def rel_dist(r):
-                return r[0].goal - (r[1].get("release_position") or [math.nan])[0]
+                return r[0].goal_m - (r[1].get("release_position") or [math.nan])[0]
 
             def stop_dist(r):
                 return float(r[2]["x_b"][-1] - r[2]["x_b"][r[3]])

@@ -232,8 +232,9 @@ class TnlpAdapter final : public Ipopt::TNLP {
     r.objective = obj_value;
     r.primal_inf = inf_pr;
     r.dual_inf = inf_du;
-    r.step = alpha_pr;
-    r.penalty = mu;
+    r.step_length = alpha_pr;  // d_norm (the callback's 7th argument) is the search direction in Ipopt's own
+                               // scaled space before alpha: not the step taken, so step_norm stays NaN
+    r.barrier_mu = mu;
     r.qp_iterations = 0;
     history.push_back(r);
     if (clock_.wall_s() >= options_.time_limit_s) {

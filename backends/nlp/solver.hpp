@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <memory>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -54,15 +55,21 @@ struct EvalCounts {
   long f = 0, grad = 0, con = 0, jac = 0, hess = 0;
 };
 
-/// One row of the per-iteration history.
+/// One row of the per-iteration history: one meaning per field, NaN where the backend does not report it.
 struct IterationRecord {
   int iter = 0;
   double objective = 0;
   double primal_inf = 0;   ///< max constraint / bound violation
   double dual_inf = 0;     ///< (scaled) stationarity error; NaN when the backend cannot tell
-  double step = 0;         ///< accepted step length (alpha) or step norm
-  double penalty = 0;      ///< merit penalty parameter (SQP) or barrier mu (IP); NaN if none
-  int qp_iterations = 0;   ///< inner iterations (SQP) or 0
+  /// The line search's accepted step length alpha in [0, 1] that led to this iterate (Ipopt's alpha_pr, the
+  /// SQP's alpha); NaN when the backend does not report one (NLopt's SLSQP).
+  double step_length = std::numeric_limits<double>::quiet_NaN();
+  /// ||w_k - w_{k-1}||_inf, the step actually taken in the NLP's variables (SQP, SLSQP; 0 at the start
+  /// point); NaN when the backend does not report its iterates (Ipopt 3.11's callback).
+  double step_norm = std::numeric_limits<double>::quiet_NaN();
+  double barrier_mu = std::numeric_limits<double>::quiet_NaN();  ///< barrier parameter (interior point)
+  double penalty = std::numeric_limits<double>::quiet_NaN();     ///< merit-function penalty parameter (SQP)
+  int qp_iterations = 0;   ///< inner QP iterations (SQP) or 0
 };
 
 struct SolveSummary {

@@ -174,15 +174,14 @@ struct Problem {
     r.objective = fr;
     r.primal_inf = viol;
     r.dual_inf = std::numeric_limits<double>::quiet_NaN();
-    r.step = accepted == 0 ? 0.0 : (xr - x_accepted).lpNorm<Eigen::Infinity>();
-    r.penalty = std::numeric_limits<double>::quiet_NaN();
+    r.step_norm = accepted == 0 ? 0.0 : (xr - x_accepted).lpNorm<Eigen::Infinity>();  // NLopt reports no alpha
     r.qp_iterations = 0;
     history.push_back(r);
     if (accepted > 0) x_prev_accepted = x_accepted;
     x_accepted = xr, f_accepted = fr, viol_accepted = viol;
     if (print_level > 0)
       std::printf("slsqp %5d  f = %.10e  primal_inf = %.3e  step = %.3e\n", r.iter, r.objective, r.primal_inf,
-                  r.step);
+                  r.step_norm);
   }
 
   /// Records the last gradient point if SLSQP has moved on from it without rejecting it.

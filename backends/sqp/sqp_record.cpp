@@ -30,7 +30,10 @@ void IterationLog::record(const SqpIterate& it, SolveSummary& s, double alpha, d
   r.objective = it.f / it.sf;
   r.primal_inf = err_.primal;
   r.dual_inf = err_.dual_scaled;
-  r.step = alpha;
+  r.step_length = alpha;
+  r.step_norm = last_w_.size() == it.w.size() ? (it.w - last_w_).lpNorm<Eigen::Infinity>() : 0.0;
+  before_last_w_ = last_w_;
+  last_w_ = it.w;
   r.penalty = nu_qp;
   r.qp_iterations = qp_its;
   s.history.push_back(r);

@@ -34,6 +34,7 @@ class IterationLog {
   void take_back(SolveSummary& s) {
     s.history.pop_back();
     --iter_;
+    last_w_ = before_last_w_;
   }
 
  private:
@@ -42,6 +43,7 @@ class IterationLog {
   Clock::time_point deadline_;
   int iter_ = 0;
   KktError err_;
+  Eigen::VectorXd last_w_, before_last_w_;  ///< the recorded iterates (step_norm; take_back restores)
 };
 
 }  // namespace tb::sqp

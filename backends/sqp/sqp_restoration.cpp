@@ -61,7 +61,7 @@ bool SqpRun::restore(SolveSummary& s, double theta, const std::string& eval_prob
   }
   // the restoration's last point is the next iterate (its record is already in the history)
   last_nu_qp_ = kInf;
-  last_alpha_ = s.history.back().step;
+  last_alpha_ = s.history.back().step_length;
   last_qp_iters_ = s.history.back().qp_iterations;
   log_.take_back(s);
   return true;

@@ -12,6 +12,13 @@ namespace tb {
 /// The number format of every CSV: the shortest text that reads back as the same double (std::to_chars),
 /// e.g. 13, 0.004, 1e-06; NaN as "nan", infinities as "inf" / "-inf" (Python's float() reads all three).
 std::string format_number(double v);
+/// One column of a CSV file as its data dictionary (COLUMNS.md) describes it.
+struct ColumnDoc {
+  std::string name;
+  std::string unit;     ///< "s", "m", "N m", "count", "0/1", "mixed", ...; empty: none
+  std::string meaning;
+};
+
 /// Reads format_number's text (and any decimal or scientific number) back; NaN for anything else.
 double read_number(const std::string& text);
 

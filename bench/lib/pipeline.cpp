@@ -45,6 +45,8 @@ class Runner {
     const int n = nlp.num_variables(), m = nlp.num_constraints();
     run.num_variables = n;
     run.num_constraints = m;
+    run.nnz_jacobian = nlp.jacobian_sparsity().nnz();
+    run.nnz_hessian = nlp.hessian_sparsity().nnz();
 
     SolverOptions options = r_.config.solver;
     options.w0.resize(0);

@@ -69,6 +69,7 @@ RunConfig make_run_config(const std::string& backend, const std::string& integra
 struct NlpRun {
   std::string nlp;          ///< "(14)", "(18)", "(20)", "(22)", "(24)", "(26)"
   int num_variables = 0, num_constraints = 0;
+  long nnz_jacobian = 0, nnz_hessian = 0;  ///< structural nonzeros of J and of the Hessian's lower triangle
   SolveSummary summary;     ///< the backend's own report
   KktMeasure verified;      ///< measure_kkt at the returned point with verification_options(tol)
   bool success = false;     ///< nlp_solved of this NLP: verified_success of `verified` and the objective

@@ -102,6 +102,8 @@ Json nlp_json(const NlpRecord& n) {
   j["nlp"] = n.nlp;
   j["num_variables"] = n.num_variables;
   j["num_constraints"] = n.num_constraints;
+  j["nnz_jacobian"] = n.nnz_jacobian;
+  j["nnz_hessian"] = n.nnz_hessian;
   j["status"] = n.status;
   j["native_status"] = n.native_status;
   j["message"] = n.message;
@@ -117,6 +119,8 @@ NlpRecord get_nlp(const Json& j) {
   n.nlp = get_str(j, "nlp");
   n.num_variables = static_cast<int>(get_count(j, "num_variables"));
   n.num_constraints = static_cast<int>(get_count(j, "num_constraints"));
+  n.nnz_jacobian = get_count(j, "nnz_jacobian");
+  n.nnz_hessian = get_count(j, "nnz_hessian");
   n.status = get_str(j, "status");
   n.native_status = get_str(j, "native_status");
   n.message = get_str(j, "message");
@@ -210,7 +214,11 @@ std::vector<HistoryRow> get_history(const Json& j) {
     h.it.objective = read_number(text(2));
     h.it.primal_inf = read_number(text(3));
     h.it.dual_inf = read_number(text(4));
-    h.it.step = read_number(text(5));
+    h.it.step_length = read_number(text(5));  // an empty field reads as NaN
+    h.it.step_norm = read_number(text(6));
+    h.it.barrier_mu = read_number(text(7));
+    h.it.penalty = read_number(text(8));
+    h.it.qp_iterations = static_cast<int>(read_number(text(9)));
     rows.push_back(h);
   }
   return rows;
@@ -222,6 +230,8 @@ NlpRecord nlp_record(const NlpRun& run) {
   n.nlp = run.nlp;
   n.num_variables = run.num_variables;
   n.num_constraints = run.num_constraints;
+  n.nnz_jacobian = run.nnz_jacobian;
+  n.nnz_hessian = run.nnz_hessian;
   n.status = to_string(s.status);
   n.native_status = s.native_status;
   n.message = s.message;
@@ -250,18 +260,45 @@ NlpRecord nlp_record(const NlpRun& run) {
 
 }  // namespace
 
+const std::vector<ColumnDoc>& history_column_docs() {
+  // One meaning per column (IterationRecord); empty where the backend does not report the figure.
+  static const std::vector<ColumnDoc> c = {
+      {"nlp", "", "the NLP of the pipeline: (14), (18), (20), (22), (24), (26)"},
+      {"iter", "count", "iteration, 0 at the start point"},
+      {"objective", "mixed", "the NLP's objective at the iterate, as the backend reports it"},
+      {"primal_inf", "mixed", "the backend's own largest constraint / bound violation at the iterate"},
+      {"dual_inf", "", "the backend's own stationarity error in its own scaling (Ipopt's inf_du, the SQP's scaled one; empty for SLSQP, which has none)"},
+      {"step_length", "", "the line search's accepted step length alpha in [0, 1] that led to the iterate (Ipopt's alpha_pr, the SQP's alpha; empty for SLSQP: NLopt reports none)"},
+      {"step_norm", "mixed", "||w_k - w_{k-1}||_inf, the step taken in the NLP's variables (SQP, SLSQP; 0 at the start point; empty for Ipopt, whose callback does not give its iterates)"},
+      {"barrier_mu", "", "the barrier parameter mu (Ipopt; empty for the others)"},
+      {"penalty", "", "the merit function's penalty parameter (SQP; empty for the others)"},
+      {"qp_iterations", "count", "inner QP iterations of the step (SQP; 0 for the others)"},
+  };
+  return c;
+}
+
 const std::vector<std::string>& history_columns() {
-  static const std::vector<std::string> c = {"nlp", "iter", "objective", "primal_inf", "dual_inf", "step"};
+  static const std::vector<std::string> c = [] {
+    std::vector<std::string> names;
+    for (const ColumnDoc& d : history_column_docs()) names.push_back(d.name);
+    return names;
+  }();
   return c;
 }
 
 std::vector<std::string> history_fields(const HistoryRow& h) {
+  // An empty field where the backend does not report the figure (NaN), as in runs.csv.
+  auto opt = [](double v) { return std::isnan(v) ? std::string() : format_number(v); };
   return {h.nlp,
           std::to_string(h.it.iter),
           format_number(h.it.objective),
           format_number(h.it.primal_inf),
-          format_number(h.it.dual_inf),
-          format_number(h.it.step)};
+          opt(h.it.dual_inf),
+          opt(h.it.step_length),
+          opt(h.it.step_norm),
+          opt(h.it.barrier_mu),
+          opt(h.it.penalty),
+          std::to_string(h.it.qp_iterations)};
 }
 
 void sum_over_nlps(RunRecord& record) {

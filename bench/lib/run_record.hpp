@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "backends/nlp/solver.hpp"
+#include "bench/lib/csv.hpp"
 #include "bench/lib/isolation.hpp"
 #include "bench/lib/pipeline.hpp"
 #include "problem/ocp/validation.hpp"
@@ -37,6 +38,7 @@ struct VerifiedFigures {
 struct NlpRecord {
   std::string nlp;  ///< "(14)", ..., "(26)"
   int num_variables = 0, num_constraints = 0;
+  long nnz_jacobian = 0, nnz_hessian = 0;  ///< structural nonzeros (the Hessian's lower triangle)
   std::string status, native_status, message;
   bool solver_says_success = false;
   bool success = false;  ///< verified (NlpRun::success)
@@ -49,8 +51,10 @@ struct HistoryRow {
   std::string nlp;
   IterationRecord it;
 };
-/// history.csv's columns (solve's; the suite's puts run_id in front): nlp, iter, objective, primal_inf,
-/// dual_inf, step.
+/// history.csv's columns with unit and meaning (solve's; the suite's puts run_id in front): nlp, iter,
+/// objective, primal_inf, dual_inf, step_length, step_norm, barrier_mu, penalty, qp_iterations.
+const std::vector<ColumnDoc>& history_column_docs();
+/// Their names, in order.
 const std::vector<std::string>& history_columns();
 /// The row's fields in history_columns() order, numbers as format_number (csv.hpp).
 std::vector<std::string> history_fields(const HistoryRow& h);
@@ -133,7 +137,7 @@ enum class RecordJson { kSummary, kResult };
 /// hessian_given, tol, max_iter, time_limit_s, discretization (when known: delta, N_t, N_s, rk4_substeps,
 /// rtol, atol, constraints_at_interval_end, constraints_at_subpoints, refine_levels when refined), status, success (nlp_solved && plan_consistent), nlp_solved,
 /// plan_consistent, plan_check, executable (null: not run), solver_says_success, nlps (each:
-/// nlp, num_variables, num_constraints, status, native_status, message, solver_says_success, success,
+/// nlp, num_variables, num_constraints, nnz_jacobian, nnz_hessian, status, native_status, message, solver_says_success, success,
 /// iterations, objective, primal_inf, dual_inf, wall_s, cpu_s, t_eval_s, t_linalg_s, f_evals, grad_evals,
 /// con_evals, jac_evals, hess_evals, rhs_evals, sens_evals, verified {primal_inf, bound_violation, dual_inf,
 /// complementarity, message}), the same figures over all NLPs (sums; primal_inf, dual_inf the solver's

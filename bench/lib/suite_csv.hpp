@@ -6,11 +6,17 @@
 #include <vector>
 
 #include "bench/lib/csv.hpp"
+#include "bench/lib/run_record.hpp"
 
 namespace tb::suite {
 
-/// runs.csv's columns, in order (README "runs.csv").
+/// runs.csv's columns, in order, with unit and meaning: the one list runs_columns() and COLUMNS.md come from.
+const std::vector<ColumnDoc>& runs_column_docs();
+/// runs.csv's column names, in order (README "runs.csv").
 const std::vector<std::string>& runs_columns();
+/// COLUMNS.md, the data dictionary written into every results folder: every column of runs.csv and
+/// history.csv with its unit and meaning, from runs_column_docs() and history_column_docs().
+std::string columns_markdown();
 /// The suite's history.csv: run_id, then solve's history_columns() (run_record.hpp).
 const std::vector<std::string>& suite_history_columns();
 

@@ -107,8 +107,14 @@ void override_variants(Matrix& m, const std::string& key, double value, const st
   for (Variant& v : m.variants) set_axis(v, key, value, where);
 }
 
+std::string RunSpec::scenario_name() const {
+  // A user's file given by path is named by its stem, as the scenario's own name is (Scenario::name): paths
+  // stay out of reports, tables and figure file names.
+  return std::filesystem::path(scenario).stem().string();
+}
+
 std::string RunSpec::scenario_label() const {
-  return variant.empty() ? scenario : scenario + "@" + variant.label();
+  return variant.empty() ? scenario_name() : scenario_name() + "@" + variant.label();
 }
 
 Matrix parse_matrix(std::string_view text, const std::string& source) {

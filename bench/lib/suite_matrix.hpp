@@ -105,7 +105,9 @@ struct RunSpec {
   TolTier tol;
   bool warm_start = false;
   int repeat = 1;           ///< 1-based
-  /// The scenario column: scenario, plus "@" and the variant label when there is one.
+  /// The scenario's name: `scenario` itself, or a file's stem when it is given by path.
+  std::string scenario_name() const;
+  /// The scenario column: scenario_name(), plus "@" and the variant label when there is one.
   std::string scenario_label() const;
 };
 

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -32,19 +33,51 @@ std::string clock_text(double s) {
   return buf;
 }
 
+// The discretization the run used (its record's), else what its variant sets (a run that returned nothing).
+void set_discretization_columns(CsvRow& row, const RunSpec& run, const RunRecord& record) {
+  const Json& d = record.discretization;
+  auto num = [&d](const char* key) -> std::optional<double> {
+    if (d.is_object() && d.contains(key) && d[key].is_number()) return d[key].get<double>();
+    return std::nullopt;
+  };
+  auto put = [&row](const char* column, std::optional<double> used, auto variant) {
+    if (!used && variant) used = static_cast<double>(*variant);
+    if (used) row.set(column, *used);
+  };
+  const std::optional<double> delta = num("delta"), N_t = num("N_t");
+  put("delta_s", delta, run.variant.delta);
+  put("T_t_s", delta && N_t ? std::optional<double>(*delta * *N_t) : std::nullopt, run.variant.T_t);
+  put("rk4_substeps", num("rk4_substeps"), run.variant.rk4_substeps);
+  put("rtol", num("rtol"), run.variant.rtol);
+  put("atol", num("atol"), run.variant.atol);
+  put("constraints_at_subpoints", num("constraints_at_subpoints"), run.variant.constraints_at_subpoints);
+  if (d.is_object() && d.contains("constraints_at_interval_end") && d["constraints_at_interval_end"].is_boolean())
+    row.set("constraints_at_interval_end", d["constraints_at_interval_end"].get<bool>());
+  else if (run.variant.constraints_at_interval_end)
+    row.set("constraints_at_interval_end", *run.variant.constraints_at_interval_end);
+}
+
 CsvRow common_row(const RunSpec& run, const RunRecord& record) {
   CsvRow row(&runs_columns());
   row.set("run_id", run.run_id)
       .set("scenario", run.scenario_label())
+      .set("base_scenario", run.scenario_name())
+      .set("variant", run.variant.label())
       .set("approach", record.approach >= 0 ? std::to_string(record.approach) : std::string())
-      .set("goal", record.goal)
+      .set("goal_m", record.goal)
       .set("backend", run.backend)
       .set("integrator", run.integrator)
       .set("hessian", run.hessian)
       .set("tol", run.tol.tol)
       .set("warm_start", run.warm_start ? "warm" : "cold")
       .set("repeat", run.repeat);
+  set_discretization_columns(row, run, record);
   return row;
+}
+
+// The NLP's size: n, m and the structural nonzeros.
+void set_size(CsvRow& row, long n, long m, long nnz_jac, long nnz_hess) {
+  row.set("n", n).set("m", m).set("nnz_jac", nnz_jac).set("nnz_hess", nnz_hess);
 }
 
 // The columns a figure set fills (per NLP: its own; overall: the sums).
@@ -87,9 +120,15 @@ std::vector<CsvRow> rows_for_run(const RunSpec& run, const RunRecord& record) {
     rows.push_back(all);
     return rows;
   }
+  long n_sum = 0, m_sum = 0, jac_sum = 0, hess_sum = 0;
   for (const NlpRecord& n : record.nlps) {
     CsvRow row = common_row(run, record);
     set_figures(row, n.figures);
+    set_size(row, n.num_variables, n.num_constraints, n.nnz_jacobian, n.nnz_hessian);
+    n_sum += n.num_variables;
+    m_sum += n.num_constraints;
+    jac_sum += n.nnz_jacobian;
+    hess_sum += n.nnz_hessian;
     // The verified figures (measure_kkt with least-squares multipliers), not the solver's own.
     row.set("nlp", n.nlp.empty() ? "?" : n.nlp)
         .set("status", or_unknown(n.status))
@@ -105,6 +144,7 @@ std::vector<CsvRow> rows_for_run(const RunSpec& run, const RunRecord& record) {
   const bool any = !record.nlps.empty();
   const double nan = std::nan("");
   set_figures(all, record.total);
+  if (any) set_size(all, n_sum, m_sum, jac_sum, hess_sum);
   // The (26a) cost of the whole motion; the NLPs' sum where the motion has none.
   const double objective = std::isfinite(record.motion_cost) ? record.motion_cost : record.total.objective;
   const Validation& v = record.validation;
@@ -114,10 +154,10 @@ std::vector<CsvRow> rows_for_run(const RunSpec& run, const RunRecord& record) {
       .set("plan_check", record.plan_check)
       .set("max_defect", v.max_defect)
       .set("max_rel_bound_violation_interval", v.max_rel_bound_violation_interval)
-      .set("min_margin_interval", v.min_margin_interval)
-      .set("min_lambda_z_interval", v.min_lambda_z_interval)
+      .set("min_margin_interval_Nm", v.min_margin_interval)
+      .set("min_lambda_z_interval_N", v.min_lambda_z_interval)
       .set("landing_error_exact_m", v.landing_error_exact_m)
-      .set("final_speed_exact", v.final_speed_exact)
+      .set("final_qdot_norm_exact", v.final_speed_exact)
       .set("intervals_outside_support", static_cast<long>(v.intervals_outside_support.size()))
       .set("knots_outside_support", static_cast<long>(v.knots_outside_support.size()))
       .set("resim_accuracy", v.resim_state_diff)
@@ -126,18 +166,18 @@ std::vector<CsvRow> rows_for_run(const RunSpec& run, const RunRecord& record) {
       .set("dual_inf", any ? record.verified.dual_inf : nan)
       .set("solver_says_success", record.solver_says_success)
       .set("landing_error_m", record.validation.landing_error_m)
-      .set("min_margin_knots", record.validation.min_margin_knots)
-      .set("min_margin_fine", record.validation.min_margin_fine)
+      .set("min_margin_knots_Nm", record.validation.min_margin_knots)
+      .set("min_margin_fine_Nm", record.validation.min_margin_fine)
       .set("max_bound_violation", record.validation.max_bound_violation)
-      .set("final_speed", record.validation.final_speed);
+      .set("final_qdot_norm", record.validation.final_speed);
   if (record.executable) {
     const RunRecord::Execution& e = record.execution;
     all.set("executable", *record.executable)
         .set("exec_check", e.check)
         .set("exec_landing_error_m", e.landing_error_m)
-        .set("exec_min_support_force", e.min_support_force)
-        .set("exec_tracking_torque_max", e.tracking_torque_max)
-        .set("exec_end_speed", e.end_speed)
+        .set("exec_min_support_force_N", e.min_support_force)
+        .set("exec_tracking_torque_max_Nm", e.tracking_torque_max)
+        .set("exec_end_qdot_norm", e.end_speed)
         .set("landing_sensitivity", e.sensitivity);
   }
   rows.push_back(all);
@@ -165,7 +205,7 @@ std::vector<std::string> completed_run_ids(const CsvTable& runs) {
 }
 
 std::string summary_table(const CsvTable& runs) {
-  const int c_nlp = runs.column("nlp"), c_sc = runs.column("scenario"), c_goal = runs.column("goal"),
+  const int c_nlp = runs.column("nlp"), c_sc = runs.column("scenario"), c_goal = runs.column("goal_m"),
             c_int = runs.column("integrator"), c_hes = runs.column("hessian"), c_tol = runs.column("tol"),
             c_ws = runs.column("warm_start"), c_be = runs.column("backend"), c_succ = runs.column("success"),
             c_wall = runs.column("wall_s"), c_it = runs.column("iterations"), c_st = runs.column("status");
@@ -327,6 +367,7 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
   totals.planned = static_cast<int>(runs.size());
   const std::set<std::string> done = options.resume ? resume_done(runs_path, hist_path) : std::set<std::string>{};
   write_meta((out / "meta.json").string(), effective, options, runs.size());
+  write_text_atomic((out / "COLUMNS.md").string(), columns_markdown());
 
   CsvAppender runs_out(runs_path, runs_columns());
   CsvAppender hist_out(hist_path, suite_history_columns());

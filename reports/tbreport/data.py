@@ -8,13 +8,17 @@ from collections import defaultdict
 
 import numpy as np
 
-NUMERIC = {"approach", "goal", "tol", "repeat", "success", "iterations", "objective", "primal_inf", "dual_inf",
+# runs.csv's numeric columns (their units and meanings: the folder's COLUMNS.md, bench/lib/suite_csv.cpp).
+NUMERIC = {"delta_s", "T_t_s", "rk4_substeps", "rtol", "atol", "constraints_at_interval_end",
+           "constraints_at_subpoints", "approach", "n", "m", "nnz_jac", "nnz_hess", "goal_m", "tol", "repeat",
+           "success", "iterations", "objective", "primal_inf", "dual_inf",
            "wall_s", "cpu_s", "f_evals", "grad_evals", "con_evals", "jac_evals", "hess_evals", "landing_error_m",
-           "min_margin_knots", "min_margin_fine", "max_bound_violation", "final_speed", "t_eval_s", "t_linalg_s",
-           "rhs_evals", "sens_evals", "objective_gap", "solver_says_success", "nlp_solved", "plan_consistent",
-           "executable", "max_defect", "max_rel_bound_violation_interval", "min_margin_interval",
-           "min_lambda_z_interval", "landing_error_exact_m", "final_speed_exact", "intervals_outside_support",
-           "knots_outside_support", "resim_accuracy"}
+           "min_margin_knots_Nm", "min_margin_fine_Nm", "max_bound_violation", "final_qdot_norm", "t_eval_s",
+           "t_linalg_s", "rhs_evals", "sens_evals", "objective_gap", "solver_says_success", "nlp_solved",
+           "plan_consistent", "executable", "max_defect", "max_rel_bound_violation_interval",
+           "min_margin_interval_Nm", "min_lambda_z_interval_N", "landing_error_exact_m", "final_qdot_norm_exact",
+           "intervals_outside_support", "knots_outside_support", "resim_accuracy", "exec_landing_error_m",
+           "exec_min_support_force_N", "exec_tracking_torque_max_Nm", "exec_end_qdot_norm", "landing_sensitivity"}
 
 
 def num(text):
@@ -42,16 +46,11 @@ class Run:
             setattr(self, k, math.nan)
         if "plan_check" not in row:
             self.plan_check = ""
+        if "base_scenario" not in row:  # a runs.csv from before the variant's own columns
+            self.base_scenario = self.scenario.split("@", 1)[0]
+            self.variant = self.scenario.split("@", 1)[1] if "@" in self.scenario else ""
         self.consistent = self.plan_consistent == 1
         self.says = self.solver_says_success == 1
-
-    @property
-    def base_scenario(self):
-        return self.scenario.split("@", 1)[0]
-
-    @property
-    def variant(self):
-        return self.scenario.split("@", 1)[1] if "@" in self.scenario else ""
 
     @property
     def solver(self):
@@ -64,7 +63,7 @@ class Run:
     @property
     def problem(self):
         """What is solved: the same problem for every solver."""
-        return (self.scenario, self.goal, self.integrator, self.tol, self.warm_start)
+        return (self.scenario, self.goal_m, self.integrator, self.tol, self.warm_start)
 
     @property
     def setting(self):
@@ -95,7 +94,8 @@ class Suite:
                 for r in csv.DictReader(f):
                     self.history[r["run_id"]].append(
                         (r["nlp"], int(num(r["iter"])) if r["iter"] else 0, num(r["objective"]),
-                         num(r["primal_inf"]), num(r["dual_inf"]), num(r["step"])))
+                         num(r["primal_inf"]), num(r["dual_inf"]), num(r.get("step_length")),
+                         num(r.get("step_norm"))))
         self._results = {}
         self._traj = {}
         self.max_range = self._load_max_range()

@@ -61,9 +61,11 @@ void expect_known_optimum(const DenseNlp& p, const SolveSummary& s, int min_iter
   }
   EXPECT_NEAR(s.history.back().objective, s.objective, 1e-9 * std::max(1.0, std::abs(s.objective)));
   for (const IterationRecord& r : s.history) {
-    EXPECT_GT(r.penalty, 0) << "barrier mu at iter " << r.iter;
-    EXPECT_GE(r.step, 0);
-    EXPECT_LE(r.step, 1);
+    EXPECT_GT(r.barrier_mu, 0) << "barrier mu at iter " << r.iter;
+    EXPECT_TRUE(std::isnan(r.penalty));
+    EXPECT_GE(r.step_length, 0);
+    EXPECT_LE(r.step_length, 1);
+    EXPECT_TRUE(std::isnan(r.step_norm));
     EXPECT_EQ(r.qp_iterations, 0);
   }
 }

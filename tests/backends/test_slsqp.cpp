@@ -32,7 +32,8 @@ void expect_history_consistent(const SolveSummary& s) {
     EXPECT_TRUE(std::isnan(s.history[k].dual_inf));
     EXPECT_GE(s.history[k].primal_inf, 0.0);
   }
-  EXPECT_EQ(s.history[0].step, 0.0);
+  EXPECT_EQ(s.history[0].step_norm, 0.0);
+  EXPECT_TRUE(std::isnan(s.history[0].step_length));
   // the start plus, per iteration, the full step and, when the line search backtracked, the point accepted
   EXPECT_GE(s.evals.grad, s.iterations + 1);
   EXPECT_LE(s.evals.grad, 2 * s.iterations + 2);

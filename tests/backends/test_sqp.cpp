@@ -83,8 +83,9 @@ TEST(Sqp, HistoryIsRecorded) {
   for (std::size_t k = 1; k < s.history.size(); ++k) {
     const auto& r = s.history[k];
     EXPECT_EQ(r.iter, static_cast<int>(k));
-    EXPECT_GT(r.step, 0.0);
-    EXPECT_LE(r.step, 1.0);
+    EXPECT_GT(r.step_length, 0.0);
+    EXPECT_LE(r.step_length, 1.0);
+    EXPECT_GT(r.step_norm, 0.0);  // alpha > 0 along a nonzero direction moves the iterate
     EXPECT_GT(r.qp_iterations, 0);
     EXPECT_GE(r.penalty, 0.0);
     EXPECT_TRUE(std::isfinite(r.dual_inf));

@@ -147,7 +147,7 @@ TEST(RunRecordWriters, SummaryJsonCarriesTheDocumentedKeysAndReadsBack) {
                          "motion_cost", "release_index", "release_time", "release_position", "release_velocity",
                          "flight_time", "landing_x", "range", "validation", "plan_tolerances", "message"}));
   EXPECT_EQ(keys(j["nlps"][0]),
-            (std::set<std::string>{"nlp", "num_variables", "num_constraints", "status", "native_status", "message",
+            (std::set<std::string>{"nlp", "num_variables", "num_constraints", "nnz_jacobian", "nnz_hessian", "status", "native_status", "message",
                                    "solver_says_success", "success", "iterations", "objective", "primal_inf",
                                    "dual_inf", "wall_s", "cpu_s", "t_eval_s", "t_linalg_s", "f_evals", "grad_evals",
                                    "con_evals", "jac_evals", "hess_evals", "rhs_evals", "sens_evals", "verified"}));
@@ -174,7 +174,7 @@ TEST(RunRecordWriters, SummaryJsonCarriesTheDocumentedKeysAndReadsBack) {
     if (!j.contains(k)) added.insert(k);
   EXPECT_EQ(added, (std::set<std::string>{"history", "warm_source"}));
   ASSERT_EQ(full["history"].size(), 4u);
-  EXPECT_EQ(full["history"][2], Json::array({"(24)", "0", "31", "0.5", "0.25", "0"}));
+  EXPECT_EQ(full["history"][2], Json::array({"(24)", "0", "31", "0.5", "0.25", "0", "", "", "", "0"}));
 
   // Values back, through the JSON text as the files hold it.
   const RunRecord back = run_record_from_json(Json::parse(full.dump()));
@@ -242,9 +242,12 @@ TEST(RunRecordWriters, RunsThatReturnedNothing) {
 
 TEST(RunRecordWriters, HistoryFieldsInTheirColumnOrder) {
   EXPECT_EQ(history_columns(),
-            (std::vector<std::string>{"nlp", "iter", "objective", "primal_inf", "dual_inf", "step"}));
-  const HistoryRow h{"(26)", IterationRecord{3, 123.25, 1e-7, kNaN, 0.5}};
-  EXPECT_EQ(history_fields(h), (std::vector<std::string>{"(26)", "3", "123.25", "1e-07", "nan", "0.5"}));
+            (std::vector<std::string>{"nlp", "iter", "objective", "primal_inf", "dual_inf", "step_length",
+                                      "step_norm", "barrier_mu", "penalty", "qp_iterations"}));
+  // A figure the backend does not report (NaN) is an empty field; one meaning per column.
+  const HistoryRow h{"(26)", IterationRecord{3, 123.25, 1e-7, kNaN, 0.5, 0.03, kNaN, 10.0, 4}};
+  EXPECT_EQ(history_fields(h),
+            (std::vector<std::string>{"(26)", "3", "123.25", "1e-07", "", "0.5", "0.03", "", "10", "4"}));
   const HistoryRow inf{"(14)", IterationRecord{0, -2.0, kInfinity, 0.0, 0.0}};
   EXPECT_EQ(history_fields(inf)[3], "inf");
 }

@@ -320,9 +320,14 @@ TEST(SolveCli, WritesTheThreeFilesWithTheDocumentedColumns) {
 
   const std::vector<std::string> hist = lines(read(out / "history.csv"));
   ASSERT_GE(hist.size(), 3u);
-  EXPECT_EQ(hist[0], "nlp,iter,objective,primal_inf,dual_inf,step");
+  EXPECT_EQ(hist[0], "nlp,iter,objective,primal_inf,dual_inf,step_length,step_norm,barrier_mu,penalty,qp_iterations");
   EXPECT_EQ(split(hist[1])[0], "(26)");
-  EXPECT_EQ(split(hist[1]).size(), 6u);
+  EXPECT_EQ(split(hist[1]).size(), 10u);
+  // Ipopt: a step length and a barrier parameter; no step norm (its callback gives no iterate), no penalty.
+  EXPECT_NE(split(hist[2])[5], "");
+  EXPECT_EQ(split(hist[2])[6], "");
+  EXPECT_GT(std::stod(split(hist[2])[7]), 0.0);
+  EXPECT_EQ(split(hist[2])[8], "");
 }
 
 TEST(SolveCli, AFailedSolveExitsOneAndStillWritesFiles) {

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "bench/lib/suite_csv.hpp"
 #include "bench/lib/suite_matrix.hpp"
@@ -20,15 +21,17 @@ using Json = nlohmann::json;
 
 // The documented columns (README "runs.csv"), spelled out here independently of the code.
 const std::vector<std::string> kDocumented = {
-    "run_id", "scenario", "approach", "nlp", "goal", "backend", "integrator", "hessian", "tol", "warm_start",
+    "run_id", "scenario", "base_scenario", "variant", "delta_s", "T_t_s", "rk4_substeps", "rtol", "atol",
+    "constraints_at_interval_end", "constraints_at_subpoints", "approach", "nlp", "n", "m", "nnz_jac", "nnz_hess",
+    "goal_m", "backend", "integrator", "hessian", "tol", "warm_start",
     "repeat", "status", "success", "iterations", "objective", "primal_inf", "dual_inf", "wall_s", "cpu_s",
-    "f_evals", "grad_evals", "con_evals", "jac_evals", "hess_evals", "landing_error_m", "min_margin_knots",
-    "min_margin_fine", "max_bound_violation", "final_speed", "t_eval_s", "t_linalg_s", "rhs_evals", "sens_evals",
-    "objective_gap", "solver_says_success", "nlp_solved", "plan_consistent", "executable", "plan_check",
-    "max_defect", "max_rel_bound_violation_interval", "min_margin_interval", "min_lambda_z_interval",
-    "landing_error_exact_m", "final_speed_exact", "intervals_outside_support", "knots_outside_support",
-    "resim_accuracy", "exec_check", "exec_landing_error_m", "exec_min_support_force", "exec_tracking_torque_max",
-    "exec_end_speed", "landing_sensitivity"};
+    "f_evals", "grad_evals", "con_evals", "jac_evals", "hess_evals", "landing_error_m", "min_margin_knots_Nm",
+    "min_margin_fine_Nm", "max_bound_violation", "final_qdot_norm", "t_eval_s", "t_linalg_s", "rhs_evals",
+    "sens_evals", "objective_gap", "solver_says_success", "nlp_solved", "plan_consistent", "executable",
+    "plan_check", "max_defect", "max_rel_bound_violation_interval", "min_margin_interval_Nm",
+    "min_lambda_z_interval_N", "landing_error_exact_m", "final_qdot_norm_exact", "intervals_outside_support",
+    "knots_outside_support", "resim_accuracy", "exec_check", "exec_landing_error_m", "exec_min_support_force_N",
+    "exec_tracking_torque_max_Nm", "exec_end_qdot_norm", "landing_sensitivity"};
 
 fs::path fresh_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("tb_test_suite_" + name + "_" + std::to_string(::getpid()));
@@ -48,6 +51,10 @@ RunRecord fake_result(const RunSpec& run, const std::string& marker_file) {
   const double f = run.backend == "ipopt" ? 100.0 : run.backend == "sqp" ? 100.5 : 90.0;
   NlpRecord n;
   n.nlp = "(26)";
+  n.num_variables = 816;
+  n.num_constraints = 724;
+  n.nnz_jacobian = 5000;
+  n.nnz_hessian = 3000;
   n.status = "success";
   n.solver_says_success = true;
   n.figures = SolveFigures{12, f, 1e-9, 1e-9, 0.25, 0.24, 0.1, 0.05, 13, 13, 14, 13, 12, 1000, 500};
@@ -74,6 +81,9 @@ RunRecord fake_result(const RunSpec& run, const std::string& marker_file) {
   r.validation.max_defect = 7e-5;
   r.validation.min_margin_interval = 10.5;
   r.validation.intervals_outside_support = {3, 4};
+  r.discretization = {{"delta", 0.025}, {"N_t", 40},          {"N_s", 50},
+                      {"rk4_substeps", 1}, {"rtol", 1e-8},    {"atol", 1e-10},
+                      {"constraints_at_interval_end", false}, {"constraints_at_subpoints", 0}};
   r.history = {{"(26)", IterationRecord{0, 120, 1, 10, 0}}, {"(26)", IterationRecord{1, 110, 0.1, 1, 1}}};
   return r;
 }
@@ -126,7 +136,21 @@ TEST(SuiteCsv, TwoRunMatrixWritesExactlyTheDocumentedColumns) {
   EXPECT_EQ(runs.rows[1][runs.column("plan_consistent")], "1");
   EXPECT_EQ(runs.rows[1][runs.column("executable")], "");  // not run
   EXPECT_EQ(runs.rows[1][runs.column("max_defect")], "7e-05");
-  EXPECT_EQ(runs.rows[1][runs.column("min_margin_interval")], "10.5");
+  EXPECT_EQ(runs.rows[1][runs.column("min_margin_interval_Nm")], "10.5");
+  // The variant's parameters in their own columns (none here: the scenario as its file states it).
+  EXPECT_EQ(runs.rows[1][runs.column("scenario")], "paper-a2");
+  EXPECT_EQ(runs.rows[1][runs.column("base_scenario")], "paper-a2");
+  EXPECT_EQ(runs.rows[1][runs.column("variant")], "");
+  EXPECT_EQ(runs.rows[1][runs.column("delta_s")], "0.025");
+  EXPECT_EQ(runs.rows[1][runs.column("T_t_s")], "1");
+  EXPECT_EQ(runs.rows[1][runs.column("constraints_at_interval_end")], "0");
+  // The NLP's size on its row and, summed over the run's one NLP, on the overall row.
+  for (int i : {0, 1}) {
+    EXPECT_EQ(runs.rows[i][runs.column("n")], "816");
+    EXPECT_EQ(runs.rows[i][runs.column("m")], "724");
+    EXPECT_EQ(runs.rows[i][runs.column("nnz_jac")], "5000");
+    EXPECT_EQ(runs.rows[i][runs.column("nnz_hess")], "3000");
+  }
   EXPECT_EQ(runs.rows[1][runs.column("intervals_outside_support")], "2");
   EXPECT_EQ(runs.rows[0][runs.column("plan_consistent")], "");  // an NLP's row has no plan
   EXPECT_EQ(runs.rows[0][runs.column("nlp_solved")], "1");
@@ -141,6 +165,25 @@ TEST(SuiteCsv, TwoRunMatrixWritesExactlyTheDocumentedColumns) {
   ASSERT_EQ(hist.rows.size(), 4u);
   EXPECT_EQ(hist.rows[0][0], "paper-a2_ipopt_rk4_exact_default_cold_r1");
   EXPECT_EQ(hist.rows[1][hist.column("primal_inf")], "0.1");
+  EXPECT_EQ(hist.rows[1][hist.column("step_length")], "1");
+  EXPECT_EQ(hist.rows[1][hist.column("step_norm")], "");  // not reported: empty, not a number
+
+  // COLUMNS.md lists every column written to runs.csv and history.csv, each once, with a unit and meaning.
+  std::ifstream md_in(out / "COLUMNS.md");
+  std::stringstream md;
+  md << md_in.rdbuf();
+  auto listed = [&](const std::string& section) {
+    std::vector<std::string> names;
+    const std::string text = md.str();
+    const size_t start = text.find("## " + section), end = text.find("\n## ", start + 1);
+    std::istringstream lines(text.substr(start, end == std::string::npos ? std::string::npos : end - start));
+    for (std::string l; std::getline(lines, l);)
+      if (l.rfind("| `", 0) == 0) names.push_back(l.substr(3, l.find('`', 3) - 3));
+    return names;
+  };
+  std::vector<std::string> runs_header = runs.header;
+  EXPECT_EQ(listed("runs.csv"), runs_header);
+  EXPECT_EQ(listed("history.csv"), hist.header);
 
   EXPECT_TRUE(fs::exists(out / "meta.json"));
   Json meta;
@@ -477,7 +520,8 @@ TEST(RunRecord, JsonRoundTripKeepsTheFiguresAndTheVerdict) {
   r.plan_check = "";
   r.executable = false;
   sum_over_nlps(r);
-  r.history[1].it.step = INFINITY;
+  r.history[1].it.step_norm = INFINITY;
+  r.history[1].it.barrier_mu = 0.1;
   r.warm_source = WarmSource{12.9, "success", true};
   const RunRecord back = run_record_from_json(to_json(r, RecordJson::kResult));
   ASSERT_EQ(back.nlps.size(), 1u);
@@ -500,7 +544,13 @@ TEST(RunRecord, JsonRoundTripKeepsTheFiguresAndTheVerdict) {
   EXPECT_EQ(back.validation.landing_error_m, 0.004);
   ASSERT_EQ(back.history.size(), 2u);
   EXPECT_EQ(back.history[1].it.primal_inf, 0.1);
-  EXPECT_EQ(back.history[1].it.step, INFINITY);
+  EXPECT_EQ(back.history[1].it.step_norm, INFINITY);
+  EXPECT_EQ(back.history[1].it.step_length, 1.0);
+  EXPECT_EQ(back.history[1].it.barrier_mu, 0.1);
+  EXPECT_TRUE(std::isnan(back.history[1].it.penalty));
+  ASSERT_EQ(back.nlps.size(), 1u);
+  EXPECT_EQ(back.nlps[0].nnz_jacobian, 5000);
+  EXPECT_EQ(back.nlps[0].nnz_hessian, 3000);
   ASSERT_TRUE(back.warm_source.has_value());
   EXPECT_EQ(back.warm_source->goal, 12.9);
   // summary.json's fields leave out what only result.json holds.
@@ -513,7 +563,7 @@ TEST(SuiteCsv, SummaryTableGivesMediansAndRatios) {
   t.header = runs_columns();
   auto row = [&](const std::string& be, const std::string& wall, const std::string& hessian = "exact") {
     CsvRow r(&runs_columns());
-    r.set("nlp", "all").set("scenario", "paper-a2").set("goal", "13").set("backend", be).set("wall_s", wall);
+    r.set("nlp", "all").set("scenario", "paper-a2").set("goal_m", "13").set("backend", be).set("wall_s", wall);
     r.set("hessian", hessian);
     r.set("success", "1").set("iterations", "10");
     t.rows.push_back(r.values());

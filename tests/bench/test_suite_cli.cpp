@@ -71,7 +71,7 @@ TEST(SuiteCli, ARealRunStoppedByTheTimeoutIsARow) {
   EXPECT_EQ(runs.rows[0][runs.column("status")], "timeout");
   EXPECT_EQ(runs.rows[0][runs.column("nlp")], "all");
   EXPECT_EQ(runs.rows[0][runs.column("approach")], "2");
-  EXPECT_EQ(runs.rows[0][runs.column("goal")], "13");
+  EXPECT_EQ(runs.rows[0][runs.column("goal_m")], "13");
   EXPECT_NE(err.find("[1/1] paper-a2_ipopt_rk4_exact_default_cold_r1"), std::string::npos) << err;
   EXPECT_NE(out.find("1 timeouts"), std::string::npos) << out;
   EXPECT_TRUE(fs::exists(d / "out" / "meta.json"));

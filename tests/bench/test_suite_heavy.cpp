@@ -48,12 +48,12 @@ TEST(SuiteHeavy, TwoRealRunsOnPaperA2) {
     EXPECT_GT(num(r[runs.column("rhs_evals")]), 0);
     if (r[runs.column("nlp")] == "all") {
       EXPECT_LT(num(r[runs.column("landing_error_m")]), 0.02);
-      EXPECT_GE(num(r[runs.column("min_margin_knots")]), -1e-6);
+      EXPECT_GE(num(r[runs.column("min_margin_knots_Nm")]), -1e-6);
       EXPECT_EQ(r[runs.column("plan_consistent")], "1");
       // Executed in MuJoCo closed loop (the suite's default): paper-a2 lands and comes to rest.
       EXPECT_EQ(r[runs.column("executable")], "1") << r[runs.column("exec_check")];
       EXPECT_LT(num(r[runs.column("exec_landing_error_m")]), 0.02);
-      EXPECT_GT(num(r[runs.column("exec_min_support_force")]), 10.0);  // measured 42.6 N (rear caster)
+      EXPECT_GT(num(r[runs.column("exec_min_support_force_N")]), 10.0);  // measured 42.6 N (rear caster)
       EXPECT_LT(num(r[runs.column("landing_sensitivity")]), 1e3);     // measured 64
       EXPECT_LT(num(r[runs.column("max_defect")]), 1e-3);
       EXPECT_EQ(r[runs.column("intervals_outside_support")], "0");
