@@ -71,6 +71,14 @@ std::string Variant::label() const {
 }
 
 namespace {
+std::string joined(const std::vector<std::string>& names) {
+  std::string s;
+  for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
+  return s;
+}
+
+std::set<std::string> as_set(const std::vector<std::string>& names) { return {names.begin(), names.end()}; }
+
 const char* kSweepKeys = "delta, T_t, rk4_substeps, rtol, atol, constraints_at_interval_end, constraints_at_subpoints";
 
 // One sweep value into a variant; the checks that need no scenario (division by the horizon is the
@@ -103,6 +111,26 @@ void set_axis(Variant& v, const std::string& key, double value, const std::strin
 }
 }  // namespace
 
+const std::vector<std::string>& matrix_keys() {
+  static const std::vector<std::string> k = {"name",      "description", "scenarios", "backends",        "integrators",
+                                             "hessian",   "tol",         "warm_start", "goals",          "repeat",
+                                             "timeout_s", "max_iter",    "warm_goal_offset", "execute", "sweep",
+                                             "exclude"};
+  return k;
+}
+
+const std::vector<std::string>& sweep_keys() {
+  static const std::vector<std::string> k = {"delta", "T_t",  "rk4_substeps", "rtol", "atol",
+                                             "constraints_at_interval_end", "constraints_at_subpoints"};
+  return k;
+}
+
+const std::vector<std::string>& exclude_keys() {
+  static const std::vector<std::string> k = {"scenario", "variant", "backend", "integrator", "hessian", "tol",
+                                             "warm_start"};
+  return k;
+}
+
 void override_variants(Matrix& m, const std::string& key, double value, const std::string& where) {
   for (Variant& v : m.variants) set_axis(v, key, value, where);
 }
@@ -125,10 +153,7 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
   m.text = std::string(text);
   m.name = std::filesystem::path(source).stem().string();
 
-  top.only({"name", "description", "scenarios", "backends", "integrators", "hessian", "tol", "warm_start", "goals",
-            "repeat", "timeout_s", "max_iter", "warm_goal_offset", "execute", "sweep", "exclude"},
-           "unknown key (known: name, description, scenarios, backends, integrators, hessian, tol, warm_start, goals, "
-           "repeat, timeout_s, max_iter, warm_goal_offset, sweep, exclude)");
+  top.only(as_set(matrix_keys()), "unknown key (known: " + joined(matrix_keys()) + ")");
 
   if (top.has("name")) {
     m.name = top.string("name", "must be a non-empty string");
@@ -201,8 +226,7 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
   }
   if (top.has("sweep")) {
     const TomlReader sw = top.table("sweep", std::string("must be a table of arrays (") + kSweepKeys + ")");
-    sw.only({"delta", "T_t", "rk4_substeps", "rtol", "atol", "constraints_at_interval_end", "constraints_at_subpoints"},
-            std::string("unknown key (known: ") + kSweepKeys + ")");
+    sw.only(as_set(sweep_keys()), std::string("unknown key (known: ") + kSweepKeys + ")");
     // The cross product, axes in the order of kSweepKeys (delta outermost), values in the file's order.
     std::vector<Variant> variants{Variant{}};
     bool any = false;
@@ -252,7 +276,7 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
         else if (key == "hessian") ex.hessian = s;
         else if (key == "tol") ex.tol = s;
         else if (key == "warm_start") ex.warm_start = s;
-        else entry.fail(key, "unknown key (known: scenario, variant, backend, integrator, hessian, tol, warm_start)");
+        else entry.fail(key, "unknown key (known: " + joined(exclude_keys()) + ")");
       }
       m.excludes.push_back(ex);
     }

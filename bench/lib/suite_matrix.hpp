@@ -114,6 +114,12 @@ struct RunSpec {
 /// The run's id without its repetition: scenario stem, variant, goal, backend, integrator, hessian, tier, start.
 std::string configuration_id(const RunSpec& run);
 
+/// The keys a matrix file may hold: at the top level, in [sweep], in each [[exclude]] (docs/matrices.md lists
+/// them all; tests/bench/test_docs.cpp holds the two together).
+const std::vector<std::string>& matrix_keys();
+const std::vector<std::string>& sweep_keys();
+const std::vector<std::string>& exclude_keys();
+
 /// Parses a matrix text; throws std::invalid_argument("<source>: <key>: <reason>") for a syntax error,
 /// an unknown or missing key, a value of the wrong type, an unknown backend/integrator/hessian/tier/start,
 /// a non-positive number where one must be positive, or a matrix that expands to no run.
