@@ -217,6 +217,7 @@ class Report:
                  f"charged the time limit ({fmt(limit, 'g')} s); shift {self.shift:g} s."
                  + (f" Left out of the means and the profile: {', '.join(f'{s} ({count[s]} problems)' for s in left_out)}."
                     if left_out else "") + "\n")
+        self.problem_summary()
         with open(os.path.join(self.folder, "backend_summary.csv"), "w", newline="") as f:
             w = csv.writer(f)
             w.writerow(["backend", "runs", "verified", "status_correct", "false_success", "false_failure", "timeouts",
@@ -248,6 +249,32 @@ class Report:
             self.add("ρ(τ): the fraction of problems a backend solves (verified) within τ times the fastest "
                      "backend's time; exported as `performance_profile.csv` (and the ratios as "
                      "`performance_ratios.csv`).\n")
+
+    def problem_summary(self):
+        """problem_summary.csv: per problem and backend, in the report's order, what `throwbench suite --summary`
+        prints (bench/lib/suite_summary.cpp, the same rule: stats.Cell over the nlp_solved runs)."""
+        rows = []
+        for p in sorted(self.table, key=problem_text):
+            cells = self.table[p]
+            solved = {s: c.time() for s, c in cells.items() if c.solved}
+            best = min(solved.values(), default=math.nan)
+            for s in self.solvers:
+                c = cells.get(s)
+                if not c:
+                    continue
+                ok = [r for r in c.runs if r.ok]
+                t = c.time()
+                walls = stats.finite([r.wall_s for r in ok])
+                rows.append([problem_text(p), s, len(c.runs), len(ok), int(c.solved), t,
+                             min(walls, default=math.nan), max(walls, default=math.nan),
+                             stats.median([r.iterations for r in ok]),
+                             t / best if c.solved and best > 0 else math.nan,
+                             t / solved["ipopt"] if c.solved and solved.get("ipopt", 0) > 0 else math.nan])
+        with open(os.path.join(self.folder, "problem_summary.csv"), "w", newline="") as f:
+            w = csv.writer(f, lineterminator="\n")
+            w.writerow(["problem", "backend", "runs", "nlp_solved", "solved", "median_s", "min_s", "max_s", "iterations",
+                        "x_best", "x_ipopt"])
+            w.writerows([[f"{v:.10g}" if isinstance(v, float) else v for v in r] for r in rows])
 
     def repetitions(self):
         if not any(len(c.runs) > 1 for row in self.table.values() for c in row.values()):

@@ -204,65 +204,6 @@ std::vector<std::string> completed_run_ids(const CsvTable& runs) {
   return ids;
 }
 
-std::string summary_table(const CsvTable& runs) {
-  const int c_nlp = runs.column("nlp"), c_sc = runs.column("scenario"), c_goal = runs.column("goal_m"),
-            c_int = runs.column("integrator"), c_hes = runs.column("hessian"), c_tol = runs.column("tol"),
-            c_ws = runs.column("warm_start"), c_be = runs.column("backend"), c_succ = runs.column("success"),
-            c_wall = runs.column("wall_s"), c_it = runs.column("iterations"), c_st = runs.column("status");
-  if (c_nlp < 0 || c_wall < 0) return "";
-  struct Cell {
-    std::vector<double> wall;
-    std::vector<double> iters;
-    int success = 0, timeouts = 0;
-  };
-  std::map<std::string, std::map<std::string, Cell>> groups;
-  std::vector<std::string> order;
-  for (const auto& r : runs.rows) {
-    if (r[c_nlp] != "all") continue;
-    // One group per NLP (scenario, goal, integrator, tolerance, start); the Hessian mode is a property of
-    // the backend's run, so dense SLSQP (always its own BFGS) is compared on the same NLP as the others.
-    const std::string setting = r[c_sc] + " goal " + r[c_goal] + ", " + r[c_int] + ", tol " + r[c_tol] + ", " + r[c_ws];
-    if (!groups.count(setting)) order.push_back(setting);
-    const std::string& hes = r[c_hes];
-    const std::string label = hes.empty() || hes == "exact" ? r[c_be] : r[c_be] + " (" + hes + ")";
-    Cell& c = groups[setting][label];
-    c.wall.push_back(r[c_wall].empty() ? std::nan("") : std::stod(r[c_wall]));
-    if (!r[c_it].empty()) c.iters.push_back(std::stod(r[c_it]));
-    c.success += r[c_succ] == "1";
-    c.timeouts += r[c_st] == "timeout";
-  }
-  auto median = [](std::vector<double> v) {
-    v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return std::isnan(x); }), v.end());
-    if (v.empty()) return std::nan("");
-    std::sort(v.begin(), v.end());
-    const size_t n = v.size();
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-  };
-  std::ostringstream os;
-  for (const std::string& setting : order) {
-    os << setting << "\n";
-    char buf[256];
-    std::snprintf(buf, sizeof buf, "  %-22s %5s %9s %10s %10s %10s %8s %9s %9s\n", "backend", "runs", "success",
-                  "median_s", "min_s", "max_s", "iters", "x_best", "x_ipopt");
-    os << buf;
-    double best = INFINITY, ipopt = std::nan("");
-    for (const auto& [be, c] : groups[setting]) {
-      const double m = median(c.wall);
-      if (!std::isnan(m)) best = std::min(best, m);
-      if (be == "ipopt") ipopt = m;
-    }
-    for (const auto& [be, c] : groups[setting]) {
-      const double m = median(c.wall);
-      const auto [mn, mx] = std::minmax_element(c.wall.begin(), c.wall.end());
-      std::snprintf(buf, sizeof buf, "  %-22s %5zu %6d/%-2zu %10.4f %10.4f %10.4f %8.0f %9.2f %9.2f%s\n", be.c_str(),
-                    c.wall.size(), c.success, c.wall.size(), m, *mn, *mx, median(c.iters), m / best, m / ipopt,
-                    c.timeouts ? "  (timeouts)" : "");
-      os << buf;
-    }
-  }
-  return os.str();
-}
-
 namespace {
 
 // Every scenario (and variant) loads before anything runs: bad input is refused up front. A sweep value

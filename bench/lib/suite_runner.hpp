@@ -10,6 +10,7 @@
 #include "bench/lib/run_record.hpp"
 #include "bench/lib/suite_csv.hpp"
 #include "bench/lib/suite_matrix.hpp"
+#include "bench/lib/suite_summary.hpp"
 
 namespace tb::suite {
 
@@ -51,11 +52,6 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
 std::vector<CsvRow> rows_for_run(const RunSpec& run, const RunRecord& record);
 /// The run's rows of the suite's history.csv (suite_history_columns()).
 std::vector<std::vector<std::string>> history_rows_for_run(const RunSpec& run, const RunRecord& record);
-
-/// The per scenario x backend comparison printed after a suite (and by `suite --summary DIR`): runs,
-/// verified successes, median / min / max wall time of the overall rows, and the ratio of each median to
-/// the fastest backend's on that scenario setting.
-std::string summary_table(const CsvTable& runs);
 
 /// The run ids present in runs.csv with an overall ("all") row: the runs --resume skips.
 std::vector<std::string> completed_run_ids(const CsvTable& runs);

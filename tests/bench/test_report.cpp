@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +13,7 @@
 #include <string>
 
 #include "bench/lib/suite_csv.hpp"
+#include "bench/lib/suite_summary.hpp"
 
 namespace test_report {
 namespace fs = std::filesystem;
@@ -82,6 +85,35 @@ TEST(Report, RendersFromTheFixtureFolder) {
   ASSERT_EQ(sum.rows.size(), 3u);
   EXPECT_EQ(sum.rows[1][0], "sqp");
   EXPECT_NEAR(std::stod(sum.rows[1][sum.column("sgm_normalised")]), 1.0, 1e-12);
+
+  // `suite --summary` (bench/lib/suite_summary.cpp) aggregates as the report does: the same cells in the same
+  // order with the same figures as the report's problem_summary.csv.
+  const tb::CsvTable ps = tb::read_csv((dir / "problem_summary.csv").string());
+  const std::vector<tb::suite::SummaryCell> cells = tb::suite::summarize(tb::read_csv((dir / "runs.csv").string()));
+  ASSERT_EQ(ps.rows.size(), cells.size());
+  ASSERT_GE(cells.size(), 10u);
+  auto same = [](const std::string& text, double v) {
+    const double p = tb::read_number(text);
+    return (std::isnan(p) && std::isnan(v)) || std::abs(p - v) <= 1e-9 * std::max(1.0, std::abs(v));
+  };
+  for (size_t i = 0; i < cells.size(); ++i) {
+    const auto& r = ps.rows[i];
+    const tb::suite::SummaryCell& c = cells[i];
+    SCOPED_TRACE(c.problem + " " + c.solver);
+    EXPECT_EQ(r[ps.column("problem")], c.problem);
+    EXPECT_EQ(r[ps.column("backend")], c.solver);
+    EXPECT_EQ(std::stoi(r[ps.column("runs")]), c.runs);
+    EXPECT_EQ(std::stoi(r[ps.column("nlp_solved")]), c.nlp_solved);
+    EXPECT_EQ(r[ps.column("solved")] == "1", c.solved);
+    for (const auto& [column, value] : {std::pair<const char*, double>{"median_s", c.median_s}, {"min_s", c.min_s},
+                                        {"max_s", c.max_s}, {"iterations", c.iterations}, {"x_best", c.x_best},
+                                        {"x_ipopt", c.x_ipopt}})
+      EXPECT_TRUE(same(r[ps.column(column)], value)) << column << ": " << r[ps.column(column)] << " vs " << value;
+  }
+  // slsqp's runs are not nlp_solved: no time, no ratio, no nan in the text.
+  const std::string text = tb::suite::summary_table(tb::read_csv((dir / "runs.csv").string()));
+  EXPECT_EQ(text.find("nan"), std::string::npos) << text;
+  EXPECT_NE(text.find("  slsqp            2        0/2          —"), std::string::npos) << text;
   fs::remove_all(dir);
 }
 

@@ -558,31 +558,57 @@ TEST(RunRecord, JsonRoundTripKeepsTheFiguresAndTheVerdict) {
   EXPECT_FALSE(to_json(r).contains("warm_source"));
 }
 
-TEST(SuiteCsv, SummaryTableGivesMediansAndRatios) {
+TEST(SuiteSummary, VerifiedRunsOnlyInTheReportsOrderWithoutNan) {
   CsvTable t;
   t.header = runs_columns();
-  auto row = [&](const std::string& be, const std::string& wall, const std::string& hessian = "exact") {
+  auto row = [&](const std::string& sc, const std::string& be, const std::string& wall, bool solved,
+                 const std::string& hessian = "exact") {
     CsvRow r(&runs_columns());
-    r.set("nlp", "all").set("scenario", "paper-a2").set("goal_m", "13").set("backend", be).set("wall_s", wall);
-    r.set("hessian", hessian);
-    r.set("success", "1").set("iterations", "10");
+    r.set("nlp", "all").set("scenario", sc).set("goal_m", "13").set("backend", be).set("wall_s", wall);
+    r.set("integrator", "rk4").set("tol", "1e-06").set("warm_start", "cold").set("status", "success");
+    r.set("hessian", hessian).set("nlp_solved", solved ? "1" : "0").set("iterations", solved ? "10" : "99");
     t.rows.push_back(r.values());
   };
-  row("ipopt", "1.0");
-  row("ipopt", "3.0");
-  row("ipopt", "2.0");
-  row("sqp", "0.5");
-  row("slsqp", "40", "quasi-newton");  // the same NLP: one group, one ratio to Ipopt
+  row("paper-a2", "slsqp", "40", true, "quasi-newton");  // the same NLP: one group, one ratio to Ipopt
+  row("paper-a2", "sqp", "0.5", true);
+  row("paper-a2", "ipopt", "1.0", true);
+  row("paper-a2", "ipopt", "3.0", true);
+  row("paper-a2", "ipopt", "2.0", true);
+  row("paper-a2", "ipopt", "0.1", false);  // not nlp_solved: not in the median (3 of 4 solved: 2.0)
+  row("paper-a0", "ipopt", "25", false);   // ipopt 0/1: not solved, no time, no ratio
+  row("paper-a0", "sqp", "1", true);
+  const std::vector<SummaryCell> cells = summarize(t);
+  ASSERT_EQ(cells.size(), 5u);
+  // The report's order: problems by their text, then ipopt, sqp, slsqp.
+  EXPECT_EQ(cells[0].problem, "paper-a0 (goal 13, rk4, tol 1e-06, cold)");
+  EXPECT_EQ(cells[0].solver, "ipopt");
+  EXPECT_EQ(cells[1].solver, "sqp");
+  EXPECT_EQ(cells[2].solver, "ipopt");
+  EXPECT_EQ(cells[3].solver, "sqp");
+  EXPECT_EQ(cells[4].solver, "slsqp");
+  EXPECT_FALSE(cells[0].solved);
+  EXPECT_TRUE(std::isnan(cells[0].median_s));
+  EXPECT_TRUE(std::isnan(cells[0].x_best));
+  EXPECT_EQ(cells[1].x_best, 1.0);
+  EXPECT_TRUE(std::isnan(cells[1].x_ipopt));  // ipopt did not solve paper-a0
+  EXPECT_EQ(cells[2].runs, 4);
+  EXPECT_EQ(cells[2].nlp_solved, 3);
+  EXPECT_EQ(cells[2].median_s, 2.0);
+  EXPECT_EQ(cells[2].min_s, 1.0);
+  EXPECT_EQ(cells[2].iterations, 10);
+  EXPECT_EQ(cells[2].x_best, 4.0);   // over sqp's 0.5
+  EXPECT_EQ(cells[3].x_ipopt, 0.25);
+  EXPECT_EQ(cells[4].x_best, 80.0);
+  EXPECT_EQ(cells[4].x_ipopt, 20.0);
   const std::string s = summary_table(t);
-  EXPECT_EQ(s.find("paper-a2", s.find("paper-a2") + 1), std::string::npos) << "one group: " << s;
-  EXPECT_NE(s.find("slsqp (quasi-newton)"), std::string::npos) << s;
-  EXPECT_NE(s.find("80.00"), std::string::npos) << "slsqp 40 s = 80x sqp: " << s;
-  EXPECT_NE(s.find("20.00"), std::string::npos) << "and 20x ipopt: " << s;
-  EXPECT_NE(s.find("ipopt"), std::string::npos);
-  // ipopt median 2.0 = 4x the fastest (sqp 0.5); sqp is 0.25x ipopt.
-  EXPECT_NE(s.find("2.0000"), std::string::npos) << s;
-  EXPECT_NE(s.find("4.00"), std::string::npos) << s;
-  EXPECT_NE(s.find("0.25"), std::string::npos) << s;
+  EXPECT_EQ(s.find("nan"), std::string::npos) << s;
+  EXPECT_NE(s.find("  ipopt            1        0/1          —          —          —      —       —       — (not solved)"),
+            std::string::npos)
+      << s;
+  EXPECT_NE(s.find("  ipopt            4        3/4     2.0000     1.0000     3.0000     10    4.00    1.00"),
+            std::string::npos)
+      << s;
+  EXPECT_LT(s.find("paper-a0"), s.find("paper-a2")) << s;
 }
 
 }  // namespace test_suite

@@ -1,0 +1,137 @@
+#include "bench/lib/suite_summary.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+namespace tb::suite {
+namespace {
+
+double median(std::vector<double> v) {
+  std::erase_if(v, [](double x) { return !std::isfinite(x); });
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// Python's format(v, "g"), which the report's problem text uses.
+std::string g(const std::string& field) {
+  const double v = read_number(field);
+  if (std::isnan(v)) return "—";
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+
+// The report's solver order (stats.solvers_of): ipopt, sqp, slsqp, then others, each family by name.
+int family_rank(const std::string& solver) {
+  const std::string family = solver.substr(0, solver.find('-'));
+  return family == "ipopt" ? 0 : family == "sqp" ? 1 : family == "slsqp" ? 2 : 9;
+}
+
+std::string text(double v, const char* spec) {
+  if (std::isnan(v)) return "—";
+  char b[32];
+  std::snprintf(b, sizeof b, spec, v);
+  return b;
+}
+
+}  // namespace
+
+std::vector<SummaryCell> summarize(const CsvTable& runs) {
+  const int c_nlp = runs.column("nlp"), c_sc = runs.column("scenario"), c_goal = runs.column("goal_m"),
+            c_int = runs.column("integrator"), c_hes = runs.column("hessian"), c_tol = runs.column("tol"),
+            c_ws = runs.column("warm_start"), c_be = runs.column("backend"), c_ok = runs.column("nlp_solved"),
+            c_wall = runs.column("wall_s"), c_it = runs.column("iterations"), c_st = runs.column("status");
+  std::vector<SummaryCell> out;
+  if (c_nlp < 0 || c_sc < 0 || c_goal < 0 || c_int < 0 || c_hes < 0 || c_tol < 0 || c_ws < 0 || c_be < 0 ||
+      c_ok < 0 || c_wall < 0 || c_it < 0 || c_st < 0)
+    return out;
+  struct Acc {
+    SummaryCell cell;
+    std::vector<double> wall, iters;  // of the nlp_solved runs
+  };
+  std::map<std::pair<std::string, std::string>, Acc> cells;
+  for (const auto& r : runs.rows) {
+    if (r[c_nlp] != "all") continue;
+    const std::string problem =
+        r[c_sc] + " (goal " + g(r[c_goal]) + ", " + r[c_int] + ", tol " + g(r[c_tol]) + ", " + r[c_ws] + ")";
+    const std::string solver = r[c_hes] == "quasi-newton" && r[c_be] != "slsqp" ? r[c_be] + "-qn" : r[c_be];
+    Acc& a = cells[{problem, solver}];
+    a.cell.problem = problem;
+    a.cell.solver = solver;
+    ++a.cell.runs;
+    a.cell.timeouts += r[c_st] == "timeout";
+    if (r[c_ok] != "1") continue;
+    ++a.cell.nlp_solved;
+    a.wall.push_back(read_number(r[c_wall]));
+    a.iters.push_back(read_number(r[c_it]));
+  }
+  std::map<std::string, double> best, ipopt;  // per problem
+  for (auto& [key, a] : cells) {
+    SummaryCell& c = a.cell;
+    c.solved = c.nlp_solved > 0 && 2 * c.nlp_solved >= c.runs;
+    c.median_s = c.solved ? median(a.wall) : std::nan("");
+    const auto [mn, mx] = std::minmax_element(a.wall.begin(), a.wall.end());
+    c.min_s = a.wall.empty() ? std::nan("") : *mn;
+    c.max_s = a.wall.empty() ? std::nan("") : *mx;
+    c.iterations = median(a.iters);
+    if (c.solved) {
+      auto [it, fresh] = best.emplace(c.problem, c.median_s);
+      if (!fresh) it->second = std::min(it->second, c.median_s);
+      if (c.solver == "ipopt") ipopt[c.problem] = c.median_s;
+    }
+  }
+  for (auto& [key, a] : cells) {
+    SummaryCell& c = a.cell;
+    c.x_best = c.solved && best.count(c.problem) && best[c.problem] > 0 ? c.median_s / best[c.problem] : std::nan("");
+    c.x_ipopt = c.solved && ipopt.count(c.problem) && ipopt[c.problem] > 0 ? c.median_s / ipopt[c.problem]
+                                                                            : std::nan("");
+    out.push_back(c);
+  }
+  std::sort(out.begin(), out.end(), [](const SummaryCell& x, const SummaryCell& y) {
+    if (x.problem != y.problem) return x.problem < y.problem;
+    if (family_rank(x.solver) != family_rank(y.solver)) return family_rank(x.solver) < family_rank(y.solver);
+    return x.solver < y.solver;
+  });
+  return out;
+}
+
+std::string summary_table(const CsvTable& runs) {
+  // Right-aligned in `width` characters (not bytes: "—" is three).
+  auto cell = [](const std::string& v, size_t width) {
+    size_t chars = 0;
+    for (unsigned char ch : v) chars += (ch & 0xC0) != 0x80;
+    return std::string(chars < width ? width - chars : 0, ' ') + v + " ";
+  };
+  std::string os, last;
+  for (const SummaryCell& c : summarize(runs)) {
+    if (c.problem != last) {
+      os += c.problem + "\n  backend      " + cell("runs", 5) + cell("nlp_solved", 10) + cell("median_s", 10) +
+            cell("min_s", 10) + cell("max_s", 10) + cell("iters", 6) + cell("x_best", 7) + cell("x_ipopt", 7);
+      while (os.back() == ' ') os.pop_back();
+      os += "\n";
+      last = c.problem;
+    }
+    std::string name = c.solver;
+    name.resize(std::max<size_t>(name.size(), 12), ' ');
+    os += "  " + name + " " + cell(std::to_string(c.runs), 5) +
+          cell(std::to_string(c.nlp_solved) + "/" + std::to_string(c.runs), 10) + cell(text(c.median_s, "%.4f"), 10) +
+          cell(text(c.min_s, "%.4f"), 10) + cell(text(c.max_s, "%.4f"), 10) + cell(text(c.iterations, "%.0f"), 6) +
+          cell(text(c.x_best, "%.2f"), 7) + cell(text(c.x_ipopt, "%.2f"), 7);
+    while (os.back() == ' ') os.pop_back();
+    if (!c.solved) os += " (not solved)";
+    if (c.timeouts) os += " (" + std::to_string(c.timeouts) + " timeouts)";
+    while (!os.empty() && os.back() == ' ') os.pop_back();
+    os += "\n";
+  }
+  if (!os.empty())
+    os += "Medians, minima, maxima and iterations over the nlp_solved runs (the report's rule: a backend solves a\n"
+          "problem when at least half its runs are nlp_solved); x_best, x_ipopt: its median over the fastest solved\n"
+          "backend's and over ipopt's.\n";
+  return os;
+}
+
+}  // namespace tb::suite
