@@ -22,7 +22,8 @@ const char* kUsage =
     "  suite      run a benchmark matrix (scenarios x backends x integrators x settings), write runs.csv\n"
     "  max-range  largest reachable goal of a scenario, cold and warm-started\n"
     "  execute    execute a run's plan in MuJoCo with contacts (tracking controller), write execution.json\n"
-    "  list       list scenarios|robots|matrices|backends|integrators: the names the commands accept\n";
+    "  list       list scenarios|robots|matrices|backends|integrators: the names the commands accept\n"
+    "  compare    two suite results folders side by side: CPU time, iterations, nlp_solved, ratio, spread\n";
 
 }  // namespace
 
@@ -40,6 +41,7 @@ int main(int argc, char** argv) {
     if (cmd == "max-range") return tb::cli::run_max_range(args);
     if (cmd == "execute") return tb::cli::run_execute(args);
     if (cmd == "list") return tb::cli::run_list(args);
+    if (cmd == "compare") return tb::cli::run_compare(args);
     if (cmd == "--version" || cmd == "version") {
       std::printf("%s\n", tb::version_text().c_str());
       return 0;
@@ -48,7 +50,7 @@ int main(int argc, char** argv) {
       std::fputs(kUsage, stdout);
       return 0;
     }
-    std::fprintf(stderr, "throwbench: unknown command '%s' (known: model, solve, suite, max-range, execute, list, --version)\n", cmd.c_str());
+    std::fprintf(stderr, "throwbench: unknown command '%s' (known: model, solve, suite, max-range, execute, list, compare, --version)\n", cmd.c_str());
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "throwbench %s: %s\n", cmd.c_str(), e.what());

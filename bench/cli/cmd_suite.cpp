@@ -57,9 +57,7 @@ int run_suite(const std::vector<std::string>& args) {
 
   try {
     if (!summary_arg.empty()) {
-      const std::string path = summary_arg + "/runs.csv";
-      if (!std::filesystem::exists(path)) throw std::invalid_argument("--summary: no " + path);
-      std::cout << suite::summary_table(read_csv(path));
+      std::cout << suite::summary_table(suite::read_runs_for_summary(summary_arg, "--summary"));
       return 0;
     }
     if (matrix_arg.empty()) throw std::invalid_argument("--matrix: required (a file or a name in bench/matrices/)");

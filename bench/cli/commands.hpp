@@ -14,5 +14,6 @@ int run_suite(const std::vector<std::string>& args);      // bench/cli/cmd_suite
 int run_max_range(const std::vector<std::string>& args);  // bench/cli/cmd_max_range.cpp
 int run_execute(const std::vector<std::string>& args);    // bench/cli/cmd_execute.cpp
 int run_list(const std::vector<std::string>& args);       // bench/cli/cmd_list.cpp
+int run_compare(const std::vector<std::string>& args);    // bench/cli/cmd_compare.cpp
 
 }  // namespace tb::cli

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <stdexcept>
 #include <map>
 
 namespace tb::suite {
@@ -40,18 +42,38 @@ std::string text(double v, const char* spec) {
 
 }  // namespace
 
+const std::vector<std::string>& summary_columns() {
+  static const std::vector<std::string> c = {"nlp",        "scenario",   "goal_m",     "integrator", "hessian",
+                                             "tol",        "warm_start", "backend",    "nlp_solved", "wall_s",
+                                             "cpu_s",      "iterations", "status"};
+  return c;
+}
+
+CsvTable read_runs_for_summary(const std::string& dir, const std::string& what) {
+  const std::string path = dir + "/runs.csv";
+  if (!std::filesystem::is_regular_file(path))
+    throw std::invalid_argument(what + ": no " + path + " (a folder written by throwbench suite)");
+  CsvTable t = read_csv(path);
+  for (const std::string& c : summary_columns())
+    if (t.column(c) < 0)
+      throw std::invalid_argument(what + ": " + path + " has no column " + c +
+                                  " (written by another version of throwbench)");
+  return t;
+}
+
 std::vector<SummaryCell> summarize(const CsvTable& runs) {
   const int c_nlp = runs.column("nlp"), c_sc = runs.column("scenario"), c_goal = runs.column("goal_m"),
             c_int = runs.column("integrator"), c_hes = runs.column("hessian"), c_tol = runs.column("tol"),
             c_ws = runs.column("warm_start"), c_be = runs.column("backend"), c_ok = runs.column("nlp_solved"),
-            c_wall = runs.column("wall_s"), c_it = runs.column("iterations"), c_st = runs.column("status");
+            c_wall = runs.column("wall_s"), c_it = runs.column("iterations"), c_st = runs.column("status"),
+            c_cpu = runs.column("cpu_s");
   std::vector<SummaryCell> out;
   if (c_nlp < 0 || c_sc < 0 || c_goal < 0 || c_int < 0 || c_hes < 0 || c_tol < 0 || c_ws < 0 || c_be < 0 ||
-      c_ok < 0 || c_wall < 0 || c_it < 0 || c_st < 0)
+      c_ok < 0 || c_wall < 0 || c_it < 0 || c_st < 0 || c_cpu < 0)
     return out;
   struct Acc {
     SummaryCell cell;
-    std::vector<double> wall, iters;  // of the nlp_solved runs
+    std::vector<double> wall, cpu, iters;  // of the nlp_solved runs
   };
   std::map<std::pair<std::string, std::string>, Acc> cells;
   for (const auto& r : runs.rows) {
@@ -67,6 +89,7 @@ std::vector<SummaryCell> summarize(const CsvTable& runs) {
     if (r[c_ok] != "1") continue;
     ++a.cell.nlp_solved;
     a.wall.push_back(read_number(r[c_wall]));
+    a.cpu.push_back(read_number(r[c_cpu]));
     a.iters.push_back(read_number(r[c_it]));
   }
   std::map<std::string, double> best, ipopt;  // per problem
@@ -77,6 +100,10 @@ std::vector<SummaryCell> summarize(const CsvTable& runs) {
     const auto [mn, mx] = std::minmax_element(a.wall.begin(), a.wall.end());
     c.min_s = a.wall.empty() ? std::nan("") : *mn;
     c.max_s = a.wall.empty() ? std::nan("") : *mx;
+    c.cpu_median_s = c.solved ? median(a.cpu) : std::nan("");
+    const auto [cmn, cmx] = std::minmax_element(a.cpu.begin(), a.cpu.end());
+    c.cpu_min_s = a.cpu.empty() ? std::nan("") : *cmn;
+    c.cpu_max_s = a.cpu.empty() ? std::nan("") : *cmx;
     c.iterations = median(a.iters);
     if (c.solved) {
       auto [it, fresh] = best.emplace(c.problem, c.median_s);
@@ -131,6 +158,72 @@ std::string summary_table(const CsvTable& runs) {
     os += "Medians, minima, maxima and iterations over the nlp_solved runs (the report's rule: a backend solves a\n"
           "problem when at least half its runs are nlp_solved); x_best, x_ipopt: its median over the fastest solved\n"
           "backend's and over ipopt's.\n";
+  return os;
+}
+
+std::vector<Comparison> compare_folders(const CsvTable& base, const CsvTable& fresh) {
+  std::vector<Comparison> out;
+  const std::vector<SummaryCell> b = summarize(base), f = summarize(fresh);
+  auto find = [](const std::vector<SummaryCell>& cells, const SummaryCell& c) -> std::optional<SummaryCell> {
+    for (const SummaryCell& x : cells)
+      if (x.problem == c.problem && x.solver == c.solver) return x;
+    return std::nullopt;
+  };
+  for (const SummaryCell& c : b) out.push_back({c.problem, c.solver, c, find(f, c), std::nan(""), ""});
+  for (const SummaryCell& c : f)
+    if (!find(b, c)) out.push_back({c.problem, c.solver, std::nullopt, c, std::nan(""), ""});
+  std::stable_sort(out.begin(), out.end(), [](const Comparison& x, const Comparison& y) {
+    if (x.problem != y.problem) return x.problem < y.problem;
+    if (family_rank(x.solver) != family_rank(y.solver)) return family_rank(x.solver) < family_rank(y.solver);
+    return x.solver < y.solver;
+  });
+  for (Comparison& c : out) {
+    if (!c.base) { c.note = "only in NEW"; continue; }
+    if (!c.fresh) { c.note = "only in BASE"; continue; }
+    const SummaryCell &x = *c.base, &y = *c.fresh;
+    if (!x.solved || !y.solved) {
+      c.note = x.solved ? "not solved in NEW" : y.solved ? "solved in NEW only" : "solved in neither";
+      continue;
+    }
+    c.ratio = x.cpu_median_s > 0 ? y.cpu_median_s / x.cpu_median_s : std::nan("");
+    if (x.nlp_solved < 2 || y.nlp_solved < 2)
+      c.note = "one run: no spread to judge by";
+    else if (y.cpu_min_s <= x.cpu_max_s && x.cpu_min_s <= y.cpu_max_s)
+      c.note = "within the runs' spread";
+    else
+      c.note = c.ratio < 1 ? "faster beyond the spread" : "slower beyond the spread";
+  }
+  return out;
+}
+
+std::string comparison_table(const std::vector<Comparison>& rows) {
+  auto cell = [](const std::string& v, size_t width) {
+    size_t chars = 0;
+    for (unsigned char ch : v) chars += (ch & 0xC0) != 0x80;
+    return std::string(chars < width ? width - chars : 0, ' ') + v + " ";
+  };
+  auto solved = [](const std::optional<SummaryCell>& c) {
+    return c ? std::to_string(c->nlp_solved) + "/" + std::to_string(c->runs) : std::string("—");
+  };
+  auto cpu = [](const std::optional<SummaryCell>& c) { return c ? text(c->cpu_median_s, "%.4f") : "—"; };
+  auto iters = [](const std::optional<SummaryCell>& c) { return c ? text(c->iterations, "%.0f") : "—"; };
+  std::string os, last;
+  for (const Comparison& c : rows) {
+    if (c.problem != last) {
+      os += c.problem + "\n  backend      " + cell("base_cpu_s", 10) + cell("new_cpu_s", 10) + cell("new/base", 8) +
+            cell("base_it", 7) + cell("new_it", 7) + cell("base_ok", 7) + cell("new_ok", 7) + "note\n";
+      last = c.problem;
+    }
+    std::string name = c.solver;
+    name.resize(std::max<size_t>(name.size(), 12), ' ');
+    os += "  " + name + " " + cell(cpu(c.base), 10) + cell(cpu(c.fresh), 10) + cell(text(c.ratio, "%.3f"), 8) +
+          cell(iters(c.base), 7) + cell(iters(c.fresh), 7) + cell(solved(c.base), 7) + cell(solved(c.fresh), 7) +
+          c.note + "\n";
+  }
+  if (!os.empty())
+    os += "Median CPU time and iterations over the nlp_solved runs (the report's rule, as suite --summary);\n"
+          "base_ok / new_ok: nlp_solved runs of all. Within the runs' spread: the two folders' CPU-time ranges\n"
+          "[min, max] over their nlp_solved runs overlap (two runs each at least).\n";
   return os;
 }
 

@@ -2,6 +2,7 @@
 // prints for a folder: the report's own aggregation (reports/tbreport/stats.py, Cell), so the two agree.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,14 +21,35 @@ struct SummaryCell {
   int runs = 0, nlp_solved = 0, timeouts = 0;
   bool solved = false;
   double median_s, min_s, max_s;  ///< wall time of the nlp_solved runs (median: NaN unless solved)
+  double cpu_median_s, cpu_min_s, cpu_max_s;  ///< CPU time of the nlp_solved runs, the same way
   double iterations;              ///< median over the nlp_solved runs
   double x_best, x_ipopt;         ///< median / the fastest solved solver's, / ipopt's (NaN when either is unsolved)
 };
+
+/// The runs.csv columns summarize() reads.
+const std::vector<std::string>& summary_columns();
+
+/// DIR/runs.csv for summarize(); throws std::invalid_argument("<what>: ...") when the file is missing or lacks
+/// a column summarize() reads (a folder of another version).
+CsvTable read_runs_for_summary(const std::string& dir, const std::string& what);
 
 /// The cells in the report's order: problems sorted by their text, solvers ipopt, sqp, slsqp (then others).
 std::vector<SummaryCell> summarize(const CsvTable& runs);
 
 /// summarize() as text: one block per problem, one line per solver; "—" where a figure does not exist.
 std::string summary_table(const CsvTable& runs);
+
+/// One problem and solver of two results folders side by side (`throwbench compare BASE NEW`).
+struct Comparison {
+  std::string problem, solver;
+  std::optional<SummaryCell> base, fresh;  ///< absent: the folder has no run of it
+  double ratio;                            ///< fresh / base median CPU time; NaN unless both are solved
+  std::string note;                        ///< whether the difference is within the runs' own spread
+};
+/// The cells of both folders in the report's order (BASE's, then those only NEW has). The difference of two
+/// solved cells is within the runs' own spread when their CPU-time ranges [min, max] over the nlp_solved runs
+/// overlap (each needs two runs to have a spread at all).
+std::vector<Comparison> compare_folders(const CsvTable& base, const CsvTable& fresh);
+std::string comparison_table(const std::vector<Comparison>& rows);
 
 }  // namespace tb::suite
