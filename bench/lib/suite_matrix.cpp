@@ -1,6 +1,7 @@
 #include "backends/factory/factory.hpp"
 #include "bench/lib/suite_matrix.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -70,6 +71,14 @@ std::string Variant::label() const {
 }
 
 namespace {
+std::string joined(const std::vector<std::string>& names) {
+  std::string s;
+  for (const std::string& n : names) s += (s.empty() ? "" : ", ") + n;
+  return s;
+}
+
+std::set<std::string> as_set(const std::vector<std::string>& names) { return {names.begin(), names.end()}; }
+
 const char* kSweepKeys = "delta, T_t, rk4_substeps, rtol, atol, constraints_at_interval_end, constraints_at_subpoints";
 
 // One sweep value into a variant; the checks that need no scenario (division by the horizon is the
@@ -102,12 +111,38 @@ void set_axis(Variant& v, const std::string& key, double value, const std::strin
 }
 }  // namespace
 
+const std::vector<std::string>& matrix_keys() {
+  static const std::vector<std::string> k = {"name",      "description", "scenarios", "backends",        "integrators",
+                                             "hessian",   "tol",         "warm_start", "goals",          "repeat",
+                                             "timeout_s", "max_iter",    "warm_goal_offset", "execute", "sweep",
+                                             "exclude"};
+  return k;
+}
+
+const std::vector<std::string>& sweep_keys() {
+  static const std::vector<std::string> k = {"delta", "T_t",  "rk4_substeps", "rtol", "atol",
+                                             "constraints_at_interval_end", "constraints_at_subpoints"};
+  return k;
+}
+
+const std::vector<std::string>& exclude_keys() {
+  static const std::vector<std::string> k = {"scenario", "variant", "backend", "integrator", "hessian", "tol",
+                                             "warm_start"};
+  return k;
+}
+
 void override_variants(Matrix& m, const std::string& key, double value, const std::string& where) {
   for (Variant& v : m.variants) set_axis(v, key, value, where);
 }
 
+std::string RunSpec::scenario_name() const {
+  // A user's file given by path is named by its stem, as the scenario's own name is (Scenario::name): paths
+  // stay out of reports, tables and figure file names.
+  return std::filesystem::path(scenario).stem().string();
+}
+
 std::string RunSpec::scenario_label() const {
-  return variant.empty() ? scenario : scenario + "@" + variant.label();
+  return variant.empty() ? scenario_name() : scenario_name() + "@" + variant.label();
 }
 
 Matrix parse_matrix(std::string_view text, const std::string& source) {
@@ -118,10 +153,7 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
   m.text = std::string(text);
   m.name = std::filesystem::path(source).stem().string();
 
-  top.only({"name", "description", "scenarios", "backends", "integrators", "hessian", "tol", "warm_start", "goals",
-            "repeat", "timeout_s", "max_iter", "warm_goal_offset", "execute", "sweep", "exclude"},
-           "unknown key (known: name, description, scenarios, backends, integrators, hessian, tol, warm_start, goals, "
-           "repeat, timeout_s, max_iter, warm_goal_offset, sweep, exclude)");
+  top.only(as_set(matrix_keys()), "unknown key (known: " + joined(matrix_keys()) + ")");
 
   if (top.has("name")) {
     m.name = top.string("name", "must be a non-empty string");
@@ -135,7 +167,7 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
   check_in(m.backends, solver_names(), top, "backends");
   if (top.has("integrators")) {
     m.integrators = top.strings("integrators");
-    check_in(m.integrators, {"rk4", "cvodes"}, top, "integrators");
+    check_in(m.integrators, integrator_names(), top, "integrators");
   }
   if (top.has("hessian")) {
     m.hessian = top.strings("hessian");
@@ -194,8 +226,7 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
   }
   if (top.has("sweep")) {
     const TomlReader sw = top.table("sweep", std::string("must be a table of arrays (") + kSweepKeys + ")");
-    sw.only({"delta", "T_t", "rk4_substeps", "rtol", "atol", "constraints_at_interval_end", "constraints_at_subpoints"},
-            std::string("unknown key (known: ") + kSweepKeys + ")");
+    sw.only(as_set(sweep_keys()), std::string("unknown key (known: ") + kSweepKeys + ")");
     // The cross product, axes in the order of kSweepKeys (delta outermost), values in the file's order.
     std::vector<Variant> variants{Variant{}};
     bool any = false;
@@ -245,7 +276,7 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
         else if (key == "hessian") ex.hessian = s;
         else if (key == "tol") ex.tol = s;
         else if (key == "warm_start") ex.warm_start = s;
-        else entry.fail(key, "unknown key (known: scenario, variant, backend, integrator, hessian, tol, warm_start)");
+        else entry.fail(key, "unknown key (known: " + joined(exclude_keys()) + ")");
       }
       m.excludes.push_back(ex);
     }
@@ -260,13 +291,27 @@ Matrix load_matrix(const std::string& name_or_path) {
   if (!std::filesystem::is_regular_file(path)) {
     const std::string builtin = source_dir() + "/bench/matrices/" + name_or_path + ".toml";
     if (std::filesystem::exists(builtin)) path = builtin;
-    else throw std::invalid_argument("--matrix: no such file '" + name_or_path + "'");
+    else {
+      std::string known;
+      for (const std::string& n : matrix_names()) known += (known.empty() ? "" : ", ") + n;
+      throw std::invalid_argument("--matrix: no such file or built-in matrix '" + name_or_path + "' (built-in: " +
+                                  known + ")");
+    }
   }
   std::ifstream in(path);
   if (!in) throw std::invalid_argument("--matrix: cannot read '" + path + "'");
   std::stringstream ss;
   ss << in.rdbuf();
   return parse_matrix(ss.str(), path);
+}
+
+std::vector<std::string> matrix_names() {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(source_dir() + "/bench/matrices", ec))
+    if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
 }
 
 std::string configuration_id(const RunSpec& r) {

@@ -105,12 +105,20 @@ struct RunSpec {
   TolTier tol;
   bool warm_start = false;
   int repeat = 1;           ///< 1-based
-  /// The scenario column: scenario, plus "@" and the variant label when there is one.
+  /// The scenario's name: `scenario` itself, or a file's stem when it is given by path.
+  std::string scenario_name() const;
+  /// The scenario column: scenario_name(), plus "@" and the variant label when there is one.
   std::string scenario_label() const;
 };
 
 /// The run's id without its repetition: scenario stem, variant, goal, backend, integrator, hessian, tier, start.
 std::string configuration_id(const RunSpec& run);
+
+/// The keys a matrix file may hold: at the top level, in [sweep], in each [[exclude]] (docs/matrices.md lists
+/// them all; tests/bench/test_docs.cpp holds the two together).
+const std::vector<std::string>& matrix_keys();
+const std::vector<std::string>& sweep_keys();
+const std::vector<std::string>& exclude_keys();
 
 /// Parses a matrix text; throws std::invalid_argument("<source>: <key>: <reason>") for a syntax error,
 /// an unknown or missing key, a value of the wrong type, an unknown backend/integrator/hessian/tier/start,
@@ -119,6 +127,8 @@ Matrix parse_matrix(std::string_view text, const std::string& source);
 
 /// Reads a matrix file: a path, or the name of one in bench/matrices/ ("quick" -> bench/matrices/quick.toml).
 Matrix load_matrix(const std::string& name_or_path);
+/// The built-in matrix names (bench/matrices/*.toml stems), sorted.
+std::vector<std::string> matrix_names();
 
 /// The matrix's runs in execution order: repetition r of every configuration before repetition r + 1
 /// (so timings of different backends interleave), configurations in the order scenario, variant, goal,

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "bench/lib/suite_csv.hpp"
 #include "bench/lib/suite_matrix.hpp"
@@ -20,15 +21,17 @@ using Json = nlohmann::json;
 
 // The documented columns (README "runs.csv"), spelled out here independently of the code.
 const std::vector<std::string> kDocumented = {
-    "run_id", "scenario", "approach", "nlp", "goal", "backend", "integrator", "hessian", "tol", "warm_start",
+    "run_id", "scenario", "base_scenario", "variant", "delta_s", "T_t_s", "rk4_substeps", "rtol", "atol",
+    "constraints_at_interval_end", "constraints_at_subpoints", "approach", "nlp", "n", "m", "nnz_jac", "nnz_hess",
+    "goal_m", "backend", "integrator", "hessian", "tol", "warm_start",
     "repeat", "status", "success", "iterations", "objective", "primal_inf", "dual_inf", "wall_s", "cpu_s",
-    "f_evals", "grad_evals", "con_evals", "jac_evals", "hess_evals", "landing_error_m", "min_margin_knots",
-    "min_margin_fine", "max_bound_violation", "final_speed", "t_eval_s", "t_linalg_s", "rhs_evals", "sens_evals",
-    "objective_gap", "solver_says_success", "nlp_solved", "plan_consistent", "executable", "plan_check",
-    "max_defect", "max_rel_bound_violation_interval", "min_margin_interval", "min_lambda_z_interval",
-    "landing_error_exact_m", "final_speed_exact", "intervals_outside_support", "knots_outside_support",
-    "resim_accuracy", "exec_check", "exec_landing_error_m", "exec_min_support_force", "exec_tracking_torque_max",
-    "exec_end_speed", "landing_sensitivity"};
+    "f_evals", "grad_evals", "con_evals", "jac_evals", "hess_evals", "landing_error_m", "min_margin_knots_Nm",
+    "min_margin_fine_Nm", "max_bound_violation", "final_qdot_norm", "t_eval_s", "t_linalg_s", "rhs_evals",
+    "sens_evals", "objective_gap", "solver_says_success", "nlp_solved", "plan_consistent", "executable",
+    "plan_check", "max_defect", "max_rel_bound_violation_interval", "min_margin_interval_Nm",
+    "min_lambda_z_interval_N", "landing_error_exact_m", "final_qdot_norm_exact", "intervals_outside_support",
+    "knots_outside_support", "resim_accuracy", "exec_check", "exec_landing_error_m", "exec_min_support_force_N",
+    "exec_tracking_torque_max_Nm", "exec_end_qdot_norm", "landing_sensitivity"};
 
 fs::path fresh_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("tb_test_suite_" + name + "_" + std::to_string(::getpid()));
@@ -48,6 +51,10 @@ RunRecord fake_result(const RunSpec& run, const std::string& marker_file) {
   const double f = run.backend == "ipopt" ? 100.0 : run.backend == "sqp" ? 100.5 : 90.0;
   NlpRecord n;
   n.nlp = "(26)";
+  n.num_variables = 816;
+  n.num_constraints = 724;
+  n.nnz_jacobian = 5000;
+  n.nnz_hessian = 3000;
   n.status = "success";
   n.solver_says_success = true;
   n.figures = SolveFigures{12, f, 1e-9, 1e-9, 0.25, 0.24, 0.1, 0.05, 13, 13, 14, 13, 12, 1000, 500};
@@ -74,6 +81,9 @@ RunRecord fake_result(const RunSpec& run, const std::string& marker_file) {
   r.validation.max_defect = 7e-5;
   r.validation.min_margin_interval = 10.5;
   r.validation.intervals_outside_support = {3, 4};
+  r.discretization = {{"delta", 0.025}, {"N_t", 40},          {"N_s", 50},
+                      {"rk4_substeps", 1}, {"rtol", 1e-8},    {"atol", 1e-10},
+                      {"constraints_at_interval_end", false}, {"constraints_at_subpoints", 0}};
   r.history = {{"(26)", IterationRecord{0, 120, 1, 10, 0}}, {"(26)", IterationRecord{1, 110, 0.1, 1, 1}}};
   return r;
 }
@@ -126,7 +136,21 @@ TEST(SuiteCsv, TwoRunMatrixWritesExactlyTheDocumentedColumns) {
   EXPECT_EQ(runs.rows[1][runs.column("plan_consistent")], "1");
   EXPECT_EQ(runs.rows[1][runs.column("executable")], "");  // not run
   EXPECT_EQ(runs.rows[1][runs.column("max_defect")], "7e-05");
-  EXPECT_EQ(runs.rows[1][runs.column("min_margin_interval")], "10.5");
+  EXPECT_EQ(runs.rows[1][runs.column("min_margin_interval_Nm")], "10.5");
+  // The variant's parameters in their own columns (none here: the scenario as its file states it).
+  EXPECT_EQ(runs.rows[1][runs.column("scenario")], "paper-a2");
+  EXPECT_EQ(runs.rows[1][runs.column("base_scenario")], "paper-a2");
+  EXPECT_EQ(runs.rows[1][runs.column("variant")], "");
+  EXPECT_EQ(runs.rows[1][runs.column("delta_s")], "0.025");
+  EXPECT_EQ(runs.rows[1][runs.column("T_t_s")], "1");
+  EXPECT_EQ(runs.rows[1][runs.column("constraints_at_interval_end")], "0");
+  // The NLP's size on its row and, summed over the run's one NLP, on the overall row.
+  for (int i : {0, 1}) {
+    EXPECT_EQ(runs.rows[i][runs.column("n")], "816");
+    EXPECT_EQ(runs.rows[i][runs.column("m")], "724");
+    EXPECT_EQ(runs.rows[i][runs.column("nnz_jac")], "5000");
+    EXPECT_EQ(runs.rows[i][runs.column("nnz_hess")], "3000");
+  }
   EXPECT_EQ(runs.rows[1][runs.column("intervals_outside_support")], "2");
   EXPECT_EQ(runs.rows[0][runs.column("plan_consistent")], "");  // an NLP's row has no plan
   EXPECT_EQ(runs.rows[0][runs.column("nlp_solved")], "1");
@@ -141,6 +165,25 @@ TEST(SuiteCsv, TwoRunMatrixWritesExactlyTheDocumentedColumns) {
   ASSERT_EQ(hist.rows.size(), 4u);
   EXPECT_EQ(hist.rows[0][0], "paper-a2_ipopt_rk4_exact_default_cold_r1");
   EXPECT_EQ(hist.rows[1][hist.column("primal_inf")], "0.1");
+  EXPECT_EQ(hist.rows[1][hist.column("step_length")], "1");
+  EXPECT_EQ(hist.rows[1][hist.column("step_norm")], "");  // not reported: empty, not a number
+
+  // COLUMNS.md lists every column written to runs.csv and history.csv, each once, with a unit and meaning.
+  std::ifstream md_in(out / "COLUMNS.md");
+  std::stringstream md;
+  md << md_in.rdbuf();
+  auto listed = [&](const std::string& section) {
+    std::vector<std::string> names;
+    const std::string text = md.str();
+    const size_t start = text.find("## " + section), end = text.find("\n## ", start + 1);
+    std::istringstream lines(text.substr(start, end == std::string::npos ? std::string::npos : end - start));
+    for (std::string l; std::getline(lines, l);)
+      if (l.rfind("| `", 0) == 0) names.push_back(l.substr(3, l.find('`', 3) - 3));
+    return names;
+  };
+  std::vector<std::string> runs_header = runs.header;
+  EXPECT_EQ(listed("runs.csv"), runs_header);
+  EXPECT_EQ(listed("history.csv"), hist.header);
 
   EXPECT_TRUE(fs::exists(out / "meta.json"));
   Json meta;
@@ -477,7 +520,8 @@ TEST(RunRecord, JsonRoundTripKeepsTheFiguresAndTheVerdict) {
   r.plan_check = "";
   r.executable = false;
   sum_over_nlps(r);
-  r.history[1].it.step = INFINITY;
+  r.history[1].it.step_norm = INFINITY;
+  r.history[1].it.barrier_mu = 0.1;
   r.warm_source = WarmSource{12.9, "success", true};
   const RunRecord back = run_record_from_json(to_json(r, RecordJson::kResult));
   ASSERT_EQ(back.nlps.size(), 1u);
@@ -500,7 +544,13 @@ TEST(RunRecord, JsonRoundTripKeepsTheFiguresAndTheVerdict) {
   EXPECT_EQ(back.validation.landing_error_m, 0.004);
   ASSERT_EQ(back.history.size(), 2u);
   EXPECT_EQ(back.history[1].it.primal_inf, 0.1);
-  EXPECT_EQ(back.history[1].it.step, INFINITY);
+  EXPECT_EQ(back.history[1].it.step_norm, INFINITY);
+  EXPECT_EQ(back.history[1].it.step_length, 1.0);
+  EXPECT_EQ(back.history[1].it.barrier_mu, 0.1);
+  EXPECT_TRUE(std::isnan(back.history[1].it.penalty));
+  ASSERT_EQ(back.nlps.size(), 1u);
+  EXPECT_EQ(back.nlps[0].nnz_jacobian, 5000);
+  EXPECT_EQ(back.nlps[0].nnz_hessian, 3000);
   ASSERT_TRUE(back.warm_source.has_value());
   EXPECT_EQ(back.warm_source->goal, 12.9);
   // summary.json's fields leave out what only result.json holds.
@@ -508,31 +558,57 @@ TEST(RunRecord, JsonRoundTripKeepsTheFiguresAndTheVerdict) {
   EXPECT_FALSE(to_json(r).contains("warm_source"));
 }
 
-TEST(SuiteCsv, SummaryTableGivesMediansAndRatios) {
+TEST(SuiteSummary, VerifiedRunsOnlyInTheReportsOrderWithoutNan) {
   CsvTable t;
   t.header = runs_columns();
-  auto row = [&](const std::string& be, const std::string& wall, const std::string& hessian = "exact") {
+  auto row = [&](const std::string& sc, const std::string& be, const std::string& wall, bool solved,
+                 const std::string& hessian = "exact") {
     CsvRow r(&runs_columns());
-    r.set("nlp", "all").set("scenario", "paper-a2").set("goal", "13").set("backend", be).set("wall_s", wall);
-    r.set("hessian", hessian);
-    r.set("success", "1").set("iterations", "10");
+    r.set("nlp", "all").set("scenario", sc).set("goal_m", "13").set("backend", be).set("wall_s", wall);
+    r.set("integrator", "rk4").set("tol", "1e-06").set("warm_start", "cold").set("status", "success");
+    r.set("hessian", hessian).set("nlp_solved", solved ? "1" : "0").set("iterations", solved ? "10" : "99");
     t.rows.push_back(r.values());
   };
-  row("ipopt", "1.0");
-  row("ipopt", "3.0");
-  row("ipopt", "2.0");
-  row("sqp", "0.5");
-  row("slsqp", "40", "quasi-newton");  // the same NLP: one group, one ratio to Ipopt
+  row("paper-a2", "slsqp", "40", true, "quasi-newton");  // the same NLP: one group, one ratio to Ipopt
+  row("paper-a2", "sqp", "0.5", true);
+  row("paper-a2", "ipopt", "1.0", true);
+  row("paper-a2", "ipopt", "3.0", true);
+  row("paper-a2", "ipopt", "2.0", true);
+  row("paper-a2", "ipopt", "0.1", false);  // not nlp_solved: not in the median (3 of 4 solved: 2.0)
+  row("paper-a0", "ipopt", "25", false);   // ipopt 0/1: not solved, no time, no ratio
+  row("paper-a0", "sqp", "1", true);
+  const std::vector<SummaryCell> cells = summarize(t);
+  ASSERT_EQ(cells.size(), 5u);
+  // The report's order: problems by their text, then ipopt, sqp, slsqp.
+  EXPECT_EQ(cells[0].problem, "paper-a0 (goal 13, rk4, tol 1e-06, cold)");
+  EXPECT_EQ(cells[0].solver, "ipopt");
+  EXPECT_EQ(cells[1].solver, "sqp");
+  EXPECT_EQ(cells[2].solver, "ipopt");
+  EXPECT_EQ(cells[3].solver, "sqp");
+  EXPECT_EQ(cells[4].solver, "slsqp");
+  EXPECT_FALSE(cells[0].solved);
+  EXPECT_TRUE(std::isnan(cells[0].median_s));
+  EXPECT_TRUE(std::isnan(cells[0].x_best));
+  EXPECT_EQ(cells[1].x_best, 1.0);
+  EXPECT_TRUE(std::isnan(cells[1].x_ipopt));  // ipopt did not solve paper-a0
+  EXPECT_EQ(cells[2].runs, 4);
+  EXPECT_EQ(cells[2].nlp_solved, 3);
+  EXPECT_EQ(cells[2].median_s, 2.0);
+  EXPECT_EQ(cells[2].min_s, 1.0);
+  EXPECT_EQ(cells[2].iterations, 10);
+  EXPECT_EQ(cells[2].x_best, 4.0);   // over sqp's 0.5
+  EXPECT_EQ(cells[3].x_ipopt, 0.25);
+  EXPECT_EQ(cells[4].x_best, 80.0);
+  EXPECT_EQ(cells[4].x_ipopt, 20.0);
   const std::string s = summary_table(t);
-  EXPECT_EQ(s.find("paper-a2", s.find("paper-a2") + 1), std::string::npos) << "one group: " << s;
-  EXPECT_NE(s.find("slsqp (quasi-newton)"), std::string::npos) << s;
-  EXPECT_NE(s.find("80.00"), std::string::npos) << "slsqp 40 s = 80x sqp: " << s;
-  EXPECT_NE(s.find("20.00"), std::string::npos) << "and 20x ipopt: " << s;
-  EXPECT_NE(s.find("ipopt"), std::string::npos);
-  // ipopt median 2.0 = 4x the fastest (sqp 0.5); sqp is 0.25x ipopt.
-  EXPECT_NE(s.find("2.0000"), std::string::npos) << s;
-  EXPECT_NE(s.find("4.00"), std::string::npos) << s;
-  EXPECT_NE(s.find("0.25"), std::string::npos) << s;
+  EXPECT_EQ(s.find("nan"), std::string::npos) << s;
+  EXPECT_NE(s.find("  ipopt            1        0/1          —          —          —      —       —       — (not solved)"),
+            std::string::npos)
+      << s;
+  EXPECT_NE(s.find("  ipopt            4        3/4     2.0000     1.0000     3.0000     10    4.00    1.00"),
+            std::string::npos)
+      << s;
+  EXPECT_LT(s.find("paper-a0"), s.find("paper-a2")) << s;
 }
 
 }  // namespace test_suite

@@ -71,7 +71,7 @@ TEST(SuiteCli, ARealRunStoppedByTheTimeoutIsARow) {
   EXPECT_EQ(runs.rows[0][runs.column("status")], "timeout");
   EXPECT_EQ(runs.rows[0][runs.column("nlp")], "all");
   EXPECT_EQ(runs.rows[0][runs.column("approach")], "2");
-  EXPECT_EQ(runs.rows[0][runs.column("goal")], "13");
+  EXPECT_EQ(runs.rows[0][runs.column("goal_m")], "13");
   EXPECT_NE(err.find("[1/1] paper-a2_ipopt_rk4_exact_default_cold_r1"), std::string::npos) << err;
   EXPECT_NE(out.find("1 timeouts"), std::string::npos) << out;
   EXPECT_TRUE(fs::exists(d / "out" / "meta.json"));
@@ -116,7 +116,11 @@ TEST(MaxRangeCli, AGoalThatTimesOutEndsTheSearchWithARow) {
   EXPECT_EQ(t.rows[0][t.column("status")], "timeout");
   EXPECT_EQ(t.rows[0][t.column("goal")], "12");
   EXPECT_EQ(t.rows[0][t.column("warm_start")], "cold");
+  EXPECT_EQ(t.rows[0][t.column("first_goal_m")], "12");  // the search's first goal, not a kind of start
   EXPECT_NE(out.find("largest goal reached cold none"), std::string::npos) << out;
+  EXPECT_NE(out.find("search ended at goal 12 m: its cold solve timed out before any goal was reached"),
+            std::string::npos)
+      << out;
   fs::remove_all(d);
 }
 
