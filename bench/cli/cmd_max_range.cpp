@@ -65,7 +65,7 @@ int run_max_range(const std::vector<std::string>& args) {
   app.add_option("--warm-start", warm, "on: also solve each goal from the previous goal's solution; off: cold only")
       ->capture_default_str()
       ->check(CLI::IsMember({"on", "off"}));
-  app.add_option("--tol", tol, "solver tolerance (and of the verified success)")->capture_default_str()->check(
+  app.add_option("--tol", tol, "solver tolerance (and of the verified success), in [1e-12, 1e-3]")->capture_default_str()->check(
       CLI::PositiveNumber);
   app.add_option("--max-iter", max_iter, "iteration limit per NLP")->capture_default_str();
   app.add_option("--timeout", timeout, "hard wall-clock limit of one solve [s]")->capture_default_str()->check(
@@ -86,6 +86,7 @@ int run_max_range(const std::vector<std::string>& args) {
 
   try {
     MaxRangeParams p;
+    check_tolerance(tol, "--tol");
     p.scenario = load_scenario(scenario_arg);
     apply_discretization_flags(disc, p.scenario);
     (void)create_solver(backend);  // names checked here, before any child runs

@@ -46,7 +46,9 @@ int run_solve(const std::vector<std::string>& args) {
                  "cvodes it falls back to quasi-newton")
       ->check(CLI::IsMember({"exact", "quasi-newton"}))
       ->capture_default_str();
-  app.add_option("--tol", tol, "KKT tolerance (primal and scaled dual infeasibility)")
+  app.add_option("--tol", tol,
+                 "KKT tolerance (primal and scaled dual infeasibility), in [1e-12, 1e-3]; the verified rule "
+                 "allows 10 x tol, never above 1e-3")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("--max-iter", max_iter, "iteration limit per NLP")->check(CLI::NonNegativeNumber)->capture_default_str();
@@ -73,6 +75,7 @@ int run_solve(const std::vector<std::string>& args) {
   PipelineResult result;
   std::string dir;
   try {
+    check_tolerance(tol, "--tol");
     Scenario scenario = load_scenario(scenario_arg);
     apply_discretization_flags(disc, scenario);
     RunConfig config = make_run_config(backend, integrator, hessian, tol, max_iter, time_limit, print_level);

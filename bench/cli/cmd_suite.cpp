@@ -1,6 +1,7 @@
 // `throwbench suite`: runs a benchmark matrix (bench/matrices/*.toml) and writes runs.csv, history.csv,
 // meta.json and one folder per run (README "throwbench suite").
 #include <CLI/CLI.hpp>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <stdexcept>
@@ -25,7 +26,34 @@ const char* kSuiteFooter =
     "(each interval's exact flow from its knot within the plan tolerances), executable (empty: not run);\n"
     "'success' = nlp_solved and plan_consistent ('all' rows; an NLP's row: its nlp_solved). objective_gap\n"
     "(among nlp_solved rows) is filled when the suite ends. --summary DIR prints the backend comparison of an existing folder.\n"
-    "Exit status: 0 when every run has its row (whatever the runs' statuses), 2 for bad input.";
+    "SIGINT, SIGTERM or SIGHUP stop the suite: the run in progress is ended (its whole process group) and\n"
+    "not recorded, and the last line on stderr gives the runs done and the command that resumes.\n"
+    "One suite at a time per folder (DIR/suite.lock); a second one is refused naming the holder's PID.\n"
+    "Exit status: 0 when every run has its row (whatever the runs' statuses), 2 for bad input,\n"
+    "128 + the signal when interrupted.";
+
+// The argument as the shell reads it back: unquoted when it holds only safe characters.
+std::string shell_word(const std::string& a) {
+  const bool plain = !a.empty() && a.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                                       "0123456789-_./=:,+@%") == std::string::npos;
+  if (plain) return a;
+  std::string q = "'";
+  for (char c : a) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+// The command that continues the folder: the same arguments, with --out and --resume.
+std::string resume_command(const std::vector<std::string>& args, bool has_out, const std::string& out_dir) {
+  std::string cmd = "throwbench suite";
+  bool resume = false;
+  for (const std::string& a : args) {
+    cmd += " " + shell_word(a);
+    resume = resume || a == "--resume";
+  }
+  if (!has_out) cmd += " --out " + shell_word(out_dir);
+  if (!resume) cmd += " --resume";
+  return cmd;
+}
 
 }  // namespace
 
@@ -75,6 +103,12 @@ int run_suite(const std::vector<std::string>& args) {
     opt.command_line = "throwbench suite";
     for (const std::string& a : args) opt.command_line += " " + a;
     const suite::SuiteTotals t = suite::run_suite_matrix(matrix, opt, suite::pipeline_run, suite::describe_scenario);
+    if (t.interrupted != 0) {  // the last line: what is done and how to go on
+      std::cerr << "throwbench suite: interrupted by SIG" << sigabbrev_np(t.interrupted) << ": " << t.done() << " of "
+                << t.planned << " runs done (in " << opt.out_dir << "/runs.csv); resume with: "
+                << resume_command(args, !out_arg.empty(), opt.out_dir) << "\n";
+      return 128 + t.interrupted;
+    }
     std::cout << suite::summary_table(read_csv(opt.out_dir + "/runs.csv"));
     std::cout << "suite " << matrix.name << ": " << t.ran << " runs in " << t.elapsed_s << " s (" << t.skipped
               << " resumed), " << t.succeeded << " success (nlp_solved and plan_consistent), " << t.timeouts << " timeouts, " << t.errors

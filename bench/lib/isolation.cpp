@@ -1,6 +1,7 @@
 #include "bench/lib/isolation.hpp"
 
 #include <fcntl.h>
+#include <sys/prctl.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -24,11 +25,32 @@ using Json = nlohmann::json;
 
 namespace {
 
+constexpr int kStopSignals[] = {SIGINT, SIGTERM, SIGHUP};
+volatile std::sig_atomic_t g_interrupt = 0;
+int g_guards = 0;
+struct sigaction g_previous[3];
 
+extern "C" void record_interrupt(int sig) {
+  if (g_interrupt == 0) g_interrupt = sig;
+}
+
+// Ends the child's whole process group (its own children too) and reaps the child.
+void kill_group(pid_t pid, int* status, struct rusage* ru) {
+  ::kill(-pid, SIGKILL);
+  ::kill(pid, SIGKILL);  // in case it had not yet made its group
+  while (wait4(pid, status, 0, ru) < 0 && errno == EINTR) {
+  }
+}
 
 // The child's side: never returns into the caller's stack (no destructors, no atexit handlers of the parent).
 [[noreturn]] void run_child(const std::function<Json()>& fn, const std::string& result_path,
-                            const std::string& log_path) {
+                            const std::string& log_path, pid_t parent) {
+  // A group of its own, so that the caller ends it whole; death with the caller, even by SIGKILL; the
+  // caller's interrupt handlers are not the child's.
+  ::setpgid(0, 0);
+  ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+  if (::getppid() != parent) _exit(5);  // the caller died before the line above
+  for (int sig : kStopSignals) std::signal(sig, SIG_DFL);
   if (!log_path.empty()) {
     const int fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (fd >= 0) {
@@ -95,9 +117,28 @@ std::string child_status(ChildResult::Kind kind) {
     case ChildResult::Kind::kTimeout: return "timeout";
     case ChildResult::Kind::kCrash: return "crash";
     case ChildResult::Kind::kError: return "error";
+    case ChildResult::Kind::kInterrupted: return "interrupted";
   }
   return "error";
 }
+
+InterruptGuard::InterruptGuard() {
+  if (g_guards++ > 0) return;
+  g_interrupt = 0;
+  struct sigaction sa {};
+  sa.sa_handler = record_interrupt;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;  // no SA_RESTART: a wait in progress returns EINTR
+  for (int i = 0; i < 3; ++i) ::sigaction(kStopSignals[i], &sa, &g_previous[i]);
+}
+
+InterruptGuard::~InterruptGuard() {
+  if (--g_guards > 0) return;
+  for (int i = 0; i < 3; ++i) ::sigaction(kStopSignals[i], &g_previous[i], nullptr);
+  g_interrupt = 0;
+}
+
+int interrupt_signal() { return g_interrupt; }
 
 ChildResult run_isolated(const std::function<Json()>& fn, double timeout_s, const std::string& result_path,
                          const std::string& log_path) {
@@ -106,23 +147,28 @@ ChildResult run_isolated(const std::function<Json()>& fn, double timeout_s, cons
   std::fflush(stdout);
   std::fflush(stderr);
   const Stopwatch t0;
+  const pid_t parent = ::getpid();
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error(std::string("fork failed: ") + std::strerror(errno));
-  if (pid == 0) run_child(fn, result_path, log_path);
+  if (pid == 0) run_child(fn, result_path, log_path, parent);
+  ::setpgid(pid, pid);  // also here, so that the group exists whichever of the two runs first
 
   ChildResult res;
   int status = 0;
   struct rusage ru {};
-  bool timed_out = false;
+  bool timed_out = false, interrupted = false;
   auto nap = std::chrono::microseconds(500);
   for (;;) {
     const pid_t r = wait4(pid, &status, WNOHANG, &ru);
     if (r == pid) break;
     if (r < 0 && errno != EINTR) throw std::runtime_error(std::string("wait4 failed: ") + std::strerror(errno));
+    if (g_interrupt != 0) {
+      kill_group(pid, &status, &ru);
+      interrupted = true;
+      break;
+    }
     if (t0.wall_s() >= timeout_s) {
-      ::kill(pid, SIGKILL);
-      while (wait4(pid, &status, 0, &ru) < 0 && errno == EINTR) {
-      }
+      kill_group(pid, &status, &ru);
       timed_out = true;
       break;
     }
@@ -132,6 +178,11 @@ ChildResult run_isolated(const std::function<Json()>& fn, double timeout_s, cons
   res.wall_s = t0.wall_s();
   res.cpu_s = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
               1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+  if (interrupted) {
+    res.kind = ChildResult::Kind::kInterrupted;
+    res.message = std::string("interrupted by SIG") + sigabbrev_np(g_interrupt);
+    return res;
+  }
   if (timed_out) {
     res.kind = ChildResult::Kind::kTimeout;
     res.message = "killed after " + format_number(timeout_s) + " s";

@@ -10,7 +10,8 @@ namespace tb {
 
 /// How a child process ended.
 struct ChildResult {
-  enum class Kind { kOk, kTimeout, kCrash, kError };
+  /// kInterrupted: the caller got SIGINT, SIGTERM or SIGHUP under an InterruptGuard and ended the child.
+  enum class Kind { kOk, kTimeout, kCrash, kError, kInterrupted };
   Kind kind = Kind::kError;
   nlohmann::json value;  ///< what the function returned (kOk)
   std::string message;   ///< exception text (kError) or signal (kCrash)
@@ -18,13 +19,28 @@ struct ChildResult {
   double cpu_s = 0;      ///< child's user + system CPU time [s]
 };
 
-/// The status a run that returned nothing gets in the result files: "timeout", "crash", "error"
-/// ("" for kOk).
+/// The status a run that returned nothing gets in the result files: "timeout", "crash", "error",
+/// "interrupted" ("" for kOk).
 std::string child_status(ChildResult::Kind kind);
+
+/// While one is alive, SIGINT, SIGTERM and SIGHUP do not end the process: the first one is recorded
+/// (interrupt_signal()), run_isolated then ends its child's process group and returns kInterrupted, and the
+/// caller stops at its next check. The previous handlers come back with the guard's end.
+class InterruptGuard {
+ public:
+  InterruptGuard();
+  ~InterruptGuard();
+  InterruptGuard(const InterruptGuard&) = delete;
+  InterruptGuard& operator=(const InterruptGuard&) = delete;
+};
+/// The signal an InterruptGuard recorded, 0 for none.
+int interrupt_signal();
 
 /// Runs fn() in a forked child and waits at most timeout_s wall-clock seconds, then kills it (SIGKILL),
 /// so a hanging solver cannot hang the caller. The child writes fn's JSON to result_path (then renamed
 /// into place), and its stdout/stderr to log_path when given. Exceptions in fn become kError.
+/// The child leads a process group of its own, which every kill ends whole; it dies with the caller
+/// even when the caller is killed by SIGKILL (PR_SET_PDEATHSIG, and a check of its parent at its start).
 ChildResult run_isolated(const std::function<nlohmann::json()>& fn, double timeout_s, const std::string& result_path,
                          const std::string& log_path = "");
 

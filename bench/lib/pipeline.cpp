@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -118,7 +119,16 @@ class Runner {
 
 bool verified_success(double primal_inf, double dual_inf, double objective, double tol) {
   return std::isfinite(objective) && std::isfinite(primal_inf) && std::isfinite(dual_inf) &&
-         primal_inf <= kVerifyFactor * tol && dual_inf <= kVerifyFactor * tol;
+         primal_inf <= std::min(kVerifyFactor * tol, kVerifyPrimalMax) &&
+         dual_inf <= std::min(kVerifyFactor * tol, kVerifyDualMax);
+}
+
+void check_tolerance(double tol, const std::string& where) {
+  if (!(tol >= kTolMin && tol <= kTolMax)) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, ": a tolerance must be a number in [%g, %g] (got %g)", kTolMin, kTolMax, tol);
+    throw std::invalid_argument(where + buf);
+  }
 }
 
 namespace {
@@ -136,7 +146,7 @@ IntegratorOptions resim_check_options() { return cvodes_options(1e-8, 1e-10); }
 
 KktOptions verification_options(double tol) {
   KktOptions o;
-  o.active_tol = std::max(1e-4, kVerifyFactor * tol);
+  o.active_tol = std::min(std::max(1e-4, kVerifyFactor * tol), kVerifyActiveMax);
   o.ls_regularization = 1e-13;
   return o;
 }
@@ -168,6 +178,7 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
   const Scenario& s = r.scenario;
   std::string error;
   if (!config.solver.IsValid(&error)) throw std::invalid_argument("solver options: " + error);
+  check_tolerance(config.solver.tol, "solver options: tol");
   const int num_nlps = pipeline_length(s.approach);
   if (!config.warm_start.empty() && static_cast<int>(config.warm_start.size()) != num_nlps)
     throw std::invalid_argument("warm_start: " + std::to_string(config.warm_start.size()) +

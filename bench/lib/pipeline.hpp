@@ -24,7 +24,19 @@ namespace tb {
 /// the objective is finite. The factor allows for the different scalings under which backends test the
 /// same tolerance (Ipopt, e.g., relaxes bounds by 1e-8 relative and scales its constraints).
 inline constexpr double kVerifyFactor = 10.0;
+/// The tolerances a run may ask for (`--tol`, a matrix's `tol`): [kTolMin, kTolMax]. Below 1e-12 the
+/// scaled KKT measures of these NLPs sit at rounding level (paper-a2's verified figures bottom out near
+/// 1e-14); above 1e-3 the factor 10 would admit defects beyond plan_consistent's 1e-3.
+inline constexpr double kTolMin = 1e-12, kTolMax = 1e-3;
+/// Absolute limits of the verified rule that no tolerance loosens (as Ipopt's constr_viol_tol, dual_inf_tol
+/// and compl_inf_tol hold whatever its tol): the primal infeasibility and the scaled stationarity are at most
+/// these, and the epsilon-active set of verification_options never reaches beyond kVerifyActiveMax.
+inline constexpr double kVerifyPrimalMax = 1e-3, kVerifyDualMax = 1e-3, kVerifyActiveMax = 1e-3;
+/// nlp_solved of one NLP: objective finite, primal_inf <= min(kVerifyFactor tol, kVerifyPrimalMax),
+/// dual_inf <= min(kVerifyFactor tol, kVerifyDualMax).
 bool verified_success(double primal_inf, double dual_inf, double objective, double tol);
+/// Throws std::invalid_argument("<where>: ...") unless tol is a number in [kTolMin, kTolMax].
+void check_tolerance(double tol, const std::string& where);
 
 /// The integrators of the plan validation: the re-simulation and the second tolerance that checks it.
 IntegratorOptions resim_options();
@@ -35,7 +47,7 @@ IntegratorOptions resim_check_options();
 ///   multiplier (an epsilon-active set). Interior-point points keep slacks ~ mu / z from their active sides:
 ///   on paper-a2-torque70, Ipopt's solution at tol 1e-6 has two active balance rows at 1.9e-6, which an
 ///   active_tol of 1e-6 misses (stationarity 0.18 instead of 7.7e-8). Ipopt itself accepts complementarity
-///   up to 1e-4 (compl_inf_tol).
+///   up to 1e-4 (compl_inf_tol). Never more than kVerifyActiveMax, whatever the tolerance.
 /// - ls_regularization = 1e-13: with measure_kkt's default 1e-10 the two refinement steps leave the
 ///   least-squares residual far above the point's true stationarity (paper-a2, Ipopt's solution: 8.3e-4
 ///   unscaled where a dense QR gives 2.7e-6 and 1e-13 gives 2.4e-6).

@@ -1,5 +1,6 @@
 #include "backends/factory/factory.hpp"
 #include "bench/lib/suite_matrix.hpp"
+#include "bench/lib/pipeline.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -154,7 +155,7 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
         }
       } else {
         const double v = top.as_number(e, "tol");
-        if (!(v > 0) || !std::isfinite(v)) top.fail("tol", "a tolerance must be a positive number");
+        check_tolerance(v, source + ": tol");
         char buf[32];
         std::snprintf(buf, sizeof buf, "%.0e", v);
         m.tols.push_back(TolTier{buf, v});

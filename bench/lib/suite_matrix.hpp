@@ -8,7 +8,8 @@
 //   backends          array of "ipopt", "slsqp", "sqp" (required, non-empty)
 //   integrators       array of "rk4", "cvodes"                      (default ["rk4"])
 //   hessian           array of "exact", "quasi-newton"              (default ["exact"])
-//   tol               array of tiers "low" (1e-4), "default" (1e-6), "high" (1e-9) or positive numbers
+//   tol               array of tiers "low" (1e-4), "default" (1e-6), "high" (1e-9) or numbers in
+//                     [1e-12, 1e-3] (tb::kTolMin, kTolMax)
 //                                                                   (default ["default"])
 //   warm_start        array of "cold", "warm"                       (default ["cold"])
 //   goals             array of goals x_goal [m]; empty = each scenario's own goal

@@ -10,7 +10,9 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "bench/lib/folder_lock.hpp"
 #include "bench/lib/isolation.hpp"
+#include "bench/lib/pipeline.hpp"
 #include "bench/lib/suite_meta.hpp"
 #include "problem/common/clock.hpp"
 
@@ -272,6 +274,14 @@ void write_meta(const std::string& meta_path, const Matrix& effective, const Sui
   Json meta = collect_meta(effective, options.command_line);
   meta["timeout_s"] = effective.timeout_s;
   meta["planned_runs"] = planned;
+  // The rule behind nlp_solved (README "Verdicts"), with the limits no tolerance loosens.
+  meta["verified_rule"] = {{"factor", kVerifyFactor},
+                           {"tol_range", {kTolMin, kTolMax}},
+                           {"primal_inf_max", kVerifyPrimalMax},
+                           {"dual_inf_max", kVerifyDualMax},
+                           {"active_tol_max", kVerifyActiveMax},
+                           {"rule", "primal_inf <= min(factor * tol, primal_inf_max), dual_inf <= min(factor * tol, "
+                                    "dual_inf_max), objective finite"}};
   if (options.resume && fs::exists(meta_path)) {
     try {
       std::ifstream in(meta_path);
@@ -290,7 +300,7 @@ void write_meta(const std::string& meta_path, const Matrix& effective, const Sui
 
 // One run in its child; its record as the parent reads it back (result.json).
 RunRecord run_in_child(const RunSpec& run, const Matrix& effective, const ScenarioInfo& info, const RunFunction& fn,
-                       const fs::path& run_dir, double* wall_s) {
+                       const fs::path& run_dir, double* wall_s, bool* interrupted) {
   fs::create_directories(run_dir);
   // A warm run first solves its warm-start source (untimed): it gets a second timeout's worth.
   const double limit = run.warm_start ? 2 * effective.timeout_s : effective.timeout_s;
@@ -298,6 +308,7 @@ RunRecord run_in_child(const RunSpec& run, const Matrix& effective, const Scenar
       [&] { return to_json(fn(run, effective, run_dir.string()), RecordJson::kResult); }, limit,
       (run_dir / "result.json").string(), (run_dir / "log.txt").string());
   *wall_s = child.wall_s;
+  *interrupted = child.kind == ChildResult::Kind::kInterrupted;
   RunRecord record = record_of_child(child);
   if (!record.completed) {  // the row still says what was to be solved
     record.approach = info.approach;
@@ -313,9 +324,6 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
   if (options.out_dir.empty()) throw std::invalid_argument("--out: empty folder name");
   const fs::path out(options.out_dir);
   const std::string runs_path = (out / "runs.csv").string(), hist_path = (out / "history.csv").string();
-  if (!options.resume && fs::exists(runs_path) && fs::file_size(runs_path) > 0)
-    throw std::invalid_argument("--out: " + options.out_dir +
-                                " already holds a runs.csv (add --resume to continue it, or choose another folder)");
   Matrix effective = matrix;  // what the runs see: the timeout actually applied
   effective.timeout_s = options.timeout_s > 0 ? options.timeout_s : matrix.timeout_s;
   if (options.repeat > 0) effective.repeat = options.repeat;
@@ -323,6 +331,11 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
   std::map<std::string, ScenarioInfo> infos;
   const std::vector<RunSpec> runs = plan_runs(matrix, options.repeat, describe, infos);
   fs::create_directories(out / "runs");
+  // One writer per folder, from before the folder is read to the last row (README "The suite's files").
+  const FolderLock lock(options.out_dir, "--out");
+  if (!options.resume && fs::exists(runs_path) && fs::file_size(runs_path) > 0)
+    throw std::invalid_argument("--out: " + options.out_dir +
+                                " already holds a runs.csv (add --resume to continue it, or choose another folder)");
   SuiteTotals totals;
   totals.planned = static_cast<int>(runs.size());
   const std::set<std::string> done = options.resume ? resume_done(runs_path, hist_path) : std::set<std::string>{};
@@ -330,6 +343,8 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
 
   CsvAppender runs_out(runs_path, runs_columns());
   CsvAppender hist_out(hist_path, suite_history_columns());
+  // SIGINT, SIGTERM, SIGHUP: the run in progress is ended (its child's whole group) and not recorded.
+  const InterruptGuard interrupts;
   const Stopwatch t0;
   int todo = 0;
   for (const RunSpec& r : runs) todo += !done.count(r.run_id);
@@ -345,9 +360,17 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
       ++totals.skipped;
       continue;
     }
+    if (interrupt_signal() != 0) break;
     double wall = 0;
+    bool interrupted = false;
+    const fs::path run_dir = out / "runs" / run.run_id;
     const RunRecord record =
-        run_in_child(run, effective, infos[run.scenario_label()], fn, out / "runs" / run.run_id, &wall);
+        run_in_child(run, effective, infos[run.scenario_label()], fn, run_dir, &wall, &interrupted);
+    if (interrupted) {  // no row: --resume redoes it from a clean folder
+      std::error_code ec;
+      fs::remove_all(run_dir, ec);
+      break;
+    }
     for (const auto& h : history_rows_for_run(run, record)) hist_out.append(h);
     for (const CsvRow& row : rows_for_run(run, record)) runs_out.append(row.values());
 
@@ -367,6 +390,8 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
     }
   }
   totals.elapsed_s = t0.wall_s();
+  totals.interrupted = interrupt_signal();
+  if (totals.interrupted != 0) return totals;  // objective_gap stays empty until the suite is resumed
 
   // objective_gap needs every run: filled in a final pass over the streamed file (atomic rewrite).
   CsvTable table = read_csv(runs_path);

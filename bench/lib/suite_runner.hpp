@@ -39,10 +39,15 @@ struct SuiteOptions {
 struct SuiteTotals {
   int planned = 0, skipped = 0, ran = 0, succeeded = 0, timeouts = 0, errors = 0;
   double elapsed_s = 0;
+  int interrupted = 0;  ///< the signal (SIGINT, SIGTERM, SIGHUP) that stopped the suite, 0 when it ran to its end
+  int done() const { return skipped + ran; }  ///< runs with their rows in runs.csv
 };
 
 /// Runs the matrix. Without `resume`, an out_dir that already holds runs.csv is refused
-/// (std::invalid_argument naming --out). Returns the totals; run failures are rows, not exceptions.
+/// (std::invalid_argument naming --out). The folder is locked for the whole suite (FolderLock: a second
+/// suite on it is refused naming the holder's PID). Returns the totals; run failures are rows, not
+/// exceptions. SIGINT, SIGTERM or SIGHUP stop it (InterruptGuard): the run in progress is ended with its
+/// child's whole process group, gets no row and its folder is removed, and the totals say which signal.
 SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, const RunFunction& fn,
                              const ScenarioDescriber& describe);
 

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
 
 #include "backends/nlp/kkt.hpp"
 #include "bench/lib/pipeline.hpp"
@@ -42,11 +43,39 @@ TEST(VerifiedRule, NonFiniteObjectiveOrMeasureIsNeverSolved) {
 }
 
 TEST(VerifiedRule, VerificationOptionsInPlainNumbers) {
-  // active_tol = max(1e-4, 10 tol); least-squares regularization 1e-13.
+  // active_tol = min(max(1e-4, 10 tol), 1e-3); least-squares regularization 1e-13.
   EXPECT_EQ(verification_options(1e-6).active_tol, 1e-4);
   EXPECT_EQ(verification_options(1e-8).active_tol, 1e-4);
-  EXPECT_DOUBLE_EQ(verification_options(1e-3).active_tol, 1e-2);
+  EXPECT_DOUBLE_EQ(verification_options(1e-4).active_tol, 1e-3);
   EXPECT_EQ(verification_options(1e-6).ls_regularization, 1e-13);
+  // Never wider than 1e-3, whatever the tolerance.
+  EXPECT_EQ(verification_options(1e-3).active_tol, 1e-3);
+  EXPECT_EQ(verification_options(1e300).active_tol, 1e-3);
+}
+
+TEST(VerifiedRule, AbsoluteLimitsNoToleranceLoosens) {
+  // At tol 1e-3 the factor would allow 1e-2; the absolute limits stop at 1e-3 (as Ipopt's constr_viol_tol).
+  EXPECT_TRUE(verified_success(1e-3, 1e-3, 1.0, 1e-3));
+  EXPECT_FALSE(verified_success(1.1e-3, 0.0, 1.0, 1e-3));
+  EXPECT_FALSE(verified_success(0.0, 1.1e-3, 1.0, 1e-3));
+  // `solve --tol 1e300` at the start point of paper-a2 measured primal 3.9, dual 2.8e-14: not solved.
+  EXPECT_FALSE(verified_success(3.9, 2.8e-14, 39463.9, 1e300));
+  EXPECT_FALSE(verified_success(0.0, 0.5, 1.0, std::numeric_limits<double>::infinity()));
+}
+
+TEST(VerifiedRule, ToleranceRangeIsRefusedByName) {
+  EXPECT_NO_THROW(check_tolerance(1e-12, "--tol"));
+  EXPECT_NO_THROW(check_tolerance(1e-6, "--tol"));
+  EXPECT_NO_THROW(check_tolerance(1e-3, "--tol"));
+  for (const double bad : {1e300, 2e-3, 1e-13, 1e-300, 0.0, -1e-6, kNaN, std::numeric_limits<double>::infinity()}) {
+    try {
+      check_tolerance(bad, "--tol");
+      ADD_FAILURE() << "accepted " << bad;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("--tol: a tolerance must be a number in [1e-12, 0.001]", 0), 0u)
+          << e.what();
+    }
+  }
 }
 
 /// min 0.5 w0^2  s.t.  w1 = 0,  w2 >= 1 (bound), f independent of w1 and w2 except 2 w2: at (a, b, 1) the
