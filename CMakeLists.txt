@@ -27,8 +27,11 @@ if(THROWBENCH_WERROR)
   add_compile_options(-Werror)
 endif()
 if(THROWBENCH_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+  # float-cast-overflow is not part of GCC's "undefined": a double out of an int's range cast to int (an
+  # interval count from a huge horizon) is undefined behaviour that only this check catches.
+  add_compile_options(-fsanitize=address,undefined,float-cast-overflow -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined,float-cast-overflow)
+  add_link_options(-fsanitize=address,undefined,float-cast-overflow)
   # GCC 12's flow analysis under the sanitizers reports libstdc++'s own std::regex/std::function
   # internals as maybe-uninitialized (a known false positive); keep every other warning an error.
   add_compile_options(-Wno-maybe-uninitialized)

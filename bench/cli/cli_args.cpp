@@ -1,6 +1,8 @@
 #include "bench/cli/cli_args.hpp"
 
+#include <cstdio>
 #include <iostream>
+#include <stdexcept>
 
 namespace tb::cli {
 
@@ -89,6 +91,13 @@ void apply_discretization_flags(const DiscretizationFlags& f, suite::Matrix& m) 
                                                           : f.atol;
     override_variants(m, key, v, opt->get_name());
   }
+}
+
+void check_range(double v, double lo, double hi, const std::string& option) {
+  if (v >= lo && v <= hi) return;
+  char buf[160];
+  std::snprintf(buf, sizeof buf, ": must be a number in [%g, %g] (got %g)", lo, hi, v);
+  throw std::invalid_argument(option + buf);
 }
 
 }  // namespace tb::cli

@@ -39,4 +39,8 @@ void apply_discretization_flags(const DiscretizationFlags& f, Scenario& s);
 /// horizon is refused when the suite loads its scenarios, naming the option.
 void apply_discretization_flags(const DiscretizationFlags& f, suite::Matrix& m);
 
+/// Throws std::invalid_argument("<option>: must be a number in [lo, hi] (got v)") unless lo <= v <= hi
+/// (NaN and infinities never are: CLI11's PositiveNumber and Range let NaN through).
+void check_range(double v, double lo, double hi, const std::string& option);
+
 }  // namespace tb::cli

@@ -20,6 +20,8 @@
 namespace tb::cli {
 namespace {
 
+constexpr int kMaxGoals = 1000;  // goals of one search (start to stop in steps)
+
 std::string goal_text(double g) {
   char b[32];
   std::snprintf(b, sizeof b, "%.4g", g);
@@ -87,17 +89,27 @@ int run_max_range(const std::vector<std::string>& args) {
   try {
     MaxRangeParams p;
     check_tolerance(tol, "--tol");
+    check_range(timeout, 1e-3, 1e7, "--timeout");
+    check_range(max_iter, 0, 1e6, "--max-iter");
+    check_range(step, 1e-6, 1e3, "--step");
     p.scenario = load_scenario(scenario_arg);
     apply_discretization_flags(disc, p.scenario);
+    // Given goals are checked as the scenario's own (finite, ahead of the robot); a NaN is no default.
+    if (app.count("--start")) check_goal(p.scenario, start, "--start");
+    if (app.count("--stop")) check_goal(p.scenario, stop, "--stop");
     (void)create_solver(backend);  // names checked here, before any child runs
     if (integrator != "rk4" && integrator != "cvodes")
       throw std::invalid_argument("--integrator: unknown integrator '" + integrator + "' (known: rk4, cvodes)");
     p.config = make_run_config(backend, integrator, hessian, tol, max_iter, timeout);
     p.config.integrator_options = p.scenario.integrator_options;  // the scenario's discretization, flags applied
     p.step = step;
-    p.start = std::isnan(start) ? std::round((p.scenario.goal - 1.0) / step) * step : start;
-    p.stop = std::isnan(stop) ? p.start + 5.0 : stop;
+    p.start = app.count("--start") ? start : std::round((p.scenario.goal - 1.0) / step) * step;
+    p.stop = app.count("--stop") ? stop : p.start + 5.0;
     if (p.stop < p.start) throw std::invalid_argument("--stop: must not be below --start");
+    if ((p.stop - p.start) / step >= kMaxGoals)
+      throw std::invalid_argument("--step: " + std::to_string(static_cast<long>((p.stop - p.start) / step) + 1) +
+                                  " goals from --start to --stop, more than the limit of " +
+                                  std::to_string(kMaxGoals));
     p.warm = warm == "on";
     p.timeout_s = timeout;
     p.out_csv = out_arg.empty() ? source_dir() + "/reports/results/max_range/" + p.scenario.name + "_" + backend + "_" +

@@ -76,6 +76,8 @@ int run_solve(const std::vector<std::string>& args) {
   std::string dir;
   try {
     check_tolerance(tol, "--tol");
+    check_range(time_limit, 1e-3, 1e7, "--time-limit");
+    check_range(max_iter, 0, 1e6, "--max-iter");
     Scenario scenario = load_scenario(scenario_arg);
     apply_discretization_flags(disc, scenario);
     RunConfig config = make_run_config(backend, integrator, hessian, tol, max_iter, time_limit, print_level);

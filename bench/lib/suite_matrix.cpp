@@ -181,17 +181,17 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
   }
   if (top.has("timeout_s")) {
     m.timeout_s = top.number("timeout_s");
-    if (!(m.timeout_s > 0) || !std::isfinite(m.timeout_s)) top.fail("timeout_s", "must be a positive number");
+    if (!(m.timeout_s >= 1e-3 && m.timeout_s <= 1e7)) top.fail("timeout_s", "must be a number in [0.001, 1e7]");
   }
   if (top.has("max_iter")) {
-    const long i = top.integer("max_iter", "must be a positive integer");
-    if (i < 1) top.fail("max_iter", "must be a positive integer");
+    const long i = top.integer("max_iter", "must be an integer in [1, 1000000]");
+    if (i < 1 || i > 1000000) top.fail("max_iter", "must be an integer in [1, 1000000]");
     m.max_iter = static_cast<int>(i);
   }
   if (top.has("warm_goal_offset")) {
     m.warm_goal_offset = top.number("warm_goal_offset");
-    if (m.warm_goal_offset == 0 || !std::isfinite(m.warm_goal_offset))
-      top.fail("warm_goal_offset", "must be a non-zero number");
+    if (m.warm_goal_offset == 0 || !(std::abs(m.warm_goal_offset) <= 10))
+      top.fail("warm_goal_offset", "must be a non-zero number in [-10, 10]");
   }
   if (top.has("sweep")) {
     const TomlReader sw = top.table("sweep", std::string("must be a table of arrays (") + kSweepKeys + ")");

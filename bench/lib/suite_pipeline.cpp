@@ -14,25 +14,13 @@
 namespace tb::suite {
 using Json = nlohmann::json;
 
-namespace {
-void check_divides(const Scenario& s, double T, const char* what, const std::string& key) {
-  const double n = T / s.delta;
-  if (std::abs(n - std::round(n)) > 1e-9 * std::max(1.0, n) || std::round(n) < 1)
-    throw std::invalid_argument(s.name + ": " + key + ": delta = " + std::to_string(s.delta) + " does not divide " +
-                                what + " = " + std::to_string(T));
-}
-}  // namespace
-
 Scenario scenario_for(const RunSpec& run) {
   Scenario s = load_scenario(run.scenario);
   const Variant& v = run.variant;
-  if (v.delta) s.delta = *v.delta;
   if (v.T_t) s.T_t = *v.T_t;
-  const std::string key = v.delta ? "sweep.delta" : "sweep.T_t";
-  if (v.delta || v.T_t) {
-    check_divides(s, s.T_t, "T_t", key);
-    check_divides(s, s.T_s, "T_s", key);
-  }
+  // delta must divide the (possibly swept) horizon into at most kMaxIntervals: the scenario file's one rule.
+  if (v.delta || v.T_t)
+    set_discretization(s, "delta", v.delta.value_or(s.delta), s.name + (v.delta ? ": sweep.delta" : ": sweep.T_t"));
   if (v.rk4_substeps) set_discretization(s, "rk4_substeps", *v.rk4_substeps, s.name + ": sweep.rk4_substeps");
   if (v.rtol) set_discretization(s, "rtol", *v.rtol, s.name + ": sweep.rtol");
   if (v.atol) set_discretization(s, "atol", *v.atol, s.name + ": sweep.atol");
@@ -43,6 +31,7 @@ Scenario scenario_for(const RunSpec& run) {
       throw std::invalid_argument(s.name + ": sweep.constraints_at_interval_end: needs the scenario's balance = true");
     s.constraints_at_interval_end = *v.constraints_at_interval_end;
   }
+  check_size(s, s.name + ": sweep");
   return s;
 }
 
@@ -108,6 +97,7 @@ RunRecord pipeline_run(const RunSpec& run, const Matrix& matrix, const std::stri
 ScenarioInfo describe_scenario(const RunSpec& run) {
   const Scenario file = load_scenario(run.scenario);
   const Scenario s = scenario_for(run);  // checks the variant
+  if (run.goal) check_goal(s, *run.goal, s.name + ": goals");  // finite and ahead of the robot, up front
   return ScenarioInfo{s.approach, run.goal.value_or(s.goal), file.delta, file.T_t};
 }
 

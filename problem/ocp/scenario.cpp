@@ -32,10 +32,21 @@ const char* kQNames[3] = {"x_b", "q1", "q2"};
 const char* kQdNames[3] = {"x_b_dot", "q1_dot", "q2_dot"};
 const char* kUNames[3] = {"u_w", "u1", "u2"};
 
-// Number of intervals of length delta in T, or -1 when delta does not divide T (within 1e-9 s).
+// Number of intervals of length delta in T, or -1 when delta does not divide T (within 1e-9 s), or -2
+// when there would be more than kMaxIntervals (checked before the conversion to int: a huge count is no int).
 int divide(double T, double delta) {
   const double n = std::round(T / delta);
-  if (n < 1 || std::abs(n * delta - T) > 1e-9) return -1;
+  if (n > kMaxIntervals) return -2;
+  if (!(n >= 1) || std::abs(n * delta - T) > 1e-9) return -1;
+  return static_cast<int>(n);
+}
+
+// The interval count of one phase; a scenario that passed its checks never throws here.
+int checked_count(double T, double delta, const char* what) {
+  const double n = std::round(T / delta);
+  if (!(n >= 0 && n <= kMaxIntervals))
+    throw std::invalid_argument(std::string(what) + " / delta = " + num(T / delta) +
+                                " intervals: not a count in [0, " + std::to_string(kMaxIntervals) + "]");
   return static_cast<int>(n);
 }
 
@@ -54,8 +65,13 @@ void set_discretization(Scenario& s, const std::string& key, double value, const
   if (key == "delta") {
     if (!(value > 0)) fail("must be > 0 (got " + num(value) + ")");
     // The horizon is T_t + T_s in whole intervals of one delta (throwing, then stopping, spec section 7).
-    if (divide(s.T_t, value) < 0) fail(num(value) + " does not divide T_t = " + num(s.T_t) + " (within 1e-9 s)");
-    if (divide(s.T_s, value) < 0) fail(num(value) + " does not divide T_s = " + num(s.T_s) + " (within 1e-9 s)");
+    for (const auto& [T, what] : {std::pair{s.T_t, "T_t"}, std::pair{s.T_s, "T_s"}}) {
+      const int n = divide(T, value);
+      if (n == -2)
+        fail(num(value) + " gives " + num(std::round(T / value)) + " intervals in " + what + " = " + num(T) +
+             ", more than the limit of " + std::to_string(kMaxIntervals));
+      if (n < 0) fail(num(value) + " does not divide " + what + " = " + num(T) + " (within 1e-9 s)");
+    }
     s.delta = value;
   } else if (key == "rk4_substeps") {
     if (value != std::round(value) || value < 1 || value > 1e6)
@@ -71,10 +87,33 @@ void set_discretization(Scenario& s, const std::string& key, double value, const
   } else {
     fail("unknown discretization key (known: delta, rk4_substeps, rtol, atol, constraints_at_subpoints)");
   }
+  check_size(s, where);
 }
 
-int Scenario::N_t() const { return static_cast<int>(std::lround(T_t / delta)); }
-int Scenario::N_s() const { return static_cast<int>(std::lround(T_s / delta)); }
+int Scenario::N_t() const { return checked_count(T_t, delta, "T_t"); }
+int Scenario::N_s() const { return checked_count(T_s, delta, "T_s"); }
+
+double estimated_nlp_bytes(const Scenario& s) {
+  const double intervals = std::round(s.T_t / s.delta) + std::round(s.T_s / s.delta);
+  const double balance = s.balance ? 2 : 0;
+  const double rows_on_9 =
+      balance * (1 + (s.constraints_at_interval_end ? 1 : 0)) + s.constraints_at_subpoints * (3 + balance);
+  const double nonzeros = 6 * 15 + rows_on_9 * 9 + 45;
+  return 240.0 * nonzeros * intervals;
+}
+
+void check_size(const Scenario& s, const std::string& where) {
+  const double intervals = std::round(s.T_t / s.delta) + std::round(s.T_s / s.delta);
+  if (!(intervals <= kMaxIntervals))
+    throw std::invalid_argument(where + ": (T_t + T_s) / delta = " + num(intervals) + " intervals, more than the limit of " +
+                                std::to_string(kMaxIntervals));
+  const double bytes = estimated_nlp_bytes(s);
+  if (!(bytes <= kMaxNlpBytes))
+    throw std::invalid_argument(where + ": the NLP would need about " + num(std::round(bytes / (1 << 20))) +
+                                " MiB (" + num(intervals) + " intervals, " + std::to_string(s.constraints_at_subpoints) +
+                                " sub-points each), more than the limit of " +
+                                num(kMaxNlpBytes / (1 << 20)) + " MiB");
+}
 
 double initial_ee_x(const Scenario& s) {
   return ee_position<double>(s.robot, s.x_init.head<3>().eval())(0);
@@ -187,6 +226,7 @@ Scenario parse_scenario(std::string_view toml_text, const std::string& source) {
                        num(s.bounds.x_max(j)) + "]");
   }
 
+  check_size(s, source);
   // The goal must lie ahead of the end effector's initial x (the throw is forward, spec section 5).
   s.goal = top.finite("goal");
   try {

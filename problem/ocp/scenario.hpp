@@ -35,9 +35,23 @@ struct Scenario {
   /// scenario key). Defaults: IntegratorOptions'.
   IntegratorOptions integrator_options;
 
-  int N_t() const;       ///< T_t / delta
-  int N_s() const;       ///< T_s / delta
+  int N_t() const;       ///< T_t / delta (throws std::invalid_argument beyond kMaxIntervals)
+  int N_s() const;       ///< T_s / delta (throws std::invalid_argument beyond kMaxIntervals)
 };
+
+/// Size limits of a scenario's NLPs, checked before any work starts (check_size): the intervals of the
+/// whole horizon, N_t + N_s, and the NLP's estimated memory (estimated_nlp_bytes). paper-a2 at the smallest
+/// delta of bench/matrices/scaling.toml has 360 intervals.
+inline constexpr int kMaxIntervals = 20000;
+inline constexpr double kMaxNlpBytes = 4.0 * (1 << 30);  ///< 4 GiB
+/// A coarse estimate of the memory a backend needs for the scenario's largest NLP (26): 240 bytes per
+/// nonzero of the constraint Jacobian and the Lagrangian Hessian (Ipopt on paper-a2 peaked at 14.8 MB with
+/// 45 intervals and 23.1 MB with 360: 26 kB per interval of about 110 nonzeros), per interval the 6 defect
+/// rows on 15 variables, every balance, interval-end and sub-point row on 9, and the 45 Hessian entries.
+double estimated_nlp_bytes(const Scenario& s);
+/// Throws std::invalid_argument("<where>: ...") when N_t + N_s exceeds kMaxIntervals or the estimate exceeds
+/// kMaxNlpBytes, naming the numbers.
+void check_size(const Scenario& s, const std::string& where);
 
 /// Scenario file layout (TOML; every key required unless marked optional, no other key allowed):
 ///
@@ -88,7 +102,7 @@ std::vector<std::string> scenario_names();
 const std::vector<std::string>& discretization_keys();
 /// Sets one of discretization_keys() on s, checked as the scenario file's key is: delta finite, > 0 and
 /// dividing T_t and T_s (within 1e-9 s); rk4_substeps an integer >= 1; rtol, atol finite and > 0;
-/// constraints_at_subpoints an integer in [0, 64].
+/// constraints_at_subpoints an integer in [0, 64]; the scenario's size within its limits (check_size).
 /// Throws std::invalid_argument("<where>: <reason>") otherwise (where: e.g. "--delta", "m.toml: sweep.rtol").
 void set_discretization(Scenario& s, const std::string& key, double value, const std::string& where);
 

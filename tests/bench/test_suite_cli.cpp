@@ -167,7 +167,7 @@ TEST(DiscretizationCli, BadValuesAreRefusedNamingTheOption) {
   EXPECT_EQ(quiet(run_suite, {"--matrix", "quick", "--out", (d / "out").string(), "--rk4-substeps", "1.5"}, err), 2);
   EXPECT_EQ(err, "throwbench suite: --rk4-substeps: each value must be an integer >= 1 (got 1.5)\n");
   EXPECT_EQ(quiet(run_suite, {"--matrix", "quick", "--out", (d / "out").string(), "--delta", "0.03"}, err), 2);
-  EXPECT_NE(err.find("delta = 0.03"), std::string::npos) << err;
+  EXPECT_NE(err.find("sweep.delta: 0.03 does not divide T_t = 1"), std::string::npos) << err;
   EXPECT_FALSE(fs::exists(d / "out" / "runs.csv"));
   fs::remove_all(d);
 }
