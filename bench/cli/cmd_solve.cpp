@@ -52,7 +52,8 @@ int run_solve(const std::vector<std::string>& args) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("--max-iter", max_iter, "iteration limit per NLP")->check(CLI::NonNegativeNumber)->capture_default_str();
-  app.add_option("--time-limit", time_limit, "wall-clock limit per NLP [s]")
+  app.add_option("--time-limit", time_limit,
+                 "wall-clock limit of the NLPs' solves together [s]: each NLP of the pipeline gets what is left")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("--out", out, "output folder (default: reports/results/solve-<scenario>-<backend>-<integrator>)");
@@ -83,6 +84,7 @@ int run_solve(const std::vector<std::string>& args) {
     RunConfig config = make_run_config(backend, integrator, hessian, tol, max_iter, time_limit, print_level);
     config.integrator_options = scenario.integrator_options;  // the scenario's discretization, flags applied
     config.execute = execute == "on";
+    config.run_time_limit_s = time_limit;
     if (app.count("--goal")) {
       check_goal(scenario, goal, "--goal");
       config.goal = goal;

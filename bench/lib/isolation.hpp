@@ -19,6 +19,11 @@ struct ChildResult {
   double cpu_s = 0;      ///< child's user + system CPU time [s]
 };
 
+/// The hard kill of a run whose solvers have `limit_s` (the suite's timeout_s, max-range's --timeout):
+/// 1.25 limit_s + 1 s, so that a solver that stops at its own limit is validated and recorded (a
+/// `time_limit` row with its point and history) before the kill could make it a bare `timeout` row.
+inline double hard_kill_s(double limit_s) { return 1.25 * limit_s + 1.0; }
+
 /// The status a run that returned nothing gets in the result files: "timeout", "crash", "error",
 /// "interrupted" ("" for kOk).
 std::string child_status(ChildResult::Kind kind);

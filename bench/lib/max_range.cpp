@@ -35,6 +35,7 @@ struct Solved {
 
 Solved solve_goal(const Scenario& s, RunConfig cfg, double goal, double timeout, const std::string& tmp) {
   cfg.goal = goal;
+  cfg.run_time_limit_s = timeout;  // the solvers stop first (a time_limit row), the hard kill a grace later
   const ChildResult child = run_isolated(
       [&] {
         const PipelineResult r = run_pipeline(s, cfg);
@@ -48,7 +49,7 @@ Solved solve_goal(const Scenario& s, RunConfig cfg, double goal, double timeout,
         j["solution"] = sol;
         return j;
       },
-      timeout, tmp + "/result.json", tmp + "/log.txt");
+      hard_kill_s(timeout), tmp + "/result.json", tmp + "/log.txt");
   Solved g;
   g.record = record_of_child(child);
   if (!g.record.completed) return g;
@@ -153,7 +154,7 @@ MaxRangeResult search_max_range(const MaxRangeParams& p) {
     else if (cold.record.nlp_solved)
       previous = cold.solution;
     if (cold_ok || warm_ok) continue;
-    if (res.any_reached || cold.record.status == "timeout")
+    if (res.any_reached || cold.record.status == "timeout" || cold.record.status == "time_limit")
       break;  // reached neither cold nor warm (or out of time): the search ends
     // (not reached yet: a lower goal can fail where higher ones solve, e.g. Approach 0's (14) returning a
     // release state at rest that (18) cannot reach; the search begins at the first goal reached)

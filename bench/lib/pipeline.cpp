@@ -9,6 +9,7 @@
 #include <string>
 
 #include "integrators/cvodes.hpp"
+#include "problem/common/clock.hpp"
 #include "problem/model/model.hpp"
 #include "problem/ocp/approach.hpp"
 
@@ -35,6 +36,8 @@ class Runner {
   Runner(PipelineResult& r, Solver& solver, Integrator& integrator)
       : r_(r), solver_(solver), integrator_(integrator) {}
 
+  const Stopwatch started;  // the run's budget counts from here (RunConfig::run_time_limit_s)
+
   // Solves one NLP and records it; returns whether the backend reported success.
   // `start_state`: when given, the NLP's start point holds this state at every knot, at rest
   // (used for (14), whose transcription default would be the middle of its bounds).
@@ -48,6 +51,9 @@ class Runner {
     run.num_constraints = m;
 
     SolverOptions options = r_.config.solver;
+    if (r_.config.run_time_limit_s > 0)  // what is left of the run's budget (1 ms: the solver stops at once)
+      options.time_limit_s =
+          std::min(options.time_limit_s, std::max(1e-3, r_.config.run_time_limit_s - started.wall_s()));
     options.w0.resize(0);
     options.lambda0.resize(0);
     options.z_l0.resize(0);

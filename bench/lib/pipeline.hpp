@@ -63,6 +63,9 @@ struct RunConfig {
   std::string integrator = "rk4";    ///< "rk4", "cvodes"
   IntegratorOptions integrator_options;
   SolverOptions solver;              ///< tol, max_iter, time_limit_s (per NLP), hessian mode
+  /// > 0: the wall-clock budget of all the pipeline's solves together, from run_pipeline's start: each NLP
+  /// gets at most what is left of it (the suite's timeout_s, solve's --time-limit). 0: none.
+  double run_time_limit_s = 0;
   std::optional<double> goal;        ///< overrides the scenario's goal
   /// Warm start: the solutions (primal, and multipliers when present) of a previous run of the same
   /// scenario, one per NLP of the pipeline, in order. Empty = cold start.

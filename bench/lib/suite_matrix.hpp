@@ -14,7 +14,8 @@
 //   warm_start        array of "cold", "warm"                       (default ["cold"])
 //   goals             array of goals x_goal [m]; empty = each scenario's own goal
 //   repeat            repetitions of every run, interleaved (repeat r of every run before r + 1), default 1
-//   timeout_s         hard wall-clock limit of one run [s], default 600 (the solver's own limit is the same)
+//   timeout_s         the solvers' wall-clock limit of one run's NLPs together [s], default 600; the hard
+//                     kill comes at hard_kill_s(timeout_s) (isolation.hpp)
 //   max_iter          iteration limit per NLP, default 3000
 //   warm_goal_offset  a warm run starts from the solution at goal + this offset [m], default -0.1
 //   [sweep]           sweep of the discretization and the horizon: any of delta = [...], T_t = [...],

@@ -42,6 +42,7 @@ RunConfig config_for(const RunSpec& run, const Matrix& matrix) {
   c.solver.tol = run.tol.tol;
   c.solver.max_iter = matrix.max_iter;
   c.solver.time_limit_s = matrix.timeout_s;
+  c.run_time_limit_s = matrix.timeout_s;  // the run's NLPs share it; the hard kill comes a grace later
   c.solver.hessian = parse_hessian_mode(run.hessian);
   c.goal = run.goal;
   c.execute = matrix.execute;

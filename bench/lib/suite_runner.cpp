@@ -302,8 +302,10 @@ void write_meta(const std::string& meta_path, const Matrix& effective, const Sui
 RunRecord run_in_child(const RunSpec& run, const Matrix& effective, const ScenarioInfo& info, const RunFunction& fn,
                        const fs::path& run_dir, double* wall_s, bool* interrupted) {
   fs::create_directories(run_dir);
-  // A warm run first solves its warm-start source (untimed): it gets a second timeout's worth.
-  const double limit = run.warm_start ? 2 * effective.timeout_s : effective.timeout_s;
+  // A warm run first solves its warm-start source (untimed): it gets a second timeout's worth. The solvers
+  // stop at timeout_s (RunConfig::run_time_limit_s) and the run records a time_limit row with its point; the
+  // hard kill comes a grace later, for a run that hangs.
+  const double limit = hard_kill_s(run.warm_start ? 2 * effective.timeout_s : effective.timeout_s);
   const ChildResult child = run_isolated(
       [&] { return to_json(fn(run, effective, run_dir.string()), RecordJson::kResult); }, limit,
       (run_dir / "result.json").string(), (run_dir / "log.txt").string());

@@ -1,5 +1,6 @@
 // `throwbench suite` and `throwbench max-range` through their command lines, with the real pipeline:
-// bad input is refused naming the option or key, a real run stopped by --timeout is a `timeout` row.
+// bad input is refused naming the option or key, a real run that reaches --timeout is a `time_limit` row
+// (its solver stops first, the hard kill comes a grace later).
 // (Real solves to the end are in test_suite_heavy.cpp.)
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -56,10 +57,10 @@ TEST(SuiteCli, MalformedMatrixIsRejectedNamingTheKey) {
   fs::remove_all(d);
 }
 
-TEST(SuiteCli, ARealRunStoppedByTheTimeoutIsARow) {
+TEST(SuiteCli, ARealRunThatReachesTheTimeoutIsATimeLimitRow) {
   const fs::path d = fresh_dir("timeout");
   const std::string m = (d / "t.toml").string();
-  std::ofstream(m) << "scenarios = [\"paper-a2\"]\nbackends = [\"ipopt\"]\n";
+  std::ofstream(m) << "scenarios = [\"paper-a2\"]\nbackends = [\"ipopt\"]\nexecute = false\n";
   testing::internal::CaptureStdout();
   testing::internal::CaptureStderr();
   const int rc = tb::cli::run_suite({"--matrix", m, "--out", (d / "out").string(), "--timeout", "0.3"});
@@ -67,13 +68,18 @@ TEST(SuiteCli, ARealRunStoppedByTheTimeoutIsARow) {
   const std::string err = testing::internal::GetCapturedStderr();
   ASSERT_EQ(rc, 0) << err;
   const tb::CsvTable runs = read_csv((d / "out" / "runs.csv").string());
-  ASSERT_EQ(runs.rows.size(), 1u);
-  EXPECT_EQ(runs.rows[0][runs.column("status")], "timeout");
-  EXPECT_EQ(runs.rows[0][runs.column("nlp")], "all");
-  EXPECT_EQ(runs.rows[0][runs.column("approach")], "2");
-  EXPECT_EQ(runs.rows[0][runs.column("goal")], "13");
+  ASSERT_EQ(runs.rows.size(), 2u);  // its NLP's row and the overall row: the run was recorded, not killed
+  EXPECT_EQ(runs.rows[0][runs.column("nlp")], "(26)");
+  EXPECT_EQ(runs.rows[0][runs.column("status")], "time_limit");
+  EXPECT_EQ(runs.rows[1][runs.column("status")], "time_limit");
+  EXPECT_EQ(runs.rows[1][runs.column("nlp")], "all");
+  EXPECT_EQ(runs.rows[1][runs.column("approach")], "2");
+  EXPECT_EQ(runs.rows[1][runs.column("goal")], "13");
+  EXPECT_EQ(runs.rows[1][runs.column("success")], "0");
+  EXPECT_FALSE(read_csv((d / "out" / "history.csv").string()).rows.empty());  // the iterations it made
+  EXPECT_TRUE(fs::exists(d / "out" / "runs" / "paper-a2_ipopt_rk4_exact_default_cold_r1" / "trajectory.csv"));
   EXPECT_NE(err.find("[1/1] paper-a2_ipopt_rk4_exact_default_cold_r1"), std::string::npos) << err;
-  EXPECT_NE(out.find("1 timeouts"), std::string::npos) << out;
+  EXPECT_NE(out.find("0 timeouts"), std::string::npos) << out;
   EXPECT_TRUE(fs::exists(d / "out" / "meta.json"));
 
   // --resume on the finished folder runs nothing; without it the folder is refused.
@@ -85,7 +91,7 @@ TEST(SuiteCli, ARealRunStoppedByTheTimeoutIsARow) {
   EXPECT_EQ(tb::cli::run_suite({"--matrix", m, "--out", (d / "out").string(), "--resume"}), 0);
   testing::internal::GetCapturedStderr();
   EXPECT_NE(testing::internal::GetCapturedStdout().find("0 runs"), std::string::npos);
-  EXPECT_EQ(read_csv((d / "out" / "runs.csv").string()).rows.size(), 1u);
+  EXPECT_EQ(read_csv((d / "out" / "runs.csv").string()).rows.size(), 2u);
   fs::remove_all(d);
 }
 
@@ -110,10 +116,10 @@ TEST(MaxRangeCli, AGoalThatTimesOutEndsTheSearchWithARow) {
                                          "0.3", "--out", csv});
   testing::internal::GetCapturedStderr();
   const std::string out = testing::internal::GetCapturedStdout();
-  EXPECT_EQ(rc, 1);  // no goal was reached: a timeout before the first reached goal ends the search
+  EXPECT_EQ(rc, 1);  // no goal was reached: running out of time before the first reached goal ends the search
   const tb::CsvTable t = read_csv(csv);
   ASSERT_EQ(t.rows.size(), 1u);  // cold only: no previous solution to warm-start from
-  EXPECT_EQ(t.rows[0][t.column("status")], "timeout");
+  EXPECT_EQ(t.rows[0][t.column("status")], "time_limit");  // the solver's own limit, recorded
   EXPECT_EQ(t.rows[0][t.column("goal")], "12");
   EXPECT_EQ(t.rows[0][t.column("warm_start")], "cold");
   EXPECT_NE(out.find("largest goal reached cold none"), std::string::npos) << out;
