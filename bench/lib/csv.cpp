@@ -1,7 +1,12 @@
 #include "bench/lib/csv.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
+#include <cstring>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -147,27 +152,25 @@ CsvAppender::CsvAppender(const std::string& path, const std::vector<std::string>
     std::string s = read_all(path);
     if (!s.empty() && s.back() != '\n') {
       s.erase(s.find_last_of('\n') + 1);
-      std::ofstream out(path, std::ios::binary | std::ios::trunc);
-      out << s;
+      write_text_atomic(path, s);
     }
   }
   f_ = std::fopen(path.c_str(), "ab");
-  if (!f_) throw std::runtime_error(path + ": cannot open for writing");
-  if (need_header) {
-    const std::string line = csv_line(columns) + "\n";
-    std::fputs(line.c_str(), f_);
-    std::fflush(f_);
-  }
+  if (!f_) throw std::runtime_error(path + ": cannot open for writing: " + std::strerror(errno));
+  if (need_header) append_line(csv_line(columns) + "\n");
+}
+
+void CsvAppender::append_line(const std::string& line) {
+  errno = 0;
+  if (std::fputs(line.c_str(), f_) < 0 || std::fflush(f_) != 0)
+    throw std::runtime_error(path_ + ": cannot write: " + std::strerror(errno != 0 ? errno : EIO));
 }
 
 CsvAppender::~CsvAppender() {
   if (f_) std::fclose(f_);
 }
 
-void CsvAppender::append(const std::vector<std::string>& fields) {
-  const std::string line = csv_line(fields) + "\n";
-  if (std::fputs(line.c_str(), f_) < 0 || std::fflush(f_) != 0) throw std::runtime_error(path_ + ": write failed");
-}
+void CsvAppender::append(const std::vector<std::string>& fields) { append_line(csv_line(fields) + "\n"); }
 
 void write_csv_atomic(const std::string& path, const CsvTable& table) {
   std::ostringstream text;
@@ -176,15 +179,42 @@ void write_csv_atomic(const std::string& path, const CsvTable& table) {
 }
 
 void write_text_atomic(const std::string& path, const std::string& text) {
+  // Every step checked with the OS's reason: a full disk shows at write, fsync or close, a read-only
+  // folder at open; the temporary file never replaces `path` unless it is whole.
   const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error(tmp + ": cannot open for writing");
-    out << text;
-    out.flush();
-    if (!out) throw std::runtime_error(tmp + ": write failed");
+  auto fail = [](const std::string& file, const char* what, int err) {
+    throw std::runtime_error(file + ": cannot " + what + ": " + std::strerror(err));
+  };
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) fail(tmp, "open for writing", errno);
+  size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int err = n < 0 ? errno : EIO;
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      fail(tmp, "write", err);
+    }
+    done += static_cast<size_t>(n);
   }
-  std::filesystem::rename(tmp, path);
+  if (::fsync(fd) != 0 && errno != EINVAL) {  // EINVAL: a file that cannot be synced (e.g. a pipe)
+    const int err = errno;
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    fail(tmp, "flush", err);
+  }
+  if (::close(fd) != 0) {
+    const int err = errno;
+    ::unlink(tmp.c_str());
+    fail(tmp, "close", err);
+  }
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int err = errno;
+    ::unlink(tmp.c_str());
+    fail(path, "replace", err);
+  }
 }
 
 }  // namespace tb

@@ -62,17 +62,20 @@ class CsvAppender {
   ~CsvAppender();
   CsvAppender(const CsvAppender&) = delete;
   CsvAppender& operator=(const CsvAppender&) = delete;
+  /// Throws std::runtime_error naming the file and the OS's reason when the row cannot be written whole.
   void append(const std::vector<std::string>& fields);
 
  private:
+  void append_line(const std::string& line);
   std::FILE* f_ = nullptr;
   std::string path_;
 };
 
 /// Writes a whole table to `path` atomically (a temporary file renamed over it).
 void write_csv_atomic(const std::string& path, const CsvTable& table);
-/// Writes `text` to path + ".tmp" and renames it onto `path`, so a reader never sees half a file; throws
-/// std::runtime_error naming the file when it cannot be written.
+/// Writes `text` to path + ".tmp", flushes it to the disk (fsync) and renames it onto `path`, so a reader
+/// never sees half a file; throws std::runtime_error("<file>: cannot <step>: <the OS's reason>") when any
+/// step fails (the temporary file is removed).
 void write_text_atomic(const std::string& path, const std::string& text);
 
 }  // namespace tb

@@ -72,7 +72,8 @@ void kill_group(pid_t pid, int* status, struct rusage* ru) {
   }
   try {
     write_text_atomic(result_path, out.dump(-1, ' ', false, Json::error_handler_t::replace));
-  } catch (...) {
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s\n", e.what());  // into the log: why there is no result
     code = 4;
   }
   std::fflush(stdout);
@@ -91,7 +92,8 @@ void read_child_result(const std::string& result_path, int status, ChildResult& 
   std::ifstream in(result_path);
   if (!in) {
     res.kind = ChildResult::Kind::kCrash;
-    res.message = "exited with code " + std::to_string(WEXITSTATUS(status)) + " without a result";
+    res.message = "exited with code " + std::to_string(WEXITSTATUS(status)) + " without a result" +
+                  (WEXITSTATUS(status) == 4 ? std::string(" (it could not write it: see its log)") : std::string());
     return;
   }
   try {

@@ -12,16 +12,6 @@
 
 namespace tb {
 
-namespace {
-
-std::ofstream open_out(const std::filesystem::path& p) {
-  std::ofstream f(p);
-  if (!f) throw std::runtime_error(p.string() + ": cannot open for writing");
-  return f;
-}
-
-}  // namespace
-
 const std::vector<std::string>& trajectory_columns() {
   static const std::vector<std::string> c = {"t",      "phase",  "x_b",      "q1",           "q2",   "x_b_dot",
                                              "q1_dot", "q2_dot", "u_w",      "u1",           "u2",   "lambda_z",
@@ -122,18 +112,13 @@ void write_run_files(const std::string& dir, const PipelineResult& r, const RunR
   fs::create_directories(dir, ec);
   if (ec) throw std::runtime_error(dir + ": cannot create directory (" + ec.message() + ")");
   const fs::path d(dir);
-  {
-    std::ofstream f = open_out(d / "trajectory.csv");
-    write_trajectory_csv(f, r.scenario.robot, r.motion, r.release_index);
-  }
-  {
-    std::ofstream f = open_out(d / "summary.json");
-    f << to_json(record).dump(2) << "\n";
-  }
-  {
-    std::ofstream f = open_out(d / "history.csv");
-    write_history_csv(f, record);
-  }
+  // Each file whole or not at all, every write checked (write_text_atomic).
+  std::ostringstream trajectory, history;
+  write_trajectory_csv(trajectory, r.scenario.robot, r.motion, r.release_index);
+  write_text_atomic((d / "trajectory.csv").string(), trajectory.str());
+  write_text_atomic((d / "summary.json").string(), to_json(record).dump(2) + "\n");
+  write_history_csv(history, record);
+  write_text_atomic((d / "history.csv").string(), history.str());
 }
 
 }  // namespace tb
