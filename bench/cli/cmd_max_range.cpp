@@ -89,6 +89,7 @@ int run_max_range(const std::vector<std::string>& args) {
   try {
     MaxRangeParams p;
     check_tolerance(tol, "--tol");
+    if (app.count("--out") && out_arg.empty()) throw std::invalid_argument("--out: must not be empty");
     check_range(timeout, 1e-3, 1e7, "--timeout");
     check_range(max_iter, 0, 1e6, "--max-iter");
     check_range(step, 1e-6, 1e3, "--step");

@@ -77,6 +77,7 @@ int run_solve(const std::vector<std::string>& args) {
   std::string dir;
   try {
     check_tolerance(tol, "--tol");
+    if (app.count("--out") && out.empty()) throw std::invalid_argument("--out: must not be empty");
     check_range(time_limit, 1e-3, 1e7, "--time-limit");
     check_range(max_iter, 0, 1e6, "--max-iter");
     Scenario scenario = load_scenario(scenario_arg);

@@ -93,6 +93,7 @@ int run_suite(const std::vector<std::string>& args) {
       return 0;
     }
     if (matrix_arg.empty()) throw std::invalid_argument("--matrix: required (a file or a name in bench/matrices/)");
+    if (app.count("--out") && out_arg.empty()) throw std::invalid_argument("--out: must not be empty");
     if (app.count("--timeout")) check_range(timeout, 1e-3, 1e7, "--timeout");
     suite::Matrix matrix = suite::load_matrix(matrix_arg);
     apply_discretization_flags(disc, matrix);  // every run's variant: the flags win over the matrix's sweep

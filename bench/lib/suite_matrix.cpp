@@ -126,7 +126,10 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
 
   if (top.has("name")) {
     m.name = top.string("name", "must be a non-empty string");
-    if (m.name.empty()) top.fail("name", "must be a non-empty string");
+    // The default results folder is reports/results/<name>: a plain name, never a path.
+    if (m.name.empty() || m.name == "." || m.name == ".." ||
+        m.name.find_first_of("/\\") != std::string::npos || m.name.find('\0') != std::string::npos)
+      top.fail("name", "must be a plain name, no path (got '" + m.name + "')");
   }
   if (top.has("description")) m.description = top.string("description");
   if (!top.has("scenarios")) top.fail("scenarios", "missing (an array of scenario names or files)");
@@ -248,6 +251,21 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
         else if (key == "warm_start") ex.warm_start = s;
         else entry.fail(key, "unknown key (known: scenario, variant, backend, integrator, hessian, tol, warm_start)");
       }
+      // Each value must name something of the matrix, or the entry would silently exclude nothing.
+      std::vector<std::string> variants, tols;
+      for (const Variant& v : m.variants) variants.push_back(v.label());
+      for (const TolTier& t : m.tols) tols.push_back(t.name);
+      auto must_name = [&](const std::optional<std::string>& value, const std::vector<std::string>& known,
+                           const std::string& key) {
+        if (value) check_in({*value}, known, entry, key);
+      };
+      must_name(ex.scenario, m.scenarios, "scenario");
+      must_name(ex.variant, variants, "variant");
+      must_name(ex.backend, m.backends, "backend");
+      must_name(ex.integrator, m.integrators, "integrator");
+      must_name(ex.hessian, {"exact", "quasi-newton"}, "hessian");
+      must_name(ex.tol, tols, "tol");
+      must_name(ex.warm_start, {"cold", "warm"}, "warm_start");
       m.excludes.push_back(ex);
     }
   }

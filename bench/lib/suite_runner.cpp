@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
+#include <cstdio>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -269,11 +271,64 @@ std::set<std::string> resume_done(const std::string& runs_path, const std::strin
   return done;
 }
 
+// What changes a run's result beyond its run id (which names scenario, variant, goal, backend, integrator,
+// Hessian mode, tier, start and repetition): the matrix's other settings and the scenario files' texts
+// (FNV-1a of each). A resumed suite must match the folder's, or it would count other work as done.
+Json run_settings(const Matrix& effective) {
+  Json files = Json::object();
+  for (const std::string& sc : effective.scenarios) {
+    std::stringstream ss;
+    try {
+      std::ifstream in(resolve_scenario_path(sc), std::ios::binary);
+      ss << in.rdbuf();
+    } catch (const std::invalid_argument&) {
+      // not a scenario file (the describer decides what the runs are): its name stands for it
+      ss << sc;
+    }
+    std::uint64_t h = 14695981039346656037ull;
+    for (const unsigned char c : ss.str()) h = (h ^ c) * 1099511628211ull;
+    char hex[17];
+    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+    files[sc] = hex;
+  }
+  return {{"max_iter", effective.max_iter},   {"timeout_s", effective.timeout_s},
+          {"execute", effective.execute},     {"warm_goal_offset", effective.warm_goal_offset},
+          {"scenario_files", files}};
+}
+
+// --resume: the folder's recorded settings (meta.json's run_settings) must be this suite's; the first
+// difference is named. A folder written before run_settings existed is resumed as it is.
+void check_same_work(const std::string& meta_path, const Json& now, const std::string& out_dir) {
+  Json old;
+  try {
+    std::ifstream in(meta_path);
+    if (!in) return;
+    in >> old;
+  } catch (const std::exception&) {
+    return;  // an unreadable meta.json is replaced
+  }
+  if (!old.contains("run_settings")) return;
+  const Json& was = old["run_settings"];
+  for (const auto& [key, value] : now.items()) {
+    if (key == "scenario_files") {
+      for (const auto& [sc, hash] : value.items())
+        if (was.contains(key) && was[key].contains(sc) && was[key][sc] != hash)
+          throw std::invalid_argument("--resume: " + out_dir + " was run with another " + sc +
+                                      " scenario file (its text changed since); choose another folder");
+      continue;
+    }
+    if (was.contains(key) && was[key] != value)
+      throw std::invalid_argument("--resume: " + out_dir + " was run with " + key + " = " + was[key].dump() +
+                                  ", this suite has " + value.dump() + "; choose another folder");
+  }
+}
+
 // meta.json: written at the start; a resumed suite records when it was resumed.
 void write_meta(const std::string& meta_path, const Matrix& effective, const SuiteOptions& options, size_t planned) {
   Json meta = collect_meta(effective, options.command_line);
   meta["timeout_s"] = effective.timeout_s;
   meta["planned_runs"] = planned;
+  meta["run_settings"] = run_settings(effective);
   // The rule behind nlp_solved (README "Verdicts"), with the limits no tolerance loosens.
   meta["verified_rule"] = {{"factor", kVerifyFactor},
                            {"tol_range", {kTolMin, kTolMax}},
@@ -340,6 +395,7 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
                                 " already holds a runs.csv (add --resume to continue it, or choose another folder)");
   SuiteTotals totals;
   totals.planned = static_cast<int>(runs.size());
+  if (options.resume) check_same_work((out / "meta.json").string(), run_settings(effective), options.out_dir);
   const std::set<std::string> done = options.resume ? resume_done(runs_path, hist_path) : std::set<std::string>{};
   write_meta((out / "meta.json").string(), effective, options, runs.size());
 

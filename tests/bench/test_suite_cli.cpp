@@ -88,7 +88,7 @@ TEST(SuiteCli, ARealRunThatReachesTheTimeoutIsATimeLimitRow) {
   EXPECT_NE(testing::internal::GetCapturedStderr().find("--resume"), std::string::npos);
   testing::internal::CaptureStdout();
   testing::internal::CaptureStderr();
-  EXPECT_EQ(tb::cli::run_suite({"--matrix", m, "--out", (d / "out").string(), "--resume"}), 0);
+  EXPECT_EQ(tb::cli::run_suite({"--matrix", m, "--out", (d / "out").string(), "--timeout", "0.3", "--resume"}), 0);
   testing::internal::GetCapturedStderr();
   EXPECT_NE(testing::internal::GetCapturedStdout().find("0 runs"), std::string::npos);
   EXPECT_EQ(read_csv((d / "out" / "runs.csv").string()).rows.size(), 2u);

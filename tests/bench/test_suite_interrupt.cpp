@@ -249,6 +249,27 @@ TEST(SuiteInterrupt, TheRunDiesWithTheSuiteEvenOnSigkill) {
   fs::remove_all(d);
 }
 
+TEST(SuiteResume, ADifferentMatrixIsRefusedNamingTheDifference) {
+  const fs::path d = fresh_dir("same"), out = d / "out";
+  auto fn = [](const RunSpec& r, const Matrix&, const std::string&) { return quick_record(r); };
+  run_suite_matrix(three_runs(), quiet(out), fn, fake_describe);
+  Matrix other = three_runs();
+  other.max_iter = 100;  // not part of the run id: the old rows would count as this work
+  try {
+    run_suite_matrix(other, quiet(out, true), fn, fake_describe);
+    ADD_FAILURE() << "resumed another matrix";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "--resume: " + out.string() +
+                                         " was run with max_iter = 3000, this suite has 100; choose another folder");
+  }
+  SuiteOptions longer = quiet(out, true);
+  longer.timeout_s = 120;
+  EXPECT_THROW(run_suite_matrix(three_runs(), longer, fn, fake_describe), std::invalid_argument);
+  // The same matrix resumes (nothing left to do).
+  EXPECT_EQ(run_suite_matrix(three_runs(), quiet(out, true), fn, fake_describe).skipped, 3);
+  fs::remove_all(d);
+}
+
 // The command line: the last line says how many runs are done and the command that resumes; that command,
 // run as given, completes the folder. A real (coarse, 9-interval) paper-a2 by the SQP, twice.
 TEST(SuiteInterruptCli, TheLastLineGivesTheExactResumeCommand) {
