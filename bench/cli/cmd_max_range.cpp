@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <iostream>
 #include <stdexcept>
 #include <string>
@@ -120,6 +121,11 @@ int run_max_range(const std::vector<std::string>& args) {
     std::fprintf(stderr, "max-range %s, %s/%s, goals %.4g to %.4g in steps of %g m, %s\n", p.scenario.name.c_str(),
                  backend.c_str(), integrator.c_str(), p.start, p.stop, step, p.warm ? "cold and warm" : "cold only");
     const MaxRangeResult res = search_max_range(p);
+    if (res.interrupted != 0) {
+      std::fprintf(stderr, "throwbench max-range: interrupted by SIG%s: the goals done are in %s\n",
+                   sigabbrev_np(res.interrupted), p.out_csv.c_str());
+      return 128 + res.interrupted;
+    }
     print_result(p, res);
     return res.any_reached ? 0 : 1;
   } catch (const std::invalid_argument& e) {

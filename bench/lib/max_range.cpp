@@ -113,7 +113,17 @@ MaxRangeResult search_max_range(const MaxRangeParams& p) {
   fs::remove(out_path);
   const std::string tmp = (fs::temp_directory_path() / ("throwbench-max-range-" + std::to_string(::getpid()))).string();
   fs::create_directories(tmp);
+  // The children's scratch folder goes however the search ends (an exception, a signal).
+  struct RemoveTmp {
+    std::string dir;
+    ~RemoveTmp() {
+      std::error_code ec;
+      std::filesystem::remove_all(dir, ec);
+    }
+  } remove_tmp{tmp};
   CsvAppender csv(p.out_csv, max_range_columns());
+  // SIGINT, SIGTERM, SIGHUP: the solve in progress is ended (its process group) and not recorded.
+  const InterruptGuard interrupts;
 
   MaxRangeResult res;
   std::vector<SolveSummary> previous;  // the previous goal's verified solution (warm source)
@@ -127,6 +137,7 @@ MaxRangeResult search_max_range(const MaxRangeParams& p) {
     const double goal = std::round((p.start + i * p.step) * 1e9) / 1e9;
     if (goal > p.stop + 1e-9) break;
     const Solved cold = solve_goal(p.scenario, p.config, goal, p.timeout_s, tmp);
+    if (interrupt_signal() != 0) break;
     record(goal, "cold", cold);
     Solved warm;
     const bool warm_ran = p.warm && !previous.empty();
@@ -134,6 +145,7 @@ MaxRangeResult search_max_range(const MaxRangeParams& p) {
       RunConfig wc = p.config;
       wc.warm_start = previous;
       warm = solve_goal(p.scenario, wc, goal, p.timeout_s, tmp);
+      if (interrupt_signal() != 0) break;
       record(goal, "warm", warm);
     }
     // Reached: success (nlp_solved and plan_consistent). A solved but inconsistent goal still warm-starts the
@@ -159,7 +171,7 @@ MaxRangeResult search_max_range(const MaxRangeParams& p) {
     // (not reached yet: a lower goal can fail where higher ones solve, e.g. Approach 0's (14) returning a
     // release state at rest that (18) cannot reach; the search begins at the first goal reached)
   }
-  fs::remove_all(tmp);
+  res.interrupted = interrupt_signal();
   res.median_ratio = median(ratios);
   return res;
 }

@@ -46,12 +46,15 @@ struct MaxRangeResult {
   int both = 0;
   double total_cold_s = 0, total_warm_s = 0, median_ratio = kNone;
   double saving() const { return total_warm_s > 0 ? total_cold_s / total_warm_s : kNone; }
+  int interrupted = 0;  ///< the signal (SIGINT, SIGTERM, SIGHUP) that stopped the search, 0 when none
 };
 
 /// Runs the search. The search begins at the first goal reached (lower goals are tried cold and recorded; a
 /// timeout there ends it) and stops at the first goal after it that is reached neither cold nor warm; a goal is
 /// reached when its run is a success (nlp_solved and plan_consistent). The warm solve of goal g starts from
 /// the latest nlp_solved solution (warm if solved, else cold), primal and multipliers. Throws std::runtime_error when the CSV cannot be written.
+/// SIGINT, SIGTERM or SIGHUP stop it (InterruptGuard): the solve in progress is ended and not recorded.
+/// The children's scratch folder (throwbench-max-range-<pid> in the temporary directory) is removed.
 MaxRangeResult search_max_range(const MaxRangeParams& params);
 
 }  // namespace tb

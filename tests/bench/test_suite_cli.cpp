@@ -123,6 +123,7 @@ TEST(MaxRangeCli, AGoalThatTimesOutEndsTheSearchWithARow) {
   EXPECT_EQ(t.rows[0][t.column("goal")], "12");
   EXPECT_EQ(t.rows[0][t.column("warm_start")], "cold");
   EXPECT_NE(out.find("largest goal reached cold none"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(fs::temp_directory_path() / ("throwbench-max-range-" + std::to_string(::getpid()))));
   fs::remove_all(d);
 }
 
