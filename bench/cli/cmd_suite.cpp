@@ -89,7 +89,10 @@ int run_suite(const std::vector<std::string>& args) {
     if (!summary_arg.empty()) {
       const std::string path = summary_arg + "/runs.csv";
       if (!std::filesystem::exists(path)) throw std::invalid_argument("--summary: no " + path);
-      std::cout << suite::summary_table(read_csv(path));
+      const CsvTable runs = read_csv(path);
+      if (runs.header != suite::runs_columns())
+        throw std::invalid_argument("--summary: " + path + " is not a runs.csv of this version (other columns)");
+      std::cout << suite::summary_table(runs);
       return 0;
     }
     if (matrix_arg.empty()) throw std::invalid_argument("--matrix: required (a file or a name in bench/matrices/)");

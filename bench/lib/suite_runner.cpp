@@ -190,8 +190,8 @@ std::string summary_table(const CsvTable& runs) {
     const std::string& hes = r[c_hes];
     const std::string label = hes.empty() || hes == "exact" ? r[c_be] : r[c_be] + " (" + hes + ")";
     Cell& c = groups[setting][label];
-    c.wall.push_back(r[c_wall].empty() ? std::nan("") : std::stod(r[c_wall]));
-    if (!r[c_it].empty()) c.iters.push_back(std::stod(r[c_it]));
+    c.wall.push_back(read_number(r[c_wall]));  // NaN for an empty or unreadable field, never an exception
+    if (!r[c_it].empty()) c.iters.push_back(read_number(r[c_it]));
     c.success += r[c_succ] == "1";
     c.timeouts += r[c_st] == "timeout";
   }
