@@ -21,7 +21,7 @@ namespace {
 
 const char* kSuiteFooter =
     "\nEach run is solved in a child process: its solvers stop at --timeout (status 'time_limit'), the child is\n"
-    "killed at 1.25 x --timeout + 1 s (status 'timeout'); rows are appended to\n"
+    "killed at 1.25 x --timeout + 10 s (status 'timeout'); rows are appended to\n"
     "DIR/runs.csv as each run ends: one per NLP of the approach's pipeline and one overall row (nlp 'all').\n"
     "Verdicts (README: Verdicts): nlp_solved (the verified KKT rule at the returned points), plan_consistent\n"
     "(each interval's exact flow from its knot within the plan tolerances), executable (empty: not run);\n"
@@ -70,7 +70,7 @@ int run_suite(const std::vector<std::string>& args) {
   app.add_option("--repeat", repeat, "repetitions of every run, interleaved (default: the matrix's repeat)")
       ->type_name("K")
       ->check(CLI::Range(1, 1000));
-  app.add_option("--timeout", timeout, "wall-clock limit of one run's solves [s] (a time_limit row); the hard kill comes at 1.25 S + 1 s "
+  app.add_option("--timeout", timeout, "wall-clock limit of one run's solves [s] (a time_limit row); the hard kill comes at 1.25 S + 10 s "
                  "(default: the matrix's timeout_s)")
       ->type_name("S")
       ->check(CLI::PositiveNumber);

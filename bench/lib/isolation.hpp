@@ -20,9 +20,10 @@ struct ChildResult {
 };
 
 /// The hard kill of a run whose solvers have `limit_s` (the suite's timeout_s, max-range's --timeout):
-/// 1.25 limit_s + 1 s, so that a solver that stops at its own limit is validated and recorded (a
+/// 1.25 limit_s + grace_s (10 s), so that a solver that stops at its own limit is validated and recorded (a
 /// `time_limit` row with its point and history) before the kill could make it a bare `timeout` row.
-inline double hard_kill_s(double limit_s) { return 1.25 * limit_s + 1.0; }
+inline constexpr double kKillGrace = 10.0;
+inline double hard_kill_s(double limit_s, double grace_s = kKillGrace) { return 1.25 * limit_s + grace_s; }
 
 /// The status a run that returned nothing gets in the result files: "timeout", "crash", "error",
 /// "interrupted" ("" for kOk).

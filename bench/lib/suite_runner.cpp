@@ -355,12 +355,12 @@ void write_meta(const std::string& meta_path, const Matrix& effective, const Sui
 
 // One run in its child; its record as the parent reads it back (result.json).
 RunRecord run_in_child(const RunSpec& run, const Matrix& effective, const ScenarioInfo& info, const RunFunction& fn,
-                       const fs::path& run_dir, double* wall_s, bool* interrupted) {
+                       const fs::path& run_dir, double grace_s, double* wall_s, bool* interrupted) {
   fs::create_directories(run_dir);
   // A warm run first solves its warm-start source (untimed): it gets a second timeout's worth. The solvers
   // stop at timeout_s (RunConfig::run_time_limit_s) and the run records a time_limit row with its point; the
   // hard kill comes a grace later, for a run that hangs.
-  const double limit = hard_kill_s(run.warm_start ? 2 * effective.timeout_s : effective.timeout_s);
+  const double limit = hard_kill_s(run.warm_start ? 2 * effective.timeout_s : effective.timeout_s, grace_s);
   const ChildResult child = run_isolated(
       [&] { return to_json(fn(run, effective, run_dir.string()), RecordJson::kResult); }, limit,
       (run_dir / "result.json").string(), (run_dir / "log.txt").string());
@@ -423,7 +423,7 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
     bool interrupted = false;
     const fs::path run_dir = out / "runs" / run.run_id;
     const RunRecord record =
-        run_in_child(run, effective, infos[run.scenario_label()], fn, run_dir, &wall, &interrupted);
+        run_in_child(run, effective, infos[run.scenario_label()], fn, run_dir, options.kill_grace_s, &wall, &interrupted);
     if (interrupted) {  // no row: --resume redoes it from a clean folder
       std::error_code ec;
       fs::remove_all(run_dir, ec);

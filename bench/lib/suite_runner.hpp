@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/lib/isolation.hpp"
 #include "bench/lib/run_record.hpp"
 #include "bench/lib/suite_csv.hpp"
 #include "bench/lib/suite_matrix.hpp"
@@ -34,6 +35,7 @@ struct SuiteOptions {
   bool resume = false;      ///< skip runs already in out_dir/runs.csv
   bool progress = true;     ///< progress lines on stderr
   std::string command_line; ///< recorded in meta.json
+  double kill_grace_s = kKillGrace;  ///< the hard kill at hard_kill_s(timeout, kill_grace_s) (isolation.hpp)
 };
 
 struct SuiteTotals {

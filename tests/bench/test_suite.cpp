@@ -215,6 +215,7 @@ TEST(SuiteRunner, ARunStoppedByItsTimeoutIsARowWithStatusTimeout) {
   const Matrix m = two_run_matrix();
   SuiteOptions o = quiet_options(out);
   o.timeout_s = 0.2;
+  o.kill_grace_s = 0.1;  // killed at 1.25 x 0.2 + 0.1 s
   const SuiteTotals t = run_suite_matrix(
       m, o,
       [](const RunSpec& r, const Matrix&, const std::string&) {

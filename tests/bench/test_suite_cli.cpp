@@ -40,7 +40,7 @@ TEST(SuiteCli, MalformedMatrixIsRejectedNamingTheKey) {
   // A scenario that does not exist is refused before anything runs, naming it.
   std::ofstream(m) << "scenarios = [\"paper-a9\"]\nbackends = [\"ipopt\"]\n";
   testing::internal::CaptureStderr();
-  EXPECT_EQ(tb::cli::run_suite({"--matrix", m, "--out", (d / "out").string()}), 2);
+  EXPECT_EQ(tb::cli::run_suite({"--matrix", m, "--out", (d / "out").string(), "--delta", "0.125"}), 2);
   const std::string err2 = testing::internal::GetCapturedStderr();
   EXPECT_NE(err2.find("paper-a9"), std::string::npos) << err2;
 
@@ -63,7 +63,10 @@ TEST(SuiteCli, ARealRunThatReachesTheTimeoutIsATimeLimitRow) {
   std::ofstream(m) << "scenarios = [\"paper-a2\"]\nbackends = [\"ipopt\"]\nexecute = false\n";
   testing::internal::CaptureStdout();
   testing::internal::CaptureStderr();
-  const int rc = tb::cli::run_suite({"--matrix", m, "--out", (d / "out").string(), "--timeout", "0.3"});
+  // A coarse grid (18 intervals: the validation is quick even under the sanitizers) and a budget of 1 ms: the
+  // solver stops at its first check, the hard kill would come 10 s later.
+  const int rc = tb::cli::run_suite(
+      {"--matrix", m, "--out", (d / "out").string(), "--timeout", "0.001", "--delta", "0.125"});
   const std::string out = testing::internal::GetCapturedStdout();
   const std::string err = testing::internal::GetCapturedStderr();
   ASSERT_EQ(rc, 0) << err;
@@ -76,9 +79,10 @@ TEST(SuiteCli, ARealRunThatReachesTheTimeoutIsATimeLimitRow) {
   EXPECT_EQ(runs.rows[1][runs.column("approach")], "2");
   EXPECT_EQ(runs.rows[1][runs.column("goal")], "13");
   EXPECT_EQ(runs.rows[1][runs.column("success")], "0");
+  EXPECT_EQ(runs.rows[1][runs.column("scenario")], "paper-a2@delta=0.125");
   EXPECT_FALSE(read_csv((d / "out" / "history.csv").string()).rows.empty());  // the iterations it made
-  EXPECT_TRUE(fs::exists(d / "out" / "runs" / "paper-a2_ipopt_rk4_exact_default_cold_r1" / "trajectory.csv"));
-  EXPECT_NE(err.find("[1/1] paper-a2_ipopt_rk4_exact_default_cold_r1"), std::string::npos) << err;
+  EXPECT_TRUE(fs::exists(d / "out" / "runs" / "paper-a2+delta0.125_ipopt_rk4_exact_default_cold_r1" / "trajectory.csv"));
+  EXPECT_NE(err.find("[1/1] paper-a2+delta0.125_ipopt_rk4_exact_default_cold_r1"), std::string::npos) << err;
   EXPECT_NE(out.find("0 timeouts"), std::string::npos) << out;
   EXPECT_TRUE(fs::exists(d / "out" / "meta.json"));
 
@@ -88,7 +92,9 @@ TEST(SuiteCli, ARealRunThatReachesTheTimeoutIsATimeLimitRow) {
   EXPECT_NE(testing::internal::GetCapturedStderr().find("--resume"), std::string::npos);
   testing::internal::CaptureStdout();
   testing::internal::CaptureStderr();
-  EXPECT_EQ(tb::cli::run_suite({"--matrix", m, "--out", (d / "out").string(), "--timeout", "0.3", "--resume"}), 0);
+  EXPECT_EQ(tb::cli::run_suite(
+                {"--matrix", m, "--out", (d / "out").string(), "--timeout", "0.001", "--delta", "0.125", "--resume"}),
+            0);
   testing::internal::GetCapturedStderr();
   EXPECT_NE(testing::internal::GetCapturedStdout().find("0 runs"), std::string::npos);
   EXPECT_EQ(read_csv((d / "out" / "runs.csv").string()).rows.size(), 2u);
@@ -113,7 +119,7 @@ TEST(MaxRangeCli, AGoalThatTimesOutEndsTheSearchWithARow) {
   testing::internal::CaptureStdout();
   testing::internal::CaptureStderr();
   const int rc = tb::cli::run_max_range({"--scenario", "paper-a2", "--backend", "ipopt", "--start", "12", "--timeout",
-                                         "0.3", "--out", csv});
+                                         "0.001", "--delta", "0.125", "--out", csv});
   testing::internal::GetCapturedStderr();
   const std::string out = testing::internal::GetCapturedStdout();
   EXPECT_EQ(rc, 1);  // no goal was reached: running out of time before the first reached goal ends the search
