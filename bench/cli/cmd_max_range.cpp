@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <iostream>
 #include <stdexcept>
 #include <string>
@@ -20,6 +21,8 @@
 
 namespace tb::cli {
 namespace {
+
+constexpr int kMaxGoals = 1000;  // goals of one search (start to stop in steps)
 
 std::string goal_text(double g) {
   char b[32];
@@ -67,7 +70,7 @@ int run_max_range(const std::vector<std::string>& args) {
   app.add_option("--warm-start", warm, "on: also solve each goal from the previous goal's solution; off: cold only")
       ->capture_default_str()
       ->check(CLI::IsMember({"on", "off"}));
-  app.add_option("--tol", tol, "solver tolerance (and of the verified success)")->capture_default_str()->check(
+  app.add_option("--tol", tol, "solver tolerance (and of the verified success), in [1e-12, 1e-3]")->capture_default_str()->check(
       CLI::PositiveNumber);
   app.add_option("--max-iter", max_iter, "iteration limit per NLP")->capture_default_str();
   app.add_option("--timeout", timeout, "hard wall-clock limit of one solve [s]")->capture_default_str()->check(
@@ -88,16 +91,28 @@ int run_max_range(const std::vector<std::string>& args) {
 
   try {
     MaxRangeParams p;
+    check_tolerance(tol, "--tol");
+    if (app.count("--out") && out_arg.empty()) throw std::invalid_argument("--out: must not be empty");
+    check_range(timeout, 1e-3, 1e7, "--timeout");
+    check_range(max_iter, 0, 1e6, "--max-iter");
+    check_range(step, 1e-6, 1e3, "--step");
     p.scenario = load_scenario(scenario_arg);
     apply_discretization_flags(disc, p.scenario);
+    // Given goals are checked as the scenario's own (finite, ahead of the robot); a NaN is no default.
+    if (app.count("--start")) check_goal(p.scenario, start, "--start");
+    if (app.count("--stop")) check_goal(p.scenario, stop, "--stop");
     (void)create_solver(backend);  // names checked here, before any child runs
     (void)create_integrator(integrator);
     p.config = make_run_config(backend, integrator, hessian, tol, max_iter, timeout);
     p.config.integrator_options = p.scenario.integrator_options;  // the scenario's discretization, flags applied
     p.step = step;
-    p.start = std::isnan(start) ? std::round((p.scenario.goal - 1.0) / step) * step : start;
-    p.stop = std::isnan(stop) ? p.start + 5.0 : stop;
+    p.start = app.count("--start") ? start : std::round((p.scenario.goal - 1.0) / step) * step;
+    p.stop = app.count("--stop") ? stop : p.start + 5.0;
     if (p.stop < p.start) throw std::invalid_argument("--stop: must not be below --start");
+    if ((p.stop - p.start) / step >= kMaxGoals)
+      throw std::invalid_argument("--step: " + std::to_string(static_cast<long>((p.stop - p.start) / step) + 1) +
+                                  " goals from --start to --stop, more than the limit of " +
+                                  std::to_string(kMaxGoals));
     p.warm = warm == "on";
     p.timeout_s = timeout;
     p.out_csv = out_arg.empty() ? source_dir() + "/reports/results/max_range/" + p.scenario.name + "_" + backend + "_" +
@@ -107,6 +122,11 @@ int run_max_range(const std::vector<std::string>& args) {
     std::fprintf(stderr, "max-range %s, %s/%s, goals %.4g to %.4g in steps of %g m, %s\n", p.scenario.name.c_str(),
                  backend.c_str(), integrator.c_str(), p.start, p.stop, step, p.warm ? "cold and warm" : "cold only");
     const MaxRangeResult res = search_max_range(p);
+    if (res.interrupted != 0) {
+      std::fprintf(stderr, "throwbench max-range: interrupted by SIG%s: the goals done are in %s\n",
+                   sigabbrev_np(res.interrupted), p.out_csv.c_str());
+      return 128 + res.interrupted;
+    }
     print_result(p, res);
     return res.any_reached ? 0 : 1;
   } catch (const std::invalid_argument& e) {

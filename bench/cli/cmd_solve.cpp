@@ -47,11 +47,14 @@ int run_solve(const std::vector<std::string>& args) {
                  "cvodes it falls back to quasi-newton")
       ->check(CLI::IsMember({"exact", "quasi-newton"}))
       ->capture_default_str();
-  app.add_option("--tol", tol, "KKT tolerance (primal and scaled dual infeasibility)")
+  app.add_option("--tol", tol,
+                 "KKT tolerance (primal and scaled dual infeasibility), in [1e-12, 1e-3]; the verified rule "
+                 "allows 10 x tol, never above 1e-3")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("--max-iter", max_iter, "iteration limit per NLP")->check(CLI::NonNegativeNumber)->capture_default_str();
-  app.add_option("--time-limit", time_limit, "wall-clock limit per NLP [s]")
+  app.add_option("--time-limit", time_limit,
+                 "wall-clock limit of the NLPs' solves together [s]: each NLP of the pipeline gets what is left")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("--out", out, "output folder (default: reports/results/solve-<scenario>-<backend>-<integrator>)");
@@ -74,11 +77,16 @@ int run_solve(const std::vector<std::string>& args) {
   PipelineResult result;
   std::string dir;
   try {
+    check_tolerance(tol, "--tol");
+    if (app.count("--out") && out.empty()) throw std::invalid_argument("--out: must not be empty");
+    check_range(time_limit, 1e-3, 1e7, "--time-limit");
+    check_range(max_iter, 0, 1e6, "--max-iter");
     Scenario scenario = load_scenario(scenario_arg);
     apply_discretization_flags(disc, scenario);
     RunConfig config = make_run_config(backend, integrator, hessian, tol, max_iter, time_limit, print_level);
     config.integrator_options = scenario.integrator_options;  // the scenario's discretization, flags applied
     config.execute = execute == "on";
+    config.run_time_limit_s = time_limit;
     if (app.count("--goal")) {
       check_goal(scenario, goal, "--goal");
       config.goal = goal;

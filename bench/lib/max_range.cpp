@@ -36,6 +36,7 @@ struct Solved {
 
 Solved solve_goal(const Scenario& s, RunConfig cfg, double goal, double timeout, const std::string& tmp) {
   cfg.goal = goal;
+  cfg.run_time_limit_s = timeout;  // the solvers stop first (a time_limit row), the hard kill a grace later
   const ChildResult child = run_isolated(
       [&] {
         const PipelineResult r = run_pipeline(s, cfg);
@@ -49,7 +50,7 @@ Solved solve_goal(const Scenario& s, RunConfig cfg, double goal, double timeout,
         j["solution"] = sol;
         return j;
       },
-      timeout, tmp + "/result.json", tmp + "/log.txt");
+      hard_kill_s(timeout), tmp + "/result.json", tmp + "/log.txt");
   Solved g;
   g.record = record_of_child(child);
   if (!g.record.completed) return g;
@@ -110,6 +111,7 @@ std::string search_end_text(const MaxRangeResult& res) {
   char goal[32];
   std::snprintf(goal, sizeof goal, "%.4g", res.end_goal);
   const std::string at = goal;
+  if (res.interrupted != 0) return "search interrupted by a signal at goal " + at + " m";
   switch (res.end) {
     case MaxRangeResult::End::kStop:
       return res.end_goal_reached ? "search stopped at --stop " + at +
@@ -130,7 +132,17 @@ MaxRangeResult search_max_range(const MaxRangeParams& p) {
   fs::remove(out_path);
   const std::string tmp = (fs::temp_directory_path() / ("throwbench-max-range-" + std::to_string(::getpid()))).string();
   fs::create_directories(tmp);
+  // The children's scratch folder goes however the search ends (an exception, a signal).
+  struct RemoveTmp {
+    std::string dir;
+    ~RemoveTmp() {
+      std::error_code ec;
+      std::filesystem::remove_all(dir, ec);
+    }
+  } remove_tmp{tmp};
   CsvAppender csv(p.out_csv, max_range_columns());
+  // SIGINT, SIGTERM, SIGHUP: the solve in progress is ended (its process group) and not recorded.
+  const InterruptGuard interrupts;
 
   MaxRangeResult res;
   std::vector<SolveSummary> previous;  // the previous goal's verified solution (warm source)
@@ -145,6 +157,7 @@ MaxRangeResult search_max_range(const MaxRangeParams& p) {
     if (goal > p.stop + 1e-9) break;  // res.end stays kStop
     res.end_goal = goal;
     const Solved cold = solve_goal(p.scenario, p.config, goal, p.timeout_s, tmp);
+    if (interrupt_signal() != 0) break;
     record(goal, "cold", cold);
     Solved warm;
     const bool warm_ran = p.warm && !previous.empty();
@@ -152,6 +165,7 @@ MaxRangeResult search_max_range(const MaxRangeParams& p) {
       RunConfig wc = p.config;
       wc.warm_start = previous;
       warm = solve_goal(p.scenario, wc, goal, p.timeout_s, tmp);
+      if (interrupt_signal() != 0) break;
       record(goal, "warm", warm);
     }
     // Reached: success (nlp_solved and plan_consistent). A solved but inconsistent goal still warm-starts the
@@ -173,14 +187,15 @@ MaxRangeResult search_max_range(const MaxRangeParams& p) {
       previous = cold.solution;
     res.end_goal_reached = cold_ok || warm_ok;
     if (cold_ok || warm_ok) continue;
-    if (res.any_reached || cold.record.status == "timeout") {  // reached neither cold nor warm (or out of time)
+    if (res.any_reached || cold.record.status == "timeout" || cold.record.status == "time_limit") {
+      // reached neither cold nor warm (or out of time): the search ends
       res.end = res.any_reached ? MaxRangeResult::End::kNotReached : MaxRangeResult::End::kTimeout;
       break;
     }
     // (not reached yet: a lower goal can fail where higher ones solve, e.g. Approach 0's (14) returning a
     // release state at rest that (18) cannot reach; the search begins at the first goal reached)
   }
-  fs::remove_all(tmp);
+  res.interrupted = interrupt_signal();
   res.median_ratio = median(ratios);
   return res;
 }

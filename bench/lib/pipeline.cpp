@@ -3,11 +3,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 #include <string>
 
 #include "integrators/cvodes.hpp"
+#include "problem/common/clock.hpp"
 #include "problem/model/model.hpp"
 #include "problem/ocp/approach.hpp"
 
@@ -34,6 +36,8 @@ class Runner {
   Runner(PipelineResult& r, Solver& solver, Integrator& integrator)
       : r_(r), solver_(solver), integrator_(integrator) {}
 
+  const Stopwatch started;  // the run's budget counts from here (RunConfig::run_time_limit_s)
+
   // Solves one NLP and records it; returns whether the backend reported success.
   // `start_state`: when given, the NLP's start point holds this state at every knot, at rest
   // (used for (14), whose transcription default would be the middle of its bounds).
@@ -49,6 +53,9 @@ class Runner {
     run.nnz_hessian = nlp.hessian_sparsity().nnz();
 
     SolverOptions options = r_.config.solver;
+    if (r_.config.run_time_limit_s > 0)  // what is left of the run's budget (1 ms: the solver stops at once)
+      options.time_limit_s =
+          std::min(options.time_limit_s, std::max(1e-3, r_.config.run_time_limit_s - started.wall_s()));
     options.w0.resize(0);
     options.lambda0.resize(0);
     options.z_l0.resize(0);
@@ -120,7 +127,16 @@ class Runner {
 
 bool verified_success(double primal_inf, double dual_inf, double objective, double tol) {
   return std::isfinite(objective) && std::isfinite(primal_inf) && std::isfinite(dual_inf) &&
-         primal_inf <= kVerifyFactor * tol && dual_inf <= kVerifyFactor * tol;
+         primal_inf <= std::min(kVerifyFactor * tol, kVerifyPrimalMax) &&
+         dual_inf <= std::min(kVerifyFactor * tol, kVerifyDualMax);
+}
+
+void check_tolerance(double tol, const std::string& where) {
+  if (!(tol >= kTolMin && tol <= kTolMax)) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, ": a tolerance must be a number in [%g, %g] (got %g)", kTolMin, kTolMax, tol);
+    throw std::invalid_argument(where + buf);
+  }
 }
 
 namespace {
@@ -138,7 +154,7 @@ IntegratorOptions resim_check_options() { return cvodes_options(1e-8, 1e-10); }
 
 KktOptions verification_options(double tol) {
   KktOptions o;
-  o.active_tol = std::max(1e-4, kVerifyFactor * tol);
+  o.active_tol = std::min(std::max(1e-4, kVerifyFactor * tol), kVerifyActiveMax);
   o.ls_regularization = 1e-13;
   return o;
 }
@@ -170,6 +186,7 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
   const Scenario& s = r.scenario;
   std::string error;
   if (!config.solver.IsValid(&error)) throw std::invalid_argument("solver options: " + error);
+  check_tolerance(config.solver.tol, "solver options: tol");
   const int num_nlps = pipeline_length(s.approach);
   if (!config.warm_start.empty() && static_cast<int>(config.warm_start.size()) != num_nlps)
     throw std::invalid_argument("warm_start: " + std::to_string(config.warm_start.size()) +

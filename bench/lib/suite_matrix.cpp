@@ -1,5 +1,6 @@
 #include "backends/factory/factory.hpp"
 #include "bench/lib/suite_matrix.hpp"
+#include "bench/lib/pipeline.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -157,7 +158,10 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
 
   if (top.has("name")) {
     m.name = top.string("name", "must be a non-empty string");
-    if (m.name.empty()) top.fail("name", "must be a non-empty string");
+    // The default results folder is reports/results/<name>: a plain name, never a path.
+    if (m.name.empty() || m.name == "." || m.name == ".." ||
+        m.name.find_first_of("/\\") != std::string::npos || m.name.find('\0') != std::string::npos)
+      top.fail("name", "must be a plain name, no path (got '" + m.name + "')");
   }
   if (top.has("description")) m.description = top.string("description");
   if (!top.has("scenarios")) top.fail("scenarios", "missing (an array of scenario names or files)");
@@ -186,7 +190,7 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
         }
       } else {
         const double v = top.as_number(e, "tol");
-        if (!(v > 0) || !std::isfinite(v)) top.fail("tol", "a tolerance must be a positive number");
+        check_tolerance(v, source + ": tol");
         char buf[32];
         std::snprintf(buf, sizeof buf, "%.0e", v);
         m.tols.push_back(TolTier{buf, v});
@@ -212,17 +216,17 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
   }
   if (top.has("timeout_s")) {
     m.timeout_s = top.number("timeout_s");
-    if (!(m.timeout_s > 0) || !std::isfinite(m.timeout_s)) top.fail("timeout_s", "must be a positive number");
+    if (!(m.timeout_s >= 1e-3 && m.timeout_s <= 1e7)) top.fail("timeout_s", "must be a number in [0.001, 1e7]");
   }
   if (top.has("max_iter")) {
-    const long i = top.integer("max_iter", "must be a positive integer");
-    if (i < 1) top.fail("max_iter", "must be a positive integer");
+    const long i = top.integer("max_iter", "must be an integer in [1, 1000000]");
+    if (i < 1 || i > 1000000) top.fail("max_iter", "must be an integer in [1, 1000000]");
     m.max_iter = static_cast<int>(i);
   }
   if (top.has("warm_goal_offset")) {
     m.warm_goal_offset = top.number("warm_goal_offset");
-    if (m.warm_goal_offset == 0 || !std::isfinite(m.warm_goal_offset))
-      top.fail("warm_goal_offset", "must be a non-zero number");
+    if (m.warm_goal_offset == 0 || !(std::abs(m.warm_goal_offset) <= 10))
+      top.fail("warm_goal_offset", "must be a non-zero number in [-10, 10]");
   }
   if (top.has("sweep")) {
     const TomlReader sw = top.table("sweep", std::string("must be a table of arrays (") + kSweepKeys + ")");
@@ -278,6 +282,21 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
         else if (key == "warm_start") ex.warm_start = s;
         else entry.fail(key, "unknown key (known: " + joined(exclude_keys()) + ")");
       }
+      // Each value must name something of the matrix, or the entry would silently exclude nothing.
+      std::vector<std::string> variants, tols;
+      for (const Variant& v : m.variants) variants.push_back(v.label());
+      for (const TolTier& t : m.tols) tols.push_back(t.name);
+      auto must_name = [&](const std::optional<std::string>& value, const std::vector<std::string>& known,
+                           const std::string& key) {
+        if (value) check_in({*value}, known, entry, key);
+      };
+      must_name(ex.scenario, m.scenarios, "scenario");
+      must_name(ex.variant, variants, "variant");
+      must_name(ex.backend, m.backends, "backend");
+      must_name(ex.integrator, m.integrators, "integrator");
+      must_name(ex.hessian, {"exact", "quasi-newton"}, "hessian");
+      must_name(ex.tol, tols, "tol");
+      must_name(ex.warm_start, {"cold", "warm"}, "warm_start");
       m.excludes.push_back(ex);
     }
   }

@@ -8,12 +8,14 @@
 //   backends          array of "ipopt", "slsqp", "sqp" (required, non-empty)
 //   integrators       array of "rk4", "cvodes"                      (default ["rk4"])
 //   hessian           array of "exact", "quasi-newton"              (default ["exact"])
-//   tol               array of tiers "low" (1e-4), "default" (1e-6), "high" (1e-9) or positive numbers
+//   tol               array of tiers "low" (1e-4), "default" (1e-6), "high" (1e-9) or numbers in
+//                     [1e-12, 1e-3] (tb::kTolMin, kTolMax)
 //                                                                   (default ["default"])
 //   warm_start        array of "cold", "warm"                       (default ["cold"])
 //   goals             array of goals x_goal [m]; empty = each scenario's own goal
 //   repeat            repetitions of every run, interleaved (repeat r of every run before r + 1), default 1
-//   timeout_s         hard wall-clock limit of one run [s], default 600 (the solver's own limit is the same)
+//   timeout_s         the solvers' wall-clock limit of one run's NLPs together [s], default 600; the hard
+//                     kill comes at hard_kill_s(timeout_s) (isolation.hpp)
 //   max_iter          iteration limit per NLP, default 3000
 //   warm_goal_offset  a warm run starts from the solution at goal + this offset [m], default -0.1
 //   [sweep]           sweep of the discretization and the horizon: any of delta = [...], T_t = [...],

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
+#include <cstdio>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -11,7 +13,9 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "bench/lib/folder_lock.hpp"
 #include "bench/lib/isolation.hpp"
+#include "bench/lib/pipeline.hpp"
 #include "bench/lib/suite_meta.hpp"
 #include "problem/common/clock.hpp"
 
@@ -248,11 +252,72 @@ std::set<std::string> resume_done(const std::string& runs_path, const std::strin
   return done;
 }
 
+// What changes a run's result beyond its run id (which names scenario, variant, goal, backend, integrator,
+// Hessian mode, tier, start and repetition): the matrix's other settings and the scenario files' texts
+// (FNV-1a of each). A resumed suite must match the folder's, or it would count other work as done.
+Json run_settings(const Matrix& effective) {
+  Json files = Json::object();
+  for (const std::string& sc : effective.scenarios) {
+    std::stringstream ss;
+    try {
+      std::ifstream in(resolve_scenario_path(sc), std::ios::binary);
+      ss << in.rdbuf();
+    } catch (const std::invalid_argument&) {
+      // not a scenario file (the describer decides what the runs are): its name stands for it
+      ss << sc;
+    }
+    std::uint64_t h = 14695981039346656037ull;
+    for (const unsigned char c : ss.str()) h = (h ^ c) * 1099511628211ull;
+    char hex[17];
+    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+    files[sc] = hex;
+  }
+  return {{"max_iter", effective.max_iter},   {"timeout_s", effective.timeout_s},
+          {"execute", effective.execute},     {"warm_goal_offset", effective.warm_goal_offset},
+          {"scenario_files", files}};
+}
+
+// --resume: the folder's recorded settings (meta.json's run_settings) must be this suite's; the first
+// difference is named. A folder written before run_settings existed is resumed as it is.
+void check_same_work(const std::string& meta_path, const Json& now, const std::string& out_dir) {
+  Json old;
+  try {
+    std::ifstream in(meta_path);
+    if (!in) return;
+    in >> old;
+  } catch (const std::exception&) {
+    return;  // an unreadable meta.json is replaced
+  }
+  if (!old.contains("run_settings")) return;
+  const Json& was = old["run_settings"];
+  for (const auto& [key, value] : now.items()) {
+    if (key == "scenario_files") {
+      for (const auto& [sc, hash] : value.items())
+        if (was.contains(key) && was[key].contains(sc) && was[key][sc] != hash)
+          throw std::invalid_argument("--resume: " + out_dir + " was run with another " + sc +
+                                      " scenario file (its text changed since); choose another folder");
+      continue;
+    }
+    if (was.contains(key) && was[key] != value)
+      throw std::invalid_argument("--resume: " + out_dir + " was run with " + key + " = " + was[key].dump() +
+                                  ", this suite has " + value.dump() + "; choose another folder");
+  }
+}
+
 // meta.json: written at the start; a resumed suite records when it was resumed.
 void write_meta(const std::string& meta_path, const Matrix& effective, const SuiteOptions& options, size_t planned) {
   Json meta = collect_meta(effective, options.command_line);
   meta["timeout_s"] = effective.timeout_s;
   meta["planned_runs"] = planned;
+  meta["run_settings"] = run_settings(effective);
+  // The rule behind nlp_solved (README "Verdicts"), with the limits no tolerance loosens.
+  meta["verified_rule"] = {{"factor", kVerifyFactor},
+                           {"tol_range", {kTolMin, kTolMax}},
+                           {"primal_inf_max", kVerifyPrimalMax},
+                           {"dual_inf_max", kVerifyDualMax},
+                           {"active_tol_max", kVerifyActiveMax},
+                           {"rule", "primal_inf <= min(factor * tol, primal_inf_max), dual_inf <= min(factor * tol, "
+                                    "dual_inf_max), objective finite"}};
   if (options.resume && fs::exists(meta_path)) {
     try {
       std::ifstream in(meta_path);
@@ -271,14 +336,17 @@ void write_meta(const std::string& meta_path, const Matrix& effective, const Sui
 
 // One run in its child; its record as the parent reads it back (result.json).
 RunRecord run_in_child(const RunSpec& run, const Matrix& effective, const ScenarioInfo& info, const RunFunction& fn,
-                       const fs::path& run_dir, double* wall_s) {
+                       const fs::path& run_dir, double grace_s, double* wall_s, bool* interrupted) {
   fs::create_directories(run_dir);
-  // A warm run first solves its warm-start source (untimed): it gets a second timeout's worth.
-  const double limit = run.warm_start ? 2 * effective.timeout_s : effective.timeout_s;
+  // A warm run first solves its warm-start source (untimed): it gets a second timeout's worth. The solvers
+  // stop at timeout_s (RunConfig::run_time_limit_s) and the run records a time_limit row with its point; the
+  // hard kill comes a grace later, for a run that hangs.
+  const double limit = hard_kill_s(run.warm_start ? 2 * effective.timeout_s : effective.timeout_s, grace_s);
   const ChildResult child = run_isolated(
       [&] { return to_json(fn(run, effective, run_dir.string()), RecordJson::kResult); }, limit,
       (run_dir / "result.json").string(), (run_dir / "log.txt").string());
   *wall_s = child.wall_s;
+  *interrupted = child.kind == ChildResult::Kind::kInterrupted;
   RunRecord record = record_of_child(child);
   if (!record.completed) {  // the row still says what was to be solved
     record.approach = info.approach;
@@ -294,9 +362,6 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
   if (options.out_dir.empty()) throw std::invalid_argument("--out: empty folder name");
   const fs::path out(options.out_dir);
   const std::string runs_path = (out / "runs.csv").string(), hist_path = (out / "history.csv").string();
-  if (!options.resume && fs::exists(runs_path) && fs::file_size(runs_path) > 0)
-    throw std::invalid_argument("--out: " + options.out_dir +
-                                " already holds a runs.csv (add --resume to continue it, or choose another folder)");
   Matrix effective = matrix;  // what the runs see: the timeout actually applied
   effective.timeout_s = options.timeout_s > 0 ? options.timeout_s : matrix.timeout_s;
   if (options.repeat > 0) effective.repeat = options.repeat;
@@ -304,14 +369,22 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
   std::map<std::string, ScenarioInfo> infos;
   const std::vector<RunSpec> runs = plan_runs(matrix, options.repeat, describe, infos);
   fs::create_directories(out / "runs");
+  // One writer per folder, from before the folder is read to the last row (README "The suite's files").
+  const FolderLock lock(options.out_dir, "--out");
+  if (!options.resume && fs::exists(runs_path) && fs::file_size(runs_path) > 0)
+    throw std::invalid_argument("--out: " + options.out_dir +
+                                " already holds a runs.csv (add --resume to continue it, or choose another folder)");
   SuiteTotals totals;
   totals.planned = static_cast<int>(runs.size());
+  if (options.resume) check_same_work((out / "meta.json").string(), run_settings(effective), options.out_dir);
   const std::set<std::string> done = options.resume ? resume_done(runs_path, hist_path) : std::set<std::string>{};
   write_meta((out / "meta.json").string(), effective, options, runs.size());
   write_text_atomic((out / "COLUMNS.md").string(), columns_markdown());
 
   CsvAppender runs_out(runs_path, runs_columns());
   CsvAppender hist_out(hist_path, suite_history_columns());
+  // SIGINT, SIGTERM, SIGHUP: the run in progress is ended (its child's whole group) and not recorded.
+  const InterruptGuard interrupts;
   const Stopwatch t0;
   int todo = 0;
   for (const RunSpec& r : runs) todo += !done.count(r.run_id);
@@ -327,9 +400,17 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
       ++totals.skipped;
       continue;
     }
+    if (interrupt_signal() != 0) break;
     double wall = 0;
+    bool interrupted = false;
+    const fs::path run_dir = out / "runs" / run.run_id;
     const RunRecord record =
-        run_in_child(run, effective, infos[run.scenario_label()], fn, out / "runs" / run.run_id, &wall);
+        run_in_child(run, effective, infos[run.scenario_label()], fn, run_dir, options.kill_grace_s, &wall, &interrupted);
+    if (interrupted) {  // no row: --resume redoes it from a clean folder
+      std::error_code ec;
+      fs::remove_all(run_dir, ec);
+      break;
+    }
     for (const auto& h : history_rows_for_run(run, record)) hist_out.append(h);
     for (const CsvRow& row : rows_for_run(run, record)) runs_out.append(row.values());
 
@@ -349,6 +430,8 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
     }
   }
   totals.elapsed_s = t0.wall_s();
+  totals.interrupted = interrupt_signal();
+  if (totals.interrupted != 0) return totals;  // objective_gap stays empty until the suite is resumed
 
   // objective_gap needs every run: filled in a final pass over the streamed file (atomic rewrite).
   CsvTable table = read_csv(runs_path);

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/lib/isolation.hpp"
 #include "bench/lib/run_record.hpp"
 #include "bench/lib/suite_csv.hpp"
 #include "bench/lib/suite_matrix.hpp"
@@ -35,15 +36,21 @@ struct SuiteOptions {
   bool resume = false;      ///< skip runs already in out_dir/runs.csv
   bool progress = true;     ///< progress lines on stderr
   std::string command_line; ///< recorded in meta.json
+  double kill_grace_s = kKillGrace;  ///< the hard kill at hard_kill_s(timeout, kill_grace_s) (isolation.hpp)
 };
 
 struct SuiteTotals {
   int planned = 0, skipped = 0, ran = 0, succeeded = 0, timeouts = 0, errors = 0;
   double elapsed_s = 0;
+  int interrupted = 0;  ///< the signal (SIGINT, SIGTERM, SIGHUP) that stopped the suite, 0 when it ran to its end
+  int done() const { return skipped + ran; }  ///< runs with their rows in runs.csv
 };
 
 /// Runs the matrix. Without `resume`, an out_dir that already holds runs.csv is refused
-/// (std::invalid_argument naming --out). Returns the totals; run failures are rows, not exceptions.
+/// (std::invalid_argument naming --out). The folder is locked for the whole suite (FolderLock: a second
+/// suite on it is refused naming the holder's PID). Returns the totals; run failures are rows, not
+/// exceptions. SIGINT, SIGTERM or SIGHUP stop it (InterruptGuard): the run in progress is ended with its
+/// child's whole process group, gets no row and its folder is removed, and the totals say which signal.
 SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, const RunFunction& fn,
                              const ScenarioDescriber& describe);
 
