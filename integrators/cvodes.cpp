@@ -44,8 +44,9 @@ struct CvodesIntegrator::Impl {
   std::exception_ptr error;  // exception thrown by the dynamics, rethrown after CVode returns
   std::string message;       // last error message CVODES reported
 
-  // [df/dx, df/du] at J_at (AD1), reused while CVODES asks at the same state.
+  // [df/dx, df/du] at J_at (f's tape, else AD1), reused while CVODES asks at the same state.
   Mat69 J = Mat69::Zero();
+  TapeEval tape_eval;
   Vec6 J_at = Vec6::Zero();
   bool J_valid = false;
 
@@ -115,14 +116,19 @@ struct CvodesIntegrator::Impl {
     if (ctx) SUNContext_Free(&ctx);
   }
 
-  // Evaluates the AD Jacobian at y unless it is cached; false if it is not finite.
+  // Evaluates the exact Jacobian at y unless it is cached; false if it is not finite.
   bool jacobian_at(const Vec6& yv) {
     if (J_valid && yv == J_at) return true;
     Vec9 z;
     z << yv, u;
-    const VecS<AD1, kNz> za = seed_ad1(z);
-    const VecS<AD1, kNx> fd = f->f(za.head<kNx>().eval(), za.tail<kNu>().eval());
-    for (int i = 0; i < kNx; ++i) J.row(i) = fd(i).derivatives().transpose();
+    if (const Tape* tape = f->tape()) {
+      tape_eval.forward(*tape, z.data());
+      tape_eval.jacobian(J);
+    } else {
+      const VecS<AD1, kNz> za = seed_ad1(z);
+      const VecS<AD1, kNx> fd = f->f(za.head<kNx>().eval(), za.tail<kNu>().eval());
+      for (int i = 0; i < kNx; ++i) J.row(i) = fd(i).derivatives().transpose();
+    }
     J_at = yv;
     J_valid = J.allFinite();
     return J_valid;

@@ -7,16 +7,99 @@
 
 namespace tb {
 
-Rk4Integrator::Rk4Integrator(int substeps) : substeps_(substeps) {
+Rk4Integrator::Rk4Integrator(int substeps, Rk4Derivatives derivatives) : substeps_(substeps), derivatives_(derivatives) {
   if (substeps < 1) throw std::invalid_argument("rk4 substeps: must be >= 1 (got " + std::to_string(substeps) + ")");
+  // Each stage's evaluation is kept for the reverse sweep when there are few (the paper's one step: 4);
+  // with many substeps one is reused and the reverse sweep evaluates its stage again (memory: a tape
+  // evaluation holds ~20 doubles per node).
+  eval_.resize(4 * substeps <= kKeptStages ? 4 * substeps : 1);
+  Y_.resize(4 * substeps);
+  dY_.resize(4 * substeps);
+  F_.resize(4 * substeps);
+}
+
+namespace {
+// Stage s's argument is y_s = x + c_s k_{s-1}, the step x + (h/6) sum_s b_s k_s (classic RK4 tableau).
+constexpr double kC[4] = {0.0, 0.5, 0.5, 1.0};
+constexpr double kB[4] = {1.0 / 6.0, 2.0 / 6.0, 2.0 / 6.0, 1.0 / 6.0};
+}  // namespace
+
+void Rk4Integrator::tape_value(const Tape& tape, const Vec6& x, const Vec3& u, double delta, Vec6& x_next) {
+  const double h = delta / substeps_;
+  Vec6 xc = x;
+  Vec6 k[4];
+  TapeEval& ev = eval_[0];
+  for (int sub = 0; sub < substeps_; ++sub) {
+    for (int s = 0; s < 4; ++s) {
+      Vec9 Y;
+      Y.tail<3>() = u;
+      if (s == 0)
+        Y.head<6>() = xc;
+      else
+        Y.head<6>() = xc + (kC[s] * h) * k[s - 1];
+      ev.values(tape, Y.data());
+      for (int i = 0; i < kNx; ++i) k[s](i) = ev.value(i);
+    }
+    for (int s = 0; s < 4; ++s) xc += (kB[s] * h) * k[s];
+  }
+  x_next = xc;
+}
+
+void Rk4Integrator::tape_forward(const Tape& tape, const Vec6& x, const Vec3& u, double delta, Vec6& x_next,
+                                 Mat69* jac) {
+  const double h = delta / substeps_;
+  Vec6 xc = x;
+  Mat69 X = Mat69::Zero();  // d x_c / dz
+  X.leftCols<6>().setIdentity();
+  Vec6 k[4];
+  Mat69 K[4];  // dk_s/dz
+  for (int sub = 0; sub < substeps_; ++sub) {
+    for (int s = 0; s < 4; ++s) {
+      const int e = 4 * sub + s;
+      Vec9& Y = Y_[e];
+      Mat9& dY = dY_[e];
+      Y.tail<3>() = u;
+      dY.bottomRows<3>().setZero();
+      dY.bottomRightCorner<3, 3>().setIdentity();
+      if (s == 0) {
+        Y.head<6>() = xc;
+        dY.topRows<6>() = X;
+      } else {
+        Y.head<6>() = xc + (kC[s] * h) * k[s - 1];
+        dY.topRows<6>() = X + (kC[s] * h) * K[s - 1];
+      }
+      TapeEval& ev = eval_[eval_.size() > 1 ? e : 0];
+      ev.forward(tape, Y.data());
+      for (int i = 0; i < kNx; ++i) k[s](i) = ev.value(i);
+      ev.jacobian(F_[e]);
+      K[s].noalias() = F_[e] * dY;
+    }
+    for (int s = 0; s < 4; ++s) {
+      xc += (kB[s] * h) * k[s];
+      X += (kB[s] * h) * K[s];
+    }
+  }
+  x_next = xc;
+  if (jac) *jac = X;
 }
 
 void Rk4Integrator::step(const ContinuousDynamics& f, const Vec6& x, const Vec3& u, double delta, Vec6& x_next,
                          Mat69* jac) {
   ScopedTimer timer(stats_.time_s);
+  if (!jac && derivatives_ == Rk4Derivatives::tape && f.tape()) {
+    // on the tape too, so that the value equals the one the Jacobian comes with to the bit
+    tape_value(*f.tape(), x, u, delta, x_next);
+    stats_.rhs_evals += 4 * substeps_;
+    return;
+  }
   if (!jac) {
     x_next = rk4_flow<double>(f, x, u, delta, substeps_);
     stats_.rhs_evals += 4 * substeps_;
+    return;
+  }
+  if (derivatives_ == Rk4Derivatives::tape && f.tape()) {
+    tape_forward(*f.tape(), x, u, delta, x_next, jac);
+    stats_.sens_evals += 1;
     return;
   }
   Vec9 z;
@@ -33,6 +116,44 @@ void Rk4Integrator::step(const ContinuousDynamics& f, const Vec6& x, const Vec3&
 void Rk4Integrator::step_hessian(const ContinuousDynamics& f, const Vec6& x, const Vec3& u, double delta,
                                  const Vec6& mu, Mat9& H) {
   ScopedTimer timer(stats_.time_s);
+  if (derivatives_ == Rk4Derivatives::tape && f.tape()) {
+    const Tape& tape = *f.tape();
+    Vec6 x_next;
+    tape_forward(tape, x, u, delta, x_next, nullptr);
+    const double h = delta / substeps_;
+    const int L = tape.num_lanes();
+    constexpr int kL = Tape::kMaxLanes;
+    Eigen::Matrix<double, kL, kL, Eigen::RowMajor> W;
+    Eigen::Matrix<double, kL, kNz> P = Eigen::Matrix<double, kL, kNz>::Zero(), WP;
+    H.setZero();
+    Vec6 xbar = mu;  // adjoint of the substep's end state
+    for (int sub = substeps_ - 1; sub >= 0; --sub) {
+      Vec6 a[4];  // adjoints of k_s
+      for (int s = 0; s < 4; ++s) a[s] = (kB[s] * h) * xbar;
+      Vec6 xstart = xbar;  // adjoint of the substep's start state
+      for (int s = 3; s >= 0; --s) {
+        const int e = 4 * sub + s;
+        const Vec6 ybar = F_[e].leftCols<6>().transpose() * a[s];
+        xstart += ybar;
+        if (s > 0) a[s - 1] += (kC[s] * h) * ybar;
+        // H += P^T W P with P the lane rows of dY_s/dz (rows past the lanes zero)
+        TapeEval& ev = eval_[eval_.size() > 1 ? e : 0];
+        if (eval_.size() == 1) ev.forward(tape, Y_[e].data());
+        ev.lane_hessian(a[s].data(), W.data());
+        if (e == 0) {  // Y_0 = z: P selects the lanes
+          for (int r = 0; r < L; ++r)
+            for (int q = 0; q < L; ++q) H(tape.lane_input(r), tape.lane_input(q)) += W(r, q);
+          continue;
+        }
+        for (int r = 0; r < L; ++r) P.row(r) = dY_[e].row(tape.lane_input(r));
+        WP.noalias() = W * P;
+        H.noalias() += P.transpose() * WP;
+      }
+      xbar = xstart;
+    }
+    stats_.sens_evals += 1;
+    return;
+  }
   Vec9 z;
   z << x, u;
   const VecS<AD2, kNz> za = seed_ad2(z);

@@ -1,6 +1,11 @@
 // Classic fourth-order Runge-Kutta with M substeps per interval (the paper's phi_{d-t}: one step).
-// Derivatives are exact: the same templated flow is evaluated with AD scalars.
+// Derivatives are exact, two ways (Rk4Derivatives): by the chain rule through the stages on f's recorded tape
+// (the default), or, the reference kept for the tests and the micro benchmarks, by evaluating the same
+// templated flow with AD scalars.
 #pragma once
+
+#include <memory>
+#include <vector>
 
 #include "integrators/integrator.hpp"
 
@@ -22,9 +27,20 @@ VecS<S, kNx> rk4_flow(const ContinuousDynamics& f, VecS<S, kNx> x, const VecS<S,
   return x;
 }
 
+/// How Rk4Integrator differentiates a step.
+enum class Rk4Derivatives {
+  /// Reverse over the 4 M stages, with f's value, Jacobian and weighted Hessian from its tape
+  /// (ContinuousDynamics::tape(); forward_ad where f has none): with Y_s = (y_s, u) the argument of stage s,
+  /// k_s = f(Y_s) and a_s the adjoint of k_s in mu^T Phi, the step's Hessian is
+  /// sum_s (dY_s/dz)^T [d^2 (a_s^T f) / dY^2](Y_s) (dY_s/dz), since every other operation of RK4 is linear.
+  tape,
+  /// rk4_flow evaluated with AD1 (Jacobian) and AD2 (Hessian: second-order forward mode in all 9 variables).
+  forward_ad,
+};
+
 class Rk4Integrator final : public Integrator {
  public:
-  explicit Rk4Integrator(int substeps = 1);
+  explicit Rk4Integrator(int substeps = 1, Rk4Derivatives derivatives = Rk4Derivatives::tape);
   std::string name() const override { return "rk4"; }
   bool has_second_derivatives() const override { return true; }
   void step(const ContinuousDynamics& f, const Vec6& x, const Vec3& u, double delta, Vec6& x_next,
@@ -32,9 +48,22 @@ class Rk4Integrator final : public Integrator {
   void step_hessian(const ContinuousDynamics& f, const Vec6& x, const Vec3& u, double delta, const Vec6& mu,
                     Mat9& H) override;
   int substeps() const { return substeps_; }
+  Rk4Derivatives derivatives() const { return derivatives_; }
 
  private:
   int substeps_;
+  Rk4Derivatives derivatives_;
+  // Per stage of the last tape step: the tape's evaluation (kept for up to kKeptStages stages), the stage's
+  // argument Y_s, dY_s/dz (9x9) and df/dY (6x9).
+  static constexpr int kKeptStages = 8;
+  std::vector<TapeEval> eval_;
+  std::vector<Vec9> Y_;
+  std::vector<Mat9> dY_;
+  std::vector<Mat69> F_;
+  // The step's value on the tape (the same operations as tape_forward's).
+  void tape_value(const Tape& tape, const Vec6& x, const Vec3& u, double delta, Vec6& x_next);
+  // The forward sweep of the tape method: x_next and, if jac, dPhi/dz.
+  void tape_forward(const Tape& tape, const Vec6& x, const Vec3& u, double delta, Vec6& x_next, Mat69* jac);
 };
 
 }  // namespace tb

@@ -1,6 +1,9 @@
 // throwbench-micro: the model (eq. 5 in double, AD1, AD2) and one interval of each integrator.
 #include <benchmark/benchmark.h>
 
+#include <memory>
+#include <string>
+
 #include "integrators/integrator.hpp"
 #include "integrators/rk4.hpp"
 #include "problem/model/model.hpp"
@@ -69,13 +72,95 @@ void BM_BalanceMargins_double(benchmark::State& st) {
 }
 BENCHMARK(BM_BalanceMargins_double);
 
+// The balance margins' Jacobian and multiplier-weighted Hessian: on b's tape, and by AD1 / second-order
+// forward AD in the 9 stage variables (the reference's own trick, 7 variables, lives in the transcription).
+void BM_Balance_tape_jacobian(benchmark::State& st) {
+  const Tape tape = record_balance_tape(robot(), true);
+  TapeEval ev;
+  Vec9 z;
+  z << sample_state(), sample_input();
+  Eigen::Matrix<double, 2, 9> J;
+  for (auto _ : st) {
+    ev.forward(tape, z.data());
+    ev.jacobian(J);
+    benchmark::DoNotOptimize(J);
+  }
+}
+BENCHMARK(BM_Balance_tape_jacobian);
+
+void BM_Balance_tape_hessian(benchmark::State& st) {
+  const Tape tape = record_balance_tape(robot(), true);
+  TapeEval ev;
+  Vec9 z;
+  z << sample_state(), sample_input();
+  const Vec2 l(0.7, 1.3);
+  Mat9 H;
+  for (auto _ : st) {
+    H.setZero();
+    ev.forward(tape, z.data());
+    ev.add_hessian(l.data(), 1.0, H);
+    benchmark::DoNotOptimize(H);
+  }
+}
+BENCHMARK(BM_Balance_tape_hessian);
+
+void BM_Balance_AD2_hessian(benchmark::State& st) {
+  Vec9 z;
+  z << sample_state(), sample_input();
+  for (auto _ : st) {
+    const VecS<AD2, kNz> zs = seed_ad2(z);
+    const VecS<AD2, kNx> x = zs.head<kNx>();
+    const VecS<AD2, kNu> u = zs.tail<kNu>();
+    const V2<AD2> b = balance_margins<AD2>(robot(), x, u, true);
+    Mat9 H = 0.7 * hessian_of(b(0)) + 1.3 * hessian_of(b(1));
+    benchmark::DoNotOptimize(H);
+  }
+}
+BENCHMARK(BM_Balance_AD2_hessian);
+
+// phi's tape: value and Jacobian (forward), and the weighted Hessian (forward over reverse).
+void BM_StateDerivative_tape_jacobian(benchmark::State& st) {
+  const Tape tape = record_state_derivative_tape(robot(), true);
+  TapeEval ev;
+  Vec9 z;
+  z << sample_state(), sample_input();
+  Mat69 J;
+  for (auto _ : st) {
+    ev.forward(tape, z.data());
+    ev.jacobian(J);
+    benchmark::DoNotOptimize(J);
+  }
+  st.counters["nodes"] = tape.num_nodes();
+  st.counters["lanes"] = tape.num_lanes();
+}
+BENCHMARK(BM_StateDerivative_tape_jacobian);
+
+void BM_StateDerivative_tape_hessian(benchmark::State& st) {
+  const Tape tape = record_state_derivative_tape(robot(), true);
+  TapeEval ev;
+  Vec9 z;
+  z << sample_state(), sample_input();
+  const Vec6 w = Vec6::Constant(0.5);
+  Mat9 H;
+  for (auto _ : st) {
+    H.setZero();
+    ev.forward(tape, z.data());
+    ev.add_hessian(w.data(), 1.0, H);
+    benchmark::DoNotOptimize(H);
+  }
+}
+BENCHMARK(BM_StateDerivative_tape_hessian);
+
 // One interval of an integrator (delta = 0.025 s, the paper's): value only, with the 6x9 sensitivity
 // [dPhi/dx, dPhi/du], and (where available) the multiplier-contracted second derivative.
+// rk4 and rk4_ad: the same step differentiated on the model's tape (the default) and by forward AD (the
+// reference), so one run's ratio is the speed-up.
 void integrator_step(benchmark::State& st, const char* name, int mode) {
   const RobotDynamics f(robot(), true);
   std::unique_ptr<Integrator> integ;
   try {
-    integ = create_integrator(name);
+    integ = std::string(name) == "rk4_ad" ? std::make_unique<Rk4Integrator>(1, Rk4Derivatives::forward_ad)
+                                          : create_integrator(name);
   } catch (const std::exception& e) {
     st.SkipWithError(e.what());
     return;
@@ -108,6 +193,8 @@ void integrator_step(benchmark::State& st, const char* name, int mode) {
 BENCHMARK_CAPTURE(integrator_step, rk4_value, "rk4", 0);
 BENCHMARK_CAPTURE(integrator_step, rk4_sensitivities, "rk4", 1);
 BENCHMARK_CAPTURE(integrator_step, rk4_hessian, "rk4", 2);
+BENCHMARK_CAPTURE(integrator_step, rk4_ad_sensitivities, "rk4_ad", 1);
+BENCHMARK_CAPTURE(integrator_step, rk4_ad_hessian, "rk4_ad", 2);
 BENCHMARK_CAPTURE(integrator_step, cvodes_value, "cvodes", 0)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(integrator_step, cvodes_sensitivities, "cvodes", 1)->Unit(benchmark::kMicrosecond);
 

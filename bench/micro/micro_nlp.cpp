@@ -1,5 +1,7 @@
 // throwbench-micro: the transcribed NLP of paper-a2 ((26), RK4, 816 variables): f, grad f, c, J and the
-// Lagrangian Hessian, each at a point where every interval has to be integrated afresh.
+// Lagrangian Hessian, each at a point where every interval has to be integrated afresh. Each derivative twice:
+// /tape (the default: RK4 and balance rows on the model's tapes) and /ad (the reference: forward AD), so one
+// run's ratio is the speed-up.
 #include <benchmark/benchmark.h>
 
 #include <memory>
@@ -16,9 +18,10 @@ struct PaperA2 {
   Rk4Integrator integrator;
   std::unique_ptr<MultipleShootingNlp> nlp;
   Eigen::VectorXd w, lambda, w_l, w_u;
-  PaperA2() {
+  explicit PaperA2(bool reference) : integrator(1, reference ? Rk4Derivatives::forward_ad : Rk4Derivatives::tape) {
     const Scenario s = load_scenario("paper-a2");
     nlp = std::make_unique<MultipleShootingNlp>(make_ocp_26(s), integrator);
+    nlp->set_reference_derivatives(reference);
     const int n = nlp->num_variables(), m = nlp->num_constraints();
     w.resize(n);
     nlp->initial_point(w);
@@ -32,9 +35,9 @@ struct PaperA2 {
   }
 };
 
-PaperA2& problem() {
-  static PaperA2 p;
-  return p;
+PaperA2& problem(bool reference = false) {
+  static PaperA2 tape(false), ad(true);
+  return reference ? ad : tape;
 }
 
 void BM_Nlp_objective(benchmark::State& st) {
@@ -68,8 +71,8 @@ void BM_Nlp_constraints(benchmark::State& st) {
 BENCHMARK(BM_Nlp_constraints)->Unit(benchmark::kMicrosecond);
 
 // J(w) with the sensitivities of every interval (cache cleared first).
-void BM_Nlp_jacobian(benchmark::State& st) {
-  PaperA2& p = problem();
+void BM_Nlp_jacobian(benchmark::State& st, bool reference) {
+  PaperA2& p = problem(reference);
   Eigen::VectorXd v(p.nlp->jacobian_sparsity().nnz());
   for (auto _ : st) {
     p.nlp->invalidate_cache();
@@ -78,11 +81,12 @@ void BM_Nlp_jacobian(benchmark::State& st) {
   }
   st.counters["nnz"] = p.nlp->jacobian_sparsity().nnz();
 }
-BENCHMARK(BM_Nlp_jacobian)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Nlp_jacobian, tape, false)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Nlp_jacobian, ad, true)->Unit(benchmark::kMicrosecond);
 
 // c and J at the same point, as a solver asks for them: the intervals are integrated once.
-void BM_Nlp_constraints_and_jacobian(benchmark::State& st) {
-  PaperA2& p = problem();
+void BM_Nlp_constraints_and_jacobian(benchmark::State& st, bool reference) {
+  PaperA2& p = problem(reference);
   Eigen::VectorXd c(p.nlp->num_constraints()), v(p.nlp->jacobian_sparsity().nnz());
   for (auto _ : st) {
     p.nlp->invalidate_cache();
@@ -91,11 +95,12 @@ void BM_Nlp_constraints_and_jacobian(benchmark::State& st) {
     benchmark::DoNotOptimize(v.data());
   }
 }
-BENCHMARK(BM_Nlp_constraints_and_jacobian)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Nlp_constraints_and_jacobian, tape, false)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Nlp_constraints_and_jacobian, ad, true)->Unit(benchmark::kMicrosecond);
 
-// The Lagrangian Hessian (second derivatives of every interval's RK4 step by AD).
-void BM_Nlp_hessian(benchmark::State& st) {
-  PaperA2& p = problem();
+// The Lagrangian Hessian (second derivatives of every interval's RK4 step and balance rows).
+void BM_Nlp_hessian(benchmark::State& st, bool reference) {
+  PaperA2& p = problem(reference);
   Eigen::VectorXd v(p.nlp->hessian_sparsity().nnz());
   for (auto _ : st) {
     p.nlp->invalidate_cache();
@@ -104,6 +109,7 @@ void BM_Nlp_hessian(benchmark::State& st) {
   }
   st.counters["nnz"] = p.nlp->hessian_sparsity().nnz();
 }
-BENCHMARK(BM_Nlp_hessian)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Nlp_hessian, tape, false)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_Nlp_hessian, ad, true)->Unit(benchmark::kMicrosecond);
 
 }  // namespace

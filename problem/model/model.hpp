@@ -1,7 +1,7 @@
 // The planar mobile manipulator's kinematics and dynamics (spec sections 2-5, paper eqs. 1-16).
 //
-// Written once, templated on the scalar S (double, AD1, AD2 from problem/model/ad.hpp), so values and
-// exact derivatives come from the same code. Free functions over an immutable RobotParams.
+// Written once, templated on the scalar S (double, AD1, AD2 from problem/model/ad.hpp, and the tracing scalar
+// Trace that records the tape of problem/model/tape.hpp), so values and exact derivatives come from the same code. Free functions over an immutable RobotParams.
 //
 // Coordinates (spec section 1): q = (x_b, z_b, theta_y, q1, q2), reduced q_r = (x_b, q1, q2),
 // state x = (q_r, qd_r), input u = (u_w, u1, u2). Angles turn +x towards +z.
@@ -11,6 +11,7 @@
 
 #include "problem/model/ad.hpp"
 #include "problem/model/robot.hpp"
+#include "problem/model/tape.hpp"
 
 namespace tb {
 
@@ -327,7 +328,13 @@ S ballistic_residual(const RobotParams& p, const V6<S>& x, double x_goal) {
   return ballistic<S>(p, x).x_land - S(x_goal);
 }
 
-// The model's entry points for the three scalars are instantiated once, in model_instances.cpp: every
+/// The tapes (problem/model/tape.hpp) of the model's functions of a stage z = (x, u) (9 inputs), recorded from
+/// the templates above with the tracing scalar: x_dot = phi(x, u) (eq. 5, 6 outputs) and the balance margins
+/// b(x, u) (eqs. 10-11, 2 outputs).
+Tape record_state_derivative_tape(const RobotParams& p, bool loaded);
+Tape record_balance_tape(const RobotParams& p, bool loaded);
+
+// The model's entry points for the four scalars are instantiated once, in model_instances.cpp: every
 // other file that calls them (the transcription, the integrators' users, the tests) links these instead of
 // compiling its own copy of the AD2 dynamics, which is most of the build's compile time.
 #define TB_MODEL_INSTANCES(EXTERN, S)                                                                  \
@@ -340,5 +347,6 @@ S ballistic_residual(const RobotParams& p, const V6<S>& x, double x_goal) {
 TB_MODEL_INSTANCES(extern, double)
 TB_MODEL_INSTANCES(extern, AD1)
 TB_MODEL_INSTANCES(extern, AD2)
+TB_MODEL_INSTANCES(extern, Trace)
 
 }  // namespace tb

@@ -86,8 +86,8 @@ constexpr int kBalanceVar[kBv] = {1, 2, 4, 5, 6, 7, 8};  // their indices in z =
 using BalanceAD1 = Eigen::AutoDiffScalar<Eigen::Matrix<double, kBv, 1>>;
 using BalanceAD2 = HyperDual<kBv>;
 
-// b(z) and db/dz (2x9; zero in the x_b and xd_b columns).
-void balance_jacobian(const RobotParams& p, bool loaded, const Vec9& z, Vec2& b, Mat29& db) {
+// b(z) and db/dz (2x9; zero in the x_b and xd_b columns): the reference, by forward AD.
+void balance_jacobian_ad(const RobotParams& p, bool loaded, const Vec9& z, Vec2& b, Mat29& db) {
   V6<BalanceAD1> x;
   V3<BalanceAD1> u;
   VecS<BalanceAD1, kNz> za;
@@ -103,8 +103,8 @@ void balance_jacobian(const RobotParams& p, bool loaded, const Vec9& z, Vec2& b,
   }
 }
 
-// Adds l^T b''(z) (9x9) to H.
-void add_balance_hessian(const RobotParams& p, bool loaded, const Vec9& z, const Vec2& l, Mat9& H) {
+// Adds l^T b''(z) (9x9) to H: the reference, by second-order forward AD.
+void add_balance_hessian_ad(const RobotParams& p, bool loaded, const Vec9& z, const Vec2& l, Mat9& H) {
   VecS<BalanceAD2, kNz> za;
   for (int j = 0; j < kNz; ++j) za(j) = BalanceAD2(z(j));
   for (int a = 0; a < kBv; ++a) za(kBalanceVar[a]) = BalanceAD2::variable(z(kBalanceVar[a]), a);
@@ -135,9 +135,40 @@ bool all_finite(const Eigen::Matrix<double, R, 1>& v) {
 }  // namespace
 
 struct MultipleShootingNlp::Impl {
-  explicit Impl(const OcpSpec& s) : loaded(s.robot, true), unloaded(s.robot, false) {}
+  explicit Impl(const OcpSpec& s)
+      : loaded(s.robot, true),
+        unloaded(s.robot, false),
+        balance_loaded(record_balance_tape(s.robot, true)),
+        balance_unloaded(record_balance_tape(s.robot, false)) {}
 
   RobotDynamics loaded, unloaded;
+  // b(x, u)'s tapes (its lanes are the 7 variables above; x_b and xd_b are dead) and their workspace.
+  Tape balance_loaded, balance_unloaded;
+  TapeEval balance_eval;
+  bool reference_derivatives = false;  // balance rows by forward AD (the tests' and benchmarks' reference)
+
+  // b(x, u), on the tape unless the reference is asked for (so that it equals the value its Jacobian comes with).
+  Vec2 balance_value(const RobotParams& p, bool loaded_model, const Vec6& x, const Vec3& u) {
+    if (reference_derivatives) return balance_margins<double>(p, x, u, loaded_model);
+    Vec9 z;
+    z << x, u;
+    balance_eval.values(loaded_model ? balance_loaded : balance_unloaded, z.data());
+    return Vec2(balance_eval.value(0), balance_eval.value(1));
+  }
+  // b(z) and db/dz at z with the model `loaded`.
+  void balance_jacobian(const RobotParams& p, bool loaded_model, const Vec9& z, Vec2& b, Mat29& db) {
+    if (reference_derivatives) return balance_jacobian_ad(p, loaded_model, z, b, db);
+    balance_eval.forward(loaded_model ? balance_loaded : balance_unloaded, z.data());
+    b << balance_eval.value(0), balance_eval.value(1);
+    balance_eval.jacobian(db);
+  }
+  // H += l^T b''(z).
+  void add_balance_hessian(const RobotParams& p, bool loaded_model, const Vec9& z, const Vec2& l, Mat9& H) {
+    if (reference_derivatives) return add_balance_hessian_ad(p, loaded_model, z, l, H);
+    balance_eval.forward(loaded_model ? balance_loaded : balance_unloaded, z.data());
+    balance_eval.add_hessian(l.data(), 1.0, H);
+  }
+
   std::vector<OcpStage> stage;              // interval i: delta, model, balance rows
   std::vector<const RobotDynamics*> model;  // model of interval i (and of the balance check at knot i)
   std::vector<int> row0;                    // first row of interval i: 6 defect rows (+2 balance, +2 end rows,
@@ -378,6 +409,11 @@ const Sparsity& MultipleShootingNlp::jacobian_sparsity() const { return impl_->j
 const Sparsity& MultipleShootingNlp::hessian_sparsity() const { return impl_->hess; }
 bool MultipleShootingNlp::has_exact_hessian() const { return integrator_.has_second_derivatives(); }
 
+void MultipleShootingNlp::set_reference_derivatives(bool on) {
+  impl_->reference_derivatives = on;
+  invalidate_cache();
+}
+
 void MultipleShootingNlp::invalidate_cache() {
   for (auto& c : impl_->cache) c.z.setConstant(std::numeric_limits<double>::quiet_NaN());
   for (auto& c : impl_->end_cache) c.z.setConstant(std::numeric_limits<double>::quiet_NaN());
@@ -422,7 +458,7 @@ void MultipleShootingNlp::constraints(CVecRef w, VecRef c) {
       if (!ic.b_ok) {
         const Vec6 x = ic.z.head<6>();
         const Vec3 u = ic.z.tail<3>();
-        ic.b = balance_margins<double>(p, x, u, d.model[i]->loaded());  // (26i, j)
+        ic.b = d.balance_value(p, d.model[i]->loaded(), x, u);  // (26i, j)
         ic.b_ok = true;
       }
       c.segment<2>(d.row_balance(i)) = ic.b;
@@ -433,7 +469,7 @@ void MultipleShootingNlp::constraints(CVecRef w, VecRef c) {
       if (!ec.b_ok) {
         const Vec6 x = ec.z.head<6>();
         const Vec3 u = ec.z.tail<3>();
-        ec.b = balance_margins<double>(p, x, u, d.model[i]->loaded());  // (26i, j) at x_{i+1} under u_i
+        ec.b = d.balance_value(p, d.model[i]->loaded(), x, u);  // (26i, j) at x_{i+1} under u_i
         ec.b_ok = true;
       }
       c.segment<2>(d.row_balance_end(i)) = ec.b;
@@ -449,7 +485,7 @@ void MultipleShootingNlp::constraints(CVecRef w, VecRef c) {
       if (d.stage[i].balance) {
         if (!sc.b_ok) {
           const Vec3 u = ic.z.tail<3>();
-          sc.b = balance_margins<double>(p, sc.s, u, d.model[i]->loaded());  // (26i, j) at s_ij under u_i
+          sc.b = d.balance_value(p, d.model[i]->loaded(), sc.s, u);  // (26i, j) at s_ij under u_i
           sc.b_ok = true;
         }
         c.segment<2>(r0 + static_cast<int>(d.boxed.size())) = sc.b;
@@ -482,7 +518,7 @@ void MultipleShootingNlp::jacobian_values(CVecRef w, VecRef values) {
     }
     if (d.stage[i].balance) {
       if (!ic.bjac_ok) {
-        balance_jacobian(p, d.model[i]->loaded(), ic.z, ic.b, ic.bjac);
+        d.balance_jacobian(p, d.model[i]->loaded(), ic.z, ic.b, ic.bjac);
         ic.b_ok = ic.bjac_ok = true;
       }
       for (int r = 0; r < 2; ++r)
@@ -492,7 +528,7 @@ void MultipleShootingNlp::jacobian_values(CVecRef w, VecRef values) {
       EndBalanceCache& ec = d.end_cache[i];
       ec.key(end_point(w, u_index(i)));
       if (!ec.bjac_ok) {
-        balance_jacobian(p, d.model[i]->loaded(), ec.z, ec.b, ec.bjac);
+        d.balance_jacobian(p, d.model[i]->loaded(), ec.z, ec.b, ec.bjac);
         ec.b_ok = ec.bjac_ok = true;
       }
       for (int r = 0; r < 2; ++r) {  // columns u_i, then x_{i+1}
@@ -566,7 +602,7 @@ void MultipleShootingNlp::hessian_values(CVecRef w, double sigma, CVecRef lambda
     }
     if (d.stage[i].balance) {
       const Vec2 lb = lambda.segment<2>(d.row_balance(i));
-      if (!lb.isZero(0.0)) add_balance_hessian(p, d.model[i]->loaded(), z, lb, H);
+      if (!lb.isZero(0.0)) d.add_balance_hessian(p, d.model[i]->loaded(), z, lb, H);
     }
     // End rows b(x_{i+1}, u_i): l^T b'' in (x_{i+1}, u_i) order, split over knot i+1's block (x x),
     // knot i's block (u u; zero, b is affine in u) and the coupling block (x_{i+1} rows, u_i columns).
@@ -574,7 +610,7 @@ void MultipleShootingNlp::hessian_values(CVecRef w, double sigma, CVecRef lambda
     Hend.setZero();
     if (end_rows) {
       const Vec2 le = lambda.segment<2>(d.row_balance_end(i));
-      if (!le.isZero(0.0)) add_balance_hessian(p, d.model[i]->loaded(), end_point(w, u_index(i)), le, Hend);
+      if (!le.isZero(0.0)) d.add_balance_hessian(p, d.model[i]->loaded(), end_point(w, u_index(i)), le, Hend);
       H.bottomRightCorner<3, 3>() += Hend.bottomRightCorner<3, 3>();
       carry = Hend.topLeftCorner<6, 6>();
     }
@@ -607,7 +643,7 @@ void MultipleShootingNlp::subpoint_derivatives(int i, int j) {
   if (d.stage[i].balance && !sc.bjac_ok) {
     Vec9 zs;
     zs << sc.s, ic.z.tail<3>();
-    balance_jacobian(spec_.robot, d.model[i]->loaded(), zs, sc.b, sc.bjac);
+    d.balance_jacobian(spec_.robot, d.model[i]->loaded(), zs, sc.b, sc.bjac);
     sc.b_ok = sc.bjac_ok = true;
   }
 }
@@ -637,7 +673,7 @@ void MultipleShootingNlp::add_subpoint_hessian(int i, int j, CVecRef lambda, Mat
     Mat9 Hb = Mat9::Zero();
     Vec9 zs;
     zs << sc.s, z.tail<3>();
-    add_balance_hessian(spec_.robot, d.model[i]->loaded(), zs, lb, Hb);
+    d.add_balance_hessian(spec_.robot, d.model[i]->loaded(), zs, lb, Hb);
     Mat9 J = Mat9::Zero();
     J.topRows<6>() = sc.jac;
     J.bottomRightCorner<3, 3>().setIdentity();

@@ -71,6 +71,10 @@ class MultipleShootingNlp final : public Nlp {
   /// if w0 has not num_variables() entries.
   void set_initial_guess(const Eigen::VectorXd& w0);
 
+  /// Balance rows' derivatives by forward AD (AD1, second-order HyperDual) instead of b's tape: the reference
+  /// the tests and throwbench-micro compare with (the defects' reference is Rk4Derivatives::forward_ad).
+  void set_reference_derivatives(bool on);
+
   /// Forgets the per-interval cache (needed only if the integrator's settings change between calls).
   void invalidate_cache();
 

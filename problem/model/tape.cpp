@@ -1,0 +1,439 @@
+#include "problem/model/tape.hpp"
+
+#include <cmath>
+#include <algorithm>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+#include <unordered_map>
+
+namespace tb {
+
+using Op = Tape::Op;
+
+// The tape being recorded by this thread (Tape::record sets it for the duration of fn).
+class TapeRecorder {
+ public:
+  Tape& t;
+  explicit TapeRecorder(Tape& tape) : t(tape) {}
+
+  int node(Op op, int a, int b, double c) {
+    Key k{op, a, b, c};
+    auto it = cse_.find(k);
+    if (it != cse_.end()) return it->second;
+    const int id = static_cast<int>(t.op_.size());
+    t.op_.push_back(op);
+    t.a_.push_back(a);
+    t.b_.push_back(b);
+    t.c_.push_back(c);
+    cse_.emplace(k, id);
+    return id;
+  }
+
+ private:
+  struct Key {
+    Op op;
+    int a, b;
+    double c;
+    bool operator==(const Key& o) const {
+      return op == o.op && a == o.a && b == o.b && std::memcmp(&c, &o.c, sizeof c) == 0;
+    }
+  };
+  struct KeyHash {
+    std::size_t operator()(const Key& k) const {
+      std::uint64_t bits;
+      std::memcpy(&bits, &k.c, sizeof bits);
+      std::size_t h = static_cast<std::size_t>(k.op);
+      h = h * 1000003u ^ static_cast<std::size_t>(k.a);
+      h = h * 1000003u ^ static_cast<std::size_t>(k.b);
+      h = h * 1000003u ^ static_cast<std::size_t>(bits ^ (bits >> 29));
+      return h;
+    }
+  };
+  std::unordered_map<Key, int, KeyHash> cse_;
+};
+
+namespace {
+
+thread_local TapeRecorder* g_recorder = nullptr;
+
+TapeRecorder& recorder() {
+  if (!g_recorder) throw std::logic_error("Trace: an operation on a traced value outside Tape::record");
+  return *g_recorder;
+}
+
+Trace make(double v, Op op, int a, int b = -1, double c = 0.0) { return Trace(v, recorder().node(op, a, b, c)); }
+
+Trace add_c(const Trace& a, double c) { return c == 0.0 ? a : make(a.v + c, Op::AddC, a.id, -1, c); }
+Trace mul_c(const Trace& a, double c) {
+  if (c == 0.0) return Trace(0.0);
+  if (c == 1.0) return a;
+  return make(a.v * c, Op::MulC, a.id, -1, c);
+}
+Trace recip(const Trace& a) { return make(1.0 / a.v, Op::Recip, a.id); }
+
+}  // namespace
+
+Trace operator+(const Trace& a, const Trace& b) {
+  if (a.constant() && b.constant()) return Trace(a.v + b.v);
+  if (a.constant()) return add_c(b, a.v);
+  if (b.constant()) return add_c(a, b.v);
+  // commutative: one node for a + b and b + a
+  return make(a.v + b.v, Op::Add, std::min(a.id, b.id), std::max(a.id, b.id));
+}
+
+Trace operator-(const Trace& a, const Trace& b) {
+  if (a.constant() && b.constant()) return Trace(a.v - b.v);
+  if (b.constant()) return add_c(a, -b.v);
+  if (a.constant()) return add_c(mul_c(b, -1.0), a.v);
+  if (a.id == b.id) return Trace(0.0);
+  return make(a.v - b.v, Op::Sub, a.id, b.id);
+}
+
+Trace operator*(const Trace& a, const Trace& b) {
+  if (a.constant() && b.constant()) return Trace(a.v * b.v);
+  if (a.constant()) return mul_c(b, a.v);
+  if (b.constant()) return mul_c(a, b.v);
+  return make(a.v * b.v, Op::Mul, std::min(a.id, b.id), std::max(a.id, b.id));
+}
+
+Trace operator/(const Trace& a, const Trace& b) {
+  if (a.constant() && b.constant()) return Trace(a.v / b.v);
+  if (b.constant()) return mul_c(a, 1.0 / b.v);
+  if (a.constant()) return mul_c(recip(b), a.v);
+  return a * recip(b);
+}
+
+Trace operator-(const Trace& a) { return a.constant() ? Trace(-a.v) : mul_c(a, -1.0); }
+
+Trace sin(const Trace& a) { return a.constant() ? Trace(std::sin(a.v)) : make(std::sin(a.v), Op::Sin, a.id); }
+Trace cos(const Trace& a) { return a.constant() ? Trace(std::cos(a.v)) : make(std::cos(a.v), Op::Cos, a.id); }
+Trace sqrt(const Trace& a) { return a.constant() ? Trace(std::sqrt(a.v)) : make(std::sqrt(a.v), Op::Sqrt, a.id); }
+
+Trace& Trace::operator+=(const Trace& b) { return *this = *this + b; }
+Trace& Trace::operator-=(const Trace& b) { return *this = *this - b; }
+Trace& Trace::operator*=(const Trace& b) { return *this = *this * b; }
+Trace& Trace::operator/=(const Trace& b) { return *this = *this / b; }
+
+Tape Tape::record(const Eigen::VectorXd& z, const std::function<std::vector<Trace>(const std::vector<Trace>&)>& fn) {
+  const int n_in = static_cast<int>(z.size());
+  if (n_in > 32) throw std::logic_error("Tape::record: at most 32 inputs (got " + std::to_string(n_in) + ")");
+  Tape raw;
+  raw.n_in_ = n_in;
+  TapeRecorder rec(raw);
+  std::vector<Trace> in(n_in);
+  for (int i = 0; i < n_in; ++i) in[i] = Trace(z(i), rec.node(Op::Input, i, -1, 0.0));
+  std::vector<Trace> out;
+  {
+    struct Scope {
+      TapeRecorder* prev;
+      explicit Scope(TapeRecorder* r) : prev(g_recorder) { g_recorder = r; }
+      ~Scope() { g_recorder = prev; }
+    } scope(&rec);
+    out = fn(in);
+  }
+  for (Trace& o : out)
+    if (o.constant()) o.id = rec.node(Op::Const, -1, -1, o.v);
+
+  // Keep the nodes that reach an output (operands precede their users), renumbered in order.
+  const int n_raw = static_cast<int>(raw.op_.size());
+  std::vector<char> live(n_raw, 0);
+  for (const Trace& o : out) live[o.id] = 1;
+  for (int k = n_raw - 1; k >= 0; --k) {
+    if (!live[k]) continue;
+    const Op op = raw.op_[k];
+    if (op == Op::Input || op == Op::Const) continue;
+    live[raw.a_[k]] = 1;
+    if (op == Op::Add || op == Op::Sub || op == Op::Mul) live[raw.b_[k]] = 1;
+  }
+  Tape t;
+  t.n_in_ = n_in;
+  std::vector<int> map(n_raw, -1);
+  for (int k = 0; k < n_raw; ++k) {
+    if (!live[k]) continue;
+    map[k] = static_cast<int>(t.op_.size());
+    const Op op = raw.op_[k];
+    t.op_.push_back(op);
+    const bool input = op == Op::Input, konst = op == Op::Const, binary = op == Op::Add || op == Op::Sub || op == Op::Mul;
+    t.a_.push_back(input ? raw.a_[k] : konst ? -1 : map[raw.a_[k]]);
+    t.b_.push_back(binary ? map[raw.b_[k]] : -1);
+    t.c_.push_back(raw.c_[k]);
+  }
+  for (const Trace& o : out) t.out_.push_back(map[o.id]);
+  // sin and cos of one angle (every link's e(a), eq. 3): the later reads the earlier's sincos.
+  {
+    std::unordered_map<int, int> sin_of, cos_of;  // operand -> node
+    for (int k = 0; k < static_cast<int>(t.op_.size()); ++k) {
+      if (t.op_[k] == Op::Sin) {
+        if (auto it = cos_of.find(t.a_[k]); it != cos_of.end()) {
+          t.op_[k] = Op::SinOfCos;
+          t.b_[k] = it->second;
+        } else {
+          sin_of.emplace(t.a_[k], k);
+        }
+      } else if (t.op_[k] == Op::Cos) {
+        if (auto it = sin_of.find(t.a_[k]); it != sin_of.end()) {
+          t.op_[k] = Op::CosOfSin;
+          t.b_[k] = it->second;
+        } else {
+          cos_of.emplace(t.a_[k], k);
+        }
+      }
+    }
+  }
+
+  // dep: the inputs a node depends on; nl: those it depends on nonlinearly (a second derivative may not vanish).
+  const int n = static_cast<int>(t.op_.size());
+  std::vector<std::uint32_t> dep(n, 0), nl(n, 0);
+  for (int k = 0; k < n; ++k) {
+    const int a = t.a_[k], b = t.b_[k];
+    switch (t.op_[k]) {
+      case Op::Input: dep[k] = 1u << a; break;
+      case Op::Const: break;
+      case Op::Add:
+      case Op::Sub: dep[k] = dep[a] | dep[b]; nl[k] = nl[a] | nl[b]; break;
+      case Op::AddC:
+      case Op::MulC: dep[k] = dep[a]; nl[k] = nl[a]; break;
+      case Op::Mul: dep[k] = dep[a] | dep[b]; nl[k] = nl[a] | nl[b] | dep[a] | dep[b]; break;
+      default: dep[k] = nl[k] = dep[a]; break;  // sin, cos, sqrt, 1/x
+    }
+  }
+  std::uint32_t dep_out = 0, nl_out = 0;
+  for (int o : t.out_) {
+    dep_out |= dep[o];
+    nl_out |= nl[o];
+  }
+  t.class_.assign(n_in, InputClass::Dead);
+  for (int i = 0; i < n_in; ++i) {
+    if (nl_out >> i & 1u) {
+      t.class_[i] = InputClass::Lane;
+      t.lane_input_.push_back(i);
+    } else if (dep_out >> i & 1u) {
+      t.class_[i] = InputClass::Linear;
+    }
+  }
+  if (t.num_lanes() > kMaxLanes)
+    throw std::logic_error("Tape::record: " + std::to_string(t.num_lanes()) + " inputs enter nonlinearly (at most " +
+                           std::to_string(kMaxLanes) + ")");
+  t.lane_of_node_.assign(n, -1);
+  for (int k = 0; k < n; ++k)
+    if (t.op_[k] == Op::Input && t.class_[t.a_[k]] == InputClass::Lane)
+      for (int l = 0; l < t.num_lanes(); ++l)
+        if (t.lane_input_[l] == t.a_[k]) t.lane_of_node_[k] = l;
+
+  // The linear inputs' Jacobian columns: constants, propagated once through the affine nodes they reach.
+  std::vector<double> d(n);
+  for (int i = 0; i < n_in; ++i) {
+    if (t.class_[i] != InputClass::Linear) continue;
+    for (int k = 0; k < n; ++k) {
+      const int a = t.a_[k], b = t.b_[k];
+      switch (t.op_[k]) {
+        case Op::Input: d[k] = a == i ? 1.0 : 0.0; break;
+        case Op::Add: d[k] = d[a] + d[b]; break;
+        case Op::Sub: d[k] = d[a] - d[b]; break;
+        case Op::AddC: d[k] = d[a]; break;
+        case Op::MulC: d[k] = t.c_[k] * d[a]; break;
+        default: d[k] = 0.0; break;  // Const, and the nonlinear nodes, which do not depend on input i
+      }
+    }
+    for (int o = 0; o < t.num_outputs(); ++o)
+      if (d[t.out_[o]] != 0.0) t.const_jac_.push_back({o, i, d[t.out_[o]]});
+  }
+  return t;
+}
+
+void TapeEval::forward(const Tape& T, const double* z) {
+  tape_ = &T;
+  const int n = T.num_nodes();
+  if (v_.size() < static_cast<std::size_t>(n)) {
+    v_.resize(n);
+    d1_.resize(n);
+    d2_.resize(n);
+    ab_.resize(n);
+    t_.resize(static_cast<std::size_t>(kL) * n);
+    abt_.resize(static_cast<std::size_t>(kL) * n);
+  }
+  const Op* op = T.op_.data();
+  const int* A = T.a_.data();
+  const int* B = T.b_.data();
+  const double* C = T.c_.data();
+  double* v = v_.data();
+  double* t = t_.data();
+  for (int k = 0; k < n; ++k) {
+    double* tk = t + kL * k;
+    const int a = A[k], b = B[k];
+    // operand tangents (only formed for the operands the node has)
+    auto ta_of = [&] { return t + kL * a; };
+    auto tb_of = [&] { return t + kL * b; };
+    switch (op[k]) {
+      case Op::Input:
+        v[k] = z[a];
+        for (int l = 0; l < kL; ++l) tk[l] = 0.0;
+        if (T.lane_of_node_[k] >= 0) tk[T.lane_of_node_[k]] = 1.0;
+        break;
+      case Op::Const:
+        v[k] = C[k];
+        for (int l = 0; l < kL; ++l) tk[l] = 0.0;
+        break;
+      case Op::Add:
+        v[k] = v[a] + v[b];
+        for (int l = 0; l < kL; ++l) tk[l] = ta_of()[l] + tb_of()[l];
+        break;
+      case Op::Sub:
+        v[k] = v[a] - v[b];
+        for (int l = 0; l < kL; ++l) tk[l] = ta_of()[l] - tb_of()[l];
+        break;
+      case Op::AddC:
+        v[k] = v[a] + C[k];
+        for (int l = 0; l < kL; ++l) tk[l] = ta_of()[l];
+        break;
+      case Op::MulC: {
+        const double c = C[k];
+        v[k] = c * v[a];
+        for (int l = 0; l < kL; ++l) tk[l] = c * ta_of()[l];
+        break;
+      }
+      case Op::Mul: {
+        const double va = v[a], vb = v[b];
+        v[k] = va * vb;
+        for (int l = 0; l < kL; ++l) tk[l] = va * tb_of()[l] + vb * ta_of()[l];
+        break;
+      }
+      default: {
+        const double x = v[a];
+        double f0, f1, f2;
+        switch (op[k]) {
+          case Op::Sin: f0 = std::sin(x); f1 = std::cos(x); f2 = -f0; break;
+          case Op::Cos: f0 = std::cos(x); f1 = -std::sin(x); f2 = -f0; break;
+          case Op::SinOfCos: f0 = -d1_[b]; f1 = v[b]; f2 = -f0; break;  // b: cos, d1 = -sin
+          case Op::CosOfSin: f0 = d1_[b]; f1 = -v[b]; f2 = -f0; break;  // b: sin, d1 = cos
+          case Op::Sqrt: f0 = std::sqrt(x); f1 = 0.5 / f0; f2 = -0.25 / (f0 * x); break;
+          default: f0 = 1.0 / x; f1 = -f0 * f0; f2 = -2.0 * f1 * f0; break;  // 1/x
+        }
+        v[k] = f0;
+        d1_[k] = f1;
+        d2_[k] = f2;
+        for (int l = 0; l < kL; ++l) tk[l] = f1 * ta_of()[l];
+        break;
+      }
+    }
+  }
+}
+
+void TapeEval::values(const Tape& T, const double* z) {
+  tape_ = &T;
+  const int n = T.num_nodes();
+  if (v_.size() < static_cast<std::size_t>(n)) {
+    v_.resize(n);
+    d1_.resize(n);
+    d2_.resize(n);
+    ab_.resize(n);
+    t_.resize(static_cast<std::size_t>(kL) * n);
+    abt_.resize(static_cast<std::size_t>(kL) * n);
+  }
+  const Op* op = T.op_.data();
+  const int* A = T.a_.data();
+  const int* B = T.b_.data();
+  const double* C = T.c_.data();
+  double* v = v_.data();
+  for (int k = 0; k < n; ++k) {
+    const int a = A[k], b = B[k];
+    switch (op[k]) {
+      case Op::Input: v[k] = z[a]; break;
+      case Op::Const: v[k] = C[k]; break;
+      case Op::Add: v[k] = v[a] + v[b]; break;
+      case Op::Sub: v[k] = v[a] - v[b]; break;
+      case Op::AddC: v[k] = v[a] + C[k]; break;
+      case Op::MulC: v[k] = C[k] * v[a]; break;
+      case Op::Mul: v[k] = v[a] * v[b]; break;
+      // sin keeps cos in d1 for its CosOfSin partner; cos keeps -sin for SinOfCos
+      case Op::Sin: v[k] = std::sin(v[a]); d1_[k] = std::cos(v[a]); break;
+      case Op::Cos: v[k] = std::cos(v[a]); d1_[k] = -std::sin(v[a]); break;
+      case Op::SinOfCos: v[k] = -d1_[b]; break;
+      case Op::CosOfSin: v[k] = d1_[b]; break;
+      case Op::Sqrt: v[k] = std::sqrt(v[a]); break;
+      default: v[k] = 1.0 / v[a]; break;  // 1/x
+    }
+  }
+}
+
+void TapeEval::lane_hessian(const double* w, double* W) {
+  const Tape& T = *tape_;
+  const int n = T.num_nodes();
+  const Op* op = T.op_.data();
+  const int* A = T.a_.data();
+  const int* B = T.b_.data();
+  const double* C = T.c_.data();
+  const double* v = v_.data();
+  const double* t = t_.data();
+  double* ab = ab_.data();
+  double* abt = abt_.data();
+  std::fill(ab, ab + n, 0.0);
+  std::fill(abt, abt + static_cast<std::size_t>(kL) * n, 0.0);
+  for (int l = 0; l < kL * kL; ++l) W[l] = 0.0;
+  for (int o = 0; o < T.num_outputs(); ++o) ab[T.out_[o]] += w[o];
+  // Reverse sweep of the forward tangents: ab = d(w^T f)/d node, abt = its directional derivative along each
+  // lane, so that an input's abt is its Hessian row.
+  for (int k = n - 1; k >= 0; --k) {
+    const double g = ab[k];
+    const double* gt = abt + kL * k;
+    const int a = A[k], b = B[k];
+    auto aa_of = [&] { return abt + kL * a; };
+    auto bb_of = [&] { return abt + kL * b; };
+    switch (op[k]) {
+      case Op::Input:
+        if (T.lane_of_node_[k] >= 0)
+          for (int l = 0; l < kL; ++l) W[kL * T.lane_of_node_[k] + l] = gt[l];
+        break;
+      case Op::Const: break;
+      case Op::Add:
+        ab[a] += g;
+        ab[b] += g;
+        for (int l = 0; l < kL; ++l) aa_of()[l] += gt[l];
+        for (int l = 0; l < kL; ++l) bb_of()[l] += gt[l];
+        break;
+      case Op::Sub:
+        ab[a] += g;
+        ab[b] -= g;
+        for (int l = 0; l < kL; ++l) aa_of()[l] += gt[l];
+        for (int l = 0; l < kL; ++l) bb_of()[l] -= gt[l];
+        break;
+      case Op::AddC:
+        ab[a] += g;
+        for (int l = 0; l < kL; ++l) aa_of()[l] += gt[l];
+        break;
+      case Op::MulC: {
+        const double c = C[k];
+        ab[a] += c * g;
+        for (int l = 0; l < kL; ++l) aa_of()[l] += c * gt[l];
+        break;
+      }
+      case Op::Mul: {
+        const double va = v[a], vb = v[b];
+        const double* ta = t + kL * a;
+        const double* tb = t + kL * b;
+        ab[a] += g * vb;
+        ab[b] += g * va;
+        double* aa = aa_of();
+        double* bb = bb_of();
+        for (int l = 0; l < kL; ++l) aa[l] += gt[l] * vb + g * tb[l];
+        for (int l = 0; l < kL; ++l) bb[l] += gt[l] * va + g * ta[l];
+        break;
+      }
+      default: {  // f(a): ab_a += f' g, abt_a += f' gt + f'' g t_a
+        const double f1 = d1_[k], gf2 = g * d2_[k];
+        const double* ta = t + kL * a;
+        ab[a] += g * f1;
+        double* aa = aa_of();
+        for (int l = 0; l < kL; ++l) aa[l] += gt[l] * f1 + gf2 * ta[l];
+        break;
+      }
+    }
+  }
+  // Symmetric in exact arithmetic; averaged so that it is symmetric in floating point too.
+  const int L = T.num_lanes();
+  for (int r = 0; r < L; ++r)
+    for (int c = 0; c < r; ++c) W[kL * r + c] = W[kL * c + r] = 0.5 * (W[kL * r + c] + W[kL * c + r]);
+}
+
+}  // namespace tb

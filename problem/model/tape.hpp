@@ -1,0 +1,143 @@
+// A recorded expression tape of the templated model, for exact first and second derivatives at a fraction of
+// the cost of second-order forward mode (problem/model/hyperdual.hpp).
+//
+// The model (model.hpp) is evaluated once with the tracing scalar Trace: every operation on a non-constant
+// value appends a node (constants are folded, 0 and 1 factors dropped, repeated subexpressions shared), so the
+// tape holds the straight-line program of the model's function with the robot's parameters baked in. The
+// model takes no branch on a traced value (ground dynamics and balance margins, eqs. 3-6, 10), so one tape is
+// exact at every point. Recording keeps only the nodes that reach an output and classifies each input:
+//   dead      no output depends on it (x_b in the dynamics: the model is measured from the base),
+//   linear    every path to an output is affine with constant coefficients (xd_b: it enters phi only as
+//             the first component of qd_r, eq. 5): its Jacobian column is a constant, its Hessian row zero,
+//   a lane    the rest: one tangent direction each in the evaluation below.
+// TapeEval evaluates the tape forward (values and tangents in the lanes: the Jacobian) and, for a weight
+// vector w, backward over the tangents (forward-over-reverse: the Hessian of w^T f in the lanes).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+namespace tb {
+
+/// Tracing scalar: a value (the recording point's, for comparisons) and its node in the tape being
+/// recorded (-1: a constant, folded).
+struct Trace {
+  double v = 0.0;
+  int id = -1;
+  Trace() = default;
+  Trace(double c) : v(c) {}  // NOLINT: implicit, as for double
+  Trace(double value, int node) : v(value), id(node) {}
+  bool constant() const { return id < 0; }
+  Trace& operator+=(const Trace& b);
+  Trace& operator-=(const Trace& b);
+  Trace& operator*=(const Trace& b);
+  Trace& operator/=(const Trace& b);
+};
+
+Trace operator+(const Trace& a, const Trace& b);
+Trace operator-(const Trace& a, const Trace& b);
+Trace operator*(const Trace& a, const Trace& b);
+Trace operator/(const Trace& a, const Trace& b);
+Trace operator-(const Trace& a);
+Trace sin(const Trace& a);
+Trace cos(const Trace& a);
+Trace sqrt(const Trace& a);
+inline bool operator<(const Trace& a, const Trace& b) { return a.v < b.v; }
+inline bool operator>(const Trace& a, const Trace& b) { return a.v > b.v; }
+inline bool operator<=(const Trace& a, const Trace& b) { return a.v <= b.v; }
+inline bool operator>=(const Trace& a, const Trace& b) { return a.v >= b.v; }
+inline bool operator==(const Trace& a, const Trace& b) { return a.v == b.v; }
+inline bool operator!=(const Trace& a, const Trace& b) { return a.v != b.v; }
+
+/// The straight-line program of f: R^n_in -> R^n_out, recorded from a templated function.
+class Tape {
+ public:
+  static constexpr int kMaxLanes = 8;  // tangent directions per node (the evaluation's fixed stride)
+  // SinOfCos / CosOfSin: sin / cos of an angle whose cos / sin node b precedes it (one sincos for the pair).
+  enum class Op : std::uint8_t { Input, Const, Add, Sub, Mul, AddC, MulC, Sin, Cos, Sqrt, Recip, SinOfCos, CosOfSin };
+  enum class InputClass : std::uint8_t { Dead, Linear, Lane };
+
+  /// Records fn at the point z (the values only decide nothing: the program has no branch on them).
+  /// Throws std::logic_error if more than kMaxLanes inputs enter the outputs nonlinearly.
+  static Tape record(const Eigen::VectorXd& z,
+                     const std::function<std::vector<Trace>(const std::vector<Trace>&)>& fn);
+
+  int num_inputs() const { return n_in_; }
+  int num_outputs() const { return static_cast<int>(out_.size()); }
+  int num_nodes() const { return static_cast<int>(op_.size()); }
+  int num_lanes() const { return static_cast<int>(lane_input_.size()); }
+  InputClass input_class(int i) const { return class_[i]; }
+  /// The input of lane l.
+  int lane_input(int l) const { return lane_input_[l]; }
+
+ private:
+  friend class TapeEval;
+  friend class TapeRecorder;
+  int n_in_ = 0;
+  std::vector<Op> op_;
+  std::vector<int> a_, b_;     // operands (Input: the input's index in a_; b_ unused by unary ops)
+  std::vector<double> c_;      // constant of AddC, MulC, Const
+  std::vector<int> out_;       // output nodes
+  std::vector<int> lane_of_node_;  // Input nodes: their lane, -1 otherwise
+  std::vector<int> lane_input_;
+  std::vector<InputClass> class_;
+  struct Entry {
+    int row, col;
+    double value;
+  };
+  std::vector<Entry> const_jac_;  // the Jacobian's nonzero entries in the linear inputs' columns
+};
+
+/// Evaluation workspace (grown to the largest tape seen, then reused without allocating; not thread safe).
+/// forward() names the tape; jacobian() and lane_hessian() refer to that tape and point, which must outlive them.
+class TapeEval {
+ public:
+  /// Values and tangents of `tape` at z (tape.num_inputs() entries).
+  void forward(const Tape& tape, const double* z);
+  /// Values only (the same operations as forward(), so the same values to the bit).
+  void values(const Tape& tape, const double* z);
+  double value(int o) const { return v_[tape_->out_[o]]; }
+  /// J = df/dz (num_outputs() x num_inputs()) at the last forward() point.
+  template <class Mat>
+  void jacobian(Mat& J) const {
+    J.setZero();
+    for (const Tape::Entry& c : tape_->const_jac_) J(c.row, c.col) = c.value;
+    for (int o = 0; o < tape_->num_outputs(); ++o) {
+      const double* t = &t_[kL * tape_->out_[o]];
+      for (int l = 0; l < tape_->num_lanes(); ++l) J(o, tape_->lane_input_[l]) = t[l];
+    }
+  }
+  /// W = Hessian of w^T f in the lanes (num_lanes() x num_lanes(), row-major with stride Tape::kMaxLanes) at
+  /// the last forward() point; the dead and linear inputs' rows are zero and not computed.
+  void lane_hessian(const double* w, double* W);
+  /// Adds scale * (Hessian of w^T f) to H (num_inputs() x num_inputs()).
+  template <class Mat>
+  void add_hessian(const double* w, double scale, Mat& H) {
+    double W[kL * kL];
+    lane_hessian(w, W);
+    const int L = tape_->num_lanes();
+    for (int a = 0; a < L; ++a)
+      for (int b = 0; b < L; ++b) H(tape_->lane_input_[a], tape_->lane_input_[b]) += scale * W[kL * a + b];
+  }
+  const Tape& tape() const { return *tape_; }
+
+ private:
+  static constexpr int kL = Tape::kMaxLanes;
+  const Tape* tape_ = nullptr;
+  std::vector<double> v_, t_, d1_, d2_, ab_, abt_;  // values, tangents, f' and f'' of unary nodes, adjoints
+};
+
+}  // namespace tb
+
+namespace Eigen {
+template <>
+struct NumTraits<tb::Trace> : NumTraits<double> {
+  using Real = tb::Trace;
+  using NonInteger = tb::Trace;
+  using Nested = tb::Trace;
+  using Literal = tb::Trace;
+  enum { IsComplex = 0, IsInteger = 0, IsSigned = 1, RequireInitialization = 1, ReadCost = 1, AddCost = 1, MulCost = 1 };
+};
+}  // namespace Eigen
