@@ -72,7 +72,17 @@ void Rk4Integrator::tape_forward(const Tape& tape, const Vec6& x, const Vec3& u,
       ev.forward(tape, Y.data());
       for (int i = 0; i < kNx; ++i) k[s](i) = ev.value(i);
       ev.jacobian(F_[e]);
-      K[s].noalias() = F_[e] * dY;
+      // dk/dz = F dY over F's nonzero columns only: the lanes and the linear inputs' constant entries
+      const int L = tape.num_lanes();
+      Eigen::Matrix<double, kNx, Tape::kMaxLanes> FL = Eigen::Matrix<double, kNx, Tape::kMaxLanes>::Zero();
+      Eigen::Matrix<double, Tape::kMaxLanes, kNz> YL = Eigen::Matrix<double, Tape::kMaxLanes, kNz>::Zero();
+      for (int l = 0; l < L; ++l) {
+        FL.col(l) = F_[e].col(tape.lane_input(l));
+        YL.row(l) = dY.row(tape.lane_input(l));
+      }
+      K[s].noalias() = FL * YL;
+      for (int i = 0; i < kNz; ++i)
+        if (tape.input_class(i) == Tape::InputClass::Linear) K[s].noalias() += F_[e].col(i) * dY.row(i);
     }
     for (int s = 0; s < 4; ++s) {
       xc += (kB[s] * h) * k[s];

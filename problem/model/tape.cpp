@@ -17,6 +17,10 @@ class TapeRecorder {
   Tape& t;
   explicit TapeRecorder(Tape& tape) : t(tape) {}
 
+  Op op(int id) const { return t.op_[id]; }
+  int arg(int id) const { return t.a_[id]; }
+  double konst(int id) const { return t.c_[id]; }
+
   int node(Op op, int a, int b, double c) {
     Key k{op, a, b, c};
     auto it = cse_.find(k);
@@ -64,10 +68,18 @@ TapeRecorder& recorder() {
 
 Trace make(double v, Op op, int a, int b = -1, double c = 0.0) { return Trace(v, recorder().node(op, a, b, c)); }
 
-Trace add_c(const Trace& a, double c) { return c == 0.0 ? a : make(a.v + c, Op::AddC, a.id, -1, c); }
+// (x + c1) + c2 and (c1 x) c2 fold into one node (the model's masses times lengths times g).
+Trace add_c(const Trace& a, double c) {
+  if (c == 0.0) return a;
+  const TapeRecorder& r = recorder();
+  if (r.op(a.id) == Op::AddC) return make(a.v + c, Op::AddC, r.arg(a.id), -1, r.konst(a.id) + c);
+  return make(a.v + c, Op::AddC, a.id, -1, c);
+}
 Trace mul_c(const Trace& a, double c) {
   if (c == 0.0) return Trace(0.0);
   if (c == 1.0) return a;
+  const TapeRecorder& r = recorder();
+  if (r.op(a.id) == Op::MulC) return make(a.v * c, Op::MulC, r.arg(a.id), -1, r.konst(a.id) * c);
   return make(a.v * c, Op::MulC, a.id, -1, c);
 }
 Trace recip(const Trace& a) { return make(1.0 / a.v, Op::Recip, a.id); }
