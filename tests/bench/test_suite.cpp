@@ -257,8 +257,10 @@ TEST(SuiteRunner, ARunStoppedByItsTimeoutIsARowWithStatusTimeout) {
   const fs::path out = fresh_dir("timeout");
   const Matrix m = two_run_matrix();
   SuiteOptions o = quiet_options(out);
-  o.timeout_s = 0.2;
-  o.kill_grace_s = 0.1;  // killed at 1.25 x 0.2 + 0.1 s
+  // The other run (a fake that returns at once) must end well inside the same limit on a loaded machine
+  // (the sanitized tests run two per core): a second, killed at 1.25 x 1 + 0.5 s.
+  o.timeout_s = 1.0;
+  o.kill_grace_s = 0.5;
   const SuiteTotals t = run_suite_matrix(
       m, o,
       [](const RunSpec& r, const Matrix&, const std::string&) {
@@ -280,7 +282,7 @@ TEST(SuiteRunner, ARunStoppedByItsTimeoutIsARowWithStatusTimeout) {
   EXPECT_EQ(runs.rows[0][runs.column("success")], "0");
   EXPECT_EQ(runs.rows[0][runs.column("approach")], "2");
   // The child's lifetime as recorded: it was killed once the timeout had passed, never before.
-  EXPECT_GE(std::stod(runs.rows[0][runs.column("wall_s")]), 0.2);
+  EXPECT_GE(std::stod(runs.rows[0][runs.column("wall_s")]), 1.0);
   EXPECT_EQ(runs.rows[2][runs.column("status")], "success");
   fs::remove_all(out);
 }
