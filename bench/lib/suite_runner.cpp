@@ -423,7 +423,9 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
       const double eta = spent / totals.ran * (todo - totals.ran);
       std::string detail = or_unknown(record.status);
       if (!record.completed && !record.message.empty()) detail += " (" + record.message.substr(0, 120) + ")";
-      std::fprintf(stderr, "[%*d/%zu] %-58s %-18s %s %8.3f s | elapsed %s, ETA %s\n",
+      // Labelled: the solver's own status is not the verdict, and the run's process lifetime (set-up and
+      // checks included) is not runs.csv's wall_s (the NLPs' solve time).
+      std::fprintf(stderr, "[%*d/%zu] %-58s solver %-18s verdict %s process %8.3f s | elapsed %s, ETA %s\n",
                    static_cast<int>(std::to_string(runs.size()).size()), index, runs.size(), run.run_id.c_str(),
                    detail.c_str(), verdict_text(record), wall,
                    clock_text(t0.wall_s()).c_str(), clock_text(eta).c_str());

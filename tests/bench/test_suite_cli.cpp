@@ -83,6 +83,9 @@ TEST(SuiteCli, ARealRunThatReachesTheTimeoutIsATimeLimitRow) {
   EXPECT_FALSE(read_csv((d / "out" / "history.csv").string()).rows.empty());  // the iterations it made
   EXPECT_TRUE(fs::exists(d / "out" / "runs" / "paper-a2+delta0.125_ipopt_rk4_exact_default_cold_r1" / "trajectory.csv"));
   EXPECT_NE(err.find("[1/1] paper-a2+delta0.125_ipopt_rk4_exact_default_cold_r1"), std::string::npos) << err;
+  // The progress line labels the solver's status apart from the verdict.
+  EXPECT_NE(err.find(" solver time_limit "), std::string::npos) << err;
+  EXPECT_NE(err.find(" verdict NOT SOLVED "), std::string::npos) << err;
   EXPECT_NE(out.find("0 timeouts"), std::string::npos) << out;
   EXPECT_TRUE(fs::exists(d / "out" / "meta.json"));
 
