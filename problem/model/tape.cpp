@@ -254,17 +254,20 @@ Tape Tape::record(const Eigen::VectorXd& z, const std::function<std::vector<Trac
   return t;
 }
 
+void TapeEval::reserve(int n) {
+  if (v_.size() >= static_cast<std::size_t>(n)) return;
+  v_.resize(n);
+  d1_.resize(n);
+  d2_.resize(n);
+  ab_.resize(n);
+  t_.resize(static_cast<std::size_t>(kL) * n);
+  abt_.resize(static_cast<std::size_t>(kL) * n);
+}
+
 void TapeEval::forward(const Tape& T, const double* z) {
   tape_ = &T;
   const int n = T.num_nodes();
-  if (v_.size() < static_cast<std::size_t>(n)) {
-    v_.resize(n);
-    d1_.resize(n);
-    d2_.resize(n);
-    ab_.resize(n);
-    t_.resize(static_cast<std::size_t>(kL) * n);
-    abt_.resize(static_cast<std::size_t>(kL) * n);
-  }
+  reserve(n);
   const Op* op = T.op_.data();
   const int* A = T.a_.data();
   const int* B = T.b_.data();
@@ -335,14 +338,7 @@ void TapeEval::forward(const Tape& T, const double* z) {
 void TapeEval::values(const Tape& T, const double* z) {
   tape_ = &T;
   const int n = T.num_nodes();
-  if (v_.size() < static_cast<std::size_t>(n)) {
-    v_.resize(n);
-    d1_.resize(n);
-    d2_.resize(n);
-    ab_.resize(n);
-    t_.resize(static_cast<std::size_t>(kL) * n);
-    abt_.resize(static_cast<std::size_t>(kL) * n);
-  }
+  reserve(n);
   const Op* op = T.op_.data();
   const int* A = T.a_.data();
   const int* B = T.b_.data();

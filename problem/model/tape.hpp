@@ -124,6 +124,8 @@ class TapeEval {
   const Tape& tape() const { return *tape_; }
 
  private:
+  /// The workspaces sized for n nodes (grown, never shrunk: one evaluator serves several tapes).
+  void reserve(int n);
   static constexpr int kL = Tape::kMaxLanes;
   const Tape* tape_ = nullptr;
   std::vector<double> v_, t_, d1_, d2_, ab_, abt_;  // values, tangents, f' and f'' of unary nodes, adjoints
