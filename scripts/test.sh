@@ -18,6 +18,10 @@ JOBS=${JOBS:-$(nproc)}
 # of running on alone at the end (no test reads a clock, so sharing changes no result).
 CTEST_JOBS=${CTEST_JOBS:-$(( 2 * JOBS ))}
 HALVES=${HALVES:-parallel}
+case "$HALVES" in
+  parallel|serial) ;;
+  *) echo "test.sh: HALVES must be parallel or serial (got '$HALVES')" >&2; exit 2 ;;
+esac
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1}
 logs=build/test-logs
