@@ -80,7 +80,7 @@ void Rk4Integrator::tape_forward(const Tape& tape, const Vec6& x, const Vec3& u,
         FL.col(l) = F_[e].col(tape.lane_input(l));
         YL.row(l) = dY.row(tape.lane_input(l));
       }
-      K[s].noalias() = FL * YL;
+      K[s].noalias() = FL.lazyProduct(YL);  // fixed sizes: coefficient-wise, not Eigen's blocked GEMM
       for (int i = 0; i < kNz; ++i)
         if (tape.input_class(i) == Tape::InputClass::Linear) K[s].noalias() += F_[e].col(i) * dY.row(i);
     }
@@ -156,8 +156,8 @@ void Rk4Integrator::step_hessian(const ContinuousDynamics& f, const Vec6& x, con
           continue;
         }
         for (int r = 0; r < L; ++r) P.row(r) = dY_[e].row(tape.lane_input(r));
-        WP.noalias() = W * P;
-        H.noalias() += P.transpose() * WP;
+        WP.noalias() = W.lazyProduct(P);
+        H.noalias() += P.transpose().lazyProduct(WP);
       }
       xbar = xstart;
     }

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <algorithm>
+#include <atomic>
 #include <cstring>
 #include <stdexcept>
 #include <string>
@@ -232,6 +233,23 @@ Tape Tape::record(const Eigen::VectorXd& z, const std::function<std::vector<Trac
     if (t.op_[k] == Op::Input && t.class_[t.a_[k]] == InputClass::Lane)
       for (int l = 0; l < t.num_lanes(); ++l)
         if (t.lane_input_[l] == t.a_[k]) t.lane_of_node_[k] = l;
+  t.lanes_.assign(n, 0);
+  static std::atomic<std::uint64_t> recordings{0};
+  t.id_ = ++recordings;
+  for (int k = 0; k < n; ++k) {
+    const Op op = t.op_[k];
+    if (op == Op::Input)
+      t.lanes_[k] = t.lane_of_node_[k] >= 0 ? static_cast<std::uint8_t>(1u << t.lane_of_node_[k]) : 0;
+    else if (op == Op::Add || op == Op::Sub || op == Op::Mul)
+      t.lanes_[k] = t.lanes_[t.a_[k]] | t.lanes_[t.b_[k]];
+    else if (op != Op::Const)
+      t.lanes_[k] = t.lanes_[t.a_[k]];  // unary (SinOfCos / CosOfSin: b is only where the value is read)
+    const unsigned m = t.lanes_[k];
+    t.span_.push_back(m == 0 ? 0 : m < 4u ? 2 : m < 16u ? 4 : Tape::kMaxLanes);
+    // a product's sparser factor first: the Hessian's outer product runs over its lanes (a b = b a exactly)
+    if (op == Op::Mul && __builtin_popcount(t.lanes_[t.a_[k]]) > __builtin_popcount(t.lanes_[t.b_[k]]))
+      std::swap(t.a_[k], t.b_[k]);
+  }
 
   // The linear inputs' Jacobian columns: constants, propagated once through the affine nodes they reach.
   std::vector<double> d(n);
@@ -256,62 +274,75 @@ Tape Tape::record(const Eigen::VectorXd& z, const std::function<std::vector<Trac
 
 void TapeEval::reserve(int n) {
   if (v_.size() >= static_cast<std::size_t>(n)) return;
+  zeros_of_ = 0;
   v_.resize(n);
   d1_.resize(n);
   d2_.resize(n);
   ab_.resize(n);
   t_.resize(static_cast<std::size_t>(kL) * n);
-  abt_.resize(static_cast<std::size_t>(kL) * n);
 }
+
+namespace {
+// tk[l] = x(l) for the node's span S of lanes (a compile-time count: the loop is unrolled and vectorized).
+template <class F>
+inline void set_span(int S, double* tk, const F& x) {
+  switch (S) {
+    case 0: break;
+    case 2: for (int l = 0; l < 2; ++l) tk[l] = x(l); break;
+    case 4: for (int l = 0; l < 4; ++l) tk[l] = x(l); break;
+    default: for (int l = 0; l < Tape::kMaxLanes; ++l) tk[l] = x(l); break;
+  }
+}
+}  // namespace
 
 void TapeEval::forward(const Tape& T, const double* z) {
   tape_ = &T;
   const int n = T.num_nodes();
   reserve(n);
+  if (zeros_of_ != T.id_) {  // another tape's tangents may be past this one's spans
+    std::fill(t_.begin(), t_.end(), 0.0);
+    zeros_of_ = T.id_;
+  }
   const Op* op = T.op_.data();
   const int* A = T.a_.data();
   const int* B = T.b_.data();
   const double* C = T.c_.data();
+  const std::uint8_t* span = T.span_.data();
   double* v = v_.data();
   double* t = t_.data();
   for (int k = 0; k < n; ++k) {
     double* tk = t + kL * k;
-    const int a = A[k], b = B[k];
-    // operand tangents (only formed for the operands the node has)
-    auto ta_of = [&] { return t + kL * a; };
-    auto tb_of = [&] { return t + kL * b; };
+    const int a = A[k], b = B[k], S = span[k];
+    const double* ta = t + kL * a;  // operand tangents (read only for the operands the node has)
+    const double* tb = t + kL * b;
     switch (op[k]) {
       case Op::Input:
         v[k] = z[a];
-        for (int l = 0; l < kL; ++l) tk[l] = 0.0;
-        if (T.lane_of_node_[k] >= 0) tk[T.lane_of_node_[k]] = 1.0;
+        if (T.lane_of_node_[k] >= 0) tk[T.lane_of_node_[k]] = 1.0;  // the other lanes hold zeros
         break;
-      case Op::Const:
-        v[k] = C[k];
-        for (int l = 0; l < kL; ++l) tk[l] = 0.0;
-        break;
+      case Op::Const: v[k] = C[k]; break;
       case Op::Add:
         v[k] = v[a] + v[b];
-        for (int l = 0; l < kL; ++l) tk[l] = ta_of()[l] + tb_of()[l];
+        set_span(S, tk, [&](int l) { return ta[l] + tb[l]; });
         break;
       case Op::Sub:
         v[k] = v[a] - v[b];
-        for (int l = 0; l < kL; ++l) tk[l] = ta_of()[l] - tb_of()[l];
+        set_span(S, tk, [&](int l) { return ta[l] - tb[l]; });
         break;
       case Op::AddC:
         v[k] = v[a] + C[k];
-        for (int l = 0; l < kL; ++l) tk[l] = ta_of()[l];
+        set_span(S, tk, [&](int l) { return ta[l]; });
         break;
       case Op::MulC: {
         const double c = C[k];
         v[k] = c * v[a];
-        for (int l = 0; l < kL; ++l) tk[l] = c * ta_of()[l];
+        set_span(S, tk, [&](int l) { return c * ta[l]; });
         break;
       }
       case Op::Mul: {
         const double va = v[a], vb = v[b];
         v[k] = va * vb;
-        for (int l = 0; l < kL; ++l) tk[l] = va * tb_of()[l] + vb * ta_of()[l];
+        set_span(S, tk, [&](int l) { return va * tb[l] + vb * ta[l]; });
         break;
       }
       default: {
@@ -328,7 +359,7 @@ void TapeEval::forward(const Tape& T, const double* z) {
         v[k] = f0;
         d1_[k] = f1;
         d2_[k] = f2;
-        for (int l = 0; l < kL; ++l) tk[l] = f1 * ta_of()[l];
+        set_span(S, tk, [&](int l) { return f1 * ta[l]; });
         break;
       }
     }
@@ -372,76 +403,67 @@ void TapeEval::lane_hessian(const double* w, double* W) {
   const int* A = T.a_.data();
   const int* B = T.b_.data();
   const double* C = T.c_.data();
+  const std::uint8_t* lanes = T.lanes_.data();
+  const std::uint8_t* span = T.span_.data();
   const double* v = v_.data();
   const double* t = t_.data();
   double* ab = ab_.data();
-  double* abt = abt_.data();
   std::fill(ab, ab + n, 0.0);
-  std::fill(abt, abt + static_cast<std::size_t>(kL) * n, 0.0);
-  for (int l = 0; l < kL * kL; ++l) W[l] = 0.0;
   for (int o = 0; o < T.num_outputs(); ++o) ab[T.out_[o]] += w[o];
-  // Reverse sweep of the forward tangents: ab = d(w^T f)/d node, abt = its directional derivative along each
-  // lane, so that an input's abt is its Hessian row.
+  // The Hessian of w^T f is the sum over the nodes of adjoint x the node's second derivative in its operands,
+  // carried to the lanes by their tangents (ab_k is complete when node k is reached in reverse order):
+  //   v = a b:   ab_k (t_a t_b^T + t_b t_a^T),     v = f(a):   ab_k f''(a) t_a t_a^T.
+  // M collects one half of each (W = M + M^T); a term's rows run over its first factor's nonzero lanes.
+  double M[kL * kL] = {};
+  const auto add_outer = [&](double s, int row_node, int col_node) {
+    const double* x = t + kL * row_node;
+    const double* y = t + kL * col_node;
+    const int S = span[col_node];
+    for (unsigned m = lanes[row_node]; m != 0; m &= m - 1) {
+      const int r = __builtin_ctz(m);
+      const double sr = s * x[r];
+      double* Mr = M + kL * r;
+      switch (S) {  // y is zero past its span
+        case 2: for (int l = 0; l < 2; ++l) Mr[l] += sr * y[l]; break;
+        case 4: for (int l = 0; l < 4; ++l) Mr[l] += sr * y[l]; break;
+        default: for (int l = 0; l < kL; ++l) Mr[l] += sr * y[l]; break;
+      }
+    }
+  };
   for (int k = n - 1; k >= 0; --k) {
     const double g = ab[k];
-    const double* gt = abt + kL * k;
     const int a = A[k], b = B[k];
-    auto aa_of = [&] { return abt + kL * a; };
-    auto bb_of = [&] { return abt + kL * b; };
     switch (op[k]) {
       case Op::Input:
-        if (T.lane_of_node_[k] >= 0)
-          for (int l = 0; l < kL; ++l) W[kL * T.lane_of_node_[k] + l] = gt[l];
-        break;
       case Op::Const: break;
       case Op::Add:
         ab[a] += g;
         ab[b] += g;
-        for (int l = 0; l < kL; ++l) aa_of()[l] += gt[l];
-        for (int l = 0; l < kL; ++l) bb_of()[l] += gt[l];
         break;
       case Op::Sub:
         ab[a] += g;
         ab[b] -= g;
-        for (int l = 0; l < kL; ++l) aa_of()[l] += gt[l];
-        for (int l = 0; l < kL; ++l) bb_of()[l] -= gt[l];
         break;
-      case Op::AddC:
-        ab[a] += g;
-        for (int l = 0; l < kL; ++l) aa_of()[l] += gt[l];
-        break;
-      case Op::MulC: {
-        const double c = C[k];
-        ab[a] += c * g;
-        for (int l = 0; l < kL; ++l) aa_of()[l] += c * gt[l];
-        break;
-      }
+      case Op::AddC: ab[a] += g; break;
+      case Op::MulC: ab[a] += C[k] * g; break;
       case Op::Mul: {
-        const double va = v[a], vb = v[b];
-        const double* ta = t + kL * a;
-        const double* tb = t + kL * b;
-        ab[a] += g * vb;
-        ab[b] += g * va;
-        double* aa = aa_of();
-        double* bb = bb_of();
-        for (int l = 0; l < kL; ++l) aa[l] += gt[l] * vb + g * tb[l];
-        for (int l = 0; l < kL; ++l) bb[l] += gt[l] * va + g * ta[l];
+        ab[a] += g * v[b];
+        ab[b] += g * v[a];
+        if (g != 0.0) add_outer(g, a, b);  // a: the sparser factor (Tape::record)
         break;
       }
-      default: {  // f(a): ab_a += f' g, abt_a += f' gt + f'' g t_a
-        const double f1 = d1_[k], gf2 = g * d2_[k];
-        const double* ta = t + kL * a;
-        ab[a] += g * f1;
-        double* aa = aa_of();
-        for (int l = 0; l < kL; ++l) aa[l] += gt[l] * f1 + gf2 * ta[l];
+      default: {  // f(a)
+        ab[a] += g * d1_[k];
+        const double h = 0.5 * g * d2_[k];
+        if (h != 0.0) add_outer(h, a, a);
         break;
       }
     }
   }
-  // Symmetric in exact arithmetic; averaged so that it is symmetric in floating point too.
   const int L = T.num_lanes();
+  for (int l = 0; l < kL * kL; ++l) W[l] = 0.0;
   for (int r = 0; r < L; ++r)
-    for (int c = 0; c < r; ++c) W[kL * r + c] = W[kL * c + r] = 0.5 * (W[kL * r + c] + W[kL * c + r]);
+    for (int c = 0; c <= r; ++c) W[kL * r + c] = W[kL * c + r] = M[kL * r + c] + M[kL * c + r];
 }
 
 }  // namespace tb

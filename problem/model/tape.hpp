@@ -11,7 +11,9 @@
 //             the first component of qd_r, eq. 5): its Jacobian column is a constant, its Hessian row zero,
 //   a lane    the rest: one tangent direction each in the evaluation below.
 // TapeEval evaluates the tape forward (values and tangents in the lanes: the Jacobian) and, for a weight
-// vector w, backward over the tangents (forward-over-reverse: the Hessian of w^T f in the lanes).
+// vector w, backward (the adjoints of w^T f), summing each nonlinear node's second-order term weighted by its
+// adjoint: the Hessian of w^T f in the lanes. Most of the model's nodes depend on two lanes or fewer (the
+// configuration's angles), so these terms are small outer products of sparse tangents.
 #pragma once
 
 #include <Eigen/Core>
@@ -81,6 +83,11 @@ class Tape {
   std::vector<double> c_;      // constant of AddC, MulC, Const
   std::vector<int> out_;       // output nodes
   std::vector<int> lane_of_node_;  // Input nodes: their lane, -1 otherwise
+  std::vector<std::uint8_t> lanes_;  // the lanes a node's tangent may be nonzero in (bit l: lane l)
+  // The leading lanes that hold them, 0, 2, 4 or kMaxLanes: the evaluation computes only these, the rest of
+  // a node's tangent stays zero (most nodes depend on the two angles, lanes 0 and 1).
+  std::vector<std::uint8_t> span_;
+  std::uint64_t id_ = 0;  // one per recording (copies share it): whose zeros a TapeEval's tangents hold
   std::vector<int> lane_input_;
   std::vector<InputClass> class_;
   struct Entry {
@@ -128,7 +135,8 @@ class TapeEval {
   void reserve(int n);
   static constexpr int kL = Tape::kMaxLanes;
   const Tape* tape_ = nullptr;
-  std::vector<double> v_, t_, d1_, d2_, ab_, abt_;  // values, tangents, f' and f'' of unary nodes, adjoints
+  std::uint64_t zeros_of_ = 0;  // the tape whose lanes past each node's span t_ holds as zeros (0: none)
+  std::vector<double> v_, t_, d1_, d2_, ab_;  // values, tangents, f' and f'' of unary nodes, adjoints
 };
 
 }  // namespace tb

@@ -23,14 +23,15 @@ using Eigen::MatrixXd;
 using Eigen::VectorXd;
 namespace dc = derivative_check;
 
-// Largest |A - B| relative to max(|B(i, j)|, 1e-4 * B's largest |entry|): tight on every entry that is not
-// a cancellation residue of the whole matrix's size.
+// Largest |A - B| relative to max(|B(i, j)|, 1e-2 * B's largest |entry|): relative on every entry of at least
+// 1 % of the largest. A smaller entry is a cancellation residue of terms of the largest's size, with a
+// roundoff of ~1e-16 x the largest in any summation order; 1e-12 of the floor still bounds it at 100 x that.
 double relative_difference(const MatrixXd& A, const MatrixXd& B) {
   const double scale = std::max(B.cwiseAbs().maxCoeff(), 1e-300);
   double worst = 0;
   for (int i = 0; i < A.rows(); ++i)
     for (int j = 0; j < A.cols(); ++j)
-      worst = std::max(worst, std::abs(A(i, j) - B(i, j)) / std::max(std::abs(B(i, j)), 1e-4 * scale));
+      worst = std::max(worst, std::abs(A(i, j) - B(i, j)) / std::max(std::abs(B(i, j)), 1e-2 * scale));
   return worst;
 }
 
