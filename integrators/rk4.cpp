@@ -19,9 +19,8 @@ Rk4Integrator::Rk4Integrator(int substeps, Rk4Derivatives derivatives) : substep
 }
 
 namespace {
-// Stage s's argument is y_s = x + c_s k_{s-1}, the step x + (h/6) sum_s b_s k_s (classic RK4 tableau).
-constexpr double kC[4] = {0.0, 0.5, 0.5, 1.0};
-constexpr double kB[4] = {1.0 / 6.0, 2.0 / 6.0, 2.0 / 6.0, 1.0 / 6.0};
+constexpr const double (&kC)[4] = kRk4C;
+constexpr const double (&kB)[4] = kRk4B;
 }  // namespace
 
 void Rk4Integrator::tape_value(const Tape& tape, const Vec6& x, const Vec3& u, double delta, Vec6& x_next) {

@@ -11,18 +11,21 @@
 
 namespace tb {
 
+/// The classic RK4 tableau, written once for the templated flow and the tape path: stage s's argument is
+/// y_s = x + c_s h k_{s-1}, the step x + h sum_s b_s k_s.
+inline constexpr double kRk4C[4] = {0.0, 0.5, 0.5, 1.0};
+inline constexpr double kRk4B[4] = {1.0 / 6.0, 2.0 / 6.0, 2.0 / 6.0, 1.0 / 6.0};
+
 /// RK4 flow of x_dot = f(x, u) over delta with `substeps` equal steps, zero-order-hold u.
 template <class S>
 VecS<S, kNx> rk4_flow(const ContinuousDynamics& f, VecS<S, kNx> x, const VecS<S, kNu>& u, double delta,
                       int substeps) {
-  const S h(delta / substeps);
-  const S half(0.5), sixth(1.0 / 6.0), two(2.0);
-  for (int s = 0; s < substeps; ++s) {
-    const VecS<S, kNx> k1 = f.f(x, u);
-    const VecS<S, kNx> k2 = f.f((x + half * h * k1).eval(), u);
-    const VecS<S, kNx> k3 = f.f((x + half * h * k2).eval(), u);
-    const VecS<S, kNx> k4 = f.f((x + h * k3).eval(), u);
-    x = x + (h * sixth) * (k1 + two * k2 + two * k3 + k4);
+  const double h = delta / substeps;
+  for (int sub = 0; sub < substeps; ++sub) {
+    VecS<S, kNx> k[4];
+    k[0] = f.f(x, u);
+    for (int s = 1; s < 4; ++s) k[s] = f.f((x + S(kRk4C[s] * h) * k[s - 1]).eval(), u);
+    for (int s = 0; s < 4; ++s) x += S(kRk4B[s] * h) * k[s];
   }
   return x;
 }
