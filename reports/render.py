@@ -14,7 +14,8 @@ from collections import Counter, defaultdict
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from tbreport import figures, stats  # noqa: E402
+from tbreport import convergence as conv  # noqa: E402
+from tbreport import animation, figures, stats  # noqa: E402
 from tbreport.data import Suite  # noqa: E402
 
 # The paper's reported results (spec section 7): its own robot and MATLAB SQP; for comparison only.
@@ -63,6 +64,7 @@ class Report:
         self.solvers = stats.solvers_of(self.s.all)
         self.table = stats.cells(self.s.all)
         self.figures = []
+        self.animations = []
         self.reps = {}
         self.mr = {}
         self.savings = []
@@ -114,7 +116,8 @@ class Report:
         if load:
             busy = m.get("cores") and load[0] > 0.5 * float(m["cores"])
             rows.append(("load average at the start", f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}" +
-                         (" (**the machine was busy: wall times are inflated; compare `cpu_s`**)" if busy else "")))
+                         (" (**the machine was busy: wall times are inflated; every comparison below uses CPU time `cpu_s`**)"
+                          if busy else "")))
         self.add(table(["", ""], rows))
         # plan_consistent's tolerances as the runs applied them (result.json's plan_tolerances).
         tol = next((t for t in ((self.s.result(r.run_id) or {}).get("plan_tolerances") for r in self.s.all) if t), None)
@@ -191,10 +194,16 @@ class Report:
         problems = stats.common_problems(self.table, compared)
         self.compared = compared
         limit = self.s.timeout
-        sgm = {s: math.nan for s in self.solvers}
-        for s in compared:
-            sgm[s] = stats.sgm([self.table[p][s].charged_time(limit) for p in problems], self.shift)
-        best = min([v for v in sgm.values() if not math.isnan(v)], default=math.nan)
+        # Shifted geometric means of CPU time (the comparison's clock) and of wall time beside it, labelled.
+        sgm = {m: {s: math.nan for s in self.solvers} for m in ("cpu", "wall")}
+        for m in sgm:
+            for s in compared:
+                sgm[m][s] = stats.sgm([self.table[p][s].charged_time(limit, m) for p in problems], self.shift)
+        best = {m: min([v for v in sgm[m].values() if not math.isnan(v)], default=math.nan) for m in sgm}
+
+        def norm(m, s):
+            return sgm[m][s] / best[m] if best[m] and not math.isnan(best[m]) else math.nan
+
         rows, export = [], []
         for s in self.solvers:
             runs = [r for r in self.s.all if r.solver == s]
@@ -203,77 +212,96 @@ class Report:
             false_ok = sum(r.says and not r.ok for r in runs)
             false_fail = sum(r.ok and not r.says for r in runs)
             timeouts = sum(r.status == "timeout" for r in runs)
-            norm = sgm[s] / best if best and not math.isnan(best) else math.nan
             rows.append([s, len(runs), f"{ok}/{len(runs)} ({100 * ok / len(runs):.0f} %)",
                          f"{100 * correct / len(runs):.0f} %", false_ok, false_fail, timeouts,
-                         fmt(sgm[s], ".4g"), fmt(norm, ".2f")])
-            export.append([s, len(runs), ok, correct, false_ok, false_fail, timeouts, sgm[s], norm])
+                         fmt(sgm["cpu"][s], ".4g"), fmt(norm("cpu", s), ".2f"), fmt(sgm["wall"][s], ".4g"),
+                         fmt(norm("wall", s), ".2f")])
+            export.append([s, len(runs), ok, correct, false_ok, false_fail, timeouts, sgm["cpu"][s], norm("cpu", s),
+                           sgm["wall"][s], norm("wall", s)])
         self.add(table(["backend", "runs", "nlp_solved", "status correct", "says success, is not",
-                        "says failure, is solved", "timeouts", "SGM time [s]", "SGM / best"], rows))
+                        "says failure, is solved", "timeouts", "SGM CPU time [s]", "SGM CPU / best",
+                        "SGM wall time [s]", "SGM wall / best"], rows))
         left_out = [s for s in self.solvers if s not in compared]
         self.add(f"Status correct: the solver's verdict agrees with the verification. SGM: shifted geometric mean "
-                 f"of the median wall time per problem over the {len(problems)} problems "
+                 f"of the median **CPU time** per problem (`cpu_s`, the process's CPU time in the backend's solve; "
+                 f"the wall time `wall_s` beside it) over the {len(problems)} problems "
                  f"{'every backend' if not left_out else ', '.join(compared)} ran, a problem not solved "
-                 f"charged the time limit ({fmt(limit, 'g')} s); shift {self.shift:g} s."
+                 f"charged the time limit ({fmt(limit, 'g')} s); shift {self.shift:g} s. Every comparison of this "
+                 "report uses CPU time unless a column says wall: a busy machine inflates wall time by waiting, "
+                 "not CPU time (both are single-threaded runs)."
                  + (f" Left out of the means and the profile: {', '.join(f'{s} ({count[s]} problems)' for s in left_out)}."
                     if left_out else "") + "\n")
         self.problem_summary()
         with open(os.path.join(self.folder, "backend_summary.csv"), "w", newline="") as f:
             w = csv.writer(f)
             w.writerow(["backend", "runs", "verified", "status_correct", "false_success", "false_failure", "timeouts",
-                        f"sgm_time_s_shift_{self.shift:g}", "sgm_normalised"])
+                        f"sgm_cpu_s_shift_{self.shift:g}", "sgm_cpu_normalised", f"sgm_wall_s_shift_{self.shift:g}",
+                        "sgm_wall_normalised"])
             w.writerows(export)
-        if len(compared) > 1 and any(not math.isnan(v) for v in sgm.values()):
+        if len(compared) > 1 and any(not math.isnan(v) for v in sgm["cpu"].values()):
             name = "sgm.png"
-            figures.normalised_sgm({s: (sgm[s] / best) for s in compared if not math.isnan(sgm[s])},
-                                   self.fig(name), self.shift)
-            self.image(name, "normalised shifted geometric means")
-        # Dolan-More profile
+            figures.normalised_sgm({s: (sgm["cpu"][s] / best["cpu"]) for s in compared if not math.isnan(sgm["cpu"][s])},
+                                   self.fig(name), self.shift, "CPU time")
+            self.image(name, "normalised shifted geometric means of CPU time")
         if problems and len(compared) > 1:
-            taus, rho, ratios = stats.performance_profile(self.table, compared, problems)
-            name = "performance_profile.png"
-            figures.performance_profile(taus, rho, self.fig(name),
-                                        f"Dolan-Moré performance profile, {len(problems)} problems (wall time)")
-            self.add("### Performance profile\n")
-            self.image(name, "performance profile")
-            with open(os.path.join(self.folder, "performance_profile.csv"), "w", newline="") as f:
+            self.profiles(compared, problems)
+
+    def profiles(self, compared, problems):
+        """Dolan-Moré profiles by CPU time, wall time, iterations and evaluations (one figure, four panels); the
+        CPU-time profile exported as performance_profile.csv, each metric's as performance_profile_<metric>.csv."""
+        panels = {}
+        for metric in ("cpu", "wall", "iterations", "evaluations"):
+            taus, rho, ratios = stats.performance_profile(self.table, compared, problems, metric)
+            panels[metric] = (stats.METRICS[metric][0], taus, rho)
+            suffix = "" if metric == "cpu" else "_" + metric
+            with open(os.path.join(self.folder, f"performance_profile{suffix}.csv"), "w", newline="") as f:
                 w = csv.writer(f)
                 w.writerow(["tau"] + compared)
                 for i, t in enumerate(taus):
                     w.writerow([f"{t:.6g}"] + [f"{rho[s][i]:.6g}" for s in compared])
-            with open(os.path.join(self.folder, "performance_ratios.csv"), "w", newline="") as f:
+            with open(os.path.join(self.folder, f"performance_ratios{suffix}.csv"), "w", newline="") as f:
                 w = csv.writer(f)
                 w.writerow(["problem"] + compared)
                 for i, p in enumerate(problems):
                     w.writerow([problem_text(p)] + [f"{ratios[s][i]:.6g}" for s in compared])
-            self.add("ρ(τ): the fraction of problems a backend solves (verified) within τ times the fastest "
-                     "backend's time; exported as `performance_profile.csv` (and the ratios as "
-                     "`performance_ratios.csv`).\n")
+        name = "performance_profile.png"
+        figures.performance_profiles(panels, self.fig(name), f"Dolan-Moré performance profiles, {len(problems)} problems")
+        self.add("### Performance profile\n")
+        self.image(name, "performance profiles by CPU time, wall time, iterations and evaluations")
+        self.add("ρ(τ): the fraction of problems a backend solves (verified) within τ times the best backend's "
+                 "figure on that problem, by CPU time (the comparison's clock), wall time, iterations and "
+                 "evaluations (the last two are the same on a busy and an idle machine; an evaluation is one call "
+                 "of f, ∇f, c, J or H through the counting wrapper, whatever it costs). Exported as "
+                 "`performance_profile.csv` (CPU time) and `performance_profile_{wall,iterations,evaluations}.csv` "
+                 "(the ratios as `performance_ratios*.csv`).\n")
 
     def problem_summary(self):
         """problem_summary.csv: per problem and backend, in the report's order, what `throwbench suite --summary`
-        prints (bench/lib/suite_summary.cpp, the same rule: stats.Cell over the nlp_solved runs)."""
+        prints (bench/lib/suite_summary.cpp, the same rule: stats.Cell over the nlp_solved runs): its wall-time
+        figures and the CPU-time ones beside them (SummaryCell's cpu_*)."""
         rows = []
         for p in sorted(self.table, key=problem_text):
             cells = self.table[p]
-            solved = {s: c.time() for s, c in cells.items() if c.solved}
+            solved = {s: c.wall_time() for s, c in cells.items() if c.solved}
             best = min(solved.values(), default=math.nan)
             for s in self.solvers:
                 c = cells.get(s)
                 if not c:
                     continue
                 ok = [r for r in c.runs if r.ok]
-                t = c.time()
+                t = c.wall_time()
                 walls = stats.finite([r.wall_s for r in ok])
+                cpus = stats.finite([r.cpu_s for r in ok])
                 rows.append([problem_text(p), s, len(c.runs), len(ok), int(c.solved), t,
                              min(walls, default=math.nan), max(walls, default=math.nan),
                              stats.median([r.iterations for r in ok]),
                              t / best if c.solved and best > 0 else math.nan,
-                             t / solved["ipopt"] if c.solved and solved.get("ipopt", 0) > 0 else math.nan])
+                             t / solved["ipopt"] if c.solved and solved.get("ipopt", 0) > 0 else math.nan,
+                             c.time("cpu"), min(cpus, default=math.nan), max(cpus, default=math.nan)])
         with open(os.path.join(self.folder, "problem_summary.csv"), "w", newline="") as f:
             w = csv.writer(f, lineterminator="\n")
             w.writerow(["problem", "backend", "runs", "nlp_solved", "solved", "median_s", "min_s", "max_s", "iterations",
-                        "x_best", "x_ipopt"])
+                        "x_best", "x_ipopt", "cpu_median_s", "cpu_min_s", "cpu_max_s"])
             w.writerows([[f"{v:.10g}" if isinstance(v, float) else v for v in r] for r in rows])
 
     def repetitions(self):
@@ -286,68 +314,98 @@ class Report:
                 c = self.table[p].get(s)
                 if not c:
                     continue
-                w = c.walls()
+                w = c.cpus()
                 ok = sum(r.ok for r in c.runs)
                 rows.append([problem_text(p), s, len(w), f"{ok}/{len(w)}", fmt(stats.median(w), ".4g"),
                              fmt(min(stats.finite(w), default=math.nan), ".4g"),
-                             fmt(max(stats.finite(w), default=math.nan), ".4g"), fmt(stats.cv(w), ".1%")])
-        self.add(table(["problem", "backend", "repetitions", "verified", "median [s]", "min [s]", "max [s]", "CV"],
-                       rows))
+                             fmt(max(stats.finite(w), default=math.nan), ".4g"), fmt(stats.cv(w), ".1%"),
+                             fmt(stats.median(c.walls()), ".4g"), fmt(stats.cv(c.walls()), ".1%")])
+        self.add(table(["problem", "backend", "repetitions", "verified", "CPU median [s]", "CPU min [s]",
+                        "CPU max [s]", "CPU CV", "wall median [s]", "wall CV"], rows))
+        self.add("Every repetition (verified or not), CPU time `cpu_s` and wall time `wall_s` of the backend's "
+                 "solves; CV the coefficient of variation.\n")
 
     def time_split(self):
-        split = {}
+        """Issue 12's split per backend: evaluations, linear algebra, the rest of the solver. All three parts and
+        the total are the steady wall clock (t_eval_s: the counting wrapper's ScopedTimer; t_linalg_s: Ipopt's
+        TimingStatistics wall clock of MUMPS, the SQP's KKT factorizations and solves, SLSQP's time inside
+        nlopt_optimize outside the callbacks), so they are split against wall_s."""
+        per_backend, per_run = {}, []
         for s in self.solvers:
-            runs = [r for r in self.s.all if r.solver == s and r.status not in FAILED_TO_FINISH]
+            runs = [r for r in self.s.all if r.solver == s and r.status not in FAILED_TO_FINISH
+                    and not math.isnan(r.wall_s) and r.wall_s > 0]
             if not runs:
                 continue
-            ev = stats.median([r.t_eval_s for r in runs])
-            la = stats.median([r.t_linalg_s for r in runs])
-            wall = stats.median([r.wall_s for r in runs])
-            ev = 0.0 if math.isnan(ev) else ev
-            la = 0.0 if math.isnan(la) else la
-            split[s] = (ev, la, max(0.0, wall - ev - la))
-        if not split:
+            ev = sum(0.0 if math.isnan(r.t_eval_s) else r.t_eval_s for r in runs)
+            la = sum(0.0 if math.isnan(r.t_linalg_s) else r.t_linalg_s for r in runs)
+            wall = sum(r.wall_s for r in runs)
+            cpu = sum(stats.finite([r.cpu_s for r in runs]))
+            per_backend[s] = (ev, la, max(0.0, wall - ev - la), wall, cpu, len(runs))
+            for r in sorted(runs, key=lambda r: (problem_text(r.problem), r.repeat)):
+                if r.repeat != 1:
+                    continue
+                e = 0.0 if math.isnan(r.t_eval_s) else r.t_eval_s
+                li = 0.0 if math.isnan(r.t_linalg_s) else r.t_linalg_s
+                per_run.append((f"{r.scenario} {s}", s, e, li, max(0.0, r.wall_s - e - li), r.wall_s))
+        if not per_backend:
             return
         self.add("## Where the time goes\n")
         name = "time_split.png"
-        figures.time_split(split, self.fig(name))
-        self.image(name, "time split")
+        figures.time_split({k: v[:3] for k, v in per_backend.items()}, per_run, self.fig(name))
+        self.image(name, "time split per backend: evaluations, linear algebra, rest (wall clock)")
         rows = []
-        for s, (ev, la, rest) in split.items():
-            tot = ev + la + rest
-            rows.append([s, fmt(tot, ".4g"), f"{100 * ev / tot:.0f} %" if tot else "—",
-                         f"{100 * la / tot:.0f} %" if tot else "—", f"{100 * rest / tot:.0f} %" if tot else "—"])
-        self.add(table(["backend", "median wall [s]", "evaluations", "linear algebra", "rest"], rows))
-        self.add("Medians over each backend's finished runs (all scenarios): evaluation time is measured around every call of the "
-                 "NLP (f, ∇f, c, J, H, integrator included), linear algebra inside the solver where it can be "
-                 "timed.\n")
+        for s, (ev, la, rest, wall, cpu, n) in per_backend.items():
+            rows.append([s, n, fmt(wall, ".4g"), fmt(cpu, ".4g"), f"{100 * ev / wall:.0f} %", f"{100 * la / wall:.0f} %",
+                         f"{100 * rest / wall:.0f} %"])
+        self.add(table(["backend", "runs", "wall [s], summed", "CPU [s], summed", "evaluations", "linear algebra",
+                        "rest"], rows))
+        self.add("Sums over each backend's finished runs (every scenario it ran; the figure's right panel: each "
+                 "run's first repetition). **Which clock:** the three parts are wall-clock seconds of the steady "
+                 "clock, the clock of `wall_s`, and are shares of it: `t_eval_s` is measured around every call of "
+                 "the NLP (f, ∇f, c, J, H, the integrator inside them) by the counting wrapper every backend shares; "
+                 "`t_linalg_s` is Ipopt's own wall-clock timing of MUMPS (symbolic and numeric factorizations, "
+                 "back solves), the SQP's sparse KKT factorizations and solves, and for SLSQP the time inside "
+                 "NLopt outside the callbacks (its dense least-squares subproblems and BFGS updates: all of "
+                 "SLSQP's own work); the rest is the solver's remaining work (Ipopt's and the SQP's vector "
+                 "algebra, line searches, bookkeeping). There is no CPU-time split: on a busy machine each part "
+                 "includes its share of waiting (compare the CPU column with the wall column).\n")
 
     def convergence(self):
-        labels = sorted({r.scenario for r in self.s.all if "@" not in r.scenario})
-        done = False
-        for lab in labels:
-            rows = [r for r in self.s.all if r.scenario == lab and r.repeat == 1 and self.s.history.get(r.run_id)]
-            if not rows:
-                continue
-            # One setting per scenario: that of the representative run.
-            rep = self.representative(lab, need_trajectory=False) or rows[0]
-            rows = [r for r in rows if r.problem == rep.problem]
-            series = []
-            for r in sorted(rows, key=lambda r: (BACKEND_ORDER.get(r.backend, 9), r.solver)):
-                by_nlp = defaultdict(list)
-                for h in self.s.history[r.run_id]:
-                    by_nlp[h[0]].append(h)
-                for nlp, hs in by_nlp.items():
-                    lab_s = r.solver if len(by_nlp) == 1 else f"{r.solver} {nlp}"
-                    series.append((lab_s, r.solver, [h[1] for h in hs], [h[3] for h in hs], [h[4] for h in hs]))
+        """One figure per transcribed problem (scenario and variant, goal, integrator): every backend and setting
+        that ran (first repetition), in history.csv's verified measures (tbreport/convergence.py)."""
+        grouped = conv.groups(self.s.all, self.s.history)
+        if not grouped:
+            return
+        self.add("## Convergence\n")
+        self.add("One figure per problem (scenario with its variant, goal, integrator) with every backend and setting "
+                 "that ran on it (first repetition). Both measures are the **verified** ones of `history.csv` "
+                 "(`kkt_primal_inf`, `kkt_dual_inf`): `measure_kkt` at each iterate with least-squares multipliers, "
+                 "the rule `nlp_solved` applies to the returned point, so every backend is drawn in one scaling "
+                 "(each backend's own `primal_inf`, `dual_inf` stay in `history.csv`). Left against iterations, "
+                 "right against the CPU time of the solve; a pipeline's NLPs follow one another. Colour: the "
+                 "backend; line style: the NLP ((14)/(22)/(26) solid, (18)/(24) dashed, (20) dotted); marker: the "
+                 "setting (tolerance, start) where one backend ran several. Dashed black: the nlp_solved threshold "
+                 "10 × tol; dotted gray: the solver's tolerance. Ipopt's restoration-phase iterates belong to "
+                 "another NLP and have no verified measure (gaps in its lines); SLSQP's iterate is stamped when "
+                 "NLopt moves on from it, one trial evaluation later.\n")
+        labels = defaultdict(int)
+        for key in grouped:
+            labels[key[0]] += 1
+        for key in sorted(grouped, key=lambda k: (k[0], k[1], k[2])):
+            lab, goal, integ = key
+            series = conv.series_of(grouped[key], self.s.history, self.s.nlp_rows)
             if not series:
                 continue
-            if not done:
-                self.add("## Convergence\n")
-                done = True
-            name = f"convergence_{safe(lab)}.png"
-            figures.convergence(series, self.fig(name), problem_text(rep.problem))
-            self.image(name, f"convergence on {lab}")
+            name = f"convergence_{safe(lab)}" + ("" if labels[lab] == 1 else f"_g{fmt(goal, 'g')}_{integ}") + ".png"
+            title = f"{lab} (goal {fmt(goal, 'g')} m, {integ})"
+            verified = conv.figure(series, self.fig(name), title)
+            self.image(name, f"convergence on {title}")
+            gaps = sum(s["restoration_gaps"] for s in series)
+            if not verified:
+                self.add("(This folder's `history.csv` has no verified measures per iteration: the lines are each "
+                         "backend's own figures, in its own scaling.)\n")
+            elif gaps:
+                self.add(f"{gaps} iterates without a verified measure (restoration phase).\n")
 
     def solution_distance(self):
         rows = []
@@ -393,27 +451,36 @@ class Report:
                 continue
             points = defaultdict(list)
             for lab in labels:
-                n = self.s.num_variables(lab)
-                if not n:
-                    continue
                 for s in self.solvers:
                     c = [r for r in runs if r.scenario == lab and r.solver == s and r.status not in FAILED_TO_FINISH]
-                    if c:
-                        ok = [r for r in c if r.ok]
-                        points[s].append((n, stats.median([r.wall_s for r in (ok or c)]), bool(ok)))
+                    if not c:
+                        continue
+                    # n: the NLP's variables from runs.csv (overall row: summed over the pipeline), else result.json
+                    n = c[0].n if not math.isnan(c[0].n) else self.s.num_variables(lab)
+                    if not n:
+                        continue
+                    ok = [r for r in c if r.ok]
+                    points[s].append((n, stats.median([r.cpu_s for r in (ok or c)]), bool(ok)))
             if not any(len(v) >= 2 for v in points.values()):
                 continue
             if not done:
                 self.add("## Scaling with the horizon\n")
                 done = True
             name = f"scaling_{safe(key[0])}_{safe(key[2])}.png"
-            slopes = figures.scaling(points, self.fig(name))
+            slopes = figures.scaling(points, self.fig(name), figures.MIN_SCALING_SIZES)
             self.add(f"{key[0]} (goal {fmt(key[1], 'g')}, {key[2]}, tol {fmt(key[3], 'g')}, {key[4]}), horizon "
                      f"variants {', '.join(sorted(labels))}:\n")
-            self.image(name, "scaling")
-            self.add(table(["backend", "points", "fitted log-log slope k (time ~ n^k)"],
-                           [[s, len(points[s]), fmt(slopes.get(s), ".2f")] for s in self.solvers if s in points]))
-            self.add("A dense method's cubic linear algebra shows as a slope near 3; sparse methods stay near 1.\n")
+            self.image(name, "scaling: median CPU time against the number of variables, with the fitted power law")
+            self.add(table(["backend", "sizes", "fitted log-log slope k (CPU time ~ n^k)"],
+                           [[s, len({p[0] for p in points[s]}),
+                             fmt(slopes.get(s), ".2f") if s in slopes else
+                             f"— (needs {figures.MIN_SCALING_SIZES} sizes)"]
+                            for s in self.solvers if s in points]))
+            self.add(f"Median CPU time of the verified runs (of the finished ones where none is verified) against "
+                     f"the NLP's number of variables n; the slope is a least-squares fit of log t = k log n + b over "
+                     f"at least {figures.MIN_SCALING_SIZES} sizes, drawn as a line (two points always fit a line "
+                     "exactly, so they give no slope; `bench/matrices/scaling.toml` runs four). A dense method's "
+                     "cubic linear algebra shows as a slope near 3; sparse methods stay near 1.\n")
 
     def scenario_tables(self):
         self.add("## Results per scenario\n")
@@ -431,6 +498,7 @@ class Report:
                 cons = sum(r.consistent for r in g)
                 rows.append([fmt(key[0], "g"), key[1], key[2], key[3], fmt(key[4], "g"), key[5], status,
                              f"{ok}/{len(g)}", f"{cons}/{len(g)}", fmt(stats.median([r.iterations for r in g]), ".0f"),
+                             fmt(stats.median([r.cpu_s for r in g]), ".4g"),
                              fmt(stats.median([r.wall_s for r in g]), ".4g"),
                              fmt(stats.median([r.objective for r in g]), ".8g"),
                              fmt(max(stats.finite([r.primal_inf for r in g]), default=math.nan), ".1e"),
@@ -439,20 +507,22 @@ class Report:
                              fmt(min(stats.finite([r.min_margin_knots_Nm for r in g]), default=math.nan), ".4g"),
                              fmt(min(stats.finite([r.min_margin_fine_Nm for r in g]), default=math.nan), ".4g")])
             self.add(table(["goal", "backend", "integrator", "hessian", "tol", "start", "status", "nlp_solved",
-                            "plan_consistent", "iterations", "time [s]", "objective", "primal inf", "dual inf", "landing error [m]",
+                            "plan_consistent", "iterations", "CPU [s]", "wall [s]", "objective", "primal inf", "dual inf", "landing error [m]",
                             "min margin knots [N m]", "min margin fine [N m]"], rows))
             nl = [r for r in self.s.nlp_rows if r.scenario == lab]
             if len({r.nlp for r in nl}) > 1:
                 per = defaultdict(list)
                 for r in nl:
                     per[(r.nlp, r.solver)].append(r)
-                self.add(table(["NLP", "backend", "runs", "nlp_solved", "iterations", "time [s]", "objective"],
+                self.add(table(["NLP", "backend", "runs", "nlp_solved", "iterations", "CPU [s]", "wall [s]",
+                                "objective"],
                                [[k[0], k[1], len(v), sum(r.ok for r in v),
                                  fmt(stats.median([r.iterations for r in v]), ".0f"),
+                                 fmt(stats.median([r.cpu_s for r in v]), ".4g"),
                                  fmt(stats.median([r.wall_s for r in v]), ".4g"),
                                  fmt(stats.median([r.objective for r in v]), ".8g")]
                                 for k, v in sorted(per.items())]))
-        self.add("Medians over repetitions (iterations, time, objective, landing error), maxima of the verified "
+        self.add("Medians over repetitions (iterations, CPU and wall time of the solves, objective, landing error), maxima of the verified "
                  "infeasibilities, minima of the balance margins ('fine': the open-loop replay at 10× the knot "
                  "rate). The landing error and 'fine' margin are the open-loop replay's (they decide nothing; "
                  "the plan's own figures are in \"Verdicts per run\"). The objective of an overall row is the "
@@ -495,11 +565,13 @@ class Report:
                      f"open loop ({fmt(r.landing_error_exact_m, '.2e')} m from the exact release state), "
                      f"minimum balance margin {fmt(r.min_margin_knots_Nm, '.4g')} N m at the knots.\n")
             name = f"motion_{safe(lab)}.png"
-            figures.motion(robot, traj, rel, info.get("bounds"), self.fig(name), title)
+            figures.motion(robot, [(traj, rel, None)], info.get("bounds"), self.fig(name), title + "   (dashed: release)")
             self.image(name, f"motion of {lab}")
             name = f"snapshots_{safe(lab)}.png"
             figures.snapshots(robot, traj, rel, r.goal_m, self.fig(name), title)
             self.image(name, f"snapshots of {lab}")
+            self.animate(lab, robot, traj, rel, r)
+        self.approach_overlays(labels)
         # Balance on/off (Fig. 9): a scenario and its "-nobalance" twin.
         for lab in labels:
             twin = lab + "-nobalance"
@@ -514,6 +586,34 @@ class Report:
                 out_b = (b[1].get("validation") or {}).get("knots_outside_support", [])
                 self.add(f"Knots with the ZMP outside the support: {len(out_a)} with the balance constraint, "
                          f"{len(out_b)} without{(' (' + ', '.join(map(str, out_b[:20])) + ')') if out_b else ''}.\n")
+
+    def animate(self, lab, robot, traj, rel, r):
+        """An animated GIF of the motion (tbreport/animation.py), linked from the report."""
+        if not animation.available():
+            self.add("(No animation: python3-pil is not installed.)\n")
+            return
+        name = f"motion_{safe(lab)}.gif"
+        path = os.path.join(self.fig_dir, name)
+        frames = animation.motion_gif(robot, traj, rel, r.goal_m, path, f"{lab} ({r.backend})")
+        self.animations.append(name)
+        self.add(f"[Animation of the motion (GIF, {frames} frames)](figures/{name})\n")
+
+    def approach_overlays(self, labels):
+        """Approach 1 against Approach 2 on the same experiment (paper Fig. 8): "<x>-a1" beside "<x>-a2"."""
+        for lab in labels:
+            if "-a1" not in lab:
+                continue
+            twin = lab.replace("-a1", "-a2", 1)
+            if lab not in self.reps or twin not in self.reps:
+                continue
+            a, b = self.reps[lab], self.reps[twin]
+            self.add(f"### Approach 1 and Approach 2: {lab} vs {twin} (paper Fig. 8)\n")
+            name = f"approaches_{safe(lab)}_{safe(twin)}.png"
+            bounds = ((a[1].get("scenario_info") or {}).get("bounds"))
+            figures.motion(a[4], [(a[2], a[3], f"A1 ({lab})"), (b[2], b[3], f"A2 ({twin})")], bounds, self.fig(name),
+                           f"{lab} (blue) and {twin} (green): {a[0].backend} / {b[0].backend}, the runs shown above; "
+                           "line style: the component")
+            self.image(name, f"{lab} and {twin} overlaid")
 
     def max_range(self):
         self.mr = {}
@@ -546,12 +646,13 @@ class Report:
                          fmt(total_w, ".3g"), fmt(saving, ".2f") + "×", fmt(med, ".2f") + "×"])
             figs.append((f"max_range_{safe(name)}.png", mr, f"{scen}, {mr[0].get('backend', '')}"))
         self.add(table(["scenario", "backend", "integrator", "first goal [m]", "max goal cold", "max goal warm",
-                        "goals solved both ways", "cold total [s]", "warm total [s]", "saving (totals)",
+                        "goals solved both ways", "cold total wall [s]", "warm total wall [s]", "saving (totals)",
                         "saving (median ratio)"], rows))
         self.add("Goals increase in fixed steps from the start goal; the search begins at the first goal solved "
                  "(lower goals that fail are kept in the CSV) and ends at the first goal after it solved neither "
                  "cold nor warm; a warm solve starts from the previous goal's solution (primal and multipliers). "
-                 "The saving counts the goals solved both ways. The paper reports a 4× saving.\n")
+                 "The saving counts the goals solved both ways, in wall time (max-range's CSV records no CPU time). The "
+                 "paper reports a 4× saving.\n")
         for name, mr, title in figs:
             figures.max_range(mr, self.fig(name), title)
             self.image(name, title)
@@ -733,7 +834,7 @@ def main():
     a = ap.parse_args()
     rep = Report(a.folder, a.shift)
     path = rep.render()
-    print(f"report: {path} ({len(rep.figures)} figures in {rep.fig_dir})")
+    print(f"report: {path} ({len(rep.figures)} figures and {len(rep.animations)} animations in {rep.fig_dir})")
 
 
 if __name__ == "__main__":

@@ -16,7 +16,7 @@ PACKAGES=(
   libcli11-dev             # command line
   libtomlplusplus-dev      # robot, scenario and matrix files
   nlohmann-json3-dev       # JSON output
-  python3 python3-matplotlib python3-numpy  # reports/ (Debian's /usr/bin/python3)
+  python3 python3-matplotlib python3-numpy python3-pil  # reports/ (Debian's /usr/bin/python3; PIL: the GIFs)
 )
 
 missing=()

@@ -28,9 +28,13 @@
 #include <vector>
 
 #include <IpIpoptApplication.hpp>
+#include <IpIpoptCalculatedQuantities.hpp>
 #include <IpIpoptData.hpp>
+#include <IpNLPScaling.hpp>
+#include <IpOrigIpoptNLP.hpp>
 #include <IpSolveStatistics.hpp>
 #include <IpTNLP.hpp>
+#include <IpTNLPAdapter.hpp>
 
 #include "backends/ipopt/ipopt_solver.hpp"
 #include "backends/nlp/run_solve.hpp"
@@ -224,19 +228,25 @@ class TnlpAdapter final : public Ipopt::TNLP {
     objective = obj_value;
   }
 
-  bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number obj_value, Number inf_pr, Number inf_du,
-                             Number mu, Number, Number, Number, Number alpha_pr, Index, const Ipopt::IpoptData*,
-                             Ipopt::IpoptCalculatedQuantities*) override {
+  bool intermediate_callback(Ipopt::AlgorithmMode mode, Index iter, Number obj_value, Number inf_pr, Number inf_du,
+                             Number mu, Number, Number, Number, Number alpha_pr, Index, const Ipopt::IpoptData* ip_data,
+                             Ipopt::IpoptCalculatedQuantities* ip_cq) override {
     IterationRecord r;
     r.iter = iter;
     r.objective = obj_value;
     r.primal_inf = inf_pr;
     r.dual_inf = inf_du;
     r.step_length = alpha_pr;  // d_norm (the callback's 7th argument) is the search direction in Ipopt's own
-                               // scaled space before alpha: not the step taken, so step_norm stays NaN
+                               // scaled space before alpha: not the step taken; step_norm comes from the iterates
     r.barrier_mu = mu;
     r.qp_iterations = 0;
-    history.push_back(r);
+    const double* w = iterate(mode, ip_data, ip_cq);
+    stamp_iteration(r, clock_, w, nlp_.num_variables());
+    if (w != nullptr) {
+      r.step_norm = last_w_.size() == r.w.size() ? (r.w - last_w_).lpNorm<Eigen::Infinity>() : 0.0;
+      last_w_ = r.w;
+    }
+    history.push_back(std::move(r));
     if (clock_.wall_s() >= options_.time_limit_s) {
       time_limit_hit = true;
       return false;
@@ -245,6 +255,22 @@ class TnlpAdapter final : public Ipopt::TNLP {
   }
 
  private:
+  // The current iterate in the NLP's own variables, or nullptr. Ipopt 3.11's callback passes none
+  // (get_curr_iterate came with 3.14): in the regular mode the internal x (scaled, fixed variables removed)
+  // is mapped back through the NLP scaling and the TNLP adapter; the restoration phase's iterate lives in
+  // another NLP and is not given.
+  const double* iterate(Ipopt::AlgorithmMode mode, const Ipopt::IpoptData* data, Ipopt::IpoptCalculatedQuantities* cq) {
+    if (mode != Ipopt::RegularMode || data == nullptr || cq == nullptr || Ipopt::IsNull(data->curr())) return nullptr;
+    auto* orig = dynamic_cast<Ipopt::OrigIpoptNLP*>(Ipopt::GetRawPtr(cq->GetIpoptNLP()));
+    if (orig == nullptr) return nullptr;
+    auto* adapter = dynamic_cast<Ipopt::TNLPAdapter*>(Ipopt::GetRawPtr(orig->nlp()));
+    if (adapter == nullptr) return nullptr;
+    const Ipopt::SmartPtr<const Ipopt::Vector> x = orig->NLP_scaling()->unapply_vector_scaling_x(data->curr()->x());
+    iterate_.resize(nlp_.num_variables());
+    adapter->ResortX(*x, iterate_.data());
+    return iterate_.data();
+  }
+
   // An exception must not unwind through Ipopt (nor MUMPS below it): it becomes a failed evaluation,
   // which Ipopt handles (a cut step in the line search, or an error status), and is recorded.
   template <class F>
@@ -267,6 +293,8 @@ class TnlpAdapter final : public Ipopt::TNLP {
   const SolverOptions& options_;
   bool exact_hessian_;
   const Stopwatch& clock_;
+  Eigen::VectorXd iterate_;  ///< the last iterate mapped back (iterate())
+  Eigen::VectorXd last_w_;   ///< the last recorded iterate (step_norm; none across the restoration phase)
 };
 
 /// Checks what Ipopt would otherwise trust blindly (sparsity indices, warm-start sizes).

@@ -7,6 +7,12 @@
 
 namespace tb {
 
+void stamp_iteration(IterationRecord& r, const Stopwatch& clock, const double* w, long n) {
+  r.wall_s = clock.wall_s();
+  r.cpu_s = clock.cpu_s();
+  if (w != nullptr) r.w = Eigen::Map<const Eigen::VectorXd>(w, n);
+}
+
 std::string to_string(Termination t) {
   switch (t) {
     case Termination::kSuccess: return "success";

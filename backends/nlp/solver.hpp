@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "backends/nlp/nlp.hpp"
+#include "problem/common/clock.hpp"
 
 namespace tb {
 
@@ -70,7 +71,22 @@ struct IterationRecord {
   double barrier_mu = std::numeric_limits<double>::quiet_NaN();  ///< barrier parameter (interior point)
   double penalty = std::numeric_limits<double>::quiet_NaN();     ///< merit-function penalty parameter (SQP)
   int qp_iterations = 0;   ///< inner QP iterations (SQP) or 0
+  /// Seconds since the solve's start when the iterate was recorded: the steady wall clock and the process's
+  /// CPU time (the Stopwatch of run_solve), so that convergence can be drawn against time.
+  double wall_s = std::numeric_limits<double>::quiet_NaN();
+  double cpu_s = std::numeric_limits<double>::quiet_NaN();
+  /// The verified measures at this iterate (measure_kkt with least-squares multipliers and the verified
+  /// rule's options, taken after the solve by the caller from `w`): one scaling for every backend. NaN where
+  /// the backend gives no iterate (Ipopt's restoration phase).
+  double kkt_primal_inf = std::numeric_limits<double>::quiet_NaN();
+  double kkt_dual_inf = std::numeric_limits<double>::quiet_NaN();
+  /// The iterate in the NLP's own variables, kept until those measures are taken and then emptied; empty when
+  /// the backend does not give one.
+  Eigen::VectorXd w = Eigen::VectorXd();
 };
+
+/// Stamps r with the solve's elapsed wall and CPU time and keeps the iterate w (n values; nullptr: none).
+void stamp_iteration(IterationRecord& r, const Stopwatch& clock, const double* w, long n);
 
 struct SolveSummary {
   std::string backend;                ///< "ipopt", "slsqp", "sqp"

@@ -80,6 +80,7 @@ enum class ForcedReason { kNone, kIterationLimit, kEvaluationError };
 // same point; values are evaluated once per point and shared.
 struct Problem {
   CountingNlp* nlp = nullptr;
+  const Stopwatch* clock = nullptr;  // the solve's (run_solve), for the records' times
   nlopt_opt opt = nullptr;
   int n = 0, m = 0;
   Vec w_l, w_u, g_l, g_u;
@@ -176,7 +177,9 @@ struct Problem {
     r.dual_inf = std::numeric_limits<double>::quiet_NaN();
     r.step_norm = accepted == 0 ? 0.0 : (xr - x_accepted).lpNorm<Eigen::Infinity>();  // NLopt reports no alpha
     r.qp_iterations = 0;
-    history.push_back(r);
+    // Stamped when SLSQP has moved on from the point (accept_pending): one trial evaluation after it.
+    stamp_iteration(r, *clock, xr.data(), xr.size());
+    history.push_back(std::move(r));
     if (accepted > 0) x_prev_accepted = x_accepted;
     x_accepted = xr, f_accepted = fr, viol_accepted = viol;
     if (print_level > 0)
@@ -337,6 +340,7 @@ class SlsqpRun {
            const KktOptions& ko)
       : raw_(raw), nlp_(nlp), so_(so), o_(o), clock_(clock), ko_(ko) {
     p_.nlp = &nlp;
+    p_.clock = &clock;
   }
   ~SlsqpRun() {
     if (opt_) nlopt_destroy(opt_);

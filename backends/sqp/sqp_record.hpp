@@ -17,8 +17,8 @@ bool qp_failed(const QpResult& r, double time_limit_s, SolveSummary& s);
 
 class IterationLog {
  public:
-  IterationLog(const SolverOptions& so, const SqpOptions& o, Clock::time_point deadline)
-      : so_(so), o_(o), deadline_(deadline) {}
+  IterationLog(const SolverOptions& so, const SqpOptions& o, Clock::time_point deadline, const Stopwatch& clock)
+      : so_(so), o_(o), deadline_(deadline), clock_(clock) {}
   /// Measures the KKT error at the iterate and appends iteration iter() to s.history (and prints it):
   /// alpha the step length that led here, nu_qp the QP's elastic weight, qp_its its iterations.
   void record(const SqpIterate& it, SolveSummary& s, double alpha, double nu_qp, int qp_its, double delta);
@@ -41,6 +41,7 @@ class IterationLog {
   const SolverOptions& so_;
   const SqpOptions& o_;
   Clock::time_point deadline_;
+  const Stopwatch& clock_;
   int iter_ = 0;
   KktError err_;
   Eigen::VectorXd last_w_, before_last_w_;  ///< the recorded iterates (step_norm; take_back restores)

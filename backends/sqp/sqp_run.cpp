@@ -8,13 +8,13 @@
 
 namespace tb::sqp {
 
-SqpRun::SqpRun(Nlp& nlp, const SolverOptions& so, const SqpOptions& o, Clock::time_point t0)
+SqpRun::SqpRun(Nlp& nlp, const SolverOptions& so, const SqpOptions& o, const Stopwatch& clock)
     : so_(so),
       o_(o),
-      deadline_(t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(so.time_limit_s))),
+      deadline_(clock.started() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(so.time_limit_s))),
       it_(nlp),
       ls_(so, o, deadline_),
-      log_(so, o, deadline_),
+      log_(so, o, deadline_, clock),
       last_nu_qp_(std::numeric_limits<double>::quiet_NaN()) {}
 
 bool SqpRun::setup(SolveSummary& s) {

@@ -19,8 +19,9 @@ namespace tb::sqp {
 
 class SqpRun {
  public:
-  /// t0: the start of the solve, from which SolverOptions::time_limit_s counts.
-  SqpRun(Nlp& nlp, const SolverOptions& so, const SqpOptions& o, Clock::time_point t0);
+  /// clock: started at the start of the solve, from which SolverOptions::time_limit_s counts (and the
+  /// records' times).
+  SqpRun(Nlp& nlp, const SolverOptions& so, const SqpOptions& o, const Stopwatch& clock);
   /// The iteration from the start point to a status in s (throws EvalError, InputError).
   void run(SolveSummary& s);
   /// Last iterate into the summary (also after an exception).

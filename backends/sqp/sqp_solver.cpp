@@ -20,7 +20,7 @@ class SqpSolver final : public Solver {
 
   SolveSummary solve(Nlp& inner, const SolverOptions& options) override {
     return run_solve("sqp", inner, options, [&](CountingNlp& nlp, const Stopwatch& clock, SolveSummary& s) {
-      SqpRun run(nlp, options, o_, clock.started());
+      SqpRun run(nlp, options, o_, clock);
       try {
         run.run(s);
       } catch (const InputError& e) {

@@ -105,6 +105,7 @@ class Runner {
     }
     const double tol = r_.config.solver.tol;
     run.verified = measure_kkt(nlp, run.summary.w, nullptr, verification_options(tol));
+    measure_history(nlp, tol, run.summary.history);
     run.success = verified_success(run.verified.primal_inf, run.verified.dual_inf, run.summary.objective, tol);
     run.trajectory = nlp.unpack(run.summary.w);
     r_.wall_s += run.summary.wall_s;
@@ -151,6 +152,17 @@ IntegratorOptions cvodes_options(double rtol, double atol) {
 
 IntegratorOptions resim_options() { return cvodes_options(1e-10, 1e-12); }
 IntegratorOptions resim_check_options() { return cvodes_options(1e-8, 1e-10); }
+
+void measure_history(Nlp& nlp, double tol, std::vector<IterationRecord>& history) {
+  const KktOptions options = verification_options(tol);
+  for (IterationRecord& h : history) {
+    if (h.w.size() != nlp.num_variables()) continue;
+    const KktMeasure k = measure_kkt(nlp, h.w, nullptr, options);
+    h.kkt_primal_inf = k.primal_inf;
+    h.kkt_dual_inf = k.dual_inf;
+    h.w.resize(0);
+  }
+}
 
 KktOptions verification_options(double tol) {
   KktOptions o;

@@ -53,6 +53,13 @@ IntegratorOptions resim_check_options();
 ///   unscaled where a dense QR gives 2.7e-6 and 1e-13 gives 2.4e-6).
 KktOptions verification_options(double tol);
 
+/// The verified measures at every recorded iterate (IterationRecord::kkt_primal_inf, kkt_dual_inf):
+/// measure_kkt on `nlp` (not the solver's counted wrapper, after the solve's clocks stopped) with
+/// least-squares multipliers and verification_options(tol), the rule nlp_solved applies to the returned point,
+/// so that every backend's convergence is drawn in one scaling. Each record's iterate `w` is emptied; a
+/// record without one keeps NaN.
+void measure_history(Nlp& nlp, double tol, std::vector<IterationRecord>& history);
+
 /// Number of NLPs in an approach's pipeline, approach_nlps(approach).size(): 3 for Approach 0, 2 for
 /// Approach 1, 1 for Approach 2; throws std::invalid_argument for another approach.
 int pipeline_length(int approach);

@@ -206,7 +206,8 @@ std::vector<HistoryRow> get_history(const Json& j) {
   const auto it = j.find("history");
   if (it == j.end() || !it->is_array()) return rows;
   for (const Json& r : *it) {
-    if (!r.is_array() || r.size() != history_columns().size()) continue;
+    // Records from before the times and verified measures have their first 10 columns.
+    if (!r.is_array() || r.size() < 10 || r.size() > history_columns().size()) continue;
     auto text = [&](std::size_t i) { return r[i].is_string() ? r[i].get<std::string>() : r[i].dump(); };
     HistoryRow h;
     h.nlp = text(0);
@@ -219,6 +220,12 @@ std::vector<HistoryRow> get_history(const Json& j) {
     h.it.barrier_mu = read_number(text(7));
     h.it.penalty = read_number(text(8));
     h.it.qp_iterations = static_cast<int>(read_number(text(9)));
+    if (r.size() == history_columns().size()) {
+      h.it.wall_s = read_number(text(10));
+      h.it.cpu_s = read_number(text(11));
+      h.it.kkt_primal_inf = read_number(text(12));
+      h.it.kkt_dual_inf = read_number(text(13));
+    }
     rows.push_back(h);
   }
   return rows;
@@ -269,10 +276,14 @@ const std::vector<ColumnDoc>& history_column_docs() {
       {"primal_inf", "mixed", "the backend's own largest constraint / bound violation at the iterate"},
       {"dual_inf", "", "the backend's own stationarity error in its own scaling (Ipopt's inf_du, the SQP's scaled one; empty for SLSQP, which has none)"},
       {"step_length", "", "the line search's accepted step length alpha in [0, 1] that led to the iterate (Ipopt's alpha_pr, the SQP's alpha; empty for SLSQP: NLopt reports none)"},
-      {"step_norm", "mixed", "||w_k - w_{k-1}||_inf, the step taken in the NLP's variables (SQP, SLSQP; 0 at the start point; empty for Ipopt, whose callback does not give its iterates)"},
+      {"step_norm", "mixed", "||w_k - w_{k-1}||_inf, the step taken in the NLP's variables (every backend; 0 at the start point; for Ipopt empty in its restoration phase, whose iterates are not the NLP's)"},
       {"barrier_mu", "", "the barrier parameter mu (Ipopt; empty for the others)"},
       {"penalty", "", "the merit function's penalty parameter (SQP; empty for the others)"},
       {"qp_iterations", "count", "inner QP iterations of the step (SQP; 0 for the others)"},
+      {"wall_s", "s", "wall time since the NLP's solve began, when the iterate was recorded (steady clock)"},
+      {"cpu_s", "s", "the process's CPU time since the NLP's solve began, when the iterate was recorded"},
+      {"kkt_primal_inf", "mixed", "the verified largest violation of bounds and constraints at the iterate (measure_kkt, as runs.csv's primal_inf), each row in its own unit; empty where the backend gives no iterate (Ipopt's restoration phase)"},
+      {"kkt_dual_inf", "", "the verified scaled stationarity error at the iterate (measure_kkt with least-squares multipliers, the rule of nlp_solved, as runs.csv's dual_inf): one scaling for every backend; empty where the backend gives no iterate"},
   };
   return c;
 }
@@ -298,7 +309,11 @@ std::vector<std::string> history_fields(const HistoryRow& h) {
           opt(h.it.step_norm),
           opt(h.it.barrier_mu),
           opt(h.it.penalty),
-          std::to_string(h.it.qp_iterations)};
+          std::to_string(h.it.qp_iterations),
+          opt(h.it.wall_s),
+          opt(h.it.cpu_s),
+          opt(h.it.kkt_primal_inf),
+          opt(h.it.kkt_dual_inf)};
 }
 
 void sum_over_nlps(RunRecord& record) {

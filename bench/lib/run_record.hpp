@@ -52,7 +52,8 @@ struct HistoryRow {
   IterationRecord it;
 };
 /// history.csv's columns with unit and meaning (solve's; the suite's puts run_id in front): nlp, iter,
-/// objective, primal_inf, dual_inf, step_length, step_norm, barrier_mu, penalty, qp_iterations.
+/// objective, primal_inf, dual_inf, step_length, step_norm, barrier_mu, penalty, qp_iterations, wall_s, cpu_s,
+/// kkt_primal_inf, kkt_dual_inf.
 const std::vector<ColumnDoc>& history_column_docs();
 /// Their names, in order.
 const std::vector<std::string>& history_columns();

@@ -21,6 +21,12 @@ NUMERIC = {"delta_s", "T_t_s", "rk4_substeps", "rtol", "atol", "constraints_at_i
            "exec_min_support_force_N", "exec_tracking_torque_max_Nm", "exec_end_qdot_norm", "landing_sensitivity"}
 
 
+# history.csv's columns as Suite.history keeps them (index = position in each row's tuple).
+HISTORY = ("nlp", "iter", "objective", "primal_inf", "dual_inf", "step_length", "step_norm", "wall_s", "cpu_s",
+           "kkt_primal_inf", "kkt_dual_inf")
+H = {k: i for i, k in enumerate(HISTORY)}
+
+
 def num(text):
     """A CSV field as float; NaN when empty or not a number."""
     if text is None or text == "":
@@ -92,10 +98,11 @@ class Suite:
         if os.path.exists(hp):
             with open(hp, newline="") as f:
                 for r in csv.DictReader(f):
+                    # (nlp, iter, objective, primal_inf, dual_inf, step_length, step_norm, wall_s, cpu_s,
+                    #  kkt_primal_inf, kkt_dual_inf): HISTORY's order; NaN for a column an older file lacks.
                     self.history[r["run_id"]].append(
-                        (r["nlp"], int(num(r["iter"])) if r["iter"] else 0, num(r["objective"]),
-                         num(r["primal_inf"]), num(r["dual_inf"]), num(r.get("step_length")),
-                         num(r.get("step_norm"))))
+                        (r["nlp"], int(num(r["iter"])) if r["iter"] else 0) +
+                        tuple(num(r.get(k)) for k in HISTORY[2:]))
         self._results = {}
         self._traj = {}
         self.max_range = self._load_max_range()

@@ -30,6 +30,22 @@ def sgm(values, shift):
     return float(math.exp(np.mean(np.log(np.array(v) + shift))) - shift)
 
 
+# What a comparison measures per run (runs.csv's overall row). CPU time first: the suite's machine may be busy,
+# and the process's CPU time is what the load changes least; iterations and evaluations no load changes.
+METRICS = {
+    "cpu": ("CPU time", "s", lambda r: r.cpu_s),
+    "wall": ("wall time", "s", lambda r: r.wall_s),
+    "iterations": ("iterations", "", lambda r: r.iterations),
+    "evaluations": ("evaluations (f + ∇f + c + J + H calls)", "",
+                    lambda r: r.f_evals + r.grad_evals + r.con_evals + r.jac_evals + r.hess_evals),
+}
+DEFAULT_METRIC = "cpu"
+
+
+def value(run, metric=DEFAULT_METRIC):
+    return METRICS[metric][2](run)
+
+
 class Cell:
     """All repetitions of one solver on one problem."""
 
@@ -41,16 +57,23 @@ class Cell:
         """Solved when at least half of the repetitions were verified successes."""
         return sum(r.ok for r in self.runs) * 2 >= len(self.runs) and any(r.ok for r in self.runs)
 
-    def time(self):
-        """Median wall time over the verified repetitions (NaN when not solved)."""
-        return median([r.wall_s for r in self.runs if r.ok]) if self.solved else math.nan
+    def time(self, metric=DEFAULT_METRIC):
+        """Median of the metric (default CPU time) over the verified repetitions (NaN when not solved)."""
+        return median([value(r, metric) for r in self.runs if r.ok]) if self.solved else math.nan
 
-    def charged_time(self, limit):
-        """Median over repetitions of wall time, a failed repetition charged the time limit."""
-        return median([r.wall_s if r.ok else limit for r in self.runs])
+    def wall_time(self):
+        """Median wall time over the verified repetitions, the rule of `suite --summary` (NaN when not solved)."""
+        return self.time("wall")
+
+    def charged_time(self, limit, metric=DEFAULT_METRIC):
+        """Median over repetitions of the metric, a failed repetition charged `limit`."""
+        return median([value(r, metric) if r.ok else limit for r in self.runs])
 
     def walls(self):
         return [r.wall_s for r in self.runs]
+
+    def cpus(self):
+        return [r.cpu_s for r in self.runs]
 
 
 def cells(all_rows):
@@ -72,15 +95,19 @@ def common_problems(table, solvers):
     return [p for p, row in table.items() if all(s in row for s in solvers)]
 
 
-def performance_profile(table, solvers, problems):
-    """Dolan-More: ratios r_ps = t_ps / min_s t_ps (inf when unsolved); returns (taus, {solver: rho(tau)})."""
+def performance_profile(table, solvers, problems, metric=DEFAULT_METRIC):
+    """Dolan-More: ratios r_ps = m_ps / min_s m_ps of the metric (inf when unsolved); returns (taus, {solver:
+    rho(tau)}, ratios)."""
     ratios = {s: [] for s in solvers}
     for p in problems:
-        times = {s: table[p][s].time() for s in solvers}
+        times = {s: table[p][s].time(metric) for s in solvers}
         best = min([t for t in times.values() if not math.isnan(t)], default=math.nan)
         for s in solvers:
             t = times[s]
-            ratios[s].append(math.inf if math.isnan(t) or math.isnan(best) else t / best)
+            if math.isnan(t) or math.isnan(best):
+                ratios[s].append(math.inf)
+            else:  # a metric of 0 (no iteration) ties with the best
+                ratios[s].append(1.0 if t <= best else t / best)
     finite_r = [r for s in solvers for r in ratios[s] if not math.isinf(r)]
     r_max = max(finite_r + [1.0])
     taus = np.unique(np.concatenate([[1.0], np.sort(finite_r), [max(2.0, r_max * 1.5)]]))

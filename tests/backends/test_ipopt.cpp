@@ -65,9 +65,17 @@ void expect_known_optimum(const DenseNlp& p, const SolveSummary& s, int min_iter
     EXPECT_TRUE(std::isnan(r.penalty));
     EXPECT_GE(r.step_length, 0);
     EXPECT_LE(r.step_length, 1);
-    EXPECT_TRUE(std::isnan(r.step_norm));
     EXPECT_EQ(r.qp_iterations, 0);
+    // The iterate mapped back from Ipopt's internal one (regular mode), with its time and the step taken.
+    ASSERT_EQ(r.w.size(), s.w.size()) << "iterate at iter " << r.iter;
+    EXPECT_GE(r.step_norm, 0) << "iter " << r.iter;
+    EXPECT_GE(r.cpu_s, 0);
+    EXPECT_LE(r.wall_s, s.wall_s);
   }
+  EXPECT_EQ(s.history.front().step_norm, 0.0);
+  // The last iterate is the point Ipopt returns, up to its final projection into the original bounds
+  // (honor_original_bounds; its bounds are relaxed by bound_relax_factor = 1e-8 while it iterates).
+  EXPECT_LE((s.history.back().w - s.w).lpNorm<Eigen::Infinity>(), 1e-7 * std::max(1.0, s.w.lpNorm<Eigen::Infinity>()));
 }
 
 /// Stationarity of the Lagrangian in Ipopt's (and backends/nlp/kkt.hpp's) sign convention:

@@ -31,6 +31,13 @@ void expect_history_consistent(const SolveSummary& s) {
     EXPECT_EQ(s.history[k].iter, static_cast<int>(k));
     EXPECT_TRUE(std::isnan(s.history[k].dual_inf));
     EXPECT_GE(s.history[k].primal_inf, 0.0);
+    // The accepted iterate and its times (the verified measure per iteration is taken from it).
+    ASSERT_EQ(s.history[k].w.size(), s.w.size());
+    EXPECT_GE(s.history[k].cpu_s, 0.0);
+    if (k > 0) {
+      EXPECT_NEAR((s.history[k].w - s.history[k - 1].w).lpNorm<Eigen::Infinity>(), s.history[k].step_norm, 1e-15);
+      EXPECT_GE(s.history[k].wall_s, s.history[k - 1].wall_s);
+    }
   }
   EXPECT_EQ(s.history[0].step_norm, 0.0);
   EXPECT_TRUE(std::isnan(s.history[0].step_length));

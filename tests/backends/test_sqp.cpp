@@ -89,7 +89,13 @@ TEST(Sqp, HistoryIsRecorded) {
     EXPECT_GT(r.qp_iterations, 0);
     EXPECT_GE(r.penalty, 0.0);
     EXPECT_TRUE(std::isfinite(r.dual_inf));
+    // The iterate and its times, for the verified measure per iteration (bench/lib measure_history).
+    ASSERT_EQ(r.w.size(), s.w.size());
+    EXPECT_NEAR((r.w - s.history[k - 1].w).lpNorm<Eigen::Infinity>(), r.step_norm, 1e-15);
+    EXPECT_GE(r.wall_s, s.history[k - 1].wall_s);
+    EXPECT_GE(r.cpu_s, 0.0);
   }
+  EXPECT_EQ((s.history.back().w - s.w).lpNorm<Eigen::Infinity>(), 0.0);
   EXPECT_NEAR(s.history.back().objective, s.objective, 1e-12);
   EXPECT_GT(s.t_linalg_s, 0.0);
   EXPECT_LE(s.t_linalg_s, s.wall_s);

@@ -41,8 +41,35 @@ TEST(Report, RendersFromTheFixtureFolder) {
         "### Performance profile", "## Maximum reachable goal (max-range)", "## Results per scenario",
         "### paper-a2-torque70-nobalance", "## Time per run over repetitions", "## Where the time goes",
         "## Convergence", "## How far apart the backends' solutions are", "## Scaling with the horizon",
-        "## Solved scenarios: the motions", "### Balance constraint on and off"})
+        "## Solved scenarios: the motions", "### Balance constraint on and off",
+        "### Approach 1 and Approach 2: paper-a1 vs paper-a2 (paper Fig. 8)"})
     EXPECT_NE(md.find(heading), std::string::npos) << heading;
+  // Means and tables in CPU time, labelled, with wall time beside; the time split names its clock.
+  for (const char* text : {"| SGM CPU time [s] | SGM CPU / best | SGM wall time [s] | SGM wall / best |",
+                           "| CPU median [s] | CPU min [s] | CPU max [s] | CPU CV | wall median [s] | wall CV |",
+                           "| iterations | CPU [s] | wall [s] | objective |", "**Which clock:**",
+                           "| backend | sizes | fitted log-log slope k (CPU time ~ n^k) |"})
+    EXPECT_NE(md.find(text), std::string::npos) << text;
+  // The split of the fixture's SQP: evaluations 45 %, linear algebra 30 %, the rest 25 % of its wall time.
+  EXPECT_NE(md.find("| sqp | 5 | 3.626 | 3.589 | 45 % | 30 % | 25 % |"), std::string::npos) << md;
+  // Scaling: three sizes give a fitted slope (the fixture's SQP: time ~ f^1.05 for 9N + 6 variables).
+  EXPECT_NE(md.find("| sqp | 3 | 1.54 |"), std::string::npos);
+  // One convergence figure per problem, variants included, every backend on it (SLSQP's delta = 0.05 run).
+  for (const char* f : {"convergence_paper-a1.png", "convergence_paper-a2.png", "convergence_paper-a2_delta_0.05.png",
+                        "convergence_paper-a2_delta_0.0125.png", "approaches_paper-a1_paper-a2.png"})
+    EXPECT_NE(md.find(std::string("(figures/") + f + ")"), std::string::npos) << f;
+  EXPECT_NE(md.find("Both measures are the **verified** ones"), std::string::npos);
+  // An animation (GIF) of each solved motion, linked.
+  const std::regex gif(R"(\[Animation of the motion \(GIF, (\d+) frames\)\]\((figures/[^)]+\.gif)\))");
+  int gifs = 0;
+  for (auto it = std::sregex_iterator(md.begin(), md.end(), gif); it != std::sregex_iterator(); ++it) {
+    const fs::path p = dir / (*it)[2].str();
+    ASSERT_TRUE(fs::exists(p)) << p;
+    EXPECT_EQ(read(p).substr(0, 6), "GIF89a") << p;
+    EXPECT_GT(std::stoi((*it)[1].str()), 10);
+    ++gifs;
+  }
+  EXPECT_EQ(gifs, 4);  // paper-a1, paper-a2, paper-a2-torque70 and its -nobalance twin
 
   // Every figure the report links exists and is a PNG.
   const std::regex img(R"(!\[[^\]]*\]\((figures/[^)]+\.png)\))");
@@ -54,8 +81,9 @@ TEST(Report, RendersFromTheFixtureFolder) {
     EXPECT_EQ(head, std::string("\x89PNG\r\n\x1a\n", 8)) << p;
     ++images;
   }
-  // profile, SGM, time split, 3 convergence, scaling, 3 motions + 3 snapshot strips, balance, max range
-  EXPECT_EQ(images, 15);
+  // profiles, SGM, time split, 6 convergence (4 scenarios, 2 variants), scaling, 4 motions + 4 snapshot strips,
+  // the A1-vs-A2 overlay, balance, max range
+  EXPECT_EQ(images, 21);
 
   // The paper's row for Approach 2 and ours beside it: max goal 13.1 from the fixture's max-range file.
   EXPECT_NE(md.find("| Approach 2, bounds (28) | 13 | 13.1 | (4.6793, 0.3393) |"), std::string::npos);
@@ -84,7 +112,23 @@ TEST(Report, RendersFromTheFixtureFolder) {
   const tb::CsvTable sum = tb::read_csv((dir / "backend_summary.csv").string());
   ASSERT_EQ(sum.rows.size(), 3u);
   EXPECT_EQ(sum.rows[1][0], "sqp");
-  EXPECT_NEAR(std::stod(sum.rows[1][sum.column("sgm_normalised")]), 1.0, 1e-12);
+  EXPECT_NEAR(std::stod(sum.rows[1][sum.column("sgm_cpu_normalised")]), 1.0, 1e-12);
+  EXPECT_NEAR(std::stod(sum.rows[1][sum.column("sgm_wall_normalised")]), 1.0, 1e-12);
+  // ipopt over sqp in CPU time: the SGMs over the four problems all three ran (0.99 x the fixture's wall times).
+  EXPECT_NEAR(std::stod(sum.rows[0][sum.column("sgm_cpu_normalised")]), 2.2767, 1e-3);
+  // Profiles by iterations and evaluations, which no load changes: the fixture's ipopt takes 40 iterations where
+  // sqp takes 25, so ipopt's rho reaches 1 at tau = 1.6; by evaluations (f + grad + c + J + H) 208 / 133.
+  const tb::CsvTable by_it = tb::read_csv((dir / "performance_profile_iterations.csv").string());
+  ASSERT_EQ(by_it.header, prof.header);
+  ASSERT_GE(by_it.rows.size(), 2u);
+  EXPECT_EQ(std::stod(by_it.rows[0][1]), 0.0);
+  EXPECT_EQ(std::stod(by_it.rows[0][2]), 1.0);
+  EXPECT_NEAR(std::stod(by_it.rows[1][0]), 1.6, 1e-9);
+  EXPECT_EQ(std::stod(by_it.rows[1][1]), 1.0);
+  const tb::CsvTable by_ev = tb::read_csv((dir / "performance_profile_evaluations.csv").string());
+  ASSERT_GE(by_ev.rows.size(), 2u);
+  EXPECT_NEAR(std::stod(by_ev.rows[1][0]), 208.0 / 133.0, 1e-5);
+  EXPECT_TRUE(fs::exists(dir / "performance_profile_wall.csv"));
 
   // `suite --summary` (bench/lib/suite_summary.cpp) aggregates as the report does: the same cells in the same
   // order with the same figures as the report's problem_summary.csv.
@@ -107,7 +151,8 @@ TEST(Report, RendersFromTheFixtureFolder) {
     EXPECT_EQ(r[ps.column("solved")] == "1", c.solved);
     for (const auto& [column, value] : {std::pair<const char*, double>{"median_s", c.median_s}, {"min_s", c.min_s},
                                         {"max_s", c.max_s}, {"iterations", c.iterations}, {"x_best", c.x_best},
-                                        {"x_ipopt", c.x_ipopt}})
+                                        {"x_ipopt", c.x_ipopt}, {"cpu_median_s", c.cpu_median_s},
+                                        {"cpu_min_s", c.cpu_min_s}, {"cpu_max_s", c.cpu_max_s}})
       EXPECT_TRUE(same(r[ps.column(column)], value)) << column << ": " << r[ps.column(column)] << " vs " << value;
   }
   // slsqp's runs are not nlp_solved: no time, no ratio, no nan in the text.

@@ -174,7 +174,7 @@ TEST(RunRecordWriters, SummaryJsonCarriesTheDocumentedKeysAndReadsBack) {
     if (!j.contains(k)) added.insert(k);
   EXPECT_EQ(added, (std::set<std::string>{"history", "warm_source"}));
   ASSERT_EQ(full["history"].size(), 4u);
-  EXPECT_EQ(full["history"][2], Json::array({"(24)", "0", "31", "0.5", "0.25", "0", "", "", "", "0"}));
+  EXPECT_EQ(full["history"][2], Json::array({"(24)", "0", "31", "0.5", "0.25", "0", "", "", "", "0", "", "", "", ""}));
 
   // Values back, through the JSON text as the files hold it.
   const RunRecord back = run_record_from_json(Json::parse(full.dump()));
@@ -243,11 +243,13 @@ TEST(RunRecordWriters, RunsThatReturnedNothing) {
 TEST(RunRecordWriters, HistoryFieldsInTheirColumnOrder) {
   EXPECT_EQ(history_columns(),
             (std::vector<std::string>{"nlp", "iter", "objective", "primal_inf", "dual_inf", "step_length",
-                                      "step_norm", "barrier_mu", "penalty", "qp_iterations"}));
+                                      "step_norm", "barrier_mu", "penalty", "qp_iterations", "wall_s", "cpu_s",
+                                      "kkt_primal_inf", "kkt_dual_inf"}));
   // A figure the backend does not report (NaN) is an empty field; one meaning per column.
-  const HistoryRow h{"(26)", IterationRecord{3, 123.25, 1e-7, kNaN, 0.5, 0.03, kNaN, 10.0, 4}};
-  EXPECT_EQ(history_fields(h),
-            (std::vector<std::string>{"(26)", "3", "123.25", "1e-07", "", "0.5", "0.03", "", "10", "4"}));
+  const HistoryRow h{"(26)", IterationRecord{3, 123.25, 1e-7, kNaN, 0.5, 0.03, kNaN, 10.0, 4, 0.25, 0.125, 2e-7,
+                                             kNaN, {}}};
+  EXPECT_EQ(history_fields(h), (std::vector<std::string>{"(26)", "3", "123.25", "1e-07", "", "0.5", "0.03", "", "10",
+                                                         "4", "0.25", "0.125", "2e-07", ""}));
   const HistoryRow inf{"(14)", IterationRecord{0, -2.0, kInfinity, 0.0, 0.0}};
   EXPECT_EQ(history_fields(inf)[3], "inf");
 }

@@ -320,12 +320,30 @@ TEST(SolveCli, WritesTheThreeFilesWithTheDocumentedColumns) {
 
   const std::vector<std::string> hist = lines(read(out / "history.csv"));
   ASSERT_GE(hist.size(), 3u);
-  EXPECT_EQ(hist[0], "nlp,iter,objective,primal_inf,dual_inf,step_length,step_norm,barrier_mu,penalty,qp_iterations");
+  EXPECT_EQ(hist[0],
+            "nlp,iter,objective,primal_inf,dual_inf,step_length,step_norm,barrier_mu,penalty,qp_iterations,wall_s,cpu_s,"
+            "kkt_primal_inf,kkt_dual_inf");
   EXPECT_EQ(split(hist[1])[0], "(26)");
-  EXPECT_EQ(split(hist[1]).size(), 10u);
-  // Ipopt: a step length and a barrier parameter; no step norm (its callback gives no iterate), no penalty.
+  EXPECT_EQ(split(hist[1]).size(), 14u);
+  // Every iterate measured by the verified rule, in time order; the last one is the returned point.
+  double last_wall = 0;
+  for (std::size_t k = 1; k < hist.size(); ++k) {
+    const std::vector<std::string> f = split(hist[k]);
+    ASSERT_EQ(f.size(), 14u) << hist[k];
+    EXPECT_GE(std::stod(f[10]), last_wall);
+    last_wall = std::stod(f[10]);
+    EXPECT_GE(std::stod(f[11]), 0.0);
+    EXPECT_NE(f[12], "") << hist[k];
+    EXPECT_NE(f[13], "") << hist[k];
+  }
+  // The last iterate passes the rule nlp_solved applied to the returned point (Ipopt's returned point is that
+  // iterate projected into the original bounds, so the two measures differ in their last digits).
+  EXPECT_LE(std::stod(split(hist.back())[12]), kVerifyFactor * 1e-6);
+  EXPECT_LE(std::stod(split(hist.back())[13]), kVerifyFactor * 1e-6);
+  EXPECT_GT(std::stod(split(hist[1])[12]), kVerifyFactor * 1e-6);  // the start point is not a solution
+  // Ipopt: a step length, a barrier parameter and the step norm of its iterates mapped back; no penalty.
   EXPECT_NE(split(hist[2])[5], "");
-  EXPECT_EQ(split(hist[2])[6], "");
+  EXPECT_GT(std::stod(split(hist[2])[6]), 0.0);
   EXPECT_GT(std::stod(split(hist[2])[7]), 0.0);
   EXPECT_EQ(split(hist[2])[8], "");
 }

@@ -8,6 +8,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "backends/nlp/kkt.hpp"
 #include "bench/lib/pipeline.hpp"
@@ -134,6 +135,24 @@ TEST(VerifiedRule, HandMadeNlpMeasuredAsThePipelineDoes) {
   EXPECT_TRUE(nlp_solved_at(0.0, 0.0, 1.0 + 5e-5, 1e-6));
   // 1e-3 away it is inactive: the gradient 2 is unexplained, not solved.
   EXPECT_FALSE(nlp_solved_at(0.0, 0.0, 1.0 + 1e-3, 1e-6));
+}
+
+TEST(VerifiedRule, EveryRecordedIterateIsMeasuredByTheSameRule) {
+  // measure_history: the verified measures at each iterate a backend recorded, in one scaling for all.
+  KnownErrors nlp;
+  std::vector<IterationRecord> history(3);
+  history[0].w = Eigen::VectorXd{{8e-6, -3e-6, 1.0}};
+  history[1].w = Eigen::VectorXd{{0.5, 0.25, 1.0}};  // history[2]: no iterate (Ipopt's restoration phase)
+  history[1].dual_inf = 123.0;                         // the backend's own figure stays as it was
+  measure_history(nlp, 1e-6, history);
+  EXPECT_NEAR(history[0].kkt_primal_inf, 3e-6, 1e-15);
+  EXPECT_NEAR(history[0].kkt_dual_inf, 8e-6, 1e-12);
+  EXPECT_NEAR(history[1].kkt_primal_inf, 0.25, 1e-15);
+  EXPECT_NEAR(history[1].kkt_dual_inf, 0.5, 1e-9);
+  EXPECT_EQ(history[1].dual_inf, 123.0);
+  EXPECT_TRUE(std::isnan(history[2].kkt_primal_inf));
+  EXPECT_TRUE(std::isnan(history[2].kkt_dual_inf));
+  for (const IterationRecord& h : history) EXPECT_EQ(h.w.size(), 0);  // the iterates are not kept
 }
 
 TEST(VerifiedRule, PipelineLengthOfEachApproach) {
