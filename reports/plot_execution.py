@@ -45,7 +45,7 @@ def main():
     ax[0][0].plot(t, d["x_b_plan"], "k--", label="x_b planned")
     ax[0][0].plot(t, d["x_b"], "C0", label="x_b executed")
     ax[0][0].set_ylabel("base x [m]")
-    ax[0][1].plot(t, d["q1_plan"], "k--", label="planned")
+    ax[0][1].plot(t, d["q1_plan"], "k--", label="q1 planned")
     ax[0][1].plot(t, d["q1"], "C1", label="q1 executed")
     ax[0][1].plot(t, d["q2_plan"], "k:", label="q2 planned")
     ax[0][1].plot(t, d["q2"], "C2", label="q2 executed")
@@ -56,7 +56,7 @@ def main():
 
     ax[1][0].plot(*above(d["ball_x_plan"], d["ball_z_plan"]), "k--", label="planned")
     ax[1][0].plot(*above(d["ball_x"], d["ball_z"]), "C3", label="executed")
-    ax[1][0].axhline(0, color="0.6", lw=0.8)
+    ax[1][0].axhline(0, color="0.6", lw=0.8, label="ground z = 0")
     ax[1][0].set_xlabel("ball x [m]")
     ax[1][0].set_ylabel("ball z [m]")
     ax[1][1].plot(t, d["f_wheel"], label="wheel")

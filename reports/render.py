@@ -355,8 +355,11 @@ class Report:
         self.image(name, "time split per backend: evaluations, linear algebra, rest (wall clock)")
         rows = []
         for s, (ev, la, rest, wall, cpu, n) in per_backend.items():
-            rows.append([s, n, fmt(wall, ".4g"), fmt(cpu, ".4g"), f"{100 * ev / wall:.0f} %", f"{100 * la / wall:.0f} %",
-                         f"{100 * rest / wall:.0f} %"])
+            def pct(v):  # SLSQP's evaluations are 0.3 % of its time: not "0 %"
+                p = 100 * v / wall
+                return f"{p:.0f} %" if p >= 1 or p == 0 else f"{p:.1f} %"
+
+            rows.append([s, n, fmt(wall, ".4g"), fmt(cpu, ".4g"), pct(ev), pct(la), pct(rest)])
         self.add(table(["backend", "runs", "wall [s], summed", "CPU [s], summed", "evaluations", "linear algebra",
                         "rest"], rows))
         self.add("Sums over each backend's finished runs (every scenario it ran; the figure's right panel: each "
