@@ -146,6 +146,26 @@ class Report:
                  "transcription's plan is the robot's motion is the plan's verdict, shown per run in "
                  "\"Verdicts per run\".\n")
 
+    def solver_settings(self):
+        """Each backend's solver, linear solver, BLAS, Hessian modes and every setting unlike the solver's default
+        (meta.json's backends, as throwbench recorded them)."""
+        backends = self.s.meta.get("backends")
+        self.add("## Solver settings\n")
+        if not backends:
+            self.add("(this folder's meta.json has no record of the solvers' settings: written before it was kept)\n")
+            return
+        self.add(table(["backend", "solver", "linear solver", "BLAS", "Hessian", "options given"],
+                       [(b, v.get("solver", "—"), v.get("linear_solver", "—"), v.get("blas", "—"),
+                         ", ".join(v.get("hessian", [])) or "—", f"`{v['options']}`" if v.get("options") else "none")
+                        for b, v in backends.items()]))
+        rows = [(b, f"`{d['option']}`", f"`{d['value']}`", f"`{d['default']}`", d.get("set_by", "—"))
+                for b, v in backends.items() for d in v.get("non_default", [])]
+        self.add("Every setting that differs from the solver's own default (`throwbench`: how the backend maps the "
+                 "common tolerance, iteration limit and Hessian mode and its own choices; `user`: a matrix's "
+                 "`[options.<backend>]` or `--option`; values of several tolerances or Hessian modes joined by "
+                 "`|`):\n")
+        self.add(table(["backend", "option", "value", "default", "set by"], rows) if rows else "none\n")
+
     def verdicts(self):
         runs = [r for r in self.s.all]
         if not runs:
@@ -704,7 +724,7 @@ class Report:
         return out
 
     def render(self):
-        head = self.section(self.header)
+        head = self.section(self.header) + self.section(self.solver_settings)
         summary = self.section(self.backend_summary)
         max_range = self.section(self.max_range)
         motions = self.section(self.motions)

@@ -21,6 +21,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <limits>
 #include <string>
@@ -29,6 +30,8 @@
 
 #include <IpIpoptApplication.hpp>
 #include <IpIpoptData.hpp>
+#include <IpoptConfig.h>
+#include <IpRegOptions.hpp>
 #include <IpSolveStatistics.hpp>
 #include <IpTNLP.hpp>
 
@@ -237,6 +240,7 @@ class TnlpAdapter final : public Ipopt::TNLP {
     r.barrier_mu = mu;
     r.qp_iterations = 0;
     history.push_back(r);
+    if (options_.on_iteration) options_.on_iteration(r);
     if (clock_.wall_s() >= options_.time_limit_s) {
       time_limit_hit = true;
       return false;
@@ -302,45 +306,131 @@ bool check_input(const Nlp& nlp, const SolverOptions& o, std::string* error) {
   return true;
 }
 
-/// Sets Ipopt's options from ours (see the top of this file); returns the first "key = value" Ipopt refused,
-/// or "" when it took them all.
-std::string set_options(Ipopt::OptionsList& opt, const SolverOptions& options, int print_level, bool exact_hessian) {
-  std::string rejected;
-  auto note = [&](bool ok, const std::string& key, const std::string& value) {
-    if (!ok && rejected.empty()) rejected = key + " = " + value;
-  };
-  auto num = [&](const char* key, double v) { note(opt.SetNumericValue(key, v), key, fmt(v)); };
-  auto integer = [&](const char* key, int v) { note(opt.SetIntegerValue(key, v), key, std::to_string(v)); };
-  auto str = [&](const char* key, const char* v) { note(opt.SetStringValue(key, v), key, v); };
+/// One Ipopt option as a solve sets it: name, value as text, and who sets it ("throwbench": the mapping of
+/// the common options and this file's choices; "user": SolverOptions::backend).
+struct IpoptSetting {
+  std::string key, value;
+  const char* by;
+};
 
-  integer("print_level", print_level);
-  if (print_level == 0) str("sb", "yes");  // no banner either
-  str("print_user_options", "no");
-  num("tol", options.tol);
-  num("constr_viol_tol", options.primal_tol());
-  num("dual_inf_tol", kSMax * options.tol);
-  num("compl_inf_tol", kSMax * options.tol);
-  integer("acceptable_iter", 0);
-  integer("max_iter", options.max_iter);
-  str("linear_solver", "mumps");
-  str("mu_strategy", "adaptive");
-  num("nlp_lower_bound_inf", -kIpoptBoundInf);
-  num("nlp_upper_bound_inf", kIpoptBoundInf);
-  str("hessian_approximation", exact_hessian ? "exact" : "limited-memory");
+/// The options the common ones and a user may not set here: what the common options (--tol, --max-iter,
+/// --hessian, --print-level) decide, and the bound mapping of the NLP contract.
+const char* reserved_reason(const std::string& key) {
+  if (key == "tol") return "set by the common tolerance (--tol, a matrix's tol)";
+  if (key == "max_iter") return "set by the common iteration limit (--max-iter, a matrix's max_iter)";
+  if (key == "hessian_approximation") return "set by the common Hessian mode (--hessian, a matrix's hessian)";
+  if (key == "print_level" || key == "sb" || key == "print_user_options") return "set by --print-level";
+  if (key == "nlp_lower_bound_inf" || key == "nlp_upper_bound_inf")
+    return "fixed: the NLP contract's infinite bounds are handed to Ipopt beyond it";
+  return nullptr;
+}
+
+/// Every option a solve sets, in order (see the top of this file); the user's values replace ours.
+std::vector<IpoptSetting> ipopt_settings(const SolverOptions& options, int print_level, bool exact_hessian) {
+  std::vector<IpoptSetting> v;
+  auto set = [&](const char* key, const std::string& value) { v.push_back({key, value, "throwbench"}); };
+  set("print_level", std::to_string(print_level));
+  if (print_level == 0) set("sb", "yes");  // no banner either
+  set("print_user_options", "no");
+  set("tol", shortest_number_text(options.tol));
+  set("constr_viol_tol", shortest_number_text(options.primal_tol()));
+  set("dual_inf_tol", shortest_number_text(kSMax * options.tol));
+  set("compl_inf_tol", shortest_number_text(kSMax * options.tol));
+  set("acceptable_iter", "0");
+  set("max_iter", std::to_string(options.max_iter));
+  set("linear_solver", "mumps");
+  set("mu_strategy", "adaptive");
+  set("nlp_lower_bound_inf", shortest_number_text(-kIpoptBoundInf));
+  set("nlp_upper_bound_inf", shortest_number_text(kIpoptBoundInf));
+  set("hessian_approximation", exact_hessian ? "exact" : "limited-memory");
   const bool warm_duals = options.lambda0.size() > 0 || options.z_l0.size() > 0 || options.z_u0.size() > 0;
   if (warm_duals) {
     // Start at the given primal-dual point with Ipopt's own warm-start pushes and a barrier parameter of
     // the same size, 1e-3: a warm start usually comes from a neighbouring problem (the previous goal),
     // whose point is not optimal here (measurements: docs/decisions.md).
-    str("warm_start_init_point", "yes");
-    num("warm_start_bound_push", 1e-3);
-    num("warm_start_bound_frac", 1e-3);
-    num("warm_start_slack_bound_push", 1e-3);
-    num("warm_start_slack_bound_frac", 1e-3);
-    num("warm_start_mult_bound_push", 1e-3);
-    num("mu_init", 1e-3);
+    set("warm_start_init_point", "yes");
+    for (const char* k : {"warm_start_bound_push", "warm_start_bound_frac", "warm_start_slack_bound_push",
+                          "warm_start_slack_bound_frac", "warm_start_mult_bound_push", "mu_init"})
+      set(k, "0.001");
   }
-  return rejected;
+  for (const auto& [key, value] : options.backend) {
+    bool replaced = false;
+    for (IpoptSetting& s : v)
+      if (s.key == key) s = {key, value, "user"}, replaced = true;
+    if (!replaced) v.push_back({key, value, "user"});
+  }
+  return v;
+}
+
+/// A value's text as Ipopt's registered option `o` takes it; false when it is not of its type.
+bool parse_full(const std::string& text, double* out) {
+  if (text.empty()) return false;
+  char* end = nullptr;
+  *out = std::strtod(text.c_str(), &end);
+  return end == text.c_str() + text.size() && std::isfinite(*out);
+}
+
+/// Checks one option by Ipopt's own registry: returns its canonical text, or throws naming it.
+std::string check_ipopt_option(Ipopt::RegisteredOptions& reg, const std::string& key, const std::string& value) {
+  const std::string where = "ipopt." + key;
+  if (const char* why = reserved_reason(key)) throw std::invalid_argument(where + ": " + why);
+  Ipopt::SmartPtr<const Ipopt::RegisteredOption> o = reg.GetOption(key);
+  if (!Ipopt::IsValid(o)) throw std::invalid_argument(where + ": unknown Ipopt option (Ipopt " IPOPT_VERSION ")");
+  double v = 0;
+  switch (o->Type()) {
+    case Ipopt::OT_Number:
+      if (!parse_full(value, &v) || !o->IsValidNumberSetting(v)) {
+        std::string range;
+        if (o->HasLower()) range += (o->LowerStrict() ? "> " : ">= ") + fmt(o->LowerNumber());
+        if (o->HasUpper()) range += (range.empty() ? "" : " and ") + std::string(o->UpperStrict() ? "< " : "<= ") + fmt(o->UpperNumber());
+        throw std::invalid_argument(where + ": must be a number" + (range.empty() ? "" : " " + range) + " (got '" +
+                                    value + "')");
+      }
+      return shortest_number_text(v);
+    case Ipopt::OT_Integer:
+      if (!parse_full(value, &v) || v != std::round(v) || std::abs(v) > 2e9 ||
+          !o->IsValidIntegerSetting(static_cast<Index>(v))) {
+        std::string range;
+        if (o->HasLower()) range += ">= " + std::to_string(o->LowerInteger());
+        if (o->HasUpper()) range += (range.empty() ? "" : " and ") + std::string("<= ") + std::to_string(o->UpperInteger());
+        throw std::invalid_argument(where + ": must be an integer" + (range.empty() ? "" : " " + range) + " (got '" +
+                                    value + "')");
+      }
+      return std::to_string(static_cast<Index>(v));
+    case Ipopt::OT_String: {
+      if (!o->IsValidStringSetting(value)) {
+        std::string valid;
+        for (const auto& e : o->GetValidStrings()) valid += (valid.empty() ? "" : ", ") + e.value_;
+        throw std::invalid_argument(where + ": must be one of " + valid + " (got '" + value + "')");
+      }
+      return o->MapStringSetting(value);
+    }
+    case Ipopt::OT_Unknown: break;
+  }
+  throw std::invalid_argument(where + ": an option of unknown type");
+}
+
+/// Ipopt's registry of its options, as one application registers them (no console, nothing printed).
+Ipopt::SmartPtr<Ipopt::RegisteredOptions> ipopt_registry() {
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = new Ipopt::IpoptApplication(/*create_console_out=*/false);
+  return app->RegOptions();
+}
+
+/// Sets the solve's options (ipopt_settings) in `opt`, each by its registered type; returns the first
+/// "key = value" Ipopt refused, or "" when it took them all.
+std::string set_options(Ipopt::OptionsList& opt, Ipopt::RegisteredOptions& reg, const SolverOptions& options,
+                        int print_level, bool exact_hessian) {
+  for (const IpoptSetting& s : ipopt_settings(options, print_level, exact_hessian)) {
+    Ipopt::SmartPtr<const Ipopt::RegisteredOption> o = reg.GetOption(s.key);
+    bool ok = Ipopt::IsValid(o);
+    double v = 0;
+    if (ok && o->Type() == Ipopt::OT_Number) ok = parse_full(s.value, &v) && opt.SetNumericValue(s.key, v);
+    else if (ok && o->Type() == Ipopt::OT_Integer)
+      ok = parse_full(s.value, &v) && opt.SetIntegerValue(s.key, static_cast<Index>(v));
+    else if (ok) ok = opt.SetStringValue(s.key, s.value);
+    if (!ok) return s.key + " = " + s.value;
+  }
+  return "";
 }
 
 /// Status, point, history and statistics of a finished OptimizeTNLP into s.
@@ -348,6 +438,9 @@ void collect(Ipopt::IpoptApplication& app, Ipopt::ApplicationReturnStatus st, Tn
              const SolverOptions& options, SolveSummary& s) {
   s.native_status = native_name(st);
   s.status = map_status(st);
+  if (st == Ipopt::Invalid_Option)  // refused when the algorithm was built, e.g. a linear solver not in this build
+    s.message = "ipopt: an option was refused when the solve started (a linear_solver this Ipopt cannot load?)" +
+                (options.backend.empty() ? std::string() : "; options given: " + options_text(options.backend));
   if (tnlp.time_limit_hit && st == Ipopt::User_Requested_Stop) {
     s.status = Termination::kTimeLimit;
     s.message = "wall-clock limit of " + fmt(options.time_limit_s) + " s reached";
@@ -418,7 +511,7 @@ void solve_counted(CountingNlp& nlp, const Stopwatch& clock, const SolverOptions
   // it reports before print_level takes effect. Otherwise the console prints at print_level.
   const int print_level = std::max(0, std::min(12, options.print_level));
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = new Ipopt::IpoptApplication(/*create_console_out=*/print_level > 0);
-  const std::string rejected = set_options(*app->Options(), options, print_level, exact_hessian);
+  const std::string rejected = set_options(*app->Options(), *app->RegOptions(), options, print_level, exact_hessian);
   if (!rejected.empty()) {
     s.status = Termination::kInvalidInput;
     s.native_status = "Invalid_Option";
@@ -443,8 +536,51 @@ class IpoptSolver final : public Solver {
  public:
   std::string name() const override { return "ipopt"; }
 
+  // Options pass through to Ipopt's own registry: every name Ipopt registers, checked by its own type and
+  // range, except those the common options set (reserved_reason).
+  BackendOptions check_options(const BackendOptions& options) const override {
+    BackendOptions out;
+    if (options.empty()) return out;
+    Ipopt::SmartPtr<Ipopt::RegisteredOptions> reg = ipopt_registry();
+    for (const auto& [key, value] : options) out[key] = check_ipopt_option(*reg, key, value);
+    return out;
+  }
+
+  // Every option a solve sets whose value differs from Ipopt's registered default.
+  std::vector<OptionSetting> non_default_settings(const SolverOptions& options) const override {
+    Ipopt::SmartPtr<Ipopt::RegisteredOptions> reg = ipopt_registry();
+    std::vector<OptionSetting> out;
+    const bool exact = options.hessian == HessianMode::kExact;
+    for (const IpoptSetting& s : ipopt_settings(options, 0, exact)) {
+      if (s.key == "print_level" || s.key == "sb" || s.key == "print_user_options") continue;  // output only
+      Ipopt::SmartPtr<const Ipopt::RegisteredOption> o = reg->GetOption(s.key);
+      if (!Ipopt::IsValid(o)) continue;
+      std::string def;
+      bool same = false;
+      double v = 0;
+      if (o->Type() == Ipopt::OT_Number) {
+        def = fmt(o->DefaultNumber());
+        same = parse_full(s.value, &v) && v == o->DefaultNumber();
+      } else if (o->Type() == Ipopt::OT_Integer) {
+        def = std::to_string(o->DefaultInteger());
+        same = parse_full(s.value, &v) && v == o->DefaultInteger();
+      } else {
+        def = o->DefaultString();
+        same = o->MapStringSetting(s.value) == def;
+      }
+      if (!same) out.push_back({s.key, s.value, def, s.by});
+    }
+    return out;
+  }
+
+  std::string linear_solver(const BackendOptions& options) const override {
+    const auto it = options.find("linear_solver");
+    const std::string ls = it == options.end() ? "mumps" : it->second;
+    return (ls == "mumps" ? std::string("MUMPS") : ls) + " (Ipopt's linear_solver = " + ls + ")";
+  }
+
   SolveSummary solve(Nlp& nlp, const SolverOptions& options) override {
-    return run_solve("ipopt", nlp, options, [&](CountingNlp& counted, const Stopwatch& clock, SolveSummary& s) {
+    return run_solve(*this, nlp, options, [&](CountingNlp& counted, const Stopwatch& clock, SolveSummary& s) {
       solve_counted(counted, clock, options, s);
     });
   }

@@ -11,6 +11,22 @@ HessianMode effective_hessian(const Nlp& nlp, const SolverOptions& options) {
                                                                            : HessianMode::kQuasiNewton;
 }
 
+SolveSummary run_solve(const Solver& solver, Nlp& nlp, const SolverOptions& options, const SolveBody& body) {
+  std::string refused;
+  try {
+    (void)solver.check_options(options.backend);
+  } catch (const std::exception& e) {
+    refused = e.what();
+  }
+  return run_solve(solver.name(), nlp, options, [&](CountingNlp& counted, const Stopwatch& clock, SolveSummary& s) {
+    if (refused.empty()) return body(counted, clock, s);
+    s.hessian_used = options.hessian;
+    s.status = Termination::kInvalidInput;
+    s.native_status = "invalid_options";
+    s.message = solver.name() + ": invalid options: " + refused;
+  });
+}
+
 SolveSummary run_solve(const std::string& backend, Nlp& nlp, const SolverOptions& options, const SolveBody& body) {
   const Stopwatch clock;
   SolveSummary s;

@@ -28,5 +28,8 @@ using SolveBody = std::function<void(CountingNlp& nlp, const Stopwatch& clock, S
 /// becomes kNumericalTrouble. Always fills wall_s and cpu_s (one Stopwatch: steady wall clock and process CPU
 /// time), evals and t_eval_s, measured around the body only.
 SolveSummary run_solve(const std::string& backend, Nlp& nlp, const SolverOptions& options, const SolveBody& body);
+/// The same for `solver`, whose name is the backend's, after solver.check_options(options.backend): options it
+/// refuses end the solve before the body as invalid options do, the message naming the option.
+SolveSummary run_solve(const Solver& solver, Nlp& nlp, const SolverOptions& options, const SolveBody& body);
 
 }  // namespace tb

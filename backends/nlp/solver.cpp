@@ -40,6 +40,16 @@ bool SolverOptions::IsValid(std::string* error) const {
   return true;
 }
 
+std::vector<OptionSetting> Solver::non_default_settings(const SolverOptions& options) const {
+  std::vector<OptionSetting> out;
+  for (const OptionSpec& spec : option_specs()) {
+    const auto it = options.backend.find(spec.name);
+    if (it != options.backend.end() && it->second != spec.default_value)
+      out.push_back({spec.name, it->second, spec.default_value, "user"});
+  }
+  return out;
+}
+
 std::string SolveSummary::BriefReport() const {
   char buf[512];
   std::snprintf(buf, sizeof buf, "%s: %s (%s), %d iterations, f = %.10g, primal_inf = %.2e, dual_inf = %.2e, %.3f s",

@@ -3,11 +3,13 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
 #include <memory>
 #include <limits>
 #include <string>
 #include <vector>
 
+#include "backends/nlp/backend_options.hpp"
 #include "backends/nlp/nlp.hpp"
 
 namespace tb {
@@ -33,6 +35,8 @@ std::string to_string(HessianMode h);
 /// Parses "exact" or "quasi-newton"; throws std::invalid_argument naming the value.
 HessianMode parse_hessian_mode(const std::string& s);
 
+struct IterationRecord;
+
 /// Options every backend understands (each maps them onto its own knobs).
 struct SolverOptions {
   double tol = 1e-6;           ///< KKT tolerance: scaled dual infeasibility and primal infeasibility
@@ -44,6 +48,12 @@ struct SolverOptions {
   /// Warm start: primal point (size n) and, when given, constraint multipliers (size m) and
   /// bound multipliers (size n each). Empty vectors mean "cold start from Nlp::initial_point".
   Eigen::VectorXd w0, lambda0, z_l0, z_u0;
+  /// The backend's own options by its own names (Solver::check_options: checked before anything runs),
+  /// applied over its defaults; what the common options above set cannot be set here.
+  BackendOptions backend;
+  /// Called with each iteration's record as the backend appends it to the history (e.g. a heartbeat on
+  /// stderr during long solves); empty: none. Must not throw.
+  std::function<void(const IterationRecord&)> on_iteration;
 
   double primal_tol() const { return constr_viol_tol < 0 ? tol : constr_viol_tol; }
   /// Returns false and fills *error when the options are invalid.
@@ -108,6 +118,19 @@ class Solver {
   virtual std::string name() const = 0;
   /// Whether the backend can iterate with the exact Lagrangian Hessian (SLSQP: never, its BFGS is NLopt's).
   virtual bool uses_exact_hessian() const { return true; }
+  /// The options of its own that the backend declares (name, type, range, default, meaning); empty where it
+  /// passes options through to the solver's own checks (Ipopt).
+  virtual std::vector<OptionSpec> option_specs() const { return {}; }
+  /// Checks options given by the backend's own names: returns them in canonical text, or throws
+  /// std::invalid_argument("<backend>.<key>: <reason>") for an unknown name or a bad value.
+  virtual BackendOptions check_options(const BackendOptions& options) const {
+    return check_declared_options(option_specs(), options, name() + ".");
+  }
+  /// Every setting of a solve with `options` that differs from the solver's own default: the user's backend
+  /// options and, where the backend maps the common options onto the solver's own (Ipopt), those mappings.
+  virtual std::vector<OptionSetting> non_default_settings(const SolverOptions& options) const;
+  /// The linear solver of its steps, as configured by `options` (e.g. "MUMPS", "SuiteSparse LDL").
+  virtual std::string linear_solver(const BackendOptions& options) const = 0;
   virtual SolveSummary solve(Nlp& nlp, const SolverOptions& options) = 0;
 };
 

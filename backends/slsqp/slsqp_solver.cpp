@@ -95,6 +95,7 @@ struct Problem {
   Vec sc;
   int max_iter = 0;
   int print_level = 0;
+  const std::function<void(const IterationRecord&)>* on_iteration = nullptr;  // SolverOptions::on_iteration
 
   // cache at one point
   Vec x;
@@ -177,6 +178,7 @@ struct Problem {
     r.step_norm = accepted == 0 ? 0.0 : (xr - x_accepted).lpNorm<Eigen::Infinity>();  // NLopt reports no alpha
     r.qp_iterations = 0;
     history.push_back(r);
+    if (on_iteration && *on_iteration) (*on_iteration)(r);
     if (accepted > 0) x_prev_accepted = x_accepted;
     x_accepted = xr, f_accepted = fr, viol_accepted = viol;
     if (print_level > 0)
@@ -441,6 +443,7 @@ std::string SlsqpRun::set_up_problem() {
   p.jac = Vec::Zero(nnz);
   p.max_iter = so_.max_iter;
   p.print_level = so_.print_level;
+  p.on_iteration = &so_.on_iteration;
   // scaling from the derivatives at the start (cached: SLSQP's first gradient request reuses them)
   p.sc = Vec::Ones(p.m);
   p.move_to(x_.data());
@@ -647,20 +650,66 @@ void judge(Nlp& raw, const KktOptions& ko, const std::optional<KktMeasure>& judg
   }
 }
 
+const char* restart_scaling_name(SlsqpOptions::RestartScaling r) {
+  switch (r) {
+    case SlsqpOptions::RestartScaling::kOff: return "off";
+    case SlsqpOptions::RestartScaling::kShannoPhua: return "shanno_phua";
+    case SlsqpOptions::RestartScaling::kRayleigh: break;
+  }
+  return "rayleigh";
+}
+
+// The SlsqpOptions a matrix or --option may set (backends/slsqp/slsqp_solver.hpp says what each does).
+std::vector<OptionSpec> slsqp_option_specs() {
+  const SlsqpOptions d;
+  using T = OptionSpec::Type;
+  return {
+      {"xtol_factor", T::kNumber, 1e-6, 1.0, {}, shortest_number_text(d.xtol_factor),
+       "NLopt's step test xtol_rel = xtol_abs = xtol_factor * tol"},
+      {"ftol", T::kNumber, 0.0, 1e-2, {}, shortest_number_text(d.ftol),
+       "NLopt's objective-change test ftol_rel = ftol_abs (a roundoff guard)"},
+      {"max_restarts", T::kInteger, 0, 1000, {}, std::to_string(d.max_restarts),
+       "fresh-BFGS restarts from a run's end point short of the tolerance"},
+      {"restart_scaling", T::kChoice, 0, 0, {"off", "rayleigh", "shanno_phua"}, restart_scaling_name(d.restart_scaling),
+       "the objective scale 1 / gamma of a restart: off, s^T y / s^T s (rayleigh), y^T y / s^T y (shanno_phua)"},
+      {"max_rescale", T::kNumber, 1.0, 1e12, {}, shortest_number_text(d.max_rescale),
+       "bound on gamma and 1 / gamma at one restart"},
+  };
+}
+
+SlsqpOptions with_slsqp_options(SlsqpOptions o, const BackendOptions& given) {
+  const std::vector<OptionSpec> specs = slsqp_option_specs();
+  o.xtol_factor = given.count("xtol_factor") ? option_number(specs, given, "xtol_factor") : o.xtol_factor;
+  o.ftol = given.count("ftol") ? option_number(specs, given, "ftol") : o.ftol;
+  o.max_restarts = given.count("max_restarts") ? static_cast<int>(option_number(specs, given, "max_restarts")) : o.max_restarts;
+  o.max_rescale = given.count("max_rescale") ? option_number(specs, given, "max_rescale") : o.max_rescale;
+  const auto rs = given.find("restart_scaling");
+  if (rs != given.end())
+    o.restart_scaling = rs->second == "off"           ? SlsqpOptions::RestartScaling::kOff
+                        : rs->second == "shanno_phua" ? SlsqpOptions::RestartScaling::kShannoPhua
+                                                      : SlsqpOptions::RestartScaling::kRayleigh;
+  return o;
+}
+
 class SlsqpSolver final : public Solver {
  public:
   explicit SlsqpSolver(const SlsqpOptions& o) : o_(o) {}
   std::string name() const override { return "slsqp"; }
   bool uses_exact_hessian() const override { return false; }
+  std::vector<OptionSpec> option_specs() const override { return slsqp_option_specs(); }
+  std::string linear_solver(const BackendOptions&) const override {
+    return "NLopt SLSQP's dense least-squares QP (Householder, LSQ; no BLAS)";
+  }
 
   SolveSummary solve(Nlp& raw, const SolverOptions& options) override {
     KktOptions ko;  // how every backend's point is judged
     ko.active_tol = std::max(ko.active_tol, options.primal_tol());
     std::optional<KktMeasure> judged;
     bool ran = false;
-    SolveSummary s = run_solve("slsqp", raw, options, [&](CountingNlp& nlp, const Stopwatch& clock, SolveSummary& out) {
+    SolveSummary s = run_solve(*this, raw, options, [&](CountingNlp& nlp, const Stopwatch& clock, SolveSummary& out) {
       out.hessian_used = HessianMode::kQuasiNewton;  // SLSQP's own BFGS matrix, always
-      SlsqpRun run(raw, nlp, options, o_, clock, ko);
+      const SlsqpOptions o = with_slsqp_options(o_, check_options(options.backend));
+      SlsqpRun run(raw, nlp, options, o, clock, ko);
       ran = run.solve(out, &judged);
     });
     if (ran) judge(raw, ko, judged, s);

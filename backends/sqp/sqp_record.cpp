@@ -37,6 +37,7 @@ void IterationLog::record(const SqpIterate& it, SolveSummary& s, double alpha, d
   r.penalty = nu_qp;
   r.qp_iterations = qp_its;
   s.history.push_back(r);
+  if (so_.on_iteration) so_.on_iteration(r);
   if (so_.print_level > 0)
     std::printf("sqp %4d  f %+.10e  pr %.2e  du %.2e  E %.2e  alpha %.2e  nu %.2e  qp %d  delta %.1e\n", iter_,
                 it.f / it.sf, err_.primal, err_.dual_scaled, err_.error_scaled, alpha, nu_qp, qp_its, delta);

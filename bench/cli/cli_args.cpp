@@ -93,6 +93,30 @@ void apply_discretization_flags(const DiscretizationFlags& f, suite::Matrix& m) 
   }
 }
 
+void add_option_flag(CLI::App& app, std::vector<std::string>& values) {
+  app.add_option("--option", values,
+                 "a backend's own option, backend.key=value (repeatable): sqp and slsqp take the options listed in "
+                 "docs/matrices.md, ipopt any Ipopt option by its name (checked by Ipopt's own rules) except those the "
+                 "common flags set; recorded in summary.json / runs.csv (options) and meta.json")
+      ->type_name("BACKEND.KEY=VALUE")
+      ->allow_extra_args(false);
+}
+
+OptionsByBackend parse_option_flags(const std::vector<std::string>& values) {
+  OptionsByBackend given;
+  for (const std::string& v : values) add_option_assignment(given, v, "--option");
+  return check_options_by_backend(given, "--option ");
+}
+
+BackendOptions options_for_backend(const OptionsByBackend& given, const std::string& backend) {
+  for (const auto& [b, options] : given)
+    if (b != backend && !options.empty())
+      throw std::invalid_argument("--option " + b + "." + options.begin()->first + ": the backend of this command is " +
+                                  backend + ", not " + b);
+  const auto it = given.find(backend);
+  return it == given.end() ? BackendOptions{} : it->second;
+}
+
 void check_range(double v, double lo, double hi, const std::string& option) {
   if (v >= lo && v <= hi) return;
   char buf[160];

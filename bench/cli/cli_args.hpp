@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/lib/pipeline.hpp"
 #include "bench/lib/suite_matrix.hpp"
 #include "problem/ocp/scenario.hpp"
 
@@ -38,6 +39,14 @@ void apply_discretization_flags(const DiscretizationFlags& f, Scenario& s);
 /// Applies the flags given to every variant of m (override_variants); a delta not dividing a scenario's
 /// horizon is refused when the suite loads its scenarios, naming the option.
 void apply_discretization_flags(const DiscretizationFlags& f, suite::Matrix& m);
+
+/// --option backend.key=value, repeatable: a backend's own option (docs/matrices.md, "[options.<backend>]").
+void add_option_flag(CLI::App& app, std::vector<std::string>& values);
+/// The --option values by backend, each checked by its backend; throws std::invalid_argument("--option
+/// <backend>.<key>: <reason>") for text that is not backend.key=value, an unknown backend, option or value.
+OptionsByBackend parse_option_flags(const std::vector<std::string>& values);
+/// The options of `backend`, the only backend a solve runs: an --option for another one is refused by name.
+BackendOptions options_for_backend(const OptionsByBackend& given, const std::string& backend);
 
 /// Throws std::invalid_argument("<option>: must be a number in [lo, hi] (got v)") unless lo <= v <= hi
 /// (NaN and infinities never are: CLI11's PositiveNumber and Range let NaN through).

@@ -78,6 +78,8 @@ int run_max_range(const std::vector<std::string>& args) {
   app.add_option("--out", out_arg,
                  "CSV file (default reports/results/max_range/<scenario>_<backend>_<integrator>.csv; put it in a "
                  "suite folder's max_range/ to have its report show it)");
+  std::vector<std::string> option_flags;
+  add_option_flag(app, option_flags);
   DiscretizationFlags disc;
   add_discretization_flags(app, disc);
   app.footer(
@@ -104,6 +106,7 @@ int run_max_range(const std::vector<std::string>& args) {
     (void)create_solver(backend);  // names checked here, before any child runs
     (void)create_integrator(integrator);
     p.config = make_run_config(backend, integrator, hessian, tol, max_iter, timeout);
+    p.config.solver.backend = options_for_backend(parse_option_flags(option_flags), backend);
     p.config.integrator_options = p.scenario.integrator_options;  // the scenario's discretization, flags applied
     p.step = step;
     p.start = app.count("--start") ? start : std::round((p.scenario.goal - 1.0) / step) * step;

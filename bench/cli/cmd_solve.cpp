@@ -59,6 +59,8 @@ int run_solve(const std::vector<std::string>& args) {
       ->capture_default_str();
   app.add_option("--out", out, "output folder (default: reports/results/solve-<scenario>-<backend>-<integrator>)");
   app.add_option("--print-level", print_level, "backend's own log on stdout (0 = silent)")->capture_default_str();
+  std::vector<std::string> option_flags;
+  add_option_flag(app, option_flags);
   DiscretizationFlags disc;
   add_discretization_flags(app, disc);
   std::string execute = "on";
@@ -84,6 +86,7 @@ int run_solve(const std::vector<std::string>& args) {
     Scenario scenario = load_scenario(scenario_arg);
     apply_discretization_flags(disc, scenario);
     RunConfig config = make_run_config(backend, integrator, hessian, tol, max_iter, time_limit, print_level);
+    config.solver.backend = options_for_backend(parse_option_flags(option_flags), backend);
     config.integrator_options = scenario.integrator_options;  // the scenario's discretization, flags applied
     config.execute = execute == "on";
     config.run_time_limit_s = time_limit;

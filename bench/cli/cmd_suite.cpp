@@ -79,6 +79,8 @@ int run_suite(const std::vector<std::string>& args) {
   app.add_option("--summary", summary_arg, "print the backend comparison of an existing results folder and exit")
       ->type_name("DIR");
   app.footer(kSuiteFooter);
+  std::vector<std::string> option_flags;
+  add_option_flag(app, option_flags);
   DiscretizationFlags disc;
   add_discretization_flags(app, disc);
   std::string execute;
@@ -96,6 +98,11 @@ int run_suite(const std::vector<std::string>& args) {
     suite::Matrix matrix = suite::load_matrix(matrix_arg);
     apply_discretization_flags(disc, matrix);  // every run's variant: the flags win over the matrix's sweep
     if (!execute.empty()) matrix.execute = execute == "on";
+    {  // --option over the matrix's [options.<backend>]: the backends are the matrix's
+      OptionsByBackend given;
+      for (const std::string& v : option_flags) add_option_assignment(given, v, "--option");
+      suite::set_backend_options(matrix, given, "--option");
+    }
     suite::SuiteOptions opt;
     opt.out_dir = out_arg.empty() ? source_dir() + "/reports/results/" + matrix.name : out_arg;
     opt.repeat = repeat;

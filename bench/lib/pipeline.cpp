@@ -172,6 +172,34 @@ RunConfig make_run_config(const std::string& backend, const std::string& integra
   return config;
 }
 
+void add_option_assignment(OptionsByBackend& into, const std::string& text, const std::string& where) {
+  const size_t dot = text.find('.'), eq = text.find('=');
+  if (dot == std::string::npos || eq == std::string::npos || dot == 0 || eq < dot + 2)
+    throw std::invalid_argument(where + ": expected backend.key=value (got '" + text + "')");
+  const std::string backend = text.substr(0, dot), key = text.substr(dot + 1, eq - dot - 1);
+  const std::vector<std::string> known = solver_names();
+  if (std::find(known.begin(), known.end(), backend) == known.end()) {
+    std::string list;
+    for (const std::string& n : known) list += (list.empty() ? "" : ", ") + n;
+    throw std::invalid_argument(where + " " + backend + "." + key + ": unknown backend '" + backend + "' (known: " +
+                                list + ")");
+  }
+  into[backend][key] = text.substr(eq + 1);
+}
+
+OptionsByBackend check_options_by_backend(const OptionsByBackend& given, const std::string& where) {
+  // `where` is a prefix: "<file>: options." or "--option ".
+  OptionsByBackend out;
+  for (const auto& [backend, options] : given) {
+    try {
+      out[backend] = create_solver(backend)->check_options(options);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(where + e.what());
+    }
+  }
+  return out;
+}
+
 int pipeline_length(int approach) { return static_cast<int>(approach_nlps(approach).size()); }
 
 PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
@@ -193,6 +221,11 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
                                 " solutions given, approach " + std::to_string(s.approach) + " has " +
                                 std::to_string(num_nlps) + " NLPs");
   std::unique_ptr<Solver> solver = create_solver(config.backend);
+  try {
+    r.config.solver.backend = solver->check_options(config.solver.backend);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("options: ") + e.what());
+  }
   std::unique_ptr<Integrator> integrator = create_integrator(config.integrator, config.integrator_options);
 
   r.status = Termination::kSuccess;

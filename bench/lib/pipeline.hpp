@@ -2,6 +2,7 @@
 // handing its result to the next, and assembles the whole motion. Shared by `solve`, `suite` and `max-range`.
 #pragma once
 
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -79,6 +80,15 @@ struct RunConfig {
 /// Throws std::invalid_argument naming an unknown Hessian mode.
 RunConfig make_run_config(const std::string& backend, const std::string& integrator, const std::string& hessian,
                           double tol, int max_iter, double time_limit_s, int print_level = 0);
+
+/// Backend options by backend name: a matrix's [options.<backend>] tables, --option backend.key=value.
+using OptionsByBackend = std::map<std::string, BackendOptions>;
+/// Adds "backend.key=value" (--option) to `into`, replacing an earlier value of the same key; throws
+/// std::invalid_argument("<where>: ...") for text that is not backend.key=value or names an unknown backend.
+void add_option_assignment(OptionsByBackend& into, const std::string& text, const std::string& where);
+/// Every backend's options checked by the backend itself (Solver::check_options), in canonical text; throws
+/// std::invalid_argument("<prefix><backend>.<key>: <reason>") for an unknown option or value.
+OptionsByBackend check_options_by_backend(const OptionsByBackend& given, const std::string& prefix);
 
 /// One NLP of a pipeline.
 struct NlpRun {

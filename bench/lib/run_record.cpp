@@ -346,6 +346,7 @@ RunRecord make_run_record(const PipelineResult& r) {
   rec.hessian_used = r.hessian_used;
   rec.tol = r.config.solver.tol;
   rec.max_iter = r.config.solver.max_iter;
+  rec.options = options_text(r.config.solver.backend);
   rec.time_limit_s = r.config.solver.time_limit_s;
   const IntegratorOptions& io = r.config.integrator_options;
   rec.discretization = {{"delta", r.scenario.delta},       {"N_t", r.scenario.N_t()}, {"N_s", r.scenario.N_s()},
@@ -416,6 +417,7 @@ Json to_json(const RunRecord& r, RecordJson fields) {
   j["hessian_given"] = to_string(r.hessian_given);
   j["tol"] = r.tol;
   j["max_iter"] = r.max_iter;
+  j["options"] = r.options;
   j["time_limit_s"] = r.time_limit_s;
   if (!r.discretization.is_null()) j["discretization"] = r.discretization;
   j["status"] = r.status;
@@ -473,6 +475,7 @@ RunRecord run_record_from_json(const Json& j) {
   r.hessian_given = j.contains("hessian_given") ? parse_hessian_mode(get_str(j, "hessian_given")) : r.hessian_used;
   r.tol = get_num(j, "tol");
   r.max_iter = static_cast<int>(get_count(j, "max_iter"));
+  r.options = get_str(j, "options");
   r.time_limit_s = get_num(j, "time_limit_s");
   if (j.contains("discretization")) r.discretization = j["discretization"];
   r.status = get_str(j, "status");

@@ -77,6 +77,8 @@ struct RunRecord {
   HessianMode hessian_given = HessianMode::kExact, hessian_used = HessianMode::kExact;
   double tol = 0, time_limit_s = 0;
   int max_iter = 0;
+  /// The backend's own options (SolverOptions::backend) as options_text: "key=value;..." ("" for none).
+  std::string options;
   /// The discretization used: {delta, N_t, N_s, rk4_substeps, rtol, atol, constraints_at_interval_end,
   /// constraints_at_subpoints} and, for a refined run (run_pipeline_refined), refine_levels: the
   /// rk4_substeps of every level tried (the last is rk4_substeps)
@@ -134,7 +136,7 @@ RunRecord failed_record(const std::string& status, const std::string& message, d
 enum class RecordJson { kSummary, kResult };
 
 /// summary.json: scenario, source, approach, goal, backend, integrator, hessian (the mode used),
-/// hessian_given, tol, max_iter, time_limit_s, discretization (when known: delta, N_t, N_s, rk4_substeps,
+/// hessian_given, tol, max_iter, options (the backend's own, "key=value;..."), time_limit_s, discretization (when known: delta, N_t, N_s, rk4_substeps,
 /// rtol, atol, constraints_at_interval_end, constraints_at_subpoints, refine_levels when refined), status, success (nlp_solved && plan_consistent), nlp_solved,
 /// plan_consistent, plan_check, executable (null: not run), solver_says_success, nlps (each:
 /// nlp, num_variables, num_constraints, nnz_jacobian, nnz_hessian, status, native_status, message, solver_says_success, success,

@@ -35,6 +35,7 @@ const std::vector<ColumnDoc>& runs_column_docs() {
       {"hessian", "", "the Hessian mode used: exact or quasi-newton"},
       {"tol", "", "the solver tolerance (and of nlp_solved's rule)"},
       {"warm_start", "", "cold, or warm (from the solution at goal + warm_goal_offset)"},
+      {"options", "", "the backend's own options given (a matrix's [options.<backend>], --option backend.key=value) as key=value;... in key order, empty for none; meta.json's backends lists every setting that differs from the solver's default"},
       {"repeat", "count", "repetition, from 1"},
       {"status", "", "the backend's unified status (overall row: the pipeline's first failure), or timeout, crash, error"},
       {"success", "0/1", "nlp_solved and plan_consistent (overall row); an NLP's row: its nlp_solved"},

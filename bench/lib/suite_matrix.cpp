@@ -116,7 +116,7 @@ const std::vector<std::string>& matrix_keys() {
   static const std::vector<std::string> k = {"name",      "description", "scenarios", "backends",        "integrators",
                                              "hessian",   "tol",         "warm_start", "goals",          "repeat",
                                              "timeout_s", "max_iter",    "warm_goal_offset", "execute", "sweep",
-                                             "exclude"};
+                                             "exclude",   "options"};
   return k;
 }
 
@@ -130,6 +130,18 @@ const std::vector<std::string>& exclude_keys() {
   static const std::vector<std::string> k = {"scenario", "variant", "backend", "integrator", "hessian", "tol",
                                              "warm_start"};
   return k;
+}
+
+void set_backend_options(Matrix& m, const std::map<std::string, std::map<std::string, std::string>>& given,
+                         const std::string& where) {
+  OptionsByBackend merged = m.options;
+  for (const auto& [backend, options] : given) {
+    if (std::find(m.backends.begin(), m.backends.end(), backend) == m.backends.end())
+      throw std::invalid_argument(where + " " + backend + "." + (options.empty() ? "" : options.begin()->first) +
+                                  ": the matrix has no backend " + backend + " (its backends: " + joined(m.backends) + ")");
+    for (const auto& [key, value] : options) merged[backend][key] = value;
+  }
+  m.options = check_options_by_backend(merged, where + " ");
 }
 
 void override_variants(Matrix& m, const std::string& key, double value, const std::string& where) {
@@ -300,6 +312,29 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
       m.excludes.push_back(ex);
     }
   }
+  if (top.has("options")) {
+    const TomlReader opts = top.table("options", "must be a table of tables ([options.<backend>])");
+    OptionsByBackend given;
+    for (const auto& [k, v] : *top.node("options").as_table()) {
+      const std::string backend(k.str());
+      // A table for a backend that does not run is a mistake.
+      if (std::find(m.backends.begin(), m.backends.end(), backend) == m.backends.end())
+        opts.fail(backend, "not one of the matrix's backends (" + joined(m.backends) + ")");
+      const toml::table* t = v.as_table();
+      if (!t) opts.fail(backend, "must be a table of option = value");
+      for (const auto& [ok, ov] : *t) {
+        const std::string key(ok.str());
+        std::string text;
+        if (auto s = ov.value_exact<std::string>()) text = *s;
+        else if (auto i = ov.value_exact<int64_t>()) text = std::to_string(*i);
+        else if (auto d = ov.value_exact<double>()) text = shortest_number_text(*d);
+        else if (auto b = ov.value_exact<bool>()) text = *b ? "true" : "false";
+        else opts.fail(backend + "." + key, "must be a string, number or boolean");
+        given[backend][key] = text;
+      }
+    }
+    m.options = check_options_by_backend(given, source + ": options.");
+  }
   if (expand_runs(m).empty()) top.fail("exclude", "the matrix expands to no run");
   return m;
 }
@@ -372,6 +407,7 @@ std::vector<RunSpec> expand_runs(const Matrix& m, int repeat) {
                   r.hessian = hessian_used(be, integ, hess_in);
                   r.tol = tol;
                   r.warm_start = warm;
+                  if (const auto o = m.options.find(be); o != m.options.end()) r.options = o->second;
                   bool excluded = false;
                   for (const Exclude& ex : m.excludes)
                     excluded = excluded || (matches(ex.scenario, sc) && matches(ex.variant, var.label()) &&

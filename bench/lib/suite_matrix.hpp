@@ -23,6 +23,8 @@
 //                     constraints_at_interval_end = [false, true], constraints_at_subpoints = [...] (integers
 //                     in [0, 64]) (the cross product); each value replaces
 //                     the scenario's, so include the base value to keep it
+//   [options.<backend>] the backend's own options by its names (Solver::check_options), for every run of
+//                     that backend; the backend must be one of `backends`
 //   [[exclude]]       tables with any of scenario, variant, backend, integrator, hessian, tol, warm_start: a
 //                     run matching every key given is dropped (e.g. dense SLSQP on the large sweeps);
 //                     variant is a sweep label such as "delta=0.0125" ("" for no variant)
@@ -32,6 +34,7 @@
 // creates are dropped.
 #pragma once
 
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -90,7 +93,15 @@ struct Matrix {
   double warm_goal_offset = -0.1;
   bool execute = true;  ///< key `execute`: each solved plan also executed in MuJoCo (RunConfig::execute)
   std::vector<Exclude> excludes;
+  /// [options.<backend>]: each backend's own options (checked, canonical text), for every run of that backend
+  /// (SolverOptions::backend); --option adds to them (set_backend_options).
+  std::map<std::string, std::map<std::string, std::string>> options;
 };
+
+/// Sets the given options (--option, already by backend) over the matrix's: each backend must be one of the
+/// matrix's, every value is checked by the backend. Throws std::invalid_argument("<where>: ...").
+void set_backend_options(Matrix& m, const std::map<std::string, std::map<std::string, std::string>>& given,
+                         const std::string& where);
 
 /// Sets `key` (a [sweep] key: delta, T_t, rk4_substeps, rtol, atol, constraints_at_interval_end as 0 / 1,
 /// constraints_at_subpoints) to `value` in every variant of m, e.g. for a command-line override. Throws
@@ -106,6 +117,9 @@ struct RunSpec {
   std::string backend, integrator, hessian;
   TolTier tol;
   bool warm_start = false;
+  /// The backend's own options (Matrix::options of `backend`), the same in every run of the backend: recorded
+  /// in runs.csv's `options` and meta.json's run_settings, so that --resume refuses other options.
+  std::map<std::string, std::string> options;
   int repeat = 1;           ///< 1-based
   /// The scenario's name: `scenario` itself, or a file's stem when it is given by path.
   std::string scenario_name() const;

@@ -1,5 +1,6 @@
 #include "bench/lib/suite_meta.hpp"
 
+#include <dlfcn.h>
 #include <sys/utsname.h>
 #include <unistd.h>
 
@@ -10,7 +11,10 @@
 #include <coin/IpoptConfig.h>
 #include <cstdio>
 #include <ctime>
+#include <filesystem>
 #include <fstream>
+#include <map>
+#include <set>
 #include <nlopt.h>
 #include <sstream>
 #include <string>
@@ -19,6 +23,7 @@
 #include <thread>
 #include <toml++/toml.h>
 
+#include "backends/factory/factory.hpp"
 #include "problem/model/robot.hpp"
 
 namespace tb::suite {
@@ -70,6 +75,69 @@ std::string stringify(int a, int b, int c) {
 }
 
 }  // namespace
+
+std::string blas_library() {
+  void* sym = ::dlsym(RTLD_DEFAULT, "dgemm_");
+  Dl_info info{};
+  if (!sym || ::dladdr(sym, &info) == 0 || !info.dli_fname) return "unknown (no dgemm_ in this process)";
+  std::error_code ec;
+  const std::filesystem::path real = std::filesystem::canonical(info.dli_fname, ec);
+  const std::string path = ec ? std::string(info.dli_fname) : real.string();
+  std::string kind = "unknown BLAS";
+  if (path.find("openblas") != std::string::npos) kind = "OpenBLAS";
+  else if (path.find("blis") != std::string::npos) kind = "BLIS";
+  else if (path.find("atlas") != std::string::npos) kind = "ATLAS";
+  else if (path.find("mkl") != std::string::npos) kind = "Intel MKL";
+  else if (path.find("/blas/") != std::string::npos) kind = "reference BLAS (netlib)";
+  return kind + ", " + path;
+}
+
+Json backend_settings(const Matrix& matrix) {
+  const std::vector<RunSpec> runs = expand_runs(matrix, 1);
+  Json out = Json::object();
+  int nl_major = 0, nl_minor = 0, nl_bugfix = 0;
+  nlopt_version(&nl_major, &nl_minor, &nl_bugfix);
+  for (const std::string& b : matrix.backends) {
+    const std::unique_ptr<Solver> solver = create_solver(b);
+    const auto given = matrix.options.find(b);
+    const BackendOptions options = given == matrix.options.end() ? BackendOptions{} : given->second;
+    // Every setting that differs from the solver's default, over the tolerances and Hessian modes its runs use.
+    std::vector<std::string> hessians;
+    std::map<std::string, Json> differing;  // name -> {value(s), default, set_by}
+    std::vector<std::string> order;
+    std::set<std::pair<double, std::string>> seen;
+    for (const RunSpec& r : runs) {
+      if (r.backend != b) continue;
+      if (std::find(hessians.begin(), hessians.end(), r.hessian) == hessians.end()) hessians.push_back(r.hessian);
+      if (!seen.insert({r.tol.tol, r.hessian}).second) continue;
+      SolverOptions so;
+      so.tol = r.tol.tol;
+      so.max_iter = matrix.max_iter;
+      so.hessian = parse_hessian_mode(r.hessian);
+      so.backend = options;
+      for (const OptionSetting& s : solver->non_default_settings(so)) {
+        auto [it, fresh] = differing.emplace(s.name, Json{{"option", s.name}, {"value", s.value},
+                                                          {"default", s.default_value}, {"set_by", s.set_by}});
+        if (fresh) order.push_back(s.name);
+        else if (it->second["value"].get<std::string>().find(s.value) == std::string::npos)
+          it->second["value"] = it->second["value"].get<std::string>() + " | " + s.value;
+      }
+    }
+    Json list = Json::array();
+    for (const std::string& name : order) list.push_back(differing[name]);
+    const std::string version = b == "ipopt"   ? std::string("Ipopt ") + IPOPT_VERSION
+                                : b == "slsqp" ? "NLopt " + stringify(nl_major, nl_minor, nl_bugfix) + " SLSQP"
+                                               : std::string("throwbench's sparse SQP (backends/sqp)");
+    out[b] = {{"solver", version},
+              {"linear_solver", solver->linear_solver(options)},
+              // Only Ipopt's MUMPS and Ipopt itself call BLAS; the SQP's LDL and NLopt's SLSQP have their own kernels.
+              {"blas", b == "ipopt" ? blas_library() : std::string("none (its own kernels)")},
+              {"hessian", hessians},
+              {"options", options_text(options)},
+              {"non_default", list}};
+  }
+  return out;
+}
 
 std::string command_output(const std::string& command, bool all_lines) {
   std::FILE* p = ::popen((command + " 2>/dev/null").c_str(), "r");
@@ -164,7 +232,11 @@ Json collect_meta(const Matrix& matrix, const std::string& command_line) {
   mat["timeout_s"] = matrix.timeout_s;
   mat["max_iter"] = matrix.max_iter;
   mat["warm_goal_offset"] = matrix.warm_goal_offset;
+  Json opts = Json::object();
+  for (const auto& [backend, options] : matrix.options) opts[backend] = options;
+  mat["options"] = opts;
   m["matrix"] = mat;
+  m["backends"] = backend_settings(matrix);
   return m;
 }
 

@@ -44,6 +44,7 @@ RunConfig config_for(const RunSpec& run, const Matrix& matrix) {
   c.solver.time_limit_s = matrix.timeout_s;
   c.run_time_limit_s = matrix.timeout_s;  // the run's NLPs share it; the hard kill comes a grace later
   c.solver.hessian = parse_hessian_mode(run.hessian);
+  c.solver.backend = run.options;
   c.goal = run.goal;
   c.execute = matrix.execute;
   return c;

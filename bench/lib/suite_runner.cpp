@@ -74,6 +74,7 @@ CsvRow common_row(const RunSpec& run, const RunRecord& record) {
       .set("hessian", run.hessian)
       .set("tol", run.tol.tol)
       .set("warm_start", run.warm_start ? "warm" : "cold")
+      .set("options", options_text(run.options))
       .set("repeat", run.repeat);
   set_discretization_columns(row, run, record);
   return row;
@@ -253,7 +254,7 @@ std::set<std::string> resume_done(const std::string& runs_path, const std::strin
 }
 
 // What changes a run's result beyond its run id (which names scenario, variant, goal, backend, integrator,
-// Hessian mode, tier, start and repetition): the matrix's other settings and the scenario files' texts
+// Hessian mode, tier, start and repetition): the matrix's other settings, the backends' options and the scenario files' texts
 // (FNV-1a of each). A resumed suite must match the folder's, or it would count other work as done.
 Json run_settings(const Matrix& effective) {
   Json files = Json::object();
@@ -272,9 +273,15 @@ Json run_settings(const Matrix& effective) {
     std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
     files[sc] = hex;
   }
+  // The backends' own options: constant per backend over the matrix, so here and not in the run id.
+  Json options = Json::object();
+  for (const std::string& b : effective.backends) {
+    const auto it = effective.options.find(b);
+    options[b] = it == effective.options.end() ? std::string() : options_text(it->second);
+  }
   return {{"max_iter", effective.max_iter},   {"timeout_s", effective.timeout_s},
           {"execute", effective.execute},     {"warm_goal_offset", effective.warm_goal_offset},
-          {"scenario_files", files}};
+          {"backend_options", options},       {"scenario_files", files}};
 }
 
 // --resume: the folder's recorded settings (meta.json's run_settings) must be this suite's; the first

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "backends/factory/factory.hpp"
 #include "bench/lib/suite_matrix.hpp"
 #include "problem/model/robot.hpp"
 #include "problem/ocp/scenario.hpp"
@@ -83,6 +84,10 @@ TEST(Docs, EveryMatrixKeyIsDocumented) {
   std::set<std::string> keys(suite::matrix_keys().begin(), suite::matrix_keys().end());
   for (const std::string& k : suite::sweep_keys()) keys.insert("sweep." + k);
   for (const std::string& k : suite::exclude_keys()) keys.insert("exclude." + k);
+  // Every option a backend declares (Ipopt's are its own registry's: one row for them).
+  keys.insert("options.ipopt");
+  for (const std::string b : {"sqp", "slsqp"})
+    for (const OptionSpec& o : create_solver(b)->option_specs()) keys.insert("options." + b + "." + o.name);
   EXPECT_EQ(docs, keys);
   // The reader refuses what is not in its lists, naming the key.
   EXPECT_THROW((void)suite::parse_matrix("scenarios = [\"paper-a2\"]\nbackends = [\"sqp\"]\nzz = 1\n", "m.toml"),

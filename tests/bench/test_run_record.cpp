@@ -140,7 +140,7 @@ TEST(RunRecordWriters, SummaryJsonCarriesTheDocumentedKeysAndReadsBack) {
   // The keys run_record.hpp documents for summary.json (no executable run: no "execution").
   EXPECT_EQ(keys(j), (std::set<std::string>{
                          "scenario", "source", "approach", "goal", "backend", "integrator", "hessian", "hessian_given",
-                         "tol", "max_iter", "time_limit_s", "discretization", "status", "success", "nlp_solved",
+                         "tol", "max_iter", "options", "time_limit_s", "discretization", "status", "success", "nlp_solved",
                          "plan_consistent", "plan_check", "executable", "solver_says_success", "nlps", "iterations",
                          "objective", "primal_inf", "dual_inf", "wall_s", "cpu_s", "t_eval_s", "t_linalg_s", "f_evals",
                          "grad_evals", "con_evals", "jac_evals", "hess_evals", "rhs_evals", "sens_evals", "verified",

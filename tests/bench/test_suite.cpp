@@ -23,7 +23,7 @@ using Json = nlohmann::json;
 const std::vector<std::string> kDocumented = {
     "run_id", "scenario", "base_scenario", "variant", "delta_s", "T_t_s", "rk4_substeps", "rtol", "atol",
     "constraints_at_interval_end", "constraints_at_subpoints", "approach", "nlp", "n", "m", "nnz_jac", "nnz_hess",
-    "goal_m", "backend", "integrator", "hessian", "tol", "warm_start",
+    "goal_m", "backend", "integrator", "hessian", "tol", "warm_start", "options",
     "repeat", "status", "success", "iterations", "objective", "primal_inf", "dual_inf", "wall_s", "cpu_s",
     "f_evals", "grad_evals", "con_evals", "jac_evals", "hess_evals", "landing_error_m", "min_margin_knots_Nm",
     "min_margin_fine_Nm", "max_bound_violation", "final_qdot_norm", "t_eval_s", "t_linalg_s", "rhs_evals",
