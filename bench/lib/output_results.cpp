@@ -61,8 +61,17 @@ std::string human_summary(const PipelineResult& r) {
                   run.verified.primal_inf, run.verified.dual_inf, run.success ? "solved" : "NOT solved", s.wall_s);
     os << buf;
   }
-  std::snprintf(buf, sizeof buf, "status %s, %.3f s wall, %.3f s cpu\n", to_string(r.status).c_str(), r.wall_s,
-                r.cpu_s);
+  double setup_wall = 0, setup_cpu = 0, check_wall = 0, check_cpu = 0;
+  for (const NlpRun& run : r.nlps) {
+    setup_wall += run.setup_wall_s, setup_cpu += run.setup_cpu_s;
+    check_wall += run.check_wall_s, check_cpu += run.check_cpu_s;
+  }
+  // The solve's time (runs.csv's wall_s, cpu_s) and, apart, what surrounds it.
+  std::snprintf(buf, sizeof buf,
+                "status %s, solve %.3f s wall, %.3f s cpu; set-up %.3f s wall (%.3f s cpu), checks: verification "
+                "%.3f s, validation %.3f s, execution %.3f s wall\n",
+                to_string(r.status).c_str(), r.wall_s, r.cpu_s, setup_wall, setup_cpu, check_wall, r.validate_wall_s,
+                r.exec_wall_s);
   os << buf;
   if (!r.refine_levels.empty()) {  // run_pipeline_refined: the substeps tried, the times above summed over them
     os << "refinement: rk4_substeps";

@@ -43,6 +43,7 @@ class Runner {
   // (used for (14), whose transcription default would be the middle of its bounds).
   bool run(OcpSpec spec, const std::optional<Vec6>& start_state = std::nullopt) {
     const std::size_t index = r_.nlps.size();
+    const Stopwatch setup;
     NlpRun run;
     run.nlp = spec.name;
     MultipleShootingNlp nlp(std::move(spec), integrator_);
@@ -85,6 +86,8 @@ class Runner {
       }
     }
 
+    run.setup_wall_s = setup.wall_s();
+    run.setup_cpu_s = setup.cpu_s();
     integrator_.reset_stats();
     try {
       run.summary = solver_.solve(nlp, options);
@@ -97,6 +100,7 @@ class Runner {
       run.summary.message = e.what();
     }
     run.integrator_stats = integrator_.stats();
+    const Stopwatch check;
     if (run.summary.w.size() != n) {
       Eigen::VectorXd w0(n);
       nlp.initial_point(w0);
@@ -107,6 +111,8 @@ class Runner {
     run.verified = measure_kkt(nlp, run.summary.w, nullptr, verification_options(tol));
     run.success = verified_success(run.verified.primal_inf, run.verified.dual_inf, run.summary.objective, tol);
     run.trajectory = nlp.unpack(run.summary.w);
+    run.check_wall_s = check.wall_s();
+    run.check_cpu_s = check.cpu_s();
     r_.wall_s += run.summary.wall_s;
     r_.cpu_s += run.summary.cpu_s;
     const bool ok = run.summary.status == Termination::kSuccess;
@@ -270,6 +276,7 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
   r.motion_cost = ocp_cost(make_ocp_26(s), r.motion);  // (26a): one figure comparable across approaches
 
   // Physical validation with a tight CVODES, independent of the integrator the NLPs used.
+  const Stopwatch validating;
   try {
     CvodesIntegrator resim(resim_options()), check(resim_check_options());
     r.validation = validate_plan(s, r.motion, r.release_index, resim, &check);
@@ -279,14 +286,19 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
     r.message = std::string("validation failed: ") + e.what();
     r.plan_check = r.message;
   }
+  r.validate_wall_s = validating.wall_s();
+  r.validate_cpu_s = validating.cpu_s();
   r.plan_consistent = r.plan_check.empty();
   if (config.execute && r.nlp_solved) {
+    const Stopwatch executing;
     try {
       r.execution = execute_plan(make_plan(s, r.motion, r.release_index));
       r.execution->samples.clear();
     } catch (const std::exception& e) {
       r.message += (r.message.empty() ? "" : "; ") + std::string("execution failed: ") + e.what();
     }
+    r.exec_wall_s = executing.wall_s();
+    r.exec_cpu_s = executing.cpu_s();
   }
   return r;
 }

@@ -100,6 +100,10 @@ struct NlpRun {
   bool success = false;     ///< nlp_solved of this NLP: verified_success of `verified` and the objective
   IntegratorStats integrator_stats;
   Trajectory trajectory;    ///< this NLP's knots
+  /// Time around the backend's solve (summary.wall_s / cpu_s), apart from it: set-up = building the NLP
+  /// (transcription, sparsity) and its start point (initial guess, warm start); check = the verified KKT
+  /// measure of the returned point and the unpacking of its knots. Wall and process CPU seconds.
+  double setup_wall_s = 0, setup_cpu_s = 0, check_wall_s = 0, check_cpu_s = 0;
 };
 
 struct PipelineResult {
@@ -130,6 +134,9 @@ struct PipelineResult {
   /// nlp_solved; nullopt = not run. Its samples are dropped (`throwbench execute RUN_DIR` writes them).
   std::optional<ExecutionResult> execution;
   double wall_s = 0, cpu_s = 0;  ///< sums over the NLPs
+  /// The plan's validation (validate_plan: the CVODES re-simulation and its check at a second tolerance) and the
+  /// MuJoCo execution, each timed apart (wall and process CPU seconds; 0 when not run).
+  double validate_wall_s = 0, validate_cpu_s = 0, exec_wall_s = 0, exec_cpu_s = 0;
   /// run_pipeline_refined: the rk4_substeps of every level tried, in order (the last one is this result's);
   /// empty when the run was not refined.
   std::vector<int> refine_levels;

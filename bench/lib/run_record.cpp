@@ -56,6 +56,10 @@ void put_figures(Json& j, const SolveFigures& f) {
   j["hess_evals"] = f.hess_evals;
   j["rhs_evals"] = f.rhs_evals;
   j["sens_evals"] = f.sens_evals;
+  j["setup_wall_s"] = num(f.setup_wall_s);
+  j["setup_cpu_s"] = num(f.setup_cpu_s);
+  j["check_wall_s"] = num(f.check_wall_s);
+  j["check_cpu_s"] = num(f.check_cpu_s);
 }
 
 SolveFigures get_figures(const Json& j) {
@@ -75,6 +79,10 @@ SolveFigures get_figures(const Json& j) {
   f.hess_evals = get_count(j, "hess_evals");
   f.rhs_evals = get_count(j, "rhs_evals");
   f.sens_evals = get_count(j, "sens_evals");
+  f.setup_wall_s = get_num(j, "setup_wall_s", 0);
+  f.setup_cpu_s = get_num(j, "setup_cpu_s", 0);
+  f.check_wall_s = get_num(j, "check_wall_s", 0);
+  f.check_cpu_s = get_num(j, "check_cpu_s", 0);
   return f;
 }
 
@@ -253,6 +261,10 @@ NlpRecord nlp_record(const NlpRun& run) {
   f.hess_evals = s.evals.hess;
   f.rhs_evals = run.integrator_stats.rhs_evals;
   f.sens_evals = run.integrator_stats.sens_evals;
+  f.setup_wall_s = run.setup_wall_s;
+  f.setup_cpu_s = run.setup_cpu_s;
+  f.check_wall_s = run.check_wall_s;
+  f.check_cpu_s = run.check_cpu_s;
   n.verified = {run.verified.primal_inf, run.verified.bound_violation, run.verified.dual_inf,
                 run.verified.complementarity, run.verified.message};
   return n;
@@ -323,6 +335,10 @@ void sum_over_nlps(RunRecord& record) {
     t.hess_evals += f.hess_evals;
     t.rhs_evals += f.rhs_evals;
     t.sens_evals += f.sens_evals;
+    t.setup_wall_s += f.setup_wall_s;
+    t.setup_cpu_s += f.setup_cpu_s;
+    t.check_wall_s += f.check_wall_s;
+    t.check_cpu_s += f.check_cpu_s;
     verified_primal = std::max(verified_primal, std::isnan(n.verified.primal_inf) ? kInfinity : n.verified.primal_inf);
     verified_dual = std::max(verified_dual, std::isnan(n.verified.dual_inf) ? kInfinity : n.verified.dual_inf);
   }
@@ -385,6 +401,10 @@ RunRecord make_run_record(const PipelineResult& r) {
   rec.landing_x = r.release.x_land;
   rec.range = r.range;
   rec.validation = r.validation;
+  rec.validate_wall_s = r.validate_wall_s;
+  rec.validate_cpu_s = r.validate_cpu_s;
+  rec.exec_wall_s = r.exec_wall_s;
+  rec.exec_cpu_s = r.exec_cpu_s;
   rec.message = r.message;
   return rec;
 }
@@ -448,6 +468,10 @@ Json to_json(const RunRecord& r, RecordJson fields) {
   j["landing_x"] = num(r.landing_x);
   j["range"] = num(r.range);
   j["validation"] = validation_json(r.validation);
+  j["validate_wall_s"] = num(r.validate_wall_s);
+  j["validate_cpu_s"] = num(r.validate_cpu_s);
+  j["exec_wall_s"] = num(r.exec_wall_s);
+  j["exec_cpu_s"] = num(r.exec_cpu_s);
   const PlanTolerances tol;  // the ones plan_consistent applied (run_pipeline's defaults)
   j["plan_tolerances"] = {{"defect", tol.defect},   {"bound", tol.bound}, {"margin", tol.margin},
                           {"landing", tol.landing}, {"rest", tol.rest}, {"accuracy_fraction", tol.accuracy_fraction}};
@@ -512,6 +536,10 @@ RunRecord run_record_from_json(const Json& j) {
   r.landing_x = get_num(j, "landing_x");
   r.range = get_num(j, "range");
   r.validation = get_validation(get_obj(j, "validation"));
+  r.validate_wall_s = get_num(j, "validate_wall_s", 0);
+  r.validate_cpu_s = get_num(j, "validate_cpu_s", 0);
+  r.exec_wall_s = get_num(j, "exec_wall_s", 0);
+  r.exec_cpu_s = get_num(j, "exec_cpu_s", 0);
   r.message = get_str(j, "message");
   r.history = get_history(j);
   if (j.contains("scenario_info")) r.scenario_info = j["scenario_info"];

@@ -26,6 +26,9 @@ struct SolveFigures {
   double wall_s = 0, cpu_s = 0, t_eval_s = 0, t_linalg_s = 0;
   long f_evals = 0, grad_evals = 0, con_evals = 0, jac_evals = 0, hess_evals = 0;
   long rhs_evals = 0, sens_evals = 0;  ///< the integrator's
+  /// Apart from the solve (wall_s, cpu_s): building the NLP and its start point, and the verified KKT measure
+  /// of the returned point (NlpRun's setup_* and check_*), wall and process CPU seconds.
+  double setup_wall_s = 0, setup_cpu_s = 0, check_wall_s = 0, check_cpu_s = 0;
 };
 
 /// The measure behind the verified success (measure_kkt with verification_options, pipeline.hpp), whose
@@ -104,6 +107,8 @@ struct RunRecord {
   bool solver_says_success = false;  ///< every NLP's backend said success
   std::vector<NlpRecord> nlps;
   SolveFigures total;  ///< sums over the NLPs; primal_inf, dual_inf: the solver's maxima
+  /// The plan's validation (CVODES re-simulation) and the MuJoCo execution, timed apart (PipelineResult's).
+  double validate_wall_s = 0, validate_cpu_s = 0, exec_wall_s = 0, exec_cpu_s = 0;
   /// Maxima over the NLPs of their verified primal_inf and dual_inf (a measure that is NaN counting as +inf);
   /// bound_violation and complementarity unused.
   VerifiedFigures verified;
@@ -140,12 +145,12 @@ enum class RecordJson { kSummary, kResult };
 /// rtol, atol, constraints_at_interval_end, constraints_at_subpoints, refine_levels when refined), status, success (nlp_solved && plan_consistent), nlp_solved,
 /// plan_consistent, plan_check, executable (null: not run), solver_says_success, nlps (each:
 /// nlp, num_variables, num_constraints, nnz_jacobian, nnz_hessian, status, native_status, message, solver_says_success, success,
-/// iterations, objective, primal_inf, dual_inf, wall_s, cpu_s, t_eval_s, t_linalg_s, f_evals, grad_evals,
+/// iterations, objective, primal_inf, dual_inf, wall_s, cpu_s, setup_wall_s, setup_cpu_s, check_wall_s, check_cpu_s, t_eval_s, t_linalg_s, f_evals, grad_evals,
 /// con_evals, jac_evals, hess_evals, rhs_evals, sens_evals, verified {primal_inf, bound_violation, dual_inf,
 /// complementarity, message}), the same figures over all NLPs (sums; primal_inf, dual_inf the solver's
 /// maxima), verified {primal_inf, dual_inf} (the maxima), motion_cost, release_index, release_time,
 /// release_position [x, z], release_velocity [vx, vz], flight_time, landing_x, range, validation (every field
-/// of tb::Validation under its name), plan_tolerances (the PlanTolerances of plan_consistent: defect, bound,
+/// of tb::Validation under its name), validate_wall_s, validate_cpu_s, exec_wall_s, exec_cpu_s, plan_tolerances (the PlanTolerances of plan_consistent: defect, bound,
 /// margin, landing, rest, accuracy_fraction; written, not read back), message. NaN and
 /// infinities are written as null. result.json adds history (rows of history_fields), scenario_info and,
 /// for warm runs, warm_source {goal, status, used}.

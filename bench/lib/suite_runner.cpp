@@ -95,6 +95,10 @@ void set_figures(CsvRow& row, const SolveFigures& f) {
       .set("con_evals", f.con_evals)
       .set("jac_evals", f.jac_evals)
       .set("hess_evals", f.hess_evals)
+      .set("setup_wall_s", f.setup_wall_s)
+      .set("setup_cpu_s", f.setup_cpu_s)
+      .set("check_wall_s", f.check_wall_s)
+      .set("check_cpu_s", f.check_cpu_s)
       .set("t_eval_s", f.t_eval_s)
       .set("t_linalg_s", f.t_linalg_s)
       .set("rhs_evals", f.rhs_evals)
@@ -150,6 +154,7 @@ std::vector<CsvRow> rows_for_run(const RunSpec& run, const RunRecord& record) {
   const double nan = std::nan("");
   set_figures(all, record.total);
   if (any) set_size(all, n_sum, m_sum, jac_sum, hess_sum);
+  all.set("validate_wall_s", record.validate_wall_s).set("validate_cpu_s", record.validate_cpu_s);
   // The (26a) cost of the whole motion; the NLPs' sum where the motion has none.
   const double objective = std::isfinite(record.motion_cost) ? record.motion_cost : record.total.objective;
   const Validation& v = record.validation;
@@ -178,6 +183,8 @@ std::vector<CsvRow> rows_for_run(const RunSpec& run, const RunRecord& record) {
   if (record.executable) {
     const RunRecord::Execution& e = record.execution;
     all.set("executable", *record.executable)
+        .set("exec_wall_s", record.exec_wall_s)
+        .set("exec_cpu_s", record.exec_cpu_s)
         .set("exec_check", e.check)
         .set("exec_landing_error_m", e.landing_error_m)
         .set("exec_min_support_force_N", e.min_support_force)
@@ -430,11 +437,15 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
       const double eta = spent / totals.ran * (todo - totals.ran);
       std::string detail = or_unknown(record.status);
       if (!record.completed && !record.message.empty()) detail += " (" + record.message.substr(0, 120) + ")";
-      // Labelled: the solver's own status is not the verdict, and the run's process lifetime (set-up and
-      // checks included) is not runs.csv's wall_s (the NLPs' solve time).
-      std::fprintf(stderr, "[%*d/%zu] %-58s solver %-18s verdict %s process %8.3f s | elapsed %s, ETA %s\n",
+      // Labelled: the solver's own status is not the verdict; set-up, solve (runs.csv's wall_s and cpu_s) and
+      // checks (verification, validation, execution) are apart, and the run's process lifetime holds them all.
+      const SolveFigures& f = record.total;
+      const double checks = f.check_wall_s + record.validate_wall_s + record.exec_wall_s;
+      std::fprintf(stderr,
+                   "[%*d/%zu] %-58s solver %-18s verdict %s setup %.3f s  solve %.3f s (cpu %.3f s)  checks %.3f s  "
+                   "process %.3f s | elapsed %s, ETA %s\n",
                    static_cast<int>(std::to_string(runs.size()).size()), index, runs.size(), run.run_id.c_str(),
-                   detail.c_str(), verdict_text(record), wall,
+                   detail.c_str(), verdict_text(record), f.setup_wall_s, f.wall_s, f.cpu_s, checks, wall,
                    clock_text(t0.wall_s()).c_str(), clock_text(eta).c_str());
     }
   }

@@ -53,6 +53,10 @@ NlpRun nlp_run(const std::string& name, int iterations, double objective, double
   r.success = verified_success(verified_primal, verified_dual, objective, 1e-6);
   r.integrator_stats.rhs_evals = 100 * iterations;
   r.integrator_stats.sens_evals = 10 * iterations;
+  r.setup_wall_s = 0.01 * iterations;
+  r.setup_cpu_s = 0.008 * iterations;
+  r.check_wall_s = 0.03 * iterations;
+  r.check_cpu_s = 0.02 * iterations;
   return r;
 }
 
@@ -87,6 +91,9 @@ PipelineResult approach1_result() {
   p.validation.landing_error_m = 0.1;
   p.validation.intervals_outside_support = {5};
   p.motion_cost = 150.5;
+  p.validate_wall_s = 0.75;
+  p.validate_cpu_s = 0.5;
+  p.config.solver.backend = {{"backtrack", "0.25"}};
   p.message = "";
   return p;
 }
@@ -119,6 +126,12 @@ TEST(RunRecordWriters, RecordOfAPipelineSumsItsNlps) {
   EXPECT_EQ(r.total.sens_evals, 140);
   EXPECT_DOUBLE_EQ(r.total.objective, 150.0);
   EXPECT_DOUBLE_EQ(r.total.wall_s, 7.0);
+  // Set-up and checks apart from the solve, summed the same way; the validation once for the run.
+  EXPECT_DOUBLE_EQ(r.total.setup_wall_s, 0.14);
+  EXPECT_DOUBLE_EQ(r.total.check_cpu_s, 0.28);
+  EXPECT_EQ(r.validate_wall_s, 0.75);
+  EXPECT_EQ(r.exec_wall_s, 0.0);
+  EXPECT_EQ(r.options, "backtrack=0.25");
   // ... the solver's infeasibilities and the verified measures as maxima.
   EXPECT_DOUBLE_EQ(r.total.primal_inf, 2.5e-4);
   EXPECT_DOUBLE_EQ(r.total.dual_inf, 2.5e-3);
@@ -143,14 +156,17 @@ TEST(RunRecordWriters, SummaryJsonCarriesTheDocumentedKeysAndReadsBack) {
                          "tol", "max_iter", "options", "time_limit_s", "discretization", "status", "success", "nlp_solved",
                          "plan_consistent", "plan_check", "executable", "solver_says_success", "nlps", "iterations",
                          "objective", "primal_inf", "dual_inf", "wall_s", "cpu_s", "t_eval_s", "t_linalg_s", "f_evals",
-                         "grad_evals", "con_evals", "jac_evals", "hess_evals", "rhs_evals", "sens_evals", "verified",
+                         "grad_evals", "con_evals", "jac_evals", "hess_evals", "rhs_evals", "sens_evals", "setup_wall_s",
+                         "setup_cpu_s", "check_wall_s", "check_cpu_s", "verified",
                          "motion_cost", "release_index", "release_time", "release_position", "release_velocity",
-                         "flight_time", "landing_x", "range", "validation", "plan_tolerances", "message"}));
+                         "flight_time", "landing_x", "range", "validation", "validate_wall_s", "validate_cpu_s",
+                         "exec_wall_s", "exec_cpu_s", "plan_tolerances", "message"}));
   EXPECT_EQ(keys(j["nlps"][0]),
             (std::set<std::string>{"nlp", "num_variables", "num_constraints", "nnz_jacobian", "nnz_hessian", "status", "native_status", "message",
                                    "solver_says_success", "success", "iterations", "objective", "primal_inf",
                                    "dual_inf", "wall_s", "cpu_s", "t_eval_s", "t_linalg_s", "f_evals", "grad_evals",
-                                   "con_evals", "jac_evals", "hess_evals", "rhs_evals", "sens_evals", "verified"}));
+                                   "con_evals", "jac_evals", "hess_evals", "rhs_evals", "sens_evals", "setup_wall_s",
+                                   "setup_cpu_s", "check_wall_s", "check_cpu_s", "verified"}));
   EXPECT_EQ(keys(j["nlps"][0]["verified"]),
             (std::set<std::string>{"primal_inf", "bound_violation", "dual_inf", "complementarity", "message"}));
   EXPECT_EQ(keys(j["verified"]), (std::set<std::string>{"primal_inf", "dual_inf"}));
@@ -186,6 +202,10 @@ TEST(RunRecordWriters, SummaryJsonCarriesTheDocumentedKeysAndReadsBack) {
   EXPECT_TRUE(back.nlp_solved);
   EXPECT_FALSE(back.plan_consistent);
   EXPECT_EQ(back.plan_check, r.plan_check);
+  EXPECT_EQ(back.options, "backtrack=0.25");
+  EXPECT_EQ(back.validate_wall_s, 0.75);
+  EXPECT_DOUBLE_EQ(back.total.setup_wall_s, 0.14);
+  EXPECT_DOUBLE_EQ(back.nlps[1].figures.check_wall_s, 0.12);
   EXPECT_FALSE(back.executable.has_value());
   ASSERT_EQ(back.nlps.size(), 2u);
   EXPECT_EQ(back.nlps[0].native_status, "Solve_Succeeded");

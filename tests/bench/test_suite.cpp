@@ -25,6 +25,8 @@ const std::vector<std::string> kDocumented = {
     "constraints_at_interval_end", "constraints_at_subpoints", "approach", "nlp", "n", "m", "nnz_jac", "nnz_hess",
     "goal_m", "backend", "integrator", "hessian", "tol", "warm_start", "options",
     "repeat", "status", "success", "iterations", "objective", "primal_inf", "dual_inf", "wall_s", "cpu_s",
+    "setup_wall_s", "setup_cpu_s", "check_wall_s", "check_cpu_s", "validate_wall_s", "validate_cpu_s", "exec_wall_s",
+    "exec_cpu_s",
     "f_evals", "grad_evals", "con_evals", "jac_evals", "hess_evals", "landing_error_m", "min_margin_knots_Nm",
     "min_margin_fine_Nm", "max_bound_violation", "final_qdot_norm", "t_eval_s", "t_linalg_s", "rhs_evals",
     "sens_evals", "objective_gap", "solver_says_success", "nlp_solved", "plan_consistent", "executable",

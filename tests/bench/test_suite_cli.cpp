@@ -86,6 +86,9 @@ TEST(SuiteCli, ARealRunThatReachesTheTimeoutIsATimeLimitRow) {
   // The progress line labels the solver's status apart from the verdict.
   EXPECT_NE(err.find(" solver time_limit "), std::string::npos) << err;
   EXPECT_NE(err.find(" verdict NOT SOLVED "), std::string::npos) << err;
+  // ... and the set-up, the solve (wall and CPU) and the checks apart from the process's lifetime.
+  for (const char* label : {" setup ", " solve ", " s (cpu ", " checks ", " process "})
+    EXPECT_NE(err.find(label), std::string::npos) << label << " in " << err;
   EXPECT_NE(out.find("0 timeouts"), std::string::npos) << out;
   EXPECT_TRUE(fs::exists(d / "out" / "meta.json"));
 
