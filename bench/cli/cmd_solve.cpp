@@ -59,6 +59,10 @@ int run_solve(const std::vector<std::string>& args) {
       ->capture_default_str();
   app.add_option("--out", out, "output folder (default: reports/results/solve-<scenario>-<backend>-<integrator>)");
   app.add_option("--print-level", print_level, "backend's own log on stdout (0 = silent)")->capture_default_str();
+  bool quiet = false;
+  app.add_flag("--quiet", quiet,
+               "no heartbeat on stderr (otherwise a solve longer than 2 s prints, every 2 s, its NLP, iteration, "
+               "objective, primal and dual infeasibility and elapsed time)");
   std::vector<std::string> option_flags;
   add_option_flag(app, option_flags);
   DiscretizationFlags disc;
@@ -89,6 +93,7 @@ int run_solve(const std::vector<std::string>& args) {
     config.solver.backend = options_for_backend(parse_option_flags(option_flags), backend);
     config.integrator_options = scenario.integrator_options;  // the scenario's discretization, flags applied
     config.execute = execute == "on";
+    config.heartbeat = !quiet;
     config.run_time_limit_s = time_limit;
     if (app.count("--goal")) {
       check_goal(scenario, goal, "--goal");

@@ -30,6 +30,9 @@ const char* kSuiteFooter =
     "SIGINT, SIGTERM or SIGHUP stop the suite: the run in progress is ended (its whole process group) and\n"
     "not recorded, and the last line on stderr gives the runs done and the command that resumes.\n"
     "One suite at a time per folder (DIR/suite.lock); a second one is refused naming the holder's PID.\n"
+    "Progress on stderr: a line per run (solver status, verdict, setup, solve wall and cpu, checks, process\n"
+    "lifetime, elapsed, ETA) and, while a run works, its elapsed time and latest heartbeat (its log.txt): on a\n"
+    "terminal one line redrawn every second, otherwise a plain line every 10 s up to 1 min, then every minute.\n"
     "Exit status: 0 when every run has its row (whatever the runs' statuses), 2 for bad input,\n"
     "128 + the signal when interrupted.";
 
@@ -75,7 +78,7 @@ int run_suite(const std::vector<std::string>& args) {
       ->type_name("S")
       ->check(CLI::PositiveNumber);
   app.add_flag("--resume", resume, "continue DIR: skip the runs already in its runs.csv");
-  app.add_flag("--quiet", quiet, "no progress lines on stderr");
+  app.add_flag("--quiet", quiet, "no progress or status lines on stderr");
   app.add_option("--summary", summary_arg, "print the backend comparison of an existing results folder and exit")
       ->type_name("DIR");
   app.footer(kSuiteFooter);

@@ -143,7 +143,7 @@ InterruptGuard::~InterruptGuard() {
 int interrupt_signal() { return g_interrupt; }
 
 ChildResult run_isolated(const std::function<Json()>& fn, double timeout_s, const std::string& result_path,
-                         const std::string& log_path) {
+                         const std::string& log_path, const std::function<void(double)>& while_waiting) {
   std::error_code ec;
   fs::remove(result_path, ec);
   std::fflush(stdout);
@@ -174,6 +174,7 @@ ChildResult run_isolated(const std::function<Json()>& fn, double timeout_s, cons
       timed_out = true;
       break;
     }
+    if (while_waiting) while_waiting(t0.wall_s());
     std::this_thread::sleep_for(nap);
     nap = std::min(nap * 2, std::chrono::microseconds(20000));
   }

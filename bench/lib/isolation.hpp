@@ -47,7 +47,10 @@ int interrupt_signal();
 /// into place), and its stdout/stderr to log_path when given. Exceptions in fn become kError.
 /// The child leads a process group of its own, which every kill ends whole; it dies with the caller
 /// even when the caller is killed by SIGKILL (PR_SET_PDEATHSIG, and a check of its parent at its start).
+/// `while_waiting`, when given, is called in the caller with the child's elapsed wall seconds at every check
+/// (about every 20 ms: it must be quick), e.g. for a status line.
 ChildResult run_isolated(const std::function<nlohmann::json()>& fn, double timeout_s, const std::string& result_path,
-                         const std::string& log_path = "");
+                         const std::string& log_path = "",
+                         const std::function<void(double elapsed_s)>& while_waiting = {});
 
 }  // namespace tb

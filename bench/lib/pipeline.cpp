@@ -57,6 +57,13 @@ class Runner {
     if (r_.config.run_time_limit_s > 0)  // what is left of the run's budget (1 ms: the solver stops at once)
       options.time_limit_s =
           std::min(options.time_limit_s, std::max(1e-3, r_.config.run_time_limit_s - started.wall_s()));
+    if (r_.config.heartbeat)
+      options.on_iteration = [this, nlp_name = run.nlp, last = 0.0](const IterationRecord& it) mutable {
+        const double t = started.wall_s();
+        if (t < last + kHeartbeatPeriod) return;
+        last = t;
+        std::fprintf(stderr, "%s\n", heartbeat_line(nlp_name, it, t).c_str());
+      };
     options.w0.resize(0);
     options.lambda0.resize(0);
     options.z_l0.resize(0);
@@ -130,6 +137,15 @@ class Runner {
 };
 
 }  // namespace
+
+std::string heartbeat_line(const std::string& nlp, const IterationRecord& it, double elapsed_s) {
+  char buf[256];
+  char dual[48] = "";
+  if (!std::isnan(it.dual_inf)) std::snprintf(dual, sizeof dual, ", dual_inf %.1e", it.dual_inf);
+  std::snprintf(buf, sizeof buf, "heartbeat %s: iteration %d, f = %.6g, primal_inf %.1e%s, %.1f s", nlp.c_str(), it.iter,
+                it.objective, it.primal_inf, dual, elapsed_s);
+  return buf;
+}
 
 bool verified_success(double primal_inf, double dual_inf, double objective, double tol) {
   return std::isfinite(objective) && std::isfinite(primal_inf) && std::isfinite(dual_inf) &&

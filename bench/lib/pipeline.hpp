@@ -74,7 +74,17 @@ struct RunConfig {
   /// Also execute the solved plan in MuJoCo, closed loop with execute_plan's defaults (the verdict
   /// `executable`, PipelineResult::execution). Off here; `solve` and `suite` turn it on (--execute).
   bool execute = false;
+  /// A heartbeat on stderr during long solves (heartbeat_line): from kHeartbeatPeriod after the run's start on,
+  /// at most one line every kHeartbeatPeriod, from the backend's iteration records. Off here; `solve` turns it
+  /// on (--quiet off), and the suite's runs write it into their log.txt.
+  bool heartbeat = false;
 };
+
+/// The heartbeat's period [s]: a run shorter than this prints none.
+inline constexpr double kHeartbeatPeriod = 2.0;
+/// "heartbeat (26): iteration 120, f = 95536.6, primal_inf 1.2e-03, dual_inf 3.4e-02, 12.0 s" (the backend's
+/// own figures at its iteration; dual_inf left out where the backend has none; seconds since the run started).
+std::string heartbeat_line(const std::string& nlp, const IterationRecord& it, double elapsed_s);
 
 /// A RunConfig from the flags that `solve` and `max-range` share (cold start, the scenario's goal).
 /// Throws std::invalid_argument naming an unknown Hessian mode.

@@ -47,6 +47,7 @@ RunConfig config_for(const RunSpec& run, const Matrix& matrix) {
   c.solver.backend = run.options;
   c.goal = run.goal;
   c.execute = matrix.execute;
+  c.heartbeat = true;  // into the run's log.txt, where the suite's status line reads the latest
   return c;
 }
 

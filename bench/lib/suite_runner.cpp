@@ -1,5 +1,8 @@
 #include "bench/lib/suite_runner.hpp"
 
+#include <sys/ioctl.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
@@ -36,6 +39,62 @@ std::string clock_text(double s) {
     std::snprintf(buf, sizeof buf, "%ld:%02ld", t / 60, t % 60);
   return buf;
 }
+
+// The last heartbeat line (heartbeat_line) the run's child wrote into its log, "" when none yet.
+std::string last_heartbeat(const std::string& log_path) {
+  std::ifstream in(log_path, std::ios::binary | std::ios::ate);
+  if (!in) return "";
+  const std::streamoff size = in.tellg();
+  const std::streamoff from = std::max<std::streamoff>(0, size - 4096);
+  in.seekg(from);
+  std::string tail(static_cast<size_t>(size - from), '\0');
+  in.read(tail.data(), static_cast<std::streamsize>(tail.size()));
+  const size_t end = tail.rfind('\n');  // a line still being written waits for its end
+  if (end == std::string::npos) return "";
+  tail.resize(end);
+  const size_t at = tail.rfind("heartbeat ");
+  if (at == std::string::npos || (at > 0 && tail[at - 1] != '\n')) return "";
+  return tail.substr(at, tail.find('\n', at) - at);
+}
+
+}  // namespace
+
+RunningStatus::RunningStatus(bool terminal, std::string run_label, std::string log_path)
+    : terminal_(terminal), label_(std::move(run_label)), log_(std::move(log_path)),
+      next_s_(terminal ? kTerminalPeriod : kPlainFirst) {}
+
+std::string RunningStatus::line(double elapsed_s) const {
+  std::string s = label_ + " running " + clock_text(elapsed_s);
+  const std::string beat = last_heartbeat(log_);
+  if (!beat.empty()) s += " (" + beat + ")";
+  return s;
+}
+
+void RunningStatus::operator()(double elapsed_s) {
+  if (elapsed_s < next_s_) return;
+  if (terminal_) {
+    // One line redrawn in place, cut to the terminal's width so that it never wraps.
+    std::string s = line(elapsed_s);
+    struct winsize w {};
+    const size_t width = ::ioctl(STDERR_FILENO, TIOCGWINSZ, &w) == 0 && w.ws_col > 1 ? w.ws_col - 1 : 119;
+    if (s.size() > width) s.resize(width);
+    std::fprintf(stderr, "\r\033[K%s", s.c_str());
+    std::fflush(stderr);
+    drawn_ = true;
+    next_s_ = elapsed_s + kTerminalPeriod;
+  } else {
+    std::fprintf(stderr, "%s\n", line(elapsed_s).c_str());
+    next_s_ = next_s_ < kPlainSlow ? next_s_ + kPlainFirst : next_s_ + kPlainSlow;
+  }
+}
+
+void RunningStatus::clear() {
+  if (!drawn_) return;
+  std::fprintf(stderr, "\r\033[K");
+  drawn_ = false;
+}
+
+namespace {
 
 // The discretization the run used (its record's), else what its variant sets (a run that returned nothing).
 void set_discretization_columns(CsvRow& row, const RunSpec& run, const RunRecord& record) {
@@ -350,7 +409,8 @@ void write_meta(const std::string& meta_path, const Matrix& effective, const Sui
 
 // One run in its child; its record as the parent reads it back (result.json).
 RunRecord run_in_child(const RunSpec& run, const Matrix& effective, const ScenarioInfo& info, const RunFunction& fn,
-                       const fs::path& run_dir, double grace_s, double* wall_s, bool* interrupted) {
+                       const fs::path& run_dir, double grace_s, double* wall_s, bool* interrupted,
+                       const std::function<void(double)>& while_waiting) {
   fs::create_directories(run_dir);
   // A warm run first solves its warm-start source (untimed): it gets a second timeout's worth. The solvers
   // stop at timeout_s (RunConfig::run_time_limit_s) and the run records a time_limit row with its point; the
@@ -358,7 +418,7 @@ RunRecord run_in_child(const RunSpec& run, const Matrix& effective, const Scenar
   const double limit = hard_kill_s(run.warm_start ? 2 * effective.timeout_s : effective.timeout_s, grace_s);
   const ChildResult child = run_isolated(
       [&] { return to_json(fn(run, effective, run_dir.string()), RecordJson::kResult); }, limit,
-      (run_dir / "result.json").string(), (run_dir / "log.txt").string());
+      (run_dir / "result.json").string(), (run_dir / "log.txt").string(), while_waiting);
   *wall_s = child.wall_s;
   *interrupted = child.kind == ChildResult::Kind::kInterrupted;
   RunRecord record = record_of_child(child);
@@ -400,6 +460,7 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
   // SIGINT, SIGTERM, SIGHUP: the run in progress is ended (its child's whole group) and not recorded.
   const InterruptGuard interrupts;
   const Stopwatch t0;
+  const bool terminal = ::isatty(STDERR_FILENO) == 1;
   int todo = 0;
   for (const RunSpec& r : runs) todo += !done.count(r.run_id);
   if (options.progress)
@@ -418,8 +479,13 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
     double wall = 0;
     bool interrupted = false;
     const fs::path run_dir = out / "runs" / run.run_id;
-    const RunRecord record =
-        run_in_child(run, effective, infos[run.scenario_label()], fn, run_dir, options.kill_grace_s, &wall, &interrupted);
+    const std::string label = "[" + std::to_string(index) + "/" + std::to_string(runs.size()) + "] " + run.run_id;
+    RunningStatus status(terminal, label, (run_dir / "log.txt").string());
+    std::function<void(double)> waiting;
+    if (options.progress) waiting = [&status](double t) { status(t); };
+    const RunRecord record = run_in_child(run, effective, infos[run.scenario_label()], fn, run_dir,
+                                          options.kill_grace_s, &wall, &interrupted, waiting);
+    status.clear();
     if (interrupted) {  // no row: --resume redoes it from a clean folder
       std::error_code ec;
       fs::remove_all(run_dir, ec);

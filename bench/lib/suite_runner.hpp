@@ -54,6 +54,27 @@ struct SuiteTotals {
 SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, const RunFunction& fn,
                              const ScenarioDescriber& describe);
 
+/// The suite's status of the run in progress on stderr, called with its child's elapsed time while the suite
+/// waits: the run ("[i/n] run_id"), "running m:ss" and the latest heartbeat the child wrote into its log.txt.
+/// On a terminal one line redrawn in place every kTerminalPeriod (cleared before the run's own line);
+/// otherwise a plain line at kPlainFirst, 2 kPlainFirst, ... up to kPlainSlow, then every kPlainSlow.
+class RunningStatus {
+ public:
+  static constexpr double kTerminalPeriod = 1.0, kPlainFirst = 10.0, kPlainSlow = 60.0;
+  RunningStatus(bool terminal, std::string run_label, std::string log_path);
+  void operator()(double elapsed_s);
+  /// Erases a status line drawn on a terminal (nothing otherwise).
+  void clear();
+  /// The status text at elapsed_s.
+  std::string line(double elapsed_s) const;
+
+ private:
+  bool terminal_;
+  std::string label_, log_;
+  double next_s_;
+  bool drawn_ = false;
+};
+
 /// The rows of one run, copied from its record: one per NLP of its pipeline (nlp "(14)", ..., "(26)") and one
 /// overall row (nlp "all"); a record that is not `completed` has only its overall row.
 std::vector<CsvRow> rows_for_run(const RunSpec& run, const RunRecord& record);
