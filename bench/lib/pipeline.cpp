@@ -43,6 +43,7 @@ class Runner {
   // (used for (14), whose transcription default would be the middle of its bounds).
   bool run(OcpSpec spec, const std::optional<Vec6>& start_state = std::nullopt) {
     const std::size_t index = r_.nlps.size();
+    const Stopwatch setup;
     NlpRun run;
     run.nlp = spec.name;
     MultipleShootingNlp nlp(std::move(spec), integrator_);
@@ -56,6 +57,13 @@ class Runner {
     if (r_.config.run_time_limit_s > 0)  // what is left of the run's budget (1 ms: the solver stops at once)
       options.time_limit_s =
           std::min(options.time_limit_s, std::max(1e-3, r_.config.run_time_limit_s - started.wall_s()));
+    if (r_.config.heartbeat)
+      options.on_iteration = [this, nlp_name = run.nlp, last = 0.0](const IterationRecord& it) mutable {
+        const double t = started.wall_s();
+        if (t < last + kHeartbeatPeriod) return;
+        last = t;
+        std::fprintf(stderr, "%s\n", heartbeat_line(nlp_name, it, t).c_str());
+      };
     options.w0.resize(0);
     options.lambda0.resize(0);
     options.z_l0.resize(0);
@@ -85,6 +93,8 @@ class Runner {
       }
     }
 
+    run.setup_wall_s = setup.wall_s();
+    run.setup_cpu_s = setup.cpu_s();
     integrator_.reset_stats();
     try {
       run.summary = solver_.solve(nlp, options);
@@ -97,6 +107,7 @@ class Runner {
       run.summary.message = e.what();
     }
     run.integrator_stats = integrator_.stats();
+    const Stopwatch check;
     if (run.summary.w.size() != n) {
       Eigen::VectorXd w0(n);
       nlp.initial_point(w0);
@@ -108,6 +119,8 @@ class Runner {
     measure_history(nlp, tol, run.summary.history);
     run.success = verified_success(run.verified.primal_inf, run.verified.dual_inf, run.summary.objective, tol);
     run.trajectory = nlp.unpack(run.summary.w);
+    run.check_wall_s = check.wall_s();
+    run.check_cpu_s = check.cpu_s();
     r_.wall_s += run.summary.wall_s;
     r_.cpu_s += run.summary.cpu_s;
     const bool ok = run.summary.status == Termination::kSuccess;
@@ -125,6 +138,15 @@ class Runner {
 };
 
 }  // namespace
+
+std::string heartbeat_line(const std::string& nlp, const IterationRecord& it, double elapsed_s) {
+  char buf[256];
+  char dual[48] = "";
+  if (!std::isnan(it.dual_inf)) std::snprintf(dual, sizeof dual, ", dual_inf %.1e", it.dual_inf);
+  std::snprintf(buf, sizeof buf, "heartbeat %s: iteration %d, f = %.6g, primal_inf %.1e%s, %.1f s", nlp.c_str(), it.iter,
+                it.objective, it.primal_inf, dual, elapsed_s);
+  return buf;
+}
 
 bool verified_success(double primal_inf, double dual_inf, double objective, double tol) {
   return std::isfinite(objective) && std::isfinite(primal_inf) && std::isfinite(dual_inf) &&
@@ -184,6 +206,34 @@ RunConfig make_run_config(const std::string& backend, const std::string& integra
   return config;
 }
 
+void add_option_assignment(OptionsByBackend& into, const std::string& text, const std::string& where) {
+  const size_t dot = text.find('.'), eq = text.find('=');
+  if (dot == std::string::npos || eq == std::string::npos || dot == 0 || eq < dot + 2)
+    throw std::invalid_argument(where + ": expected backend.key=value (got '" + text + "')");
+  const std::string backend = text.substr(0, dot), key = text.substr(dot + 1, eq - dot - 1);
+  const std::vector<std::string> known = solver_names();
+  if (std::find(known.begin(), known.end(), backend) == known.end()) {
+    std::string list;
+    for (const std::string& n : known) list += (list.empty() ? "" : ", ") + n;
+    throw std::invalid_argument(where + " " + backend + "." + key + ": unknown backend '" + backend + "' (known: " +
+                                list + ")");
+  }
+  into[backend][key] = text.substr(eq + 1);
+}
+
+OptionsByBackend check_options_by_backend(const OptionsByBackend& given, const std::string& where) {
+  // `where` is a prefix: "<file>: options." or "--option ".
+  OptionsByBackend out;
+  for (const auto& [backend, options] : given) {
+    try {
+      out[backend] = create_solver(backend)->check_options(options);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(where + e.what());
+    }
+  }
+  return out;
+}
+
 int pipeline_length(int approach) { return static_cast<int>(approach_nlps(approach).size()); }
 
 PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
@@ -205,6 +255,11 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
                                 " solutions given, approach " + std::to_string(s.approach) + " has " +
                                 std::to_string(num_nlps) + " NLPs");
   std::unique_ptr<Solver> solver = create_solver(config.backend);
+  try {
+    r.config.solver.backend = solver->check_options(config.solver.backend);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("options: ") + e.what());
+  }
   std::unique_ptr<Integrator> integrator = create_integrator(config.integrator, config.integrator_options);
 
   r.status = Termination::kSuccess;
@@ -249,6 +304,7 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
   r.motion_cost = ocp_cost(make_ocp_26(s), r.motion);  // (26a): one figure comparable across approaches
 
   // Physical validation with a tight CVODES, independent of the integrator the NLPs used.
+  const Stopwatch validating;
   try {
     CvodesIntegrator resim(resim_options()), check(resim_check_options());
     r.validation = validate_plan(s, r.motion, r.release_index, resim, &check);
@@ -258,14 +314,19 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
     r.message = std::string("validation failed: ") + e.what();
     r.plan_check = r.message;
   }
+  r.validate_wall_s = validating.wall_s();
+  r.validate_cpu_s = validating.cpu_s();
   r.plan_consistent = r.plan_check.empty();
   if (config.execute && r.nlp_solved) {
+    const Stopwatch executing;
     try {
       r.execution = execute_plan(make_plan(s, r.motion, r.release_index));
       r.execution->samples.clear();
     } catch (const std::exception& e) {
       r.message += (r.message.empty() ? "" : "; ") + std::string("execution failed: ") + e.what();
     }
+    r.exec_wall_s = executing.wall_s();
+    r.exec_cpu_s = executing.cpu_s();
   }
   return r;
 }

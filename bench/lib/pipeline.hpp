@@ -2,6 +2,7 @@
 // handing its result to the next, and assembles the whole motion. Shared by `solve`, `suite` and `max-range`.
 #pragma once
 
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -80,12 +81,31 @@ struct RunConfig {
   /// Also execute the solved plan in MuJoCo, closed loop with execute_plan's defaults (the verdict
   /// `executable`, PipelineResult::execution). Off here; `solve` and `suite` turn it on (--execute).
   bool execute = false;
+  /// A heartbeat on stderr during long solves (heartbeat_line): from kHeartbeatPeriod after the run's start on,
+  /// at most one line every kHeartbeatPeriod, from the backend's iteration records. Off here; `solve` turns it
+  /// on (--quiet off), and the suite's runs write it into their log.txt.
+  bool heartbeat = false;
 };
+
+/// The heartbeat's period [s]: a run shorter than this prints none.
+inline constexpr double kHeartbeatPeriod = 2.0;
+/// "heartbeat (26): iteration 120, f = 95536.6, primal_inf 1.2e-03, dual_inf 3.4e-02, 12.0 s" (the backend's
+/// own figures at its iteration; dual_inf left out where the backend has none; seconds since the run started).
+std::string heartbeat_line(const std::string& nlp, const IterationRecord& it, double elapsed_s);
 
 /// A RunConfig from the flags that `solve` and `max-range` share (cold start, the scenario's goal).
 /// Throws std::invalid_argument naming an unknown Hessian mode.
 RunConfig make_run_config(const std::string& backend, const std::string& integrator, const std::string& hessian,
                           double tol, int max_iter, double time_limit_s, int print_level = 0);
+
+/// Backend options by backend name: a matrix's [options.<backend>] tables, --option backend.key=value.
+using OptionsByBackend = std::map<std::string, BackendOptions>;
+/// Adds "backend.key=value" (--option) to `into`, replacing an earlier value of the same key; throws
+/// std::invalid_argument("<where>: ...") for text that is not backend.key=value or names an unknown backend.
+void add_option_assignment(OptionsByBackend& into, const std::string& text, const std::string& where);
+/// Every backend's options checked by the backend itself (Solver::check_options), in canonical text; throws
+/// std::invalid_argument("<prefix><backend>.<key>: <reason>") for an unknown option or value.
+OptionsByBackend check_options_by_backend(const OptionsByBackend& given, const std::string& prefix);
 
 /// One NLP of a pipeline.
 struct NlpRun {
@@ -97,6 +117,10 @@ struct NlpRun {
   bool success = false;     ///< nlp_solved of this NLP: verified_success of `verified` and the objective
   IntegratorStats integrator_stats;
   Trajectory trajectory;    ///< this NLP's knots
+  /// Time around the backend's solve (summary.wall_s / cpu_s), apart from it: set-up = building the NLP
+  /// (transcription, sparsity) and its start point (initial guess, warm start); check = the verified KKT
+  /// measure of the returned point and the unpacking of its knots. Wall and process CPU seconds.
+  double setup_wall_s = 0, setup_cpu_s = 0, check_wall_s = 0, check_cpu_s = 0;
 };
 
 struct PipelineResult {
@@ -127,6 +151,9 @@ struct PipelineResult {
   /// nlp_solved; nullopt = not run. Its samples are dropped (`throwbench execute RUN_DIR` writes them).
   std::optional<ExecutionResult> execution;
   double wall_s = 0, cpu_s = 0;  ///< sums over the NLPs
+  /// The plan's validation (validate_plan: the CVODES re-simulation and its check at a second tolerance) and the
+  /// MuJoCo execution, each timed apart (wall and process CPU seconds; 0 when not run).
+  double validate_wall_s = 0, validate_cpu_s = 0, exec_wall_s = 0, exec_cpu_s = 0;
   /// run_pipeline_refined: the rk4_substeps of every level tried, in order (the last one is this result's);
   /// empty when the run was not refined.
   std::vector<int> refine_levels;

@@ -1,5 +1,8 @@
 #include "bench/lib/suite_runner.hpp"
 
+#include <sys/ioctl.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
@@ -36,6 +39,62 @@ std::string clock_text(double s) {
     std::snprintf(buf, sizeof buf, "%ld:%02ld", t / 60, t % 60);
   return buf;
 }
+
+// The last heartbeat line (heartbeat_line) the run's child wrote into its log, "" when none yet.
+std::string last_heartbeat(const std::string& log_path) {
+  std::ifstream in(log_path, std::ios::binary | std::ios::ate);
+  if (!in) return "";
+  const std::streamoff size = in.tellg();
+  const std::streamoff from = std::max<std::streamoff>(0, size - 4096);
+  in.seekg(from);
+  std::string tail(static_cast<size_t>(size - from), '\0');
+  in.read(tail.data(), static_cast<std::streamsize>(tail.size()));
+  const size_t end = tail.rfind('\n');  // a line still being written waits for its end
+  if (end == std::string::npos) return "";
+  tail.resize(end);
+  const size_t at = tail.rfind("heartbeat ");
+  if (at == std::string::npos || (at > 0 && tail[at - 1] != '\n')) return "";
+  return tail.substr(at, tail.find('\n', at) - at);
+}
+
+}  // namespace
+
+RunningStatus::RunningStatus(bool terminal, std::string run_label, std::string log_path)
+    : terminal_(terminal), label_(std::move(run_label)), log_(std::move(log_path)),
+      next_s_(terminal ? kTerminalPeriod : kPlainFirst) {}
+
+std::string RunningStatus::line(double elapsed_s) const {
+  std::string s = label_ + " running " + clock_text(elapsed_s);
+  const std::string beat = last_heartbeat(log_);
+  if (!beat.empty()) s += " (" + beat + ")";
+  return s;
+}
+
+void RunningStatus::operator()(double elapsed_s) {
+  if (elapsed_s < next_s_) return;
+  if (terminal_) {
+    // One line redrawn in place, cut to the terminal's width so that it never wraps.
+    std::string s = line(elapsed_s);
+    struct winsize w {};
+    const size_t width = ::ioctl(STDERR_FILENO, TIOCGWINSZ, &w) == 0 && w.ws_col > 1 ? w.ws_col - 1 : 119;
+    if (s.size() > width) s.resize(width);
+    std::fprintf(stderr, "\r\033[K%s", s.c_str());
+    std::fflush(stderr);
+    drawn_ = true;
+    next_s_ = elapsed_s + kTerminalPeriod;
+  } else {
+    std::fprintf(stderr, "%s\n", line(elapsed_s).c_str());
+    next_s_ = next_s_ < kPlainSlow ? next_s_ + kPlainFirst : next_s_ + kPlainSlow;
+  }
+}
+
+void RunningStatus::clear() {
+  if (!drawn_) return;
+  std::fprintf(stderr, "\r\033[K");
+  drawn_ = false;
+}
+
+namespace {
 
 // The discretization the run used (its record's), else what its variant sets (a run that returned nothing).
 void set_discretization_columns(CsvRow& row, const RunSpec& run, const RunRecord& record) {
@@ -74,6 +133,7 @@ CsvRow common_row(const RunSpec& run, const RunRecord& record) {
       .set("hessian", run.hessian)
       .set("tol", run.tol.tol)
       .set("warm_start", run.warm_start ? "warm" : "cold")
+      .set("options", options_text(run.options))
       .set("repeat", run.repeat);
   set_discretization_columns(row, run, record);
   return row;
@@ -94,6 +154,10 @@ void set_figures(CsvRow& row, const SolveFigures& f) {
       .set("con_evals", f.con_evals)
       .set("jac_evals", f.jac_evals)
       .set("hess_evals", f.hess_evals)
+      .set("setup_wall_s", f.setup_wall_s)
+      .set("setup_cpu_s", f.setup_cpu_s)
+      .set("check_wall_s", f.check_wall_s)
+      .set("check_cpu_s", f.check_cpu_s)
       .set("t_eval_s", f.t_eval_s)
       .set("t_linalg_s", f.t_linalg_s)
       .set("rhs_evals", f.rhs_evals)
@@ -149,6 +213,7 @@ std::vector<CsvRow> rows_for_run(const RunSpec& run, const RunRecord& record) {
   const double nan = std::nan("");
   set_figures(all, record.total);
   if (any) set_size(all, n_sum, m_sum, jac_sum, hess_sum);
+  all.set("validate_wall_s", record.validate_wall_s).set("validate_cpu_s", record.validate_cpu_s);
   // The (26a) cost of the whole motion; the NLPs' sum where the motion has none.
   const double objective = std::isfinite(record.motion_cost) ? record.motion_cost : record.total.objective;
   const Validation& v = record.validation;
@@ -177,6 +242,8 @@ std::vector<CsvRow> rows_for_run(const RunSpec& run, const RunRecord& record) {
   if (record.executable) {
     const RunRecord::Execution& e = record.execution;
     all.set("executable", *record.executable)
+        .set("exec_wall_s", record.exec_wall_s)
+        .set("exec_cpu_s", record.exec_cpu_s)
         .set("exec_check", e.check)
         .set("exec_landing_error_m", e.landing_error_m)
         .set("exec_min_support_force_N", e.min_support_force)
@@ -253,7 +320,7 @@ std::set<std::string> resume_done(const std::string& runs_path, const std::strin
 }
 
 // What changes a run's result beyond its run id (which names scenario, variant, goal, backend, integrator,
-// Hessian mode, tier, start and repetition): the matrix's other settings and the scenario files' texts
+// Hessian mode, tier, start and repetition): the matrix's other settings, the backends' options and the scenario files' texts
 // (FNV-1a of each). A resumed suite must match the folder's, or it would count other work as done.
 Json run_settings(const Matrix& effective) {
   Json files = Json::object();
@@ -272,9 +339,15 @@ Json run_settings(const Matrix& effective) {
     std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
     files[sc] = hex;
   }
+  // The backends' own options: constant per backend over the matrix, so here and not in the run id.
+  Json options = Json::object();
+  for (const std::string& b : effective.backends) {
+    const auto it = effective.options.find(b);
+    options[b] = it == effective.options.end() ? std::string() : options_text(it->second);
+  }
   return {{"max_iter", effective.max_iter},   {"timeout_s", effective.timeout_s},
           {"execute", effective.execute},     {"warm_goal_offset", effective.warm_goal_offset},
-          {"scenario_files", files}};
+          {"backend_options", options},       {"scenario_files", files}};
 }
 
 // --resume: the folder's recorded settings (meta.json's run_settings) must be this suite's; the first
@@ -336,7 +409,8 @@ void write_meta(const std::string& meta_path, const Matrix& effective, const Sui
 
 // One run in its child; its record as the parent reads it back (result.json).
 RunRecord run_in_child(const RunSpec& run, const Matrix& effective, const ScenarioInfo& info, const RunFunction& fn,
-                       const fs::path& run_dir, double grace_s, double* wall_s, bool* interrupted) {
+                       const fs::path& run_dir, double grace_s, double* wall_s, bool* interrupted,
+                       const std::function<void(double)>& while_waiting) {
   fs::create_directories(run_dir);
   // A warm run first solves its warm-start source (untimed): it gets a second timeout's worth. The solvers
   // stop at timeout_s (RunConfig::run_time_limit_s) and the run records a time_limit row with its point; the
@@ -344,7 +418,7 @@ RunRecord run_in_child(const RunSpec& run, const Matrix& effective, const Scenar
   const double limit = hard_kill_s(run.warm_start ? 2 * effective.timeout_s : effective.timeout_s, grace_s);
   const ChildResult child = run_isolated(
       [&] { return to_json(fn(run, effective, run_dir.string()), RecordJson::kResult); }, limit,
-      (run_dir / "result.json").string(), (run_dir / "log.txt").string());
+      (run_dir / "result.json").string(), (run_dir / "log.txt").string(), while_waiting);
   *wall_s = child.wall_s;
   *interrupted = child.kind == ChildResult::Kind::kInterrupted;
   RunRecord record = record_of_child(child);
@@ -386,6 +460,7 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
   // SIGINT, SIGTERM, SIGHUP: the run in progress is ended (its child's whole group) and not recorded.
   const InterruptGuard interrupts;
   const Stopwatch t0;
+  const bool terminal = ::isatty(STDERR_FILENO) == 1;
   int todo = 0;
   for (const RunSpec& r : runs) todo += !done.count(r.run_id);
   if (options.progress)
@@ -404,8 +479,13 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
     double wall = 0;
     bool interrupted = false;
     const fs::path run_dir = out / "runs" / run.run_id;
-    const RunRecord record =
-        run_in_child(run, effective, infos[run.scenario_label()], fn, run_dir, options.kill_grace_s, &wall, &interrupted);
+    const std::string label = "[" + std::to_string(index) + "/" + std::to_string(runs.size()) + "] " + run.run_id;
+    RunningStatus status(terminal, label, (run_dir / "log.txt").string());
+    std::function<void(double)> waiting;
+    if (options.progress) waiting = [&status](double t) { status(t); };
+    const RunRecord record = run_in_child(run, effective, infos[run.scenario_label()], fn, run_dir,
+                                          options.kill_grace_s, &wall, &interrupted, waiting);
+    status.clear();
     if (interrupted) {  // no row: --resume redoes it from a clean folder
       std::error_code ec;
       fs::remove_all(run_dir, ec);
@@ -423,11 +503,15 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
       const double eta = spent / totals.ran * (todo - totals.ran);
       std::string detail = or_unknown(record.status);
       if (!record.completed && !record.message.empty()) detail += " (" + record.message.substr(0, 120) + ")";
-      // Labelled: the solver's own status is not the verdict, and the run's process lifetime (set-up and
-      // checks included) is not runs.csv's wall_s (the NLPs' solve time).
-      std::fprintf(stderr, "[%*d/%zu] %-58s solver %-18s verdict %s process %8.3f s | elapsed %s, ETA %s\n",
+      // Labelled: the solver's own status is not the verdict; set-up, solve (runs.csv's wall_s and cpu_s) and
+      // checks (verification, validation, execution) are apart, and the run's process lifetime holds them all.
+      const SolveFigures& f = record.total;
+      const double checks = f.check_wall_s + record.validate_wall_s + record.exec_wall_s;
+      std::fprintf(stderr,
+                   "[%*d/%zu] %-58s solver %-18s verdict %s setup %.3f s  solve %.3f s (cpu %.3f s)  checks %.3f s  "
+                   "process %.3f s | elapsed %s, ETA %s\n",
                    static_cast<int>(std::to_string(runs.size()).size()), index, runs.size(), run.run_id.c_str(),
-                   detail.c_str(), verdict_text(record), wall,
+                   detail.c_str(), verdict_text(record), f.setup_wall_s, f.wall_s, f.cpu_s, checks, wall,
                    clock_text(t0.wall_s()).c_str(), clock_text(eta).c_str());
     }
   }
