@@ -23,7 +23,8 @@ const char* kUsage =
     "  max-range  largest reachable goal of a scenario, cold and warm-started\n"
     "  execute    execute a run's plan in MuJoCo with contacts (tracking controller), write execution.json\n"
     "  list       list scenarios|robots|matrices|backends|integrators: the names the commands accept\n"
-    "  compare    two suite results folders side by side: CPU time, iterations, nlp_solved, ratio, spread\n";
+    "  compare    two suite results folders side by side: CPU time, iterations, nlp_solved, ratio, spread\n"
+    "  merge      join the folders of a sharded suite (suite --shard K/N, a Slurm job array) into one\n";
 
 }  // namespace
 
@@ -42,6 +43,7 @@ int main(int argc, char** argv) {
     if (cmd == "execute") return tb::cli::run_execute(args);
     if (cmd == "list") return tb::cli::run_list(args);
     if (cmd == "compare") return tb::cli::run_compare(args);
+    if (cmd == "merge") return tb::cli::run_merge(args);
     if (cmd == "--version" || cmd == "version") {
       std::printf("%s\n", tb::version_text().c_str());
       return 0;
@@ -50,7 +52,7 @@ int main(int argc, char** argv) {
       std::fputs(kUsage, stdout);
       return 0;
     }
-    std::fprintf(stderr, "throwbench: unknown command '%s' (known: model, solve, suite, max-range, execute, list, compare, --version)\n", cmd.c_str());
+    std::fprintf(stderr, "throwbench: unknown command '%s' (known: model, solve, suite, max-range, execute, list, compare, merge, --version)\n", cmd.c_str());
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "throwbench %s: %s\n", cmd.c_str(), e.what());

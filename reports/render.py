@@ -14,7 +14,7 @@ from collections import Counter, defaultdict
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-from tbreport import figures, stats  # noqa: E402
+from tbreport import figures, provenance, stats  # noqa: E402
 from tbreport.data import Suite  # noqa: E402
 
 # The paper's reported results (spec section 7): its own robot and MATLAB SQP; for comparison only.
@@ -116,6 +116,8 @@ class Report:
             rows.append(("load average at the start", f"{load[0]:.2f} {load[1]:.2f} {load[2]:.2f}" +
                          (" (**the machine was busy: wall times are inflated; compare `cpu_s`**)" if busy else "")))
         self.add(table(["", ""], rows))
+        for note in provenance.notes(m, self.s.all, table):
+            self.add(note)
         # plan_consistent's tolerances as the runs applied them (result.json's plan_tolerances).
         tol = next((t for t in ((self.s.result(r.run_id) or {}).get("plan_tolerances") for r in self.s.all) if t), None)
 

@@ -10,6 +10,7 @@
 
 #include "bench/cli/cli_args.hpp"
 #include "bench/cli/commands.hpp"
+#include "bench/cli/shard_args.hpp"
 #include "bench/lib/suite_csv.hpp"
 #include "bench/lib/suite_matrix.hpp"
 #include "bench/lib/suite_pipeline.hpp"
@@ -30,6 +31,10 @@ const char* kSuiteFooter =
     "SIGINT, SIGTERM or SIGHUP stop the suite: the run in progress is ended (its whole process group) and\n"
     "not recorded, and the last line on stderr gives the runs done and the command that resumes.\n"
     "One suite at a time per folder (DIR/suite.lock); a second one is refused naming the holder's PID.\n"
+    "--shard K/N runs shard K (0-based) of a partition of the matrix balanced by expected cost, the same on\n"
+    "every machine, into DIR/shard-K-of-N/ (--shard slurm: K, N from SLURM_ARRAY_TASK_ID, _COUNT); join the\n"
+    "shards with throwbench merge. --jobs J runs J runs at once, each child pinned to its own CPU (the first J\n"
+    "this process may use, or --pin's); concurrent runs share memory bandwidth: keep --jobs 1 for timing.\n"
     "Exit status: 0 when every run has its row (whatever the runs' statuses), 2 for bad input,\n"
     "128 + the signal when interrupted.";
 
@@ -75,6 +80,15 @@ int run_suite(const std::vector<std::string>& args) {
       ->type_name("S")
       ->check(CLI::PositiveNumber);
   app.add_flag("--resume", resume, "continue DIR: skip the runs already in its runs.csv");
+  std::string shard_arg, pin_arg;
+  int jobs = 1;
+  app.add_option("--shard", shard_arg, "run only shard K of N (0 <= K < N) into DIR/shard-K-of-N; 'slurm': "
+                 "K = SLURM_ARRAY_TASK_ID, N = SLURM_ARRAY_TASK_COUNT")->type_name("K/N|slurm");
+  app.add_option("--jobs", jobs, "runs at once, each pinned to its own CPU (default 1: for timing studies)")
+      ->type_name("J")
+      ->check(CLI::Range(1, 1024));
+  app.add_option("--pin", pin_arg, "the CPUs runs are pinned to, one per job, e.g. 1 or 0-1 (recorded per row and "
+                 "in meta.json)")->type_name("CPUS");
   app.add_flag("--quiet", quiet, "no progress lines on stderr");
   app.add_option("--summary", summary_arg, "print the backend comparison of an existing results folder and exit")
       ->type_name("DIR");
@@ -98,6 +112,14 @@ int run_suite(const std::vector<std::string>& args) {
     if (!execute.empty()) matrix.execute = execute == "on";
     suite::SuiteOptions opt;
     opt.out_dir = out_arg.empty() ? source_dir() + "/reports/results/" + matrix.name : out_arg;
+    if (!shard_arg.empty()) {
+      const Shard sh = parse_shard(shard_arg, "--shard");
+      opt.shard_index = sh.index;
+      opt.shard_count = sh.count;
+      opt.out_dir += "/" + shard_folder_name(sh);
+    }
+    opt.jobs = jobs;
+    opt.cpus = job_cpus(pin_arg, jobs);
     opt.repeat = repeat;
     opt.timeout_s = timeout;
     opt.resume = resume;

@@ -15,5 +15,6 @@ int run_max_range(const std::vector<std::string>& args);  // bench/cli/cmd_max_r
 int run_execute(const std::vector<std::string>& args);    // bench/cli/cmd_execute.cpp
 int run_list(const std::vector<std::string>& args);       // bench/cli/cmd_list.cpp
 int run_compare(const std::vector<std::string>& args);    // bench/cli/cmd_compare.cpp
+int run_merge(const std::vector<std::string>& args);      // bench/cli/cmd_merge.cpp
 
 }  // namespace tb::cli

@@ -1,6 +1,7 @@
 #include "bench/lib/isolation.hpp"
 
 #include <fcntl.h>
+#include <sched.h>
 #include <sys/prctl.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -142,55 +143,89 @@ InterruptGuard::~InterruptGuard() {
 
 int interrupt_signal() { return g_interrupt; }
 
-ChildResult run_isolated(const std::function<Json()>& fn, double timeout_s, const std::string& result_path,
-                         const std::string& log_path) {
+namespace {
+double monotonic_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
+IsolatedChild::IsolatedChild(const std::function<Json()>& fn, double timeout_s, std::string result_path,
+                             std::string log_path, int cpu)
+    : timeout_s_(timeout_s), result_path_(std::move(result_path)) {
   std::error_code ec;
-  fs::remove(result_path, ec);
+  fs::remove(result_path_, ec);
   std::fflush(stdout);
   std::fflush(stderr);
-  const Stopwatch t0;
+  started_ = monotonic_s();
   const pid_t parent = ::getpid();
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error(std::string("fork failed: ") + std::strerror(errno));
-  if (pid == 0) run_child(fn, result_path, log_path, parent);
+  if (pid == 0) {
+    if (cpu >= 0) {  // before anything of the run: its whole process on its own core
+      cpu_set_t set;
+      CPU_ZERO(&set);
+      CPU_SET(cpu, &set);
+      ::sched_setaffinity(0, sizeof set, &set);
+    }
+    run_child(fn, result_path_, log_path, parent);
+  }
   ::setpgid(pid, pid);  // also here, so that the group exists whichever of the two runs first
+  pid_ = pid;
+}
 
-  ChildResult res;
+IsolatedChild::~IsolatedChild() {
+  if (pid_ <= 0) return;
+  int status = 0;
+  struct rusage ru {};
+  kill_group(pid_, &status, &ru);
+}
+
+bool IsolatedChild::poll(ChildResult& res) {
+  if (pid_ <= 0) return false;
   int status = 0;
   struct rusage ru {};
   bool timed_out = false, interrupted = false;
-  auto nap = std::chrono::microseconds(500);
-  for (;;) {
-    const pid_t r = wait4(pid, &status, WNOHANG, &ru);
-    if (r == pid) break;
-    if (r < 0 && errno != EINTR) throw std::runtime_error(std::string("wait4 failed: ") + std::strerror(errno));
+  const pid_t r = wait4(pid_, &status, WNOHANG, &ru);
+  if (r < 0 && errno != EINTR) throw std::runtime_error(std::string("wait4 failed: ") + std::strerror(errno));
+  if (r != pid_) {
     if (g_interrupt != 0) {
-      kill_group(pid, &status, &ru);
+      kill_group(pid_, &status, &ru);
       interrupted = true;
-      break;
-    }
-    if (t0.wall_s() >= timeout_s) {
-      kill_group(pid, &status, &ru);
+    } else if (monotonic_s() - started_ >= timeout_s_) {
+      kill_group(pid_, &status, &ru);
       timed_out = true;
-      break;
+    } else {
+      return false;
     }
-    std::this_thread::sleep_for(nap);
-    nap = std::min(nap * 2, std::chrono::microseconds(20000));
   }
-  res.wall_s = t0.wall_s();
+  pid_ = -1;
+  res = ChildResult{};
+  res.wall_s = monotonic_s() - started_;
   res.cpu_s = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
               1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
   if (interrupted) {
     res.kind = ChildResult::Kind::kInterrupted;
     res.message = std::string("interrupted by SIG") + sigabbrev_np(g_interrupt);
-    return res;
+    return true;
   }
   if (timed_out) {
     res.kind = ChildResult::Kind::kTimeout;
-    res.message = "killed after " + format_number(timeout_s) + " s";
-    return res;
+    res.message = "killed after " + format_number(timeout_s_) + " s";
+    return true;
   }
-  read_child_result(result_path, status, res);
+  read_child_result(result_path_, status, res);
+  return true;
+}
+
+ChildResult run_isolated(const std::function<Json()>& fn, double timeout_s, const std::string& result_path,
+                         const std::string& log_path) {
+  IsolatedChild child(fn, timeout_s, result_path, log_path);
+  ChildResult res;
+  auto nap = std::chrono::microseconds(500);
+  while (!child.poll(res)) {
+    std::this_thread::sleep_for(nap);
+    nap = std::min(nap * 2, std::chrono::microseconds(20000));
+  }
   return res;
 }
 

@@ -50,4 +50,23 @@ int interrupt_signal();
 ChildResult run_isolated(const std::function<nlohmann::json()>& fn, double timeout_s, const std::string& result_path,
                          const std::string& log_path = "");
 
+/// One child of run_isolated's kind, started and then polled, so that a caller can run several at once
+/// (`suite --jobs`). `cpu` >= 0 pins the child (and what it forks) to that CPU before fn runs.
+class IsolatedChild {
+ public:
+  IsolatedChild(const std::function<nlohmann::json()>& fn, double timeout_s, std::string result_path,
+                std::string log_path = "", int cpu = -1);
+  ~IsolatedChild();  ///< a child still running is killed with its group and reaped
+  IsolatedChild(const IsolatedChild&) = delete;
+  IsolatedChild& operator=(const IsolatedChild&) = delete;
+  /// Does not block: the result once the child has ended, or has been killed at its timeout or because an
+  /// InterruptGuard recorded a signal (kInterrupted); false while it runs.
+  bool poll(ChildResult& out);
+
+ private:
+  int pid_ = -1;
+  double started_ = 0, timeout_s_ = 0;
+  std::string result_path_;
+};
+
 }  // namespace tb

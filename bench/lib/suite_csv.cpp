@@ -79,6 +79,8 @@ const std::vector<ColumnDoc>& runs_column_docs() {
       {"exec_tracking_torque_max_Nm", "N m", "largest torque the tracking law added to the plan"},
       {"exec_end_qdot_norm", "mixed", "||qdot|| of the executed motion at its end (m/s and rad/s)"},
       {"landing_sensitivity", "mixed", "max_i ||d x_land / d x_i|| over the knots up to release: how much feedback the plan needs"},
+      {"host", "", "the machine (node) the run ran on: timings of different nodes are not comparable"},
+      {"pinned_cpu", "", "the CPU the run's process was pinned to (--pin, --jobs > 1); empty: not pinned"},
   };
   return kColumns;
 }

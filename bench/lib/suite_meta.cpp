@@ -71,6 +71,8 @@ std::string stringify(int a, int b, int c) {
 
 }  // namespace
 
+std::string utc_date() { return utc_now(); }
+
 std::string command_output(const std::string& command, bool all_lines) {
   std::FILE* p = ::popen((command + " 2>/dev/null").c_str(), "r");
   if (!p) return "";

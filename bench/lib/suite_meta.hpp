@@ -13,6 +13,9 @@ namespace tb::suite {
 /// whether the tree was dirty), UTC date, the command line and the matrix (its file, text and parsed form).
 nlohmann::json collect_meta(const Matrix& matrix, const std::string& command_line);
 
+/// The current UTC time as meta.json writes it, e.g. 2026-12-18T15:04:05Z.
+std::string utc_date();
+
 /// Output of a shell command (its first line, trimmed; or every line), "" when it cannot run.
 std::string command_output(const std::string& command, bool all_lines = false);
 

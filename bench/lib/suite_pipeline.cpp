@@ -99,7 +99,11 @@ ScenarioInfo describe_scenario(const RunSpec& run) {
   const Scenario file = load_scenario(run.scenario);
   const Scenario s = scenario_for(run);  // checks the variant
   if (run.goal) check_goal(s, *run.goal, s.name + ": goals");  // finite and ahead of the robot, up front
-  return ScenarioInfo{s.approach, run.goal.value_or(s.goal), file.delta, file.T_t};
+  ScenarioInfo info{s.approach, run.goal.value_or(s.goal), file.delta, file.T_t};
+  info.intervals = s.N_t() + s.N_s();
+  info.rk4_substeps = s.integrator_options.rk4_substeps;
+  info.subpoints = s.constraints_at_subpoints;
+  return info;
 }
 
 }  // namespace tb::suite

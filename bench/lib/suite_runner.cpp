@@ -8,14 +8,19 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
+#include <unistd.h>
 
+#include "bench/lib/cpu_pin.hpp"
 #include "bench/lib/folder_lock.hpp"
 #include "bench/lib/isolation.hpp"
 #include "bench/lib/pipeline.hpp"
+#include "bench/lib/run_cost.hpp"
 #include "bench/lib/suite_meta.hpp"
 #include "problem/common/clock.hpp"
 
@@ -210,6 +215,28 @@ std::vector<std::string> completed_run_ids(const CsvTable& runs) {
 
 namespace {
 
+std::string host_name() {
+  char host[256] = {0};
+  ::gethostname(host, sizeof host - 1);
+  return host;
+}
+
+// Where this suite runs, for meta.json (and again at each resume): host, jobs, the pinned CPUs with what is
+// readable of them, and the Slurm job when it runs in one.
+Json placement(const SuiteOptions& options) {
+  Json p = {{"host", host_name()}, {"jobs", options.jobs}};
+  Json cpus = Json::array();
+  for (const int c : options.cpus) cpus.push_back(cpu_description(c));
+  p["pinned_cpus"] = cpus;
+  p["allowed_cpus"] = cpu_list_text(allowed_cpus());
+  Json slurm = Json::object();
+  for (const char* key : {"SLURM_JOB_ID", "SLURM_ARRAY_JOB_ID", "SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_COUNT",
+                          "SLURM_JOB_NODELIST", "SLURMD_NODENAME", "SLURM_CPUS_ON_NODE", "SLURM_JOB_CPUS_PER_NODE"})
+    if (const char* v = std::getenv(key)) slurm[key] = v;
+  if (!slurm.empty()) p["slurm"] = slurm;
+  return p;
+}
+
 // Every scenario (and variant) loads before anything runs: bad input is refused up front. A sweep value
 // equal to the scenario's own is no variant: those runs are the plain scenario's.
 std::vector<RunSpec> plan_runs(const Matrix& matrix, int repeat, const ScenarioDescriber& describe,
@@ -305,11 +332,21 @@ void check_same_work(const std::string& meta_path, const Json& now, const std::s
 }
 
 // meta.json: written at the start; a resumed suite records when it was resumed.
-void write_meta(const std::string& meta_path, const Matrix& effective, const SuiteOptions& options, size_t planned) {
+void write_meta(const std::string& meta_path, const Matrix& effective, const SuiteOptions& options,
+                const std::vector<PlannedRun>& mine, const std::vector<PlannedRun>& all) {
   Json meta = collect_meta(effective, options.command_line);
   meta["timeout_s"] = effective.timeout_s;
-  meta["planned_runs"] = planned;
+  meta["planned_runs"] = mine.size();
   meta["run_settings"] = run_settings(effective);
+  meta["placement"] = placement(options);
+  // What `throwbench merge` checks a folder against: this folder's runs and the whole matrix's.
+  Json ids = Json::array(), all_ids = Json::array();
+  double cost = 0;
+  for (const PlannedRun& p : mine) ids.push_back(p.run.run_id), cost += p.cost;
+  for (const PlannedRun& p : all) all_ids.push_back(p.run.run_id);
+  meta["run_ids"] = ids;
+  meta["matrix_run_ids"] = all_ids;
+  meta["shard"] = {{"index", options.shard_index}, {"count", options.shard_count}, {"expected_cost_s", cost}};
   // The rule behind nlp_solved (README "Verdicts"), with the limits no tolerance loosens.
   meta["verified_rule"] = {{"factor", kVerifyFactor},
                            {"tol_range", {kTolMin, kTolMax}},
@@ -326,6 +363,12 @@ void write_meta(const std::string& meta_path, const Matrix& effective, const Sui
       Json resumed = old.value("resumed", Json::array());
       resumed.push_back(meta["date"]);
       old["resumed"] = resumed;
+      // A resumed shard may run on another node: each resumption's placement is kept.
+      Json where = old.value("resumed_placement", Json::array());
+      where.push_back(meta["placement"]);
+      old["resumed_placement"] = where;
+      old.erase("end");
+      old.erase("totals");
       meta = old;
     } catch (const std::exception&) {
       // an unreadable meta.json is replaced
@@ -334,19 +377,21 @@ void write_meta(const std::string& meta_path, const Matrix& effective, const Sui
   write_text_atomic(meta_path, meta.dump(2, ' ', false, Json::error_handler_t::replace) + "\n");
 }
 
-// One run in its child; its record as the parent reads it back (result.json).
-RunRecord run_in_child(const RunSpec& run, const Matrix& effective, const ScenarioInfo& info, const RunFunction& fn,
-                       const fs::path& run_dir, double grace_s, double* wall_s, bool* interrupted) {
+// One run started in its child (pinned to `cpu` when >= 0); its record comes from finish_run.
+std::unique_ptr<IsolatedChild> start_run(const RunSpec& run, const Matrix& effective, const RunFunction& fn,
+                                         const fs::path& run_dir, double grace_s, int cpu) {
   fs::create_directories(run_dir);
   // A warm run first solves its warm-start source (untimed): it gets a second timeout's worth. The solvers
   // stop at timeout_s (RunConfig::run_time_limit_s) and the run records a time_limit row with its point; the
   // hard kill comes a grace later, for a run that hangs.
   const double limit = hard_kill_s(run.warm_start ? 2 * effective.timeout_s : effective.timeout_s, grace_s);
-  const ChildResult child = run_isolated(
-      [&] { return to_json(fn(run, effective, run_dir.string()), RecordJson::kResult); }, limit,
-      (run_dir / "result.json").string(), (run_dir / "log.txt").string());
-  *wall_s = child.wall_s;
-  *interrupted = child.kind == ChildResult::Kind::kInterrupted;
+  return std::make_unique<IsolatedChild>(
+      [&run, &effective, &fn, run_dir] { return to_json(fn(run, effective, run_dir.string()), RecordJson::kResult); },
+      limit, (run_dir / "result.json").string(), (run_dir / "log.txt").string(), cpu);
+}
+
+// The record as the parent reads it back (result.json).
+RunRecord finish_run(const ChildResult& child, const RunSpec& run, const ScenarioInfo& info) {
   RunRecord record = record_of_child(child);
   if (!record.completed) {  // the row still says what was to be solved
     record.approach = info.approach;
@@ -355,19 +400,62 @@ RunRecord run_in_child(const RunSpec& run, const Matrix& effective, const Scenar
   return record;
 }
 
+// At the suite's end: when it ended and what it did, in meta.json.
+void finish_meta(const std::string& meta_path, const SuiteTotals& totals) {
+  Json meta;
+  try {
+    std::ifstream in(meta_path);
+    in >> meta;
+  } catch (const std::exception&) {
+    return;  // written at the start; unreadable now means someone else replaced it
+  }
+  meta["end"] = utc_date();
+  meta["totals"] = {{"planned", totals.planned}, {"ran", totals.ran},       {"resumed", totals.skipped},
+                    {"success", totals.succeeded}, {"timeouts", totals.timeouts}, {"errors", totals.errors},
+                    {"elapsed_s", totals.elapsed_s}, {"interrupted", totals.interrupted}};
+  write_text_atomic(meta_path, meta.dump(2, ' ', false, Json::error_handler_t::replace) + "\n");
+}
+
 }  // namespace
+
+std::vector<PlannedRun> plan_suite(const Matrix& matrix, int repeat, const ScenarioDescriber& describe) {
+  std::map<std::string, ScenarioInfo> infos;
+  std::vector<PlannedRun> out;
+  for (const RunSpec& r : plan_runs(matrix, repeat, describe, infos)) {
+    const ScenarioInfo& i = infos[r.scenario_label()];
+    out.push_back({r, i, expected_cost(r, RunSize{i.approach, i.intervals, i.rk4_substeps, i.subpoints})});
+  }
+  return out;
+}
+
+std::vector<PlannedRun> shard_of(const std::vector<PlannedRun>& all, int index, int count) {
+  std::vector<double> costs;
+  for (const PlannedRun& p : all) costs.push_back(p.cost);
+  const std::vector<int> shard = partition_by_cost(costs, count);
+  std::vector<PlannedRun> mine;
+  for (size_t i = 0; i < all.size(); ++i)
+    if (shard[i] == index) mine.push_back(all[i]);
+  return mine;
+}
 
 SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, const RunFunction& fn,
                              const ScenarioDescriber& describe) {
   if (options.out_dir.empty()) throw std::invalid_argument("--out: empty folder name");
+  if (options.jobs < 1) throw std::invalid_argument("--jobs: must be at least 1");
+  if (!options.cpus.empty() && static_cast<int>(options.cpus.size()) != options.jobs)
+    throw std::invalid_argument("--pin: " + std::to_string(options.cpus.size()) + " CPUs for --jobs " +
+                                std::to_string(options.jobs) + " (one CPU per job)");
+  if (options.shard_count < 1 || options.shard_index < 0 || options.shard_index >= options.shard_count)
+    throw std::invalid_argument("--shard: " + std::to_string(options.shard_index) + "/" +
+                                std::to_string(options.shard_count) + " is not a shard K/N with 0 <= K < N");
   const fs::path out(options.out_dir);
   const std::string runs_path = (out / "runs.csv").string(), hist_path = (out / "history.csv").string();
   Matrix effective = matrix;  // what the runs see: the timeout actually applied
   effective.timeout_s = options.timeout_s > 0 ? options.timeout_s : matrix.timeout_s;
   if (options.repeat > 0) effective.repeat = options.repeat;
 
-  std::map<std::string, ScenarioInfo> infos;
-  const std::vector<RunSpec> runs = plan_runs(matrix, options.repeat, describe, infos);
+  const std::vector<PlannedRun> all = plan_suite(matrix, options.repeat, describe);
+  const std::vector<PlannedRun> runs = shard_of(all, options.shard_index, options.shard_count);
   fs::create_directories(out / "runs");
   // One writer per folder, from before the folder is read to the last row (README "The suite's files").
   const FolderLock lock(options.out_dir, "--out");
@@ -376,59 +464,109 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
                                 " already holds a runs.csv (add --resume to continue it, or choose another folder)");
   SuiteTotals totals;
   totals.planned = static_cast<int>(runs.size());
-  if (options.resume) check_same_work((out / "meta.json").string(), run_settings(effective), options.out_dir);
+  Json settings = run_settings(effective);
+  if (options.shard_count > 1)  // a folder of one shard resumes that shard only
+    settings["shard"] = std::to_string(options.shard_index) + "/" + std::to_string(options.shard_count);
+  if (options.resume) check_same_work((out / "meta.json").string(), settings, options.out_dir);
   const std::set<std::string> done = options.resume ? resume_done(runs_path, hist_path) : std::set<std::string>{};
-  write_meta((out / "meta.json").string(), effective, options, runs.size());
+  write_meta((out / "meta.json").string(), effective, options, runs, all);
   write_text_atomic((out / "COLUMNS.md").string(), columns_markdown());
 
   CsvAppender runs_out(runs_path, runs_columns());
   CsvAppender hist_out(hist_path, suite_history_columns());
-  // SIGINT, SIGTERM, SIGHUP: the run in progress is ended (its child's whole group) and not recorded.
+  // SIGINT, SIGTERM, SIGHUP: the runs in progress are ended (each child's whole group) and not recorded.
   const InterruptGuard interrupts;
   const Stopwatch t0;
-  int todo = 0;
-  for (const RunSpec& r : runs) todo += !done.count(r.run_id);
-  if (options.progress)
-    std::fprintf(stderr, "suite %s: %zu runs (%d to do, %zu already done), timeout %g s, results in %s\n",
-                 matrix.name.c_str(), runs.size(), todo, runs.size() - static_cast<size_t>(todo),
-                 effective.timeout_s, options.out_dir.c_str());
-  double spent = 0;
-  int index = 0;
-  for (const RunSpec& run : runs) {
-    ++index;
-    if (done.count(run.run_id)) {
+  std::vector<size_t> todo;  // positions in `runs`, in order
+  double todo_cost = 0;
+  for (size_t i = 0; i < runs.size(); ++i) {
+    if (done.count(runs[i].run.run_id)) {
       ++totals.skipped;
       continue;
     }
-    if (interrupt_signal() != 0) break;
-    double wall = 0;
-    bool interrupted = false;
-    const fs::path run_dir = out / "runs" / run.run_id;
-    const RunRecord record =
-        run_in_child(run, effective, infos[run.scenario_label()], fn, run_dir, options.kill_grace_s, &wall, &interrupted);
-    if (interrupted) {  // no row: --resume redoes it from a clean folder
-      std::error_code ec;
-      fs::remove_all(run_dir, ec);
-      break;
+    todo.push_back(i);
+    todo_cost += runs[i].cost;
+  }
+  if (options.progress) {
+    std::string where;
+    if (options.shard_count > 1)
+      where += ", shard " + std::to_string(options.shard_index) + "/" + std::to_string(options.shard_count) + " of " +
+               std::to_string(all.size()) + " runs";
+    if (options.jobs > 1) where += ", " + std::to_string(options.jobs) + " jobs";
+    if (!options.cpus.empty()) where += ", pinned to CPU " + cpu_list_text(options.cpus);
+    std::fprintf(stderr, "suite %s: %zu runs (%zu to do, %d already done)%s, timeout %g s, results in %s\n",
+                 matrix.name.c_str(), runs.size(), todo.size(), totals.skipped, where.c_str(), effective.timeout_s,
+                 options.out_dir.c_str());
+  }
+  const std::string host = host_name();
+  struct Slot {
+    std::unique_ptr<IsolatedChild> child;
+    size_t at = 0;  // position in `runs`
+  };
+  std::vector<Slot> slots(static_cast<size_t>(options.jobs));
+  double spent = 0, spent_cost = 0;  // the finished runs' process time and expected cost: the ETA's rate
+  size_t next = 0;
+  bool stopping = false;
+  auto nap = std::chrono::microseconds(500);
+  for (;;) {
+    if (interrupt_signal() != 0) stopping = true;
+    for (size_t j = 0; j < slots.size() && !stopping; ++j)
+      if (!slots[j].child && next < todo.size()) {
+        slots[j].at = todo[next++];
+        const RunSpec& run = runs[slots[j].at].run;
+        slots[j].child = start_run(run, effective, fn, out / "runs" / run.run_id, options.kill_grace_s,
+                                   options.cpus.empty() ? -1 : options.cpus[j]);
+      }
+    bool any = false, ended = false;
+    for (size_t j = 0; j < slots.size(); ++j) {
+      if (!slots[j].child) continue;
+      any = true;
+      ChildResult child;
+      if (!slots[j].child->poll(child)) continue;
+      slots[j].child.reset();
+      ended = true;
+      const PlannedRun& planned = runs[slots[j].at];
+      const RunSpec& run = planned.run;
+      const fs::path run_dir = out / "runs" / run.run_id;
+      if (child.kind == ChildResult::Kind::kInterrupted) {  // no row: --resume redoes it from a clean folder
+        std::error_code ec;
+        fs::remove_all(run_dir, ec);
+        stopping = true;
+        continue;
+      }
+      const RunRecord record = finish_run(child, run, planned.info);
+      for (const auto& h : history_rows_for_run(run, record)) hist_out.append(h);
+      for (CsvRow row : rows_for_run(run, record)) {
+        row.set("host", host);  // where it ran (a merged folder's runs come from many nodes)
+        if (!options.cpus.empty()) row.set("pinned_cpu", options.cpus[j]);
+        runs_out.append(row.values());
+      }
+      ++totals.ran;
+      spent += child.wall_s;
+      spent_cost += planned.cost;
+      totals.succeeded += record.success();
+      totals.timeouts += record.status == "timeout";
+      totals.errors += !record.completed && record.status != "timeout";
+      if (options.progress) {
+        // Weighted by expected cost (run_cost.hpp): runs differ 300-fold, a plain mean would mislead.
+        const double rate = spent_cost > 0 ? spent / spent_cost : 0;
+        const double eta = rate * std::max(0.0, todo_cost - spent_cost) / options.jobs;
+        std::string detail = or_unknown(record.status);
+        if (!record.completed && !record.message.empty()) detail += " (" + record.message.substr(0, 120) + ")";
+        // Labelled: the solver's own status is not the verdict, and the run's process lifetime (set-up and
+        // checks included) is not runs.csv's wall_s (the NLPs' solve time).
+        std::fprintf(stderr, "[%*zu/%zu] %-58s solver %-18s verdict %s process %8.3f s | elapsed %s, ETA %s\n",
+                     static_cast<int>(std::to_string(runs.size()).size()), slots[j].at + 1, runs.size(),
+                     run.run_id.c_str(), detail.c_str(), verdict_text(record), child.wall_s,
+                     clock_text(t0.wall_s()).c_str(), clock_text(eta).c_str());
+      }
     }
-    for (const auto& h : history_rows_for_run(run, record)) hist_out.append(h);
-    for (const CsvRow& row : rows_for_run(run, record)) runs_out.append(row.values());
-
-    ++totals.ran;
-    spent += wall;
-    totals.succeeded += record.success();
-    totals.timeouts += record.status == "timeout";
-    totals.errors += !record.completed && record.status != "timeout";
-    if (options.progress) {
-      const double eta = spent / totals.ran * (todo - totals.ran);
-      std::string detail = or_unknown(record.status);
-      if (!record.completed && !record.message.empty()) detail += " (" + record.message.substr(0, 120) + ")";
-      // Labelled: the solver's own status is not the verdict, and the run's process lifetime (set-up and
-      // checks included) is not runs.csv's wall_s (the NLPs' solve time).
-      std::fprintf(stderr, "[%*d/%zu] %-58s solver %-18s verdict %s process %8.3f s | elapsed %s, ETA %s\n",
-                   static_cast<int>(std::to_string(runs.size()).size()), index, runs.size(), run.run_id.c_str(),
-                   detail.c_str(), verdict_text(record), wall,
-                   clock_text(t0.wall_s()).c_str(), clock_text(eta).c_str());
+    if (!any && (stopping || next >= todo.size())) break;
+    if (ended) {
+      nap = std::chrono::microseconds(500);
+    } else {
+      std::this_thread::sleep_for(nap);
+      nap = std::min(nap * 2, std::chrono::microseconds(20000));
     }
   }
   totals.elapsed_s = t0.wall_s();
@@ -439,6 +577,7 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
   CsvTable table = read_csv(runs_path);
   fill_objective_gap(table);
   write_csv_atomic(runs_path, table);
+  finish_meta((out / "meta.json").string(), totals);
   return totals;
 }
 

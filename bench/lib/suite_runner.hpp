@@ -26,6 +26,8 @@ struct ScenarioInfo {
   int approach = -1;
   double goal = 0;
   double delta = 0, T_t = 0;  ///< the scenario file's own (a sweep value equal to it is no variant)
+  /// The run's own size (its variant's discretization), for its expected cost (run_cost.hpp).
+  int intervals = 0, rk4_substeps = 1, subpoints = 0;
 };
 using ScenarioDescriber = std::function<ScenarioInfo(const RunSpec& run)>;
 
@@ -37,6 +39,9 @@ struct SuiteOptions {
   bool progress = true;     ///< progress lines on stderr
   std::string command_line; ///< recorded in meta.json
   double kill_grace_s = kKillGrace;  ///< the hard kill at hard_kill_s(timeout, kill_grace_s) (isolation.hpp)
+  int jobs = 1;                 ///< runs at once (--jobs), each child on its own CPU of `cpus`
+  std::vector<int> cpus;        ///< one CPU per job that runs are pinned to (--pin); empty: not pinned
+  int shard_index = 0, shard_count = 1;  ///< --shard K/N: only the runs of shard K (partition_by_cost)
 };
 
 struct SuiteTotals {
@@ -53,6 +58,17 @@ struct SuiteTotals {
 /// child's whole process group, gets no row and its folder is removed, and the totals say which signal.
 SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, const RunFunction& fn,
                              const ScenarioDescriber& describe);
+
+/// The matrix's runs as the suite plans them (every scenario loaded and checked, a sweep value equal to the
+/// scenario's own made no variant, run ids unique) with each run's expected cost (run_cost.hpp).
+struct PlannedRun {
+  RunSpec run;
+  ScenarioInfo info;
+  double cost = 0;
+};
+std::vector<PlannedRun> plan_suite(const Matrix& matrix, int repeat, const ScenarioDescriber& describe);
+/// The runs of shard `index` of `count` (partition_by_cost of the costs), in the matrix's order.
+std::vector<PlannedRun> shard_of(const std::vector<PlannedRun>& all, int index, int count);
 
 /// The rows of one run, copied from its record: one per NLP of its pipeline (nlp "(14)", ..., "(26)") and one
 /// overall row (nlp "all"); a record that is not `completed` has only its overall row.

@@ -31,7 +31,7 @@ const std::vector<std::string> kDocumented = {
     "plan_check", "max_defect", "max_rel_bound_violation_interval", "min_margin_interval_Nm",
     "min_lambda_z_interval_N", "landing_error_exact_m", "final_qdot_norm_exact", "intervals_outside_support",
     "knots_outside_support", "resim_accuracy", "exec_check", "exec_landing_error_m", "exec_min_support_force_N",
-    "exec_tracking_torque_max_Nm", "exec_end_qdot_norm", "landing_sensitivity"};
+    "exec_tracking_torque_max_Nm", "exec_end_qdot_norm", "landing_sensitivity", "host", "pinned_cpu"};
 
 fs::path fresh_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("tb_test_suite_" + name + "_" + std::to_string(::getpid()));

@@ -1,0 +1,295 @@
+// Suites beyond one process (bench/lib/run_cost.hpp, suite_runner.hpp's shards and jobs, suite_merge.hpp,
+// cpu_pin.hpp, bench/cli/shard_args.hpp), with stand-in runs: the cost-balanced partition, shards and --jobs 2
+// giving a single run's rows, and merge's refusals.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "bench/cli/shard_args.hpp"
+#include "bench/lib/cpu_pin.hpp"
+#include "bench/lib/run_cost.hpp"
+#include "bench/lib/suite_csv.hpp"
+#include "bench/lib/suite_merge.hpp"
+#include "bench/lib/suite_runner.hpp"
+
+namespace tb::suite {
+namespace test_shard {
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("tb_test_shard_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+// A stand-in run: one NLP "(26)" whose objective depends on backend and goal, so that objective_gap has
+// something to compare across shards.
+RunRecord fake_run(const RunSpec& run) {
+  const double f = (run.backend == "ipopt" ? 100.0 : run.backend == "sqp" ? 100.5 : 101.0) + run.goal.value_or(13);
+  NlpRecord n;
+  n.nlp = "(26)";
+  n.num_variables = 816;
+  n.status = "success";
+  n.solver_says_success = true;
+  n.figures = SolveFigures{12, f, 1e-9, 1e-9, 0.25, 0.24, 0.1, 0.05, 13, 13, 14, 13, 12, 1000, 500};
+  n.verified = VerifiedFigures{2e-9, 0.0, 3e-8, 0.0, ""};
+  n.success = true;
+  RunRecord r;
+  r.scenario = run.scenario;
+  r.backend = run.backend;
+  r.integrator = run.integrator;
+  r.tol = run.tol.tol;
+  r.approach = 2;
+  r.goal = run.goal.value_or(13);
+  r.status = "success";
+  r.nlps = {n};
+  r.nlp_solved = true;
+  r.plan_consistent = true;
+  sum_over_nlps(r);
+  r.motion_cost = f;
+  return r;
+}
+
+ScenarioInfo fake_describe(const RunSpec&) {
+  ScenarioInfo i{2, 13.0};
+  i.intervals = 90;
+  return i;
+}
+
+// 3 backends x 2 goals = 6 runs, slsqp the costly one.
+Matrix six_runs(const std::string& name = "six") {
+  return parse_matrix("name = \"" + name + "\"\nscenarios = [\"paper-a2\"]\nbackends = [\"ipopt\", \"sqp\", \"slsqp\"]\n"
+                      "goals = [12.5, 13.5]\ntimeout_s = 30\n",
+                      name + ".toml");
+}
+
+SuiteOptions options(const fs::path& out) {
+  SuiteOptions o;
+  o.out_dir = out.string();
+  o.progress = false;
+  return o;
+}
+
+SuiteTotals run(const Matrix& m, const SuiteOptions& o) {
+  return run_suite_matrix(m, o, [](const RunSpec& r, const Matrix&, const std::string&) { return fake_run(r); },
+                          fake_describe);
+}
+
+// runs.csv's rows without the columns of where they ran, sorted: what two ways of running must agree on.
+std::vector<std::vector<std::string>> placeless_rows(const fs::path& dir) {
+  CsvTable t = read_csv((dir / "runs.csv").string());
+  const int h = t.column("host"), c = t.column("pinned_cpu");
+  for (auto& r : t.rows) r[h].clear(), r[c].clear();
+  std::sort(t.rows.begin(), t.rows.end());
+  return t.rows;
+}
+
+Json meta_of(const fs::path& dir) {
+  std::ifstream in(dir / "meta.json");
+  Json j;
+  in >> j;
+  return j;
+}
+
+void write_meta(const fs::path& dir, const Json& j) { std::ofstream(dir / "meta.json") << j.dump(2); }
+
+std::string merge_error(const MergeOptions& o) {
+  try {
+    merge_folders(o);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ShardPartition, DeterministicBalancedAndComplete) {
+  // One run of 100, six of 10, three of 1: longest first onto the lightest shard.
+  const std::vector<double> costs = {1, 10, 100, 10, 1, 10, 10, 1, 10, 10};
+  const std::vector<int> shard = partition_by_cost(costs, 3);
+  EXPECT_EQ(shard, partition_by_cost(costs, 3));  // the same answer every time
+  double load[3] = {0, 0, 0};
+  for (size_t i = 0; i < costs.size(); ++i) load[shard[i]] += costs[i];
+  EXPECT_EQ(shard[2], 0);        // the 100 alone on shard 0
+  EXPECT_DOUBLE_EQ(load[0], 100);
+  EXPECT_DOUBLE_EQ(load[1], 32);  // 10 + 10 + 10 + 1 + 1: the ones fill the lighter shards, ties to the first
+  EXPECT_DOUBLE_EQ(load[2], 31);
+  EXPECT_EQ(partition_by_cost({5, 5}, 4), (std::vector<int>{0, 1}));  // more shards than runs: some are empty
+  EXPECT_THROW(partition_by_cost(costs, 0), std::invalid_argument);
+}
+
+TEST(ShardPartition, ExpectedCostOrdersBackendsAndSizes) {
+  RunSpec r;
+  r.integrator = "rk4";
+  r.hessian = "exact";
+  r.tol = TolTier{"default", 1e-6};
+  RunSpec sqp = r, slsqp = r, ipopt = r;
+  sqp.backend = "sqp";
+  slsqp.backend = "slsqp";
+  ipopt.backend = "ipopt";
+  const RunSize paper{2, 90, 1, 0}, coarse{2, 45, 1, 0};
+  // SLSQP at the paper's size ~ 100 SQP runs (60 s and 0.1 s of solves, 0.5 s of the process each); at half
+  // the size an eighth of its solves (dense, n^3).
+  EXPECT_NEAR(expected_cost(slsqp, paper) / expected_cost(sqp, paper), 60.5 / 0.6, 1e-9);
+  EXPECT_NEAR(expected_cost(slsqp, coarse) - 0.5, (expected_cost(slsqp, paper) - 0.5) / 8, 1e-12);
+  EXPECT_GT(expected_cost(ipopt, paper), expected_cost(sqp, paper));
+  RunSpec cv = ipopt;
+  cv.integrator = "cvodes";
+  EXPECT_GT(expected_cost(cv, paper), 10 * expected_cost(ipopt, paper));
+}
+
+TEST(ShardSuite, ThreeShardsMergeIntoTheSingleMachinesRows) {
+  const fs::path d = fresh_dir("three");
+  const Matrix m = six_runs();
+  ASSERT_EQ(run(m, options(d / "single")).ran, 6);
+  std::vector<std::string> folders;
+  std::set<std::string> seen;
+  int ran = 0;
+  for (int k = 0; k < 3; ++k) {
+    SuiteOptions o = options(d / ("shard-" + std::to_string(k)));
+    o.shard_index = k;
+    o.shard_count = 3;
+    ran += run(m, o).ran;
+    folders.push_back(o.out_dir);
+    const Json meta = meta_of(o.out_dir);
+    EXPECT_EQ(meta["shard"]["index"], k);
+    EXPECT_EQ(meta["matrix_run_ids"].size(), 6u);
+    for (const auto& id : meta["run_ids"]) EXPECT_TRUE(seen.insert(id.get<std::string>()).second) << id;
+  }
+  EXPECT_EQ(ran, 6);
+  EXPECT_EQ(seen.size(), 6u);
+  // The two slsqp runs (the costly ones) on shards 0 and 1, the four cheap ones on shard 2.
+  for (int k = 0; k < 3; ++k) {
+    int slsqp = 0;
+    const Json meta = meta_of(folders[k]);
+    for (const auto& id : meta["run_ids"]) slsqp += id.get<std::string>().find("_slsqp_") != std::string::npos;
+    EXPECT_EQ(slsqp, k < 2 ? 1 : 0) << "shard " << k;
+    EXPECT_EQ(meta["run_ids"].size(), k < 2 ? 1u : 4u) << "shard " << k;
+  }
+  MergeOptions mo;
+  mo.out_dir = (d / "merged").string();
+  mo.folders = folders;
+  const MergeTotals t = merge_folders(mo);
+  EXPECT_EQ(t.runs, 6);
+  EXPECT_TRUE(t.missing.empty());
+  // Every row, objective_gap included (recomputed over all shards), as the single machine wrote it.
+  EXPECT_EQ(placeless_rows(d / "merged"), placeless_rows(d / "single"));
+  const CsvTable merged = read_csv((d / "merged" / "runs.csv").string());
+  int gaps = 0;
+  for (const auto& r : merged.rows) gaps += read_number(r[merged.column("objective_gap")]) > 0;
+  EXPECT_EQ(gaps, 8);  // sqp's and slsqp's (26) and overall rows at 2 goals: above ipopt's, on another shard
+  const Json meta = meta_of(d / "merged");
+  EXPECT_EQ(meta["merge"]["manifests"].size(), 3u);
+  EXPECT_EQ(meta["run_ids"].size(), 6u);
+  EXPECT_TRUE(fs::exists(d / "merged" / "runs" / "paper-a2+g13.5_slsqp_rk4_qn_default_cold_r1" / "result.json"));
+  fs::remove_all(d);
+}
+
+TEST(ShardSuite, TwoJobsGiveTheRowsOfOne) {
+  const fs::path d = fresh_dir("jobs");
+  const Matrix m = six_runs();
+  ASSERT_EQ(run(m, options(d / "one")).ran, 6);
+  SuiteOptions o = options(d / "two");
+  o.jobs = 2;  // not pinned: this test must not depend on the machine's CPUs
+  ASSERT_EQ(run(m, o).ran, 6);
+  EXPECT_EQ(placeless_rows(d / "two"), placeless_rows(d / "one"));
+  EXPECT_EQ(meta_of(d / "two")["placement"]["jobs"], 2);
+  fs::remove_all(d);
+}
+
+TEST(ShardMerge, RefusesOtherMatricesCommitsDuplicatesAndMissingRuns) {
+  const fs::path d = fresh_dir("refuse");
+  const Matrix m = six_runs();
+  std::vector<std::string> f;
+  for (int k = 0; k < 2; ++k) {
+    SuiteOptions o = options(d / ("s" + std::to_string(k)));
+    o.shard_index = k;
+    o.shard_count = 2;
+    run(m, o);
+    f.push_back(o.out_dir);
+  }
+  MergeOptions mo;
+  mo.out_dir = (d / "merged").string();
+
+  mo.folders = {f[0]};  // shard 1 never ran: its runs are named
+  const std::string missing = merge_error(mo);
+  EXPECT_NE(missing.find("runs of the matrix have no row"), std::string::npos) << missing;
+  const Json meta1 = meta_of(f[1]);
+  for (const auto& id : meta1["run_ids"]) EXPECT_NE(missing.find(id.get<std::string>()), std::string::npos) << id;
+  mo.allow_missing = true;
+  const MergeTotals t = merge_folders(mo);
+  EXPECT_EQ(t.missing.size(), meta_of(f[1])["run_ids"].size());
+  EXPECT_EQ(meta_of(d / "merged")["merge"]["missing_run_ids"].size(), t.missing.size());
+  mo.allow_missing = false;
+
+  fs::copy(f[0], d / "copy", fs::copy_options::recursive);  // shard 0 twice
+  mo.folders = {f[0], f[1], (d / "copy").string()};
+  const std::string dup = merge_error(mo);
+  EXPECT_NE(dup.find("in two folders"), std::string::npos) << dup;
+  EXPECT_NE(dup.find(meta_of(f[0])["run_ids"][0].get<std::string>()), std::string::npos) << dup;
+
+  Json meta = meta_of(d / "copy");
+  meta["git"]["commit"] = "0123456789abcdef";
+  write_meta(d / "copy", meta);
+  mo.folders = {f[1], (d / "copy").string()};
+  const std::string commit = merge_error(mo);
+  EXPECT_NE(commit.find("from commit 0123456789abcdef"), std::string::npos) << commit;
+
+  meta["matrix"]["name"] = "other";
+  write_meta(d / "copy", meta);
+  const std::string matrix = merge_error(mo);
+  EXPECT_NE(matrix.find("ran matrix 'other'"), std::string::npos) << matrix;
+
+  mo.folders = {f[0], f[1]};  // a suite's own folder is never overwritten
+  mo.out_dir = f[0];
+  EXPECT_NE(merge_error(mo).find("is one of the folders"), std::string::npos);
+  mo.out_dir = (d / "single").string();
+  run(m, options(d / "single"));
+  EXPECT_NE(merge_error(mo).find("holds the results of a suite"), std::string::npos);
+  fs::remove_all(d);
+}
+
+TEST(ShardArgs, ShardJobsAndPinAreCheckedNamingTheOption) {
+  EXPECT_EQ(cli::parse_shard("2/3", "--shard").index, 2);
+  EXPECT_EQ(cli::parse_shard("2/3", "--shard").count, 3);
+  for (const char* bad : {"3/3", "1", "a/3", "1/0", "-1/2", "1/2/3"})
+    EXPECT_THROW(cli::parse_shard(bad, "--shard"), std::invalid_argument) << bad;
+  ::setenv("SLURM_ARRAY_TASK_ID", "4", 1);
+  ::setenv("SLURM_ARRAY_TASK_MIN", "3", 1);
+  ::setenv("SLURM_ARRAY_TASK_COUNT", "2", 1);
+  EXPECT_EQ(cli::parse_shard("slurm", "--shard").index, 1);
+  ::setenv("SLURM_ARRAY_TASK_ID", "5", 1);
+  EXPECT_THROW(cli::parse_shard("slurm", "--shard"), std::invalid_argument);
+  ::unsetenv("SLURM_ARRAY_TASK_ID");
+  ::unsetenv("SLURM_ARRAY_TASK_MIN");
+  ::unsetenv("SLURM_ARRAY_TASK_COUNT");
+  try {
+    cli::parse_shard("slurm", "--shard");
+    ADD_FAILURE() << "outside an array";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("SLURM_ARRAY_TASK_ID"), std::string::npos);
+  }
+  EXPECT_EQ(cli::shard_folder_name({1, 3}), "shard-1-of-3");
+
+  const std::vector<int> allowed = allowed_cpus();
+  ASSERT_FALSE(allowed.empty());
+  EXPECT_EQ(parse_cpu_list(std::to_string(allowed[0]), "--pin"), std::vector<int>{allowed[0]});
+  EXPECT_EQ(cpu_list_text({0, 1, 2, 5, 7, 8}), "0-2,5,7-8");
+  for (const char* bad : {"", "x", "1,,2", "3-1", "0,0", "99999"})
+    EXPECT_THROW(parse_cpu_list(bad, "--pin"), std::invalid_argument) << bad;
+  EXPECT_THROW(cli::job_cpus("", static_cast<int>(allowed.size()) + 1), std::invalid_argument);
+  EXPECT_THROW(cli::job_cpus(std::to_string(allowed[0]), 2), std::invalid_argument);  // one CPU per job
+  EXPECT_TRUE(cli::job_cpus("", 1).empty());  // --jobs 1 without --pin: not pinned, as before
+  const Json d = cpu_description(allowed[0]);
+  EXPECT_EQ(d["cpu"], allowed[0]);
+}
+
+}  // namespace test_shard
+}  // namespace tb::suite
