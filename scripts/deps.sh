@@ -17,6 +17,7 @@ PACKAGES=(
   libtomlplusplus-dev      # robot, scenario and matrix files
   nlohmann-json3-dev       # JSON output
   python3 python3-matplotlib python3-numpy  # reports/ (Debian's /usr/bin/python3)
+  slurm-wlm munge          # tests/cluster/: a single-node Slurm (slurmctld, slurmd, munged) the cluster test starts
 )
 
 missing=()

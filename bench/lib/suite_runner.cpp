@@ -333,11 +333,11 @@ void check_same_work(const std::string& meta_path, const Json& now, const std::s
 
 // meta.json: written at the start; a resumed suite records when it was resumed.
 void write_meta(const std::string& meta_path, const Matrix& effective, const SuiteOptions& options,
-                const std::vector<PlannedRun>& mine, const std::vector<PlannedRun>& all) {
+                const Json& settings, const std::vector<PlannedRun>& mine, const std::vector<PlannedRun>& all) {
   Json meta = collect_meta(effective, options.command_line);
   meta["timeout_s"] = effective.timeout_s;
   meta["planned_runs"] = mine.size();
-  meta["run_settings"] = run_settings(effective);
+  meta["run_settings"] = settings;
   meta["placement"] = placement(options);
   // What `throwbench merge` checks a folder against: this folder's runs and the whole matrix's.
   Json ids = Json::array(), all_ids = Json::array();
@@ -469,7 +469,7 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
     settings["shard"] = std::to_string(options.shard_index) + "/" + std::to_string(options.shard_count);
   if (options.resume) check_same_work((out / "meta.json").string(), settings, options.out_dir);
   const std::set<std::string> done = options.resume ? resume_done(runs_path, hist_path) : std::set<std::string>{};
-  write_meta((out / "meta.json").string(), effective, options, runs, all);
+  write_meta((out / "meta.json").string(), effective, options, settings, runs, all);
   write_text_atomic((out / "COLUMNS.md").string(), columns_markdown());
 
   CsvAppender runs_out(runs_path, runs_columns());

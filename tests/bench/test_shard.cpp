@@ -142,7 +142,7 @@ TEST(ShardPartition, ExpectedCostOrdersBackendsAndSizes) {
   EXPECT_GT(expected_cost(ipopt, paper), expected_cost(sqp, paper));
   RunSpec cv = ipopt;
   cv.integrator = "cvodes";
-  EXPECT_GT(expected_cost(cv, paper), 10 * expected_cost(ipopt, paper));
+  EXPECT_NEAR(expected_cost(cv, paper) - 0.5, 20 * (expected_cost(ipopt, paper) - 0.5), 1e-12);  // sensitivities
 }
 
 TEST(ShardSuite, ThreeShardsMergeIntoTheSingleMachinesRows) {
@@ -253,6 +253,44 @@ TEST(ShardMerge, RefusesOtherMatricesCommitsDuplicatesAndMissingRuns) {
   mo.out_dir = (d / "single").string();
   run(m, options(d / "single"));
   EXPECT_NE(merge_error(mo).find("holds the results of a suite"), std::string::npos);
+  fs::remove_all(d);
+}
+
+TEST(ShardFaults, AShardCutOffMidWayIsNamedByMergeAndItsResumeCompletesIt) {
+  const fs::path d = fresh_dir("fault");
+  const Matrix m = six_runs();
+  ASSERT_EQ(run(m, options(d / "single")).ran, 6);
+  std::vector<SuiteOptions> shard(2);
+  for (int k = 0; k < 2; ++k) {
+    shard[k] = options(d / ("s" + std::to_string(k)));
+    shard[k].shard_index = k;
+    shard[k].shard_count = 2;
+    run(m, shard[k]);
+  }
+  // Shard 1 as a kill leaves it: its last run's overall row not written (cut off mid-run).
+  const fs::path runs = d / "s1" / "runs.csv";
+  CsvTable t = read_csv(runs.string());
+  const std::string lost = t.rows.back()[t.column("run_id")];
+  ASSERT_EQ(t.rows.back()[t.column("nlp")], "all");
+  t.rows.pop_back();
+  write_csv_atomic(runs.string(), t);
+  MergeOptions mo;
+  mo.out_dir = (d / "merged").string();
+  mo.folders = {shard[0].out_dir, shard[1].out_dir};
+  const std::string e = merge_error(mo);
+  EXPECT_NE(e.find("1 of 6 runs of the matrix have no row"), std::string::npos) << e;
+  EXPECT_NE(e.find(lost), std::string::npos) << e;
+  // Re-running the array task resumes its folder: only the lost run runs again.
+  shard[1].resume = true;
+  const SuiteTotals again = run(m, shard[1]);
+  EXPECT_EQ(again.ran, 1);
+  EXPECT_EQ(again.skipped, 2);
+  EXPECT_EQ(merge_folders(mo).runs, 6);
+  EXPECT_EQ(placeless_rows(d / "merged"), placeless_rows(d / "single"));
+  // The same folder as another shard of another count is refused, not mixed.
+  SuiteOptions other = shard[1];
+  other.shard_count = 3;
+  EXPECT_THROW(run(m, other), std::invalid_argument);
   fs::remove_all(d);
 }
 
