@@ -1,6 +1,7 @@
 // `throwbench suite`: runs a benchmark matrix (bench/matrices/*.toml) and writes runs.csv, history.csv,
 // meta.json and one folder per run (README "throwbench suite").
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <iostream>
@@ -61,6 +62,26 @@ std::string resume_command(const std::vector<std::string>& args, bool has_out, c
   return cmd;
 }
 
+// --plan: the partition as every shard computes it, with expected costs (bench/lib/run_cost.hpp).
+void print_plan(suite::Matrix matrix, const suite::SuiteOptions& opt) {
+  if (opt.timeout_s > 0) matrix.timeout_s = opt.timeout_s;  // as run_suite_matrix plans it
+  const std::vector<suite::PlannedRun> all = suite::plan_suite(matrix, opt.repeat, suite::describe_scenario);
+  double total = 0;
+  for (const suite::PlannedRun& p : all) total += p.cost;
+  std::printf("suite %s: %zu runs, expected %.0f s of one core in all (bench/lib/run_cost.hpp)\n", matrix.name.c_str(),
+              all.size(), total);
+  for (int k = 0; k < opt.shard_count; ++k) {
+    const std::vector<suite::PlannedRun> mine = suite::shard_of(all, k, opt.shard_count);
+    double cost = 0;
+    for (const suite::PlannedRun& p : mine) cost += p.cost;
+    if (opt.shard_count > 1)
+      std::printf("shard %d/%d: %zu runs, expected %.0f s%s\n", k, opt.shard_count, mine.size(), cost,
+                  k == opt.shard_index ? "  <- this shard's runs below" : "");
+  }
+  for (const suite::PlannedRun& p : suite::shard_of(all, opt.shard_index, opt.shard_count))
+    std::printf("  %10.1f s  %s\n", p.cost, p.run.run_id.c_str());
+}
+
 }  // namespace
 
 int run_suite(const std::vector<std::string>& args) {
@@ -87,6 +108,9 @@ int run_suite(const std::vector<std::string>& args) {
   app.add_option("--jobs", jobs, "runs at once, each pinned to its own CPU (default 1: for timing studies)")
       ->type_name("J")
       ->check(CLI::Range(1, 1024));
+  bool plan = false;
+  app.add_flag("--plan", plan, "print the runs (of --shard's shard) with their expected cost and every shard's total, "
+               "run nothing");
   app.add_option("--pin", pin_arg, "the CPUs runs are pinned to, one per job, e.g. 1 or 0-1 (recorded per row and "
                  "in meta.json)")->type_name("CPUS");
   app.add_flag("--quiet", quiet, "no progress lines on stderr");
@@ -120,6 +144,10 @@ int run_suite(const std::vector<std::string>& args) {
     }
     opt.jobs = jobs;
     opt.cpus = job_cpus(pin_arg, jobs);
+    if (plan) {
+      print_plan(matrix, opt);
+      return 0;
+    }
     opt.repeat = repeat;
     opt.timeout_s = timeout;
     opt.resume = resume;

@@ -24,6 +24,8 @@ double expected_cost(const RunSpec& run, const RunSize& size) {
   cost *= 1.0 + 0.5 * std::max(0, size.subpoints);       // more rows per interval
   if (run.warm_start) cost *= 1.5;                       // the source solved cold first, then a short warm solve
   cost *= std::max(1e-3, -std::log10(run.tol.tol) / 6.0);  // tighter tolerance: a few more iterations
+  // A run stops at its time limit (a time_limit row); a warm run's source solve has a limit of its own.
+  if (size.timeout_s > 0) cost = std::min(cost, (run.warm_start ? 2.0 : 1.0) * size.timeout_s);
   // The run's process besides its solves: set-up, the plan's validation, the MuJoCo execution (~0.5 s).
   return cost + 0.5;
 }

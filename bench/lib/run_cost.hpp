@@ -15,13 +15,15 @@ struct RunSize {
   int intervals = 0;         ///< N_t + N_s of the run's own discretization (0: unknown, the paper's 90)
   int rk4_substeps = 1;
   int subpoints = 0;         ///< constraints_at_subpoints
+  double timeout_s = 0;      ///< the solvers' limit of the run (timeout_s; a warm run twice it), 0: none
 };
 
 /// Expected seconds of one core for the run: a backend's time at the paper's size (paper-a2, 90 intervals,
 /// 816 variables) scaled by the size to the backend's power (dense SLSQP ~ n^3, the sparse ones ~ n^1.2),
 /// times the integrator (CVODES with sensitivities), the Hessian mode (quasi-Newton: more iterations),
 /// the approach's NLPs, RK4 substeps and sub-point rows, a warm run's extra (untimed) source solve and the
-/// tolerance; plus the process's fixed part (set-up, validation, execution). SLSQP at n = 816 is ~100 SQP runs.
+/// tolerance, at most the run's time limit; plus the process's fixed part (set-up, validation, execution).
+/// SLSQP at n = 816 is ~100 SQP runs.
 double expected_cost(const RunSpec& run, const RunSize& size);
 
 /// The shard (0..n-1) of each run: a deterministic partition balanced by cost. Longest first (ties by

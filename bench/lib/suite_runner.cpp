@@ -423,7 +423,7 @@ std::vector<PlannedRun> plan_suite(const Matrix& matrix, int repeat, const Scena
   std::vector<PlannedRun> out;
   for (const RunSpec& r : plan_runs(matrix, repeat, describe, infos)) {
     const ScenarioInfo& i = infos[r.scenario_label()];
-    out.push_back({r, i, expected_cost(r, RunSize{i.approach, i.intervals, i.rk4_substeps, i.subpoints})});
+    out.push_back({r, i, expected_cost(r, RunSize{i.approach, i.intervals, i.rk4_substeps, i.subpoints, matrix.timeout_s})});
   }
   return out;
 }
@@ -454,7 +454,7 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
   effective.timeout_s = options.timeout_s > 0 ? options.timeout_s : matrix.timeout_s;
   if (options.repeat > 0) effective.repeat = options.repeat;
 
-  const std::vector<PlannedRun> all = plan_suite(matrix, options.repeat, describe);
+  const std::vector<PlannedRun> all = plan_suite(effective, options.repeat, describe);
   const std::vector<PlannedRun> runs = shard_of(all, options.shard_index, options.shard_count);
   fs::create_directories(out / "runs");
   // One writer per folder, from before the folder is read to the last row (README "The suite's files").

@@ -60,7 +60,8 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
                              const ScenarioDescriber& describe);
 
 /// The matrix's runs as the suite plans them (every scenario loaded and checked, a sweep value equal to the
-/// scenario's own made no variant, run ids unique) with each run's expected cost (run_cost.hpp).
+/// scenario's own made no variant, run ids unique) with each run's expected cost (run_cost.hpp, capped at
+/// the matrix's timeout_s: pass the matrix with the timeout the runs get).
 struct PlannedRun {
   RunSpec run;
   ScenarioInfo info;

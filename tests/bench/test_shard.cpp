@@ -16,6 +16,7 @@
 #include "bench/lib/run_cost.hpp"
 #include "bench/lib/suite_csv.hpp"
 #include "bench/lib/suite_merge.hpp"
+#include "bench/lib/suite_pipeline.hpp"
 #include "bench/lib/suite_runner.hpp"
 
 namespace tb::suite {
@@ -143,6 +144,32 @@ TEST(ShardPartition, ExpectedCostOrdersBackendsAndSizes) {
   RunSpec cv = ipopt;
   cv.integrator = "cvodes";
   EXPECT_NEAR(expected_cost(cv, paper) - 0.5, 20 * (expected_cost(ipopt, paper) - 0.5), 1e-12);  // sensitivities
+}
+
+TEST(ShardPartition, TheQuickMatrixInThreeShards) {
+  // The shipped quick matrix as every shard plans it: its one SLSQP run (45 intervals, the costliest) alone
+  // on shard 0, the twelve sparse runs split between shards 1 and 2, each run in exactly one shard.
+  const Matrix quick = load_matrix("quick");
+  const std::vector<PlannedRun> all = plan_suite(quick, 0, describe_scenario);
+  ASSERT_EQ(all.size(), 13u);
+  std::multiset<std::string> ids;
+  for (int k = 0; k < 3; ++k) {
+    const std::vector<PlannedRun> mine = shard_of(all, k, 3);
+    for (const PlannedRun& p : mine) ids.insert(p.run.run_id);
+    if (k == 0) {
+      ASSERT_EQ(mine.size(), 1u);
+      EXPECT_EQ(mine[0].run.run_id, "paper-a2+delta0.05_slsqp_rk4_qn_default_cold_r1");
+      EXPECT_NEAR(mine[0].cost, 60.0 / 8 + 0.5, 1e-12);  // n^3 at half the paper's intervals
+    } else {
+      EXPECT_EQ(mine.size(), 6u) << k;
+    }
+  }
+  EXPECT_EQ(ids.size(), 13u);
+  for (const PlannedRun& p : all) EXPECT_EQ(ids.count(p.run.run_id), 1u) << p.run.run_id;
+  // Capped at the run's time limit.
+  Matrix tight = quick;
+  tight.timeout_s = 2;
+  for (const PlannedRun& p : plan_suite(tight, 0, describe_scenario)) EXPECT_LE(p.cost, 2.5) << p.run.run_id;
 }
 
 TEST(ShardSuite, ThreeShardsMergeIntoTheSingleMachinesRows) {

@@ -114,12 +114,16 @@ echo "cluster test: Slurm up on $host ($node), ports $ctld_port $slurmd_port, in
 
 # The array and its merge, as a user would submit them; THROWBENCH reaches the jobs through the environment.
 export THROWBENCH=$tb
-read -r array merge < <("$src/scripts/slurm/submit.sh" "$matrix" 3 "$T/results" --output="$T/logs/%x-%A_%a.out" --partition=tb)
+# A time limit far above any run's time: on a loaded machine (the test suite's other half beside it) the
+# quick matrix's 60 s can stop its SLSQP run, and a time_limit row in one folder only would differ.
+limit=(--timeout 600)
+read -r array merge < <("$src/scripts/slurm/submit.sh" "$matrix" 3 "$T/results" --output="$T/logs/%x-%A_%a.out" \
+  --partition=tb -- "${limit[@]}")
 [ -n "$array" ] && [ -n "$merge" ] || { logs; fail "submit.sh printed no job ids"; }
 echo "cluster test: submitted array $array and merge $merge"
 
 # The single machine's run meanwhile: the reference the merged folder must equal.
-"$tb" suite --matrix "$matrix" --out "$T/single" --quiet > "$T/single.out" 2>&1 || { cat "$T/single.out"; fail "the single-machine suite failed"; }
+"$tb" suite --matrix "$matrix" --out "$T/single" --quiet "${limit[@]}" > "$T/single.out" 2>&1 || { cat "$T/single.out"; fail "the single-machine suite failed"; }
 
 # Wait, bounded: the jobs are gone from the queue when done (MinJobAge keeps their final state readable).
 for _ in $(seq 1 600); do
