@@ -114,8 +114,9 @@ echo "cluster test: Slurm up on $host ($node), ports $ctld_port $slurmd_port, in
 
 # The array and its merge, as a user would submit them; THROWBENCH reaches the jobs through the environment.
 export THROWBENCH=$tb
-# A time limit far above any run's time: on a loaded machine (the test suite's other half beside it) the
-# quick matrix's 60 s can stop its SLSQP run, and a time_limit row in one folder only would differ.
+# A time limit far above any run's time (whatever the matrix says): on a loaded machine (the test suite's
+# other half beside it) the quick matrix's 60 s stopped its SLSQP run once, and a time_limit row in one
+# folder only would differ.
 limit=(--timeout 600)
 read -r array merge < <("$src/scripts/slurm/submit.sh" "$matrix" 3 "$T/results" --output="$T/logs/%x-%A_%a.out" \
   --partition=tb -- "${limit[@]}")
