@@ -36,6 +36,7 @@ const char* kSuiteFooter =
     "every machine, into DIR/shard-K-of-N/ (--shard slurm: K, N from SLURM_ARRAY_TASK_ID, _COUNT); join the\n"
     "shards with throwbench merge. --jobs J runs J runs at once, each child pinned to its own CPU (the first J\n"
     "this process may use, or --pin's); concurrent runs share memory bandwidth: keep --jobs 1 for timing.\n"
+    "--plan prints the partition (every shard's expected time, this shard's runs) and runs nothing.\n"
     "Exit status: 0 when every run has its row (whatever the runs' statuses), 2 for bad input,\n"
     "128 + the signal when interrupted.";
 

@@ -21,7 +21,7 @@ while [ $# -gt 0 ] && [ "$1" != "--" ]; do sbatch_args+=("$1"); shift; done
 root=$(cd "$(dirname "$0")/../.." && pwd)
 out=$(mkdir -p "$out" && cd "$out" && pwd)
 array=$(sbatch --parsable --array=0-$((n - 1)) --chdir="$root" "${sbatch_args[@]}" \
-  "$root/scripts/slurm/suite.sbatch" "$matrix" "$out" "$@")
+  "$root/scripts/slurm/suite.sbatch" "$matrix" "$out" "$n" "$@")
 array=${array%%;*}  # --parsable prints "id" or "id;cluster"
 merge=$(sbatch --parsable --dependency=afterok:"$array" --kill-on-invalid-dep=yes --chdir="$root" \
   "${sbatch_args[@]}" "$root/scripts/slurm/merge.sbatch" "$out" "$n")

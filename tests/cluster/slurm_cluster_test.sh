@@ -4,7 +4,9 @@
 # machine's real CPUs), submits MATRIX as a 3-task job array plus the dependent merge-and-render job
 # (scripts/slurm/submit.sh), waits with a bound, and checks the merged folder against a single-machine
 # run of the same matrix (tests/cluster/compare_runs.py): the same run ids exactly, no duplicates, every
-# status, verdict, iteration count and objective equal (times aside), the report rendered. Every daemon it
+# status, verdict, iteration count and objective equal (times aside), the report rendered. Then a shard that
+# never ran: the merge job fails naming its runs, and re-running its array task and the merge completes the
+# folder (checked again). Every daemon it
 # started is stopped by its PID and the folder removed, however the test ends. Where the daemons cannot
 # start it fails, printing their logs: it never skips.
 #   tests/cluster/slurm_cluster_test.sh THROWBENCH MATRIX
@@ -127,15 +129,44 @@ echo "cluster test: submitted array $array and merge $merge"
 "$tb" suite --matrix "$matrix" --out "$T/single" --quiet "${limit[@]}" > "$T/single.out" 2>&1 || { cat "$T/single.out"; fail "the single-machine suite failed"; }
 
 # Wait, bounded: the jobs are gone from the queue when done (MinJobAge keeps their final state readable).
-for _ in $(seq 1 600); do
-  [ -z "$(squeue -h -j "$array,$merge" -o %i 2>/dev/null)" ] && break
-  kill -0 "${pids[1]}" 2>/dev/null && kill -0 "${pids[2]}" 2>/dev/null || { logs; fail "a Slurm daemon died while the jobs ran"; }
-  sleep 1
-done
-[ -z "$(squeue -h -j "$array,$merge" -o %i 2>/dev/null)" ] || { squeue; logs; fail "the jobs did not end within 600 s"; }
+wait_jobs() {  # wait_jobs JOBID...: at most 600 s
+  local ids
+  ids=$(IFS=,; echo "$*")
+  for _ in $(seq 1 600); do
+    [ -z "$(squeue -h -j "$ids" -o %i 2>/dev/null)" ] && return 0
+    kill -0 "${pids[1]}" 2>/dev/null && kill -0 "${pids[2]}" 2>/dev/null || { logs; fail "a Slurm daemon died while jobs $ids ran"; }
+    sleep 1
+  done
+  squeue
+  logs
+  fail "jobs $ids did not end within 600 s"
+}
 state() { scontrol -o show job "$1" | tr ' ' '\n' | sed -n 's/^JobState=//p' | sort -u | tr '\n' ' '; }
-[ "$(state "$array")" = "COMPLETED " ] || { logs; fail "array $array ended $(state "$array")"; }
-[ "$(state "$merge")" = "COMPLETED " ] || { logs; fail "merge job $merge ended $(state "$merge")"; }
+expect_state() {  # expect_state JOBID STATE
+  [ "$(state "$1")" = "$2 " ] || { logs; fail "job $1 ended $(state "$1")(expected $2)"; }
+}
+wait_jobs "$array" "$merge"
+expect_state "$array" COMPLETED
+expect_state "$merge" COMPLETED
 [ -s "$T/results/merged/report.md" ] || { logs; fail "the merge job rendered no report.md"; }
 "$PY" "$src/tests/cluster/compare_runs.py" "$T/single" "$T/results/merged" 3 || { logs; fail "the merged folder differs from the single machine's"; }
+
+# Faults: a shard that never ran (its folder removed) makes the merge job fail naming each of its runs;
+# re-running its array task alone (it sees an array of 1, the script passes K/N) and the merge completes it.
+lost=$("$PY" -c 'import json, sys; print(" ".join(json.load(open(sys.argv[1]))["run_ids"]))' "$T/results/shard-2-of-3/meta.json")
+[ -n "$lost" ] || fail "shard 2 of 3 had no run to lose (choose a matrix of at least 3 runs)"
+rm -rf "$T/results/shard-2-of-3" "$T/results/merged"
+sb=(sbatch --parsable --chdir="$src" --partition=tb)
+failed=$("${sb[@]}" --output="$T/logs/merge-missing.out" "$src/scripts/slurm/merge.sbatch" "$T/results" 3)
+wait_jobs "$failed"
+expect_state "$failed" FAILED
+for id in $lost; do
+  grep -q -- "$id" "$T/logs/merge-missing.out" || { logs; fail "the failed merge does not name the missing run $id"; }
+done
+rerun=$("${sb[@]}" --array=2 --output="$T/logs/rerun-%A_%a.out" "$src/scripts/slurm/suite.sbatch" "$matrix" "$T/results" 3 "${limit[@]}")
+remerge=$("${sb[@]}" --dependency=afterok:"$rerun" --output="$T/logs/remerge.out" "$src/scripts/slurm/merge.sbatch" "$T/results" 3)
+wait_jobs "$rerun" "$remerge"
+expect_state "$rerun" COMPLETED
+expect_state "$remerge" COMPLETED
+"$PY" "$src/tests/cluster/compare_runs.py" "$T/single" "$T/results/merged" 3 || { logs; fail "the folder merged after the re-run differs from the single machine's"; }
 echo "cluster test: passed"
