@@ -369,6 +369,7 @@ void write_meta(const std::string& meta_path, const Matrix& effective, const Sui
       old["resumed_placement"] = where;
       old.erase("end");
       old.erase("totals");
+      for (const char* key : {"planned_runs", "run_ids", "matrix_run_ids", "shard"}) old[key] = meta[key];
       meta = old;
     } catch (const std::exception&) {
       // an unreadable meta.json is replaced
