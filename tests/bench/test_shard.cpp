@@ -65,11 +65,11 @@ ScenarioInfo fake_describe(const RunSpec&) {
   return i;
 }
 
-// 3 backends x 2 goals = 6 runs, slsqp the costly one.
-Matrix six_runs(const std::string& name = "six") {
-  return parse_matrix("name = \"" + name + "\"\nscenarios = [\"paper-a2\"]\nbackends = [\"ipopt\", \"sqp\", \"slsqp\"]\n"
+// 2 backends x 2 goals = 4 runs, slsqp the costly one.
+Matrix four_runs() {
+  return parse_matrix("name = \"four\"\nscenarios = [\"paper-a2\"]\nbackends = [\"ipopt\", \"slsqp\"]\n"
                       "goals = [12.5, 13.5]\ntimeout_s = 30\n",
-                      name + ".toml");
+                      "four.toml");
 }
 
 SuiteOptions options(const fs::path& out) {
@@ -172,153 +172,136 @@ TEST(ShardPartition, TheQuickMatrixInThreeShards) {
   for (const PlannedRun& p : plan_suite(tight, 0, describe_scenario)) EXPECT_LE(p.cost, 2.5) << p.run.run_id;
 }
 
-TEST(ShardSuite, ThreeShardsMergeIntoTheSingleMachinesRows) {
-  const fs::path d = fresh_dir("three");
-  const Matrix m = six_runs();
-  ASSERT_EQ(run(m, options(d / "single")).ran, 6);
-  std::vector<std::string> folders;
+// One single-machine folder and its three shards, run once for the tests below (every run is a forked
+// child, the costly part of these tests under the sanitizers): the two slsqp runs on shards 0 and 1, the two
+// ipopt runs on shard 2.
+class ShardFolders : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fresh_dir("folders");
+    ASSERT_EQ(run(four_runs(), options(dir_ / "single")).ran, 4);
+    for (int k = 0; k < 3; ++k) {
+      shards_[k] = options(dir_ / ("shard-" + std::to_string(k)));
+      shards_[k].shard_index = k;
+      shards_[k].shard_count = 3;
+      ASSERT_EQ(run(four_runs(), shards_[k]).ran, k < 2 ? 1 : 2);
+    }
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static std::vector<std::string> folders() {
+    return {shards_[0].out_dir, shards_[1].out_dir, shards_[2].out_dir};
+  }
+  static MergeOptions merge_into(const std::string& name, std::vector<std::string> from) {
+    MergeOptions mo;
+    mo.out_dir = (dir_ / name).string();
+    mo.folders = std::move(from);
+    return mo;
+  }
+  static fs::path dir_;
+  static SuiteOptions shards_[3];
+};
+fs::path ShardFolders::dir_;
+SuiteOptions ShardFolders::shards_[3];
+
+TEST_F(ShardFolders, ThreeShardsMergeIntoTheSingleMachinesRows) {
   std::set<std::string> seen;
-  int ran = 0;
   for (int k = 0; k < 3; ++k) {
-    SuiteOptions o = options(d / ("shard-" + std::to_string(k)));
-    o.shard_index = k;
-    o.shard_count = 3;
-    ran += run(m, o).ran;
-    folders.push_back(o.out_dir);
-    const Json meta = meta_of(o.out_dir);
+    const Json meta = meta_of(shards_[k].out_dir);
     EXPECT_EQ(meta["shard"]["index"], k);
-    EXPECT_EQ(meta["matrix_run_ids"].size(), 6u);
-    for (const auto& id : meta["run_ids"]) EXPECT_TRUE(seen.insert(id.get<std::string>()).second) << id;
-  }
-  EXPECT_EQ(ran, 6);
-  EXPECT_EQ(seen.size(), 6u);
-  // The two slsqp runs (the costly ones) on shards 0 and 1, the four cheap ones on shard 2.
-  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(meta["matrix_run_ids"].size(), 4u);
     int slsqp = 0;
-    const Json meta = meta_of(folders[k]);
-    for (const auto& id : meta["run_ids"]) slsqp += id.get<std::string>().find("_slsqp_") != std::string::npos;
-    EXPECT_EQ(slsqp, k < 2 ? 1 : 0) << "shard " << k;
-    EXPECT_EQ(meta["run_ids"].size(), k < 2 ? 1u : 4u) << "shard " << k;
+    for (const auto& id : meta["run_ids"]) {
+      EXPECT_TRUE(seen.insert(id.get<std::string>()).second) << id;
+      slsqp += id.get<std::string>().find("_slsqp_") != std::string::npos;
+    }
+    EXPECT_EQ(slsqp, k < 2 ? 1 : 0) << "shard " << k;  // the costly runs first, one per shard
   }
-  MergeOptions mo;
-  mo.out_dir = (d / "merged").string();
-  mo.folders = folders;
-  const MergeTotals t = merge_folders(mo);
-  EXPECT_EQ(t.runs, 6);
+  EXPECT_EQ(seen.size(), 4u);
+  const MergeTotals t = merge_folders(merge_into("merged", folders()));
+  EXPECT_EQ(t.runs, 4);
   EXPECT_TRUE(t.missing.empty());
   // Every row, objective_gap included (recomputed over all shards), as the single machine wrote it.
-  EXPECT_EQ(placeless_rows(d / "merged"), placeless_rows(d / "single"));
-  const CsvTable merged = read_csv((d / "merged" / "runs.csv").string());
+  EXPECT_EQ(placeless_rows(dir_ / "merged"), placeless_rows(dir_ / "single"));
+  const CsvTable merged = read_csv((dir_ / "merged" / "runs.csv").string());
   int gaps = 0;
   for (const auto& r : merged.rows) gaps += read_number(r[merged.column("objective_gap")]) > 0;
-  EXPECT_EQ(gaps, 8);  // sqp's and slsqp's (26) and overall rows at 2 goals: above ipopt's, on another shard
-  const Json meta = meta_of(d / "merged");
+  EXPECT_EQ(gaps, 4);  // slsqp's (26) and overall rows at 2 goals, above ipopt's, which is on another shard
+  const Json meta = meta_of(dir_ / "merged");
   EXPECT_EQ(meta["merge"]["manifests"].size(), 3u);
-  EXPECT_EQ(meta["run_ids"].size(), 6u);
-  EXPECT_TRUE(fs::exists(d / "merged" / "runs" / "paper-a2+g13.5_slsqp_rk4_qn_default_cold_r1" / "result.json"));
-  fs::remove_all(d);
+  EXPECT_EQ(meta["run_ids"].size(), 4u);
+  EXPECT_TRUE(fs::exists(dir_ / "merged" / "runs" / "paper-a2+g13.5_slsqp_rk4_qn_default_cold_r1" / "result.json"));
+  // A merge into its own earlier output replaces it; a suite's own folder is never overwritten.
+  EXPECT_EQ(merge_folders(merge_into("merged", folders())).runs, 4);
+  EXPECT_NE(merge_error(merge_into("single", folders())).find("holds the results of a suite"), std::string::npos);
+  EXPECT_NE(merge_error(merge_into("shard-0", folders())).find("is one of the folders"), std::string::npos);
 }
 
-TEST(ShardSuite, TwoJobsGiveTheRowsOfOne) {
-  const fs::path d = fresh_dir("jobs");
-  const Matrix m = six_runs();
-  ASSERT_EQ(run(m, options(d / "one")).ran, 6);
-  SuiteOptions o = options(d / "two");
+TEST_F(ShardFolders, TwoJobsGiveTheRowsOfOne) {
+  SuiteOptions o = options(dir_ / "two");
   o.jobs = 2;  // not pinned: this test must not depend on the machine's CPUs
-  ASSERT_EQ(run(m, o).ran, 6);
-  EXPECT_EQ(placeless_rows(d / "two"), placeless_rows(d / "one"));
-  EXPECT_EQ(meta_of(d / "two")["placement"]["jobs"], 2);
-  fs::remove_all(d);
+  ASSERT_EQ(run(four_runs(), o).ran, 4);
+  EXPECT_EQ(placeless_rows(dir_ / "two"), placeless_rows(dir_ / "single"));
+  EXPECT_EQ(meta_of(dir_ / "two")["placement"]["jobs"], 2);
 }
 
-TEST(ShardMerge, RefusesOtherMatricesCommitsDuplicatesAndMissingRuns) {
-  const fs::path d = fresh_dir("refuse");
-  const Matrix m = six_runs();
-  std::vector<std::string> f;
-  for (int k = 0; k < 2; ++k) {
-    SuiteOptions o = options(d / ("s" + std::to_string(k)));
-    o.shard_index = k;
-    o.shard_count = 2;
-    run(m, o);
-    f.push_back(o.out_dir);
-  }
-  MergeOptions mo;
-  mo.out_dir = (d / "merged").string();
-
-  mo.folders = {f[0]};  // shard 1 never ran: its runs are named
+TEST_F(ShardFolders, MergeRefusesOtherMatricesCommitsDuplicatesAndMissingRuns) {
+  // Shard 2 never ran: its runs are named; --allow-missing merges the rest and records them.
+  MergeOptions mo = merge_into("partial", {shards_[0].out_dir, shards_[1].out_dir});
   const std::string missing = merge_error(mo);
-  EXPECT_NE(missing.find("runs of the matrix have no row"), std::string::npos) << missing;
-  const Json meta1 = meta_of(f[1]);
-  for (const auto& id : meta1["run_ids"]) EXPECT_NE(missing.find(id.get<std::string>()), std::string::npos) << id;
+  EXPECT_NE(missing.find("2 of 4 runs of the matrix have no row"), std::string::npos) << missing;
+  const Json meta2 = meta_of(shards_[2].out_dir);
+  for (const auto& id : meta2["run_ids"]) EXPECT_NE(missing.find(id.get<std::string>()), std::string::npos) << id;
   mo.allow_missing = true;
   const MergeTotals t = merge_folders(mo);
-  EXPECT_EQ(t.missing.size(), meta_of(f[1])["run_ids"].size());
-  EXPECT_EQ(meta_of(d / "merged")["merge"]["missing_run_ids"].size(), t.missing.size());
-  mo.allow_missing = false;
+  EXPECT_EQ(t.missing.size(), 2u);
+  EXPECT_EQ(meta_of(dir_ / "partial")["merge"]["missing_run_ids"].size(), 2u);
 
-  fs::copy(f[0], d / "copy", fs::copy_options::recursive);  // shard 0 twice
-  mo.folders = {f[0], f[1], (d / "copy").string()};
-  const std::string dup = merge_error(mo);
-  EXPECT_NE(dup.find("in two folders"), std::string::npos) << dup;
-  EXPECT_NE(dup.find(meta_of(f[0])["run_ids"][0].get<std::string>()), std::string::npos) << dup;
+  const fs::path copy = dir_ / "copy-of-0";  // shard 0 twice
+  fs::copy(shards_[0].out_dir, copy, fs::copy_options::recursive);
+  std::vector<std::string> f = folders();
+  f.push_back(copy.string());
+  const std::string dup = merge_error(merge_into("dup", f));
+  EXPECT_NE(dup.find("1 runs are in two folders"), std::string::npos) << dup;
+  EXPECT_NE(dup.find(meta_of(copy)["run_ids"][0].get<std::string>()), std::string::npos) << dup;
 
-  Json meta = meta_of(d / "copy");
+  Json meta = meta_of(copy);
   meta["git"]["commit"] = "0123456789abcdef";
-  write_meta(d / "copy", meta);
-  mo.folders = {f[1], (d / "copy").string()};
-  const std::string commit = merge_error(mo);
+  write_meta(copy, meta);
+  const std::string commit = merge_error(merge_into("other", {shards_[1].out_dir, copy.string()}));
   EXPECT_NE(commit.find("from commit 0123456789abcdef"), std::string::npos) << commit;
-
   meta["matrix"]["name"] = "other";
-  write_meta(d / "copy", meta);
-  const std::string matrix = merge_error(mo);
+  write_meta(copy, meta);
+  const std::string matrix = merge_error(merge_into("other", {shards_[1].out_dir, copy.string()}));
   EXPECT_NE(matrix.find("ran matrix 'other'"), std::string::npos) << matrix;
-
-  mo.folders = {f[0], f[1]};  // a suite's own folder is never overwritten
-  mo.out_dir = f[0];
-  EXPECT_NE(merge_error(mo).find("is one of the folders"), std::string::npos);
-  mo.out_dir = (d / "single").string();
-  run(m, options(d / "single"));
-  EXPECT_NE(merge_error(mo).find("holds the results of a suite"), std::string::npos);
-  fs::remove_all(d);
+  fs::remove_all(copy);
 }
 
-TEST(ShardFaults, AShardCutOffMidWayIsNamedByMergeAndItsResumeCompletesIt) {
-  const fs::path d = fresh_dir("fault");
-  const Matrix m = six_runs();
-  ASSERT_EQ(run(m, options(d / "single")).ran, 6);
-  std::vector<SuiteOptions> shard(2);
-  for (int k = 0; k < 2; ++k) {
-    shard[k] = options(d / ("s" + std::to_string(k)));
-    shard[k].shard_index = k;
-    shard[k].shard_count = 2;
-    run(m, shard[k]);
-  }
-  // Shard 1 as a kill leaves it: its last run's overall row not written (cut off mid-run).
-  const fs::path runs = d / "s1" / "runs.csv";
+TEST_F(ShardFolders, AShardCutOffMidWayIsNamedByMergeAndItsResumeCompletesIt) {
+  // Shard 2 as a kill leaves it: its last run's overall row not written (cut off mid-run).
+  SuiteOptions cut = shards_[2];
+  cut.out_dir = (dir_ / "cut-2").string();
+  fs::copy(shards_[2].out_dir, cut.out_dir, fs::copy_options::recursive);
+  const fs::path runs = fs::path(cut.out_dir) / "runs.csv";
   CsvTable t = read_csv(runs.string());
   const std::string lost = t.rows.back()[t.column("run_id")];
   ASSERT_EQ(t.rows.back()[t.column("nlp")], "all");
   t.rows.pop_back();
   write_csv_atomic(runs.string(), t);
-  MergeOptions mo;
-  mo.out_dir = (d / "merged").string();
-  mo.folders = {shard[0].out_dir, shard[1].out_dir};
+  const MergeOptions mo = merge_into("after-cut", {shards_[0].out_dir, shards_[1].out_dir, cut.out_dir});
   const std::string e = merge_error(mo);
-  EXPECT_NE(e.find("1 of 6 runs of the matrix have no row"), std::string::npos) << e;
+  EXPECT_NE(e.find("1 of 4 runs of the matrix have no row"), std::string::npos) << e;
   EXPECT_NE(e.find(lost), std::string::npos) << e;
   // Re-running the array task resumes its folder: only the lost run runs again.
-  shard[1].resume = true;
-  const SuiteTotals again = run(m, shard[1]);
+  cut.resume = true;
+  const SuiteTotals again = run(four_runs(), cut);
   EXPECT_EQ(again.ran, 1);
-  EXPECT_EQ(again.skipped, 2);
-  EXPECT_EQ(merge_folders(mo).runs, 6);
-  EXPECT_EQ(placeless_rows(d / "merged"), placeless_rows(d / "single"));
-  // The same folder as another shard of another count is refused, not mixed.
-  SuiteOptions other = shard[1];
-  other.shard_count = 3;
-  EXPECT_THROW(run(m, other), std::invalid_argument);
-  fs::remove_all(d);
+  EXPECT_EQ(again.skipped, 1);
+  EXPECT_EQ(merge_folders(mo).runs, 4);
+  EXPECT_EQ(placeless_rows(dir_ / "after-cut"), placeless_rows(dir_ / "single"));
+  // The same folder resumed as another shard of another count is refused, not mixed.
+  SuiteOptions other = cut;
+  other.shard_count = 4;
+  EXPECT_THROW(run(four_runs(), other), std::invalid_argument);
 }
 
 TEST(ShardArgs, ShardJobsAndPinAreCheckedNamingTheOption) {
