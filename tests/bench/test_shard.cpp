@@ -304,6 +304,34 @@ TEST_F(ShardFolders, AShardCutOffMidWayIsNamedByMergeAndItsResumeCompletesIt) {
   EXPECT_THROW(run(four_runs(), other), std::invalid_argument);
 }
 
+TEST(ShardPin, TheRunsProcessIsPinnedAndItsRowAndMetaSaySo) {
+  const fs::path d = fresh_dir("pin");
+  const std::vector<int> allowed = allowed_cpus();
+  ASSERT_FALSE(allowed.empty());
+  const int cpu = allowed.back();
+  SuiteOptions o = options(d / "out");
+  o.cpus = {cpu};
+  const Matrix one = parse_matrix("scenarios = [\"paper-a2\"]\nbackends = [\"sqp\"]\ntimeout_s = 30\n", "one.toml");
+  // The run writes the CPUs it may use, as the kernel says in the child.
+  const SuiteTotals t = run_suite_matrix(
+      one, o,
+      [](const RunSpec& r, const Matrix&, const std::string& dir) {
+        std::ofstream(dir + "/cpus.txt") << cpu_list_text(allowed_cpus());
+        return fake_run(r);
+      },
+      fake_describe);
+  ASSERT_EQ(t.ran, 1);
+  std::ifstream in(d / "out" / "runs" / "paper-a2_sqp_rk4_exact_default_cold_r1" / "cpus.txt");
+  std::string seen;
+  std::getline(in, seen);
+  EXPECT_EQ(seen, std::to_string(cpu));
+  const CsvTable rows = read_csv((d / "out" / "runs.csv").string());
+  for (const auto& r : rows.rows) EXPECT_EQ(r[rows.column("pinned_cpu")], std::to_string(cpu));
+  const Json meta = meta_of(d / "out");
+  EXPECT_EQ(meta["placement"]["pinned_cpus"][0]["cpu"], cpu);
+  fs::remove_all(d);
+}
+
 TEST(ShardArgs, ShardJobsAndPinAreCheckedNamingTheOption) {
   EXPECT_EQ(cli::parse_shard("2/3", "--shard").index, 2);
   EXPECT_EQ(cli::parse_shard("2/3", "--shard").count, 3);
