@@ -1,6 +1,7 @@
 // `throwbench suite`: runs a benchmark matrix (bench/matrices/*.toml) and writes runs.csv, history.csv,
 // meta.json and one folder per run (README "throwbench suite").
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <iostream>
@@ -10,6 +11,7 @@
 
 #include "bench/cli/cli_args.hpp"
 #include "bench/cli/commands.hpp"
+#include "bench/cli/shard_args.hpp"
 #include "bench/lib/suite_csv.hpp"
 #include "bench/lib/suite_matrix.hpp"
 #include "bench/lib/suite_pipeline.hpp"
@@ -33,6 +35,11 @@ const char* kSuiteFooter =
     "Progress on stderr: a line per run (solver status, verdict, setup, solve wall and cpu, checks, process\n"
     "lifetime, elapsed, ETA) and, while a run works, its elapsed time and latest heartbeat (its log.txt): on a\n"
     "terminal one line redrawn every second, otherwise a plain line every 10 s up to 1 min, then every minute.\n"
+    "--shard K/N runs shard K (0-based) of a partition of the matrix balanced by expected cost, the same on\n"
+    "every machine, into DIR/shard-K-of-N/ (--shard slurm: K, N from SLURM_ARRAY_TASK_ID, _COUNT); join the\n"
+    "shards with throwbench merge. --jobs J runs J runs at once, each child pinned to its own CPU (the first J\n"
+    "this process may use, or --pin's); concurrent runs share memory bandwidth: keep --jobs 1 for timing.\n"
+    "--plan prints the partition (every shard's expected time, this shard's runs) and runs nothing.\n"
     "Exit status: 0 when every run has its row (whatever the runs' statuses), 2 for bad input,\n"
     "128 + the signal when interrupted.";
 
@@ -59,6 +66,26 @@ std::string resume_command(const std::vector<std::string>& args, bool has_out, c
   return cmd;
 }
 
+// --plan: the partition as every shard computes it, with expected costs (bench/lib/run_cost.hpp).
+void print_plan(suite::Matrix matrix, const suite::SuiteOptions& opt) {
+  if (opt.timeout_s > 0) matrix.timeout_s = opt.timeout_s;  // as run_suite_matrix plans it
+  const std::vector<suite::PlannedRun> all = suite::plan_suite(matrix, opt.repeat, suite::describe_scenario);
+  double total = 0;
+  for (const suite::PlannedRun& p : all) total += p.cost;
+  std::printf("suite %s: %zu runs, expected %.0f s of one core in all (bench/lib/run_cost.hpp)\n", matrix.name.c_str(),
+              all.size(), total);
+  for (int k = 0; k < opt.shard_count; ++k) {
+    const std::vector<suite::PlannedRun> mine = suite::shard_of(all, k, opt.shard_count);
+    double cost = 0;
+    for (const suite::PlannedRun& p : mine) cost += p.cost;
+    if (opt.shard_count > 1)
+      std::printf("shard %d/%d: %zu runs, expected %.0f s%s\n", k, opt.shard_count, mine.size(), cost,
+                  k == opt.shard_index ? "  <- this shard's runs below" : "");
+  }
+  for (const suite::PlannedRun& p : suite::shard_of(all, opt.shard_index, opt.shard_count))
+    std::printf("  %10.1f s  %s\n", p.cost, p.run.run_id.c_str());
+}
+
 }  // namespace
 
 int run_suite(const std::vector<std::string>& args) {
@@ -78,6 +105,18 @@ int run_suite(const std::vector<std::string>& args) {
       ->type_name("S")
       ->check(CLI::PositiveNumber);
   app.add_flag("--resume", resume, "continue DIR: skip the runs already in its runs.csv");
+  std::string shard_arg, pin_arg;
+  int jobs = 1;
+  app.add_option("--shard", shard_arg, "run only shard K of N (0 <= K < N) into DIR/shard-K-of-N; 'slurm': "
+                 "K = SLURM_ARRAY_TASK_ID, N = SLURM_ARRAY_TASK_COUNT")->type_name("K/N|slurm");
+  app.add_option("--jobs", jobs, "runs at once, each pinned to its own CPU (default 1: for timing studies)")
+      ->type_name("J")
+      ->check(CLI::Range(1, 1024));
+  bool plan = false;
+  app.add_flag("--plan", plan, "print the runs (of --shard's shard) with their expected cost and every shard's total, "
+               "run nothing");
+  app.add_option("--pin", pin_arg, "the CPUs runs are pinned to, one per job, e.g. 1 or 0-1 (recorded per row and "
+                 "in meta.json)")->type_name("CPUS");
   app.add_flag("--quiet", quiet, "no progress or status lines on stderr");
   app.add_option("--summary", summary_arg, "print the backend comparison of an existing results folder and exit")
       ->type_name("DIR");
@@ -108,6 +147,18 @@ int run_suite(const std::vector<std::string>& args) {
     }
     suite::SuiteOptions opt;
     opt.out_dir = out_arg.empty() ? source_dir() + "/reports/results/" + matrix.name : out_arg;
+    if (!shard_arg.empty()) {
+      const Shard sh = parse_shard(shard_arg, "--shard");
+      opt.shard_index = sh.index;
+      opt.shard_count = sh.count;
+      opt.out_dir += "/" + shard_folder_name(sh);
+    }
+    opt.jobs = jobs;
+    opt.cpus = job_cpus(pin_arg, jobs);
+    if (plan) {
+      print_plan(matrix, opt);
+      return 0;
+    }
     opt.repeat = repeat;
     opt.timeout_s = timeout;
     opt.resume = resume;

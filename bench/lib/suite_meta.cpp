@@ -139,6 +139,8 @@ Json backend_settings(const Matrix& matrix) {
   return out;
 }
 
+std::string utc_date() { return utc_now(); }
+
 std::string command_output(const std::string& command, bool all_lines) {
   std::FILE* p = ::popen((command + " 2>/dev/null").c_str(), "r");
   if (!p) return "";

@@ -22,6 +22,9 @@ std::string blas_library();
 /// solver's own default (for each tolerance and Hessian mode of its runs: values joined by " | ").
 nlohmann::json backend_settings(const Matrix& matrix);
 
+/// The current UTC time as meta.json writes it, e.g. 2026-12-18T15:04:05Z.
+std::string utc_date();
+
 /// Output of a shell command (its first line, trimmed; or every line), "" when it cannot run.
 std::string command_output(const std::string& command, bool all_lines = false);
 
