@@ -277,12 +277,12 @@ class Report:
 
     def problem_summary(self):
         """problem_summary.csv: per problem and backend, in the report's order, what `throwbench suite --summary`
-        prints (bench/lib/suite_summary.cpp, the same rule: stats.Cell over the nlp_solved runs): its wall-time
-        figures and the CPU-time ones beside them (SummaryCell's cpu_*)."""
+        prints (bench/lib/suite_summary.cpp, the same rule: stats.Cell over the nlp_solved runs): wall and CPU
+        medians, minima and maxima; x_best and x_ipopt by CPU time, the report's clock."""
         rows = []
         for p in sorted(self.table, key=problem_text):
             cells = self.table[p]
-            solved = {s: c.wall_time() for s, c in cells.items() if c.solved}
+            solved = {s: c.time("cpu") for s, c in cells.items() if c.solved}
             best = min(solved.values(), default=math.nan)
             for s in self.solvers:
                 c = cells.get(s)
@@ -295,8 +295,8 @@ class Report:
                 rows.append([problem_text(p), s, len(c.runs), len(ok), int(c.solved), t,
                              min(walls, default=math.nan), max(walls, default=math.nan),
                              stats.median([r.iterations for r in ok]),
-                             t / best if c.solved and best > 0 else math.nan,
-                             t / solved["ipopt"] if c.solved and solved.get("ipopt", 0) > 0 else math.nan,
+                             c.time("cpu") / best if c.solved and best > 0 else math.nan,
+                             c.time("cpu") / solved["ipopt"] if c.solved and solved.get("ipopt", 0) > 0 else math.nan,
                              c.time("cpu"), min(cpus, default=math.nan), max(cpus, default=math.nan)])
         with open(os.path.join(self.folder, "problem_summary.csv"), "w", newline="") as f:
             w = csv.writer(f, lineterminator="\n")

@@ -106,15 +106,16 @@ std::vector<SummaryCell> summarize(const CsvTable& runs) {
     c.cpu_max_s = a.cpu.empty() ? std::nan("") : *cmx;
     c.iterations = median(a.iters);
     if (c.solved) {
-      auto [it, fresh] = best.emplace(c.problem, c.median_s);
-      if (!fresh) it->second = std::min(it->second, c.median_s);
-      if (c.solver == "ipopt") ipopt[c.problem] = c.median_s;
+      auto [it, fresh] = best.emplace(c.problem, c.cpu_median_s);
+      if (!fresh) it->second = std::min(it->second, c.cpu_median_s);
+      if (c.solver == "ipopt") ipopt[c.problem] = c.cpu_median_s;
     }
   }
   for (auto& [key, a] : cells) {
     SummaryCell& c = a.cell;
-    c.x_best = c.solved && best.count(c.problem) && best[c.problem] > 0 ? c.median_s / best[c.problem] : std::nan("");
-    c.x_ipopt = c.solved && ipopt.count(c.problem) && ipopt[c.problem] > 0 ? c.median_s / ipopt[c.problem]
+    c.x_best =
+        c.solved && best.count(c.problem) && best[c.problem] > 0 ? c.cpu_median_s / best[c.problem] : std::nan("");
+    c.x_ipopt = c.solved && ipopt.count(c.problem) && ipopt[c.problem] > 0 ? c.cpu_median_s / ipopt[c.problem]
                                                                             : std::nan("");
     out.push_back(c);
   }
@@ -136,8 +137,8 @@ std::string summary_table(const CsvTable& runs) {
   std::string os, last;
   for (const SummaryCell& c : summarize(runs)) {
     if (c.problem != last) {
-      os += c.problem + "\n  backend      " + cell("runs", 5) + cell("nlp_solved", 10) + cell("median_s", 10) +
-            cell("min_s", 10) + cell("max_s", 10) + cell("iters", 6) + cell("x_best", 7) + cell("x_ipopt", 7);
+      os += c.problem + "\n  backend      " + cell("runs", 5) + cell("nlp_solved", 10) + cell("cpu_med_s", 10) +
+            cell("cpu_min_s", 10) + cell("cpu_max_s", 10) + cell("iters", 6) + cell("x_best", 7) + cell("x_ipopt", 7);
       while (os.back() == ' ') os.pop_back();
       os += "\n";
       last = c.problem;
@@ -145,8 +146,8 @@ std::string summary_table(const CsvTable& runs) {
     std::string name = c.solver;
     name.resize(std::max<size_t>(name.size(), 12), ' ');
     os += "  " + name + " " + cell(std::to_string(c.runs), 5) +
-          cell(std::to_string(c.nlp_solved) + "/" + std::to_string(c.runs), 10) + cell(text(c.median_s, "%.4f"), 10) +
-          cell(text(c.min_s, "%.4f"), 10) + cell(text(c.max_s, "%.4f"), 10) + cell(text(c.iterations, "%.0f"), 6) +
+          cell(std::to_string(c.nlp_solved) + "/" + std::to_string(c.runs), 10) + cell(text(c.cpu_median_s, "%.4f"), 10) +
+          cell(text(c.cpu_min_s, "%.4f"), 10) + cell(text(c.cpu_max_s, "%.4f"), 10) + cell(text(c.iterations, "%.0f"), 6) +
           cell(text(c.x_best, "%.2f"), 7) + cell(text(c.x_ipopt, "%.2f"), 7);
     while (os.back() == ' ') os.pop_back();
     if (!c.solved) os += " (not solved)";
@@ -155,9 +156,9 @@ std::string summary_table(const CsvTable& runs) {
     os += "\n";
   }
   if (!os.empty())
-    os += "Medians, minima, maxima and iterations over the nlp_solved runs (the report's rule: a backend solves a\n"
-          "problem when at least half its runs are nlp_solved); x_best, x_ipopt: its median over the fastest solved\n"
-          "backend's and over ipopt's.\n";
+    os += "CPU time (cpu_s, the report's clock): medians, minima, maxima and iterations over the nlp_solved runs (the\n"
+          "report's rule: a backend solves a problem when at least half its runs are nlp_solved); x_best, x_ipopt: its\n"
+          "median CPU time over the fastest solved backend's and over ipopt's. Wall times: runs.csv's wall_s.\n";
   return os;
 }
 

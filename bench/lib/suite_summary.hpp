@@ -23,7 +23,7 @@ struct SummaryCell {
   double median_s, min_s, max_s;  ///< wall time of the nlp_solved runs (median: NaN unless solved)
   double cpu_median_s, cpu_min_s, cpu_max_s;  ///< CPU time of the nlp_solved runs, the same way
   double iterations;              ///< median over the nlp_solved runs
-  double x_best, x_ipopt;         ///< median / the fastest solved solver's, / ipopt's (NaN when either is unsolved)
+  double x_best, x_ipopt;         ///< median CPU time / the fastest solved solver's, / ipopt's (NaN when either is unsolved)
 };
 
 /// The runs.csv columns summarize() reads.

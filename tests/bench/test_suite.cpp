@@ -567,7 +567,7 @@ TEST(SuiteSummary, VerifiedRunsOnlyInTheReportsOrderWithoutNan) {
   auto row = [&](const std::string& sc, const std::string& be, const std::string& wall, bool solved,
                  const std::string& hessian = "exact") {
     CsvRow r(&runs_columns());
-    r.set("nlp", "all").set("scenario", sc).set("goal_m", "13").set("backend", be).set("wall_s", wall);
+    r.set("nlp", "all").set("scenario", sc).set("goal_m", "13").set("backend", be).set("wall_s", wall).set("cpu_s", wall);
     r.set("integrator", "rk4").set("tol", "1e-06").set("warm_start", "cold").set("status", "success");
     r.set("hessian", hessian).set("nlp_solved", solved ? "1" : "0").set("iterations", solved ? "10" : "99");
     t.rows.push_back(r.values());
