@@ -18,7 +18,9 @@ NUMERIC = {"delta_s", "T_t_s", "rk4_substeps", "rtol", "atol", "constraints_at_i
            "plan_consistent", "executable", "max_defect", "max_rel_bound_violation_interval",
            "min_margin_interval_Nm", "min_lambda_z_interval_N", "landing_error_exact_m", "final_qdot_norm_exact",
            "intervals_outside_support", "knots_outside_support", "resim_accuracy", "exec_landing_error_m",
-           "exec_min_support_force_N", "exec_tracking_torque_max_Nm", "exec_end_qdot_norm", "landing_sensitivity"}
+           "exec_min_support_force_N", "exec_tracking_torque_max_Nm", "exec_end_qdot_norm", "landing_sensitivity",
+           "setup_wall_s", "setup_cpu_s", "check_wall_s", "check_cpu_s", "validate_wall_s", "validate_cpu_s",
+           "exec_wall_s", "exec_cpu_s", "pinned_cpu"}
 
 
 # history.csv's columns as Suite.history keeps them (index = position in each row's tuple).
