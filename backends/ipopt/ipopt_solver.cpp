@@ -85,8 +85,9 @@ Termination map_status(Ipopt::ApplicationReturnStatus s) {
     case Ipopt::Maximum_Iterations_Exceeded: return Termination::kIterationLimit;
     case Ipopt::Maximum_CpuTime_Exceeded: return Termination::kTimeLimit;
     // Only Ipopt's own convergence to a stationary point of the infeasibility is evidence of
-    // infeasibility; a failed restoration phase is not.
+    // infeasibility; a failed restoration phase is not: a status of its own.
     case Ipopt::Infeasible_Problem_Detected: return Termination::kInfeasible;
+    case Ipopt::Restoration_Failed: return Termination::kRestorationFailed;
     case Ipopt::Diverging_Iterates: return Termination::kDiverging;
     case Ipopt::Not_Enough_Degrees_Of_Freedom:
     case Ipopt::Invalid_Problem_Definition:
@@ -97,6 +98,15 @@ Termination map_status(Ipopt::ApplicationReturnStatus s) {
     default: return Termination::kNumericalTrouble;
   }
 }
+
+constexpr Ipopt::ApplicationReturnStatus kAllStatuses[] = {
+    Ipopt::Solve_Succeeded,         Ipopt::Solved_To_Acceptable_Level,   Ipopt::Infeasible_Problem_Detected,
+    Ipopt::Search_Direction_Becomes_Too_Small, Ipopt::Diverging_Iterates, Ipopt::User_Requested_Stop,
+    Ipopt::Feasible_Point_Found,    Ipopt::Maximum_Iterations_Exceeded,  Ipopt::Restoration_Failed,
+    Ipopt::Error_In_Step_Computation, Ipopt::Maximum_CpuTime_Exceeded,   Ipopt::Not_Enough_Degrees_Of_Freedom,
+    Ipopt::Invalid_Problem_Definition, Ipopt::Invalid_Option,            Ipopt::Invalid_Number_Detected,
+    Ipopt::Unrecoverable_Exception, Ipopt::NonIpopt_Exception_Thrown,    Ipopt::Insufficient_Memory,
+    Ipopt::Internal_Error};
 
 /// The TNLP seen by Ipopt. Evaluations go to the CountingNlp; results are kept for the summary.
 class TnlpAdapter final : public Ipopt::TNLP {
@@ -453,5 +463,14 @@ class IpoptSolver final : public Solver {
 }  // namespace
 
 std::unique_ptr<Solver> make_ipopt_solver() { return std::make_unique<IpoptSolver>(); }
+
+const std::vector<std::pair<std::string, Termination>>& ipopt_statuses() {
+  static const std::vector<std::pair<std::string, Termination>> list = [] {
+    std::vector<std::pair<std::string, Termination>> l;
+    for (const Ipopt::ApplicationReturnStatus st : kAllStatuses) l.emplace_back(native_name(st), map_status(st));
+    return l;
+  }();
+  return list;
+}
 
 }  // namespace tb

@@ -7,18 +7,36 @@
 
 namespace tb {
 
+const std::vector<TerminationInfo>& termination_list() {
+  static const std::vector<TerminationInfo> list = {
+      {Termination::kSuccess, "success", "the solver's own convergence test passed"},
+      {Termination::kIterationLimit, "iteration_limit", "the iteration limit (max_iter) was reached"},
+      {Termination::kTimeLimit, "time_limit", "the wall-clock limit was reached"},
+      {Termination::kInfeasible, "infeasible",
+       "converged to a stationary point of the constraint violation with the violation above tolerance: "
+       "(locally) infeasible"},
+      {Termination::kRestorationFailed, "restoration_failed",
+       "the feasibility restoration found no acceptable point, without evidence of infeasibility (e.g. at a "
+       "feasible point the filter rejects)"},
+      {Termination::kNumericalTrouble, "numerical_trouble",
+       "a factorization, QP, line search or evaluation failed, or the solver stopped short of its test"},
+      {Termination::kDiverging, "diverging", "the iterates diverged"},
+      {Termination::kInvalidInput, "invalid_input", "the problem or the options were rejected"},
+      {Termination::kUnknown, "unknown", "no status was set"},
+  };
+  return list;
+}
+
 std::string to_string(Termination t) {
-  switch (t) {
-    case Termination::kSuccess: return "success";
-    case Termination::kIterationLimit: return "iteration_limit";
-    case Termination::kTimeLimit: return "time_limit";
-    case Termination::kInfeasible: return "infeasible";
-    case Termination::kNumericalTrouble: return "numerical_trouble";
-    case Termination::kDiverging: return "diverging";
-    case Termination::kInvalidInput: return "invalid_input";
-    case Termination::kUnknown: break;
-  }
+  for (const TerminationInfo& i : termination_list())
+    if (i.status == t) return i.name;
   return "unknown";
+}
+
+Termination parse_termination(const std::string& name) {
+  for (const TerminationInfo& i : termination_list())
+    if (name == i.name) return i.status;
+  throw std::invalid_argument("status: unknown value '" + name + "'");
 }
 
 std::string to_string(HessianMode h) { return h == HessianMode::kExact ? "exact" : "quasi-newton"; }

@@ -12,21 +12,34 @@
 
 namespace tb {
 
-/// Unified termination status.
+/// Unified termination status: the one list every backend's native statuses map onto (which native status
+/// maps to which: docs/statuses.md; the names and meanings: termination_list()).
 enum class Termination {
   kSuccess,           ///< the solver's own convergence test passed
   kIterationLimit,    ///< max_iter reached
   kTimeLimit,         ///< time_limit_s reached
-  kInfeasible,        ///< locally infeasible (restoration / penalty failure)
-  kNumericalTrouble,  ///< factorization, line search or evaluation failure
+  kInfeasible,        ///< converged to a stationary point of the constraint violation, the violation above tolerance
+  kRestorationFailed, ///< the feasibility restoration found no acceptable point (no evidence of infeasibility)
+  kNumericalTrouble,  ///< factorization, QP, line search or evaluation failure
   kDiverging,         ///< iterates diverging
   kInvalidInput,      ///< the problem or the options were rejected
   kUnknown,
 };
 
-/// "success", "iteration_limit", "time_limit", "infeasible", "numerical_trouble", "diverging",
-/// "invalid_input", "unknown" (the names used in every CSV and JSON).
+/// One status of the list: its name in every CSV and JSON and what it means.
+struct TerminationInfo {
+  Termination status;
+  const char* name;     ///< "success", "iteration_limit", ...
+  const char* meaning;  ///< one line, for the data dictionary (COLUMNS.md) and the docs
+};
+/// Every Termination in the enum's order, each once.
+const std::vector<TerminationInfo>& termination_list();
+
+/// The status's name: "success", "iteration_limit", "time_limit", "infeasible", "restoration_failed",
+/// "numerical_trouble", "diverging", "invalid_input", "unknown" (termination_list()).
 std::string to_string(Termination t);
+/// The status named `name`; throws std::invalid_argument naming it when no status has that name.
+Termination parse_termination(const std::string& name);
 
 enum class HessianMode { kExact, kQuasiNewton };
 std::string to_string(HessianMode h);

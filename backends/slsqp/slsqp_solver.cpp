@@ -329,6 +329,25 @@ std::string native_name(nlopt_result r) {
   return s ? std::string("NLOPT_") + s : "NLOPT_" + std::to_string(static_cast<int>(r));
 }
 
+// NLopt's result onto the one list (docs/statuses.md); FORCED_STOP is refined by report_status.
+Termination map_nlopt(nlopt_result r) {
+  switch (r) {
+    case NLOPT_SUCCESS:
+    case NLOPT_STOPVAL_REACHED:
+    case NLOPT_FTOL_REACHED:
+    case NLOPT_XTOL_REACHED: return Termination::kSuccess;
+    case NLOPT_MAXEVAL_REACHED: return Termination::kIterationLimit;
+    case NLOPT_MAXTIME_REACHED: return Termination::kTimeLimit;
+    case NLOPT_INVALID_ARGS: return Termination::kInvalidInput;
+    default: return Termination::kNumericalTrouble;  // FAILURE, ROUNDOFF_LIMITED, OUT_OF_MEMORY, FORCED_STOP
+  }
+}
+
+constexpr nlopt_result kAllResults[] = {NLOPT_FAILURE,         NLOPT_INVALID_ARGS,    NLOPT_OUT_OF_MEMORY,
+                                        NLOPT_ROUNDOFF_LIMITED, NLOPT_FORCED_STOP,     NLOPT_SUCCESS,
+                                        NLOPT_STOPVAL_REACHED, NLOPT_FTOL_REACHED,    NLOPT_XTOL_REACHED,
+                                        NLOPT_MAXEVAL_REACHED, NLOPT_MAXTIME_REACHED};
+
 // One SLSQP solve: the setup of the Problem and of NLopt, the runs and restarts, the result. Owns the NLopt
 // handle; the counting NLP is iterated on, `raw` only measured (measure_kkt, outside the counts).
 class SlsqpRun {
@@ -554,21 +573,11 @@ void SlsqpRun::report_status(SolveSummary& s) const {
   const nlopt_result r = r_;
   s.native_status = native_name(r);
   if (const char* em = nlopt_get_errmsg(opt_)) s.message = em;
-  switch (r) {
-    case NLOPT_SUCCESS:
-    case NLOPT_STOPVAL_REACHED:
-    case NLOPT_FTOL_REACHED:
-    case NLOPT_XTOL_REACHED: s.status = Termination::kSuccess; break;
-    case NLOPT_MAXEVAL_REACHED: s.status = Termination::kIterationLimit; break;
-    case NLOPT_MAXTIME_REACHED: s.status = Termination::kTimeLimit; break;
-    case NLOPT_INVALID_ARGS: s.status = Termination::kInvalidInput; break;
-    case NLOPT_FORCED_STOP:
-      s.status = p_.forced == ForcedReason::kIterationLimit ? Termination::kIterationLimit
-                                                            : Termination::kNumericalTrouble;
-      if (p_.forced == ForcedReason::kIterationLimit) s.message = "max_iter = " + std::to_string(p_.max_iter) + " reached";
-      if (p_.forced == ForcedReason::kEvaluationError) s.message = p_.error;
-      break;
-    default: s.status = Termination::kNumericalTrouble; break;  // FAILURE, ROUNDOFF_LIMITED, OUT_OF_MEMORY
+  s.status = map_nlopt(r);
+  if (r == NLOPT_FORCED_STOP) {  // this backend's own stops: its max_iter, or a failed evaluation
+    if (p_.forced == ForcedReason::kIterationLimit) s.status = Termination::kIterationLimit;
+    if (p_.forced == ForcedReason::kIterationLimit) s.message = "max_iter = " + std::to_string(p_.max_iter) + " reached";
+    if (p_.forced == ForcedReason::kEvaluationError) s.message = p_.error;
   }
   // the best run end is short of the tolerance and the limits forbade another run: report the limit
   if (out_of_time_) s.status = Termination::kTimeLimit, s.message = "time_limit_s reached before a restart";
@@ -672,6 +681,15 @@ class SlsqpSolver final : public Solver {
 };
 
 }  // namespace
+
+const std::vector<std::pair<std::string, Termination>>& slsqp_statuses() {
+  static const std::vector<std::pair<std::string, Termination>> list = [] {
+    std::vector<std::pair<std::string, Termination>> l;
+    for (const nlopt_result r : kAllResults) l.emplace_back(native_name(r), map_nlopt(r));
+    return l;
+  }();
+  return list;
+}
 
 std::unique_ptr<Solver> make_slsqp_solver(const SlsqpOptions& options) {
   // max_rescale bounds gamma to [1 / max_rescale, max_rescale]: below 1 that interval is empty

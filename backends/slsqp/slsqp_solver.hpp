@@ -3,6 +3,9 @@
 #pragma once
 
 #include <memory>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "backends/nlp/solver.hpp"
 
@@ -37,5 +40,11 @@ struct SlsqpOptions {
 std::unique_ptr<Solver> make_slsqp_solver(const SlsqpOptions& options);
 /// The slsqp backend with the default SlsqpOptions.
 std::unique_ptr<Solver> make_slsqp_solver();
+
+/// Every NLopt result by name (SolveSummary::native_status, "NLOPT_..."), each with its unified status: the
+/// backend's one mapping (docs/statuses.md). Overrides: NLOPT_FORCED_STOP by this backend's max_iter is
+/// iteration_limit; a best run end short of the tolerance with no time (iterations) left for a restart is
+/// time_limit (iteration_limit); "not_started" (the problem's set-up rejected) is invalid_input.
+const std::vector<std::pair<std::string, Termination>>& slsqp_statuses();
 
 }  // namespace tb

@@ -6,8 +6,8 @@
 
 namespace tb::sqp {
 
-void set_status(SolveSummary& s, Termination status, const char* native_status, std::string message) {
-  s.status = status;
+void set_status(SolveSummary& s, const char* native_status, std::string message) {
+  s.status = sqp_termination(native_status);
   s.native_status = native_status;
   s.message = std::move(message);
 }
@@ -15,10 +15,10 @@ void set_status(SolveSummary& s, Termination status, const char* native_status, 
 bool qp_failed(const QpResult& r, double time_limit_s, SolveSummary& s) {
   if (r.status == QpStatus::kOptimal) return false;
   if (r.status == QpStatus::kTimeLimit)
-    set_status(s, Termination::kTimeLimit, "time_limit",
+    set_status(s, "time_limit",
                "wall-clock limit of " + std::to_string(time_limit_s) + " s reached (in a QP)");
   else
-    set_status(s, Termination::kNumericalTrouble, "qp_failure",
+    set_status(s, "qp_failure",
                "QP subproblem: " + to_string(r.status) + (r.message.empty() ? "" : ", " + r.message));
   return true;
 }
@@ -50,12 +50,12 @@ bool IterationLog::converged() const {
 
 bool IterationLog::at_limit(SolveSummary& s) const {
   if (iter_ >= so_.max_iter) {
-    set_status(s, Termination::kIterationLimit, "max_iter",
+    set_status(s, "max_iter",
                "iteration limit of " + std::to_string(so_.max_iter) + " reached");
     return true;
   }
   if (Clock::now() > deadline_) {
-    set_status(s, Termination::kTimeLimit, "time_limit",
+    set_status(s, "time_limit",
                "wall-clock limit of " + std::to_string(so_.time_limit_s) + " s reached");
     return true;
   }

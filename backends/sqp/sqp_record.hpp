@@ -10,8 +10,8 @@
 
 namespace tb::sqp {
 
-/// Ends the solve: status, native status and message of the summary.
-void set_status(SolveSummary& s, Termination status, const char* native_status, std::string message);
+/// Ends the solve: the native status, its unified status (sqp_termination) and the message of the summary.
+void set_status(SolveSummary& s, const char* native_status, std::string message);
 /// Whether the QP r failed; if so, the summary says how (time limit or numerical trouble).
 bool qp_failed(const QpResult& r, double time_limit_s, SolveSummary& s);
 

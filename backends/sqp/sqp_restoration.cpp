@@ -8,6 +8,17 @@
 
 namespace tb::sqp {
 
+namespace {
+// A violation at or below this is feasible for the infeasibility verdict whatever primal_tol says: a
+// smaller one is rounding (paper-a2's solutions: 1e-15), and "no step reduces it" there is no evidence of
+// infeasibility (a tol of 1e-300 made a point of violation 8.9e-16 "infeasible").
+constexpr double kViolationRoundoff = 1e-12;
+}  // namespace
+
+bool SqpRun::violated(double violation) const {
+  return violation > std::max(so_.primal_tol(), kViolationRoundoff);
+}
+
 bool SqpRun::steer(SolveSummary& s, double theta, double nu_ref, double elastic_tol, QpResult& res, double& nu_qp) {
   // After Byrd, Nocedal & Waltz 2008: compare with the best achievable linearized violation m_inf and
   // raise the elastic weight until the step achieves a tenth of that reduction; failing that, take the
@@ -16,8 +27,8 @@ bool SqpRun::steer(SolveSummary& s, double theta, double nu_ref, double elastic_
   QpResult feas = step_.solve_feasibility(it_);
   if (qp_failed(feas, so_.time_limit_s, s)) return false;
   const double m_inf = feas.elastic_l1;
-  if (log_.error().primal > so_.primal_tol() && theta - m_inf <= 1e-8 * std::max(1.0, theta)) {
-    set_status(s, Termination::kInfeasible, "infeasible_stationary",
+  if (violated(log_.error().primal) && theta - m_inf <= 1e-8 * std::max(1.0, theta)) {
+    set_status(s, "infeasible_stationary",
                "no step reduces the linearized constraint violation (l1 " + std::to_string(theta) +
                    "): a stationary point of the infeasibility");
     return false;
@@ -40,7 +51,7 @@ bool SqpRun::steer(SolveSummary& s, double theta, double nu_ref, double elastic_
 
 bool SqpRun::restore(SolveSummary& s, double theta, const std::string& eval_problem) {
   if (log_.error().primal <= so_.primal_tol() * 1e-2) {
-    set_status(s, Termination::kNumericalTrouble, "line_search_failure",
+    set_status(s, "line_search_failure",
                "line search failed at a feasible point" + (eval_problem.empty() ? "" : " (" + eval_problem + ")"));
     return false;
   }
@@ -50,7 +61,7 @@ bool SqpRun::restore(SolveSummary& s, double theta, const std::string& eval_prob
     outcome = restoration_step(s, theta);
   if (outcome == Restoration::kStop) return false;
   if (outcome != Restoration::kRestored) {
-    set_status(s, Termination::kNumericalTrouble, "restoration_failure",
+    set_status(s, "restoration_failure",
                "restoration: no point acceptable to the filter after " + std::to_string(o_.max_restoration_steps) +
                    " steps");
     return false;
@@ -71,10 +82,10 @@ SqpRun::Restoration SqpRun::restoration_step(SolveSummary& s, double theta_r0) {
   QpResult feas = step_.solve_feasibility(it_);
   if (qp_failed(feas, so_.time_limit_s, s)) return Restoration::kStop;
   if (th0 - feas.lin_infeasibility <= 1e-8 * std::max(1.0, th0)) {
-    set_status(s,
-               it_.unscaled_max_violation(it_.c) > so_.primal_tol() ? Termination::kInfeasible
-                                                                    : Termination::kNumericalTrouble,
-               "restoration_failure",
+    // A stationary point of the violation: infeasible where it is violated, else a restoration that failed
+    // at a feasible point (Ipopt's Restoration_Failed).
+    const bool infeasible = violated(it_.unscaled_max_violation(it_.c));
+    set_status(s, infeasible ? "infeasible_stationary" : "restoration_failure",
                "restoration: no step reduces the constraint violation (l1 " + std::to_string(th0) + ")");
     return Restoration::kStop;
   }
@@ -100,9 +111,9 @@ SqpRun::Restoration SqpRun::restoration_step(SolveSummary& s, double theta_r0) {
   }
   if (!ok) {
     if (time_up())
-      set_status(s, Termination::kTimeLimit, "time_limit", "wall-clock limit reached in the restoration phase");
+      set_status(s, "time_limit", "wall-clock limit reached in the restoration phase");
     else
-      set_status(s, Termination::kNumericalTrouble, "restoration_failure",
+      set_status(s, "restoration_failure",
                  "restoration: the line search on the constraint violation failed");
     return Restoration::kStop;
   }

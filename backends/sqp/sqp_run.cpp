@@ -20,7 +20,7 @@ SqpRun::SqpRun(Nlp& nlp, const SolverOptions& so, const SqpOptions& o, Clock::ti
 bool SqpRun::setup(SolveSummary& s) {
   const std::string invalid = it_.read_problem();
   if (!invalid.empty()) {
-    set_status(s, Termination::kInvalidInput, "invalid_problem", invalid);
+    set_status(s, "invalid_problem", invalid);
     return false;
   }
   it_.start(so_);
@@ -36,7 +36,7 @@ void SqpRun::run(SolveSummary& s) {
   for (;; log_.next()) {
     log_.record(it_, s, last_alpha_, last_nu_qp_, last_qp_iters_, step_.delta_last());
     if (log_.converged()) {
-      s.status = Termination::kSuccess;
+      s.status = sqp_termination("converged");
       s.native_status = "converged";
       break;
     }
@@ -60,7 +60,7 @@ bool SqpRun::iterate(SolveSummary& s) {
 
   const FilterLineSearch::Result ls = ls_.search(it_, step_, res.d, theta);
   if (time_up()) {
-    set_status(s, Termination::kTimeLimit, "time_limit",
+    set_status(s, "time_limit",
                "wall-clock limit of " + std::to_string(so_.time_limit_s) + " s reached (in the line search)");
     return false;
   }

@@ -42,6 +42,8 @@ class SqpRun {
   /// true when a point acceptable to the filter was reached (it is the next iterate).
   bool restore(SolveSummary& s, double theta, const std::string& eval_problem);
   enum class Restoration { kContinue, kRestored, kStop };  // kStop: the status is in s
+  /// Whether a constraint violation counts as infeasible: above primal_tol and above rounding (1e-12).
+  bool violated(double violation) const;
   /// One restoration step along the feasibility QP's step from a restoration that began at theta.
   Restoration restoration_step(SolveSummary& s, double theta);
   bool time_up() const { return Clock::now() > deadline_; }

@@ -2,6 +2,7 @@
 #include "backends/sqp/sqp_solver.hpp"
 
 #include <exception>
+#include <stdexcept>
 #include <string>
 
 #include "backends/nlp/run_solve.hpp"
@@ -24,22 +25,16 @@ class SqpSolver final : public Solver {
       try {
         run.run(s);
       } catch (const InputError& e) {
-        s.status = Termination::kInvalidInput;
-        s.native_status = "invalid_input";
-        s.message = std::string("sqp: ") + e.what();
+        sqp::set_status(s, "invalid_input", std::string("sqp: ") + e.what());
       } catch (const std::exception& e) {
         // Evaluations that throw or return NaN / Inf end the solve with the last accepted point.
-        s.status = Termination::kNumericalTrouble;
-        s.native_status = "evaluation_error";
-        s.message = std::string("sqp: ") + e.what();
+        sqp::set_status(s, "evaluation_error", std::string("sqp: ") + e.what());
         try {
           run.fill(s);
         } catch (...) {
         }
       } catch (...) {
-        s.status = Termination::kNumericalTrouble;
-        s.native_status = "evaluation_error";
-        s.message = "sqp: unknown exception";
+        sqp::set_status(s, "evaluation_error", "sqp: unknown exception");
       }
     });
   }
@@ -49,6 +44,28 @@ class SqpSolver final : public Solver {
 };
 
 }  // namespace
+
+const std::vector<std::pair<std::string, Termination>>& sqp_statuses() {
+  static const std::vector<std::pair<std::string, Termination>> list = {
+      {"converged", Termination::kSuccess},
+      {"max_iter", Termination::kIterationLimit},
+      {"time_limit", Termination::kTimeLimit},
+      {"infeasible_stationary", Termination::kInfeasible},
+      {"restoration_failure", Termination::kRestorationFailed},
+      {"line_search_failure", Termination::kNumericalTrouble},
+      {"qp_failure", Termination::kNumericalTrouble},
+      {"evaluation_error", Termination::kNumericalTrouble},
+      {"invalid_problem", Termination::kInvalidInput},
+      {"invalid_input", Termination::kInvalidInput},
+  };
+  return list;
+}
+
+Termination sqp_termination(const std::string& native_status) {
+  for (const auto& [name, status] : sqp_statuses())
+    if (name == native_status) return status;
+  throw std::logic_error("sqp: native status '" + native_status + "' is not in sqp_statuses()");
+}
 
 std::unique_ptr<Solver> make_sqp_solver(const SqpOptions& options) { return std::make_unique<SqpSolver>(options); }
 std::unique_ptr<Solver> make_sqp_solver() { return make_sqp_solver(SqpOptions{}); }

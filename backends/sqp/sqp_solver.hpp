@@ -16,8 +16,8 @@
 //     they cannot (steering, after Byrd, Nocedal & Waltz 2008): the best achievable linearized
 //     violation m_inf is computed (the QP of the violation alone with a proximal term), nu_qp is
 //     raised x10 (up to 3 times) until the step achieves a tenth of the reduction theta - m_inf, and
-//     failing that the feasibility step is taken. m_inf = theta > primal_tol means a stationary point
-//     of the infeasibility: kInfeasible. Whether a row is violated by the step is read from its elastic
+//     failing that the feasibility step is taken. m_inf = theta > max(primal_tol, 1e-12) means a
+//     stationary point of the infeasibility: kInfeasible. Whether a row is violated by the step is read from its elastic
 //     variables, not from the linearized row's value, which also holds the interior point's residual.
 //     Each QP is first tried on the active set its initial multipliers (the last QP's) predict: one
 //     factorization, kept only when it passes the QP's own optimality test (QpOptions::predict_active_set).
@@ -29,13 +29,17 @@
 //     IterationRecord::penalty holds the QP's elastic weight nu_qp (inf for feasibility steps).
 //  5. Multipliers: lambda, z <- the QP's (full step), in Ipopt's sign convention; rows the step leaves
 //     violated (elastic) keep their previous estimate, since their QP multiplier is just +-nu_qp.
-// Statuses: kSuccess; kIterationLimit; kTimeLimit; kInfeasible (stationary point of the
-// infeasibility, in steering or restoration); kNumericalTrouble for QP, line-search or restoration
-// failure and for failed (throwing or non-finite) evaluations.
+// Statuses (docs/statuses.md): kSuccess; kIterationLimit; kTimeLimit; kInfeasible (stationary point of
+// the infeasibility with a violation above max(primal_tol, 1e-12), in steering or restoration);
+// kRestorationFailed (the restoration found no acceptable point, or stalled at a feasible point);
+// kNumericalTrouble for QP or line-search failure and for failed (throwing or non-finite) evaluations.
 // The implementation, one file per concern: backends/sqp/sqp_run.hpp.
 #pragma once
 
 #include <memory>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "backends/nlp/solver.hpp"
 #include "backends/sqp/sqp_kkt.hpp"
@@ -67,5 +71,11 @@ struct SqpOptions {
 std::unique_ptr<Solver> make_sqp_solver(const SqpOptions& options);
 /// The sqp backend with the default SqpOptions.
 std::unique_ptr<Solver> make_sqp_solver();
+
+/// The sqp backend's native statuses (SolveSummary::native_status), each with its unified status: the
+/// backend's one mapping (docs/statuses.md).
+const std::vector<std::pair<std::string, Termination>>& sqp_statuses();
+/// The unified status of a native one; throws std::logic_error for a name not in sqp_statuses().
+Termination sqp_termination(const std::string& native_status);
 
 }  // namespace tb

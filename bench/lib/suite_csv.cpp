@@ -8,6 +8,17 @@
 
 namespace tb::suite {
 
+namespace {
+// The one list of statuses (backends/nlp/solver.hpp), then the run's own.
+std::string status_meaning() {
+  std::string names;
+  for (const TerminationInfo& t : termination_list()) names += (names.empty() ? "" : ", ") + std::string(t.name);
+  return "the backend's unified status, one of " + names +
+         " (docs/statuses.md: what each means and which native status maps to it; overall row: the pipeline's "
+         "first failure), or the run's: timeout (killed at the hard limit), crash (the child died), error (it threw)";
+}
+}  // namespace
+
 const std::vector<ColumnDoc>& runs_column_docs() {
   // The one list of runs.csv's columns, in order, with unit and meaning: runs_columns() and COLUMNS.md are
   // made from it (README "runs.csv" describes the rows).
@@ -36,7 +47,7 @@ const std::vector<ColumnDoc>& runs_column_docs() {
       {"tol", "", "the solver tolerance (and of nlp_solved's rule)"},
       {"warm_start", "", "cold, or warm (from the solution at goal + warm_goal_offset)"},
       {"repeat", "count", "repetition, from 1"},
-      {"status", "", "the backend's unified status (overall row: the pipeline's first failure), or timeout, crash, error"},
+      {"status", "", status_meaning()},
       {"success", "0/1", "nlp_solved and plan_consistent (overall row); an NLP's row: its nlp_solved"},
       {"iterations", "count", "solver iterations (overall row: the sum)"},
       {"objective", "mixed", "the NLP's objective; overall row: the (26a) cost of the whole motion, comparable across approaches: a sum over the knots of weighted squares of velocities, base position and torques (spec section 7), no single unit"},
