@@ -17,7 +17,8 @@ TB=./build/release/bin/throwbench
 mkdir -p "$DIR/max_range"
 for s in paper-a0 paper-a1 paper-a2 paper-a2-torque70; do
   for b in $BACKENDS; do
-    "$TB" max-range --scenario "$s" --backend "$b" --step 0.1 --warm-start on \
+    # A resumed folder's searches are redone whole (a search does not resume): --force replaces their CSVs.
+    "$TB" max-range --scenario "$s" --backend "$b" --step 0.1 --warm-start on ${RESUME:+--force} \
       --out "$DIR/max_range/${s}_${b}_rk4.csv" || echo "paper.sh: max-range $s $b reached no goal" >&2
   done
 done

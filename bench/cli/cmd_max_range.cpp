@@ -14,6 +14,7 @@
 #include "bench/cli/cli_args.hpp"
 #include "bench/cli/commands.hpp"
 #include "bench/lib/max_range.hpp"
+#include "bench/lib/output_guard.hpp"
 #include "bench/lib/pipeline.hpp"
 #include "integrators/integrator.hpp"
 #include "problem/model/robot.hpp"
@@ -77,7 +78,10 @@ int run_max_range(const std::vector<std::string>& args) {
       CLI::PositiveNumber);
   app.add_option("--out", out_arg,
                  "CSV file (default reports/results/max_range/<scenario>_<backend>_<integrator>.csv; put it in a "
-                 "suite folder's max_range/ to have its report show it)");
+                 "suite folder's max_range/ to have its report show it); refused when it exists and is not empty, "
+                 "unless --force");
+  bool force = false;
+  app.add_flag("--force", force, "replace the CSV of an earlier search at --out");
   DiscretizationFlags disc;
   add_discretization_flags(app, disc);
   app.footer(
@@ -86,7 +90,7 @@ int run_max_range(const std::vector<std::string>& args) {
       "ends it) and stops at the first goal after it that is reached neither cold nor warm. The warm solve of goal\n"
       "g starts from the latest nlp_solved solution (warm if solved, else cold), primal and multipliers.\n"
       "Exit 0 when some goal is reached,\n"
-      "1 when none is, 2 for bad input.");
+      "1 when none is, 2 for bad input (also an --out CSV that already holds rows: add --force to replace it).");
   if (const std::optional<int> rc = parse_args(app, args, "throwbench max-range")) return *rc;
 
   try {
@@ -118,6 +122,8 @@ int run_max_range(const std::vector<std::string>& args) {
     p.out_csv = out_arg.empty() ? source_dir() + "/reports/results/max_range/" + p.scenario.name + "_" + backend + "_" +
                                       integrator + ".csv"
                                 : out_arg;
+    require_kind(p.out_csv, false, "--out");
+    if (!force) refuse_earlier_results(p.out_csv, "--out", "add --force to replace it, or choose another file");
     p.on_solve = print_solve;
     std::fprintf(stderr, "max-range %s, %s/%s, goals %.4g to %.4g in steps of %g m, %s\n", p.scenario.name.c_str(),
                  backend.c_str(), integrator.c_str(), p.start, p.stop, step, p.warm ? "cold and warm" : "cold only");

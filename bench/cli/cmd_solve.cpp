@@ -10,12 +10,16 @@
 #include "backends/factory/factory.hpp"
 #include "bench/cli/cli_args.hpp"
 #include "bench/cli/commands.hpp"
+#include "bench/lib/output_guard.hpp"
 #include "bench/lib/output_results.hpp"
 #include "bench/lib/pipeline.hpp"
 #include "bench/lib/run_record.hpp"
 #include "integrators/integrator.hpp"
 
 namespace tb::cli {
+namespace {
+const char* kForceAdvice = "add --force to replace the earlier run's files, or choose another folder";
+}  // namespace
 
 int run_solve(const std::vector<std::string>& args) {
   const SolverOptions defaults;
@@ -33,7 +37,8 @@ int run_solve(const std::vector<std::string>& args) {
       "loop in MuJoCo with contacts (--execute; `throwbench execute DIR` for the details) lands within 2 cm,\n"
       "keeps every support loaded, ends at rest, with the plan's torques within their bounds.\n"
       "Exit status: 0 success (nlp_solved and plan_consistent), 1 not solved, 3 solved but the plan not\n"
-      "consistent (files written in both cases), 2 bad input.",
+      "consistent (files written in both cases), 2 bad input (also an --out folder that already holds\n"
+      "something: add --force to replace the earlier run's files).",
       "throwbench solve"};
   app.add_option("--scenario", scenario_arg, "built-in scenario name (problem/scenarios/NAME.toml) or a scenario file")
       ->required();
@@ -57,7 +62,13 @@ int run_solve(const std::vector<std::string>& args) {
                  "wall-clock limit of the NLPs' solves together [s]: each NLP of the pipeline gets what is left")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  app.add_option("--out", out, "output folder (default: reports/results/solve-<scenario>-<backend>-<integrator>)");
+  app.add_option("--out", out,
+                 "output folder (default: reports/results/solve-<scenario>-<backend>-<integrator>); refused when it "
+                 "already holds something, unless --force");
+  bool force = false;
+  app.add_flag("--force", force,
+               "replace the results of an earlier run in --out (its trajectory.csv, summary.json, history.csv and "
+               "execution files; other files stay)");
   app.add_option("--print-level", print_level, "backend's own log on stdout (0 = silent)")->capture_default_str();
   DiscretizationFlags disc;
   add_discretization_flags(app, disc);
@@ -92,6 +103,9 @@ int run_solve(const std::vector<std::string>& args) {
       config.goal = goal;
     }
     dir = out.empty() ? "reports/results/solve-" + scenario.name + "-" + backend + "-" + integrator : out;
+    // Earlier results are not overwritten by accident: checked before any work.
+    require_kind(dir, true, "--out");
+    if (!force) refuse_earlier_results(dir, "--out", kForceAdvice);
     result = refine > 1 ? run_pipeline_refined(scenario, config, refine) : run_pipeline(scenario, config);
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "throwbench solve: %s\n", e.what());
@@ -99,6 +113,7 @@ int run_solve(const std::vector<std::string>& args) {
   }
   const RunRecord record = make_run_record(result);
   try {
+    if (force) remove_entries(dir, run_folder_files());  // no file of the earlier run left beside the new ones
     write_run_files(dir, result, record);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "throwbench solve: --out: %s\n", e.what());

@@ -30,6 +30,7 @@ const char* kSuiteFooter =
     "SIGINT, SIGTERM or SIGHUP stop the suite: the run in progress is ended (its whole process group) and\n"
     "not recorded, and the last line on stderr gives the runs done and the command that resumes.\n"
     "One suite at a time per folder (DIR/suite.lock); a second one is refused naming the holder's PID.\n"
+    "A DIR that already holds something is refused unless --resume (continue it) or --force (start afresh).\n"
     "Exit status: 0 when every run has its row (whatever the runs' statuses), 2 for bad input,\n"
     "128 + the signal when interrupted.";
 
@@ -48,6 +49,7 @@ std::string resume_command(const std::vector<std::string>& args, bool has_out, c
   std::string cmd = "throwbench suite";
   bool resume = false;
   for (const std::string& a : args) {
+    if (a == "--force") continue;  // the resumed suite continues the folder this one started
     cmd += " " + shell_word(a);
     resume = resume || a == "--resume";
   }
@@ -75,6 +77,11 @@ int run_suite(const std::vector<std::string>& args) {
       ->type_name("S")
       ->check(CLI::PositiveNumber);
   app.add_flag("--resume", resume, "continue DIR: skip the runs already in its runs.csv");
+  bool force = false;
+  app.add_flag("--force", force,
+               "start DIR afresh: remove an earlier suite's files (runs.csv, history.csv, meta.json, COLUMNS.md, "
+               "runs/) and its report's; other entries (e.g. max_range/) stay")
+      ->excludes("--resume");
   app.add_flag("--quiet", quiet, "no progress lines on stderr");
   app.add_option("--summary", summary_arg, "print the backend comparison of an existing results folder and exit")
       ->type_name("DIR");
@@ -101,6 +108,7 @@ int run_suite(const std::vector<std::string>& args) {
     opt.repeat = repeat;
     opt.timeout_s = timeout;
     opt.resume = resume;
+    opt.force = force;
     opt.progress = !quiet;
     opt.command_line = "throwbench suite";
     for (const std::string& a : args) opt.command_line += " " + a;

@@ -106,6 +106,14 @@ std::string human_summary(const PipelineResult& r) {
   return os.str();
 }
 
+const std::vector<std::string>& run_folder_files() {
+  static const std::vector<std::string> f = {"trajectory.csv",          "summary.json",           "history.csv",
+                                             "execution.json",          "execution.csv",          "execution.png",
+                                             "execution-open-loop.json", "execution-open-loop.csv",
+                                             "execution-open-loop.png"};
+  return f;
+}
+
 void write_run_files(const std::string& dir, const PipelineResult& r, const RunRecord& record) {
   namespace fs = std::filesystem;
   std::error_code ec;

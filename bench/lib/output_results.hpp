@@ -28,6 +28,10 @@ void write_history_csv(std::ostream& os, const RunRecord& record);
 /// A few lines for people: status per NLP, release, landing and validation figures.
 std::string human_summary(const PipelineResult& r);
 
+/// The files of a run folder that solve and `throwbench execute` write (trajectory.csv, summary.json,
+/// history.csv, execution[-open-loop].{json,csv,png}): what `solve --force` replaces.
+const std::vector<std::string>& run_folder_files();
+
 /// Creates `dir` and writes trajectory.csv (from r's motion), summary.json (to_json(record)) and history.csv
 /// (the record's history) into it; `record` is make_run_record(r). Throws std::runtime_error naming the file
 /// that could not be written.

@@ -15,6 +15,7 @@
 
 #include "bench/lib/folder_lock.hpp"
 #include "bench/lib/isolation.hpp"
+#include "bench/lib/output_guard.hpp"
 #include "bench/lib/pipeline.hpp"
 #include "bench/lib/suite_meta.hpp"
 #include "problem/common/clock.hpp"
@@ -357,6 +358,15 @@ RunRecord run_in_child(const RunSpec& run, const Matrix& effective, const Scenar
 
 }  // namespace
 
+const std::vector<std::string>& earlier_suite_files() {
+  // The report's outputs (reports/render.py) are derived from these: stale beside new rows.
+  static const std::vector<std::string> f = {"runs.csv",          "history.csv",         "meta.json",
+                                             "COLUMNS.md",        "runs",                "report.md",
+                                             "figures",           "backend_summary.csv", "performance_profile.csv",
+                                             "performance_ratios.csv", "problem_summary.csv"};
+  return f;
+}
+
 SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, const RunFunction& fn,
                              const ScenarioDescriber& describe) {
   if (options.out_dir.empty()) throw std::invalid_argument("--out: empty folder name");
@@ -368,12 +378,19 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
 
   std::map<std::string, ScenarioInfo> infos;
   const std::vector<RunSpec> runs = plan_runs(matrix, options.repeat, describe, infos);
-  fs::create_directories(out / "runs");
+  if (options.resume && options.force) throw std::invalid_argument("--force: cannot be combined with --resume");
+  require_kind(options.out_dir, true, "--out");
+  fs::create_directories(out);
   // One writer per folder, from before the folder is read to the last row (README "The suite's files").
   const FolderLock lock(options.out_dir, "--out");
-  if (!options.resume && fs::exists(runs_path) && fs::file_size(runs_path) > 0)
-    throw std::invalid_argument("--out: " + options.out_dir +
-                                " already holds a runs.csv (add --resume to continue it, or choose another folder)");
+  // Earlier results are continued (--resume) or replaced (--force), never mixed with new ones by accident.
+  if (options.force)  // the other entries (e.g. max_range/) stay, beside the new results
+    remove_entries(options.out_dir, earlier_suite_files());
+  else if (!options.resume)
+    refuse_earlier_results(options.out_dir, "--out",
+                           "add --resume to continue it, --force to start it afresh, or choose another folder",
+                           {"suite.lock", "runs"});
+  fs::create_directories(out / "runs");
   SuiteTotals totals;
   totals.planned = static_cast<int>(runs.size());
   if (options.resume) check_same_work((out / "meta.json").string(), run_settings(effective), options.out_dir);

@@ -34,6 +34,8 @@ struct SuiteOptions {
   int repeat = 0;           ///< > 0 overrides the matrix's repeat
   double timeout_s = 0;     ///< > 0 overrides the matrix's timeout_s
   bool resume = false;      ///< skip runs already in out_dir/runs.csv
+  /// Start out_dir afresh: remove an earlier suite's files and its report's (earlier_suite_files()) first.
+  bool force = false;
   bool progress = true;     ///< progress lines on stderr
   std::string command_line; ///< recorded in meta.json
   double kill_grace_s = kKillGrace;  ///< the hard kill at hard_kill_s(timeout, kill_grace_s) (isolation.hpp)
@@ -46,8 +48,14 @@ struct SuiteTotals {
   int done() const { return skipped + ran; }  ///< runs with their rows in runs.csv
 };
 
-/// Runs the matrix. Without `resume`, an out_dir that already holds runs.csv is refused
-/// (std::invalid_argument naming --out). The folder is locked for the whole suite (FolderLock: a second
+/// The entries of a results folder that a suite and its report write (runs.csv, history.csv, meta.json,
+/// COLUMNS.md, runs/; report.md, figures/ and the report's CSVs): what --force removes. Other entries stay
+/// (a max_range/ folder of max-range CSVs, put there for the report).
+const std::vector<std::string>& earlier_suite_files();
+
+/// Runs the matrix. Without `resume` or `force`, an out_dir that already holds anything (but an empty
+/// runs/ and the lock file) is refused (std::invalid_argument naming --out and the first entry); `force`
+/// removes earlier_suite_files() first. The folder is locked for the whole suite (FolderLock: a second
 /// suite on it is refused naming the holder's PID). Returns the totals; run failures are rows, not
 /// exceptions. SIGINT, SIGTERM or SIGHUP stop it (InterruptGuard): the run in progress is ended with its
 /// child's whole process group, gets no row and its folder is removed, and the totals say which signal.

@@ -1,11 +1,12 @@
 // The folder of malformed and extreme inputs (tests/fixtures/bad/cases.toml): each command line is refused
 // before any work starts, with its exit status and one line naming the option, file or key, and leaves its
-// output folder without results.
+// output folder as it was: without results, or with the earlier ones a case put there (`existing`) untouched.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <toml++/toml.h>
 #include <vector>
@@ -58,6 +59,15 @@ TEST(BadInputs, EveryCaseIsRefusedNamingItsOptionOrKey) {
     const fs::path out = base / std::to_string(index++);
     fs::remove_all(out);
     fs::create_directories(out);
+    // Earlier results: each file holds its own name, to be found unchanged.
+    std::vector<std::string> earlier;
+    if (const toml::array* e = c["existing"].as_array())
+      for (const toml::node& f : *e) {
+        const fs::path p = out / f.value_or(std::string());
+        fs::create_directories(p.parent_path());
+        std::ofstream(p) << p.string() << "\n";
+        earlier.push_back(p.string());
+      }
     std::vector<std::string> argv;
     for (const toml::node& a : *c["args"].as_array())
       argv.push_back(substitute(substitute(a.value_or(std::string()), "{dir}", kDir.string()), "{out}", out.string()));
@@ -67,10 +77,21 @@ TEST(BadInputs, EveryCaseIsRefusedNamingItsOptionOrKey) {
     const std::string err = testing::internal::GetCapturedStderr();
     (void)testing::internal::GetCapturedStdout();
     EXPECT_EQ(rc, c["status"].value_or(-1)) << err;
-    const std::string message = c["message"].value_or(std::string("?"));
+    const std::string message = substitute(c["message"].value_or(std::string("?")), "{out}", out.string());
     EXPECT_NE(err.find(message), std::string::npos) << "stderr: " << err << "\nexpected: " << message;
     EXPECT_LE(std::count(err.begin(), err.end(), '\n'), 1) << err;  // one line
-    EXPECT_TRUE(files_in(out).empty()) << files_in(out).front();
+    // No new file (the lock file of a suite that got as far as the folder is its only trace), none changed.
+    std::vector<std::string> left = files_in(out);
+    std::erase(left, (out / "suite.lock").string());
+    std::sort(left.begin(), left.end());
+    std::sort(earlier.begin(), earlier.end());
+    EXPECT_EQ(left, earlier);
+    for (const std::string& f : earlier) {
+      std::ifstream in(f);
+      std::string text;
+      std::getline(in, text);
+      EXPECT_EQ(text, f);
+    }
   }
   fs::remove_all(base);
 }
