@@ -338,6 +338,9 @@ void write_meta(const std::string& meta_path, const Matrix& effective, const Sui
 // One run in its child; its record as the parent reads it back (result.json).
 RunRecord run_in_child(const RunSpec& run, const Matrix& effective, const ScenarioInfo& info, const RunFunction& fn,
                        const fs::path& run_dir, double grace_s, double* wall_s, bool* interrupted) {
+  // A run redone by --resume (cut off by a SIGKILL mid-write) starts from an empty folder: no file of the
+  // earlier attempt is left beside the new ones.
+  fs::remove_all(run_dir);
   fs::create_directories(run_dir);
   // A warm run first solves its warm-start source (untimed): it gets a second timeout's worth. The solvers
   // stop at timeout_s (RunConfig::run_time_limit_s) and the run records a time_limit row with its point; the
@@ -429,7 +432,12 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
       break;
     }
     for (const auto& h : history_rows_for_run(run, record)) hist_out.append(h);
-    for (const CsvRow& row : rows_for_run(run, record)) runs_out.append(row.values());
+    const std::vector<CsvRow> rows = rows_for_run(run, record);
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      if (i + 1 == rows.size() && options.at_moment) options.at_moment(SuiteMoment::kBeforeOverallRow, index);
+      runs_out.append(rows[i].values());
+    }
+    if (options.at_moment) options.at_moment(SuiteMoment::kRunRecorded, index);
 
     ++totals.ran;
     spent += wall;

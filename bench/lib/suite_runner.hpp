@@ -29,6 +29,12 @@ struct ScenarioInfo {
 };
 using ScenarioDescriber = std::function<ScenarioInfo(const RunSpec& run)>;
 
+/// Fixed moments of the suite's loop, for SuiteOptions::at_moment.
+enum class SuiteMoment {
+  kBeforeOverallRow,  ///< a run's history rows and its NLPs' rows are written, its overall row is not yet
+  kRunRecorded,       ///< every row of the run is written, the next run not started
+};
+
 struct SuiteOptions {
   std::string out_dir;      ///< results folder (created)
   int repeat = 0;           ///< > 0 overrides the matrix's repeat
@@ -39,6 +45,9 @@ struct SuiteOptions {
   bool progress = true;     ///< progress lines on stderr
   std::string command_line; ///< recorded in meta.json
   double kill_grace_s = kKillGrace;  ///< the hard kill at hard_kill_s(timeout, kill_grace_s) (isolation.hpp)
+  /// Called in the suite's process at each SuiteMoment with the run's index (from 1): the interruption
+  /// tests' deterministic hook (a signal at a known point of the loop); unset in the command.
+  std::function<void(SuiteMoment, int run_index)> at_moment;
 };
 
 struct SuiteTotals {
