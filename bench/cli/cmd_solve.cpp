@@ -2,6 +2,7 @@
 // and history.csv and prints a short summary.
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -22,6 +23,7 @@ const char* kForceAdvice = "add --force to replace the earlier run's files, or c
 }  // namespace
 
 int run_solve(const std::vector<std::string>& args) {
+  const auto started = std::chrono::steady_clock::now();  // --time-limit bounds the whole command from here
   const SolverOptions defaults;
   std::string scenario_arg, backend = "ipopt", integrator = "rk4", hessian = "exact", out;
   double goal = std::nan(""), tol = defaults.tol, time_limit = defaults.time_limit_s;
@@ -59,7 +61,8 @@ int run_solve(const std::vector<std::string>& args) {
       ->capture_default_str();
   app.add_option("--max-iter", max_iter, "iteration limit per NLP")->check(CLI::NonNegativeNumber)->capture_default_str();
   app.add_option("--time-limit", time_limit,
-                 "wall-clock limit of the NLPs' solves together [s]: each NLP of the pipeline gets what is left")
+                 "wall-clock limit of the whole run [s], reading and set-up, the solves (each NLP gets what is left) "
+                 "and the plan's checks; a run that reaches it has status time_limit")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("--out", out,
@@ -98,6 +101,7 @@ int run_solve(const std::vector<std::string>& args) {
     config.integrator_options = scenario.integrator_options;  // the scenario's discretization, flags applied
     config.execute = execute == "on";
     config.run_time_limit_s = time_limit;
+    config.budget_start = started;
     if (app.count("--goal")) {
       check_goal(scenario, goal, "--goal");
       config.goal = goal;

@@ -2,6 +2,7 @@
 #include "bench/lib/pipeline.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -31,12 +32,19 @@ Trajectory concatenate(const Trajectory& throwing, const Trajectory& stopping) {
   return m;
 }
 
+using SteadyClock = std::chrono::steady_clock;
+
+// The end of the run's budget (RunConfig::run_time_limit_s from budget_start); none: time_point::max().
+SteadyClock::time_point run_deadline(const RunConfig& c, SteadyClock::time_point pipeline_start) {
+  if (!(c.run_time_limit_s > 0)) return SteadyClock::time_point::max();
+  return c.budget_start.value_or(pipeline_start) +
+         std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(c.run_time_limit_s));
+}
+
 class Runner {
  public:
-  Runner(PipelineResult& r, Solver& solver, Integrator& integrator)
-      : r_(r), solver_(solver), integrator_(integrator) {}
-
-  const Stopwatch started;  // the run's budget counts from here (RunConfig::run_time_limit_s)
+  Runner(PipelineResult& r, Solver& solver, Integrator& integrator, SteadyClock::time_point deadline)
+      : r_(r), solver_(solver), integrator_(integrator), deadline_(deadline) {}
 
   // Solves one NLP and records it; returns whether the backend reported success.
   // `start_state`: when given, the NLP's start point holds this state at every knot, at rest
@@ -53,9 +61,10 @@ class Runner {
     run.nnz_hessian = nlp.hessian_sparsity().nnz();
 
     SolverOptions options = r_.config.solver;
-    if (r_.config.run_time_limit_s > 0)  // what is left of the run's budget (1 ms: the solver stops at once)
-      options.time_limit_s =
-          std::min(options.time_limit_s, std::max(1e-3, r_.config.run_time_limit_s - started.wall_s()));
+    if (deadline_ != SteadyClock::time_point::max())  // what is left of the run's budget (1 ms: it stops at once)
+      options.time_limit_s = std::min(
+          options.time_limit_s,
+          std::max(1e-3, std::chrono::duration<double>(deadline_ - SteadyClock::now()).count()));
     options.w0.resize(0);
     options.lambda0.resize(0);
     options.z_l0.resize(0);
@@ -104,8 +113,23 @@ class Runner {
       if (run.summary.status == Termination::kSuccess) run.summary.status = Termination::kNumericalTrouble;
     }
     const double tol = r_.config.solver.tol;
-    run.verified = measure_kkt(nlp, run.summary.w, nullptr, verification_options(tol));
-    run.success = verified_success(run.verified.primal_inf, run.verified.dual_inf, run.summary.objective, tol);
+    // The verification is a check of the run too (a sparse least-squares solve: seconds at 18 000 intervals):
+    // past the budget it is not made, and an unverified NLP is not solved.
+    const bool out_of_time = SteadyClock::now() > deadline_;
+    if (out_of_time) {
+      constexpr double kNotMeasured = std::numeric_limits<double>::infinity();  // as an unmeasurable point's
+      run.verified.primal_inf = run.verified.dual_inf = run.verified.dual_inf_unscaled = kNotMeasured;
+      run.verified.bound_violation = run.verified.complementarity = kNotMeasured;
+      if (run.summary.status == Termination::kSuccess) run.summary.status = Termination::kTimeLimit;
+      char msg[128];
+      std::snprintf(msg, sizeof msg, "time limit of %g s reached before the verification of %s",
+                    r_.config.run_time_limit_s, run.nlp.c_str());
+      r_.message += (r_.message.empty() ? "" : "; ") + std::string(msg);
+    } else {
+      run.verified = measure_kkt(nlp, run.summary.w, nullptr, verification_options(tol));
+    }
+    run.success = !out_of_time &&
+                  verified_success(run.verified.primal_inf, run.verified.dual_inf, run.summary.objective, tol);
     run.trajectory = nlp.unpack(run.summary.w);
     r_.wall_s += run.summary.wall_s;
     r_.cpu_s += run.summary.cpu_s;
@@ -121,6 +145,7 @@ class Runner {
   PipelineResult& r_;
   Solver& solver_;
   Integrator& integrator_;
+  SteadyClock::time_point deadline_;
 };
 
 }  // namespace
@@ -196,7 +221,8 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
   std::unique_ptr<Integrator> integrator = create_integrator(config.integrator, config.integrator_options);
 
   r.status = Termination::kSuccess;
-  Runner runner(r, *solver, *integrator);
+  const SteadyClock::time_point deadline = run_deadline(config, SteadyClock::now());
+  Runner runner(r, *solver, *integrator, deadline);
   // Indices into r.nlps: the NLP whose knots start the motion (throwing phase, or both phases) and the
   // one whose knots follow from the release knot on.
   int throwing = -1, stopping = -1;
@@ -236,18 +262,33 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
   r.range = r.release.x_land - r.release.p0(0);
   r.motion_cost = ocp_cost(make_ocp_26(s), r.motion);  // (26a): one figure comparable across approaches
 
+  // The run's budget bounds its checks too: a validation it cuts short decides nothing (time_limit, and
+  // plan_check says where), and no execution starts past it.
+  char budget[96];
+  std::snprintf(budget, sizeof budget, "time limit of %g s", config.run_time_limit_s);
+  auto out_of_time = [&](const std::string& what) {
+    if (r.status == Termination::kSuccess) r.status = Termination::kTimeLimit;
+    r.message += (r.message.empty() ? "" : "; ") + what;
+  };
   // Physical validation with a tight CVODES, independent of the integrator the NLPs used.
   try {
+    if (SteadyClock::now() > deadline) throw ValidationTimeLimit("time limit reached before the plan's validation");
     CvodesIntegrator resim(resim_options()), check(resim_check_options());
-    r.validation = validate_plan(s, r.motion, r.release_index, resim, &check);
+    r.validation = validate_plan(s, r.motion, r.release_index, resim, &check, PlanTolerances{}.margin, deadline);
     r.plan_check = plan_inconsistency(r.validation);
+  } catch (const ValidationTimeLimit& e) {
+    r.validation = nan_validation();
+    r.plan_check = std::string(budget) + ": " + e.what();
+    out_of_time(r.plan_check);
   } catch (const std::exception& e) {
     r.validation = nan_validation();
     r.message = std::string("validation failed: ") + e.what();
     r.plan_check = r.message;
   }
   r.plan_consistent = r.plan_check.empty();
-  if (config.execute && r.nlp_solved) {
+  if (config.execute && r.nlp_solved && SteadyClock::now() > deadline) {
+    out_of_time(std::string(budget) + " reached before the execution: not run");
+  } else if (config.execute && r.nlp_solved) {
     try {
       r.execution = execute_plan(make_plan(s, r.motion, r.release_index));
       r.execution->samples.clear();
@@ -264,6 +305,7 @@ PipelineResult run_pipeline_refined(const Scenario& scenario, const RunConfig& c
     throw std::invalid_argument("refine: doubles rk4_substeps, so needs --integrator rk4 (got " + config.integrator + ")");
   Scenario s = scenario;
   RunConfig c = config;
+  if (!c.budget_start) c.budget_start = std::chrono::steady_clock::now();  // the levels share one budget
   std::vector<int> levels;
   double wall = 0, cpu = 0;
   for (int level = 1;; ++level) {

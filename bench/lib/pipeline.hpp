@@ -2,6 +2,7 @@
 // handing its result to the next, and assembles the whole motion. Shared by `solve`, `suite` and `max-range`.
 #pragma once
 
+#include <chrono>
 #include <optional>
 #include <string>
 #include <vector>
@@ -63,9 +64,13 @@ struct RunConfig {
   std::string integrator = "rk4";    ///< "rk4", "cvodes"
   IntegratorOptions integrator_options;
   SolverOptions solver;              ///< tol, max_iter, time_limit_s (per NLP), hessian mode
-  /// > 0: the wall-clock budget of all the pipeline's solves together, from run_pipeline's start: each NLP
-  /// gets at most what is left of it (the suite's timeout_s, solve's --time-limit). 0: none.
+  /// > 0: the wall-clock budget of the whole run, from budget_start: each NLP's solver gets at most what is
+  /// left of it, the plan's validation stops where it runs out, and the execution is not started past it (the
+  /// overall status is then time_limit; the suite's timeout_s, solve's --time-limit). 0: none.
   double run_time_limit_s = 0;
+  /// Where the budget starts: `solve` passes its own start, so that reading and set-up count; unset, the
+  /// start of run_pipeline.
+  std::optional<std::chrono::steady_clock::time_point> budget_start;
   std::optional<double> goal;        ///< overrides the scenario's goal
   /// Warm start: the solutions (primal, and multipliers when present) of a previous run of the same
   /// scenario, one per NLP of the pipeline, in order. Empty = cold start.

@@ -1,6 +1,7 @@
 #include "bench/lib/suite_pipeline.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -73,14 +74,17 @@ Json scenario_json(const Scenario& s) {
 }
 
 RunRecord pipeline_run(const RunSpec& run, const Matrix& matrix, const std::string& run_dir) {
+  const auto started = std::chrono::steady_clock::now();  // the run's budget covers its set-up too
   const Scenario s = scenario_for(run);
   RunConfig cfg = config_for(run, matrix);
+  cfg.budget_start = started;
   cfg.integrator_options = s.integrator_options;  // the scenario's (and its variant's) discretization
   std::optional<WarmSource> warm_source;
   if (run.warm_start) {
     RunConfig prep = cfg;
     prep.goal = cfg.goal.value_or(s.goal) + matrix.warm_goal_offset;
     const PipelineResult p = run_pipeline(s, prep);
+    cfg.budget_start = std::chrono::steady_clock::now();  // the source is untimed: the timed run's own budget
     warm_source = WarmSource{*prep.goal, to_string(p.status), false};
     if (static_cast<int>(p.nlps.size()) == pipeline_length(s.approach)) {
       for (const NlpRun& n : p.nlps) cfg.warm_start.push_back(n.summary);

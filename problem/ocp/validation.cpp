@@ -91,7 +91,7 @@ Validation nan_validation() {
 }
 
 Validation validate_plan(const Scenario& s, const Trajectory& traj, int release_knot, Integrator& resim,
-                         Integrator* check, double margin_tol) {
+                         Integrator* check, double margin_tol, std::chrono::steady_clock::time_point deadline) {
   const int N = static_cast<int>(traj.u.size());
   if (traj.x.size() != static_cast<std::size_t>(N + 1) || traj.t.size() != traj.x.size())
     throw std::invalid_argument("validate_plan: trajectory needs N+1 knots and times for N inputs (got " +
@@ -130,7 +130,13 @@ Validation validate_plan(const Scenario& s, const Trajectory& traj, int release_
   Range margin_int, lambda_int, zmp_int;
   double defect = N > 0 ? 0.0 : kNaN, bound_int = 0, state_diff = 0, margin_diff = 0;
   Vec6 release_exact = traj.x.front(), release_check = traj.x.front(), end_exact = traj.x.back();
+  auto check_time = [&](int i, const char* part) {
+    if (std::chrono::steady_clock::now() > deadline)
+      throw ValidationTimeLimit(std::string("time limit reached in the plan's validation (") + part + ", interval " +
+                                std::to_string(i) + " of " + std::to_string(N) + ")");
+  };
   for (int i = 0; i < N; ++i) {
+    check_time(i, "each interval's flow");
     const std::size_t si = static_cast<std::size_t>(i);
     const Vec3& u = traj.u[si];
     const std::vector<Vec6> xs = interval_flow(resim, model(si), traj.x[si], u, stage[si].delta);
@@ -188,6 +194,7 @@ Validation validate_plan(const Scenario& s, const Trajectory& traj, int release_
   Vec6 x_release = x;
   double deviation = 0;
   for (int i = 0; i < N; ++i) {
+    check_time(i, "open-loop replay");
     const std::size_t si = static_cast<std::size_t>(i);
     deviation = std::max(deviation, (x - traj.x[si]).cwiseAbs().maxCoeff());
     if (i == k) x_release = x;

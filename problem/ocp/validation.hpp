@@ -6,6 +6,8 @@
 //   what an open-loop execution would do. These figures describe execution; they decide no verdict.
 #pragma once
 
+#include <chrono>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -93,8 +95,16 @@ Validation nan_validation();
 /// decides which intervals are outside the support (PlanTolerances::margin).
 /// Throws std::invalid_argument for inconsistent sizes or k outside [0, N]; lets the integrator's
 /// std::runtime_error through when the re-simulation fails.
+/// `deadline`: checked before each interval's integration; past it, ValidationTimeLimit is thrown (a run's
+/// budget bounds its checks too).
 Validation validate_plan(const Scenario& s, const Trajectory& traj, int release_knot, Integrator& resim,
-                         Integrator* check = nullptr, double margin_tol = PlanTolerances{}.margin);
+                         Integrator* check = nullptr, double margin_tol = PlanTolerances{}.margin,
+                         std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max());
+
+/// What validate_plan throws when its deadline has passed; what() names the interval reached.
+struct ValidationTimeLimit : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 
 /// The verdict plan_consistent and why not: empty when every figure of the plan-consistency part is within
 /// `tol` (NaN figures fail), else the first failed check, e.g. "max defect 3.1e-02 > 1e-03 (interval 12)".
