@@ -19,9 +19,8 @@ Rk4Integrator::Rk4Integrator(int substeps, Rk4Derivatives derivatives) : substep
 }
 
 namespace {
-// Stage s's argument is y_s = x + c_s k_{s-1}, the step x + (h/6) sum_s b_s k_s (classic RK4 tableau).
-constexpr double kC[4] = {0.0, 0.5, 0.5, 1.0};
-constexpr double kB[4] = {1.0 / 6.0, 2.0 / 6.0, 2.0 / 6.0, 1.0 / 6.0};
+constexpr const double (&kC)[4] = kRk4C;
+constexpr const double (&kB)[4] = kRk4B;
 }  // namespace
 
 void Rk4Integrator::tape_value(const Tape& tape, const Vec6& x, const Vec3& u, double delta, Vec6& x_next) {
@@ -80,7 +79,7 @@ void Rk4Integrator::tape_forward(const Tape& tape, const Vec6& x, const Vec3& u,
         FL.col(l) = F_[e].col(tape.lane_input(l));
         YL.row(l) = dY.row(tape.lane_input(l));
       }
-      K[s].noalias() = FL * YL;
+      K[s].noalias() = FL.lazyProduct(YL);  // fixed sizes: coefficient-wise, not Eigen's blocked GEMM
       for (int i = 0; i < kNz; ++i)
         if (tape.input_class(i) == Tape::InputClass::Linear) K[s].noalias() += F_[e].col(i) * dY.row(i);
     }
@@ -156,8 +155,8 @@ void Rk4Integrator::step_hessian(const ContinuousDynamics& f, const Vec6& x, con
           continue;
         }
         for (int r = 0; r < L; ++r) P.row(r) = dY_[e].row(tape.lane_input(r));
-        WP.noalias() = W * P;
-        H.noalias() += P.transpose() * WP;
+        WP.noalias() = W.lazyProduct(P);
+        H.noalias() += P.transpose().lazyProduct(WP);
       }
       xbar = xstart;
     }
