@@ -40,6 +40,7 @@ const char* kSuiteFooter =
     "shards with throwbench merge. --jobs J runs J runs at once, each child pinned to its own CPU (the first J\n"
     "this process may use, or --pin's); concurrent runs share memory bandwidth: keep --jobs 1 for timing.\n"
     "--plan prints the partition (every shard's expected time, this shard's runs) and runs nothing.\n"
+    "A DIR that already holds something is refused unless --resume (continue it) or --force (start afresh).\n"
     "Exit status: 0 when every run has its row (whatever the runs' statuses), 2 for bad input,\n"
     "128 + the signal when interrupted.";
 
@@ -58,6 +59,7 @@ std::string resume_command(const std::vector<std::string>& args, bool has_out, c
   std::string cmd = "throwbench suite";
   bool resume = false;
   for (const std::string& a : args) {
+    if (a == "--force") continue;  // the resumed suite continues the folder this one started
     cmd += " " + shell_word(a);
     resume = resume || a == "--resume";
   }
@@ -117,6 +119,11 @@ int run_suite(const std::vector<std::string>& args) {
                "run nothing");
   app.add_option("--pin", pin_arg, "the CPUs runs are pinned to, one per job, e.g. 1 or 0-1 (recorded per row and "
                  "in meta.json)")->type_name("CPUS");
+  bool force = false;
+  app.add_flag("--force", force,
+               "start DIR afresh: remove an earlier suite's files (runs.csv, history.csv, meta.json, COLUMNS.md, "
+               "runs/) and its report's; other entries (e.g. max_range/) stay")
+      ->excludes("--resume");
   app.add_flag("--quiet", quiet, "no progress or status lines on stderr");
   app.add_option("--summary", summary_arg, "print the backend comparison of an existing results folder and exit")
       ->type_name("DIR");
@@ -162,6 +169,7 @@ int run_suite(const std::vector<std::string>& args) {
     opt.repeat = repeat;
     opt.timeout_s = timeout;
     opt.resume = resume;
+    opt.force = force;
     opt.progress = !quiet;
     opt.command_line = "throwbench suite";
     for (const std::string& a : args) opt.command_line += " " + a;

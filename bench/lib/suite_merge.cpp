@@ -27,7 +27,7 @@ struct Folder {
   std::vector<std::string> complete;  ///< run ids with their overall row, in the file's order
 };
 
-std::string joined(const std::vector<std::string>& ids) {
+std::string joined_ids(const std::vector<std::string>& ids) {
   std::string s;
   for (const std::string& id : ids) s += (s.empty() ? "" : ", ") + id;
   return s;
@@ -121,7 +121,7 @@ MergeTotals merge_folders(const MergeOptions& options) {
     }
   if (!duplicated.empty())
     throw std::invalid_argument("merge: " + std::to_string(duplicated.size()) + " runs are in two folders: " +
-                                joined(duplicated));
+                                joined_ids(duplicated));
   if (expected.empty())
     for (const Folder& f : folders) expected.insert(expected.end(), f.complete.begin(), f.complete.end());
   const std::set<std::string> in_matrix(expected.begin(), expected.end());
@@ -129,13 +129,13 @@ MergeTotals merge_folders(const MergeOptions& options) {
   for (const auto& [id, i] : owner)
     if (!in_matrix.count(id)) foreign.push_back(id + " (" + folders[i].path + ")");
   if (!foreign.empty())
-    throw std::invalid_argument("merge: " + std::to_string(foreign.size()) + " runs are not of the matrix: " + joined(foreign));
+    throw std::invalid_argument("merge: " + std::to_string(foreign.size()) + " runs are not of the matrix: " + joined_ids(foreign));
   for (const std::string& id : expected)
     if (!owner.count(id)) missing.push_back(id);
   if (!missing.empty() && !options.allow_missing)
     throw std::invalid_argument("merge: " + std::to_string(missing.size()) + " of " + std::to_string(expected.size()) +
                                 " runs of the matrix have no row (a shard that did not run or did not finish: re-run "
-                                "its array task, or merge with --allow-missing): " + joined(missing));
+                                "its array task, or merge with --allow-missing): " + joined_ids(missing));
 
   // The output: a fresh folder, or a previous merge's (replaced); never a suite's own results.
   fs::create_directories(options.out_dir);
@@ -209,8 +209,8 @@ MergeTotals merge_folders(const MergeOptions& options) {
   meta["run_ids"] = present;
   meta["matrix_run_ids"] = expected;
   if (meta.contains("run_settings")) meta["run_settings"].erase("shard");
-  if (hosts.size() > 1) meta["host"] = "several: " + joined(totals.hosts);
-  if (cpus.size() > 1) meta["cpu"] = "several: " + joined({cpus.begin(), cpus.end()});
+  if (hosts.size() > 1) meta["host"] = "several: " + joined_ids(totals.hosts);
+  if (cpus.size() > 1) meta["cpu"] = "several: " + joined_ids({cpus.begin(), cpus.end()});
   meta["merge"] = {{"date", meta["date"]},
                    {"folders", paths},
                    {"allow_missing", options.allow_missing},

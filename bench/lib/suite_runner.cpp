@@ -22,6 +22,7 @@
 #include "bench/lib/cpu_pin.hpp"
 #include "bench/lib/folder_lock.hpp"
 #include "bench/lib/isolation.hpp"
+#include "bench/lib/output_guard.hpp"
 #include "bench/lib/pipeline.hpp"
 #include "bench/lib/run_cost.hpp"
 #include "bench/lib/suite_meta.hpp"
@@ -454,6 +455,9 @@ void write_meta(const std::string& meta_path, const Matrix& effective, const Sui
 // One run started in its child (pinned to `cpu` when >= 0); its record comes from finish_run.
 std::unique_ptr<IsolatedChild> start_run(const RunSpec& run, const Matrix& effective, const RunFunction& fn,
                                          const fs::path& run_dir, double grace_s, int cpu) {
+  // A run redone by --resume (cut off by a SIGKILL mid-write) starts from an empty folder: no file of the
+  // earlier attempt is left beside the new ones.
+  fs::remove_all(run_dir);
   fs::create_directories(run_dir);
   // A warm run first solves its warm-start source (untimed): it gets a second timeout's worth. The solvers
   // stop at timeout_s (RunConfig::run_time_limit_s) and the run records a time_limit row with its point; the
@@ -512,6 +516,15 @@ std::vector<PlannedRun> shard_of(const std::vector<PlannedRun>& all, int index, 
   return mine;
 }
 
+const std::vector<std::string>& earlier_suite_files() {
+  // The report's outputs (reports/render.py) are derived from these: stale beside new rows.
+  static const std::vector<std::string> f = {"runs.csv",          "history.csv",         "meta.json",
+                                             "COLUMNS.md",        "runs",                "report.md",
+                                             "figures",           "backend_summary.csv", "performance_profile.csv",
+                                             "performance_ratios.csv", "problem_summary.csv"};
+  return f;
+}
+
 SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, const RunFunction& fn,
                              const ScenarioDescriber& describe) {
   if (options.out_dir.empty()) throw std::invalid_argument("--out: empty folder name");
@@ -530,12 +543,19 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
 
   const std::vector<PlannedRun> all = plan_suite(effective, options.repeat, describe);
   const std::vector<PlannedRun> runs = shard_of(all, options.shard_index, options.shard_count);
-  fs::create_directories(out / "runs");
+  if (options.resume && options.force) throw std::invalid_argument("--force: cannot be combined with --resume");
+  require_kind(options.out_dir, true, "--out");
+  fs::create_directories(out);
   // One writer per folder, from before the folder is read to the last row (README "The suite's files").
   const FolderLock lock(options.out_dir, "--out");
-  if (!options.resume && fs::exists(runs_path) && fs::file_size(runs_path) > 0)
-    throw std::invalid_argument("--out: " + options.out_dir +
-                                " already holds a runs.csv (add --resume to continue it, or choose another folder)");
+  // Earlier results are continued (--resume) or replaced (--force), never mixed with new ones by accident.
+  if (options.force)  // the other entries (e.g. max_range/) stay, beside the new results
+    remove_entries(options.out_dir, earlier_suite_files());
+  else if (!options.resume)
+    refuse_earlier_results(options.out_dir, "--out",
+                           "add --resume to continue it, --force to start it afresh, or choose another folder",
+                           {"suite.lock", "runs"});
+  fs::create_directories(out / "runs");
   SuiteTotals totals;
   totals.planned = static_cast<int>(runs.size());
   Json settings = run_settings(effective);
@@ -623,11 +643,15 @@ SuiteTotals run_suite_matrix(const Matrix& matrix, const SuiteOptions& options, 
       }
       const RunRecord record = finish_run(child, run, planned.info);
       for (const auto& h : history_rows_for_run(run, record)) hist_out.append(h);
-      for (CsvRow row : rows_for_run(run, record)) {
-        row.set("host", host);  // where it ran (a merged folder's runs come from many nodes)
-        if (!options.cpus.empty()) row.set("pinned_cpu", options.cpus[j]);
-        runs_out.append(row.values());
+      const int index = static_cast<int>(slots[j].at + 1);
+      std::vector<CsvRow> rows = rows_for_run(run, record);
+      for (std::size_t i = 0; i < rows.size(); ++i) {
+        rows[i].set("host", host);  // where it ran (a merged folder's runs come from many nodes)
+        if (!options.cpus.empty()) rows[i].set("pinned_cpu", options.cpus[j]);
+        if (i + 1 == rows.size() && options.at_moment) options.at_moment(SuiteMoment::kBeforeOverallRow, index);
+        runs_out.append(rows[i].values());
       }
+      if (options.at_moment) options.at_moment(SuiteMoment::kRunRecorded, index);
       ++totals.ran;
       spent += child.wall_s;
       spent_cost += planned.cost;

@@ -1,7 +1,8 @@
 // One writer per results folder (bench/lib/folder_lock.hpp) and a suite stopped by a signal
 // (InterruptGuard, run_isolated): a second suite on a folder is refused naming the holder's PID, a lock of a
 // dead process is taken over; SIGTERM, SIGINT, SIGHUP and SIGKILL to the suite's PID alone leave no process
-// behind, no lost or duplicated row, and a resume that completes exactly the runs not done.
+// behind, no lost or duplicated row, and a resume that completes exactly the runs not done (the moments of
+// the loop between runs and rows: test_suite_moments_heavy.cpp).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -21,111 +22,13 @@
 #include "bench/lib/suite_csv.hpp"
 #include "bench/lib/suite_matrix.hpp"
 #include "bench/lib/suite_runner.hpp"
+#include "tests/bench/suite_interrupt_helpers.hpp"
 
 namespace tb::suite {
 namespace test_suite_interrupt {
 namespace fs = std::filesystem;
 
-fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("tb_test_interrupt_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-// Waits (at most 20 s) until the file exists and is not empty.
-bool wait_for_file(const fs::path& p) {
-  for (int i = 0; i < 4000; ++i) {
-    std::error_code ec;
-    if (fs::exists(p, ec) && fs::file_size(p, ec) > 0) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return false;
-}
-
-bool wait_for_path(const fs::path& p) {
-  for (int i = 0; i < 4000; ++i) {
-    std::error_code ec;
-    if (fs::exists(p, ec)) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return false;
-}
-
-// A process is gone when it has no /proc entry or is a zombie nobody has reaped yet.
-bool process_gone(pid_t pid) {
-  for (int i = 0; i < 400; ++i) {
-    std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
-    if (!stat) return true;
-    std::string line;
-    std::getline(stat, line);
-    const size_t close = line.rfind(')');
-    if (close != std::string::npos && close + 2 < line.size() && line[close + 2] == 'Z') return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return false;
-}
-
-// No process left in the group `pgid` (the run's child leads its own group).
-bool group_gone(pid_t pgid) {
-  for (const auto& e : fs::directory_iterator("/proc")) {
-    const std::string name = e.path().filename().string();
-    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
-    std::ifstream stat(e.path() / "stat");
-    std::string line;
-    if (!std::getline(stat, line)) continue;
-    const size_t close = line.rfind(')');
-    if (close == std::string::npos) continue;
-    std::istringstream rest(line.substr(close + 2));
-    std::string state;
-    long ppid = 0, pgrp = 0;
-    rest >> state >> ppid >> pgrp;
-    if (pgrp == pgid && state != "Z") return false;
-  }
-  return true;
-}
-
-RunRecord quick_record(const RunSpec& run) {
-  NlpRecord n;
-  n.nlp = "(26)";
-  n.status = "success";
-  n.solver_says_success = true;
-  n.success = true;
-  RunRecord r;
-  r.scenario = run.scenario;
-  r.backend = run.backend;
-  r.integrator = run.integrator;
-  r.tol = run.tol.tol;
-  r.approach = 2;
-  r.goal = 13.0;
-  r.status = "success";
-  r.nlps = {n};
-  r.nlp_solved = r.plan_consistent = true;
-  return r;
-}
-
-ScenarioInfo fake_describe(const RunSpec&) { return ScenarioInfo{2, 13.0}; }
-
-// Three runs: ipopt, sqp, slsqp on paper-a2.
-Matrix three_runs() {
-  return parse_matrix("scenarios = [\"paper-a2\"]\nbackends = [\"ipopt\", \"sqp\", \"slsqp\"]\ntimeout_s = 60\n",
-                      "three.toml");
-}
-
-SuiteOptions quiet(const fs::path& out, bool resume = false) {
-  SuiteOptions o;
-  o.out_dir = out.string();
-  o.progress = false;
-  o.resume = resume;
-  return o;
-}
+using namespace interrupt_helpers;
 
 // The suite in a forked process, as a batch system starts it; `slow_backend`'s run writes its child's PID
 // to `pid_file` and then hangs, so that a signal finds it mid-run. Returns the suite's PID.
@@ -144,14 +47,6 @@ pid_t start_suite(const fs::path& out, const std::string& slow_backend, const fs
       },
       fake_describe);
   std::_Exit(t.interrupted != 0 ? 128 + t.interrupted : 0);
-}
-
-std::vector<std::string> overall_ids(const fs::path& out) {
-  const CsvTable t = read_csv((out / "runs.csv").string());
-  std::vector<std::string> ids;
-  for (const auto& r : t.rows)
-    if (r[t.column("nlp")] == "all") ids.push_back(r[t.column("run_id")]);
-  return ids;
 }
 
 TEST(FolderLock, ASecondHolderIsRefusedNamingTheFolderAndPid) {
@@ -315,6 +210,7 @@ TEST(SuiteInterruptCli, TheLastLineGivesTheExactResumeCommand) {
                                            "paper-a2+delta0.25_sqp_rk4_exact_default_cold_r2"}));
   fs::remove_all(d);
 }
+
 
 }  // namespace test_suite_interrupt
 }  // namespace tb::suite
