@@ -17,6 +17,7 @@
 #include "bench/lib/suite_csv.hpp"
 #include "bench/lib/suite_matrix.hpp"
 #include "bench/lib/suite_runner.hpp"
+#include "tests/bench/stand_in_run.hpp"
 
 namespace tb::suite::interrupt_helpers {
 namespace fs = std::filesystem;
@@ -88,22 +89,7 @@ inline bool group_gone(pid_t pgid) {
 }
 
 inline RunRecord quick_record(const RunSpec& run) {
-  NlpRecord n;
-  n.nlp = "(26)";
-  n.status = "success";
-  n.solver_says_success = true;
-  n.success = true;
-  RunRecord r;
-  r.scenario = run.scenario;
-  r.backend = run.backend;
-  r.integrator = run.integrator;
-  r.tol = run.tol.tol;
-  r.approach = 2;
-  r.goal = 13.0;
-  r.status = "success";
-  r.nlps = {n};
-  r.nlp_solved = r.plan_consistent = true;
-  return r;
+  return stand_in_run::record_of(run, stand_in_run::solved_nlp());
 }
 
 inline ScenarioInfo fake_describe(const RunSpec&) { return ScenarioInfo{2, 13.0}; }

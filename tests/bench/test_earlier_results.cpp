@@ -14,6 +14,7 @@
 #include "bench/lib/suite_csv.hpp"
 #include "bench/lib/suite_matrix.hpp"
 #include "bench/lib/suite_runner.hpp"
+#include "tests/bench/stand_in_run.hpp"
 
 namespace tb::suite {
 namespace test_earlier_results {
@@ -33,23 +34,7 @@ std::string read_text(const fs::path& p) {
   return ss.str();
 }
 
-RunRecord one_nlp_record(const RunSpec& run) {
-  NlpRecord n;
-  n.nlp = "(26)";
-  n.status = "success";
-  n.solver_says_success = n.success = true;
-  RunRecord r;
-  r.scenario = run.scenario;
-  r.backend = run.backend;
-  r.integrator = run.integrator;
-  r.tol = run.tol.tol;
-  r.approach = 2;
-  r.goal = 13.0;
-  r.status = "success";
-  r.nlps = {n};
-  r.nlp_solved = r.plan_consistent = true;
-  return r;
-}
+RunRecord one_nlp_record(const RunSpec& run) { return stand_in_run::record_of(run, stand_in_run::solved_nlp()); }
 
 TEST(EarlierResults, SuiteForceRemovesOnlyTheSuitesAndTheReportsFiles) {
   const fs::path out = fresh_dir("suite");

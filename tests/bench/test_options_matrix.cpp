@@ -12,6 +12,7 @@
 #include "bench/lib/suite_meta.hpp"
 #include "bench/lib/suite_pipeline.hpp"
 #include "bench/lib/suite_runner.hpp"
+#include "tests/bench/stand_in_run.hpp"
 
 namespace tb::suite {
 namespace test_options_matrix {
@@ -92,19 +93,9 @@ fs::path fresh_dir(const std::string& name) {
 
 // A stand-in run: one NLP, solved.
 RunRecord stand_in(const RunSpec& run) {
-  NlpRecord n;
-  n.nlp = "(26)";
-  n.status = "success";
-  n.solver_says_success = n.success = true;
+  NlpRecord n = stand_in_run::solved_nlp();
   n.figures.objective = 100;
-  RunRecord r;
-  r.scenario = run.scenario;
-  r.backend = run.backend;
-  r.approach = 2;
-  r.goal = 13;
-  r.status = "success";
-  r.nlps = {n};
-  r.nlp_solved = r.plan_consistent = true;
+  RunRecord r = stand_in_run::record_of(run, n);
   sum_over_nlps(r);
   return r;
 }

@@ -18,6 +18,7 @@
 #include "bench/lib/suite_merge.hpp"
 #include "bench/lib/suite_pipeline.hpp"
 #include "bench/lib/suite_runner.hpp"
+#include "tests/bench/stand_in_run.hpp"
 
 namespace tb::suite {
 namespace test_shard {
@@ -35,25 +36,11 @@ fs::path fresh_dir(const std::string& name) {
 // something to compare across shards.
 RunRecord fake_run(const RunSpec& run) {
   const double f = (run.backend == "ipopt" ? 100.0 : run.backend == "sqp" ? 100.5 : 101.0) + run.goal.value_or(13);
-  NlpRecord n;
-  n.nlp = "(26)";
+  NlpRecord n = stand_in_run::solved_nlp();
   n.num_variables = 816;
-  n.status = "success";
-  n.solver_says_success = true;
   n.figures = SolveFigures{12, f, 1e-9, 1e-9, 0.25, 0.24, 0.1, 0.05, 13, 13, 14, 13, 12, 1000, 500};
   n.verified = VerifiedFigures{2e-9, 0.0, 3e-8, 0.0, ""};
-  n.success = true;
-  RunRecord r;
-  r.scenario = run.scenario;
-  r.backend = run.backend;
-  r.integrator = run.integrator;
-  r.tol = run.tol.tol;
-  r.approach = 2;
-  r.goal = run.goal.value_or(13);
-  r.status = "success";
-  r.nlps = {n};
-  r.nlp_solved = true;
-  r.plan_consistent = true;
+  RunRecord r = stand_in_run::record_of(run, n);
   sum_over_nlps(r);
   r.motion_cost = f;
   return r;

@@ -13,6 +13,7 @@
 #include "bench/lib/suite_matrix.hpp"
 #include "bench/lib/suite_pipeline.hpp"
 #include "bench/lib/suite_runner.hpp"
+#include "tests/bench/stand_in_run.hpp"
 
 namespace tb::suite {
 namespace test_suite {
@@ -51,28 +52,15 @@ RunRecord fake_result(const RunSpec& run, const std::string& marker_file) {
   }
   const bool bad = run.backend == "slsqp";
   const double f = run.backend == "ipopt" ? 100.0 : run.backend == "sqp" ? 100.5 : 90.0;
-  NlpRecord n;
-  n.nlp = "(26)";
+  NlpRecord n = stand_in_run::solved_nlp();
   n.num_variables = 816;
   n.num_constraints = 724;
   n.nnz_jacobian = 5000;
   n.nnz_hessian = 3000;
-  n.status = "success";
-  n.solver_says_success = true;
   n.figures = SolveFigures{12, f, 1e-9, 1e-9, 0.25, 0.24, 0.1, 0.05, 13, 13, 14, 13, 12, 1000, 500};
   n.verified = VerifiedFigures{bad ? 1e-3 : 2e-9, 0.0, 3e-8, 0.0, ""};
   n.success = verified_success(n.verified.primal_inf, n.verified.dual_inf, f, run.tol.tol);
-  RunRecord r;
-  r.scenario = run.scenario;
-  r.backend = run.backend;
-  r.integrator = run.integrator;
-  r.tol = run.tol.tol;
-  r.approach = 2;
-  r.goal = 13.0;
-  r.status = "success";
-  r.nlps = {n};
-  r.nlp_solved = n.success;  // the pipeline's one NLP
-  r.plan_consistent = true;
+  RunRecord r = stand_in_run::record_of(run, n);  // nlp_solved: the pipeline's one NLP's
   sum_over_nlps(r);
   r.motion_cost = f;
   r.validation.landing_error_m = 0.004;
