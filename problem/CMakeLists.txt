@@ -1,4 +1,4 @@
-# common/: what every layer may use (the clock, the TOML reader with its "file: key: reason" errors).
+# common/: what every layer may use (the clock, the TOML reader with its "file: key: reason" errors, number text).
 # toml_reader.hpp shows toml++'s table type, so toml++ is a public dependency.
 throwbench_layer(throwbench_common FOLDER problem/common DEPS tomlplusplus::tomlplusplus)
 # model/ (robot, the templated model, AD scalars: below the integrators) and ocp/ (the OCP,

@@ -370,16 +370,16 @@ std::vector<IpoptSetting> ipopt_settings(const SolverOptions& options, int print
   set("print_level", std::to_string(print_level));
   if (print_level == 0) set("sb", "yes");  // no banner either
   set("print_user_options", "no");
-  set("tol", shortest_number_text(options.tol));
-  set("constr_viol_tol", shortest_number_text(options.primal_tol()));
-  set("dual_inf_tol", shortest_number_text(kSMax * options.tol));
-  set("compl_inf_tol", shortest_number_text(kSMax * options.tol));
+  set("tol", format_number(options.tol));
+  set("constr_viol_tol", format_number(options.primal_tol()));
+  set("dual_inf_tol", format_number(kSMax * options.tol));
+  set("compl_inf_tol", format_number(kSMax * options.tol));
   set("acceptable_iter", "0");
   set("max_iter", std::to_string(options.max_iter));
   set("linear_solver", "mumps");
   set("mu_strategy", "adaptive");
-  set("nlp_lower_bound_inf", shortest_number_text(-kIpoptBoundInf));
-  set("nlp_upper_bound_inf", shortest_number_text(kIpoptBoundInf));
+  set("nlp_lower_bound_inf", format_number(-kIpoptBoundInf));
+  set("nlp_upper_bound_inf", format_number(kIpoptBoundInf));
   set("hessian_approximation", exact_hessian ? "exact" : "limited-memory");
   const bool warm_duals = options.lambda0.size() > 0 || options.z_l0.size() > 0 || options.z_u0.size() > 0;
   if (warm_duals) {
@@ -424,7 +424,7 @@ std::string check_ipopt_option(Ipopt::RegisteredOptions& reg, const std::string&
         throw std::invalid_argument(where + ": must be a number" + (range.empty() ? "" : " " + range) + " (got '" +
                                     value + "')");
       }
-      return shortest_number_text(v);
+      return format_number(v);
     case Ipopt::OT_Integer:
       if (!parse_full(value, &v) || v != std::round(v) || std::abs(v) > 2e9 ||
           !o->IsValidIntegerSetting(static_cast<Index>(v))) {

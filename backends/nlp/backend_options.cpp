@@ -15,15 +15,6 @@ std::string options_text(const BackendOptions& options) {
   return s;
 }
 
-std::string shortest_number_text(double v) {
-  // std::to_chars' shortest round trip, as every CSV of the project writes numbers (13, 0.004, 1e-06).
-  if (std::isnan(v)) return "nan";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  char buf[64];
-  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
-  return ec == std::errc() ? std::string(buf, end) : std::string("nan");
-}
-
 namespace {
 
 // The whole text as a finite double, or false.
@@ -49,12 +40,12 @@ std::string canonical_option_value(const OptionSpec& spec, const std::string& te
   auto fail = [&](const std::string& expected) {
     throw std::invalid_argument(where + ": must be " + expected + " (got '" + text + "')");
   };
-  const std::string range = "[" + shortest_number_text(spec.min) + ", " + shortest_number_text(spec.max) + "]";
+  const std::string range = "[" + format_number(spec.min) + ", " + format_number(spec.max) + "]";
   switch (spec.type) {
     case OptionSpec::Type::kNumber: {
       double v = 0;
       if (!parse_number_text(text, &v) || v < spec.min || v > spec.max) fail("a number in " + range);
-      return shortest_number_text(v);
+      return format_number(v);
     }
     case OptionSpec::Type::kInteger: {
       double v = 0;

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "problem/common/text.hpp"  // format_number: an option value's number text
+
 namespace tb {
 
 /// Option values by the backend's own names, each as canonical text (canonical_option_value): what a run
@@ -26,9 +28,6 @@ struct OptionSpec {
 
 /// "a=1;b=x": the options in key order, the one text a run records (runs.csv's `options`, meta.json).
 std::string options_text(const BackendOptions& options);
-
-/// The shortest decimal text that reads back as the same double ("0.001", "1e-10", "3"; std::to_chars).
-std::string shortest_number_text(double v);
 
 /// The canonical text of `text` as a value of `spec`: numbers in shortest form, integers without a point,
 /// booleans as true / false (also accepted: yes / no, on / off, 1 / 0). Throws

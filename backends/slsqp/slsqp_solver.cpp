@@ -677,15 +677,15 @@ std::vector<OptionSpec> slsqp_option_specs() {
   const SlsqpOptions d;
   using T = OptionSpec::Type;
   return {
-      {"xtol_factor", T::kNumber, 1e-6, 1.0, {}, shortest_number_text(d.xtol_factor),
+      {"xtol_factor", T::kNumber, 1e-6, 1.0, {}, format_number(d.xtol_factor),
        "NLopt's step test xtol_rel = xtol_abs = xtol_factor * tol"},
-      {"ftol", T::kNumber, 0.0, 1e-2, {}, shortest_number_text(d.ftol),
+      {"ftol", T::kNumber, 0.0, 1e-2, {}, format_number(d.ftol),
        "NLopt's objective-change test ftol_rel = ftol_abs (a roundoff guard)"},
       {"max_restarts", T::kInteger, 0, 1000, {}, std::to_string(d.max_restarts),
        "fresh-BFGS restarts from a run's end point short of the tolerance"},
       {"restart_scaling", T::kChoice, 0, 0, {"off", "rayleigh", "shanno_phua"}, restart_scaling_name(d.restart_scaling),
        "the objective scale 1 / gamma of a restart: off, s^T y / s^T s (rayleigh), y^T y / s^T y (shanno_phua)"},
-      {"max_rescale", T::kNumber, 1.0, 1e12, {}, shortest_number_text(d.max_rescale),
+      {"max_rescale", T::kNumber, 1.0, 1e12, {}, format_number(d.max_rescale),
        "bound on gamma and 1 / gamma at one restart"},
   };
 }

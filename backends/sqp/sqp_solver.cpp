@@ -66,7 +66,7 @@ std::vector<OptionSpec> sqp_option_specs() {
       s.default_value = std::to_string(field);
     } else {
       s.type = OptionSpec::Type::kNumber;
-      s.default_value = shortest_number_text(field);
+      s.default_value = format_number(field);
     }
     specs.push_back(s);
   });

@@ -16,14 +16,6 @@
 
 namespace tb {
 
-std::string format_number(double v) {
-  if (std::isnan(v)) return "nan";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  char buf[64];
-  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
-  return ec == std::errc() ? std::string(buf, end) : std::string("nan");
-}
-
 double read_number(const std::string& text) {
   double v = std::numeric_limits<double>::quiet_NaN();
   const char* b = text.data();

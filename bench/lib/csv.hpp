@@ -7,11 +7,10 @@
 #include <string>
 #include <vector>
 
+#include "problem/common/text.hpp"  // format_number: the number format of every CSV
+
 namespace tb {
 
-/// The number format of every CSV: the shortest text that reads back as the same double (std::to_chars),
-/// e.g. 13, 0.004, 1e-06; NaN as "nan", infinities as "inf" / "-inf" (Python's float() reads all three).
-std::string format_number(double v);
 /// One column of a CSV file as its data dictionary (COLUMNS.md) describes it.
 struct ColumnDoc {
   std::string name;

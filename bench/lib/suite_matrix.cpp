@@ -1,4 +1,5 @@
 #include "backends/factory/factory.hpp"
+#include "problem/common/text.hpp"
 #include "bench/lib/suite_matrix.hpp"
 #include "bench/lib/pipeline.hpp"
 
@@ -327,7 +328,7 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
         std::string text;
         if (auto s = ov.value_exact<std::string>()) text = *s;
         else if (auto i = ov.value_exact<int64_t>()) text = std::to_string(*i);
-        else if (auto d = ov.value_exact<double>()) text = shortest_number_text(*d);
+        else if (auto d = ov.value_exact<double>()) text = format_number(*d);
         else if (auto b = ov.value_exact<bool>()) text = *b ? "true" : "false";
         else opts.fail(backend + "." + key, "must be a string, number or boolean");
         given[backend][key] = text;
@@ -359,14 +360,7 @@ Matrix load_matrix(const std::string& name_or_path) {
   return parse_matrix(ss.str(), path);
 }
 
-std::vector<std::string> matrix_names() {
-  std::vector<std::string> names;
-  std::error_code ec;
-  for (const auto& e : std::filesystem::directory_iterator(source_dir() + "/bench/matrices", ec))
-    if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
+std::vector<std::string> matrix_names() { return toml_stems(source_dir() + "/bench/matrices"); }
 
 std::string configuration_id(const RunSpec& r) {
   // Scenario files given as paths keep only their stem in the id.

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "problem/common/text.hpp"
 #include "problem/common/toml_reader.hpp"
 
 namespace tb {
@@ -105,14 +106,7 @@ std::string resolve_robot_path(const std::string& name_or_path) {
   throw std::invalid_argument(name_or_path + ": no such robot file or built-in robot (built-in: " + known + ")");
 }
 
-std::vector<std::string> robot_names() {
-  std::vector<std::string> names;
-  std::error_code ec;
-  for (const auto& e : std::filesystem::directory_iterator(source_dir() + "/problem/robots", ec))
-    if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
+std::vector<std::string> robot_names() { return toml_stems(source_dir() + "/problem/robots"); }
 
 RobotParams paper_robot() { return load_robot(resolve_robot_path("paper-mm")); }
 

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "problem/common/text.hpp"
 #include "problem/common/toml_reader.hpp"
 #include "problem/model/model.hpp"
 
@@ -127,14 +128,7 @@ void check_goal(const Scenario& s, double goal, const std::string& where) {
                                 "end effector's initial x = " + num(x_ee) + " m)");
 }
 
-std::vector<std::string> scenario_names() {
-  std::vector<std::string> names;
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator(scenarios_dir(), ec))
-    if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
+std::vector<std::string> scenario_names() { return toml_stems(scenarios_dir()); }
 
 std::string resolve_scenario_path(const std::string& name_or_path) {
   if (fs::is_regular_file(name_or_path)) return name_or_path;

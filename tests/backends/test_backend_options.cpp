@@ -25,9 +25,9 @@ std::string refusal(const std::string& backend, const BackendOptions& options) {
 TEST(BackendOptions, CanonicalTextInKeyOrder) {
   EXPECT_EQ(options_text({}), "");
   EXPECT_EQ(options_text({{"b", "2"}, {"a", "x"}}), "a=x;b=2");
-  EXPECT_EQ(shortest_number_text(1e-3), "0.001");
-  EXPECT_EQ(shortest_number_text(0.1), "0.1");
-  EXPECT_EQ(shortest_number_text(1e-10), "1e-10");
+  EXPECT_EQ(format_number(1e-3), "0.001");
+  EXPECT_EQ(format_number(0.1), "0.1");
+  EXPECT_EQ(format_number(1e-10), "1e-10");
   const BackendOptions sqp = create_solver("sqp")->check_options({{"backtrack", "2.5e-1"}, {"steering", "no"}});
   EXPECT_EQ(options_text(sqp), "backtrack=0.25;steering=false");
   const BackendOptions slsqp = create_solver("slsqp")->check_options({{"max_restarts", "2"}, {"restart_scaling", "off"}});
@@ -90,7 +90,7 @@ TEST(BackendOptions, IpoptOptionTakesEffect) {
   p->w0.setZero();
   for (const double push : {0.01, 0.1}) {
     SolverOptions o;
-    o.backend = {{"bound_push", shortest_number_text(push)}};
+    o.backend = {{"bound_push", format_number(push)}};
     const SolveSummary s = create_solver("ipopt")->solve(*p, o);
     ASSERT_FALSE(s.history.empty());
     const Eigen::VectorXd x = Eigen::VectorXd::Constant(3, push);
