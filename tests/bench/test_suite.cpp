@@ -551,6 +551,33 @@ TEST(RunRecord, JsonRoundTripKeepsTheFiguresAndTheVerdict) {
   EXPECT_FALSE(to_json(r).contains("warm_source"));
 }
 
+// The summary's clock is the report's, CPU time: a backend that waits (wall 10 s, CPU 0.2 s) is not the
+// slower one, and the table prints CPU seconds.
+TEST(SuiteSummary, RatiosAndTableInCpuTime) {
+  CsvTable t;
+  t.header = runs_columns();
+  auto row = [&](const std::string& be, const std::string& wall, const std::string& cpu) {
+    CsvRow r(&runs_columns());
+    r.set("nlp", "all").set("scenario", "paper-a2").set("goal_m", "13").set("backend", be).set("wall_s", wall);
+    r.set("cpu_s", cpu).set("integrator", "rk4").set("tol", "1e-06").set("warm_start", "cold");
+    r.set("status", "success").set("hessian", "exact").set("nlp_solved", "1").set("iterations", "10");
+    t.rows.push_back(r.values());
+  };
+  row("ipopt", "10.0", "0.2");
+  row("sqp", "1.0", "0.8");
+  const std::vector<SummaryCell> cells = summarize(t);
+  ASSERT_EQ(cells.size(), 2u);
+  EXPECT_EQ(cells[0].solver, "ipopt");
+  EXPECT_EQ(cells[0].x_best, 1.0);
+  EXPECT_EQ(cells[1].x_best, 4.0);   // 0.8 / 0.2, not 1.0 / 10.0
+  EXPECT_EQ(cells[1].x_ipopt, 4.0);
+  EXPECT_EQ(cells[0].median_s, 10.0);  // wall kept beside it
+  const std::string text = summary_table(t);
+  EXPECT_NE(text.find("cpu_med_s"), std::string::npos) << text;
+  EXPECT_NE(text.find("0.2000"), std::string::npos) << text;
+  EXPECT_EQ(text.find("10.0000"), std::string::npos) << text;
+}
+
 TEST(SuiteSummary, VerifiedRunsOnlyInTheReportsOrderWithoutNan) {
   CsvTable t;
   t.header = runs_columns();
