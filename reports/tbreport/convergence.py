@@ -83,7 +83,10 @@ def figure(series, path, title):
     have_time = any(np.isfinite(s["cpu"]).any() for s in series)
     for s in series:
         ls = NLP_STYLE.get(s["nlp"], "-.")
-        kw = dict(color=color(s["solver"]), ls=ls, lw=1.4, marker=s["marker"], ms=3.5, markevery=0.1)
+        # every tenth point by count: matplotlib's fractional markevery raises on a line with no finite point
+        # (SLSQP's own figures have no dual infeasibility where the verified measure was skipped)
+        kw = dict(color=color(s["solver"]), ls=ls, lw=1.4, marker=s["marker"], ms=3.5,
+                  markevery=max(1, len(s["it"]) // 10))
         for row, key in ((0, "primal"), (1, "dual")):
             y = np.where(np.isfinite(s[key]), np.maximum(s[key], FLOOR), np.nan)
             axes[row, 0].semilogy(s["it"], y, label=s["label"], **kw)

@@ -162,4 +162,30 @@ TEST(Report, RendersFromTheFixtureFolder) {
   fs::remove_all(dir);
 }
 
+// The convergence figure of a backend that ran in two settings (a marker each) with a line that has no finite
+// point: SLSQP past its budget, drawn in its own figures, which have no dual infeasibility (the paper matrix).
+TEST(Report, ConvergenceFigureDrawsALineWithoutFinitePoints) {
+  const fs::path dir = fs::temp_directory_path() / ("tb_test_report_conv_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  {
+    std::ofstream py(dir / "draw.py");
+    py << "import sys, math, numpy as np\n"
+          "sys.path.insert(0, sys.argv[1])\n"
+          "from tbreport import convergence as conv\n"
+          "def s(marker, dual):\n"
+          "    it = np.arange(9.0)\n"
+          "    return dict(label='slsqp ' + marker, solver='slsqp', nlp='(26)', marker=marker, it=it, cpu=0.1 * (it + 1),\n"
+          "                primal=np.exp(-it), dual=dual, verified=False, tol=1e-6, restoration_gaps=0, run=None)\n"
+          "series = [s('o', np.full(9, np.nan)), s('s', np.exp(-np.arange(9.0)))]\n"
+          "conv.figure(series, sys.argv[2], 'two settings, one line without finite points')\n";
+  }
+  const std::string cmd = "MPLBACKEND=Agg /usr/bin/python3 " + (dir / "draw.py").string() + " " +
+                          std::string(THROWBENCH_SOURCE_DIR) + "/reports " + (dir / "c.png").string() + " > " +
+                          (dir / "draw.log").string() + " 2>&1";
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << read(dir / "draw.log");
+  EXPECT_GT(fs::file_size(dir / "c.png"), 1000u);
+  fs::remove_all(dir);
+}
+
 }  // namespace test_report
