@@ -143,6 +143,36 @@ void SqpIterate::clip(VectorXd& x) const {
   for (int i = 0; i < n; ++i) x(i) = std::clamp(x(i), wl(i), wu(i));
 }
 
+InfeasibilityError SqpIterate::measure_infeasibility(const VectorXd& y, const VectorXd& z_l, const VectorXd& z_u,
+                                                    VectorXd& y_hat) const {
+  InfeasibilityError e;
+  y_hat.resize(m);
+  for (int j = 0; j < m; ++j) {
+    if (c(j) > gu(j)) {
+      y_hat(j) = 1;
+    } else if (c(j) < gl(j)) {
+      y_hat(j) = -1;
+    } else {
+      y_hat(j) = std::clamp(y(j), -1.0, 1.0);
+      if (gl(j) == gu(j)) continue;
+      // a multiplier belongs to the bound its sign names; on a row without that bound it must vanish
+      const double b = y_hat(j) > 0 ? gu(j) : gl(j);
+      const double slack = std::isfinite(b) ? std::abs(b - c(j)) : 1.0;
+      e.complementarity = std::max(e.complementarity, std::abs(y_hat(j)) * slack);
+    }
+  }
+  VectorXd jty(n);
+  jt_times(y_hat, jty);
+  for (int i = 0; i < n; ++i) {
+    if (fixed[i]) continue;
+    e.stationarity = std::max(e.stationarity, std::abs(jty(i) - z_l(i) + z_u(i)));
+    e.subgradient = std::max(e.subgradient, std::abs(jty(i)));
+    if (std::isfinite(wl(i))) e.complementarity = std::max(e.complementarity, z_l(i) * (w(i) - wl(i)));
+    if (std::isfinite(wu(i))) e.complementarity = std::max(e.complementarity, z_u(i) * (wu(i) - w(i)));
+  }
+  return e;
+}
+
 KktError SqpIterate::measure(double s_max) const {
   KktError e;
   VectorXd r(n);

@@ -37,6 +37,16 @@ struct KktError {
   double error_scaled = 0;     ///< Ipopt's E_0 on the scaled NLP
 };
 
+/// First-order optimality of the infeasibility problem min theta(w) over the variable bounds (theta: l1
+/// row violation), measured at w: theta's subgradient J^T y with y_j = +-1 on the violated rows, in [-1, 1]
+/// on the others, balanced by bound multipliers (Byrd, Curtis & Nocedal 2010, "Infeasibility detection and
+/// SQP methods for nonlinear optimization", eq. 2.4).
+struct InfeasibilityError {
+  double stationarity = 0;     ///< ||J^T y - z_l + z_u||_inf over non-fixed variables (scaled NLP)
+  double complementarity = 0;  ///< max of |y_j| times the slack of a non-violated row, z times the bound's slack
+  double subgradient = 0;      ///< ||J^T y||_inf: the size stationarity is measured against
+};
+
 /// The iterate and the problem data every part of the iteration reads. Evaluations throw EvalError
 /// on NaN / Inf.
 struct SqpIterate {
@@ -61,6 +71,11 @@ struct SqpIterate {
   void jt_times(const Eigen::VectorXd& v, Eigen::VectorXd& out) const;  ///< out = J^T v
   void j_times(const Eigen::VectorXd& v, Eigen::VectorXd& out) const;   ///< out = J v
   void clip(Eigen::VectorXd& x) const;  ///< into the variable bounds
+  /// The infeasibility problem's optimality error at w with row multipliers y (the feasibility QP's, whose
+  /// elastic weight 1 bounds them by 1) and bound multipliers z_l, z_u; y_hat: y as measured (the
+  /// violation's sign on violated rows, clipped to [-1, 1] elsewhere).
+  InfeasibilityError measure_infeasibility(const Eigen::VectorXd& y, const Eigen::VectorXd& z_l,
+                                           const Eigen::VectorXd& z_u, Eigen::VectorXd& y_hat) const;
   /// KKT error at (w, lambda, z) with Ipopt's s_max.
   KktError measure(double s_max) const;
 

@@ -1,5 +1,6 @@
 // The sqp backend's steering of the elastic weight and its feasibility restoration phase.
 #include <algorithm>
+#include <cstdio>
 #include <limits>
 #include <string>
 #include <utility>
@@ -33,11 +34,20 @@ bool SqpRun::steer(SolveSummary& s, double theta, double nu_ref, double elastic_
                    "): a stationary point of the infeasibility");
     return false;
   }
+  // Where the linearization cannot remove even half the violation, iteration after iteration, the
+  // constraints are inconsistent near here: the restoration minimizes the violation with its curvature
+  // (a stationarity test that the penalty's growth would otherwise reach only through weights of 1e30).
+  inconsistent_ = m_inf > kInconsistentFraction * theta ? inconsistent_ + 1 : 0;
+  const double nu_max = kPenaltyRange * nu_ref;
+  if (inconsistent_ >= kInconsistentIterations || nu_qp >= nu_max) {
+    to_restoration_ = true;
+    return true;
+  }
   auto enough = [&](const QpResult& r) {
     return m_inf <= elastic_tol ? r.elastic_l1 <= elastic_tol : theta - r.elastic_l1 >= 0.1 * (theta - m_inf);
   };
-  for (int k = 0; k < 3 && !enough(res); ++k) {
-    nu_qp *= 10;
+  for (int k = 0; k < 3 && !enough(res) && nu_qp < nu_max; ++k) {
+    nu_qp = std::min(10 * nu_qp, nu_max);
     QpResult r2 = step_.solve_qp(it_, nu_qp, nu_ref);
     if (qp_failed(r2, so_.time_limit_s, s)) return false;
     res = std::move(r2);
@@ -56,6 +66,8 @@ bool SqpRun::restore(SolveSummary& s, double theta, const std::string& eval_prob
     return false;
   }
   ls_.augment(theta, it_.f);
+  stalled_ = 0;
+  theta_before_ = 0;
   Restoration outcome = Restoration::kContinue;
   for (int r = 0; r < o_.max_restoration_steps && outcome == Restoration::kContinue; ++r)
     outcome = restoration_step(s, theta);
@@ -81,6 +93,32 @@ SqpRun::Restoration SqpRun::restoration_step(SolveSummary& s, double theta_r0) {
   const double th0 = it_.violation(it_.c);
   QpResult feas = step_.solve_feasibility(it_);
   if (qp_failed(feas, so_.time_limit_s, s)) return Restoration::kStop;
+  if (violated(it_.unscaled_max_violation(it_.c))) {
+    // First-order optimality of min theta at w (the infeasibility problem's KKT conditions with the
+    // feasibility QP's multipliers), or theta stalled while the linearization stays inconsistent: a
+    // stationary point of the violation, or as near to one as the violation's nonsmooth landscape lets
+    // the iteration come (docs/decisions.md, "Infeasibility detection").
+    Eigen::VectorXd y_hat;
+    const InfeasibilityError e = it_.measure_infeasibility(feas.y, feas.z_l, feas.z_u, y_hat);
+    const bool first_order = e.stationarity <= so_.tol * std::max(1.0, e.subgradient) &&
+                             e.complementarity <= so_.tol * std::max(1.0, th0);
+    stalled_ = theta_before_ > 0 && th0 > (1 - kStallDecrease) * theta_before_ &&
+                       feas.lin_infeasibility > kInconsistentFraction * th0
+                   ? stalled_ + 1
+                   : 0;
+    theta_before_ = th0;
+    if (first_order || stalled_ >= kStallSteps) {
+      char buf[320];
+      std::snprintf(buf, sizeof buf,
+                    "restoration: %s at l1 violation %.6g (infeasibility stationarity %.3g against %.3g, "
+                    "best linearized violation %.6g)",
+                    first_order ? "stationary point of the constraint violation"
+                                : "the constraint violation stopped decreasing with the linearization inconsistent",
+                    th0, e.stationarity, e.subgradient, feas.lin_infeasibility);
+      set_status(s, "infeasible_stationary", buf);
+      return Restoration::kStop;
+    }
+  }
   if (th0 - feas.lin_infeasibility <= 1e-8 * std::max(1.0, th0)) {
     // A stationary point of the violation: infeasible where it is violated, else a restoration that failed
     // at a feasible point (Ipopt's Restoration_Failed).

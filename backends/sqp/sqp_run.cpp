@@ -54,6 +54,13 @@ bool SqpRun::iterate(SolveSummary& s) {
   QpResult res;
   double nu_qp = 0;
   if (!compute_step(s, theta, res, nu_qp)) return false;
+  if (to_restoration_) {
+    // the linearization stays inconsistent: minimize the violation itself, which ends at a feasible
+    // point (back to the SQP) or at a stationary point of the violation (infeasible)
+    to_restoration_ = false;
+    inconsistent_ = 0;
+    return restore(s, theta, "");
+  }
   last_qp_iters_ = res.iterations;
   last_nu_qp_ = nu_qp;
   acceptor_.mark_elastic(res, it_.c);
@@ -75,9 +82,10 @@ bool SqpRun::compute_step(SolveSummary& s, double theta, QpResult& res, double& 
   const double gmax = std::max(1.0, it_.g.lpNorm<Eigen::Infinity>());
   const double nu_ref = o_.nu_qp_factor * gmax;
   const double elastic_tol = 1e-9 * std::max(1.0, theta);
-  nu_qp = std::max(nu_ref, 10 * it_.lambda.lpNorm<Eigen::Infinity>());
+  nu_qp = std::min(kPenaltyRange * nu_ref, std::max(nu_ref, 10 * it_.lambda.lpNorm<Eigen::Infinity>()));
   res = step_.solve_qp(it_, nu_qp, nu_ref);
   if (qp_failed(res, so_.time_limit_s, s)) return false;
+  if (res.elastic_l1 <= elastic_tol) inconsistent_ = 0;
   // Whether the step leaves the linearized rows violated is read from the elastic variables, not
   // from the rows' residuals: those also hold the interior point's own error, up to the QP
   // tolerance in every row, which summed over hundreds of rows exceeds elastic_tol on a consistent

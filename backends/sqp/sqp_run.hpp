@@ -17,6 +17,20 @@
 
 namespace tb::sqp {
 
+/// The elastic weight nu_qp stays within [nu_ref, kPenaltyRange nu_ref]: past it, the objective's scale
+/// in the QP (nu_ref / nu_qp) is below rounding; a step that still leaves rows violated there goes to the
+/// restoration. The suite's solved scenarios reach 1.9e7 nu_ref (paper-a2-torque70).
+inline constexpr double kPenaltyRange = 1e10;
+/// A steered iteration whose best linearized violation m_inf exceeds this fraction of theta is inconsistent.
+inline constexpr double kInconsistentFraction = 0.5;
+/// This many consecutive inconsistent iterations start the restoration.
+inline constexpr int kInconsistentIterations = 3;
+
+/// A restoration step stalls when it reduces theta by less than this fraction with the linearization still
+/// inconsistent; this many stalled steps in a row are the verdict infeasible.
+inline constexpr double kStallDecrease = 1e-3;
+inline constexpr int kStallSteps = 5;
+
 class SqpRun {
  public:
   /// clock: started at the start of the solve, from which SolverOptions::time_limit_s counts (and the
@@ -61,6 +75,13 @@ class SqpRun {
   double last_alpha_ = 0, last_nu_qp_;
   int last_qp_iters_ = 0;
   long steering_ = 0, restoration_steps_ = 0, restoration_trials_ = 0;
+  // consecutive steered iterations whose linearization cannot remove half the violation; set when the
+  // next step is the restoration's (steering gave up); in the restoration, consecutive steps that
+  // stalled and the violation before the last one
+  int inconsistent_ = 0;
+  bool to_restoration_ = false;
+  int stalled_ = 0;
+  double theta_before_ = 0;
 };
 
 }  // namespace tb::sqp

@@ -1,0 +1,121 @@
+// The sqp backend's infeasibility verdict on small NLPs: inconsistent constraints end in `infeasible` at
+// the stationary point of their l1 violation, and a feasible problem whose linearization starts out
+// inconsistent is solved, not called infeasible.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "backends/factory/factory.hpp"
+#include "tests/backends/classic_problems.hpp"
+
+namespace tb {
+namespace test_sqp_infeasibility {
+
+using testing::DenseNlp;
+using Vec = Eigen::VectorXd;
+using Mat = Eigen::MatrixXd;
+
+SolveSummary run_sqp(Nlp& nlp) {
+  SolverOptions o;
+  o.time_limit_s = 30;
+  return create_solver("sqp")->solve(nlp, o);
+}
+
+/// min x^2 s.t. x^2 + 1 = 0, x in [-10, 10], from x = 1: the violation x^2 + 1 is smallest (1) at x = 0.
+std::unique_ptr<DenseNlp> square_plus_one() {
+  auto p = std::make_unique<DenseNlp>();
+  p->label = "square_plus_one";
+  p->n = 1;
+  p->m = 1;
+  p->w_l = Vec::Constant(1, -10);
+  p->w_u = Vec::Constant(1, 10);
+  p->g_l = Vec::Zero(1);
+  p->g_u = Vec::Zero(1);
+  p->w0 = Vec::Constant(1, 1.0);
+  p->f = [](const Vec& x) { return x(0) * x(0); };
+  p->grad_f = [](const Vec& x) { return Vec(2 * x); };
+  p->c = [](const Vec& x) { return Vec::Constant(1, x(0) * x(0) + 1); };
+  p->jac_c = [](const Vec& x) { return Mat::Constant(1, 1, 2 * x(0)); };
+  p->hess_lag = [](const Vec&, double s, const Vec& l) { return Mat::Constant(1, 1, 2 * s + 2 * l(0)); };
+  p->f_star = std::nan("");
+  return p;
+}
+
+/// Two unit circles x^2 + y^2 = 1 and (x - a)^2 + y^2 = 1 as equalities, min x^2 + y^2 + (y - 1)^2 / 10,
+/// from (x0, y0), (x, y) in [-10, 10]^2. a = 3: disjoint; the l1 violation 2 x^2 - 6 x + 7 + 4 y^2 (near the
+/// segment between the circles) is smallest, 2.5, at (1.5, 0), each row violated by 1.25.
+/// a = 1.9: they meet at (0.95, +-0.3122); from y0 = 1e-3 the first linearization asks dy = 49 (out of the
+/// bounds: inconsistent), since y = 0 is a stationary point (a maximum along y) of the violation.
+std::unique_ptr<DenseNlp> two_circles(double a, double x0, double y0) {
+  auto p = std::make_unique<DenseNlp>();
+  p->label = "two_circles";
+  p->n = 2;
+  p->m = 2;
+  p->w_l = Vec::Constant(2, -10);
+  p->w_u = Vec::Constant(2, 10);
+  p->g_l = Vec::Zero(2);
+  p->g_u = Vec::Zero(2);
+  p->w0 = Vec(2);
+  p->w0 << x0, y0;
+  p->f = [](const Vec& x) { return x.squaredNorm() + 0.1 * (x(1) - 1) * (x(1) - 1); };
+  p->grad_f = [](const Vec& x) {
+    Vec g = 2 * x;
+    g(1) += 0.2 * (x(1) - 1);
+    return g;
+  };
+  p->c = [a](const Vec& x) {
+    Vec c(2);
+    c << x.squaredNorm() - 1, (x(0) - a) * (x(0) - a) + x(1) * x(1) - 1;
+    return c;
+  };
+  p->jac_c = [a](const Vec& x) {
+    Mat J(2, 2);
+    J << 2 * x(0), 2 * x(1), 2 * (x(0) - a), 2 * x(1);
+    return J;
+  };
+  p->hess_lag = [](const Vec&, double s, const Vec& l) {
+    Mat H = (2 * s + 2 * l(0) + 2 * l(1)) * Mat::Identity(2, 2);
+    H(1, 1) += 0.2 * s;
+    return H;
+  };
+  p->f_star = std::nan("");
+  return p;
+}
+
+TEST(SqpInfeasibility, SquarePlusOneIsInfeasibleAtItsStationaryPoint) {
+  auto p = square_plus_one();
+  const SolveSummary s = run_sqp(*p);
+  ASSERT_EQ(s.status, Termination::kInfeasible) << s.BriefReport() << "\n" << s.message;
+  EXPECT_EQ(s.native_status, "infeasible_stationary");
+  ASSERT_EQ(s.w.size(), 1);
+  EXPECT_LT(std::abs(s.w(0)), 1e-3) << "the violation's minimizer x = 0";
+  EXPECT_NEAR(s.primal_inf, 1.0, 1e-6);
+  EXPECT_LT(s.iterations, 30);
+  std::printf("%s: %s\n  %s\n", p->label.c_str(), s.BriefReport().c_str(), s.message.c_str());
+}
+
+TEST(SqpInfeasibility, DisjointCirclesAreInfeasibleBetweenThem) {
+  auto p = two_circles(3.0, 0.5, 0.5);
+  const SolveSummary s = run_sqp(*p);
+  ASSERT_EQ(s.status, Termination::kInfeasible) << s.BriefReport() << "\n" << s.message;
+  ASSERT_EQ(s.w.size(), 2);
+  EXPECT_NEAR(s.w(0), 1.5, 1e-3) << s.message;
+  EXPECT_NEAR(s.w(1), 0.0, 1e-3);
+  EXPECT_NEAR(s.primal_inf, 1.25, 1e-3) << "each circle's row is violated by 1.25 at (1.5, 0)";
+  EXPECT_LT(s.iterations, 30);
+  std::printf("%s: %s\n  %s\n", p->label.c_str(), s.BriefReport().c_str(), s.message.c_str());
+}
+
+TEST(SqpInfeasibility, MeetingCirclesFromAnInconsistentStartAreSolved) {
+  auto p = two_circles(1.9, 0.95, 1e-3);
+  const SolveSummary s = run_sqp(*p);
+  ASSERT_EQ(s.status, Termination::kSuccess) << s.BriefReport() << "\n" << s.message;
+  ASSERT_EQ(s.w.size(), 2);
+  EXPECT_NEAR(s.w(0), 0.95, 1e-6);
+  EXPECT_NEAR(s.w(1), std::sqrt(1 - 0.95 * 0.95), 1e-6) << "the upper intersection (the objective pulls to y = 1)";
+  EXPECT_LE(s.primal_inf, 1e-8);
+}
+
+}  // namespace test_sqp_infeasibility
+}  // namespace tb
