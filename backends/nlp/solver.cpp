@@ -19,8 +19,8 @@ const std::vector<TerminationInfo>& termination_list() {
       {Termination::kIterationLimit, "iteration_limit", "the iteration limit (max_iter) was reached"},
       {Termination::kTimeLimit, "time_limit", "the wall-clock limit was reached"},
       {Termination::kInfeasible, "infeasible",
-       "converged to a stationary point of the constraint violation with the violation above tolerance: "
-       "(locally) infeasible"},
+       "converged to a stationary point of the constraint violation, or stopped reducing it where the "
+       "linearized constraints cannot be met, with the violation above tolerance: (locally) infeasible"},
       {Termination::kRestorationFailed, "restoration_failed",
        "the feasibility restoration found no acceptable point, without evidence of infeasibility (e.g. at a "
        "feasible point the filter rejects)"},

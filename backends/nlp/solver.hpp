@@ -21,7 +21,7 @@ enum class Termination {
   kSuccess,           ///< the solver's own convergence test passed
   kIterationLimit,    ///< max_iter reached
   kTimeLimit,         ///< time_limit_s reached
-  kInfeasible,        ///< converged to a stationary point of the constraint violation, the violation above tolerance
+  kInfeasible,        ///< a stationary point of the constraint violation (or a stall minimizing it), violation above tolerance
   kRestorationFailed, ///< the feasibility restoration found no acceptable point (no evidence of infeasibility)
   kNumericalTrouble,  ///< factorization, QP, line search or evaluation failure
   kDiverging,         ///< iterates diverging

@@ -144,20 +144,20 @@ void SqpIterate::clip(VectorXd& x) const {
 }
 
 InfeasibilityError SqpIterate::measure_infeasibility(const VectorXd& y, const VectorXd& z_l, const VectorXd& z_u,
-                                                    VectorXd& y_hat) const {
+                                                    double row_tol, VectorXd& y_hat) const {
   InfeasibilityError e;
   y_hat.resize(m);
   for (int j = 0; j < m; ++j) {
-    if (c(j) > gu(j)) {
+    if (c(j) > gu(j) + row_tol) {
       y_hat(j) = 1;
-    } else if (c(j) < gl(j)) {
+    } else if (c(j) < gl(j) - row_tol) {
       y_hat(j) = -1;
     } else {
       y_hat(j) = std::clamp(y(j), -1.0, 1.0);
       if (gl(j) == gu(j)) continue;
       // a multiplier belongs to the bound its sign names; on a row without that bound it must vanish
       const double b = y_hat(j) > 0 ? gu(j) : gl(j);
-      const double slack = std::isfinite(b) ? std::abs(b - c(j)) : 1.0;
+      const double slack = std::isfinite(b) ? std::max(0.0, std::abs(b - c(j)) - row_tol) : 1.0;
       e.complementarity = std::max(e.complementarity, std::abs(y_hat(j)) * slack);
     }
   }

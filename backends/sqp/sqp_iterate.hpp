@@ -73,9 +73,10 @@ struct SqpIterate {
   void clip(Eigen::VectorXd& x) const;  ///< into the variable bounds
   /// The infeasibility problem's optimality error at w with row multipliers y (the feasibility QP's, whose
   /// elastic weight 1 bounds them by 1) and bound multipliers z_l, z_u; y_hat: y as measured (the
-  /// violation's sign on violated rows, clipped to [-1, 1] elsewhere).
+  /// violation's sign on rows violated by more than row_tol, clipped to [-1, 1] elsewhere: a row met to
+  /// row_tol is at its kink, where any y in [-1, 1] is a subgradient).
   InfeasibilityError measure_infeasibility(const Eigen::VectorXd& y, const Eigen::VectorXd& z_l,
-                                           const Eigen::VectorXd& z_u, Eigen::VectorXd& y_hat) const;
+                                           const Eigen::VectorXd& z_u, double row_tol, Eigen::VectorXd& y_hat) const;
   /// KKT error at (w, lambda, z) with Ipopt's s_max.
   KktError measure(double s_max) const;
 

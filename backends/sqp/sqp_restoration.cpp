@@ -16,6 +16,12 @@ namespace {
 constexpr double kViolationRoundoff = 1e-12;
 }  // namespace
 
+double SqpRun::row_tol() const {
+  double vmax = 0;
+  for (int j = 0; j < it_.m; ++j) vmax = std::max({vmax, it_.gl(j) - it_.c(j), it_.c(j) - it_.gu(j)});
+  return std::max(so_.primal_tol(), kKinkFraction * vmax);
+}
+
 bool SqpRun::violated(double violation) const {
   return violation > std::max(so_.primal_tol(), kViolationRoundoff);
 }
@@ -99,7 +105,7 @@ SqpRun::Restoration SqpRun::restoration_step(SolveSummary& s, double theta_r0) {
     // stationary point of the violation, or as near to one as the violation's nonsmooth landscape lets
     // the iteration come (docs/decisions.md, "Infeasibility detection").
     Eigen::VectorXd y_hat;
-    const InfeasibilityError e = it_.measure_infeasibility(feas.y, feas.z_l, feas.z_u, y_hat);
+    const InfeasibilityError e = it_.measure_infeasibility(feas.y, feas.z_l, feas.z_u, row_tol(), y_hat);
     const bool first_order = e.stationarity <= so_.tol * std::max(1.0, e.subgradient) &&
                              e.complementarity <= so_.tol * std::max(1.0, th0);
     stalled_ = theta_before_ > 0 && th0 > (1 - kStallDecrease) * theta_before_ &&

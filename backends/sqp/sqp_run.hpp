@@ -30,6 +30,7 @@ inline constexpr int kInconsistentIterations = 3;
 /// inconsistent; this many stalled steps in a row are the verdict infeasible.
 inline constexpr double kStallDecrease = 1e-3;
 inline constexpr int kStallSteps = 5;
+inline constexpr double kKinkFraction = 1e-4;
 
 class SqpRun {
  public:
@@ -59,6 +60,9 @@ class SqpRun {
   enum class Restoration { kContinue, kRestored, kStop };  // kStop: the status is in s
   /// Whether a constraint violation counts as infeasible: above primal_tol and above rounding (1e-12).
   bool violated(double violation) const;
+  /// Rows violated by at most this count as met in the infeasibility measure (at their kink): primal_tol,
+  /// or kKinkFraction of the largest row violation (scaled).
+  double row_tol() const;
   /// One restoration step along the feasibility QP's step from a restoration that began at theta.
   Restoration restoration_step(SolveSummary& s, double theta);
   bool time_up() const { return Clock::now() > deadline_; }

@@ -17,7 +17,9 @@
 //     violation m_inf is computed (the QP of the violation alone with a proximal term), nu_qp is
 //     raised x10 (up to 3 times) until the step achieves a tenth of the reduction theta - m_inf, and
 //     failing that the feasibility step is taken. m_inf = theta > max(primal_tol, 1e-12) means a
-//     stationary point of the infeasibility: kInfeasible. Whether a row is violated by the step is read from its elastic
+//     stationary point of the infeasibility: kInfeasible. nu_qp <= 1e10 nu_ref (kPenaltyRange); three
+//     steered iterations in a row with m_inf > theta / 2, or a weight at that bound, start the
+//     restoration (4.), which decides between a feasible point and kInfeasible. Whether a row is violated by the step is read from its elastic
 //     variables, not from the linearized row's value, which also holds the interior point's residual.
 //     Each QP is first tried on the active set its initial multipliers (the last QP's) predict: one
 //     factorization, kept only when it passes the QP's own optimality test (QpOptions::predict_active_set).
@@ -29,8 +31,11 @@
 //     IterationRecord::penalty holds the QP's elastic weight nu_qp (inf for feasibility steps).
 //  5. Multipliers: lambda, z <- the QP's (full step), in Ipopt's sign convention; rows the step leaves
 //     violated (elastic) keep their previous estimate, since their QP multiplier is just +-nu_qp.
-// Statuses (docs/statuses.md): kSuccess; kIterationLimit; kTimeLimit; kInfeasible (stationary point of
-// the infeasibility with a violation above max(primal_tol, 1e-12), in steering or restoration);
+// Statuses (docs/statuses.md): kSuccess; kIterationLimit; kTimeLimit; kInfeasible (violation above
+// max(primal_tol, 1e-12) and: no step reduces the linearized violation, in steering or restoration; or in
+// the restoration, the first-order conditions of min theta (SqpIterate::measure_infeasibility; rows
+// violated by at most max(primal_tol, 1e-4 of the largest violation) at their kink) to tol, or
+// five steps in a row reducing theta by < 0.1 % with the feasibility QP unable to remove half of it);
 // kRestorationFailed (the restoration found no acceptable point, or stalled at a feasible point);
 // kNumericalTrouble for QP or line-search failure and for failed (throwing or non-finite) evaluations.
 // The implementation, one file per concern: backends/sqp/sqp_run.hpp.
