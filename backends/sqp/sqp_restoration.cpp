@@ -41,8 +41,8 @@ bool SqpRun::steer(SolveSummary& s, double theta, double nu_ref, double elastic_
     return false;
   }
   // Where the linearization cannot remove even half the violation, iteration after iteration, the
-  // constraints are inconsistent near here: the restoration minimizes the violation with its curvature
-  // (a stationarity test that the penalty's growth would otherwise reach only through weights of 1e30).
+  // constraints are inconsistent near here: the restoration minimizes the violation and judges it
+  // (restoration_step), instead of raising the weight tenfold an iteration (7e30 at goal 100 m).
   inconsistent_ = m_inf > kInconsistentFraction * theta ? inconsistent_ + 1 : 0;
   const double nu_max = kPenaltyRange * nu_ref;
   if (inconsistent_ >= kInconsistentIterations || nu_qp >= nu_max) {
@@ -103,7 +103,7 @@ SqpRun::Restoration SqpRun::restoration_step(SolveSummary& s, double theta_r0) {
     // First-order optimality of min theta at w (the infeasibility problem's KKT conditions with the
     // feasibility QP's multipliers), or theta stalled while the linearization stays inconsistent: a
     // stationary point of the violation, or as near to one as the violation's nonsmooth landscape lets
-    // the iteration come (docs/decisions.md, "Infeasibility detection").
+    // the iteration come (docs/decisions.md, "Infeasibility detection of the SQP").
     Eigen::VectorXd y_hat;
     const InfeasibilityError e = it_.measure_infeasibility(feas.y, feas.z_l, feas.z_u, row_tol(), y_hat);
     const bool first_order = e.stationarity <= so_.tol * std::max(1.0, e.subgradient) &&

@@ -30,6 +30,7 @@ inline constexpr int kInconsistentIterations = 3;
 /// inconsistent; this many stalled steps in a row are the verdict infeasible.
 inline constexpr double kStallDecrease = 1e-3;
 inline constexpr int kStallSteps = 5;
+/// Rows violated by at most this fraction of the largest violation are at their kink (SqpRun::row_tol).
 inline constexpr double kKinkFraction = 1e-4;
 
 class SqpRun {
