@@ -17,6 +17,22 @@
 
 namespace tb::sqp {
 
+/// The elastic weight nu_qp stays within [nu_ref, kPenaltyRange nu_ref]: past it, the objective's scale
+/// in the QP (nu_ref / nu_qp) is below rounding; a step that still leaves rows violated there goes to the
+/// restoration. The suite's solved scenarios reach 1.9e7 nu_ref (paper-a2-torque70).
+inline constexpr double kPenaltyRange = 1e10;
+/// A steered iteration whose best linearized violation m_inf exceeds this fraction of theta is inconsistent.
+inline constexpr double kInconsistentFraction = 0.5;
+/// This many consecutive inconsistent iterations start the restoration.
+inline constexpr int kInconsistentIterations = 3;
+
+/// A restoration step stalls when it reduces theta by less than this fraction with the linearization still
+/// inconsistent; this many stalled steps in a row are the verdict infeasible.
+inline constexpr double kStallDecrease = 1e-3;
+inline constexpr int kStallSteps = 5;
+/// Rows violated by at most this fraction of the largest violation are at their kink (SqpRun::row_tol).
+inline constexpr double kKinkFraction = 1e-4;
+
 class SqpRun {
  public:
   /// clock: started at the start of the solve, from which SolverOptions::time_limit_s counts (and the
@@ -45,6 +61,9 @@ class SqpRun {
   enum class Restoration { kContinue, kRestored, kStop };  // kStop: the status is in s
   /// Whether a constraint violation counts as infeasible: above primal_tol and above rounding (1e-12).
   bool violated(double violation) const;
+  /// Rows violated by at most this count as met in the infeasibility measure (at their kink): primal_tol,
+  /// or kKinkFraction of the largest row violation (scaled).
+  double row_tol() const;
   /// One restoration step along the feasibility QP's step from a restoration that began at theta.
   Restoration restoration_step(SolveSummary& s, double theta);
   bool time_up() const { return Clock::now() > deadline_; }
@@ -61,6 +80,13 @@ class SqpRun {
   double last_alpha_ = 0, last_nu_qp_;
   int last_qp_iters_ = 0;
   long steering_ = 0, restoration_steps_ = 0, restoration_trials_ = 0;
+  // consecutive steered iterations whose linearization cannot remove half the violation; set when the
+  // next step is the restoration's (steering gave up); in the restoration, consecutive steps that
+  // stalled and the violation before the last one
+  int inconsistent_ = 0;
+  bool to_restoration_ = false;
+  int stalled_ = 0;
+  double theta_before_ = 0;
 };
 
 }  // namespace tb::sqp
