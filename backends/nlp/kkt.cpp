@@ -36,7 +36,11 @@ struct Column {
 // Sign-constrained least squares  min ||g + Mh y||_2,  y_k >= 0 for signed columns k, on the column-scaled
 // matrix Mh. Lawson-Hanson's active-set loop, started from the unconstrained solution with wrong signs
 // clipped (at a near-KKT point that start is already right but for weakly active constraints, so few
-// rounds are needed). Each round solves the normal equations restricted to the free set P with one
+// rounds are needed). The outer loop frees every clipped column that would reduce the residual at once
+// (few rounds); when two of them block each other (one freed column's new value is negative, so the step
+// is zero and the same columns would be freed again, a cycle), it falls back to Lawson-Hanson's own rule,
+// one column at a time (the steepest), which strictly reduces the residual, and a column that still makes
+// no progress is not freed again. Each round solves the normal equations restricted to the free set P with one
 // numeric LDL^T factorization of the masked matrix (fixed pattern, one symbolic analysis), plus two
 // steps of iterative refinement against the residual computed from Mh itself, which removes the
 // regularization's bias and most of the normal equations' loss of accuracy.
@@ -64,6 +68,9 @@ class SignedLeastSquares {
     for (int k = 0; k < p; ++k)
       if (signed_[k] && !(y(k) > 0)) y(k) = 0, in_p[k] = 0;
     bool clipped = std::find(in_p.begin(), in_p.end(), 0) != in_p.end();
+    bool one_at_a_time = false;
+    std::vector<char> excluded(p, 0);  // freed alone, still no progress: rounding; not freed again
+    int freed_alone = -1;              // the column freed by the last one-at-a-time step
     while (clipped && *rounds < max_rounds) {
       // inner loop: the LS solution on P, or the farthest feasible point towards it
       Vec z;
@@ -82,12 +89,22 @@ class SignedLeastSquares {
         const Vec r = g_ + Mh_ * y;
         const Vec descent = -(Mh_.transpose() * r);
         const double threshold = 1e-6 * r.norm();
-        bool added = false;
-        for (int k = 0; k < p; ++k)
-          if (!in_p[k] && descent(k) > threshold && descent(k) > 0) in_p[k] = 1, added = true;
-        if (!added) break;
+        int steepest = -1;
+        for (int k = 0; k < p; ++k) {
+          if (in_p[k] || excluded[k] || !(descent(k) > threshold && descent(k) > 0)) continue;
+          if (!one_at_a_time) in_p[k] = 1;
+          if (steepest < 0 || descent(k) > descent(steepest)) steepest = k;
+        }
+        if (steepest < 0) break;
+        in_p[steepest] = 1;
+        freed_alone = one_at_a_time ? steepest : -1;
         continue;
       }
+      if (alpha == 0) {  // no progress: blocked by a column freed this round (its y is 0)
+        if (blocking == freed_alone) excluded[blocking] = 1;
+        one_at_a_time = true;
+      }
+      freed_alone = -1;
       y += alpha * (z - y);
       for (int k = 0; k < p; ++k)
         if (in_p[k] && signed_[k] && (k == blocking || !(y(k) > 0))) y(k) = 0, in_p[k] = 0;

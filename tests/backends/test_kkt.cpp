@@ -191,6 +191,36 @@ TEST(Kkt, InequalitySidesSelectTheMultiplierSign) {
   EXPECT_NEAR(k4.dual_inf, 2.02, 1e-12);
 }
 
+TEST(Kkt, SignedLeastSquaresDoesNotCycleWhenFreedColumnsBlockEachOther) {
+  // min g.x with four rows a_j.x <= 0, all active at x = 0 (upper sides: lambda_j >= 0). The unconstrained
+  // least-squares multipliers have wrong signs on three rows; freeing all three together makes one of them
+  // negative again at once (a zero step), so freeing them together forever cycled to the round limit and left
+  // lambda = (0.833, 0, 0, 0) with a residual of 0.833. The sign-constrained optimum (enumerated over the
+  // 16 free sets) has a residual of 0.5 (infinity norm), e.g. lambda = (7/6, 1/3, 0, 0).
+  const Mat A = (Mat(4, 3) << -1, -2, -1, 2, 1, 2, -2, 1, -1, 0, -2, 0).finished();  // rows a_j
+  const Vec g = vec({0, 2, 1});
+  auto p = std::make_unique<DenseNlp>();
+  p->label = "cycling";
+  p->n = 3;
+  p->m = 4;
+  p->w_l = Vec::Constant(3, -kInf);
+  p->w_u = Vec::Constant(3, kInf);
+  p->g_l = Vec::Constant(4, -kInf);
+  p->g_u = Vec::Zero(4);
+  p->w0 = Vec::Zero(3);
+  p->f = [g](const Vec& x) { return g.dot(x); };
+  p->grad_f = [g](const Vec&) { return g; };
+  p->c = [A](const Vec& x) { return Vec(A * x); };
+  p->jac_c = [A](const Vec&) { return A; };
+  p->hess_lag = [](const Vec&, double, const Vec&) { return Mat::Zero(3, 3); };
+  const KktMeasure k = measure_kkt(*p, Vec::Zero(3));
+  EXPECT_EQ(k.active_constraints, 4);
+  EXPECT_LT(k.ls_rounds, KktOptions{}.max_ls_rounds);
+  EXPECT_NEAR(k.dual_inf, 0.5, 1e-9);
+  EXPECT_GE(k.lambda.minCoeff(), 0.0);
+  EXPECT_NEAR((g + A.transpose() * k.lambda).lpNorm<Eigen::Infinity>(), 0.5, 1e-9);
+}
+
 TEST(Kkt, ActiveToleranceIsRelativeToTheBound) {
   auto p = parabola(1000, kInf, -kInf, kInf);  // x >= 1000, gradient 2 (x - 2) > 0 there
   KktOptions o;
