@@ -6,6 +6,7 @@
 
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "bench/lib/output_results.hpp"
 #include "bench/lib/pipeline.hpp"
@@ -46,6 +47,40 @@ TEST(SubpointsHeavy, VelocityBoundHoldsInsideIntervalsOnlyWithSubpoints) {
   // With the midpoint rows: 0.26 % measured, within the tolerance, and the plan consistent.
   EXPECT_LT(b.max_rel_bound_violation_interval, 0.5 * PlanTolerances{}.bound);
   EXPECT_TRUE(on.plan_consistent) << on.plan_check;
+}
+
+// aggressive-c2-s2 (SQP, cold): the margin of the last loaded interval dips below its active end row, to a
+// minimum at about 0.92 of the interval. One sub-point (the midpoint) leaves the dip; the file's 11 sub-points
+// put the last one at 11/12 of the interval, and the plan is consistent.
+TEST(SubpointsHeavy, AggressiveC2S2MarginDipBeforeTheEndRowNeedsItsFilesSubpoints) {
+  const Scenario file = load_scenario("aggressive-c2-s2");
+  EXPECT_EQ(file.constraints_at_subpoints, 11);
+  EXPECT_TRUE(file.constraints_at_interval_end);
+  auto solve = [&](int subpoints) {
+    Scenario s = file;
+    s.constraints_at_subpoints = subpoints;
+    RunConfig c;
+    c.backend = "sqp";
+    c.solver.time_limit_s = 300;
+    c.integrator_options = s.integrator_options;
+    const PipelineResult r = run_pipeline(s, c);
+    std::printf("%s", human_summary(r).c_str());
+    return r;
+  };
+  const PipelineResult one = solve(1);
+  const PipelineResult eleven = solve(11);
+  ASSERT_TRUE(one.nlp_solved) << human_summary(one);
+  ASSERT_TRUE(eleven.nlp_solved) << human_summary(eleven);
+  // One sub-point: -0.0138 N m on interval 79 (measured), below the -0.01 N m tolerance.
+  EXPECT_LT(one.validation.min_margin_interval, -PlanTolerances{}.margin);
+  EXPECT_EQ(one.validation.intervals_outside_support, std::vector<int>{79});
+  EXPECT_FALSE(one.plan_consistent);
+  // Eleven: +4e-7 N m (measured), within the tolerance by far; the objective rises by 0.003 %.
+  EXPECT_GT(eleven.validation.min_margin_interval, -0.1 * PlanTolerances{}.margin);
+  EXPECT_TRUE(eleven.plan_consistent) << eleven.plan_check;
+  const double f1 = one.nlps.front().summary.objective, f11 = eleven.nlps.front().summary.objective;
+  EXPECT_GT(f11, f1);
+  EXPECT_LT(f11, f1 * (1 + 1e-4));
 }
 
 }  // namespace subpoints_heavy
