@@ -20,6 +20,7 @@ class CountingNlp final : public Nlp {
   const Sparsity& jacobian_sparsity() const override { return inner_.jacobian_sparsity(); }
   const Sparsity& hessian_sparsity() const override { return inner_.hessian_sparsity(); }
   bool has_exact_hessian() const override { return inner_.has_exact_hessian(); }
+  const StageLayout* stage_layout() const override { return inner_.stage_layout(); }
 
   double objective(CVecRef w) override {
     ScopedTimer timer(t_eval_s_);

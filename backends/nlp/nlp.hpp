@@ -13,6 +13,8 @@
 
 namespace tb {
 
+struct StageLayout;  // backends/nlp/stage_view.hpp
+
 inline constexpr double kInf = std::numeric_limits<double>::infinity();
 
 /// Fixed sparsity pattern in triplet form (0-based row and column indices).
@@ -62,6 +64,9 @@ class Nlp {
   /// False when hessian_values() is not available (e.g. CVODES gives no second derivatives):
   /// backends then use a quasi-Newton Hessian.
   virtual bool has_exact_hessian() const = 0;
+  /// The optional stage-wise view of the rows and variables (backends/nlp/stage_view.hpp), or nullptr:
+  /// index sets over the same values, for a backend that exploits the stage structure.
+  virtual const StageLayout* stage_layout() const { return nullptr; }
 
   // ---- values, asked many times ----
   virtual double objective(CVecRef w) = 0;

@@ -185,6 +185,8 @@ struct MultipleShootingNlp::Impl {
   double rho2 = 0;
 
   Sparsity jac, hess;
+  StageLayout layout;          // the stage view (empty when not offered)
+  bool has_layout = false;
   std::vector<IntervalCache> cache;
   std::vector<EndBalanceCache> end_cache;
   Eigen::VectorXd guess;  // start point proposed by initial_point()
@@ -323,6 +325,30 @@ MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
     }
   }
 
+  // ---- stage view over the same rows: interval i's defects, then its own rows as path rows ----
+  d.has_layout = std::none_of(d.stage.begin(), d.stage.end(), [](const OcpStage& st) { return st.balance_end; });
+  if (d.has_layout) {
+    d.layout.stages.resize(N_ + 1);
+    for (int i = 0; i <= N_; ++i) {
+      StageLayout::Stage& st = d.layout.stages[i];
+      st.x = x_index(i);
+      st.nx = 6;
+      if (i == N_) {
+        st.u = d.n;
+        continue;
+      }
+      st.u = u_index(i);
+      st.nu = 3;
+      st.dyn = d.row_defect(i);
+      st.ndyn = 6;
+      const int own = (d.stage[i].balance ? 2 : 0) + d.stage[i].subpoints * d.subpoint_rows(i);
+      for (int r = 0; r < own; ++r) st.path.push_back(d.row_defect(i) + 6 + r);
+    }
+    if (d.row_ballistic >= 0) d.layout.extra_rows.push_back(d.row_ballistic);
+    if (d.row_final_velocity >= 0)
+      for (int r = 0; r < 3; ++r) d.layout.extra_rows.push_back(d.row_final_velocity + r);
+  }
+
   // ---- default start point: x_init (else x_final, else the box midpoint) held at rest, u = 0, clipped
   // into the variable bounds (which also puts the fixed knots at their values) ----
   Vec6 x_rest;
@@ -408,6 +434,7 @@ void MultipleShootingNlp::set_initial_guess(const Eigen::VectorXd& w0) {
 const Sparsity& MultipleShootingNlp::jacobian_sparsity() const { return impl_->jac; }
 const Sparsity& MultipleShootingNlp::hessian_sparsity() const { return impl_->hess; }
 bool MultipleShootingNlp::has_exact_hessian() const { return integrator_.has_second_derivatives(); }
+const StageLayout* MultipleShootingNlp::stage_layout() const { return impl_->has_layout ? &impl_->layout : nullptr; }
 
 void MultipleShootingNlp::set_reference_derivatives(bool on) {
   impl_->reference_derivatives = on;

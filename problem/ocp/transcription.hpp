@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "backends/nlp/nlp.hpp"
+#include "backends/nlp/stage_view.hpp"
 #include "integrators/integrator.hpp"
 #include "problem/ocp/ocp.hpp"
 #include "problem/ocp/robot_dynamics.hpp"
@@ -38,6 +39,11 @@ namespace tb {
 /// the 6x3 block (rows x_{i+1}, columns u_i), each u_i column's rows after its in-block ones (the pattern
 /// stays column-sorted): nnz = 45 N + 21 + 18 [per end-row stage].
 ///
+/// Stage view (stage_layout(), backends/nlp/stage_view.hpp): stage i < N is (x_i, u_i) with the 6 defect
+/// rows of interval i as its dynamics and its balance and sub-point rows as path rows; stage N is x_N
+/// alone; the ballistic and final-velocity rows are the extra rows. It is offered only when no stage has
+/// interval-end balance rows (they couple u_i with x_{i+1}, outside the stage form): nullptr then.
+///
 /// Phi_i, b(x_i, u_i) and the sub-points (and their first derivatives) are cached per interval, keyed by
 /// (x_i, u_i), the end rows keyed by (x_{i+1}, u_i). Each sub-point costs one more integration of its
 /// interval (over tau_j) with first and, in hessian_values(), second derivatives:
@@ -59,6 +65,7 @@ class MultipleShootingNlp final : public Nlp {
   const Sparsity& jacobian_sparsity() const override;
   const Sparsity& hessian_sparsity() const override;
   bool has_exact_hessian() const override;
+  const StageLayout* stage_layout() const override;
   double objective(CVecRef w) override;
   void gradient(CVecRef w, VecRef grad) override;
   void constraints(CVecRef w, VecRef c) override;
