@@ -34,7 +34,36 @@ struct Inertia {
   int positive = 0, negative = 0, zero = 0;
 };
 
-class SparseKkt {
+/// The linear algebra of the interior-point QP: K above with given diagonals, factored once per
+/// Newton matrix and solved several times. Two implementations: SparseKkt (sparse LDL^T of any pattern)
+/// and RiccatiKkt (backends/sqp/sqp_riccati.hpp, a recursion over the stages of a StageLayout).
+class KktSolver {
+ public:
+  virtual ~KktSolver() = default;
+  /// Sets the base values: hess_scale * H (values in the order of the hess pattern) and A.
+  virtual void set_values(const double* hess_values, double hess_scale, const double* jac_values) = 0;
+  /// Numeric factorization of K with diagonal dx (size n, added to s H) and dy (size m, K's (2,2)
+  /// block is -diag(dy)). Returns false if it broke down (a zero or non-finite pivot); fills *inertia,
+  /// which is (n, m, 0) exactly when the regularization is sufficient.
+  virtual bool factor(const Eigen::VectorXd& dx, const Eigen::VectorXd& dy, Inertia* inertia) = 0;
+  /// x <- K^{-1} x with the last factorization (x has size n + m).
+  virtual void solve(Eigen::VectorXd& x) = 0;
+  /// y = K x with the base values and the given diagonals (for iterative refinement).
+  virtual void multiply(const Eigen::VectorXd& dx, const Eigen::VectorXd& dy, const Eigen::VectorXd& x,
+                        Eigen::VectorXd& y) const = 0;
+  /// Smallest pivot of the last factorization relative to the largest (diagnostics).
+  virtual double min_pivot_ratio() const = 0;
+  /// Seconds spent in factor() and solve() since construction, and their counts.
+  double seconds() const { return seconds_; }
+  long factorizations() const { return factorizations_; }
+  long solves() const { return solves_; }
+
+ protected:
+  double seconds_ = 0;
+  long factorizations_ = 0, solves_ = 0;
+};
+
+class SparseKkt final : public KktSolver {
  public:
   /// Builds the pattern, the ordering and the symbolic factorization.
   /// hess: lower-triangle pattern of H over n variables; jac: pattern of A (m x n).
@@ -43,29 +72,18 @@ class SparseKkt {
   void analyze(int n, int m, const Sparsity& hess, const Sparsity& jac, const std::vector<char>& var_fixed,
                const std::vector<char>& row_free, KktOrdering ordering = KktOrdering::kDualFirst);
 
-  /// Sets the base values: hess_scale * H (values in the order of the hess pattern) and A.
-  void set_values(const double* hess_values, double hess_scale, const double* jac_values);
-
-  /// Numeric factorization of K with diagonal dx (size n, added to s H) and dy (size m, K's (2,2)
-  /// block is -diag(dy)). Returns false if a pivot is exactly zero or not finite; fills *inertia.
-  bool factor(const Eigen::VectorXd& dx, const Eigen::VectorXd& dy, Inertia* inertia);
-
-  /// x <- K^{-1} x with the last factorization (x has size n + m).
-  void solve(Eigen::VectorXd& x);
-
-  /// y = K x with the base values and the given diagonals (for iterative refinement).
+  void set_values(const double* hess_values, double hess_scale, const double* jac_values) override;
+  /// Returns false if a pivot is exactly zero or not finite.
+  bool factor(const Eigen::VectorXd& dx, const Eigen::VectorXd& dy, Inertia* inertia) override;
+  void solve(Eigen::VectorXd& x) override;
   void multiply(const Eigen::VectorXd& dx, const Eigen::VectorXd& dy, const Eigen::VectorXd& x,
-                Eigen::VectorXd& y) const;
+                Eigen::VectorXd& y) const override;
 
   int dim() const { return N_; }
   int nnz_K() const { return static_cast<int>(Ai_.size()); }
   int nnz_L() const { return Lp_.empty() ? 0 : Lp_[N_]; }
   /// Smallest |D_k| of the last factorization, relative to the largest.
-  double min_pivot_ratio() const { return min_pivot_ratio_; }
-  /// Seconds spent in factor() and solve() since construction.
-  double seconds() const { return seconds_; }
-  long factorizations() const { return factorizations_; }
-  long solves() const { return solves_; }
+  double min_pivot_ratio() const override { return min_pivot_ratio_; }
 
  private:
   int n_ = 0, m_ = 0, N_ = 0;
@@ -82,8 +100,6 @@ class SparseKkt {
   Eigen::VectorXd work_;
   mutable Eigen::VectorXd xp_, yp_;  // multiply(): x and K x in the permuted order
   double min_pivot_ratio_ = 0;
-  double seconds_ = 0;
-  long factorizations_ = 0, solves_ = 0;
 };
 
 }  // namespace tb::sqp

@@ -1,0 +1,108 @@
+// The interior-point QP's Newton matrix K = [s H + diag(dx), A^T; A, -diag(dy)] (backends/sqp/sqp_kkt.hpp)
+// factored by a backward Riccati recursion over the stages of a StageLayout (backends/nlp/stage_view.hpp)
+// instead of a general sparse LDL^T. Same matrix, same contract (KktSolver), other linear algebra.
+//
+// With the dynamics rows of stage k normalized by their diagonal coefficient e on x_{k+1}
+// (x_{k+1} = F_k z_k + r_k + D_k lambda_k, z_k = (x_k, u_k), lambda scaled by e), the tail of the
+// stages after k reduces to lambda_k + P_{k+1} x_{k+1} = p_{k+1}. Eliminating x_{k+1} and lambda_k gives
+//   P~ = (I + P D)^{-1} P = P - W^T W,   W = L^{-1} D^{1/2} P,   L L^T = I + D^{1/2} P D^{1/2},
+// exact for any D > 0 and well conditioned for the tiny D of equality rows (L ~ I). The path rows
+// (inequalities, -D_j their diagonal weight) condense into the stage: C^T D^{-1} C. Then
+//   M_k = s H_k + diag(dx) + C_k^T D_c^{-1} C_k + F_k^T P~ F_k,   u eliminated by the Cholesky factor of M_uu,
+//   P_k = M_xx - M_xu M_uu^{-1} M_ux,   down to P_0 (Cholesky factor: x_0).
+// The extra rows (outside the stage structure) are bordered: S_e = D_e + E K_s^{-1} E^T (one stage solve
+// per extra row and factorization) and its Cholesky factor.
+//
+// Inertia: K has inertia (n, m, 0) exactly when s H + A^T D^{-1} A is positive definite, i.e. when every
+// pivot block of this elimination is: I + D^{1/2} P D^{1/2}, M_uu of every stage, P_0 and S_e. A failed
+// Cholesky factorization reports a wrong inertia, and the caller raises delta as with the LDL.
+//
+// Decoupled directions (fixed variables, free rows) are as in SparseKkt: diagonal +1 / -1, no coupling.
+// A dynamics row whose x_{k+1} component is fixed has no coupling left to x_{k+1}: it becomes a path row
+// of stage k. analyze() refuses (returns false with the reason) layouts the recursion does not cover:
+// a free dynamics row, a dynamics row without its x_{k+1} entry, entries outside the stage blocks.
+#pragma once
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "backends/nlp/stage_view.hpp"
+#include "backends/sqp/sqp_kkt.hpp"
+
+namespace tb::sqp {
+
+class RiccatiKkt final : public KktSolver {
+ public:
+  /// Maps the patterns onto the stage blocks of `layout`; false (and *why, if given) when the layout
+  /// does not fit them or the recursion.
+  bool analyze(int n, int m, const Sparsity& hess, const Sparsity& jac, const std::vector<char>& var_fixed,
+               const std::vector<char>& row_free, const StageLayout& layout, std::string* why = nullptr);
+
+  void set_values(const double* hess_values, double hess_scale, const double* jac_values) override;
+  bool factor(const Eigen::VectorXd& dx, const Eigen::VectorXd& dy, Inertia* inertia) override;
+  void solve(Eigen::VectorXd& x) override;
+  void multiply(const Eigen::VectorXd& dx, const Eigen::VectorXd& dy, const Eigen::VectorXd& x,
+                Eigen::VectorXd& y) const override;
+  /// Smallest squared diagonal entry of the Cholesky factors relative to the largest.
+  double min_pivot_ratio() const override { return min_pivot_ratio_; }
+
+  int num_stages() const { return static_cast<int>(st_.size()); }
+  int num_extra_rows() const { return static_cast<int>(extra_.size()); }
+
+ private:
+  using Mat = Eigen::MatrixXd;
+  using Vec = Eigen::VectorXd;
+  struct Stage {
+    int nx = 0, nu = 0, nz = 0;
+    std::vector<int> var;     // w index of z_k = (x_k, u_k), in that order
+    std::vector<int> dyn;     // dynamics rows kept (their x_{k+1} component not fixed)
+    std::vector<int> comp;    // their component of x_{k+1}
+    std::vector<int> path;    // path rows (not free), with the dynamics rows of fixed components
+    std::vector<char> fixed;  // per z entry
+    // values
+    Mat H;                    // s H_k (base)
+    Mat F;                    // -G / e (ns x nz)
+    Vec e;                    // coefficient of x_{k+1}[comp] in each kept dynamics row
+    Mat C;                    // path rows (np x nz)
+    // factorization
+    Vec sq;                   // D^{1/2} of the normalized dynamics rows
+    Eigen::LLT<Mat> Ls;       // I + D^{1/2} P_{k+1} D^{1/2} (on the kept components)
+    Mat Ps;                   // P_{k+1} on the kept components
+    Mat W;                    // Ls^{-1} D^{1/2} Ps
+    Mat Pt;                   // P~
+    Mat M;                    // the stage's reduced Hessian
+    Eigen::LLT<Mat> Luu;      // of M_uu
+    Mat K;                    // M_uu^{-1} M_ux
+    Mat P;                    // the value function's Hessian at x_k
+    // solve workspace
+    Vec g, tu, p, z, lam, ps;
+  };
+  struct HessEntry { int stage = -1, a = 0, b = 0; };
+  struct JacEntry { int kind = -1, stage = 0, row = 0, col = 0; };  // kind: 0 F, 1 e, 2 C, 3 E; -1 dropped
+
+  void solve_stages(Vec& x);   // K_s^{-1} on the stage rows (extra rows' entries left as they are)
+  bool chol(Eigen::LLT<Mat>& llt, const Mat& A);
+
+  int n_ = 0, m_ = 0;
+  std::vector<Stage> st_;
+  std::vector<int> extra_;      // extra rows (not free)
+  std::vector<int> free_rows_;  // all free rows
+  std::vector<int> fixed_vars_;
+  std::vector<HessEntry> hmap_;
+  std::vector<JacEntry> jmap_;
+  std::vector<int> path_pos_;   // per row: its index in its stage's path list (-1 otherwise)
+  Sparsity hess_, jac_;
+  std::vector<char> decoupled_; // per K index
+  std::vector<double> hv_, jv_; // base values (hess scaled)
+  Mat E_;                       // extra rows (ne x n)
+  Mat X_;                       // K_s^{-1} [E^T; 0] ((n + m) x ne)
+  Eigen::LLT<Mat> L0_;          // of P_0
+  Eigen::LLT<Mat> Le_;          // of S_e
+  Vec dy_;                      // the last factorization's D (for the solves)
+  Vec v0_;
+  double min_pivot_ratio_ = 0, pmin_ = 0, pmax_ = 0;
+};
+
+}  // namespace tb::sqp
