@@ -19,6 +19,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <string>
 #include <vector>
 
 #include "backends/nlp/nlp.hpp"
@@ -53,6 +54,8 @@ class KktSolver {
                         Eigen::VectorXd& y) const = 0;
   /// Smallest pivot of the last factorization relative to the largest (diagnostics).
   virtual double min_pivot_ratio() const = 0;
+  /// One phrase for the summary: the method and its size.
+  virtual std::string describe() const = 0;
   /// Seconds spent in factor() and solve() since construction, and their counts.
   double seconds() const { return seconds_; }
   long factorizations() const { return factorizations_; }
@@ -84,6 +87,9 @@ class SparseKkt final : public KktSolver {
   int nnz_L() const { return Lp_.empty() ? 0 : Lp_[N_]; }
   /// Smallest |D_k| of the last factorization, relative to the largest.
   double min_pivot_ratio() const override { return min_pivot_ratio_; }
+  std::string describe() const override {
+    return "LDL nnz(K) " + std::to_string(nnz_K()) + ", nnz(L) " + std::to_string(nnz_L());
+  }
 
  private:
   int n_ = 0, m_ = 0, N_ = 0;

@@ -17,11 +17,14 @@ std::string to_string(QpStatus s) {
 
 void InteriorPointQp::analyze(int n, int m, const Sparsity& h_pattern, const Sparsity& a_pattern,
                               const std::vector<char>& var_fixed, const std::vector<char>& row_free,
-                              KktOrdering ordering, const QpOptions& options) {
+                              KktOrdering ordering, const QpOptions& options, QpLinearSolver linear_solver,
+                              const StageLayout* layout) {
   opt_ = options;
   n_ = n;
   m_ = m;
-  kkt_.analyze(n, m, h_pattern, a_pattern, var_fixed, row_free, ordering);
+  riccati_on_ = linear_solver == QpLinearSolver::kRiccati && layout &&
+                riccati_.analyze(n, m, h_pattern, a_pattern, var_fixed, row_free, *layout);
+  if (!riccati_on_) ldl_.analyze(n, m, h_pattern, a_pattern, var_fixed, row_free, ordering);
   dx_.setZero(n);
   dy_.setZero(m);
   dx_true_.setZero(n);
@@ -52,17 +55,17 @@ void InteriorPointQp::matvec_at(const Eigen::VectorXd& x, Eigen::VectorXd& y) co
 bool InteriorPointQp::solve_refined(Eigen::VectorXd& rhs) {
   rhs_copy_ = rhs;
   sol_ = rhs;
-  kkt_.solve(sol_);
+  lin().solve(sol_);
   const double bnorm = rhs_copy_.lpNorm<Eigen::Infinity>();
   for (int it = 0; it < opt_.refinement_steps; ++it) {
-    kkt_.multiply(dx_true_, dy_true_, sol_, res_);
+    lin().multiply(dx_true_, dy_true_, sol_, res_);
     res_ = rhs_copy_ - res_;
     const double r = res_.lpNorm<Eigen::Infinity>();
     if (!std::isfinite(r)) return false;
     if (opt_.print_level > 2)
-      std::printf("          refine %d  |r| %.2e  |b| %.2e  pivot ratio %.2e\n", it, r, bnorm, kkt_.min_pivot_ratio());
+      std::printf("          refine %d  |r| %.2e  |b| %.2e  pivot ratio %.2e\n", it, r, bnorm, lin().min_pivot_ratio());
     if (r <= opt_.refinement_factor * opt_.tol * (1 + bnorm)) break;
-    kkt_.solve(res_);
+    lin().solve(res_);
     sol_ += res_;
   }
   rhs = sol_;
@@ -73,7 +76,7 @@ QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last, std::chron
                                 bool alternate_start) {
   qp_ = &qp;
   QpResult res;
-  kkt_.set_values(qp.h_values, qp.sigma, qp.a_values);
+  lin().set_values(qp.h_values, qp.sigma, qp.a_values);
   classify(qp);
   // First the equality-constrained QP on the predicted face (one factorization), then the interior point.
   if (opt_.predict_active_set && !alternate_start && qp.delta_floor == 0 && qp.y0.size() == m_ &&

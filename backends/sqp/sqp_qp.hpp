@@ -19,10 +19,18 @@
 #include <string>
 #include <vector>
 
+#include "backends/nlp/stage_view.hpp"
 #include "backends/sqp/sqp_kkt.hpp"
+#include "backends/sqp/sqp_riccati.hpp"
 #include "backends/sqp/sqp_qp_iterate.hpp"
 
 namespace tb::sqp {
+
+/// The linear algebra of the QP's Newton systems.
+enum class QpLinearSolver {
+  kRiccati,  ///< RiccatiKkt where the NLP offers a stage view it accepts, else kLdl
+  kLdl,      ///< SparseKkt: sparse LDL^T of the whole matrix
+};
 
 /// Settings of the interior-point QP solver (defaults tuned on the suite's OCPs).
 struct QpOptions {
@@ -96,9 +104,11 @@ struct QpResult {
 
 class InteriorPointQp {
  public:
-  /// Analyzes the pattern once per NLP.
+  /// Analyzes the pattern once per NLP. With QpLinearSolver::kRiccati and a stage layout that
+  /// RiccatiKkt accepts, the Newton systems are solved by the Riccati recursion; else by the sparse LDL^T.
   void analyze(int n, int m, const Sparsity& h_pattern, const Sparsity& a_pattern, const std::vector<char>& var_fixed,
-               const std::vector<char>& row_free, KktOrdering ordering, const QpOptions& options);
+               const std::vector<char>& row_free, KktOrdering ordering, const QpOptions& options,
+               QpLinearSolver linear_solver = QpLinearSolver::kLdl, const StageLayout* layout = nullptr);
 
   /// Solves one QP. delta_last is the last nonzero delta of earlier QPs (updated). deadline bounds the time.
   /// alternate_start: use the starting point that QpOptions::jump_start does not select.
@@ -110,7 +120,8 @@ class InteriorPointQp {
   /// the rows that are active or equality (their D_j is tiny), leaving active bounds nearly unmoved.
   Eigen::VectorXd correction(const Eigen::VectorXd& e);
 
-  const SparseKkt& kkt() const { return kkt_; }
+  /// The linear solver in use (after analyze()).
+  const KktSolver& kkt() const { return riccati_on_ ? static_cast<const KktSolver&>(riccati_) : ldl_; }
 
  private:
   void matvec_h(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
@@ -153,7 +164,10 @@ class InteriorPointQp {
   std::vector<char> fixed_, hl_, hu_, eq_, freerow_, sl_, su_;  // classification of the current QP
 
   QpOptions opt_;
-  SparseKkt kkt_;
+  SparseKkt ldl_;
+  RiccatiKkt riccati_;
+  bool riccati_on_ = false;
+  KktSolver& lin() { return riccati_on_ ? static_cast<KktSolver&>(riccati_) : ldl_; }
   int n_ = 0, m_ = 0;
   const QpData* qp_ = nullptr;
   double gnorm_ = 0, cnorm_ = 0;  // sigma |g|_inf and |c|_inf of the current QP

@@ -68,7 +68,7 @@ bool InteriorPointQp::factor_with_inertia_correction(int it, const double* delta
     if (qp.h_diag.size() == n_) dx_true_ += sigma * qp.h_diag;
     dx_ = dx_true_;
     Inertia in;
-    const bool ok = kkt_.factor(dx_, dy_, &in);
+    const bool ok = lin().factor(dx_, dy_, &in);
     if (ok && in.positive == n_ && in.negative == m_ && in.zero == 0) return true;
     if (it == pr.relax_iter && pr.delta_cur == 0) return false;
     if (pr.delta_cur == 0 || (pr.delta_cur == qp.delta_floor && attempt == 0)) {
@@ -110,7 +110,7 @@ bool InteriorPointQp::direction(const QpTargets& target, bool refine) {
   if (refine) {
     if (!solve_refined(rhs_)) return false;
   } else {
-    kkt_.solve(rhs_);
+    lin().solve(rhs_);
     if (!rhs_.allFinite()) return false;
   }
   back_substitute(target);

@@ -75,7 +75,7 @@ bool InteriorPointQp::factor_predicted(const QpPredictedFace& f) {
   dx_ = dx_true_;
   dy_ = dy_true_.cwiseMax(kPredictedReg);
   Inertia in;
-  return kkt_.factor(dx_, dy_, &in) && in.positive == n && in.negative == m && in.zero == 0;
+  return lin().factor(dx_, dy_, &in) && in.positive == n && in.negative == m && in.zero == 0;
 }
 
 // d = t + e with t the active bounds' values: the system is solved for e (zero on the active bounds),
@@ -115,7 +115,7 @@ bool InteriorPointQp::refine_predicted(QpPredictedFace& f) {
   Eigen::VectorXd& x = f.x;
   Eigen::VectorXd r(n + m), Kx(n + m);
   x = f.rhs;
-  kkt_.solve(x);
+  lin().solve(x);
   // a bound the prediction left inactive and the unrefined step crosses by far: the set is wrong
   for (int i = 0; i < n; ++i) {
     if (on_face(i)) continue;
@@ -127,7 +127,7 @@ bool InteriorPointQp::refine_predicted(QpPredictedFace& f) {
   for (int it = 0;; ++it) {
     for (int i = 0; i < n; ++i)
       if (on_face(i)) x(i) = 0;
-    kkt_.multiply(dx_true_, dy_true_, x, Kx);
+    lin().multiply(dx_true_, dy_true_, x, Kx);
     r = f.rhs - Kx;
     for (int i = 0; i < n; ++i)
       if (on_face(i)) r(i) = 0;
@@ -135,7 +135,7 @@ bool InteriorPointQp::refine_predicted(QpPredictedFace& f) {
     if (!std::isfinite(rn)) return false;
     if (rn <= 1e-14 * (1 + bnorm) || rn > 0.5 * r_last || it >= kPredictedRefinement) break;  // done or stalled
     r_last = rn;
-    kkt_.solve(r);
+    lin().solve(r);
     x += r;
   }
   f.d = x.head(n);

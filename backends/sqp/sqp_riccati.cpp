@@ -16,8 +16,6 @@ bool RiccatiKkt::analyze(int n, int m, const Sparsity& hess, const Sparsity& jac
   if (std::string e = check_stage_layout(layout, n, m, jac, hess); !e.empty()) return fail(e);
   n_ = n;
   m_ = m;
-  hess_ = hess;
-  jac_ = jac;
   decoupled_.assign(n + m, 0);
   fixed_vars_.clear();
   free_rows_.clear();
@@ -67,9 +65,24 @@ bool RiccatiKkt::analyze(int n, int m, const Sparsity& hess, const Sparsity& jac
       s.path.push_back(row);
     }
   }
+  // An extra row whose entries all lie in one stage is condensed there as a path row: bordered, its
+  // curvature would be invisible to the stages' pivots (see the header).
+  std::vector<int> single(m, -1);  // the one stage of the row's entries, -2 for several
+  for (int e = 0; e < jac.nnz(); ++e) {
+    const int r = jac.rows[e], c = jac.cols[e];
+    if (decoupled_[n + r] || decoupled_[c]) continue;
+    if (single[r] == -1) single[r] = var_stage[c];
+    else if (single[r] != var_stage[c]) single[r] = -2;
+  }
   extra_.clear();
   for (int row : layout.extra_rows) {
     if (decoupled_[n + row]) continue;
+    if (single[row] >= 0) {
+      Stage& s = st_[single[row]];
+      row_stage[row] = single[row], row_kind[row] = 2, row_pos[row] = static_cast<int>(s.path.size());
+      s.path.push_back(row);
+      continue;
+    }
     row_kind[row] = 3, row_pos[row] = static_cast<int>(extra_.size());
     extra_.push_back(row);
   }
@@ -102,10 +115,17 @@ bool RiccatiKkt::analyze(int n, int m, const Sparsity& hess, const Sparsity& jac
   for (int k = 0; k < N; ++k) {
     Stage& s = st_[k];
     const int ns = static_cast<int>(s.dyn.size()), np = static_cast<int>(s.path.size());
+    s.ns = ns;
+    s.kernel = s.nx == 6 && s.nu == 3 && ns == 6 ? 1 : s.nx == 6 && s.nu == 0 && ns == 0 ? 2 : 0;
     s.H.setZero(s.nz, s.nz);
     s.F.setZero(ns, s.nz);
     s.e.setZero(ns);
-    s.C.setZero(np, s.nz);
+    s.Ct.setZero(s.nz, np);
+    s.w.setZero(np);
+    s.Ls.setZero(ns, ns);
+    s.Luu.setZero(s.nu, s.nu);
+    s.Muinv.setZero(s.nu, s.nu);
+    s.L0.setZero(k == 0 ? s.nx : 0, k == 0 ? s.nx : 0);
     s.sq.setZero(ns);
     s.Ps.setZero(ns, ns);
     s.W.setZero(ns, ns);
@@ -122,8 +142,6 @@ bool RiccatiKkt::analyze(int n, int m, const Sparsity& hess, const Sparsity& jac
   }
   E_.setZero(static_cast<int>(extra_.size()), n);
   X_.setZero(n + m, static_cast<int>(extra_.size()));
-  hv_.assign(hess.nnz(), 0.0);
-  jv_.assign(jac.nnz(), 0.0);
   dy_.setOnes(m);
   return true;
 }
@@ -133,24 +151,24 @@ void RiccatiKkt::set_values(const double* hess_values, double hess_scale, const 
     s.H.setZero();
     s.F.setZero();
     s.e.setZero();
-    s.C.setZero();
+    s.Ct.setZero();
   }
   E_.setZero();
   for (std::size_t e = 0; e < hmap_.size(); ++e) {
-    hv_[e] = hess_scale * hess_values[e];
     const HessEntry& h = hmap_[e];
     if (h.stage < 0) continue;
+    const double v = hess_scale * hess_values[e];
     Stage& s = st_[h.stage];
-    s.H(h.a, h.b) += hv_[e];
-    if (h.a != h.b) s.H(h.b, h.a) += hv_[e];
+    s.H(h.a, h.b) += v;
+    if (h.a != h.b) s.H(h.b, h.a) += v;
   }
   for (std::size_t e = 0; e < jmap_.size(); ++e) {
-    const double v = jv_[e] = jac_values[e];
+    const double v = jac_values[e];
     const JacEntry& j = jmap_[e];
     switch (j.kind) {
       case 0: st_[j.stage].F(j.row, j.col) += v; break;
       case 1: st_[j.stage].e(j.row) += v; break;
-      case 2: st_[j.stage].C(j.row, j.col) += v; break;
+      case 2: st_[j.stage].Ct(j.col, j.row) += v; break;
       case 3: E_(j.row, j.col) += v; break;
       default: break;
     }
@@ -173,6 +191,214 @@ bool RiccatiKkt::chol(Eigen::LLT<Mat>& llt, const Mat& A) {
   return true;
 }
 
+void RiccatiKkt::track_pivots(const Mat& L) {
+  for (int i = 0; i < L.rows(); ++i) {
+    pmin_ = std::min(pmin_, L(i, i) * L(i, i));
+    pmax_ = std::max(pmax_, L(i, i) * L(i, i));
+  }
+}
+
+namespace {
+
+// Cholesky factor of A (lower triangle into L); false unless A is positive definite (finite pivots).
+template <class MatA, class MatL>
+bool cholesky_into(const MatA& A, MatL&& L) {
+  using Plain = typename MatA::PlainObject;
+  const Eigen::LLT<Plain> llt(A);
+  if (llt.info() != Eigen::Success) return false;
+  L = llt.matrixLLT();
+  for (int i = 0; i < L.rows(); ++i)
+    if (!(L(i, i) > 0) || !std::isfinite(L(i, i))) return false;
+  return true;
+}
+
+// v <- (L L^T)^{-1} v
+template <class MatL, class V>
+void llt_solve_in_place(const MatL& L, V&& v) {
+  L.template triangularView<Eigen::Lower>().solveInPlace(v);
+  L.transpose().template triangularView<Eigen::Upper>().solveInPlace(v);
+}
+
+}  // namespace
+
+// One stage's factorization and solve passes for sizes NX, NU (inputs) and NS (kept dynamics rows) known
+// at compile time, or Eigen::Dynamic: fixed sizes keep the small blocks in registers and off the heap.
+template <int NX, int NU, int NS>
+struct RiccatiStageKernel {
+  static constexpr int NZ = NX == Eigen::Dynamic || NU == Eigen::Dynamic ? Eigen::Dynamic : NX + NU;
+  using MZ = Eigen::Matrix<double, NZ, NZ>;
+  using VZ = Eigen::Matrix<double, NZ, 1>;
+  using MS = Eigen::Matrix<double, NS, NS>;
+  using VS = Eigen::Matrix<double, NS, 1>;
+  using MSZ = Eigen::Matrix<double, NS, NZ>;
+  using MU = Eigen::Matrix<double, NU, NU>;
+  using MUX = Eigen::Matrix<double, NU, NX>;
+  using MX = Eigen::Matrix<double, NX, NX>;
+  using VX = Eigen::Matrix<double, NX, 1>;
+  using VU = Eigen::Matrix<double, NU, 1>;
+  using Stage = RiccatiKkt::Stage;
+
+  // M_k, its u elimination and P_k; 0 done, 1 a pivot block not positive definite, 2 breakdown
+  static int factor(Stage& s, const Stage* next, const Eigen::VectorXd& dx, const Eigen::VectorXd& dy) {
+    const int nx = s.nx, nu = s.nu, nz = s.nz, ns = s.ns;
+    Eigen::Map<MZ> M(s.M.data(), nz, nz);
+    M = Eigen::Map<const MZ>(s.H.data(), nz, nz);
+    for (int a = 0; a < nz; ++a) M(a, a) = s.fixed[a] ? 1.0 : M(a, a) + dx(s.var[a]);
+    for (int j = 0; j < static_cast<int>(s.path.size()); ++j) {
+      s.w(j) = 1.0 / dy(s.path[j]);
+      const Eigen::Map<const VZ> c(s.Ct.col(j).data(), nz);
+      M.noalias() += s.w(j) * c * c.transpose();
+    }
+    if constexpr (NS != 0) if (ns > 0) {
+      Eigen::Map<MS> Ps(s.Ps.data(), ns, ns);
+      Eigen::Map<VS> sq(s.sq.data(), ns);
+      for (int i = 0; i < ns; ++i) {
+        if (!(s.e(i) != 0) || !std::isfinite(s.e(i))) return 2;
+        sq(i) = std::sqrt(dy(s.dyn[i])) / std::abs(s.e(i));
+        for (int j = 0; j < ns; ++j) Ps(i, j) = next->P(s.comp[i], s.comp[j]);
+      }
+      Eigen::Map<MS> L(s.Ls.data(), ns, ns), W(s.W.data(), ns, ns), Pt(s.Pt.data(), ns, ns);
+      // G = P + D^{-1}, the pivot of x_{k+1}; P~ = D^{-1} - V^T V, V = L^{-1} D^{-1}
+      const VS dinv = sq.cwiseAbs2().cwiseInverse();
+      MS G = Ps;
+      G.diagonal() += dinv;
+      if (!cholesky_into(G, L)) return 1;
+      // G^{-1} explicitly: the solves then take two small products instead of triangular solves
+      W.setIdentity();
+      llt_solve_in_place(L, W);
+      Pt = -(dinv.asDiagonal() * W * dinv.asDiagonal());
+      Pt.diagonal() += dinv;
+      const Eigen::Map<const MSZ> F(s.F.data(), ns, nz);
+      // lazy (coefficient-based) products: for these sizes Eigen would otherwise take its GEMM path
+      const MSZ PtF = Pt.lazyProduct(F);
+      M.noalias() += F.transpose().lazyProduct(PtF);
+    }
+    if (!M.allFinite()) return 2;
+    Eigen::Map<MX> P(s.P.data(), nx, nx);
+    P = M.template block<NX, NX>(0, 0, nx, nx);
+    if constexpr (NU != 0) if (nu > 0) {
+      Eigen::Map<MU> Luu(s.Luu.data(), nu, nu);
+      if (!cholesky_into(M.template block<NU, NU>(nx, nx, nu, nu), Luu)) return 1;
+      Eigen::Map<MU> Muinv(s.Muinv.data(), nu, nu);
+      Muinv.setIdentity();
+      llt_solve_in_place(Luu, Muinv);
+      Eigen::Map<MUX> K(s.K.data(), nu, nx);
+      K.noalias() = Muinv.lazyProduct(M.template block<NU, NX>(nx, 0, nu, nx));
+      P.noalias() -= M.template block<NU, NX>(nx, 0, nu, nx).transpose() * K;
+      const MX Psym = 0.5 * (P + P.transpose());
+      P = Psym;
+    }
+    return 0;
+  }
+
+  // g_k and p_k from the right-hand side (x: primal then rows) and p_{k+1}
+  static void backward(Stage& s, const Stage* next, const Eigen::VectorXd& x, int n, const Eigen::VectorXd& dy) {
+    const int nx = s.nx, nu = s.nu, nz = s.nz, ns = s.ns;
+    const double* b = x.data() + n;
+    Eigen::Map<VZ> g(s.g.data(), nz);
+    for (int a = 0; a < nz; ++a) g(a) = x(s.var[a]);
+    for (int j = 0; j < static_cast<int>(s.path.size()); ++j)
+      g.noalias() += (b[s.path[j]] * s.w(j)) * Eigen::Map<const VZ>(s.Ct.col(j).data(), nz);
+    (void)dy;
+    if constexpr (NS != 0) if (ns > 0) {
+      Eigen::Map<VS> ps(s.ps.data(), ns), rn(s.lam.data(), ns);
+      for (int i = 0; i < ns; ++i) {
+        ps(i) = next->p(s.comp[i]);
+        rn(i) = b[s.dyn[i]] / s.e(i);
+      }
+      // p~ - P~ r
+      const Eigen::Map<const VS> sq(s.sq.data(), ns);
+      const Eigen::Map<const MS> L(s.Ls.data(), ns, ns), W(s.W.data(), ns, ns), Pt(s.Pt.data(), ns, ns);
+      const Eigen::Map<const MS> Ginv(s.W.data(), ns, ns);
+      VS q = (Ginv * ps).cwiseQuotient(sq.cwiseAbs2());  // p~ = (I + P D)^{-1} p = D^{-1} G^{-1} p
+      q.noalias() -= Pt * rn;
+      g.noalias() += Eigen::Map<const MSZ>(s.F.data(), ns, nz).transpose() * q;
+    }
+    Eigen::Map<VX> p(s.p.data(), nx);
+    p = g.template segment<NX>(0, nx);
+    if constexpr (NU != 0) if (nu > 0) {
+      Eigen::Map<VU> tu(s.tu.data(), nu);
+      tu.noalias() = Eigen::Map<const MU>(s.Muinv.data(), nu, nu) * g.template segment<NU>(nx, nu);
+      p.noalias() -= Eigen::Map<const MZ>(s.M.data(), nz, nz).template block<NU, NX>(nx, 0, nu, nx).transpose() * tu;
+    }
+  }
+
+  // y += the stage's part of K x (its z and row entries, and the dynamics' term in x_{k+1})
+  static void multiply(const Stage& s, const Stage* next, const Eigen::VectorXd& dx, const Eigen::VectorXd& dy,
+                       const Eigen::VectorXd& x, Eigen::VectorXd& y, int n) {
+    const int nz = s.nz, ns = s.ns;
+    VZ z(nz), yz(nz);
+    for (int a = 0; a < nz; ++a) z(a) = x(s.var[a]);
+    yz.noalias() = Eigen::Map<const MZ>(s.H.data(), nz, nz) * z;
+    for (int j = 0; j < static_cast<int>(s.path.size()); ++j) {
+      const int row = s.path[j];
+      const Eigen::Map<const VZ> c(s.Ct.col(j).data(), nz);
+      y(n + row) = c.dot(z) - dy(row) * x(n + row);
+      yz.noalias() += x(n + row) * c;
+    }
+    if constexpr (NS != 0) if (ns > 0) {
+      // row i: e_i (x_{k+1}[comp_i] - F_i z) - D_i lambda_i; its column: -e_i F_i^T in z, e_i in x_{k+1}
+      const Eigen::Map<const MSZ> F(s.F.data(), ns, nz);
+      VS el(ns), xn(ns);
+      for (int i = 0; i < ns; ++i) {
+        el(i) = s.e(i) * x(n + s.dyn[i]);
+        xn(i) = x(next->var[s.comp[i]]);
+      }
+      const VS Fz = F * z;
+      for (int i = 0; i < ns; ++i) {
+        y(n + s.dyn[i]) = s.e(i) * (xn(i) - Fz(i)) - dy(s.dyn[i]) * x(n + s.dyn[i]);
+        y(next->var[s.comp[i]]) += el(i);
+      }
+      yz.noalias() -= F.transpose() * el;
+    }
+    for (int a = 0; a < nz; ++a) {
+      const int i = s.var[a];
+      y(i) += s.fixed[a] ? z(a) : yz(a) + dx(i) * z(a);
+    }
+  }
+
+  // z_k from x_k, the multipliers of the stage's rows, and x_{k+1}
+  static void forward(Stage& s, Stage* next, Eigen::VectorXd& x, int n, const Eigen::VectorXd& dy) {
+    const int nx = s.nx, nu = s.nu, nz = s.nz, ns = s.ns;
+    Eigen::Map<VZ> z(s.z.data(), nz);
+    if constexpr (NU != 0) if (nu > 0) {
+      auto zu = z.template segment<NU>(nx, nu);
+      zu = Eigen::Map<const VU>(s.tu.data(), nu);
+      zu.noalias() -= Eigen::Map<const MUX>(s.K.data(), nu, nx) * z.template segment<NX>(0, nx);
+    }
+    for (int a = 0; a < nz; ++a) x(s.var[a]) = z(a);
+    for (int j = 0; j < static_cast<int>(s.path.size()); ++j) {
+      const int row = s.path[j];
+      x(n + row) = (Eigen::Map<const VZ>(s.Ct.col(j).data(), nz).dot(z) - x(n + row)) / dy(row);
+    }
+    if (!next) return;
+    next->z.head(next->nx) = next->p;  // the components without dynamics are fixed: P's row is the unit row
+    if constexpr (NS != 0) if (ns > 0) {
+      // x_{k+1} = (I + D P)^{-1} (F z + r + D p),  (I + D P)^{-1} = G^{-1} D^{-1}
+      const Eigen::Map<const VS> sq(s.sq.data(), ns), ps(s.ps.data(), ns), rn(s.lam.data(), ns);
+      const Eigen::Map<const MS> L(s.Ls.data(), ns, ns), Ps(s.Ps.data(), ns, ns);
+      VS v = rn;
+      v.noalias() += Eigen::Map<const MSZ>(s.F.data(), ns, nz) * z;
+      // x_{k+1} = G^{-1} (D^{-1} (F z + r) + p)
+      const VS xs = Eigen::Map<const MS>(s.W.data(), ns, ns) * (v.cwiseQuotient(sq.cwiseAbs2()) + ps);
+      VS lam = ps;
+      lam.noalias() -= Ps * xs;
+      for (int i = 0; i < ns; ++i) {
+        next->z(s.comp[i]) = xs(i);
+        x(n + s.dyn[i]) = lam(i) / s.e(i);
+      }
+    }
+  }
+};
+
+namespace {
+
+using KernelDyn = RiccatiStageKernel<Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic>;
+using Kernel1 = RiccatiStageKernel<6, 3, 6>;  // a stage of the robot's transcription: nx 6, nu 3, 6 defects
+using Kernel2 = RiccatiStageKernel<6, 0, 0>;  // its last stage: x_N alone
+
+}  // namespace
+
 bool RiccatiKkt::factor(const Eigen::VectorXd& dx, const Eigen::VectorXd& dy, Inertia* inertia) {
   ScopedTimer t(seconds_);
   ++factorizations_;
@@ -190,38 +416,20 @@ bool RiccatiKkt::factor(const Eigen::VectorXd& dx, const Eigen::VectorXd& dy, In
   const int N = num_stages();
   for (int k = N - 1; k >= 0; --k) {
     Stage& s = st_[k];
-    s.M = s.H;
-    for (int a = 0; a < s.nz; ++a) s.M(a, a) = s.fixed[a] ? 1.0 : s.M(a, a) + dx(s.var[a]);
-    for (int j = 0; j < s.C.rows(); ++j) s.M.noalias() += (1.0 / dy(s.path[j])) * s.C.row(j).transpose() * s.C.row(j);
-    const int ns = static_cast<int>(s.dyn.size());
-    if (ns > 0) {
-      const Stage& nx = st_[k + 1];
-      for (int i = 0; i < ns; ++i) {
-        if (!(s.e(i) != 0) || !std::isfinite(s.e(i))) return false;
-        s.sq(i) = std::sqrt(dy(s.dyn[i])) / std::abs(s.e(i));
-        for (int j = 0; j < ns; ++j) s.Ps(i, j) = nx.P(s.comp[i], s.comp[j]);
-      }
-      // I + D^{1/2} P D^{1/2}: positive definite iff the pivot P + D^{-1} of x_{k+1} is
-      Mat S = s.sq.asDiagonal() * s.Ps * s.sq.asDiagonal();
-      S.diagonal().array() += 1.0;
-      if (!chol(s.Ls, S)) return report(false);
-      s.W = s.Ls.matrixL().solve(s.sq.asDiagonal() * s.Ps);
-      s.Pt = s.Ps;
-      s.Pt.noalias() -= s.W.transpose() * s.W;
-      s.M.noalias() += s.F.transpose() * s.Pt * s.F;
-    }
-    if (!s.M.allFinite()) return false;
-    if (s.nu > 0) {
-      if (!chol(s.Luu, s.M.bottomRightCorner(s.nu, s.nu))) return report(false);
-      s.K = s.Luu.solve(s.M.bottomLeftCorner(s.nu, s.nx));
-      s.P = s.M.topLeftCorner(s.nx, s.nx);
-      s.P.noalias() -= s.M.bottomLeftCorner(s.nu, s.nx).transpose() * s.K;
-      s.P = 0.5 * (s.P + s.P.transpose()).eval();
-    } else {
-      s.P = s.M.topLeftCorner(s.nx, s.nx);
-    }
+    const Stage* next = k + 1 < N ? &st_[k + 1] : nullptr;
+    const int r = s.kernel == 1   ? Kernel1::factor(s, next, dx, dy)
+                  : s.kernel == 2 ? Kernel2::factor(s, next, dx, dy)
+                                  : KernelDyn::factor(s, next, dx, dy);
+    if (r == 2) return false;
+    if (r == 1) return report(false);
+    track_pivots(s.Ls);
+    track_pivots(s.Luu);
   }
-  if (N > 0 && !chol(L0_, st_[0].P)) return report(false);
+  if (N > 0) {
+    Stage& s0 = st_[0];
+    if (!cholesky_into(s0.P, s0.L0)) return report(false);
+    track_pivots(s0.L0);
+  }
   const int ne = num_extra_rows();
   if (ne > 0) {
     Vec v(n_ + m_);
@@ -242,56 +450,23 @@ bool RiccatiKkt::factor(const Eigen::VectorXd& dx, const Eigen::VectorXd& dy, In
 
 void RiccatiKkt::solve_stages(Vec& x) {
   const int N = num_stages();
-  const double* b = x.data() + n_;
   for (int k = N - 1; k >= 0; --k) {
     Stage& s = st_[k];
-    for (int a = 0; a < s.nz; ++a) s.g(a) = x(s.var[a]);
-    for (int j = 0; j < s.C.rows(); ++j) s.g.noalias() += (b[s.path[j]] / dy_(s.path[j])) * s.C.row(j).transpose();
-    const int ns = static_cast<int>(s.dyn.size());
-    if (ns > 0) {
-      const Stage& nx = st_[k + 1];
-      for (int i = 0; i < ns; ++i) {
-        s.ps(i) = nx.p(s.comp[i]);
-        s.lam(i) = b[s.dyn[i]] / s.e(i);  // r, normalized
-      }
-      // p~ - P~ r, with p~ = (I + P D)^{-1} p = p - W^T L^{-1} D^{1/2} p
-      Vec t = s.Ls.matrixL().solve(s.sq.cwiseProduct(s.ps));
-      Vec q = s.ps - s.W.transpose() * t - s.Pt * s.lam;
-      s.g.noalias() += s.F.transpose() * q;
-    }
-    if (s.nu > 0) {
-      s.tu = s.Luu.solve(s.g.tail(s.nu));
-      s.p = s.g.head(s.nx);
-      s.p.noalias() -= s.M.bottomLeftCorner(s.nu, s.nx).transpose() * s.tu;
-    } else {
-      s.p = s.g.head(s.nx);
-    }
+    const Stage* next = k + 1 < N ? &st_[k + 1] : nullptr;
+    if (s.kernel == 1) Kernel1::backward(s, next, x, n_, dy_);
+    else if (s.kernel == 2) Kernel2::backward(s, next, x, n_, dy_);
+    else KernelDyn::backward(s, next, x, n_, dy_);
   }
   if (N == 0) return;
-  st_[0].z.head(st_[0].nx) = L0_.solve(st_[0].p);
+  Stage& s0 = st_[0];
+  s0.z.head(s0.nx) = s0.p;
+  llt_solve_in_place(s0.L0, s0.z.head(s0.nx));
   for (int k = 0; k < N; ++k) {
     Stage& s = st_[k];
-    if (s.nu > 0) s.z.tail(s.nu) = s.tu - s.K * s.z.head(s.nx);
-    for (int a = 0; a < s.nz; ++a) x(s.var[a]) = s.z(a);
-    for (int j = 0; j < s.C.rows(); ++j) {
-      const int row = s.path[j];
-      x(n_ + row) = (s.C.row(j).dot(s.z) - b[row]) / dy_(row);
-    }
-    const int ns = static_cast<int>(s.dyn.size());
-    if (k + 1 < N) {
-      Stage& nx = st_[k + 1];
-      nx.z.head(nx.nx) = nx.p;  // the components without dynamics are fixed: P's row is the unit row
-      if (ns > 0) {
-        // x_{k+1} = (I + D P)^{-1} (F z + r + D p),  (I + D P)^{-1} = I - D^{1/2} S^{-1} D^{1/2} P
-        Vec v = s.F * s.z + s.lam + s.sq.cwiseAbs2().cwiseProduct(s.ps);
-        Vec xs = v - s.sq.cwiseProduct(s.Ls.solve(s.sq.cwiseProduct(s.Ps * v)));
-        Vec lam = s.ps - s.Ps * xs;
-        for (int i = 0; i < ns; ++i) {
-          nx.z(s.comp[i]) = xs(i);
-          x(n_ + s.dyn[i]) = lam(i) / s.e(i);
-        }
-      }
-    }
+    Stage* next = k + 1 < N ? &st_[k + 1] : nullptr;
+    if (s.kernel == 1) Kernel1::forward(s, next, x, n_, dy_);
+    else if (s.kernel == 2) Kernel2::forward(s, next, x, n_, dy_);
+    else KernelDyn::forward(s, next, x, n_, dy_);
   }
 }
 
@@ -313,21 +488,22 @@ void RiccatiKkt::solve(Eigen::VectorXd& x) {
 
 void RiccatiKkt::multiply(const Eigen::VectorXd& dx, const Eigen::VectorXd& dy, const Eigen::VectorXd& x,
                           Eigen::VectorXd& y) const {
+  // In stage form, from the blocks set_values() filled: the same base values as the patterns'.
   y.setZero(n_ + m_);
-  for (std::size_t e = 0; e < hmap_.size(); ++e) {
-    if (hmap_[e].stage < 0) continue;
-    const int r = hess_.rows[e], c = hess_.cols[e];
-    y(r) += hv_[e] * x(c);
-    if (r != c) y(c) += hv_[e] * x(r);
+  const int N = num_stages();
+  for (int k = N - 1; k >= 0; --k) {  // backwards: stage k adds its dynamics' term to x_{k+1}'s entries first
+    const Stage& s = st_[k];
+    const Stage* next = k + 1 < N ? &st_[k + 1] : nullptr;
+    if (s.kernel == 1) Kernel1::multiply(s, next, dx, dy, x, y, n_);
+    else if (s.kernel == 2) Kernel2::multiply(s, next, dx, dy, x, y, n_);
+    else KernelDyn::multiply(s, next, dx, dy, x, y, n_);
   }
-  for (std::size_t e = 0; e < jmap_.size(); ++e) {
-    if (jmap_[e].kind < 0) continue;
-    const int r = n_ + jac_.rows[e], c = jac_.cols[e];
-    y(r) += jv_[e] * x(c);
-    y(c) += jv_[e] * x(r);
+  for (int q = 0; q < num_extra_rows(); ++q) {
+    const int row = extra_[q];
+    y(n_ + row) = E_.row(q).dot(x.head(n_)) - dy(row) * x(n_ + row);
+    y.head(n_) += x(n_ + row) * E_.row(q).transpose();
   }
-  for (int i = 0; i < n_; ++i) y(i) += decoupled_[i] ? x(i) : dx(i) * x(i);
-  for (int j = 0; j < m_; ++j) y(n_ + j) -= decoupled_[n_ + j] ? x(n_ + j) : dy(j) * x(n_ + j);
+  for (int j : free_rows_) y(n_ + j) = -x(n_ + j);
 }
 
 }  // namespace tb::sqp

@@ -106,17 +106,17 @@ void SqpRun::fill(SolveSummary& s) {
   s.lambda = (it.lambda.array() * it.sc.array() / it.sf).matrix();
   s.z_l = zl / it.sf;
   s.z_u = zu / it.sf;
-  const SparseKkt& kkt = step_.kkt();
+  const KktSolver& kkt = step_.kkt();
   s.t_linalg_s = kkt.seconds();
   const StepComputation::Stats& q = step_.stats();
   const FilterLineSearch::Stats& l = ls_.stats();
   char buf[640];
   std::snprintf(buf, sizeof buf,
-                "qps %ld (%ld on the predicted active set), qp iterations %ld, factorizations %ld, solves %ld, nnz(K) %d, "
-                "nnz(L) %d, line-search trials %ld, soc %ld/%ld, steering %ld, restoration %ld, qp retries %ld, "
+                "qps %ld (%ld on the predicted active set), qp iterations %ld, factorizations %ld, solves %ld, %s, "
+                "line-search trials %ld, soc %ld/%ld, steering %ld, restoration %ld, qp retries %ld, "
                 "multipliers dropped from the Hessian %ld, t_qp %.4f s",
-                q.qp_solves, q.qp_predicted, q.qp_iterations, kkt.factorizations(), kkt.solves(), kkt.nnz_K(),
-                kkt.nnz_L(), l.trials + restoration_trials_, l.soc_accepted, l.soc_tried, steering_, restoration_steps_,
+                q.qp_solves, q.qp_predicted, q.qp_iterations, kkt.factorizations(), kkt.solves(), kkt.describe().c_str(),
+                l.trials + restoration_trials_, l.soc_accepted, l.soc_tried, steering_, restoration_steps_,
                 q.qp_retries, q.zeroed, q.t_qp);
   s.message = s.message.empty() ? std::string(buf) : s.message + "; " + buf;
 }

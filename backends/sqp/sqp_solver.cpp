@@ -75,8 +75,15 @@ std::vector<OptionSpec> sqp_option_specs() {
   ord.type = OptionSpec::Type::kChoice;
   ord.choices = {"dual_first", "amd"};
   ord.default_value = ordering_name(defaults.ordering);
-  ord.meaning = "fill-reducing ordering of the KKT matrix: CAMD with the constraint rows first, or plain AMD";
+  ord.meaning = "fill-reducing ordering of the KKT matrix (ldl): CAMD with the constraint rows first, or plain AMD";
   specs.push_back(ord);
+  OptionSpec ls;
+  ls.name = "qp_linear_solver";
+  ls.type = OptionSpec::Type::kChoice;
+  ls.choices = {"riccati", "ldl"};
+  ls.default_value = defaults.qp_linear_solver == sqp::QpLinearSolver::kLdl ? "ldl" : "riccati";
+  ls.meaning = "the QP's Newton systems: sparse LDL, or a Riccati recursion over the NLP's stages where it offers a stage view (else LDL)";
+  specs.push_back(ls);
   return specs;
 }
 
@@ -92,6 +99,9 @@ SqpOptions with_backend_options(SqpOptions o, const BackendOptions& given) {
   });
   const auto ord = given.find("ordering");
   if (ord != given.end()) o.ordering = ord->second == "amd" ? sqp::KktOrdering::kAmd : sqp::KktOrdering::kDualFirst;
+  const auto ls = given.find("qp_linear_solver");
+  if (ls != given.end())
+    o.qp_linear_solver = ls->second == "ldl" ? sqp::QpLinearSolver::kLdl : sqp::QpLinearSolver::kRiccati;
   return o;
 }
 
@@ -103,8 +113,11 @@ class SqpSolver final : public Solver {
   std::string linear_solver(const BackendOptions& options) const override {
     const auto it = options.find("ordering");
     const bool amd = it != options.end() ? it->second == "amd" : o_.ordering == sqp::KktOrdering::kAmd;
-    return std::string("SuiteSparse LDL (sparse LDL^T of the QP's KKT matrix, ") +
-           (amd ? "AMD ordering" : "CAMD ordering, constraint rows first") + "; no BLAS)";
+    const auto ls = options.find("qp_linear_solver");
+    const bool ldl = ls != options.end() ? ls->second == "ldl" : o_.qp_linear_solver == sqp::QpLinearSolver::kLdl;
+    const std::string sparse = std::string("SuiteSparse LDL (sparse LDL^T of the QP's KKT matrix, ") +
+                               (amd ? "AMD ordering" : "CAMD ordering, constraint rows first") + "; no BLAS)";
+    return ldl ? sparse : "Riccati recursion over the stages (Eigen, no BLAS) where the NLP offers a stage view, else " + sparse;
   }
 
   SolveSummary solve(Nlp& inner, const SolverOptions& options) override {

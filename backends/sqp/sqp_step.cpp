@@ -22,7 +22,8 @@ void StepComputation::setup(const SqpIterate& it, const SolverOptions& so, const
 
   QpOptions qpo = o.qp;
   if (so.print_level > 1) qpo.print_level = so.print_level - 1;
-  qp_solver_.analyze(it.n, it.m, hp, jp, it.fixed, it.free_row, o.ordering, qpo);
+  qp_solver_.analyze(it.n, it.m, hp, jp, it.fixed, it.free_row, o.ordering, qpo, o.qp_linear_solver,
+                     it.nlp.stage_layout());
   hv_.resize(hp.nnz());
   zero_h_.setZero(hp.nnz());
   qp_.n = it.n;

@@ -47,7 +47,7 @@ class StepComputation {
 
   double delta_last() const { return delta_last_; }
   const Stats& stats() const { return stats_; }
-  const SparseKkt& kkt() const { return qp_solver_.kkt(); }
+  const KktSolver& kkt() const { return qp_solver_.kkt(); }
 
  private:
   const SqpOptions* o_ = nullptr;

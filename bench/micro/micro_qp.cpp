@@ -1,6 +1,7 @@
 // throwbench-micro: one QP of the custom SQP (backends/sqp/sqp_qp.hpp): the elastic QP of its first iteration
 // on paper-a2 ((26), RK4, exact Hessian at the start point), solved by the primal-dual interior-point
 // method; the symbolic analysis is done once, outside the timing, as the SQP does once per NLP.
+// Argument: 0 the sparse LDL^T of the Newton matrix, 1 the Riccati recursion over the stage view.
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -49,7 +50,9 @@ void BM_SqpQp_paper_a2(benchmark::State& st) {
 
   sqp::InteriorPointQp solver;
   sqp::QpOptions options;
-  solver.analyze(n, m, hp, jp, fixed, free_row, sqp::KktOrdering::kDualFirst, options);
+  const bool riccati = st.range(0) == 1;
+  solver.analyze(n, m, hp, jp, fixed, free_row, sqp::KktOrdering::kDualFirst, options,
+                 riccati ? sqp::QpLinearSolver::kRiccati : sqp::QpLinearSolver::kLdl, nlp.stage_layout());
   sqp::QpResult r;
   for (auto _ : st) {
     double delta_last = 0;
@@ -59,8 +62,10 @@ void BM_SqpQp_paper_a2(benchmark::State& st) {
   st.counters["ip_iterations"] = r.iterations;
   st.counters["n"] = n;
   st.counters["m"] = m;
-  st.SetLabel(sqp::to_string(r.status));
+  st.counters["factorizations"] = benchmark::Counter(static_cast<double>(solver.kkt().factorizations()),
+                                                      benchmark::Counter::kAvgIterations);
+  st.SetLabel(sqp::to_string(r.status) + ", " + solver.kkt().describe());
 }
-BENCHMARK(BM_SqpQp_paper_a2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SqpQp_paper_a2)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace

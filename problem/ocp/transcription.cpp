@@ -344,9 +344,11 @@ MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
       const int own = (d.stage[i].balance ? 2 : 0) + d.stage[i].subpoints * d.subpoint_rows(i);
       for (int r = 0; r < own; ++r) st.path.push_back(d.row_defect(i) + 6 + r);
     }
-    if (d.row_ballistic >= 0) d.layout.extra_rows.push_back(d.row_ballistic);
+    // the event rows depend on one knot each: path rows of its stage (a bordered extra row would leave the
+    // stage recursion blind to the curvature they remove, backends/sqp/sqp_riccati.hpp)
+    if (d.row_ballistic >= 0) d.layout.stages[d.k].path.push_back(d.row_ballistic);
     if (d.row_final_velocity >= 0)
-      for (int r = 0; r < 3; ++r) d.layout.extra_rows.push_back(d.row_final_velocity + r);
+      for (int r = 0; r < 3; ++r) d.layout.stages[N_].path.push_back(d.row_final_velocity + r);
   }
 
   // ---- default start point: x_init (else x_final, else the box midpoint) held at rest, u = 0, clipped

@@ -41,7 +41,8 @@ namespace tb {
 ///
 /// Stage view (stage_layout(), backends/nlp/stage_view.hpp): stage i < N is (x_i, u_i) with the 6 defect
 /// rows of interval i as its dynamics and its balance and sub-point rows as path rows; stage N is x_N
-/// alone; the ballistic and final-velocity rows are the extra rows. It is offered only when no stage has
+/// alone; the ballistic row g(x_k) is a path row of stage k, the final-velocity rows of stage N (each
+/// depends on one knot); there are no extra rows. It is offered only when no stage has
 /// interval-end balance rows (they couple u_i with x_{i+1}, outside the stage form): nullptr then.
 ///
 /// Phi_i, b(x_i, u_i) and the sub-points (and their first derivatives) are cached per interval, keyed by

@@ -40,16 +40,20 @@ TEST(StageView, PaperA2CoarseCoversEveryEntry) {
     EXPECT_EQ(s.nu, 3);
     EXPECT_EQ(s.dyn, 8 * i);
     EXPECT_EQ(s.ndyn, 6);
-    ASSERT_EQ(s.path.size(), 2u);
+    ASSERT_EQ(s.path.size(), i == 8 ? 3u : 2u);  // the release knot's stage also holds the ballistic row
     EXPECT_EQ(s.path[0], 8 * i + 6);
+    EXPECT_EQ(s.path[1], 8 * i + 7);
   }
   EXPECT_EQ(l->stages[N].x, 9 * N);
   EXPECT_EQ(l->stages[N].nu, 0);
   EXPECT_EQ(l->stages[N].ndyn, 0);
-  EXPECT_TRUE(l->stages[N].path.empty());
-  // the ballistic row and qd_N = 0, the last 4 rows
-  ASSERT_EQ(l->extra_rows.size(), 4u);
-  for (int r = 0; r < 4; ++r) EXPECT_EQ(l->extra_rows[r], nlp.num_constraints() - 4 + r);
+  // the ballistic row (one knot: the release knot k = 8) and qd_N = 0, the last 4 rows, as path rows
+  const int m = nlp.num_constraints();
+  ASSERT_EQ(l->stages[8].path.size(), 3u);
+  EXPECT_EQ(l->stages[8].path[2], m - 4);
+  ASSERT_EQ(l->stages[N].path.size(), 3u);
+  for (int r = 0; r < 3; ++r) EXPECT_EQ(l->stages[N].path[r], m - 3 + r);
+  EXPECT_TRUE(l->extra_rows.empty());
 }
 
 TEST(StageView, SubpointRowsArePathRows) {
@@ -73,7 +77,7 @@ TEST(StageView, CheckNamesTheFirstViolation) {
   const MultipleShootingNlp nlp(make_ocp_26(coarse("paper-a2", 0.25)), rk4);
   const StageLayout good = *nlp.stage_layout();
   StageLayout l = good;
-  l.extra_rows.pop_back();
+  l.stages.back().path.pop_back();
   EXPECT_NE(check(nlp, l).find("not listed"), std::string::npos) << check(nlp, l);
   l = good;
   l.stages[1].path.push_back(l.stages[0].path[0]);
