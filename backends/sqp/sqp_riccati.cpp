@@ -266,8 +266,23 @@ struct RiccatiStageKernel {
       // G^{-1} explicitly: the solves then take two small products instead of triangular solves
       W.setIdentity();
       llt_solve_in_place(L, W);
-      Pt = -(dinv.asDiagonal() * W * dinv.asDiagonal());
-      Pt.diagonal() += dinv;
+      // P~ = (P^{-1} + D)^{-1} = Y^T Y, Y = R^{-1} L_P^T, R R^T = I + L_P^T D L_P (L_P L_P^T = P) when P
+      // is positive definite: a product, no cancellation, so P~ keeps its digits whether D is tiny
+      // (equality rows, D^{-1} ~ 1e10: the G form below loses eps |D^{-1}| to cancellation) or P carries
+      // barrier terms of 1e16. Otherwise (the tail alone not convex) the G form, exact as well.
+      const Eigen::LLT<MS> lp(Ps);
+      if (lp.info() == Eigen::Success) {
+        const MS LP = lp.matrixL();
+        MS T = LP.transpose() * sq.cwiseAbs2().asDiagonal() * LP;
+        T.diagonal().array() += 1.0;
+        const Eigen::LLT<MS> lr(T);
+        MS Y = LP.transpose();
+        lr.matrixL().solveInPlace(Y);
+        Pt.noalias() = Y.transpose() * Y;
+      } else {
+        Pt = -(dinv.asDiagonal() * W * dinv.asDiagonal());
+        Pt.diagonal() += dinv;
+      }
       const Eigen::Map<const MSZ> F(s.F.data(), ns, nz);
       // lazy (coefficient-based) products: for these sizes Eigen would otherwise take its GEMM path
       const MSZ PtF = Pt.lazyProduct(F);
@@ -284,9 +299,10 @@ struct RiccatiStageKernel {
       llt_solve_in_place(Luu, Muinv);
       Eigen::Map<MUX> K(s.K.data(), nu, nx);
       K.noalias() = Muinv.lazyProduct(M.template block<NU, NX>(nx, 0, nu, nx));
-      P.noalias() -= M.template block<NU, NX>(nx, 0, nu, nx).transpose() * K;
-      const MX Psym = 0.5 * (P + P.transpose());
-      P = Psym;
+      // P -= (L_uu^{-1} M_ux)^T (L_uu^{-1} M_ux): symmetric by construction, no explicit inverse
+      Eigen::Matrix<double, NU, NX> Y = M.template block<NU, NX>(nx, 0, nu, nx);
+      Luu.template triangularView<Eigen::Lower>().solveInPlace(Y);
+      P.noalias() -= Y.transpose() * Y;
     }
     return 0;
   }

@@ -11,10 +11,13 @@
 // W = L^{-1} D^{1/2} P, L L^T = I + D^{1/2} P D^{1/2}, was tried first: its rounding is of the order
 // eps |P|, and P carries the barrier terms of active bounds (1e16 near a QP's solution), which left the
 // refinement short of the QP's tolerance (27 interior-point iterations instead of 19 on paper-a2's
-// first QP); through G the rounding is of the order eps |D^{-1}|. The path rows
+// first QP); through G the rounding is of the order eps |D^{-1}|, which the tiny D of equality rows makes
+// large (a wrong inertia verdict on paper-a2). So where P has a Cholesky factor L_P, P~ = Y^T Y with
+// Y = R^{-1} L_P^T, R R^T = I + L_P^T D L_P: a product, accurate in both regimes; the G form otherwise.
+// G and G^{-1} serve the solves either way. The path rows
 // (inequalities, -D_j their diagonal weight) condense into the stage: C^T D^{-1} C. Then
 //   M_k = s H_k + diag(dx) + C_k^T D_c^{-1} C_k + F_k^T P~ F_k,   u eliminated by the Cholesky factor of M_uu,
-//   P_k = M_xx - M_xu M_uu^{-1} M_ux,   down to P_0 (Cholesky factor: x_0).
+//   P_k = M_xx - Y_u^T Y_u, Y_u = L_uu^{-1} M_ux,   down to P_0 (Cholesky factor: x_0).
 // An extra row whose entries all lie in one stage is condensed there like a path row. The others
 // (coupling stages) are bordered: S_e = D_e + E K_s^{-1} E^T (one stage solve per extra row and
 // factorization) and its Cholesky factor.

@@ -213,6 +213,47 @@ TEST(SqpRiccati, InertiaVerdictFollowsTheDenseEigenvalues) {
   }
 }
 
+// K of x_1 = b u_0 with a tiny D (an equality row: D = 1e-12) and the u_0 curvature -h that only the
+// dynamics' P~ b^2 compensates: M_uu = -h + b^2 p / (1 + p D). With h = P~ b^2 -/+ 1e-6 the inertia is
+// right / wrong, decided by the dense eigenvalues (the smallest |eigenvalue| is ~1e-6, far above
+// eps |K|); the former P~ = D^{-1} - D^{-1} G^{-1} D^{-1} lost eps D^{-1} = 2e-4 to cancellation there.
+// (The dual-first LDL, the Cholesky factorization of H + A^T D^{-1} A, loses as much on this K: its
+// verdict here is rounding, so it is not asserted.)
+TEST(SqpRiccati, TinyDynamicsWeightAtTheInertiaBoundary) {
+  StageLayout layout;
+  layout.stages.resize(2);
+  layout.stages[0].x = 0, layout.stages[0].nx = 1, layout.stages[0].u = 1, layout.stages[0].nu = 1;
+  layout.stages[0].dyn = 0, layout.stages[0].ndyn = 1;
+  layout.stages[1].x = 2, layout.stages[1].nx = 1, layout.stages[1].u = 3, layout.stages[1].nu = 0;
+  const double b = 1.3, p = 0.7, D = 1e-12;
+  const double pt = p / (1 + p * D);
+  Sparsity h, a;
+  h.rows = {0, 1, 2}, h.cols = {0, 1, 2};
+  a.rows = {0, 0}, a.cols = {1, 2};
+  const std::vector<double> av = {-b, 1.0};
+  const VectorXd dx = VectorXd::Zero(3), dy = VectorXd::Constant(1, D);
+  for (double margin : {1e-6, -1e-6}) {
+    const std::vector<double> hv = {1.0, -(pt * b * b - margin), p};
+    MatrixXd K = MatrixXd::Zero(4, 4);
+    for (int i = 0; i < 3; ++i) K(i, i) = hv[i];
+    K(3, 1) = K(1, 3) = av[0];
+    K(3, 2) = K(2, 3) = av[1];
+    K(3, 3) = -D;
+    const Eigen::SelfAdjointEigenSolver<MatrixXd> es(K, Eigen::EigenvaluesOnly);
+    const double tol = 4 * 2.2e-16 * es.eigenvalues().cwiseAbs().maxCoeff();
+    ASSERT_GT(es.eigenvalues().cwiseAbs().minCoeff(), 1e3 * tol);  // the dense verdict is not rounding
+    const bool right = right_inertia(K, 3, 1);
+    ASSERT_EQ(right, margin > 0);
+    RiccatiKkt r;
+    std::string why;
+    ASSERT_TRUE(r.analyze(3, 1, h, a, {}, {}, layout, &why)) << why;
+    r.set_values(hv.data(), 1.0, av.data());
+    Inertia in;
+    ASSERT_TRUE(r.factor(dx, dy, &in));
+    EXPECT_EQ(in.positive == 3 && in.negative == 1, right) << "margin " << margin;
+  }
+}
+
 TEST(SqpRiccati, LongHorizonMatchesTheSparseLdl) {
   const StageQp q(720, 6, 3, 2, 4, 7);
   RiccatiKkt r = q.riccati();
