@@ -83,5 +83,23 @@ TEST(SubpointsHeavy, AggressiveC2S2MarginDipBeforeTheEndRowNeedsItsFilesSubpoint
   EXPECT_LT(f11, f1 * (1 + 1e-4));
 }
 
+// Many active rows (balance at interval ends and at 3 sub-points: about a thousand active columns): the
+// least-squares multipliers of the verified rule need 41 rounds at the SQP's converged point. With 30 the
+// loop stopped early and read stationarity 0.24 at a point whose own is below 1e-7, so nlp_solved was false.
+TEST(SubpointsHeavy, ManyActiveRowsStillVerifiedAtTheSolversPoint) {
+  Scenario s = load_scenario("aggressive-c1-s2");
+  s.constraints_at_interval_end = true;
+  s.constraints_at_subpoints = 3;
+  RunConfig c;
+  c.backend = "sqp";
+  c.solver.time_limit_s = 300;
+  c.integrator_options = s.integrator_options;
+  const PipelineResult r = run_pipeline(s, c);
+  ASSERT_EQ(r.nlps.size(), 1u);
+  EXPECT_TRUE(r.nlp_solved) << human_summary(r);
+  EXPECT_LT(r.nlps.front().verified.dual_inf, 1e-6) << human_summary(r);
+  EXPECT_LT(r.nlps.front().verified.primal_inf, 1e-6) << human_summary(r);
+}
+
 }  // namespace subpoints_heavy
 }  // namespace tb
