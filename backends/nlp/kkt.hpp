@@ -22,11 +22,12 @@ struct KktOptions {
   /// Ipopt's s_max for scaling the dual infeasibility (Ipopt implementation paper, eq. 5).
   double s_max = 100.0;
   /// Least-squares multipliers: at most this many active-set rounds (one sparse factorization each) of
-  /// the sign-constrained least-squares loop; the multipliers of the last round are used. 100: with the
-  /// balance rows at interval ends and at sub-points about a thousand rows are active, and a converged
-  /// point may need tens of rounds (aggressive-c1-s2 with 3 sub-points: 41 at 1013 active columns; cut at
-  /// 30, its stationarity read 0.24 where the point's own is 8e-8; docs/decisions.md).
-  int max_ls_rounds = 100;
+  /// the sign-constrained least-squares loop; the multipliers of the last round are used. 300: with the
+  /// balance rows at interval ends and at sub-points a thousand rows are active and a point may need
+  /// hundreds of rounds (measured: 80 at aggressive-c1-s2's converged point with 3 sub-points, up to 234 at
+  /// aggressive-c2-s2's iterates; cut at 30, that converged point read stationarity 0.24 where its own is
+  /// 8e-8; docs/decisions.md).
+  int max_ls_rounds = 300;
   /// Tikhonov term added to the column-scaled normal equations (unit diagonal), removed again by
   /// iterative refinement where the active columns are independent.
   double ls_regularization = 1e-10;

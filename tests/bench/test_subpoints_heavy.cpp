@@ -84,7 +84,7 @@ TEST(SubpointsHeavy, AggressiveC2S2MarginDipBeforeTheEndRowNeedsItsFilesSubpoint
 }
 
 // Many active rows (balance at interval ends and at 3 sub-points: about a thousand active columns): the
-// least-squares multipliers of the verified rule need 41 rounds at the SQP's converged point. With 30 the
+// least-squares multipliers of the verified rule need 80 rounds at the SQP's converged point. With 30 the
 // loop stopped early and read stationarity 0.24 at a point whose own is below 1e-7, so nlp_solved was false.
 TEST(SubpointsHeavy, ManyActiveRowsStillVerifiedAtTheSolversPoint) {
   Scenario s = load_scenario("aggressive-c1-s2");
