@@ -14,6 +14,7 @@
 #include "integrators/rk4.hpp"
 #include "problem/ocp/scenario.hpp"
 #include "problem/ocp/transcription.hpp"
+#include "tests/backends/dense_newton_matrix.hpp"
 
 namespace tb::test_sqp_riccati {
 namespace {
@@ -99,24 +100,7 @@ struct StageQp {
   }
 
   MatrixXd dense() const {
-    MatrixXd K = MatrixXd::Zero(n + m, n + m);
-    for (int k = 0; k < h.nnz(); ++k) {
-      K(h.rows[k], h.cols[k]) += s * hv[k];
-      if (h.rows[k] != h.cols[k]) K(h.cols[k], h.rows[k]) += s * hv[k];
-    }
-    for (int k = 0; k < a.nnz(); ++k) K(n + a.rows[k], a.cols[k]) += av[k], K(a.cols[k], n + a.rows[k]) += av[k];
-    for (int i = 0; i < n; ++i) K(i, i) += dx(i);
-    for (int j = 0; j < m; ++j) K(n + j, n + j) = -dy(j);
-    auto decouple = [&](int r, double d) {
-      K.row(r).setZero();
-      K.col(r).setZero();
-      K(r, r) = d;
-    };
-    for (int i = 0; i < n; ++i)
-      if (fixed[i]) decouple(i, 1.0);
-    for (int j = 0; j < m; ++j)
-      if (free_row[j]) decouple(n + j, -1.0);
-    return K;
+    return test_dense_newton::dense_newton_matrix(n, m, h, hv, s, a, av, dx, dy, fixed, free_row);
   }
 
   RiccatiKkt riccati() const {
