@@ -10,9 +10,9 @@
 //     backends/sqp/sqp_bfgs.hpp, for HessianMode::kQuasiNewton or when the NLP has no Hessian), plus
 //     delta I from the inertia correction inside the QP solver (backends/sqp/sqp_qp.hpp).
 //  3. The QP: elastic (Sl1QP) form, solved by a primal-dual interior-point method whose Newton
-//     systems are sparse LDL^T factorizations (SuiteSparse LDL, CAMD ordering computed once per NLP),
-//     or with qp_linear_solver = "riccati" a Riccati recursion over the stages where the NLP offers a
-//     stage view (Nlp::stage_layout(), backends/sqp/sqp_riccati.hpp).
+//     systems are solved by a Riccati recursion over the stages where the NLP offers a stage view
+//     (Nlp::stage_layout(), backends/sqp/sqp_riccati.hpp), else (or with qp_linear_solver = "ldl") by
+//     sparse LDL^T factorizations (SuiteSparse LDL, CAMD ordering computed once per NLP).
 //     The elastic weight is nu_qp = max(nu_qp_factor * max(1, ||grad f||_inf), 10 ||lambda||_inf),
 //     so the elastic variables stay at zero wherever the linearized constraints can be met. Where
 //     they cannot (steering, after Byrd, Nocedal & Waltz 2008): the best achievable linearized
@@ -58,9 +58,9 @@ namespace tb {
 struct SqpOptions {
   sqp::QpOptions qp;                                 ///< interior-point QP solver settings
   sqp::KktOrdering ordering = sqp::KktOrdering::kDualFirst;  ///< fill-reducing ordering of the KKT matrix (ldl)
-  /// the QP's Newton systems: sparse LDL, or (riccati) a Riccati recursion over the NLP's stage view where it
-  /// offers one (docs/decisions.md, "Stage view and the Riccati QP", says why not yet the default)
-  sqp::QpLinearSolver qp_linear_solver = sqp::QpLinearSolver::kLdl;
+  /// the QP's Newton systems: (riccati) a Riccati recursion over the NLP's stage view where it offers one, else
+  /// the sparse LDL; or (ldl) always the sparse LDL (docs/decisions.md, "The Riccati recursion as the default")
+  sqp::QpLinearSolver qp_linear_solver = sqp::QpLinearSolver::kRiccati;
   double backtrack = 0.5;          ///< step-length reduction factor per rejected trial
   bool second_order_correction = true;  ///< try a second-order correction when the full step is rejected
   double nu_qp_factor = 1e3;       ///< elastic weight floor relative to max(1, ||grad f||_inf)
