@@ -63,7 +63,9 @@ class Runner {
     run.nnz_jacobian = nlp.jacobian_sparsity().nnz();
     run.nnz_hessian = nlp.hessian_sparsity().nnz();
 
-    SolverOptions options = r_.config.solver;
+    const SolveSummary* warm = r_.config.warm_start.empty() ? nullptr : &r_.config.warm_start[index];
+    SolverOptions options = start_of_solve(nlp, r_.config.solver, start_state, warm,
+                                           "warm_start[" + std::to_string(index) + "] (" + run.nlp + ")");
     if (deadline_ != SteadyClock::time_point::max())  // what is left of the run's budget (1 ms: it stops at once)
       options.time_limit_s = std::min(
           options.time_limit_s,
@@ -75,34 +77,6 @@ class Runner {
         last = t;
         std::fprintf(stderr, "%s\n", heartbeat_line(nlp_name, it, t).c_str());
       };
-    options.w0.resize(0);
-    options.lambda0.resize(0);
-    options.z_l0.resize(0);
-    options.z_u0.resize(0);
-    if (start_state) {
-      Eigen::VectorXd w_l(n), w_u(n), g_l(m), g_u(m), w0(n);
-      nlp.bounds(w_l, w_u, g_l, g_u);
-      Vec6 x = *start_state;
-      x.tail<3>().setZero();
-      for (int i = 0; i <= nlp.num_intervals(); ++i) w0.segment<6>(nlp.x_index(i)) = x;
-      for (int i = 0; i < nlp.num_intervals(); ++i) w0.segment<3>(nlp.u_index(i)).setZero();
-      nlp.set_initial_guess(w0.cwiseMax(w_l).cwiseMin(w_u));
-    }
-    if (!r_.config.warm_start.empty()) {
-      const SolveSummary& ws = r_.config.warm_start[index];
-      const std::string where = "warm_start[" + std::to_string(index) + "] (" + run.nlp + ")";
-      if (ws.w.size() != n)
-        throw std::invalid_argument(where + ": w has " + std::to_string(ws.w.size()) + " entries, the NLP " +
-                                    std::to_string(n));
-      nlp.set_initial_guess(ws.w);
-      options.w0 = ws.w;
-      // Multipliers only when all of them fit (a primal-only warm start otherwise).
-      if (ws.lambda.size() == m && ws.z_l.size() == n && ws.z_u.size() == n) {
-        options.lambda0 = ws.lambda;
-        options.z_l0 = ws.z_l;
-        options.z_u0 = ws.z_u;
-      }
-    }
 
     run.setup_wall_s = setup.wall_s();
     run.setup_cpu_s = setup.cpu_s();
@@ -166,6 +140,40 @@ class Runner {
 };
 
 }  // namespace
+
+SolverOptions start_of_solve(MultipleShootingNlp& nlp, const SolverOptions& base,
+                             const std::optional<Vec6>& start_state, const SolveSummary* warm,
+                             const std::string& where) {
+  const int n = nlp.num_variables(), m = nlp.num_constraints();
+  SolverOptions options = base;
+  options.w0.resize(0);
+  options.lambda0.resize(0);
+  options.z_l0.resize(0);
+  options.z_u0.resize(0);
+  if (start_state) {
+    Eigen::VectorXd w_l(n), w_u(n), g_l(m), g_u(m), w0(n);
+    nlp.bounds(w_l, w_u, g_l, g_u);
+    Vec6 x = *start_state;
+    x.tail<3>().setZero();
+    for (int i = 0; i <= nlp.num_intervals(); ++i) w0.segment<6>(nlp.x_index(i)) = x;
+    for (int i = 0; i < nlp.num_intervals(); ++i) w0.segment<3>(nlp.u_index(i)).setZero();
+    nlp.set_initial_guess(w0.cwiseMax(w_l).cwiseMin(w_u));
+  }
+  if (warm) {
+    if (warm->w.size() != n)
+      throw std::invalid_argument(where + ": w has " + std::to_string(warm->w.size()) + " entries, the NLP " +
+                                  std::to_string(n));
+    nlp.set_initial_guess(warm->w);
+    options.w0 = warm->w;
+    // Multipliers only when all of them fit (a primal-only warm start otherwise).
+    if (warm->lambda.size() == m && warm->z_l.size() == n && warm->z_u.size() == n) {
+      options.lambda0 = warm->lambda;
+      options.z_l0 = warm->z_l;
+      options.z_u0 = warm->z_u;
+    }
+  }
+  return options;
+}
 
 std::string heartbeat_line(const std::string& nlp, const IterationRecord& it, double elapsed_s) {
   char buf[256];
@@ -264,16 +272,17 @@ OptionsByBackend check_options_by_backend(const OptionsByBackend& given, const s
 
 int pipeline_length(int approach) { return static_cast<int>(approach_nlps(approach).size()); }
 
-PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
-  PipelineResult r;
-  r.scenario = scenario;
-  r.config = config;
-  r.hessian_given = config.solver.hessian;
+namespace {
+// run_pipeline's checks of its input, which prepare_first_solve makes too: the scenario with config.goal, the
+// solver options, the number of warm-start solutions; the backend created and its options checked (into
+// *checked, canonical).
+std::unique_ptr<Solver> checked_run(const Scenario& scenario, const RunConfig& config, Scenario& s,
+                                    BackendOptions& checked) {
+  s = scenario;
   if (config.goal) {
     check_goal(scenario, *config.goal, "goal");
-    r.scenario.goal = *config.goal;
+    s.goal = *config.goal;
   }
-  const Scenario& s = r.scenario;
   std::string error;
   if (!config.solver.IsValid(&error)) throw std::invalid_argument("solver options: " + error);
   check_tolerance(config.solver.tol, "solver options: tol");
@@ -284,10 +293,36 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
                                 std::to_string(num_nlps) + " NLPs");
   std::unique_ptr<Solver> solver = create_solver(config.backend);
   try {
-    r.config.solver.backend = solver->check_options(config.solver.backend);
+    checked = solver->check_options(config.solver.backend);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(std::string("options: ") + e.what());
   }
+  return solver;
+}
+}  // namespace
+
+FirstSolve prepare_first_solve(const Scenario& scenario, const RunConfig& config) {
+  FirstSolve f;
+  BackendOptions checked;
+  f.solver = checked_run(scenario, config, f.scenario, checked);
+  f.integrator = create_integrator(config.integrator, config.integrator_options);
+  const ApproachNlp& a = approach_nlps(f.scenario.approach).front();
+  f.nlp = std::make_unique<MultipleShootingNlp>(a.make(f.scenario, f.scenario.x_init), *f.integrator);
+  SolverOptions base = config.solver;
+  base.backend = checked;
+  const std::optional<Vec6> start = a.start_at_x_init ? std::optional<Vec6>(f.scenario.x_init) : std::nullopt;
+  f.options = start_of_solve(*f.nlp, base, start, config.warm_start.empty() ? nullptr : &config.warm_start.front(),
+                             "warm_start[0] (" + a.name + ")");
+  return f;
+}
+
+PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
+  PipelineResult r;
+  r.config = config;
+  r.hessian_given = config.solver.hessian;
+  std::unique_ptr<Solver> solver = checked_run(scenario, config, r.scenario, r.config.solver.backend);
+  const Scenario& s = r.scenario;
+  const int num_nlps = pipeline_length(s.approach);
   std::unique_ptr<Integrator> integrator = create_integrator(config.integrator, config.integrator_options);
 
   r.status = Termination::kSuccess;

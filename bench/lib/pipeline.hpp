@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -192,5 +193,29 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config);
 /// refine_levels listing the substeps of every level tried and wall_s / cpu_s summed over the levels.
 /// Throws std::invalid_argument unless max_levels >= 1 and, for max_levels > 1, the integrator is rk4.
 PipelineResult run_pipeline_refined(const Scenario& scenario, const RunConfig& config, int max_levels);
+
+/// The start of one NLP's solve as run_pipeline makes it: `base` without its warm-start vectors; with
+/// `start_state`, the NLP's initial guess holds that state at rest at every knot, zero inputs, clipped into the
+/// bounds; with `warm`, its primal point is the initial guess and w0, and its multipliers lambda0, z_l0, z_u0
+/// when all their sizes fit (primal only otherwise). Throws std::invalid_argument("<where>: w has ...") when
+/// warm's w does not fit the NLP.
+SolverOptions start_of_solve(MultipleShootingNlp& nlp, const SolverOptions& base,
+                             const std::optional<Vec6>& start_state, const SolveSummary* warm,
+                             const std::string& where);
+
+/// The first NLP of a scenario's pipeline (Approach 2's only one) ready to be solved as run_pipeline solves it:
+/// the same checks of the configuration (goal, tolerance, options; std::invalid_argument as run_pipeline's),
+/// the same transcription, start point and config.warm_start[0] (start_of_solve), without the run's budget and
+/// heartbeat. `solver->solve(*nlp, options)` is then the call whose time run_pipeline records as the NLP's
+/// wall_s / cpu_s, without the set-up before it and the checks after it (throwbench-micro's solve
+/// benchmarks time it alone). Later NLPs of a pipeline are built from their predecessor's result.
+struct FirstSolve {
+  Scenario scenario;                          ///< with the goal used
+  std::unique_ptr<Integrator> integrator;     ///< config.integrator with config.integrator_options
+  std::unique_ptr<MultipleShootingNlp> nlp;   ///< integrates with *integrator
+  std::unique_ptr<Solver> solver;             ///< config.backend
+  SolverOptions options;                      ///< config.solver, backend options checked, start point set
+};
+FirstSolve prepare_first_solve(const Scenario& scenario, const RunConfig& config);
 
 }  // namespace tb

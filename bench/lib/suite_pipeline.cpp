@@ -75,6 +75,21 @@ Json scenario_json(const Scenario& s) {
           {"x_init", std::vector<double>(s.x_init.data(), s.x_init.data() + 6)}};
 }
 
+WarmStart warm_start_from(const Scenario& s, const RunConfig& cfg, double goal_offset) {
+  RunConfig prep = cfg;
+  prep.warm_start.clear();
+  prep.goal = cfg.goal.value_or(s.goal) + goal_offset;
+  const PipelineResult p = run_pipeline(s, prep);
+  WarmStart w;
+  w.source = WarmSource{*prep.goal, to_string(p.status), false};
+  w.nlp_solved = p.nlp_solved;
+  if (static_cast<int>(p.nlps.size()) == pipeline_length(s.approach)) {
+    for (const NlpRun& n : p.nlps) w.solutions.push_back(n.summary);
+    w.source.used = true;
+  }
+  return w;
+}
+
 RunRecord pipeline_run(const RunSpec& run, const Matrix& matrix, const std::string& run_dir) {
   const auto started = std::chrono::steady_clock::now();  // the run's budget covers its set-up too
   const Scenario s = scenario_for(run);
@@ -83,15 +98,10 @@ RunRecord pipeline_run(const RunSpec& run, const Matrix& matrix, const std::stri
   cfg.integrator_options = s.integrator_options;  // the scenario's (and its variant's) discretization
   std::optional<WarmSource> warm_source;
   if (run.warm_start) {
-    RunConfig prep = cfg;
-    prep.goal = cfg.goal.value_or(s.goal) + matrix.warm_goal_offset;
-    const PipelineResult p = run_pipeline(s, prep);
+    WarmStart w = warm_start_from(s, cfg, matrix.warm_goal_offset);
     cfg.budget_start = std::chrono::steady_clock::now();  // the source is untimed: the timed run's own budget
-    warm_source = WarmSource{*prep.goal, to_string(p.status), false};
-    if (static_cast<int>(p.nlps.size()) == pipeline_length(s.approach)) {
-      for (const NlpRun& n : p.nlps) cfg.warm_start.push_back(n.summary);
-      warm_source->used = true;
-    }
+    warm_source = w.source;
+    cfg.warm_start = std::move(w.solutions);
   }
   const PipelineResult r = run_pipeline(s, cfg);
   RunRecord record = make_run_record(r);

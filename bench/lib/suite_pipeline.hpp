@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "bench/lib/pipeline.hpp"
 #include "bench/lib/run_record.hpp"
@@ -24,6 +25,17 @@ RunConfig config_for(const RunSpec& run, const Matrix& matrix);
 /// the report's figures.
 nlohmann::json scenario_json(const Scenario& s);
 
+
+/// A warm run's start (the suite's warm_start = "warm"): `s` solved cold with `cfg` at its goal (cfg.goal, else
+/// the scenario's) + goal_offset, as run_pipeline solves it (untimed by the caller). `solutions` are its NLPs'
+/// solutions (primal and multipliers), one per NLP as RunConfig::warm_start takes them, when every NLP of the
+/// pipeline was attempted (source.used), else empty: the run then starts cold. nlp_solved: the source's verdict.
+struct WarmStart {
+  WarmSource source;
+  std::vector<SolveSummary> solutions;
+  bool nlp_solved = false;
+};
+WarmStart warm_start_from(const Scenario& s, const RunConfig& cfg, double goal_offset);
 
 /// Solves the run (a warm run first solves goal + warm_goal_offset cold, untimed, and starts from its
 /// solution), writes trajectory.csv, summary.json and history.csv into run_dir (output_results.hpp), and
