@@ -7,8 +7,9 @@ RESULTS.json: `throwbench-micro --benchmark_out=RESULTS.json --benchmark_out_for
 BM_Solve_paper_a2/* and BM_SolveScaling_paper_a2/* (scripts/solve_table.sh runs it). Prints, per benchmark, the
 median over its repetitions of the CPU time of the solve (Google Benchmark's process CPU time), of the NLP and
 QP iterations and of the time split (evaluations, linear algebra, the rest, as fractions of the solve's wall
-time), and for the scaling benchmarks the median CPU time per SQP iteration (and per QP iteration, every QP's)
-at each N with the least-squares slope of log(time per iteration) against log(N) per row. Repetitions that failed (an error, or a solution the
+time; they hold where cpu/wall, the solve's CPU over its wall time, is near 1), and for the scaling benchmarks
+the median CPU time per SQP iteration (and per QP iteration, every QP's) at each N with the least-squares slope
+of log(time per iteration) against log(N) per row. Repetitions that failed (an error, or a solution the
 verified rule does not accept) are counted apart and left out of the medians.
 """
 import json
@@ -51,8 +52,8 @@ def order(name):
     return (parts[0] != "BM_Solve_paper_a2", parts[0], row, parts[2] if n == 0 and len(parts) > 2 else "", n)
 
 
-def fmt(v):
-    return "" if math.isnan(v) else f"{v:g}"
+def fmt(v, spec="g"):
+    return "" if math.isnan(v) else format(v, spec)
 
 
 def slope(points):
@@ -79,8 +80,8 @@ def main(argv):
           f"{ctx.get('num_cpus', '?')} CPUs; medians over the repetitions; CPU = process CPU time of the solve")
     print()
     print("| benchmark | reps | CPU ms | solve_cpu_s ms | NLP it | QP it (history) | QP it (all) | CPU ms / it | eval | "
-          "linalg | rest | label |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "linalg | rest | cpu/wall | label |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     scaling = {}
     for name, entries in sorted(repetitions(doc).items(), key=lambda kv: order(kv[0])):
         good = [e for e in entries if not e.get("error_occurred") and e.get("verified", 1) == 1]
@@ -88,7 +89,7 @@ def main(argv):
         reps = f"{len(good)}" + (f" (+{bad} failed)" if bad else "")
         if not good:
             msg = next((e.get("error_message", "") for e in entries if e.get("error_occurred")), "not verified")
-            print(f"| {name} | {reps} | | | | | | | | | | {msg} |")
+            print(f"| {name} | {reps} | | | | | | | | | | | {msg} |")
             continue
         cpu = statistics.median([cpu_ms(e) for e in good])
         per_it = statistics.median([cpu_ms(e) / e["iterations"] for e in good if e.get("iterations", 0) > 0] or [math.nan])
@@ -97,6 +98,7 @@ def main(argv):
               f"{median(good, 'iterations'):g} | {median(good, 'qp_iterations'):g} | {fmt(median(good, 'qp_iterations_all'))} | "
               f"{per_it:.3f} | "
               f"{median(good, 'eval_frac'):.2f} | {median(good, 'linalg_frac'):.2f} | {median(good, 'rest_frac'):.2f} | "
+              f"{fmt(median(good, 'cpu_wall'), '.2f')} | "
               f"{'; '.join(labels)} |")
         m = re.match(r"BM_SolveScaling_paper_a2/([^/]+)/N:(\d+)$", name)
         if m and math.isfinite(per_it):

@@ -9,8 +9,8 @@
 # the slope of the SQP's time per iteration in N. Environment: CPU, FILTER (a --benchmark_filter regex
 # instead of the one above), OUT (the JSON file to keep; default a temporary one).
 set -euo pipefail
-cd "$(dirname "$0")/.."
-MICRO=${1:-build/release/bin/throwbench-micro}
+here=$(cd "$(dirname "$0")" && pwd)
+MICRO=${1:-$here/../build/release/bin/throwbench-micro}
 REPS=${2:-5}
 CPU=${CPU:-1}
 FILTER=${FILTER:-'^BM_Solve_paper_a2/(sqp_riccati|sqp_ldl|ipopt|ipopt_lm)/|^BM_SolveScaling_paper_a2/'}
@@ -25,4 +25,4 @@ fi
 nice -n 19 taskset -c "$CPU" "$MICRO" --benchmark_filter="$FILTER" --benchmark_repetitions="$REPS" \
   --benchmark_enable_random_interleaving=true --benchmark_report_aggregates_only=false \
   --benchmark_out="$json" --benchmark_out_format=json >&2
-/usr/bin/python3 scripts/solve_table.py "$json"
+/usr/bin/python3 "$here/solve_table.py" "$json"

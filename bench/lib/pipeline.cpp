@@ -273,9 +273,9 @@ OptionsByBackend check_options_by_backend(const OptionsByBackend& given, const s
 int pipeline_length(int approach) { return static_cast<int>(approach_nlps(approach).size()); }
 
 namespace {
-// run_pipeline's checks of its input, which prepare_first_solve makes too: the scenario with config.goal, the
-// solver options, the number of warm-start solutions; the backend created and its options checked (into
-// *checked, canonical).
+// run_pipeline's checks of its input, which prepare_first_solve makes too: `s` = the scenario with config.goal,
+// the solver options, the number of warm-start solutions; returns the backend, its options checked into
+// `checked` (canonical text).
 std::unique_ptr<Solver> checked_run(const Scenario& scenario, const RunConfig& config, Scenario& s,
                                     BackendOptions& checked) {
   s = scenario;

@@ -14,7 +14,8 @@
 // Counters: iterations (NLP), qp_iterations (summed over the SQP's history; 0 for the others),
 // qp_iterations_all (the SQP's: every QP it solved, from its summary's message), solve_cpu_s
 // (the summary's cpu_s), eval_frac / linalg_frac / rest_frac (t_eval_s, t_linalg_s and the rest as
-// fractions of the solve's wall_s: both clocks are the steady clock's), cpu_per_iter_s, N, objective and
+// fractions of the solve's wall_s: both clocks are the steady clock's), cpu_wall (cpu_s / wall_s: the split
+// holds where it is near 1, the CPU not shared), cpu_per_iter_s, N, objective and
 // verified (1 when nlp_solved's rule holds at the returned point).
 #include <benchmark/benchmark.h>
 
@@ -89,6 +90,7 @@ void time_solves(benchmark::State& st, const Scenario& s, const RunConfig& c) {
   st.counters["eval_frac"] = sum.t_eval_s / wall;
   st.counters["linalg_frac"] = sum.t_linalg_s / wall;
   st.counters["rest_frac"] = 1 - (sum.t_eval_s + sum.t_linalg_s) / wall;
+  st.counters["cpu_wall"] = sum.cpu_s / wall;  // well below 1: the process waited, and the split is blurred
   st.counters["N"] = f.scenario.N_t() + f.scenario.N_s();
   st.counters["objective"] = sum.objective;
   st.counters["verified"] = verified ? 1 : 0;
