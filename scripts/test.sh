@@ -2,8 +2,9 @@
 # Installs dependencies, builds, and runs every test through ctest, each build making only what it runs:
 #  1. the test build (build/asan: ASan + UBSan, warnings as errors): every test executable but the heavy
 #     ones (target tests_light), and every test but those labelled "heavy", among them the layering tests;
-#  2. the optimized build (build/release): the heavy test executables and throwbench (build preset
-#     "heavy"; throwbench-micro is built by scripts/demo.sh, not here), and the tests labelled "heavy"
+#  2. the optimized build (build/release): the heavy test executables, throwbench and throwbench-micro
+#     (build preset "heavy"; the benchmarks are built so that a change of an internal API they use fails
+#     here, not only in scripts/demo.sh), and the tests labelled "heavy"
 #     (paper-scale solves, e.g. dense SLSQP on 816 variables).
 # The two halves run side by side (HALVES=serial runs them one after the other): each alone leaves a core
 # idle for long stretches (the last link of a build, a minute-long heavy test), and no test reads a clock,
