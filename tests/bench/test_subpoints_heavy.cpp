@@ -1,7 +1,8 @@
 // Velocity bounds and balance at sub-points inside the intervals (optimized build only): aggressive-c1-s1,
 // whose arm reaches q2_dot's bound, solved with two RK4 substeps with and without sub-point rows (its file's
 // default: one); the plan's velocities checked on the exact flow of each interval from its planned knot
-// (Validation's fine grid).
+// (Validation's fine grid). Then the balance between knots of aggressive-c2-s2 and -c1-s2 at their files'
+// sub-points.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -99,6 +100,60 @@ TEST(SubpointsHeavy, ManyActiveRowsStillVerifiedAtTheSolversPoint) {
   EXPECT_TRUE(r.nlp_solved) << human_summary(r);
   EXPECT_LT(r.nlps.front().verified.dual_inf, 1e-6) << human_summary(r);
   EXPECT_LT(r.nlps.front().verified.primal_inf, 1e-6) << human_summary(r);
+}
+
+// aggressive-c1-s2 (Ipopt, warm started from its solution at 12.9 m, as the paper matrix's warm runs): a
+// better local optimum (f 9.91e6 against 11.7e6 cold) whose balance constraint is active on the last throwing
+// intervals. With the paper's rows at the knots and one sub-point (the old defaults), the rear margin falls
+// through each of intervals 72-79 to its end under the interval's own input (-4.74 N m, measured) and jumps
+// back at the next knot under the next input. The file's end rows and 7 sub-points hold it (-0.0037 N m on the
+// fine grid: the dip at 0.925 of interval 79 before its active end row); the SQP (its cold optimum, the balance
+// inactive) stays nlp_solved and consistent with them.
+TEST(SubpointsHeavy, AggressiveC1S2WarmOptimumNeedsTheFilesEndRowsAndSubpoints) {
+  const Scenario file = load_scenario("aggressive-c1-s2");
+  EXPECT_TRUE(file.constraints_at_interval_end);
+  EXPECT_EQ(file.constraints_at_subpoints, 7);
+  auto solve = [&](const std::string& backend, const Scenario& s, bool warm) {
+    RunConfig c;
+    c.backend = backend;
+    c.solver.time_limit_s = 300;
+    c.integrator_options = s.integrator_options;
+    if (warm) {
+      RunConfig source = c;
+      source.goal = s.goal - 0.1;
+      const PipelineResult from = run_pipeline(s, source);
+      EXPECT_TRUE(from.nlp_solved) << human_summary(from);
+      for (const NlpRun& n : from.nlps) c.warm_start.push_back(n.summary);
+    }
+    const PipelineResult r = run_pipeline(s, c);
+    std::printf("%s", human_summary(r).c_str());
+    return r;
+  };
+  Scenario old_defaults = file;
+  old_defaults.constraints_at_interval_end = false;
+  old_defaults.constraints_at_subpoints = 1;
+  const PipelineResult old_ipopt = solve("ipopt", old_defaults, true);
+  const PipelineResult ipopt = solve("ipopt", file, true);
+  const PipelineResult sqp = solve("sqp", file, false);
+  ASSERT_TRUE(old_ipopt.nlp_solved) << human_summary(old_ipopt);
+  ASSERT_TRUE(ipopt.nlp_solved) << human_summary(ipopt);
+  ASSERT_TRUE(sqp.nlp_solved) << human_summary(sqp);
+  // The old defaults: every knot inside the support (1.24 N m at least), the interval ends outside.
+  const Validation& a = old_ipopt.validation;
+  EXPECT_LT(a.min_margin_interval, -1.0);
+  EXPECT_GT(a.min_margin_knots, 0.0);
+  EXPECT_TRUE(a.knots_outside_support.empty());
+  EXPECT_GE(a.intervals_outside_support.size(), 5u);
+  ASSERT_FALSE(a.intervals_outside_support.empty());
+  EXPECT_EQ(a.intervals_outside_support.back(), old_ipopt.release_index - 1);
+  EXPECT_FALSE(old_ipopt.plan_consistent);
+  // The file's defaults: the same optimum, restricted; the margin within the tolerance.
+  EXPECT_GT(ipopt.validation.min_margin_interval, -0.5 * PlanTolerances{}.margin);
+  EXPECT_TRUE(ipopt.plan_consistent) << ipopt.plan_check;
+  const double f_old = old_ipopt.nlps.front().summary.objective, f = ipopt.nlps.front().summary.objective;
+  EXPECT_GT(f, f_old);
+  EXPECT_LT(f, f_old * (1 + 1e-3));
+  EXPECT_TRUE(sqp.plan_consistent) << sqp.plan_check;
 }
 
 }  // namespace subpoints_heavy
