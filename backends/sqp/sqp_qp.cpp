@@ -78,6 +78,7 @@ QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last, std::chron
   QpResult res;
   lin().set_values(qp.h_values, qp.sigma, qp.a_values);
   classify(qp);
+  warm_ = qp.warm && !alternate_start && qp.y0.size() == m_;
   // First the equality-constrained QP on the predicted face (one factorization), then the interior point.
   if (opt_.predict_active_set && !alternate_start && qp.delta_floor == 0 && qp.y0.size() == m_ &&
       solve_predicted(&res)) {
@@ -85,7 +86,7 @@ QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last, std::chron
     return res;
   }
   have_factor_ = false;
-  interior_point(delta_last, deadline, opt_.jump_start != alternate_start, res);
+  interior_point(delta_last, deadline, opt_.jump_start != alternate_start && !(warm_ && opt_.warm_point), res);
   finish(res, &x_.p, &x_.q);
   return res;
 }
@@ -96,7 +97,8 @@ QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last, std::chron
 void InteriorPointQp::interior_point(double* delta_last, std::chrono::steady_clock::time_point deadline,
                                      bool jump_start, QpResult& res) {
   const QpData& qp = *qp_;
-  initial_point();
+  if (warm_ && opt_.warm_point) warm_point();
+  else initial_point();
   gnorm_ = qp.sigma * qp.g.lpNorm<Eigen::Infinity>();
   cnorm_ = qp.c.lpNorm<Eigen::Infinity>();
   QpProgress pr;

@@ -58,6 +58,17 @@ struct QpOptions {
   /// multipliers (QpData::y0, z_l0, z_u0) predict: one factorization, kept only when its point passes
   /// the interior point's optimality test (see InteriorPointQp::solve_predicted).
   bool predict_active_set = true;
+  // QPs marked QpData::warm (those of an SQP given start multipliers, i.e. warm-started from a
+  // neighbouring solution); the other QPs are unaffected by these three.
+  /// a warm QP whose predicted face fails only by bounds or rows its point crosses or by multipliers of
+  /// the wrong sign corrects the face (adds or drops those) and tries again, up to this many times (one
+  /// factorization each), before the interior point
+  int warm_face_repairs = 3;
+  /// a warm QP's interior point starts from d = 0 and the given multipliers, each complementarity pair
+  /// shifted to a product >= mu_w (InteriorPointQp::warm_point), instead of the default start (off: on
+  /// paper-a2 it does not save iterations, docs/decisions.md "Warm starts")
+  bool warm_point = false;
+  double warm_mu = 1e-4;       ///< mu_w = warm_mu * (1 + sigma |g|_inf)
 };
 
 /// One QP: data as seen by the SQP iteration at its current point w.
@@ -78,6 +89,8 @@ struct QpData {
   double nu = 1e4;           ///< elastic weight
   // optional initial multipliers (in the QP's scaling: multiplied by sigma), empty for none
   Eigen::VectorXd y0, z_l0, z_u0;
+  /// the multipliers come from a neighbouring solution (QpOptions::warm_face_repairs, warm_point)
+  bool warm = false;
 };
 
 enum class QpStatus { kOptimal, kIterationLimit, kTimeLimit, kFailed };
@@ -99,7 +112,7 @@ struct QpResult {
   /// include the residual the interior point leaves in each row (up to tol (1 + ||c||) a row).
   double elastic_l1 = 0;
   Eigen::VectorXd elastic;   ///< p_j + n_j of every row (0 on free rows)
-  bool predicted = false;    ///< solved on the predicted active set (iterations = 1: one factorization)
+  bool predicted = false;    ///< solved on the predicted active set (iterations: the factorizations, 1 unless repaired)
 };
 
 class InteriorPointQp {
@@ -137,6 +150,7 @@ class InteriorPointQp {
                       QpResult& res);
   bool predictor_corrector(const QpErrors& e, QpProgress& pr, QpResult& res);
   void initial_point();
+  void warm_point();  // sqp_qp_warm.cpp
   void jump_start_point();
   void compute_residuals(double delta);
   double complementarity(double* mu_max) const;
@@ -160,6 +174,7 @@ class InteriorPointQp {
   void predicted_rhs(QpPredictedFace& f) const;
   bool refine_predicted(QpPredictedFace& f);
   bool accept_predicted(QpPredictedFace& f, QpResult* out) const;
+  bool repair_face(QpPredictedFace& f) const;
 
   std::vector<char> fixed_, hl_, hu_, eq_, freerow_, sl_, su_;  // classification of the current QP
 
@@ -177,6 +192,7 @@ class InteriorPointQp {
   Eigen::VectorXd rhs_;  // reduced Newton system's right-hand side and solution
   Eigen::VectorXd dx_, dy_, dy_true_, dx_true_, sol_, res_, rhs_copy_;
   bool have_factor_ = false;
+  bool warm_ = false;  // this QP is warm (QpData::warm)
 };
 
 }  // namespace tb::sqp

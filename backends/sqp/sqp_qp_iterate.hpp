@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <limits>
+#include <utility>
 #include <vector>
 
 namespace tb::sqp {
@@ -87,6 +88,13 @@ struct QpPredictedFace {
   Eigen::VectorXd target;  // values of the active bounds (0 elsewhere)
   Eigen::VectorXd rhs, x;  // system for the step from target, and its solution
   Eigen::VectorXd d, y;    // the QP's point
+  // what a rejected face got wrong (a warm-started QP corrects the face and tries again): bounds and rows
+  // the face's point crosses, with the side (-1 lower, +1 upper), and active ones whose multiplier has
+  // the wrong sign; `other`: a failure no change of the face addresses (inertia, accuracy, |y| >= nu)
+  std::vector<std::pair<int, signed char>> var_add, row_add;
+  std::vector<int> var_drop, row_drop;
+  bool other = false;
+  void clear_repairs() { var_add.clear(), row_add.clear(), var_drop.clear(), row_drop.clear(), other = false; }
 };
 
 }  // namespace tb::sqp

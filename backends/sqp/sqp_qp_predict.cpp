@@ -26,11 +26,30 @@ constexpr double kPredictedDelta = 0;
 bool InteriorPointQp::solve_predicted(QpResult* out) {
   QpPredictedFace f;
   predict_active_set(f);
-  if (!factor_predicted(f)) return false;
-  have_factor_ = true;
-  predicted_rhs(f);
-  if (!refine_predicted(f)) return false;
-  return accept_predicted(f, out);
+  const int repairs = warm_ ? opt_.warm_face_repairs : 0;
+  for (int round = 0;; ++round) {
+    f.clear_repairs();
+    if (!factor_predicted(f)) return false;
+    have_factor_ = true;
+    predicted_rhs(f);
+    if (refine_predicted(f) && accept_predicted(f, out)) {
+      out->iterations = round + 1;  // one factorization per face tried
+      return true;
+    }
+    if (round >= repairs || !repair_face(f)) return false;
+  }
+}
+
+// A primal-dual active-set correction of a rejected face: crossed bounds and rows become active on the
+// side they cross, active ones with a multiplier of the wrong sign inactive. false where the failure
+// is one no face change addresses, or nothing is to change.
+bool InteriorPointQp::repair_face(QpPredictedFace& f) const {
+  if (f.other) return false;
+  for (const auto& [i, side] : f.var_add) f.var_act[i] = side;
+  for (const auto& [j, side] : f.row_add) f.row_act[j] = side;
+  for (const int i : f.var_drop) f.var_act[i] = 0;
+  for (const int j : f.row_drop) f.row_act[j] = 0;
+  return !(f.var_add.empty() && f.row_add.empty() && f.var_drop.empty() && f.row_drop.empty());
 }
 
 // Predicted active: multipliers above 1e-6 of the largest (the SQP's cut for the Hessian).
@@ -119,9 +138,10 @@ bool InteriorPointQp::refine_predicted(QpPredictedFace& f) {
   // a bound the prediction left inactive and the unrefined step crosses by far: the set is wrong
   for (int i = 0; i < n; ++i) {
     if (on_face(i)) continue;
-    if (hl_[i] && x(i) < qp.d_l(i) - 1e-3 * std::max(1.0, std::abs(qp.d_l(i)))) return false;
-    if (hu_[i] && x(i) > qp.d_u(i) + 1e-3 * std::max(1.0, std::abs(qp.d_u(i)))) return false;
+    if (hl_[i] && x(i) < qp.d_l(i) - 1e-3 * std::max(1.0, std::abs(qp.d_l(i)))) f.var_add.emplace_back(i, -1);
+    else if (hu_[i] && x(i) > qp.d_u(i) + 1e-3 * std::max(1.0, std::abs(qp.d_u(i)))) f.var_add.emplace_back(i, 1);
   }
+  if (!f.var_add.empty()) return false;
   const double bnorm = f.rhs.lpNorm<Eigen::Infinity>();
   double r_last = kInf;
   for (int it = 0;; ++it) {
@@ -132,7 +152,7 @@ bool InteriorPointQp::refine_predicted(QpPredictedFace& f) {
     for (int i = 0; i < n; ++i)
       if (on_face(i)) r(i) = 0;
     const double rn = r.lpNorm<Eigen::Infinity>();
-    if (!std::isfinite(rn)) return false;
+    if (!std::isfinite(rn)) return f.other = true, false;
     if (rn <= 1e-14 * (1 + bnorm) || rn > 0.5 * r_last || it >= kPredictedRefinement) break;  // done or stalled
     r_last = rn;
     lin().solve(r);
@@ -173,8 +193,13 @@ bool InteriorPointQp::accept_predicted(QpPredictedFace& f, QpResult* out) const 
     err_d = std::max(err_d, std::abs(rd(i) - zl(i) + zu(i)));
     // an inactive bound must hold (to rounding): the active set was predicted wrong otherwise
     const double slack_tol = kTinySlack * 1e2;
-    if (hl_[i] && f.var_act[i] == 0 && d(i) < qp.d_l(i) - slack_tol * std::max(1.0, std::abs(qp.d_l(i)))) return false;
-    if (hu_[i] && f.var_act[i] == 0 && d(i) > qp.d_u(i) + slack_tol * std::max(1.0, std::abs(qp.d_u(i)))) return false;
+    if (hl_[i] && f.var_act[i] == 0 && d(i) < qp.d_l(i) - slack_tol * std::max(1.0, std::abs(qp.d_l(i))))
+      f.var_add.emplace_back(i, -1);
+    else if (hu_[i] && f.var_act[i] == 0 && d(i) > qp.d_u(i) + slack_tol * std::max(1.0, std::abs(qp.d_u(i))))
+      f.var_add.emplace_back(i, 1);
+    // an active bound whose multiplier from stationarity has the wrong sign (beyond the tolerance)
+    if (f.var_act[i] < 0 && rd(i) < -opt_.tol * scale_d) f.var_drop.push_back(i);
+    if (f.var_act[i] > 0 && rd(i) > opt_.tol * scale_d) f.var_drop.push_back(i);
     if (hl_[i]) d(i) = std::max(d(i), qp.d_l(i));
     if (hu_[i]) d(i) = std::min(d(i), qp.d_u(i));
   }
@@ -186,13 +211,23 @@ bool InteriorPointQp::accept_predicted(QpPredictedFace& f, QpResult* out) const 
       err_p = std::max(err_p, std::abs(t - (f.row_act[j] > 0 ? qp.r_u(j) : qp.r_l(j))));
       // sign and size of the multiplier: y_j = z_su - z_sl, |y_j| <= nu leaves the elastic variables at zero
       const double wrong = f.row_act[j] < 0 ? y(j) : f.row_act[j] > 0 ? -y(j) : 0.0;
-      if (wrong > opt_.tol * scale_d || std::abs(y(j)) >= nu) return false;
+      if (wrong > opt_.tol * scale_d) f.row_drop.push_back(j);
+      if (std::abs(y(j)) >= nu) f.other = true;
+    } else if (t < qp.r_l(j) - opt_.tol * (1 + cnorm)) {
+      f.row_add.emplace_back(j, -1);
+    } else if (t > qp.r_u(j) + opt_.tol * (1 + cnorm)) {
+      f.row_add.emplace_back(j, 1);
     }
   }
+  if (!f.var_add.empty() || !f.row_drop.empty() || f.other) return false;
   const double floor_d = 1e-13 * std::max({Aty.lpNorm<Eigen::Infinity>(), zl.lpNorm<Eigen::Infinity>(),
                                            zu.lpNorm<Eigen::Infinity>(), sigma * Hd.lpNorm<Eigen::Infinity>()});
   const double floor_p = 1e-13 * Ad.lpNorm<Eigen::Infinity>();
-  if (!(err_d <= opt_.tol * scale_d + floor_d) || !(err_p <= opt_.tol * (1 + cnorm) + floor_p)) return false;
+  if (!(err_d <= opt_.tol * scale_d + floor_d) || !(err_p <= opt_.tol * (1 + cnorm) + floor_p)) {
+    // inactive rows crossed or wrong-signed bound multipliers are repairs; any other excess is not
+    if (f.row_add.empty() && f.var_drop.empty()) f.other = true;
+    return false;
+  }
 
   QpResult& res = *out;
   res.status = QpStatus::kOptimal;

@@ -44,6 +44,9 @@ void visit_sqp_options(SqpOptions& o, F&& f) {
   f("qp_static_reg", o.qp.static_reg, 0.0, 1.0, "lower bound on the QP's diagonal of decoupled directions");
   f("qp_delta_first", o.qp.delta_first, 1e-20, 1e10, "first nonzero inertia-correction delta");
   f("qp_predict_active_set", o.qp.predict_active_set, 0, 0, "first try the QP on the active set its start multipliers predict");
+  f("qp_warm_face_repairs", o.qp.warm_face_repairs, 0, 100, "in a solve given start multipliers: corrections of a rejected predicted active set per QP before its interior point");
+  f("qp_warm_point", o.qp.warm_point, 0, 0, "in a solve given start multipliers: the QPs' interior point starts from them, shifted to products >= mu_w");
+  f("qp_warm_mu", o.qp.warm_mu, 1e-12, 1.0, "mu_w of qp_warm_point, relative to 1 + sigma |g|_inf");
 }
 
 const char* ordering_name(sqp::KktOrdering k) { return k == sqp::KktOrdering::kAmd ? "amd" : "dual_first"; }

@@ -32,6 +32,8 @@ void StepComputation::setup(const SqpIterate& it, const SolverOptions& so, const
   qp_.a_pattern = &jp;
   qp_.var_fixed = it.fixed;
   qp_.row_free = it.free_row;
+  // a solve given multipliers starts near a solution: its QPs start from the multipliers (QpOptions::warm_start)
+  warm_ = so.lambda0.size() > 0;
 }
 
 void StepComputation::evaluate_hessian(const SqpIterate& it) {
@@ -64,6 +66,7 @@ void StepComputation::set_model(const SqpIterate& it, bool feasibility) {
     qp_.h_diag.resize(0);
   }
   qp_.a_values = it.jv.data();
+  qp_.warm = warm_ && !feasibility;  // the feasibility QP's multipliers are not the SQP's
 }
 
 QpResult StepComputation::solve_qp(const SqpIterate& it, double nu_qp, double nu_ref) {

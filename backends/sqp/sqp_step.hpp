@@ -53,6 +53,7 @@ class StepComputation {
   const SqpOptions* o_ = nullptr;
   Clock::time_point deadline_;
   bool exact_ = true;
+  bool warm_ = false;  // the solve was given start multipliers
   BlockBfgs bfgs_;
   InteriorPointQp qp_solver_;
   QpData qp_;
