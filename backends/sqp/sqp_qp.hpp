@@ -63,7 +63,7 @@ struct QpOptions {
   /// a warm QP whose predicted face fails only by bounds or rows its point crosses or by multipliers of
   /// the wrong sign corrects the face (adds or drops those) and tries again, up to this many times (one
   /// factorization each), before the interior point
-  int warm_face_repairs = 3;
+  int warm_face_repairs = 4;
   /// a warm QP's interior point starts from d = 0 and the given multipliers, each complementarity pair
   /// shifted to a product >= mu_w (InteriorPointQp::warm_point), instead of the default start (off: on
   /// paper-a2 it does not save iterations, docs/decisions.md "Warm starts")

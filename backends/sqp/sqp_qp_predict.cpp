@@ -20,6 +20,10 @@ constexpr double kPredictedReg = 1e-11;
 // Unregularized only: where H needs delta on the active set's null space, the interior point's
 // inertia correction chooses it (a stale delta gives steps ~ g / delta; docs/decisions.md).
 constexpr double kPredictedDelta = 0;
+// Face repairs (warm QPs) stop once a repair asks for more changes than the one before and more than this:
+// on the aggressive scenarios such repairs grow to hundreds of changes and never reach the face, while the
+// ones that do (paper-a2, c1-s1, c1-s2, c2-s2) stay at 1-17 changes a round (docs/decisions.md).
+constexpr std::size_t kRepairGrowthFloor = 20;
 
 }  // namespace
 
@@ -27,6 +31,7 @@ bool InteriorPointQp::solve_predicted(QpResult* out) {
   QpPredictedFace f;
   predict_active_set(f);
   const int repairs = warm_ ? opt_.warm_face_repairs : 0;
+  std::size_t changes_before = 0;
   for (int round = 0;; ++round) {
     f.clear_repairs();
     if (!factor_predicted(f)) return false;
@@ -36,7 +41,12 @@ bool InteriorPointQp::solve_predicted(QpResult* out) {
       out->iterations = round + 1;  // one factorization per face tried
       return true;
     }
-    if (round >= repairs || !repair_face(f)) return false;
+    if (round >= repairs) return false;
+    // a repair that asks for more changes than the one before, and many, is moving away from the face
+    const std::size_t changes = f.var_add.size() + f.row_add.size() + f.var_drop.size() + f.row_drop.size();
+    if (round > 0 && changes > changes_before && changes > kRepairGrowthFloor) return false;
+    changes_before = changes;
+    if (!repair_face(f)) return false;
   }
 }
 

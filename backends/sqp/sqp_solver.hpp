@@ -25,6 +25,10 @@
 //     variables, not from the linearized row's value, which also holds the interior point's residual.
 //     Each QP is first tried on the active set its initial multipliers (the last QP's) predict: one
 //     factorization, kept only when it passes the QP's own optimality test (QpOptions::predict_active_set).
+//     In a solve given start multipliers (a warm start from a neighbouring solution) a rejected face is
+//     repaired, crossed bounds and rows added and wrong-signed multipliers dropped, up to
+//     QpOptions::warm_face_repairs times before the interior point (QpOptions::warm_point: that may start
+//     from the multipliers too).
 //  4. Globalization: the filter line search of Waechter & Biegler (2006) on theta (l1 constraint
 //     violation) and f, with Ipopt's constants, backtracking by 1/2, one second-order correction
 //     (Maratos effect) with the QP's final Newton matrix (no new factorization) when the full step is
