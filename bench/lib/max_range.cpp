@@ -40,7 +40,7 @@ Solved solve_goal(const Scenario& s, RunConfig cfg, double goal, double timeout,
   const ChildResult child = run_isolated(
       [&] {
         const PipelineResult r = run_pipeline(s, cfg);
-        Json j = to_json(make_run_record(r));
+        Json j = to_json(make_run_record(r), RecordJson::kResult);  // with the history (qp_iterations)
         Json sol = Json::array();
         for (const NlpRun& n : r.nlps)
           sol.push_back({{"w", vec_json(n.summary.w)},
@@ -65,6 +65,13 @@ Solved solve_goal(const Scenario& s, RunConfig cfg, double goal, double timeout,
   return g;
 }
 
+// The inner QP iterations of every NLP's iterations (history.csv's qp_iterations; 0 but for the SQP).
+long qp_iterations(const RunRecord& r) {
+  long k = 0;
+  for (const HistoryRow& h : r.history) k += h.it.qp_iterations;
+  return k;
+}
+
 std::vector<std::string> csv_row(const MaxRangeParams& p, const GoalSolve& g) {
   const RunRecord& r = g.record;
   CsvRow row(&max_range_columns());
@@ -86,7 +93,9 @@ std::vector<std::string> csv_row(const MaxRangeParams& p, const GoalSolve& g) {
       .set("release_vx", r.release_velocity[0])
       .set("release_vz", r.release_velocity[1])
       .set("flight_time", r.flight_time)
-      .set("range", r.range);
+      .set("range", r.range)
+      .set("cpu_s", r.total.cpu_s)
+      .set("qp_iterations", qp_iterations(r));
   return row.values();
 }
 
@@ -103,7 +112,7 @@ const std::vector<std::string>& max_range_columns() {
   static const std::vector<std::string> c = {
       "scenario", "approach", "backend", "integrator", "first_goal_m", "goal", "warm_start", "status", "success",
       "iterations", "wall_s", "objective", "landing_error_m", "release_vx", "release_vz", "flight_time", "range",
-      "nlp_solved", "plan_consistent"};
+      "nlp_solved", "plan_consistent", "cpu_s", "qp_iterations"};
   return c;
 }
 

@@ -17,7 +17,9 @@ namespace tb {
 /// The max-range CSV's columns: scenario, approach, backend, integrator, first_goal_m (the search's first
 /// goal, --start), goal, warm_start (cold or warm), status,
 /// success (nlp_solved && plan_consistent), iterations, wall_s, objective, landing_error_m, release_vx,
-/// release_vz, flight_time, range, nlp_solved, plan_consistent.
+/// release_vz, flight_time, range, nlp_solved, plan_consistent, cpu_s (the solves' process CPU seconds),
+/// qp_iterations (the SQP's inner QP iterations over every iteration, history.csv's; 0 for the other backends):
+/// with iterations, the cost of each cold and warm solve.
 const std::vector<std::string>& max_range_columns();
 
 /// One solve of one goal, as the search hands it to on_solve (for progress lines).

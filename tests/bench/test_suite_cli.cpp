@@ -143,6 +143,33 @@ TEST(MaxRangeCli, AGoalThatTimesOutEndsTheSearchWithARow) {
   fs::remove_all(d);
 }
 
+TEST(MaxRangeCli, EachSolvesCostIsInItsRow) {
+  // the sqp backend on a coarse paper-a2 (delta 0.25 s: 4 + 5 intervals), goals 11.4 and 11.5 m: 11.5 is solved
+  // cold and warm from 11.4's solution, and the warm solve takes fewer QP iterations
+  const fs::path d = fresh_dir("mr-cost");
+  const std::string csv = (d / "mr.csv").string();
+  testing::internal::CaptureStdout();
+  testing::internal::CaptureStderr();
+  tb::cli::run_max_range({"--scenario", "paper-a2", "--backend", "sqp", "--start", "11.4", "--stop", "11.5", "--step",
+                          "0.1", "--delta", "0.25", "--out", csv});
+  testing::internal::GetCapturedStderr();
+  testing::internal::GetCapturedStdout();
+  const tb::CsvTable t = read_csv(csv);
+  ASSERT_EQ(t.rows.size(), 3u);  // 11.4 cold, 11.5 cold and warm
+  long cold_qp = -1, warm_qp = -1;
+  for (const auto& row : t.rows) {
+    EXPECT_EQ(row[t.column("nlp_solved")], "1");
+    EXPECT_GT(std::stod(row[t.column("cpu_s")]), 0.0);
+    EXPECT_GT(std::stol(row[t.column("qp_iterations")]), 0);
+    if (row[t.column("goal")] != "11.5") continue;
+    (row[t.column("warm_start")] == "warm" ? warm_qp : cold_qp) = std::stol(row[t.column("qp_iterations")]);
+  }
+  ASSERT_GT(cold_qp, 0);
+  ASSERT_GT(warm_qp, 0);
+  EXPECT_LT(warm_qp, cold_qp);
+  fs::remove_all(d);
+}
+
 // The discretization flags of solve, suite and max-range: one-line errors naming the option, and the values
 // reach the NLP (a coarse paper-a2, delta 0.125: 8 + 10 intervals).
 int quiet(int (*cmd)(const std::vector<std::string>&), const std::vector<std::string>& args, std::string& err) {
