@@ -66,7 +66,7 @@ struct QpOptions {
   int warm_face_repairs = 4;
   /// a warm QP's interior point starts from d = 0 and the given multipliers, each complementarity pair
   /// shifted to a product >= mu_w (InteriorPointQp::warm_point), instead of the default start (off: on
-  /// paper-a2 it does not save iterations, docs/decisions.md "Warm starts")
+  /// paper-a2 it does not save iterations, docs/decisions.md "Warm starts of the SQP")
   bool warm_point = false;
   double warm_mu = 1e-4;       ///< mu_w = warm_mu * (1 + sigma |g|_inf)
 };
