@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <utility>
 
 namespace tb::sqp {
 std::string to_string(QpStatus s) {
@@ -25,6 +26,9 @@ void InteriorPointQp::analyze(int n, int m, const Sparsity& h_pattern, const Spa
   riccati_on_ = linear_solver == QpLinearSolver::kRiccati && layout &&
                 riccati_.analyze(n, m, h_pattern, a_pattern, var_fixed, row_free, *layout);
   if (!riccati_on_) ldl_.analyze(n, m, h_pattern, a_pattern, var_fixed, row_free, ordering);
+  h_mul_.build(h_pattern, n, GatherProduct::Kind::kSymmetric);
+  a_mul_.build(a_pattern, m, GatherProduct::Kind::kRows);
+  at_mul_.build(a_pattern, n, GatherProduct::Kind::kColumns);
   dx_.setZero(n);
   dy_.setZero(m);
   dx_true_.setZero(n);
@@ -35,21 +39,55 @@ void InteriorPointQp::analyze(int n, int m, const Sparsity& h_pattern, const Spa
   have_factor_ = false;
 }
 
+void GatherProduct::build(const Sparsity& p, int n_out, Kind kind) {
+  const int nnz = p.nnz();
+  start_.assign(n_out + 1, 0);
+  auto each = [&](auto&& f) {  // (output, input, value index) in the triplet loops' order
+    for (int k = 0; k < nnz; ++k) {
+      const int r = p.rows[k], c = p.cols[k];
+      if (kind == Kind::kRows) f(r, c, k);
+      else if (kind == Kind::kColumns) f(c, r, k);
+      else {
+        f(r, c, k);
+        if (r != c) f(c, r, k);
+      }
+    }
+  };
+  each([&](int out, int, int) { ++start_[out + 1]; });
+  for (int i = 0; i < n_out; ++i) start_[i + 1] += start_[i];
+  src_.resize(start_[n_out]);
+  in_.resize(start_[n_out]);
+  val_.resize(start_[n_out]);
+  std::vector<int> pos(start_.begin(), start_.end() - 1);
+  each([&](int out, int in, int k) {
+    src_[pos[out]] = k;
+    in_[pos[out]++] = in;
+  });
+}
+
+void GatherProduct::set_values(const double* v) {
+  for (std::size_t e = 0; e < src_.size(); ++e) val_[e] = v[src_[e]];
+}
+
+void GatherProduct::apply(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
+  const int n_out = static_cast<int>(start_.size()) - 1;
+  y.resize(n_out);
+  const double* xv = x.data();
+  for (int i = 0; i < n_out; ++i) {
+    double s = 0;
+    for (int e = start_[i]; e < start_[i + 1]; ++e) s += val_[e] * xv[in_[e]];
+    y(i) = s;
+  }
+}
+
 void InteriorPointQp::matvec_h(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
-  y.setZero(n_);
-  add_symmetric_times(*qp_->h_pattern, qp_->h_values, x, y);
+  h_mul_.apply(x, y);
   if (qp_->h_diag.size() == n_) y += qp_->h_diag.cwiseProduct(x);
 }
 
-void InteriorPointQp::matvec_a(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
-  y.setZero(m_);
-  add_times(*qp_->a_pattern, qp_->a_values, x, y);
-}
+void InteriorPointQp::matvec_a(const Eigen::VectorXd& x, Eigen::VectorXd& y) const { a_mul_.apply(x, y); }
 
-void InteriorPointQp::matvec_at(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
-  y.setZero(n_);
-  add_transpose_times(*qp_->a_pattern, qp_->a_values, x, y);
-}
+void InteriorPointQp::matvec_at(const Eigen::VectorXd& x, Eigen::VectorXd& y) const { at_mul_.apply(x, y); }
 
 // Solves with the regularized factorization and refines against the true diagonals (dx_true_, dy_true_).
 bool InteriorPointQp::solve_refined(Eigen::VectorXd& rhs) {
@@ -77,6 +115,9 @@ QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last, std::chron
   qp_ = &qp;
   QpResult res;
   lin().set_values(qp.h_values, qp.sigma, qp.a_values);
+  h_mul_.set_values(qp.h_values);
+  a_mul_.set_values(qp.a_values);
+  at_mul_.set_values(qp.a_values);
   classify(qp);
   // First the equality-constrained QP on the predicted face (one factorization), then the interior point.
   if (opt_.predict_active_set && !alternate_start && qp.delta_floor == 0 && qp.y0.size() == m_ &&
@@ -142,7 +183,7 @@ bool InteriorPointQp::predictor_corrector(const QpErrors& e, QpProgress& pr, QpR
   max_steps(1.0, &ap, &ad);
   const double mu_aff = affine_complementarity(ap, ad);
   const double sig_c = std::pow(std::clamp(mu_aff / std::max(e.mu, 1e-300), 0.0, 1.0), 3);
-  aff_ = dir_;
+  std::swap(aff_, dir_);  // the corrector's direction() overwrites every component of dir_
   // Centering target; kept from falling far below the remaining infeasibility, so that the
   // complementarity does not reach the rounding level while the residuals are still large (the
   // iteration then jams against the bounds).
@@ -183,6 +224,9 @@ void InteriorPointQp::classify(const QpData& qp) {
     sl_[j] = !freerow_[j] && !eq_[j] && std::isfinite(qp.r_l(j));
     su_[j] = !freerow_[j] && !eq_[j] && std::isfinite(qp.r_u(j));
   }
+  npairs_ = 0;
+  for (int i = 0; i < n; ++i) npairs_ += hl_[i] + hu_[i];
+  for (int j = 0; j < m; ++j) npairs_ += freerow_[j] ? 0 : 2 + sl_[j] + su_[j];
 }
 
 void InteriorPointQp::finish(QpResult& res, const Eigen::VectorXd* p, const Eigen::VectorXd* q) const {

@@ -102,6 +102,21 @@ struct QpResult {
   bool predicted = false;    ///< solved on the predicted active set (iterations = 1: one factorization)
 };
 
+/// y = M x for a fixed triplet pattern, gathered by output: each output's entries in the pattern's order,
+/// so that every sum is accumulated in the order of the triplet loops of backends/nlp/nlp.hpp (the same
+/// rounding), without their scattered updates of y. The values are copied into that order once per QP.
+class GatherProduct {
+ public:
+  enum class Kind { kRows, kColumns, kSymmetric };  ///< A x, A^T x, H x (H's lower triangle in the pattern)
+  void build(const Sparsity& p, int n_out, Kind kind);
+  void set_values(const double* v);
+  void apply(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
+
+ private:
+  std::vector<int> start_, src_, in_;  // output i: entries [start_[i], start_[i+1]), value src_[e], input in_[e]
+  std::vector<double> val_;
+};
+
 class InteriorPointQp {
  public:
   /// Analyzes the pattern once per NLP. With QpLinearSolver::kRiccati and a stage layout that
@@ -150,6 +165,8 @@ class InteriorPointQp {
   void reduced_rhs(const QpTargets& target);
   void back_substitute(const QpTargets& target);
   void max_steps(double tau, double* ap, double* ad) const;
+  void print_step_limits(double tau) const;
+  void update_slacks();
   double affine_complementarity(double ap, double ad) const;
   void take_step(double a);
 
@@ -172,6 +189,11 @@ class InteriorPointQp {
   const QpData* qp_ = nullptr;
   double gnorm_ = 0, cnorm_ = 0;  // sigma |g|_inf and |c|_inf of the current QP
   QpIterate x_, dir_, aff_, best_;  // iterate, Newton direction, affine direction, best iterate
+  // slacks of x_ (update_slacks(), with the residuals): d - d_l, d_u - d, s - r_l, r_u - s where the bound
+  // exists, +inf elsewhere (so that the step lengths need no test of the bound's existence)
+  Eigen::VectorXd wl_, wu_, wsl_, wsu_;
+  int npairs_ = 0;  // complementarity pairs of the current QP
+  GatherProduct h_mul_, a_mul_, at_mul_;
   QpResiduals r_;
   QpNewtonDiagonals nd_;
   Eigen::VectorXd rhs_;  // reduced Newton system's right-hand side and solution

@@ -25,13 +25,12 @@ double QpTargets::operator()(QpPair pair, int idx) const {
 
 // Sigma of every complementarity pair and the (2,2) block D of the reduced Newton matrix.
 void InteriorPointQp::newton_diagonals() {
-  const QpData& qp = *qp_;
   const QpIterate& x = x_;
   QpNewtonDiagonals& nd = nd_;
   for (int i = 0; i < n_; ++i) {
     double S = 0;
-    if (hl_[i]) S += x.zl(i) / (x.d(i) - qp.d_l(i));
-    if (hu_[i]) S += x.zu(i) / (qp.d_u(i) - x.d(i));
+    if (hl_[i]) S += x.zl(i) / wl_(i);
+    if (hu_[i]) S += x.zu(i) / wu_(i);
     nd.Sd(i) = S;
   }
   for (int j = 0; j < m_; ++j) {
@@ -45,8 +44,8 @@ void InteriorPointQp::newton_diagonals() {
     double D = 1 / nd.Sp(j) + 1 / nd.Sq(j);
     if (!eq_[j]) {
       double S = 0;
-      if (sl_[j]) S += x.zsl(j) / (x.s(j) - qp.r_l(j));
-      if (su_[j]) S += x.zsu(j) / (qp.r_u(j) - x.s(j));
+      if (sl_[j]) S += x.zsl(j) / wsl_(j);
+      if (su_[j]) S += x.zsu(j) / wsu_(j);
       nd.Ss(j) = S;
       D += 1 / S;
     } else {
@@ -118,7 +117,8 @@ bool InteriorPointQp::direction(const QpTargets& target, bool refine) {
 }
 
 // Right-hand side of the reduced system; keeps r-hat of the slacks and elastic variables in dir_.s,
-// dir_.p, dir_.q for the back substitution.
+// dir_.p, dir_.q for the back substitution. The targets (QpTargets) written out: t = 0 for the
+// predictor, t = smu -+ dw_aff dz_aff for the corrector.
 void InteriorPointQp::reduced_rhs(const QpTargets& target) {
   const QpData& qp = *qp_;
   const double nu = qp.nu;
@@ -126,6 +126,8 @@ void InteriorPointQp::reduced_rhs(const QpTargets& target) {
   const QpResiduals& r = r_;
   const QpNewtonDiagonals& nd = nd_;
   QpIterate& dir = dir_;
+  const QpIterate* aff = target.aff;
+  const double smu = target.smu;
   const int n = n_;
   for (int i = 0; i < n; ++i) {
     if (fixed_[i]) {
@@ -134,12 +136,12 @@ void InteriorPointQp::reduced_rhs(const QpTargets& target) {
     }
     double ri = r.rd(i);
     if (hl_[i]) {
-      const double w = x.d(i) - qp.d_l(i);
-      ri += x.zl(i) - target(QpPair::kDLower, i) / w;
+      const double t = aff ? smu - aff->d(i) * aff->zl(i) : 0.0;
+      ri += x.zl(i) - t / wl_(i);
     }
     if (hu_[i]) {
-      const double w = qp.d_u(i) - x.d(i);
-      ri += -x.zu(i) + target(QpPair::kDUpper, i) / w;
+      const double t = aff ? smu + aff->d(i) * aff->zu(i) : 0.0;
+      ri += -x.zu(i) + t / wu_(i);
     }
     rhs_(i) = -ri;
   }
@@ -148,18 +150,20 @@ void InteriorPointQp::reduced_rhs(const QpTargets& target) {
       rhs_(n + j) = 0;
       continue;
     }
-    const double rph = nu + x.y(j) - target(QpPair::kP, j) / x.p(j);
-    const double rqh = nu - x.y(j) - target(QpPair::kQ, j) / x.q(j);
+    const double tp = aff ? smu - aff->p(j) * aff->zp(j) : 0.0;
+    const double tq = aff ? smu - aff->q(j) * aff->zq(j) : 0.0;
+    const double rph = nu + x.y(j) - tp / x.p(j);
+    const double rqh = nu - x.y(j) - tq / x.q(j);
     double rj = r.ry(j) - rph / nd.Sp(j) + rqh / nd.Sq(j);
     if (!eq_[j]) {
       double rsh = r.rs(j);
       if (sl_[j]) {
-        const double w = x.s(j) - qp.r_l(j);
-        rsh += x.zsl(j) - target(QpPair::kSLower, j) / w;
+        const double t = aff ? smu - aff->s(j) * aff->zsl(j) : 0.0;
+        rsh += x.zsl(j) - t / wsl_(j);
       }
       if (su_[j]) {
-        const double w = qp.r_u(j) - x.s(j);
-        rsh += -x.zsu(j) + target(QpPair::kSUpper, j) / w;
+        const double t = aff ? smu + aff->s(j) * aff->zsu(j) : 0.0;
+        rsh += -x.zsu(j) + t / wsu_(j);
       }
       rj += rsh / nd.Ss(j);
       dir.s(j) = rsh;
@@ -172,10 +176,11 @@ void InteriorPointQp::reduced_rhs(const QpTargets& target) {
 
 // The eliminated components of dir_ from the reduced system's solution rhs_ = [dd; dy].
 void InteriorPointQp::back_substitute(const QpTargets& target) {
-  const QpData& qp = *qp_;
   const QpIterate& x = x_;
   const QpNewtonDiagonals& nd = nd_;
   QpIterate& dir = dir_;
+  const QpIterate* aff = target.aff;
+  const double smu = target.smu;
   dir.d = rhs_.head(n_);
   dir.y = rhs_.tail(m_);
   for (int i = 0; i < n_; ++i) {
@@ -184,14 +189,14 @@ void InteriorPointQp::back_substitute(const QpTargets& target) {
       continue;
     }
     if (hl_[i]) {
-      const double w = x.d(i) - qp.d_l(i);
-      dir.zl(i) = (target(QpPair::kDLower, i) - w * x.zl(i) - x.zl(i) * dir.d(i)) / w;
+      const double w = wl_(i), t = aff ? smu - aff->d(i) * aff->zl(i) : 0.0;
+      dir.zl(i) = (t - w * x.zl(i) - x.zl(i) * dir.d(i)) / w;
     } else {
       dir.zl(i) = 0;
     }
     if (hu_[i]) {
-      const double w = qp.d_u(i) - x.d(i);
-      dir.zu(i) = (target(QpPair::kDUpper, i) - w * x.zu(i) + x.zu(i) * dir.d(i)) / w;
+      const double w = wu_(i), t = aff ? smu + aff->d(i) * aff->zu(i) : 0.0;
+      dir.zu(i) = (t - w * x.zu(i) + x.zu(i) * dir.d(i)) / w;
     } else {
       dir.zu(i) = 0;
     }
@@ -203,22 +208,24 @@ void InteriorPointQp::back_substitute(const QpTargets& target) {
     }
     const double dp = -(dir.y(j) + dir.p(j)) / nd.Sp(j);
     const double dq = (dir.y(j) - dir.q(j)) / nd.Sq(j);
+    const double tp = aff ? smu - aff->p(j) * aff->zp(j) : 0.0;
+    const double tq = aff ? smu - aff->q(j) * aff->zq(j) : 0.0;
     dir.p(j) = dp;
     dir.q(j) = dq;
-    dir.zp(j) = (target(QpPair::kP, j) - x.p(j) * x.zp(j) - x.zp(j) * dp) / x.p(j);
-    dir.zq(j) = (target(QpPair::kQ, j) - x.q(j) * x.zq(j) - x.zq(j) * dq) / x.q(j);
+    dir.zp(j) = (tp - x.p(j) * x.zp(j) - x.zp(j) * dp) / x.p(j);
+    dir.zq(j) = (tq - x.q(j) * x.zq(j) - x.zq(j) * dq) / x.q(j);
     if (!eq_[j]) {
       const double ds = (dir.y(j) - dir.s(j)) / nd.Ss(j);
       dir.s(j) = ds;
       if (sl_[j]) {
-        const double w = x.s(j) - qp.r_l(j);
-        dir.zsl(j) = (target(QpPair::kSLower, j) - w * x.zsl(j) - x.zsl(j) * ds) / w;
+        const double w = wsl_(j), t = aff ? smu - aff->s(j) * aff->zsl(j) : 0.0;
+        dir.zsl(j) = (t - w * x.zsl(j) - x.zsl(j) * ds) / w;
       } else {
         dir.zsl(j) = 0;
       }
       if (su_[j]) {
-        const double w = qp.r_u(j) - x.s(j);
-        dir.zsu(j) = (target(QpPair::kSUpper, j) - w * x.zsu(j) + x.zsu(j) * ds) / w;
+        const double w = wsu_(j), t = aff ? smu + aff->s(j) * aff->zsu(j) : 0.0;
+        dir.zsu(j) = (t - w * x.zsu(j) + x.zsu(j) * ds) / w;
       } else {
         dir.zsu(j) = 0;
       }
@@ -229,67 +236,76 @@ void InteriorPointQp::back_substitute(const QpTargets& target) {
 }
 
 // Largest steps in (0, 1] along dir_ keeping the primal slacks (*ap) and the duals (*ad) at least
-// (1 - tau) of their value (fraction to the boundary).
+// (1 - tau) of their value (fraction to the boundary). Without tests of which bounds exist: a missing
+// bound has slack +inf (no limit), and the multipliers of missing bounds and free rows, and the elastic
+// variables of free rows, are zero with zero steps (no limit either).
 void InteriorPointQp::max_steps(double tau, double* ap, double* ad) const {
-  const QpData& qp = *qp_;
   const QpIterate& x = x_;
   const QpIterate& dir = dir_;
+  auto lim = [tau](double a, double w, double dw) { return std::min(a, dw < 0 ? -tau * w / dw : 1.0); };
   double a_p = 1, a_d = 1;
-  int kp = -1, kd = -1, ip = -1, id = -1;
-  auto lim = [](double& a, double w, double dw, double tau_, int& kk, int& ii, int k, int i) {
-    if (dw < 0 && -tau_ * w / dw < a) a = -tau_ * w / dw, kk = k, ii = i;
-  };
   for (int i = 0; i < n_; ++i) {
-    if (hl_[i]) {
-      lim(a_p, x.d(i) - qp.d_l(i), dir.d(i), tau, kp, ip, 0, i);
-      lim(a_d, x.zl(i), dir.zl(i), tau, kd, id, 0, i);
-    }
-    if (hu_[i]) {
-      lim(a_p, qp.d_u(i) - x.d(i), -dir.d(i), tau, kp, ip, 1, i);
-      lim(a_d, x.zu(i), dir.zu(i), tau, kd, id, 1, i);
-    }
+    a_p = lim(a_p, wl_(i), dir.d(i));
+    a_p = lim(a_p, wu_(i), -dir.d(i));
+    a_d = lim(a_d, x.zl(i), dir.zl(i));
+    a_d = lim(a_d, x.zu(i), dir.zu(i));
   }
   for (int j = 0; j < m_; ++j) {
-    if (freerow_[j]) continue;
-    lim(a_p, x.p(j), dir.p(j), tau, kp, ip, 4, j), lim(a_d, x.zp(j), dir.zp(j), tau, kd, id, 4, j);
-    lim(a_p, x.q(j), dir.q(j), tau, kp, ip, 5, j), lim(a_d, x.zq(j), dir.zq(j), tau, kd, id, 5, j);
-    if (sl_[j]) {
-      lim(a_p, x.s(j) - qp.r_l(j), dir.s(j), tau, kp, ip, 2, j);
-      lim(a_d, x.zsl(j), dir.zsl(j), tau, kd, id, 2, j);
-    }
-    if (su_[j]) {
-      lim(a_p, qp.r_u(j) - x.s(j), -dir.s(j), tau, kp, ip, 3, j);
-      lim(a_d, x.zsu(j), dir.zsu(j), tau, kd, id, 3, j);
-    }
+    a_p = lim(a_p, x.p(j), dir.p(j));
+    a_p = lim(a_p, x.q(j), dir.q(j));
+    a_p = lim(a_p, wsl_(j), dir.s(j));
+    a_p = lim(a_p, wsu_(j), -dir.s(j));
+    a_d = lim(a_d, x.zp(j), dir.zp(j));
+    a_d = lim(a_d, x.zq(j), dir.zq(j));
+    a_d = lim(a_d, x.zsl(j), dir.zsl(j));
+    a_d = lim(a_d, x.zsu(j), dir.zsu(j));
   }
-  if (opt_.print_level > 1) std::printf("        limit p: kind %d idx %d   d: kind %d idx %d\n", kp, ip, kd, id);
+  if (opt_.print_level > 1) print_step_limits(tau);
   *ap = a_p;
   *ad = a_d;
 }
 
+// Which pair limits each step length (diagnostics: the kind, 0..5 as QpPair, and the index).
+void InteriorPointQp::print_step_limits(double tau) const {
+  const QpIterate& x = x_;
+  const QpIterate& dir = dir_;
+  double a_p = 1, a_d = 1;
+  int kp = -1, kd = -1, ip = -1, id = -1;
+  auto lim = [tau](double& a, double w, double dw, int& kk, int& ii, int k, int i) {
+    if (dw < 0 && -tau * w / dw < a) a = -tau * w / dw, kk = k, ii = i;
+  };
+  for (int i = 0; i < n_; ++i) {
+    if (hl_[i]) lim(a_p, wl_(i), dir.d(i), kp, ip, 0, i), lim(a_d, x.zl(i), dir.zl(i), kd, id, 0, i);
+    if (hu_[i]) lim(a_p, wu_(i), -dir.d(i), kp, ip, 1, i), lim(a_d, x.zu(i), dir.zu(i), kd, id, 1, i);
+  }
+  for (int j = 0; j < m_; ++j) {
+    if (freerow_[j]) continue;
+    lim(a_p, x.p(j), dir.p(j), kp, ip, 4, j), lim(a_d, x.zp(j), dir.zp(j), kd, id, 4, j);
+    lim(a_p, x.q(j), dir.q(j), kp, ip, 5, j), lim(a_d, x.zq(j), dir.zq(j), kd, id, 5, j);
+    if (sl_[j]) lim(a_p, wsl_(j), dir.s(j), kp, ip, 2, j), lim(a_d, x.zsl(j), dir.zsl(j), kd, id, 2, j);
+    if (su_[j]) lim(a_p, wsu_(j), -dir.s(j), kp, ip, 3, j), lim(a_d, x.zsu(j), dir.zsu(j), kd, id, 3, j);
+  }
+  std::printf("        limit p: kind %d idx %d   d: kind %d idx %d\n", kp, ip, kd, id);
+}
+
 // Mean complementarity after the affine steps ap (primal) and ad (dual) along dir_.
 double InteriorPointQp::affine_complementarity(double ap, double ad) const {
-  const QpData& qp = *qp_;
   const QpIterate& x = x_;
   const QpIterate& dir = dir_;
   double mu_aff = 0;
-  int cnt = 0;
-  auto acc = [&](double w, double dw, double z, double dz) {
-    mu_aff += (w + ap * dw) * (z + ad * dz);
-    ++cnt;
-  };
+  auto acc = [&](double w, double dw, double z, double dz) { mu_aff += (w + ap * dw) * (z + ad * dz); };
   for (int i = 0; i < n_; ++i) {
-    if (hl_[i]) acc(x.d(i) - qp.d_l(i), dir.d(i), x.zl(i), dir.zl(i));
-    if (hu_[i]) acc(qp.d_u(i) - x.d(i), -dir.d(i), x.zu(i), dir.zu(i));
+    if (hl_[i]) acc(wl_(i), dir.d(i), x.zl(i), dir.zl(i));
+    if (hu_[i]) acc(wu_(i), -dir.d(i), x.zu(i), dir.zu(i));
   }
   for (int j = 0; j < m_; ++j) {
     if (freerow_[j]) continue;
     acc(x.p(j), dir.p(j), x.zp(j), dir.zp(j));
     acc(x.q(j), dir.q(j), x.zq(j), dir.zq(j));
-    if (sl_[j]) acc(x.s(j) - qp.r_l(j), dir.s(j), x.zsl(j), dir.zsl(j));
-    if (su_[j]) acc(qp.r_u(j) - x.s(j), -dir.s(j), x.zsu(j), dir.zsu(j));
+    if (sl_[j]) acc(wsl_(j), dir.s(j), x.zsl(j), dir.zsl(j));
+    if (su_[j]) acc(wsu_(j), -dir.s(j), x.zsu(j), dir.zsu(j));
   }
-  return cnt > 0 ? mu_aff / cnt : 0;
+  return npairs_ > 0 ? mu_aff / npairs_ : 0;
 }
 
 void InteriorPointQp::take_step(double a) {

@@ -8,11 +8,27 @@
 
 namespace tb::sqp {
 
+void InteriorPointQp::update_slacks() {
+  const QpData& qp = *qp_;
+  const QpIterate& x = x_;
+  wl_.resize(n_), wu_.resize(n_), wsl_.resize(m_), wsu_.resize(m_);
+  for (int i = 0; i < n_; ++i) {
+    wl_(i) = hl_[i] ? x.d(i) - qp.d_l(i) : kInf;
+    wu_(i) = hu_[i] ? qp.d_u(i) - x.d(i) : kInf;
+  }
+  for (int j = 0; j < m_; ++j) {
+    wsl_(j) = sl_[j] ? x.s(j) - qp.r_l(j) : kInf;
+    wsu_(j) = su_[j] ? qp.r_u(j) - x.s(j) : kInf;
+  }
+}
+
+// The residuals at x_ (and its slacks, which the rest of the iteration reads from here on).
 void InteriorPointQp::compute_residuals(double delta) {
   const QpData& qp = *qp_;
   const double sigma = qp.sigma, nu = qp.nu;
   const QpIterate& x = x_;
   QpResiduals& r = r_;
+  update_slacks();
   matvec_h(x.d, r.Hd);
   matvec_at(x.y, r.Aty);
   matvec_a(x.d, r.Ad);
@@ -33,28 +49,25 @@ void InteriorPointQp::compute_residuals(double delta) {
 
 // Mean of the complementarity products w z over every pair; *mu_max gets the largest.
 double InteriorPointQp::complementarity(double* mu_max) const {
-  const QpData& qp = *qp_;
   const QpIterate& x = x_;
   double sum = 0, mx = 0;
-  int cnt = 0;
   auto add = [&](double v) {
     sum += v;
     mx = std::max(mx, v);
-    ++cnt;
   };
   for (int i = 0; i < n_; ++i) {
-    if (hl_[i]) add((x.d(i) - qp.d_l(i)) * x.zl(i));
-    if (hu_[i]) add((qp.d_u(i) - x.d(i)) * x.zu(i));
+    if (hl_[i]) add(wl_(i) * x.zl(i));
+    if (hu_[i]) add(wu_(i) * x.zu(i));
   }
   for (int j = 0; j < m_; ++j) {
     if (freerow_[j]) continue;
     add(x.p(j) * x.zp(j));
     add(x.q(j) * x.zq(j));
-    if (sl_[j]) add((x.s(j) - qp.r_l(j)) * x.zsl(j));
-    if (su_[j]) add((qp.r_u(j) - x.s(j)) * x.zsu(j));
+    if (sl_[j]) add(wsl_(j) * x.zsl(j));
+    if (su_[j]) add(wsu_(j) * x.zsu(j));
   }
   if (mu_max) *mu_max = mx;
-  return cnt > 0 ? sum / cnt : 0.0;
+  return npairs_ > 0 ? sum / npairs_ : 0.0;
 }
 
 QpErrors InteriorPointQp::measure() const {

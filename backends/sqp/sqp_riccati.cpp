@@ -200,16 +200,65 @@ void RiccatiKkt::track_pivots(const Mat& L) {
 
 namespace {
 
-// Cholesky factor of A (lower triangle into L); false unless A is positive definite (finite pivots).
-template <class MatA, class MatL>
-bool cholesky_into(const MatA& A, MatL&& L) {
-  using Plain = typename MatA::PlainObject;
-  const Eigen::LLT<Plain> llt(A);
-  if (llt.info() != Eigen::Success) return false;
-  L = llt.matrixLLT();
-  for (int i = 0; i < L.rows(); ++i)
-    if (!(L(i, i) > 0) || !std::isfinite(L(i, i))) return false;
+// Small dense kernels on the stage blocks, written as plain loops: with fixed sizes they unroll and stay
+// in registers, where Eigen's LLT and triangular solves with a matrix right-hand side take their generic
+// blocked paths (TRSM and GEMM with packing), slower than the arithmetic for 3x3 and 6x6 blocks. The loops
+// update independent entries in the inner loop (no chain of dependent additions); each entry's sum is
+// taken in the order of the textbook formula.
+
+// A = L L^T in place: L over A's lower triangle (its strict upper triangle neither read nor written).
+// False unless every pivot is positive and finite (A positive definite).
+template <class MatA>
+bool riccati_llt_in_place(MatA& A) {
+  const Eigen::Index n = A.rows();
+  for (Eigen::Index k = 0; k < n; ++k) {
+    double d = A(k, k);
+    if (!(d > 0)) return false;
+    d = std::sqrt(d);
+    if (!std::isfinite(d)) return false;
+    A(k, k) = d;
+    for (Eigen::Index i = k + 1; i < n; ++i) A(i, k) /= d;
+    for (Eigen::Index j = k + 1; j < n; ++j)
+      for (Eigen::Index i = j; i < n; ++i) A(i, j) -= A(i, k) * A(j, k);
+  }
   return true;
+}
+
+// X <- L^{-1} X (L lower triangular), row by row
+template <class MatL, class MatX>
+void riccati_lower_solve(const MatL& L, MatX& X) {
+  const Eigen::Index n = L.rows();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < i; ++j)
+      for (Eigen::Index c = 0; c < X.cols(); ++c) X(i, c) -= L(i, j) * X(j, c);
+    for (Eigen::Index c = 0; c < X.cols(); ++c) X(i, c) /= L(i, i);
+  }
+}
+
+// X <- L^{-T} X (L lower triangular), row by row
+template <class MatL, class MatX>
+void riccati_lower_transpose_solve(const MatL& L, MatX& X) {
+  const Eigen::Index n = L.rows();
+  for (Eigen::Index i = n - 1; i >= 0; --i) {
+    for (Eigen::Index j = i + 1; j < n; ++j)
+      for (Eigen::Index c = 0; c < X.cols(); ++c) X(i, c) -= L(j, i) * X(j, c);
+    for (Eigen::Index c = 0; c < X.cols(); ++c) X(i, c) /= L(i, i);
+  }
+}
+
+// W = (L L^T)^{-1}
+template <class MatL, class MatW>
+void riccati_llt_inverse(const MatL& L, MatW& W) {
+  W.setIdentity();
+  riccati_lower_solve(L, W);
+  riccati_lower_transpose_solve(L, W);
+}
+
+// the strict upper triangle of A from its lower triangle (A exactly symmetric)
+template <class MatA>
+void riccati_mirror_lower(MatA& A) {
+  for (Eigen::Index j = 0; j < A.cols(); ++j)
+    for (Eigen::Index i = j + 1; i < A.rows(); ++i) A(j, i) = A(i, j);
 }
 
 // v <- (L L^T)^{-1} v
@@ -237,79 +286,103 @@ struct RiccatiStageKernel {
   using VX = Eigen::Matrix<double, NX, 1>;
   using VU = Eigen::Matrix<double, NU, 1>;
   using Stage = RiccatiKkt::Stage;
+  // a stage size, a compile-time constant where the kernel fixes it (the loops then unroll)
+  template <int Fixed>
+  static constexpr int size(int runtime) { return Fixed == Eigen::Dynamic ? runtime : Fixed; }
 
-  // M_k, its u elimination and P_k; 0 done, 1 a pivot block not positive definite, 2 breakdown
+  // M_k, its u elimination and P_k; 0 done, 1 a pivot block not positive definite, 2 breakdown.
+  // The blocks are built in local matrices and stored into the stage at the end: stores through the
+  // stage's pointers could alias every other input, which keeps the compiler from holding them in registers.
   static int factor(Stage& s, const Stage* next, const Eigen::VectorXd& dx, const Eigen::VectorXd& dy) {
-    const int nx = s.nx, nu = s.nu, nz = s.nz, ns = s.ns;
-    Eigen::Map<MZ> M(s.M.data(), nz, nz);
-    M = Eigen::Map<const MZ>(s.H.data(), nz, nz);
+    const int nx = size<NX>(s.nx), nu = size<NU>(s.nu), nz = size<NZ>(s.nz), ns = size<NS>(s.ns);
+    MZ M = Eigen::Map<const MZ>(s.H.data(), nz, nz);
     for (int a = 0; a < nz; ++a) M(a, a) = s.fixed[a] ? 1.0 : M(a, a) + dx(s.var[a]);
     for (int j = 0; j < static_cast<int>(s.path.size()); ++j) {
-      s.w(j) = 1.0 / dy(s.path[j]);
-      const Eigen::Map<const VZ> c(s.Ct.col(j).data(), nz);
-      M.noalias() += s.w(j) * c * c.transpose();
+      const double w = 1.0 / dy(s.path[j]);
+      s.w(j) = w;
+      const VZ c = Eigen::Map<const VZ>(s.Ct.col(j).data(), nz);
+      // M += w c c^T on the lower triangle, mirrored
+      for (int b = 0; b < nz; ++b) {
+        const double wc = w * c(b);
+        for (int a = b; a < nz; ++a) M(a, b) += c(a) * wc;
+      }
     }
     if constexpr (NS != 0) if (ns > 0) {
-      Eigen::Map<MS> Ps(s.Ps.data(), ns, ns);
-      Eigen::Map<VS> sq(s.sq.data(), ns);
+      VS sq(ns);
+      MS Ps(ns, ns);
       for (int i = 0; i < ns; ++i) {
         if (!(s.e(i) != 0) || !std::isfinite(s.e(i))) return 2;
         sq(i) = std::sqrt(dy(s.dyn[i])) / std::abs(s.e(i));
         for (int j = 0; j < ns; ++j) Ps(i, j) = next->P(s.comp[i], s.comp[j]);
       }
-      Eigen::Map<MS> L(s.Ls.data(), ns, ns), W(s.W.data(), ns, ns), Pt(s.Pt.data(), ns, ns);
-      // G = P + D^{-1}, the pivot of x_{k+1}; P~ = D^{-1} - V^T V, V = L^{-1} D^{-1}
+      // G = P + D^{-1}, the pivot of x_{k+1}
       const VS dinv = sq.cwiseAbs2().cwiseInverse();
-      MS G = Ps;
-      G.diagonal() += dinv;
-      if (!cholesky_into(G, L)) return 1;
+      MS L = Ps;
+      L.diagonal() += dinv;
+      if (!riccati_llt_in_place(L)) return 1;
       // G^{-1} explicitly: the solves then take two small products instead of triangular solves
-      W.setIdentity();
-      llt_solve_in_place(L, W);
+      MS W(ns, ns);
+      riccati_llt_inverse(L, W);
       // P~ = (P^{-1} + D)^{-1} = Y^T Y, Y = R^{-1} L_P^T, R R^T = I + L_P^T D L_P (L_P L_P^T = P) when P
       // is positive definite: a product, no cancellation, so P~ keeps its digits whether D is tiny
       // (equality rows, D^{-1} ~ 1e10: the G form below loses eps |D^{-1}| to cancellation) or P carries
       // barrier terms of 1e16. Otherwise (the tail alone not convex) the G form, exact as well.
-      const Eigen::LLT<MS> lp(Ps);
-      if (lp.info() == Eigen::Success) {
-        const MS LP = lp.matrixL();
-        MS T = LP.transpose() * sq.cwiseAbs2().asDiagonal() * LP;
+      MS LP = Ps, T(ns, ns), Pt(ns, ns);
+      bool product_form = riccati_llt_in_place(LP);
+      if (product_form) {
+        LP.template triangularView<Eigen::StrictlyUpper>().setZero();
+        T.noalias() = (LP.transpose() * sq.cwiseAbs2().asDiagonal()).lazyProduct(LP);
         T.diagonal().array() += 1.0;
-        const Eigen::LLT<MS> lr(T);
-        MS Y = LP.transpose();
-        lr.matrixL().solveInPlace(Y);
-        Pt.noalias() = Y.transpose() * Y;
-      } else {
-        Pt = -(dinv.asDiagonal() * W * dinv.asDiagonal());
-        Pt.diagonal() += dinv;
+        product_form = riccati_llt_in_place(T);
       }
-      const Eigen::Map<const MSZ> F(s.F.data(), ns, nz);
-      // lazy (coefficient-based) products: for these sizes Eigen would otherwise take its GEMM path
+      if (product_form) {
+        MS Y = LP.transpose();  // then R^{-1} L_P^T
+        riccati_lower_solve(T, Y);
+        Pt.noalias() = Y.transpose().lazyProduct(Y);
+        riccati_mirror_lower(Pt);
+      } else {
+        for (int j = 0; j < ns; ++j)
+          for (int i = 0; i < ns; ++i) Pt(i, j) = -(dinv(i) * W(i, j) * dinv(j)) + (i == j ? dinv(i) : 0.0);
+      }
+      const MSZ F = Eigen::Map<const MSZ>(s.F.data(), ns, nz);
+      // lazy (coefficient-based) product: for these sizes Eigen would otherwise take its GEMM path
       const MSZ PtF = Pt.lazyProduct(F);
       M.noalias() += F.transpose().lazyProduct(PtF);
+      Eigen::Map<VS>(s.sq.data(), ns) = sq;
+      Eigen::Map<MS>(s.Ps.data(), ns, ns) = Ps;
+      Eigen::Map<MS>(s.Ls.data(), ns, ns) = L;
+      Eigen::Map<MS>(s.W.data(), ns, ns) = W;
+      Eigen::Map<MS>(s.Pt.data(), ns, ns) = Pt;
     }
+    riccati_mirror_lower(M);  // exactly symmetric
     if (!M.allFinite()) return 2;
+    Eigen::Map<MZ>(s.M.data(), nz, nz) = M;
     Eigen::Map<MX> P(s.P.data(), nx, nx);
-    P = M.template block<NX, NX>(0, 0, nx, nx);
     if constexpr (NU != 0) if (nu > 0) {
-      Eigen::Map<MU> Luu(s.Luu.data(), nu, nu);
-      if (!cholesky_into(M.template block<NU, NU>(nx, nx, nu, nu), Luu)) return 1;
-      Eigen::Map<MU> Muinv(s.Muinv.data(), nu, nu);
-      Muinv.setIdentity();
-      llt_solve_in_place(Luu, Muinv);
-      Eigen::Map<MUX> K(s.K.data(), nu, nx);
-      K.noalias() = Muinv.lazyProduct(M.template block<NU, NX>(nx, 0, nu, nx));
-      // P -= (L_uu^{-1} M_ux)^T (L_uu^{-1} M_ux): symmetric by construction, no explicit inverse
-      Eigen::Matrix<double, NU, NX> Y = M.template block<NU, NX>(nx, 0, nu, nx);
-      Luu.template triangularView<Eigen::Lower>().solveInPlace(Y);
-      P.noalias() -= Y.transpose() * Y;
+      MU Luu = M.template block<NU, NU>(nx, nx, nu, nu);
+      if (!riccati_llt_in_place(Luu)) return 1;
+      MU Muinv(nu, nu);
+      riccati_llt_inverse(Luu, Muinv);
+      const MUX Mux = M.template block<NU, NX>(nx, 0, nu, nx);
+      Eigen::Map<MUX>(s.K.data(), nu, nx).noalias() = Muinv.lazyProduct(Mux);
+      // P = M_xx - (L_uu^{-1} M_ux)^T (L_uu^{-1} M_ux): symmetric by construction, no explicit inverse
+      MUX Y = Mux;
+      riccati_lower_solve(Luu, Y);
+      MX Pk = M.template block<NX, NX>(0, 0, nx, nx);
+      Pk.noalias() -= Y.transpose().lazyProduct(Y);
+      riccati_mirror_lower(Pk);
+      P = Pk;
+      Eigen::Map<MU>(s.Luu.data(), nu, nu) = Luu;
+      Eigen::Map<MU>(s.Muinv.data(), nu, nu) = Muinv;
+      return 0;
     }
+    P = M.template block<NX, NX>(0, 0, nx, nx);
     return 0;
   }
 
   // g_k and p_k from the right-hand side (x: primal then rows) and p_{k+1}
   static void backward(Stage& s, const Stage* next, const Eigen::VectorXd& x, int n, const Eigen::VectorXd& dy) {
-    const int nx = s.nx, nu = s.nu, nz = s.nz, ns = s.ns;
+    const int nx = size<NX>(s.nx), nu = size<NU>(s.nu), nz = size<NZ>(s.nz), ns = size<NS>(s.ns);
     const double* b = x.data() + n;
     Eigen::Map<VZ> g(s.g.data(), nz);
     for (int a = 0; a < nz; ++a) g(a) = x(s.var[a]);
@@ -342,7 +415,7 @@ struct RiccatiStageKernel {
   // y += the stage's part of K x (its z and row entries, and the dynamics' term in x_{k+1})
   static void multiply(const Stage& s, const Stage* next, const Eigen::VectorXd& dx, const Eigen::VectorXd& dy,
                        const Eigen::VectorXd& x, Eigen::VectorXd& y, int n) {
-    const int nz = s.nz, ns = s.ns;
+    const int nz = size<NZ>(s.nz), ns = size<NS>(s.ns);
     VZ z(nz), yz(nz);
     for (int a = 0; a < nz; ++a) z(a) = x(s.var[a]);
     yz.noalias() = Eigen::Map<const MZ>(s.H.data(), nz, nz) * z;
@@ -375,7 +448,7 @@ struct RiccatiStageKernel {
 
   // z_k from x_k, the multipliers of the stage's rows, and x_{k+1}
   static void forward(Stage& s, Stage* next, Eigen::VectorXd& x, int n, const Eigen::VectorXd& dy) {
-    const int nx = s.nx, nu = s.nu, nz = s.nz, ns = s.ns;
+    const int nx = size<NX>(s.nx), nu = size<NU>(s.nu), nz = size<NZ>(s.nz), ns = size<NS>(s.ns);
     Eigen::Map<VZ> z(s.z.data(), nz);
     if constexpr (NU != 0) if (nu > 0) {
       auto zu = z.template segment<NU>(nx, nu);
@@ -443,7 +516,8 @@ bool RiccatiKkt::factor(const Eigen::VectorXd& dx, const Eigen::VectorXd& dy, In
   }
   if (N > 0) {
     Stage& s0 = st_[0];
-    if (!cholesky_into(s0.P, s0.L0)) return report(false);
+    s0.L0 = s0.P;
+    if (!riccati_llt_in_place(s0.L0)) return report(false);
     track_pivots(s0.L0);
   }
   const int ne = num_extra_rows();
@@ -489,17 +563,20 @@ void RiccatiKkt::solve_stages(Vec& x) {
 void RiccatiKkt::solve(Eigen::VectorXd& x) {
   ScopedTimer t(seconds_);
   ++solves_;
-  v0_ = x;
+  // the right-hand side's entries read after the stage solve: extra rows, then free rows
+  const int ne = num_extra_rows(), nf = static_cast<int>(free_rows_.size());
+  v0_.resize(ne + nf);
+  for (int q = 0; q < ne; ++q) v0_(q) = x(n_ + extra_[q]);
+  for (int f = 0; f < nf; ++f) v0_(ne + f) = x(n_ + free_rows_[f]);
   solve_stages(x);
-  const int ne = num_extra_rows();
   if (ne > 0) {
     Vec r(ne);
-    for (int q = 0; q < ne; ++q) r(q) = E_.row(q).dot(x.head(n_)) - v0_(n_ + extra_[q]);
+    for (int q = 0; q < ne; ++q) r(q) = E_.row(q).dot(x.head(n_)) - v0_(q);
     const Vec nu = Le_.solve(r);
     x.noalias() -= X_ * nu;
     for (int q = 0; q < ne; ++q) x(n_ + extra_[q]) = nu(q);
   }
-  for (int j : free_rows_) x(n_ + j) = -v0_(n_ + j);
+  for (int f = 0; f < nf; ++f) x(n_ + free_rows_[f]) = -v0_(ne + f);
 }
 
 void RiccatiKkt::multiply(const Eigen::VectorXd& dx, const Eigen::VectorXd& dy, const Eigen::VectorXd& x,

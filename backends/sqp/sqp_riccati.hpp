@@ -121,7 +121,7 @@ class RiccatiKkt final : public KktSolver {
   Mat X_;                       // K_s^{-1} [E^T; 0] ((n + m) x ne)
   Eigen::LLT<Mat> Le_;          // of S_e
   Vec dy_;                      // the last factorization's D (for the solves)
-  Vec v0_;
+  Vec v0_;                      // solve(): the right-hand side at the extra rows, then the free rows
   double min_pivot_ratio_ = 0, pmin_ = 0, pmax_ = 0;
 };
 
