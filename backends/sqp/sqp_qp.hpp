@@ -163,6 +163,8 @@ class InteriorPointQp {
   bool factor_with_inertia_correction(int it, const double* delta_last, QpProgress& pr);
   bool direction(const QpTargets& target, bool refine);
   void reduced_rhs(const QpTargets& target);
+  template <bool kCorrector>
+  void reduced_rhs_for(const QpTargets& target);
   void back_substitute(const QpTargets& target);
   void max_steps(double tau, double* ap, double* ad) const;
   void print_step_limits(double tau) const;

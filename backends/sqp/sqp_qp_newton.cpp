@@ -120,13 +120,20 @@ bool InteriorPointQp::direction(const QpTargets& target, bool refine) {
 // dir_.p, dir_.q for the back substitution. The targets (QpTargets) written out: t = 0 for the
 // predictor, t = smu -+ dw_aff dz_aff for the corrector.
 void InteriorPointQp::reduced_rhs(const QpTargets& target) {
+  if (target.aff) reduced_rhs_for<true>(target);
+  else reduced_rhs_for<false>(target);
+}
+
+// For the predictor (targets 0) the terms t / w are 0 / w = +0 (w > 0) and are left out: z - 0 is z.
+template <bool kCorrector>
+void InteriorPointQp::reduced_rhs_for(const QpTargets& target) {
   const QpData& qp = *qp_;
   const double nu = qp.nu;
   const QpIterate& x = x_;
   const QpResiduals& r = r_;
   const QpNewtonDiagonals& nd = nd_;
   QpIterate& dir = dir_;
-  const QpIterate* aff = target.aff;
+  const QpIterate& aff = kCorrector ? *target.aff : x_;
   const double smu = target.smu;
   const int n = n_;
   for (int i = 0; i < n; ++i) {
@@ -136,12 +143,12 @@ void InteriorPointQp::reduced_rhs(const QpTargets& target) {
     }
     double ri = r.rd(i);
     if (hl_[i]) {
-      const double t = aff ? smu - aff->d(i) * aff->zl(i) : 0.0;
-      ri += x.zl(i) - t / wl_(i);
+      if constexpr (kCorrector) ri += x.zl(i) - (smu - aff.d(i) * aff.zl(i)) / wl_(i);
+      else ri += x.zl(i);
     }
     if (hu_[i]) {
-      const double t = aff ? smu + aff->d(i) * aff->zu(i) : 0.0;
-      ri += -x.zu(i) + t / wu_(i);
+      if constexpr (kCorrector) ri += -x.zu(i) + (smu + aff.d(i) * aff.zu(i)) / wu_(i);
+      else ri += -x.zu(i);
     }
     rhs_(i) = -ri;
   }
@@ -150,20 +157,21 @@ void InteriorPointQp::reduced_rhs(const QpTargets& target) {
       rhs_(n + j) = 0;
       continue;
     }
-    const double tp = aff ? smu - aff->p(j) * aff->zp(j) : 0.0;
-    const double tq = aff ? smu - aff->q(j) * aff->zq(j) : 0.0;
-    const double rph = nu + x.y(j) - tp / x.p(j);
-    const double rqh = nu - x.y(j) - tq / x.q(j);
+    double rph = nu + x.y(j), rqh = nu - x.y(j);
+    if constexpr (kCorrector) {
+      rph -= (smu - aff.p(j) * aff.zp(j)) / x.p(j);
+      rqh -= (smu - aff.q(j) * aff.zq(j)) / x.q(j);
+    }
     double rj = r.ry(j) - rph / nd.Sp(j) + rqh / nd.Sq(j);
     if (!eq_[j]) {
       double rsh = r.rs(j);
       if (sl_[j]) {
-        const double t = aff ? smu - aff->s(j) * aff->zsl(j) : 0.0;
-        rsh += x.zsl(j) - t / wsl_(j);
+        if constexpr (kCorrector) rsh += x.zsl(j) - (smu - aff.s(j) * aff.zsl(j)) / wsl_(j);
+        else rsh += x.zsl(j);
       }
       if (su_[j]) {
-        const double t = aff ? smu + aff->s(j) * aff->zsu(j) : 0.0;
-        rsh += -x.zsu(j) + t / wsu_(j);
+        if constexpr (kCorrector) rsh += -x.zsu(j) + (smu + aff.s(j) * aff.zsu(j)) / wsu_(j);
+        else rsh += -x.zsu(j);
       }
       rj += rsh / nd.Ss(j);
       dir.s(j) = rsh;
@@ -242,7 +250,18 @@ void InteriorPointQp::back_substitute(const QpTargets& target) {
 void InteriorPointQp::max_steps(double tau, double* ap, double* ad) const {
   const QpIterate& x = x_;
   const QpIterate& dir = dir_;
-  auto lim = [tau](double a, double w, double dw) { return std::min(a, dw < 0 ? -tau * w / dw : 1.0); };
+  // a <- min(a, -tau w / dw) where dw < 0, dividing only where the quotient can be below a: for dw < 0,
+  // fl(x / dw) < a implies x > a dw exactly, hence x > thr, thr = fl(fl(fl(a dw) c) - 1e-300) <= a dw
+  // (c > 1 covers the rounding of a dw; the 1e-300 that of subnormal products).
+  constexpr double c = 1 + 1e-9;
+  auto lim = [tau](double a, double w, double dw) {
+    const double x = -tau * w;
+    if (dw < 0 && x > a * dw * c - 1e-300) {
+      const double r = x / dw;
+      if (r < a) return r;
+    }
+    return a;
+  };
   double a_p = 1, a_d = 1;
   for (int i = 0; i < n_; ++i) {
     a_p = lim(a_p, wl_(i), dir.d(i));

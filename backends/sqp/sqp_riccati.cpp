@@ -117,23 +117,26 @@ bool RiccatiKkt::analyze(int n, int m, const Sparsity& hess, const Sparsity& jac
     const int ns = static_cast<int>(s.dyn.size()), np = static_cast<int>(s.path.size());
     s.ns = ns;
     s.kernel = s.nx == 6 && s.nu == 3 && ns == 6 ? 1 : s.nx == 6 && s.nu == 0 && ns == 0 ? 2 : 0;
+    s.var0 = s.nz > 0 ? s.var[0] : -1;
+    for (int a = 0; a < s.nz; ++a)
+      if (s.var[a] != s.var[0] + a) s.var0 = -1;
     s.H.setZero(s.nz, s.nz);
     s.F.setZero(ns, s.nz);
     s.e.setZero(ns);
+    s.einv.setZero(ns);
     s.Ct.setZero(s.nz, np);
     s.w.setZero(np);
-    s.Ls.setZero(ns, ns);
+    s.lg.setZero(ns);
     s.Luu.setZero(s.nu, s.nu);
     s.Muinv.setZero(s.nu, s.nu);
     s.L0.setZero(k == 0 ? s.nx : 0, k == 0 ? s.nx : 0);
-    s.sq.setZero(ns);
+    s.dinv.setZero(ns);
     s.Ps.setZero(ns, ns);
     s.W.setZero(ns, ns);
     s.Pt.setZero(ns, ns);
     s.M.setZero(s.nz, s.nz);
     s.K.setZero(s.nu, s.nx);
     s.P.setZero(s.nx, s.nx);
-    s.g.setZero(s.nz);
     s.tu.setZero(s.nu);
     s.p.setZero(s.nx);
     s.z.setZero(s.nz);
@@ -174,8 +177,10 @@ void RiccatiKkt::set_values(const double* hess_values, double hess_scale, const 
     }
   }
   // F = -G / e: the dynamics normalized to x_{k+1} = F z + ...
-  for (Stage& s : st_)
+  for (Stage& s : st_) {
+    s.einv = s.e.cwiseInverse();
     for (int i = 0; i < s.F.rows(); ++i) s.F.row(i) *= -1.0 / s.e(i);
+  }
 }
 
 bool RiccatiKkt::chol(Eigen::LLT<Mat>& llt, const Mat& A) {
@@ -191,13 +196,6 @@ bool RiccatiKkt::chol(Eigen::LLT<Mat>& llt, const Mat& A) {
   return true;
 }
 
-void RiccatiKkt::track_pivots(const Mat& L) {
-  for (int i = 0; i < L.rows(); ++i) {
-    pmin_ = std::min(pmin_, L(i, i) * L(i, i));
-    pmax_ = std::max(pmax_, L(i, i) * L(i, i));
-  }
-}
-
 namespace {
 
 // Small dense kernels on the stage blocks, written as plain loops: with fixed sizes they unroll and stay
@@ -207,31 +205,49 @@ namespace {
 // taken in the order of the textbook formula.
 
 // A = L L^T in place: L over A's lower triangle (its strict upper triangle neither read nor written).
-// False unless every pivot is positive and finite (A positive definite).
+// False unless every pivot is positive and finite (A positive definite). The elimination runs as
+// LDL^T (Schur complement updates by t_i t_j / p), so the square roots are off its critical path;
+// L(i, k) = t_i / sqrt(p_k) at the end.
 template <class MatA>
 bool riccati_llt_in_place(MatA& A) {
+  constexpr int kMax = MatA::MaxRowsAtCompileTime;
   const Eigen::Index n = A.rows();
+  Eigen::Matrix<double, MatA::RowsAtCompileTime, 1, 0, kMax, 1> t(n);
+  #pragma GCC unroll 9
   for (Eigen::Index k = 0; k < n; ++k) {
-    double d = A(k, k);
-    if (!(d > 0)) return false;
-    d = std::sqrt(d);
-    if (!std::isfinite(d)) return false;
+    const double p = A(k, k);
+    if (!(p > 0) || !(p < kInf)) return false;
+    const double r = 1.0 / p;
+    #pragma GCC unroll 9
+    for (Eigen::Index i = k + 1; i < n; ++i) t(i) = A(i, k);
+    #pragma GCC unroll 9
+    for (Eigen::Index j = k + 1; j < n; ++j) {
+      const double tj = t(j) * r;
+      #pragma GCC unroll 9
+      for (Eigen::Index i = j; i < n; ++i) A(i, j) -= t(i) * tj;
+    }
+  }
+  #pragma GCC unroll 9
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double d = std::sqrt(A(k, k)), rd = 1.0 / d;
     A(k, k) = d;
-    for (Eigen::Index i = k + 1; i < n; ++i) A(i, k) /= d;
-    for (Eigen::Index j = k + 1; j < n; ++j)
-      for (Eigen::Index i = j; i < n; ++i) A(i, j) -= A(i, k) * A(j, k);
+    #pragma GCC unroll 9
+    for (Eigen::Index i = k + 1; i < n; ++i) A(i, k) *= rd;
   }
   return true;
 }
 
-// X <- L^{-1} X (L lower triangular), row by row
+// X <- L^{-1} X (L lower triangular), row by row (one division per row: by its reciprocal)
 template <class MatL, class MatX>
 void riccati_lower_solve(const MatL& L, MatX& X) {
   const Eigen::Index n = L.rows();
+  #pragma GCC unroll 9
   for (Eigen::Index i = 0; i < n; ++i) {
+    #pragma GCC unroll 9
     for (Eigen::Index j = 0; j < i; ++j)
       for (Eigen::Index c = 0; c < X.cols(); ++c) X(i, c) -= L(i, j) * X(j, c);
-    for (Eigen::Index c = 0; c < X.cols(); ++c) X(i, c) /= L(i, i);
+    const double r = 1.0 / L(i, i);
+    for (Eigen::Index c = 0; c < X.cols(); ++c) X(i, c) *= r;
   }
 }
 
@@ -239,10 +255,13 @@ void riccati_lower_solve(const MatL& L, MatX& X) {
 template <class MatL, class MatX>
 void riccati_lower_transpose_solve(const MatL& L, MatX& X) {
   const Eigen::Index n = L.rows();
+  #pragma GCC unroll 9
   for (Eigen::Index i = n - 1; i >= 0; --i) {
+    #pragma GCC unroll 9
     for (Eigen::Index j = i + 1; j < n; ++j)
       for (Eigen::Index c = 0; c < X.cols(); ++c) X(i, c) -= L(j, i) * X(j, c);
-    for (Eigen::Index c = 0; c < X.cols(); ++c) X(i, c) /= L(i, i);
+    const double r = 1.0 / L(i, i);
+    for (Eigen::Index c = 0; c < X.cols(); ++c) X(i, c) *= r;
   }
 }
 
@@ -258,7 +277,7 @@ void riccati_llt_inverse(const MatL& L, MatW& W) {
 template <class MatA>
 void riccati_mirror_lower(MatA& A) {
   for (Eigen::Index j = 0; j < A.cols(); ++j)
-    for (Eigen::Index i = j + 1; i < A.rows(); ++i) A(j, i) = A(i, j);
+      for (Eigen::Index i = j + 1; i < A.rows(); ++i) A(j, i) = A(i, j);
 }
 
 // v <- (L L^T)^{-1} v
@@ -348,9 +367,9 @@ struct RiccatiStageKernel {
       // lazy (coefficient-based) product: for these sizes Eigen would otherwise take its GEMM path
       const MSZ PtF = Pt.lazyProduct(F);
       M.noalias() += F.transpose().lazyProduct(PtF);
-      Eigen::Map<VS>(s.sq.data(), ns) = sq;
+      Eigen::Map<VS>(s.dinv.data(), ns) = dinv;
       Eigen::Map<MS>(s.Ps.data(), ns, ns) = Ps;
-      Eigen::Map<MS>(s.Ls.data(), ns, ns) = L;
+      Eigen::Map<VS>(s.lg.data(), ns) = L.diagonal();
       Eigen::Map<MS>(s.W.data(), ns, ns) = W;
       Eigen::Map<MS>(s.Pt.data(), ns, ns) = Pt;
     }
@@ -380,44 +399,52 @@ struct RiccatiStageKernel {
     return 0;
   }
 
-  // g_k and p_k from the right-hand side (x: primal then rows) and p_{k+1}
-  static void backward(Stage& s, const Stage* next, const Eigen::VectorXd& x, int n, const Eigen::VectorXd& dy) {
+  // z_k's entries of x (contiguous in w for the transcription's stages)
+  static VZ gather(const Stage& s, const Eigen::VectorXd& x, int nz) {
+    if (s.var0 >= 0) return x.template segment<NZ>(s.var0, nz);
+    VZ z(nz);
+    for (int a = 0; a < nz; ++a) z(a) = x(s.var[a]);
+    return z;
+  }
+
+  // g_k and p_k from the right-hand side (x: primal then rows) and p_{k+1}; as in factor(), locals
+  // stored into the stage at the end
+  static void backward(Stage& s, const Stage* next, const Eigen::VectorXd& x, int n) {
     const int nx = size<NX>(s.nx), nu = size<NU>(s.nu), nz = size<NZ>(s.nz), ns = size<NS>(s.ns);
     const double* b = x.data() + n;
-    Eigen::Map<VZ> g(s.g.data(), nz);
-    for (int a = 0; a < nz; ++a) g(a) = x(s.var[a]);
+    VZ g = gather(s, x, nz);
     for (int j = 0; j < static_cast<int>(s.path.size()); ++j)
       g.noalias() += (b[s.path[j]] * s.w(j)) * Eigen::Map<const VZ>(s.Ct.col(j).data(), nz);
-    (void)dy;
     if constexpr (NS != 0) if (ns > 0) {
-      Eigen::Map<VS> ps(s.ps.data(), ns), rn(s.lam.data(), ns);
+      VS ps(ns), rn(ns);
       for (int i = 0; i < ns; ++i) {
         ps(i) = next->p(s.comp[i]);
-        rn(i) = b[s.dyn[i]] / s.e(i);
+        rn(i) = b[s.dyn[i]] * s.einv(i);
       }
       // p~ - P~ r
-      const Eigen::Map<const VS> sq(s.sq.data(), ns);
-      const Eigen::Map<const MS> L(s.Ls.data(), ns, ns), W(s.W.data(), ns, ns), Pt(s.Pt.data(), ns, ns);
-      const Eigen::Map<const MS> Ginv(s.W.data(), ns, ns);
-      VS q = (Ginv * ps).cwiseQuotient(sq.cwiseAbs2());  // p~ = (I + P D)^{-1} p = D^{-1} G^{-1} p
+      const Eigen::Map<const VS> dinv(s.dinv.data(), ns);
+      const Eigen::Map<const MS> Ginv(s.W.data(), ns, ns), Pt(s.Pt.data(), ns, ns);
+      VS q = (Ginv * ps).cwiseProduct(dinv);  // p~ = (I + P D)^{-1} p = D^{-1} G^{-1} p
       q.noalias() -= Pt * rn;
       g.noalias() += Eigen::Map<const MSZ>(s.F.data(), ns, nz).transpose() * q;
+      Eigen::Map<VS>(s.ps.data(), ns) = ps;
+      Eigen::Map<VS>(s.lam.data(), ns) = rn;
     }
-    Eigen::Map<VX> p(s.p.data(), nx);
-    p = g.template segment<NX>(0, nx);
+    VX p = g.template segment<NX>(0, nx);
     if constexpr (NU != 0) if (nu > 0) {
-      Eigen::Map<VU> tu(s.tu.data(), nu);
-      tu.noalias() = Eigen::Map<const MU>(s.Muinv.data(), nu, nu) * g.template segment<NU>(nx, nu);
+      const VU tu = Eigen::Map<const MU>(s.Muinv.data(), nu, nu) * g.template segment<NU>(nx, nu);
       p.noalias() -= Eigen::Map<const MZ>(s.M.data(), nz, nz).template block<NU, NX>(nx, 0, nu, nx).transpose() * tu;
+      Eigen::Map<VU>(s.tu.data(), nu) = tu;
     }
+    Eigen::Map<VX>(s.p.data(), nx) = p;
   }
 
   // y += the stage's part of K x (its z and row entries, and the dynamics' term in x_{k+1})
   static void multiply(const Stage& s, const Stage* next, const Eigen::VectorXd& dx, const Eigen::VectorXd& dy,
                        const Eigen::VectorXd& x, Eigen::VectorXd& y, int n) {
     const int nz = size<NZ>(s.nz), ns = size<NS>(s.ns);
-    VZ z(nz), yz(nz);
-    for (int a = 0; a < nz; ++a) z(a) = x(s.var[a]);
+    const VZ z = gather(s, x, nz);
+    VZ yz(nz);
     yz.noalias() = Eigen::Map<const MZ>(s.H.data(), nz, nz) * z;
     for (int j = 0; j < static_cast<int>(s.path.size()); ++j) {
       const int row = s.path[j];
@@ -449,13 +476,15 @@ struct RiccatiStageKernel {
   // z_k from x_k, the multipliers of the stage's rows, and x_{k+1}
   static void forward(Stage& s, Stage* next, Eigen::VectorXd& x, int n, const Eigen::VectorXd& dy) {
     const int nx = size<NX>(s.nx), nu = size<NU>(s.nu), nz = size<NZ>(s.nz), ns = size<NS>(s.ns);
-    Eigen::Map<VZ> z(s.z.data(), nz);
+    VZ z = Eigen::Map<const VZ>(s.z.data(), nz);
     if constexpr (NU != 0) if (nu > 0) {
-      auto zu = z.template segment<NU>(nx, nu);
-      zu = Eigen::Map<const VU>(s.tu.data(), nu);
+      VU zu = Eigen::Map<const VU>(s.tu.data(), nu);
       zu.noalias() -= Eigen::Map<const MUX>(s.K.data(), nu, nx) * z.template segment<NX>(0, nx);
+      z.template segment<NU>(nx, nu) = zu;
     }
-    for (int a = 0; a < nz; ++a) x(s.var[a]) = z(a);
+    if (s.var0 >= 0) x.template segment<NZ>(s.var0, nz) = z;
+    else
+      for (int a = 0; a < nz; ++a) x(s.var[a]) = z(a);
     for (int j = 0; j < static_cast<int>(s.path.size()); ++j) {
       const int row = s.path[j];
       x(n + row) = (Eigen::Map<const VZ>(s.Ct.col(j).data(), nz).dot(z) - x(n + row)) / dy(row);
@@ -464,17 +493,17 @@ struct RiccatiStageKernel {
     next->z.head(next->nx) = next->p;  // the components without dynamics are fixed: P's row is the unit row
     if constexpr (NS != 0) if (ns > 0) {
       // x_{k+1} = (I + D P)^{-1} (F z + r + D p),  (I + D P)^{-1} = G^{-1} D^{-1}
-      const Eigen::Map<const VS> sq(s.sq.data(), ns), ps(s.ps.data(), ns), rn(s.lam.data(), ns);
-      const Eigen::Map<const MS> L(s.Ls.data(), ns, ns), Ps(s.Ps.data(), ns, ns);
+      const Eigen::Map<const VS> dinv(s.dinv.data(), ns), ps(s.ps.data(), ns), rn(s.lam.data(), ns);
+      const Eigen::Map<const MS> Ps(s.Ps.data(), ns, ns);
       VS v = rn;
       v.noalias() += Eigen::Map<const MSZ>(s.F.data(), ns, nz) * z;
       // x_{k+1} = G^{-1} (D^{-1} (F z + r) + p)
-      const VS xs = Eigen::Map<const MS>(s.W.data(), ns, ns) * (v.cwiseQuotient(sq.cwiseAbs2()) + ps);
+      const VS xs = Eigen::Map<const MS>(s.W.data(), ns, ns) * (v.cwiseProduct(dinv) + ps);
       VS lam = ps;
       lam.noalias() -= Ps * xs;
       for (int i = 0; i < ns; ++i) {
         next->z(s.comp[i]) = xs(i);
-        x(n + s.dyn[i]) = lam(i) / s.e(i);
+        x(n + s.dyn[i]) = lam(i) * s.einv(i);
       }
     }
   }
@@ -511,14 +540,14 @@ bool RiccatiKkt::factor(const Eigen::VectorXd& dx, const Eigen::VectorXd& dy, In
                                   : KernelDyn::factor(s, next, dx, dy);
     if (r == 2) return false;
     if (r == 1) return report(false);
-    track_pivots(s.Ls);
-    track_pivots(s.Luu);
+    track_pivots(s.lg);
+    track_pivots(s.Luu.diagonal());
   }
   if (N > 0) {
     Stage& s0 = st_[0];
     s0.L0 = s0.P;
     if (!riccati_llt_in_place(s0.L0)) return report(false);
-    track_pivots(s0.L0);
+    track_pivots(s0.L0.diagonal());
   }
   const int ne = num_extra_rows();
   if (ne > 0) {
@@ -543,9 +572,9 @@ void RiccatiKkt::solve_stages(Vec& x) {
   for (int k = N - 1; k >= 0; --k) {
     Stage& s = st_[k];
     const Stage* next = k + 1 < N ? &st_[k + 1] : nullptr;
-    if (s.kernel == 1) Kernel1::backward(s, next, x, n_, dy_);
-    else if (s.kernel == 2) Kernel2::backward(s, next, x, n_, dy_);
-    else KernelDyn::backward(s, next, x, n_, dy_);
+    if (s.kernel == 1) Kernel1::backward(s, next, x, n_);
+    else if (s.kernel == 2) Kernel2::backward(s, next, x, n_);
+    else KernelDyn::backward(s, next, x, n_);
   }
   if (N == 0) return;
   Stage& s0 = st_[0];

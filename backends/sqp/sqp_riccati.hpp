@@ -38,6 +38,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -74,6 +75,7 @@ class RiccatiKkt final : public KktSolver {
     int nx = 0, nu = 0, nz = 0, ns = 0;
     int kernel = 0;           // the fixed-size kernel that fits the stage's sizes (sqp_riccati.cpp), 0: dynamic
     std::vector<int> var;     // w index of z_k = (x_k, u_k), in that order
+    int var0 = -1;            // var[0] where var is contiguous (var[a] = var0 + a), else -1
     std::vector<int> dyn;     // dynamics rows kept (their x_{k+1} component not fixed)
     std::vector<int> comp;    // their component of x_{k+1}
     std::vector<int> path;    // path rows (not free), with the dynamics rows of fixed components
@@ -82,10 +84,11 @@ class RiccatiKkt final : public KktSolver {
     Mat H;                    // s H_k (base)
     Mat F;                    // -G / e (ns x nz)
     Vec e;                    // coefficient of x_{k+1}[comp] in each kept dynamics row
+    Vec einv;                 // 1 / e
     Mat Ct;                   // path rows, transposed (nz x np): one contiguous column per row
     // factorization (Cholesky factors as their lower triangles)
-    Vec sq;                   // D^{1/2} of the normalized dynamics rows (D = dy / e^2)
-    Mat Ls;                   // of the pivot G = P_{k+1} + D^{-1} (on the kept components)
+    Vec dinv;                 // D^{-1} of the normalized dynamics rows (D = dy / e^2)
+    Vec lg;                   // the diagonal of the Cholesky factor of the pivot G = P_{k+1} + D^{-1}
     Mat Ps;                   // P_{k+1} on the kept components
     Mat W;                    // G^{-1}
     Mat Pt;                   // P~
@@ -97,7 +100,7 @@ class RiccatiKkt final : public KktSolver {
     Mat L0;                   // of P (stage 0 only)
     Vec w;                    // 1 / D of the path rows
     // solve workspace
-    Vec g, tu, p, z, lam, ps;
+    Vec tu, p, z, lam, ps;
   };
   template <int NX, int NU, int NS>
   friend struct RiccatiStageKernel;
@@ -106,7 +109,13 @@ class RiccatiKkt final : public KktSolver {
 
   void solve_stages(Vec& x);   // K_s^{-1} on the stage rows (extra rows' entries left as they are)
   bool chol(Eigen::LLT<Mat>& llt, const Mat& A);
-  void track_pivots(const Mat& L);
+  template <class V>
+  void track_pivots(const V& d) {  // d: the diagonal of a Cholesky factor
+    for (Eigen::Index i = 0; i < d.size(); ++i) {
+      pmin_ = std::min(pmin_, d(i) * d(i));
+      pmax_ = std::max(pmax_, d(i) * d(i));
+    }
+  }
 
   int n_ = 0, m_ = 0;
   std::vector<Stage> st_;
