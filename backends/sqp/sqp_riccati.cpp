@@ -280,13 +280,6 @@ void riccati_mirror_lower(MatA& A) {
       for (Eigen::Index i = j + 1; i < A.rows(); ++i) A(j, i) = A(i, j);
 }
 
-// v <- (L L^T)^{-1} v
-template <class MatL, class V>
-void llt_solve_in_place(const MatL& L, V&& v) {
-  L.template triangularView<Eigen::Lower>().solveInPlace(v);
-  L.transpose().template triangularView<Eigen::Upper>().solveInPlace(v);
-}
-
 }  // namespace
 
 // One stage's factorization and solve passes for sizes NX, NU (inputs) and NS (kept dynamics rows) known
@@ -354,19 +347,23 @@ struct RiccatiStageKernel {
         T.diagonal().array() += 1.0;
         product_form = riccati_llt_in_place(T);
       }
+      const MSZ F = Eigen::Map<const MSZ>(s.F.data(), ns, nz);
+      // lazy (coefficient-based) products: for these sizes Eigen would otherwise take its GEMM path
       if (product_form) {
         MS Y = LP.transpose();  // then R^{-1} L_P^T
         riccati_lower_solve(T, Y);
         Pt.noalias() = Y.transpose().lazyProduct(Y);
         riccati_mirror_lower(Pt);
+        // F^T P~ F = (Y F)^T (Y F), on the lower triangle (mirrored below)
+        const MSZ Z = Y.lazyProduct(F);
+        for (int j = 0; j < nz; ++j)
+          for (int i = j; i < nz; ++i) M(i, j) += Z.col(i).dot(Z.col(j));
       } else {
         for (int j = 0; j < ns; ++j)
           for (int i = 0; i < ns; ++i) Pt(i, j) = -(dinv(i) * W(i, j) * dinv(j)) + (i == j ? dinv(i) : 0.0);
+        const MSZ PtF = Pt.lazyProduct(F);
+        M.noalias() += F.transpose().lazyProduct(PtF);
       }
-      const MSZ F = Eigen::Map<const MSZ>(s.F.data(), ns, nz);
-      // lazy (coefficient-based) product: for these sizes Eigen would otherwise take its GEMM path
-      const MSZ PtF = Pt.lazyProduct(F);
-      M.noalias() += F.transpose().lazyProduct(PtF);
       Eigen::Map<VS>(s.dinv.data(), ns) = dinv;
       Eigen::Map<MS>(s.Ps.data(), ns, ns) = Ps;
       Eigen::Map<VS>(s.lg.data(), ns) = L.diagonal();
@@ -579,7 +576,9 @@ void RiccatiKkt::solve_stages(Vec& x) {
   if (N == 0) return;
   Stage& s0 = st_[0];
   s0.z.head(s0.nx) = s0.p;
-  llt_solve_in_place(s0.L0, s0.z.head(s0.nx));
+  auto z0 = s0.z.head(s0.nx);  // x_0 = P_0^{-1} p_0
+  riccati_lower_solve(s0.L0, z0);
+  riccati_lower_transpose_solve(s0.L0, z0);
   for (int k = 0; k < N; ++k) {
     Stage& s = st_[k];
     Stage* next = k + 1 < N ? &st_[k + 1] : nullptr;
