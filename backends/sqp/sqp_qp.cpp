@@ -174,13 +174,12 @@ void InteriorPointQp::interior_point(double* delta_last, std::chrono::steady_clo
 // One step of Mehrotra's method from a factorized Newton matrix; false (with res set) ends the QP.
 bool InteriorPointQp::predictor_corrector(const QpErrors& e, QpProgress& pr, QpResult& res) {
   // The affine direction only sets the step lengths and the centering of the corrector: it is not refined.
-  if (!direction(QpTargets{}, false)) {
+  double ap, ad;
+  if (!direction(QpTargets{}, false, 1.0, &ap, &ad)) {
     res.status = QpStatus::kFailed;
     res.message = "non-finite Newton step in QP";
     return false;
   }
-  double ap, ad;
-  max_steps(1.0, &ap, &ad);
   const double mu_aff = affine_complementarity(ap, ad);
   const double sig_c = std::pow(std::clamp(mu_aff / std::max(e.mu, 1e-300), 0.0, 1.0), 3);
   std::swap(aff_, dir_);  // the corrector's direction() overwrites every component of dir_
@@ -190,13 +189,12 @@ bool InteriorPointQp::predictor_corrector(const QpErrors& e, QpProgress& pr, QpR
   const double r_rel = std::max(e.err_d / e.scale_d, e.err_p / (1 + cnorm_));
   const double smu = std::max(sig_c * e.mu, std::min(0.1 * e.mu, 1e-2 * r_rel * e.scale_d));
   // corrector (Mehrotra): targets sigma mu - dw_aff dz_aff
-  if (!direction(QpTargets{&aff_, smu}, true)) {
+  const double tau = std::clamp(1 - e.mu, opt_.tau_min, 1 - 1e-8);
+  if (!direction(QpTargets{&aff_, smu}, true, tau, &ap, &ad)) {
     res.status = QpStatus::kFailed;
     res.message = "non-finite Newton step in QP";
     return false;
   }
-  const double tau = std::clamp(1 - e.mu, opt_.tau_min, 1 - 1e-8);
-  max_steps(tau, &ap, &ad);
   const double a = std::min(ap, ad);
   pr.short_steps = a < 1e-6 ? pr.short_steps + 1 : 0;
   if (pr.short_steps >= opt_.stall_iter) {

@@ -161,12 +161,11 @@ class InteriorPointQp {
   QpNext factorize(int it, double* delta_last, QpProgress& pr, QpResult& res);
   void newton_diagonals();
   bool factor_with_inertia_correction(int it, const double* delta_last, QpProgress& pr);
-  bool direction(const QpTargets& target, bool refine);
+  bool direction(const QpTargets& target, bool refine, double tau = 1.0, double* ap = nullptr, double* ad = nullptr);
   void reduced_rhs(const QpTargets& target);
   template <bool kCorrector>
   void reduced_rhs_for(const QpTargets& target);
-  void back_substitute(const QpTargets& target);
-  void max_steps(double tau, double* ap, double* ad) const;
+  void back_substitute(const QpTargets& target, double tau, double* ap, double* ad);
   void print_step_limits(double tau) const;
   void update_slacks();
   double affine_complementarity(double ap, double ad) const;

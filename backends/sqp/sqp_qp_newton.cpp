@@ -103,8 +103,9 @@ QpNext InteriorPointQp::factorize(int it, double* delta_last, QpProgress& pr, Qp
 }
 
 // The Newton direction dir_ for the given complementarity targets, on the reduced system (slacks and
-// elastic variables eliminated); false if it is not finite.
-bool InteriorPointQp::direction(const QpTargets& target, bool refine) {
+// elastic variables eliminated), and its largest steps by the fraction tau to the boundary (*ap primal,
+// *ad dual, if given); false if it is not finite.
+bool InteriorPointQp::direction(const QpTargets& target, bool refine, double tau, double* ap, double* ad) {
   reduced_rhs(target);
   if (refine) {
     if (!solve_refined(rhs_)) return false;
@@ -112,9 +113,31 @@ bool InteriorPointQp::direction(const QpTargets& target, bool refine) {
     lin().solve(rhs_);
     if (!rhs_.allFinite()) return false;
   }
-  back_substitute(target);
+  double a_p, a_d;
+  back_substitute(target, tau, &a_p, &a_d);
+  if (ap && opt_.print_level > 1) print_step_limits(tau);
+  if (ap) *ap = a_p;
+  if (ad) *ad = a_d;
   return true;
 }
+
+namespace {
+
+// min(a, -tau w / dw) where dw < 0 (the fraction to the boundary of one pair, tau in (0, 1]), dividing
+// only where the quotient can be below a: for dw < 0, fl(x / dw) < a implies x > a dw exactly, hence
+// x > thr = fl(fl(fl(a dw) c) - 1e-300) <= a dw (c > 1 covers the rounding of a dw; the 1e-300 that of
+// subnormal products). A missing bound (w = +inf) never limits.
+inline double step_limit(double a, double tau, double w, double dw) {
+  constexpr double c = 1 + 1e-9;
+  const double x = -tau * w;
+  if (dw < 0 && x > a * dw * c - 1e-300) {
+    const double r = x / dw;
+    if (r < a) return r;
+  }
+  return a;
+}
+
+}  // namespace
 
 // Right-hand side of the reduced system; keeps r-hat of the slacks and elastic variables in dir_.s,
 // dir_.p, dir_.q for the back substitution. The targets (QpTargets) written out: t = 0 for the
@@ -182,8 +205,11 @@ void InteriorPointQp::reduced_rhs_for(const QpTargets& target) {
   }
 }
 
-// The eliminated components of dir_ from the reduced system's solution rhs_ = [dd; dy].
-void InteriorPointQp::back_substitute(const QpTargets& target) {
+// The eliminated components of dir_ from the reduced system's solution rhs_ = [dd; dy], and the largest
+// steps along it (*ap, *ad) keeping the primal slacks and the duals at least (1 - tau) of their value.
+// Every pair is tested: a missing bound has slack +inf, and the multipliers of missing bounds and free
+// rows and the elastic variables of free rows are zero with zero steps, so they do not limit.
+void InteriorPointQp::back_substitute(const QpTargets& target, double tau, double* ap, double* ad) {
   const QpIterate& x = x_;
   const QpNewtonDiagonals& nd = nd_;
   QpIterate& dir = dir_;
@@ -191,6 +217,7 @@ void InteriorPointQp::back_substitute(const QpTargets& target) {
   const double smu = target.smu;
   dir.d = rhs_.head(n_);
   dir.y = rhs_.tail(m_);
+  double a_p = 1, a_d = 1;
   for (int i = 0; i < n_; ++i) {
     if (fixed_[i]) {
       dir.d(i) = dir.zl(i) = dir.zu(i) = 0;
@@ -208,6 +235,10 @@ void InteriorPointQp::back_substitute(const QpTargets& target) {
     } else {
       dir.zu(i) = 0;
     }
+    a_p = step_limit(a_p, tau, wl_(i), dir.d(i));
+    a_p = step_limit(a_p, tau, wu_(i), -dir.d(i));
+    a_d = step_limit(a_d, tau, x.zl(i), dir.zl(i));
+    a_d = step_limit(a_d, tau, x.zu(i), dir.zu(i));
   }
   for (int j = 0; j < m_; ++j) {
     if (freerow_[j]) {
@@ -240,46 +271,15 @@ void InteriorPointQp::back_substitute(const QpTargets& target) {
     } else {
       dir.s(j) = dir.zsl(j) = dir.zsu(j) = 0;
     }
+    a_p = step_limit(a_p, tau, x.p(j), dir.p(j));
+    a_p = step_limit(a_p, tau, x.q(j), dir.q(j));
+    a_p = step_limit(a_p, tau, wsl_(j), dir.s(j));
+    a_p = step_limit(a_p, tau, wsu_(j), -dir.s(j));
+    a_d = step_limit(a_d, tau, x.zp(j), dir.zp(j));
+    a_d = step_limit(a_d, tau, x.zq(j), dir.zq(j));
+    a_d = step_limit(a_d, tau, x.zsl(j), dir.zsl(j));
+    a_d = step_limit(a_d, tau, x.zsu(j), dir.zsu(j));
   }
-}
-
-// Largest steps in (0, 1] along dir_ keeping the primal slacks (*ap) and the duals (*ad) at least
-// (1 - tau) of their value (fraction to the boundary). Without tests of which bounds exist: a missing
-// bound has slack +inf (no limit), and the multipliers of missing bounds and free rows, and the elastic
-// variables of free rows, are zero with zero steps (no limit either).
-void InteriorPointQp::max_steps(double tau, double* ap, double* ad) const {
-  const QpIterate& x = x_;
-  const QpIterate& dir = dir_;
-  // a <- min(a, -tau w / dw) where dw < 0, dividing only where the quotient can be below a: for dw < 0,
-  // fl(x / dw) < a implies x > a dw exactly, hence x > thr, thr = fl(fl(fl(a dw) c) - 1e-300) <= a dw
-  // (c > 1 covers the rounding of a dw; the 1e-300 that of subnormal products).
-  constexpr double c = 1 + 1e-9;
-  auto lim = [tau](double a, double w, double dw) {
-    const double x = -tau * w;
-    if (dw < 0 && x > a * dw * c - 1e-300) {
-      const double r = x / dw;
-      if (r < a) return r;
-    }
-    return a;
-  };
-  double a_p = 1, a_d = 1;
-  for (int i = 0; i < n_; ++i) {
-    a_p = lim(a_p, wl_(i), dir.d(i));
-    a_p = lim(a_p, wu_(i), -dir.d(i));
-    a_d = lim(a_d, x.zl(i), dir.zl(i));
-    a_d = lim(a_d, x.zu(i), dir.zu(i));
-  }
-  for (int j = 0; j < m_; ++j) {
-    a_p = lim(a_p, x.p(j), dir.p(j));
-    a_p = lim(a_p, x.q(j), dir.q(j));
-    a_p = lim(a_p, wsl_(j), dir.s(j));
-    a_p = lim(a_p, wsu_(j), -dir.s(j));
-    a_d = lim(a_d, x.zp(j), dir.zp(j));
-    a_d = lim(a_d, x.zq(j), dir.zq(j));
-    a_d = lim(a_d, x.zsl(j), dir.zsl(j));
-    a_d = lim(a_d, x.zsu(j), dir.zsu(j));
-  }
-  if (opt_.print_level > 1) print_step_limits(tau);
   *ap = a_p;
   *ad = a_d;
 }

@@ -442,7 +442,8 @@ struct RiccatiStageKernel {
     const int nz = size<NZ>(s.nz), ns = size<NS>(s.ns);
     const VZ z = gather(s, x, nz);
     VZ yz(nz);
-    yz.noalias() = Eigen::Map<const MZ>(s.H.data(), nz, nz) * z;
+    // lazy products: with a depth of 9 Eigen would call its generic matrix-vector kernel
+    yz.noalias() = Eigen::Map<const MZ>(s.H.data(), nz, nz).lazyProduct(z);
     for (int j = 0; j < static_cast<int>(s.path.size()); ++j) {
       const int row = s.path[j];
       const Eigen::Map<const VZ> c(s.Ct.col(j).data(), nz);
@@ -457,7 +458,7 @@ struct RiccatiStageKernel {
         el(i) = s.e(i) * x(n + s.dyn[i]);
         xn(i) = x(next->var[s.comp[i]]);
       }
-      const VS Fz = F * z;
+      const VS Fz = F.lazyProduct(z);
       for (int i = 0; i < ns; ++i) {
         y(n + s.dyn[i]) = s.e(i) * (xn(i) - Fz(i)) - dy(s.dyn[i]) * x(n + s.dyn[i]);
         y(next->var[s.comp[i]]) += el(i);
@@ -493,7 +494,7 @@ struct RiccatiStageKernel {
       const Eigen::Map<const VS> dinv(s.dinv.data(), ns), ps(s.ps.data(), ns), rn(s.lam.data(), ns);
       const Eigen::Map<const MS> Ps(s.Ps.data(), ns, ns);
       VS v = rn;
-      v.noalias() += Eigen::Map<const MSZ>(s.F.data(), ns, nz) * z;
+      v.noalias() += Eigen::Map<const MSZ>(s.F.data(), ns, nz).lazyProduct(z);
       // x_{k+1} = G^{-1} (D^{-1} (F z + r) + p)
       const VS xs = Eigen::Map<const MS>(s.W.data(), ns, ns) * (v.cwiseProduct(dinv) + ps);
       VS lam = ps;

@@ -176,5 +176,31 @@ TEST(SqpQp, PredictionCanBeSwitchedOff) {
   EXPECT_GT(r.iterations, 1);
 }
 
+// The interior point's products with A, A^T and H gathered by output (GatherProduct) sum every output in
+// the triplet loops' order: bit for bit their results, on a pattern with duplicates, a diagonal entry,
+// an empty row and an empty column.
+TEST(SqpQp, GatheredProductsEqualTheTripletLoopsBitForBit) {
+  Sparsity p;
+  p.rows = {0, 2, 1, 2, 0, 3, 2, 0};
+  p.cols = {1, 0, 1, 2, 1, 0, 0, 3};  // (0, 1) and (2, 0) twice; row 4 and column 4 empty
+  std::vector<double> v = {0.1, -2.7, 1.0 / 3.0, 5.5e-9, 7.25, -0.3, 1e8, -1.0 / 7.0};
+  VectorXd x(5), y_ref, y;
+  x << 0.7, -1.0 / 3.0, 2.0e5, 1.0 / 9.0, -4.0;
+  for (auto kind : {sqp::GatherProduct::Kind::kRows, sqp::GatherProduct::Kind::kColumns,
+                    sqp::GatherProduct::Kind::kSymmetric}) {
+    sqp::GatherProduct g;
+    g.build(p, 5, kind);
+    g.set_values(v.data());
+    g.apply(x, y);
+    y_ref.setZero(5);
+    if (kind == sqp::GatherProduct::Kind::kRows) add_times(p, v.data(), x, y_ref);
+    else if (kind == sqp::GatherProduct::Kind::kColumns) add_transpose_times(p, v.data(), x, y_ref);
+    else add_symmetric_times(p, v.data(), x, y_ref);
+    ASSERT_EQ(y.size(), 5);
+    for (int i = 0; i < 5; ++i) EXPECT_EQ(y(i), y_ref(i)) << "output " << i;
+    EXPECT_EQ(y(4), 0.0);
+  }
+}
+
 }  // namespace test_sqp_qp
 }  // namespace tb
