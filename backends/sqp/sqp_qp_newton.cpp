@@ -9,20 +9,6 @@
 
 namespace tb::sqp {
 
-double QpTargets::operator()(QpPair pair, int idx) const {
-  if (!aff) return 0.0;
-  const QpIterate& a = *aff;
-  switch (pair) {
-    case QpPair::kDLower: return smu - a.d(idx) * a.zl(idx);
-    case QpPair::kDUpper: return smu + a.d(idx) * a.zu(idx);
-    case QpPair::kSLower: return smu - a.s(idx) * a.zsl(idx);
-    case QpPair::kSUpper: return smu + a.s(idx) * a.zsu(idx);
-    case QpPair::kP: return smu - a.p(idx) * a.zp(idx);
-    case QpPair::kQ: break;
-  }
-  return smu - a.q(idx) * a.zq(idx);
-}
-
 // Sigma of every complementarity pair and the (2,2) block D of the reduced Newton matrix.
 void InteriorPointQp::newton_diagonals() {
   const QpIterate& x = x_;
@@ -140,8 +126,7 @@ inline double step_limit(double a, double tau, double w, double dw) {
 }  // namespace
 
 // Right-hand side of the reduced system; keeps r-hat of the slacks and elastic variables in dir_.s,
-// dir_.p, dir_.q for the back substitution. The targets (QpTargets) written out: t = 0 for the
-// predictor, t = smu -+ dw_aff dz_aff for the corrector.
+// dir_.p, dir_.q for the back substitution.
 void InteriorPointQp::reduced_rhs(const QpTargets& target) {
   if (target.aff) reduced_rhs_for<true>(target);
   else reduced_rhs_for<false>(target);
@@ -156,8 +141,6 @@ void InteriorPointQp::reduced_rhs_for(const QpTargets& target) {
   const QpResiduals& r = r_;
   const QpNewtonDiagonals& nd = nd_;
   QpIterate& dir = dir_;
-  const QpIterate& aff = kCorrector ? *target.aff : x_;
-  const double smu = target.smu;
   const int n = n_;
   for (int i = 0; i < n; ++i) {
     if (fixed_[i]) {
@@ -166,11 +149,11 @@ void InteriorPointQp::reduced_rhs_for(const QpTargets& target) {
     }
     double ri = r.rd(i);
     if (hl_[i]) {
-      if constexpr (kCorrector) ri += x.zl(i) - (smu - aff.d(i) * aff.zl(i)) / wl_(i);
+      if constexpr (kCorrector) ri += x.zl(i) - target(QpPair::kDLower, i) / wl_(i);
       else ri += x.zl(i);
     }
     if (hu_[i]) {
-      if constexpr (kCorrector) ri += -x.zu(i) + (smu + aff.d(i) * aff.zu(i)) / wu_(i);
+      if constexpr (kCorrector) ri += -x.zu(i) + target(QpPair::kDUpper, i) / wu_(i);
       else ri += -x.zu(i);
     }
     rhs_(i) = -ri;
@@ -182,18 +165,18 @@ void InteriorPointQp::reduced_rhs_for(const QpTargets& target) {
     }
     double rph = nu + x.y(j), rqh = nu - x.y(j);
     if constexpr (kCorrector) {
-      rph -= (smu - aff.p(j) * aff.zp(j)) / x.p(j);
-      rqh -= (smu - aff.q(j) * aff.zq(j)) / x.q(j);
+      rph -= target(QpPair::kP, j) / x.p(j);
+      rqh -= target(QpPair::kQ, j) / x.q(j);
     }
     double rj = r.ry(j) - rph / nd.Sp(j) + rqh / nd.Sq(j);
     if (!eq_[j]) {
       double rsh = r.rs(j);
       if (sl_[j]) {
-        if constexpr (kCorrector) rsh += x.zsl(j) - (smu - aff.s(j) * aff.zsl(j)) / wsl_(j);
+        if constexpr (kCorrector) rsh += x.zsl(j) - target(QpPair::kSLower, j) / wsl_(j);
         else rsh += x.zsl(j);
       }
       if (su_[j]) {
-        if constexpr (kCorrector) rsh += -x.zsu(j) + (smu + aff.s(j) * aff.zsu(j)) / wsu_(j);
+        if constexpr (kCorrector) rsh += -x.zsu(j) + target(QpPair::kSUpper, j) / wsu_(j);
         else rsh += -x.zsu(j);
       }
       rj += rsh / nd.Ss(j);
@@ -213,8 +196,6 @@ void InteriorPointQp::back_substitute(const QpTargets& target, double tau, doubl
   const QpIterate& x = x_;
   const QpNewtonDiagonals& nd = nd_;
   QpIterate& dir = dir_;
-  const QpIterate* aff = target.aff;
-  const double smu = target.smu;
   dir.d = rhs_.head(n_);
   dir.y = rhs_.tail(m_);
   double a_p = 1, a_d = 1;
@@ -224,13 +205,13 @@ void InteriorPointQp::back_substitute(const QpTargets& target, double tau, doubl
       continue;
     }
     if (hl_[i]) {
-      const double w = wl_(i), t = aff ? smu - aff->d(i) * aff->zl(i) : 0.0;
+      const double w = wl_(i), t = target(QpPair::kDLower, i);
       dir.zl(i) = (t - w * x.zl(i) - x.zl(i) * dir.d(i)) / w;
     } else {
       dir.zl(i) = 0;
     }
     if (hu_[i]) {
-      const double w = wu_(i), t = aff ? smu + aff->d(i) * aff->zu(i) : 0.0;
+      const double w = wu_(i), t = target(QpPair::kDUpper, i);
       dir.zu(i) = (t - w * x.zu(i) + x.zu(i) * dir.d(i)) / w;
     } else {
       dir.zu(i) = 0;
@@ -247,8 +228,7 @@ void InteriorPointQp::back_substitute(const QpTargets& target, double tau, doubl
     }
     const double dp = -(dir.y(j) + dir.p(j)) / nd.Sp(j);
     const double dq = (dir.y(j) - dir.q(j)) / nd.Sq(j);
-    const double tp = aff ? smu - aff->p(j) * aff->zp(j) : 0.0;
-    const double tq = aff ? smu - aff->q(j) * aff->zq(j) : 0.0;
+    const double tp = target(QpPair::kP, j), tq = target(QpPair::kQ, j);
     dir.p(j) = dp;
     dir.q(j) = dq;
     dir.zp(j) = (tp - x.p(j) * x.zp(j) - x.zp(j) * dp) / x.p(j);
@@ -257,13 +237,13 @@ void InteriorPointQp::back_substitute(const QpTargets& target, double tau, doubl
       const double ds = (dir.y(j) - dir.s(j)) / nd.Ss(j);
       dir.s(j) = ds;
       if (sl_[j]) {
-        const double w = wsl_(j), t = aff ? smu - aff->s(j) * aff->zsl(j) : 0.0;
+        const double w = wsl_(j), t = target(QpPair::kSLower, j);
         dir.zsl(j) = (t - w * x.zsl(j) - x.zsl(j) * ds) / w;
       } else {
         dir.zsl(j) = 0;
       }
       if (su_[j]) {
-        const double w = wsu_(j), t = aff ? smu + aff->s(j) * aff->zsu(j) : 0.0;
+        const double w = wsu_(j), t = target(QpPair::kSUpper, j);
         dir.zsu(j) = (t - w * x.zsu(j) + x.zsu(j) * ds) / w;
       } else {
         dir.zsu(j) = 0;
