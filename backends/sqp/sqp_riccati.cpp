@@ -117,23 +117,26 @@ bool RiccatiKkt::analyze(int n, int m, const Sparsity& hess, const Sparsity& jac
     const int ns = static_cast<int>(s.dyn.size()), np = static_cast<int>(s.path.size());
     s.ns = ns;
     s.kernel = s.nx == 6 && s.nu == 3 && ns == 6 ? 1 : s.nx == 6 && s.nu == 0 && ns == 0 ? 2 : 0;
+    s.var0 = s.nz > 0 ? s.var[0] : -1;
+    for (int a = 0; a < s.nz; ++a)
+      if (s.var[a] != s.var[0] + a) s.var0 = -1;
     s.H.setZero(s.nz, s.nz);
     s.F.setZero(ns, s.nz);
     s.e.setZero(ns);
+    s.einv.setZero(ns);
     s.Ct.setZero(s.nz, np);
     s.w.setZero(np);
-    s.Ls.setZero(ns, ns);
+    s.lg.setZero(ns);
     s.Luu.setZero(s.nu, s.nu);
     s.Muinv.setZero(s.nu, s.nu);
     s.L0.setZero(k == 0 ? s.nx : 0, k == 0 ? s.nx : 0);
-    s.sq.setZero(ns);
+    s.dinv.setZero(ns);
     s.Ps.setZero(ns, ns);
     s.W.setZero(ns, ns);
     s.Pt.setZero(ns, ns);
     s.M.setZero(s.nz, s.nz);
     s.K.setZero(s.nu, s.nx);
     s.P.setZero(s.nx, s.nx);
-    s.g.setZero(s.nz);
     s.tu.setZero(s.nu);
     s.p.setZero(s.nx);
     s.z.setZero(s.nz);
@@ -174,8 +177,10 @@ void RiccatiKkt::set_values(const double* hess_values, double hess_scale, const 
     }
   }
   // F = -G / e: the dynamics normalized to x_{k+1} = F z + ...
-  for (Stage& s : st_)
+  for (Stage& s : st_) {
+    s.einv = s.e.cwiseInverse();
     for (int i = 0; i < s.F.rows(); ++i) s.F.row(i) *= -1.0 / s.e(i);
+  }
 }
 
 bool RiccatiKkt::chol(Eigen::LLT<Mat>& llt, const Mat& A) {
@@ -191,32 +196,88 @@ bool RiccatiKkt::chol(Eigen::LLT<Mat>& llt, const Mat& A) {
   return true;
 }
 
-void RiccatiKkt::track_pivots(const Mat& L) {
-  for (int i = 0; i < L.rows(); ++i) {
-    pmin_ = std::min(pmin_, L(i, i) * L(i, i));
-    pmax_ = std::max(pmax_, L(i, i) * L(i, i));
-  }
-}
-
 namespace {
 
-// Cholesky factor of A (lower triangle into L); false unless A is positive definite (finite pivots).
-template <class MatA, class MatL>
-bool cholesky_into(const MatA& A, MatL&& L) {
-  using Plain = typename MatA::PlainObject;
-  const Eigen::LLT<Plain> llt(A);
-  if (llt.info() != Eigen::Success) return false;
-  L = llt.matrixLLT();
-  for (int i = 0; i < L.rows(); ++i)
-    if (!(L(i, i) > 0) || !std::isfinite(L(i, i))) return false;
+// Small dense kernels on the stage blocks, written as plain loops: with fixed sizes they unroll and stay
+// in registers, where Eigen's LLT and triangular solves with a matrix right-hand side take their generic
+// blocked paths (TRSM and GEMM with packing), slower than the arithmetic for 3x3 and 6x6 blocks. The loops
+// update independent entries in the inner loop (no chain of dependent additions); each entry's sum is
+// taken in the order of the textbook formula.
+
+// A = L L^T in place: L over A's lower triangle (its strict upper triangle neither read nor written).
+// False unless every pivot is positive and finite (A positive definite). The elimination runs as
+// LDL^T (Schur complement updates by t_i t_j / p), so the square roots are off its critical path;
+// L(i, k) = t_i / sqrt(p_k) at the end.
+template <class MatA>
+bool riccati_llt_in_place(MatA& A) {
+  constexpr int kMax = MatA::MaxRowsAtCompileTime;
+  const Eigen::Index n = A.rows();
+  Eigen::Matrix<double, MatA::RowsAtCompileTime, 1, 0, kMax, 1> t(n);
+  #pragma GCC unroll 9
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double p = A(k, k);
+    if (!(p > 0) || !(p < kInf)) return false;
+    const double r = 1.0 / p;
+    #pragma GCC unroll 9
+    for (Eigen::Index i = k + 1; i < n; ++i) t(i) = A(i, k);
+    #pragma GCC unroll 9
+    for (Eigen::Index j = k + 1; j < n; ++j) {
+      const double tj = t(j) * r;
+      #pragma GCC unroll 9
+      for (Eigen::Index i = j; i < n; ++i) A(i, j) -= t(i) * tj;
+    }
+  }
+  #pragma GCC unroll 9
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double d = std::sqrt(A(k, k)), rd = 1.0 / d;
+    A(k, k) = d;
+    #pragma GCC unroll 9
+    for (Eigen::Index i = k + 1; i < n; ++i) A(i, k) *= rd;
+  }
   return true;
 }
 
-// v <- (L L^T)^{-1} v
-template <class MatL, class V>
-void llt_solve_in_place(const MatL& L, V&& v) {
-  L.template triangularView<Eigen::Lower>().solveInPlace(v);
-  L.transpose().template triangularView<Eigen::Upper>().solveInPlace(v);
+// X <- L^{-1} X (L lower triangular), row by row (one division per row: by its reciprocal)
+template <class MatL, class MatX>
+void riccati_lower_solve(const MatL& L, MatX& X) {
+  const Eigen::Index n = L.rows();
+  #pragma GCC unroll 9
+  for (Eigen::Index i = 0; i < n; ++i) {
+    #pragma GCC unroll 9
+    for (Eigen::Index j = 0; j < i; ++j)
+      for (Eigen::Index c = 0; c < X.cols(); ++c) X(i, c) -= L(i, j) * X(j, c);
+    const double r = 1.0 / L(i, i);
+    for (Eigen::Index c = 0; c < X.cols(); ++c) X(i, c) *= r;
+  }
+}
+
+// X <- L^{-T} X (L lower triangular), row by row
+template <class MatL, class MatX>
+void riccati_lower_transpose_solve(const MatL& L, MatX& X) {
+  const Eigen::Index n = L.rows();
+  #pragma GCC unroll 9
+  for (Eigen::Index i = n - 1; i >= 0; --i) {
+    #pragma GCC unroll 9
+    for (Eigen::Index j = i + 1; j < n; ++j)
+      for (Eigen::Index c = 0; c < X.cols(); ++c) X(i, c) -= L(j, i) * X(j, c);
+    const double r = 1.0 / L(i, i);
+    for (Eigen::Index c = 0; c < X.cols(); ++c) X(i, c) *= r;
+  }
+}
+
+// W = (L L^T)^{-1}
+template <class MatL, class MatW>
+void riccati_llt_inverse(const MatL& L, MatW& W) {
+  W.setIdentity();
+  riccati_lower_solve(L, W);
+  riccati_lower_transpose_solve(L, W);
+}
+
+// the strict upper triangle of A from its lower triangle (A exactly symmetric)
+template <class MatA>
+void riccati_mirror_lower(MatA& A) {
+  for (Eigen::Index j = 0; j < A.cols(); ++j)
+      for (Eigen::Index i = j + 1; i < A.rows(); ++i) A(j, i) = A(i, j);
 }
 
 }  // namespace
@@ -237,115 +298,152 @@ struct RiccatiStageKernel {
   using VX = Eigen::Matrix<double, NX, 1>;
   using VU = Eigen::Matrix<double, NU, 1>;
   using Stage = RiccatiKkt::Stage;
+  // a stage size, a compile-time constant where the kernel fixes it (the loops then unroll)
+  template <int Fixed>
+  static constexpr int size(int runtime) { return Fixed == Eigen::Dynamic ? runtime : Fixed; }
 
-  // M_k, its u elimination and P_k; 0 done, 1 a pivot block not positive definite, 2 breakdown
+  // M_k, its u elimination and P_k; 0 done, 1 a pivot block not positive definite, 2 breakdown.
+  // The blocks are built in local matrices and stored into the stage at the end: stores through the
+  // stage's pointers could alias every other input, which keeps the compiler from holding them in registers.
   static int factor(Stage& s, const Stage* next, const Eigen::VectorXd& dx, const Eigen::VectorXd& dy) {
-    const int nx = s.nx, nu = s.nu, nz = s.nz, ns = s.ns;
-    Eigen::Map<MZ> M(s.M.data(), nz, nz);
-    M = Eigen::Map<const MZ>(s.H.data(), nz, nz);
+    const int nx = size<NX>(s.nx), nu = size<NU>(s.nu), nz = size<NZ>(s.nz), ns = size<NS>(s.ns);
+    MZ M = Eigen::Map<const MZ>(s.H.data(), nz, nz);
     for (int a = 0; a < nz; ++a) M(a, a) = s.fixed[a] ? 1.0 : M(a, a) + dx(s.var[a]);
     for (int j = 0; j < static_cast<int>(s.path.size()); ++j) {
-      s.w(j) = 1.0 / dy(s.path[j]);
-      const Eigen::Map<const VZ> c(s.Ct.col(j).data(), nz);
-      M.noalias() += s.w(j) * c * c.transpose();
+      const double w = 1.0 / dy(s.path[j]);
+      s.w(j) = w;
+      const VZ c = Eigen::Map<const VZ>(s.Ct.col(j).data(), nz);
+      // M += w c c^T on the lower triangle, mirrored
+      for (int b = 0; b < nz; ++b) {
+        const double wc = w * c(b);
+        for (int a = b; a < nz; ++a) M(a, b) += c(a) * wc;
+      }
     }
     if constexpr (NS != 0) if (ns > 0) {
-      Eigen::Map<MS> Ps(s.Ps.data(), ns, ns);
-      Eigen::Map<VS> sq(s.sq.data(), ns);
+      VS sq(ns);
+      MS Ps(ns, ns);
       for (int i = 0; i < ns; ++i) {
         if (!(s.e(i) != 0) || !std::isfinite(s.e(i))) return 2;
         sq(i) = std::sqrt(dy(s.dyn[i])) / std::abs(s.e(i));
         for (int j = 0; j < ns; ++j) Ps(i, j) = next->P(s.comp[i], s.comp[j]);
       }
-      Eigen::Map<MS> L(s.Ls.data(), ns, ns), W(s.W.data(), ns, ns), Pt(s.Pt.data(), ns, ns);
-      // G = P + D^{-1}, the pivot of x_{k+1}; P~ = D^{-1} - V^T V, V = L^{-1} D^{-1}
+      // G = P + D^{-1}, the pivot of x_{k+1}
       const VS dinv = sq.cwiseAbs2().cwiseInverse();
-      MS G = Ps;
-      G.diagonal() += dinv;
-      if (!cholesky_into(G, L)) return 1;
+      MS L = Ps;
+      L.diagonal() += dinv;
+      if (!riccati_llt_in_place(L)) return 1;
       // G^{-1} explicitly: the solves then take two small products instead of triangular solves
-      W.setIdentity();
-      llt_solve_in_place(L, W);
+      MS W(ns, ns);
+      riccati_llt_inverse(L, W);
       // P~ = (P^{-1} + D)^{-1} = Y^T Y, Y = R^{-1} L_P^T, R R^T = I + L_P^T D L_P (L_P L_P^T = P) when P
       // is positive definite: a product, no cancellation, so P~ keeps its digits whether D is tiny
       // (equality rows, D^{-1} ~ 1e10: the G form below loses eps |D^{-1}| to cancellation) or P carries
       // barrier terms of 1e16. Otherwise (the tail alone not convex) the G form, exact as well.
-      const Eigen::LLT<MS> lp(Ps);
-      if (lp.info() == Eigen::Success) {
-        const MS LP = lp.matrixL();
-        MS T = LP.transpose() * sq.cwiseAbs2().asDiagonal() * LP;
+      MS LP = Ps, T(ns, ns), Pt(ns, ns);
+      bool product_form = riccati_llt_in_place(LP);
+      if (product_form) {
+        LP.template triangularView<Eigen::StrictlyUpper>().setZero();
+        T.noalias() = (LP.transpose() * sq.cwiseAbs2().asDiagonal()).lazyProduct(LP);
         T.diagonal().array() += 1.0;
-        const Eigen::LLT<MS> lr(T);
-        MS Y = LP.transpose();
-        lr.matrixL().solveInPlace(Y);
-        Pt.noalias() = Y.transpose() * Y;
-      } else {
-        Pt = -(dinv.asDiagonal() * W * dinv.asDiagonal());
-        Pt.diagonal() += dinv;
+        product_form = riccati_llt_in_place(T);
       }
-      const Eigen::Map<const MSZ> F(s.F.data(), ns, nz);
+      const MSZ F = Eigen::Map<const MSZ>(s.F.data(), ns, nz);
       // lazy (coefficient-based) products: for these sizes Eigen would otherwise take its GEMM path
-      const MSZ PtF = Pt.lazyProduct(F);
-      M.noalias() += F.transpose().lazyProduct(PtF);
+      if (product_form) {
+        MS Y = LP.transpose();  // then R^{-1} L_P^T
+        riccati_lower_solve(T, Y);
+        Pt.noalias() = Y.transpose().lazyProduct(Y);
+        riccati_mirror_lower(Pt);
+        // F^T P~ F = (Y F)^T (Y F), on the lower triangle (mirrored below)
+        const MSZ Z = Y.lazyProduct(F);
+        for (int j = 0; j < nz; ++j)
+          for (int i = j; i < nz; ++i) M(i, j) += Z.col(i).dot(Z.col(j));
+      } else {
+        for (int j = 0; j < ns; ++j)
+          for (int i = 0; i < ns; ++i) Pt(i, j) = -(dinv(i) * W(i, j) * dinv(j)) + (i == j ? dinv(i) : 0.0);
+        const MSZ PtF = Pt.lazyProduct(F);
+        M.noalias() += F.transpose().lazyProduct(PtF);
+      }
+      Eigen::Map<VS>(s.dinv.data(), ns) = dinv;
+      Eigen::Map<MS>(s.Ps.data(), ns, ns) = Ps;
+      Eigen::Map<VS>(s.lg.data(), ns) = L.diagonal();
+      Eigen::Map<MS>(s.W.data(), ns, ns) = W;
+      Eigen::Map<MS>(s.Pt.data(), ns, ns) = Pt;
     }
+    riccati_mirror_lower(M);  // exactly symmetric
     if (!M.allFinite()) return 2;
+    Eigen::Map<MZ>(s.M.data(), nz, nz) = M;
     Eigen::Map<MX> P(s.P.data(), nx, nx);
-    P = M.template block<NX, NX>(0, 0, nx, nx);
     if constexpr (NU != 0) if (nu > 0) {
-      Eigen::Map<MU> Luu(s.Luu.data(), nu, nu);
-      if (!cholesky_into(M.template block<NU, NU>(nx, nx, nu, nu), Luu)) return 1;
-      Eigen::Map<MU> Muinv(s.Muinv.data(), nu, nu);
-      Muinv.setIdentity();
-      llt_solve_in_place(Luu, Muinv);
-      Eigen::Map<MUX> K(s.K.data(), nu, nx);
-      K.noalias() = Muinv.lazyProduct(M.template block<NU, NX>(nx, 0, nu, nx));
-      // P -= (L_uu^{-1} M_ux)^T (L_uu^{-1} M_ux): symmetric by construction, no explicit inverse
-      Eigen::Matrix<double, NU, NX> Y = M.template block<NU, NX>(nx, 0, nu, nx);
-      Luu.template triangularView<Eigen::Lower>().solveInPlace(Y);
-      P.noalias() -= Y.transpose() * Y;
+      MU Luu = M.template block<NU, NU>(nx, nx, nu, nu);
+      if (!riccati_llt_in_place(Luu)) return 1;
+      MU Muinv(nu, nu);
+      riccati_llt_inverse(Luu, Muinv);
+      const MUX Mux = M.template block<NU, NX>(nx, 0, nu, nx);
+      Eigen::Map<MUX>(s.K.data(), nu, nx).noalias() = Muinv.lazyProduct(Mux);
+      // P = M_xx - (L_uu^{-1} M_ux)^T (L_uu^{-1} M_ux): symmetric by construction, no explicit inverse
+      MUX Y = Mux;
+      riccati_lower_solve(Luu, Y);
+      MX Pk = M.template block<NX, NX>(0, 0, nx, nx);
+      Pk.noalias() -= Y.transpose().lazyProduct(Y);
+      riccati_mirror_lower(Pk);
+      P = Pk;
+      Eigen::Map<MU>(s.Luu.data(), nu, nu) = Luu;
+      Eigen::Map<MU>(s.Muinv.data(), nu, nu) = Muinv;
+      return 0;
     }
+    P = M.template block<NX, NX>(0, 0, nx, nx);
     return 0;
   }
 
-  // g_k and p_k from the right-hand side (x: primal then rows) and p_{k+1}
-  static void backward(Stage& s, const Stage* next, const Eigen::VectorXd& x, int n, const Eigen::VectorXd& dy) {
-    const int nx = s.nx, nu = s.nu, nz = s.nz, ns = s.ns;
+  // z_k's entries of x (contiguous in w for the transcription's stages)
+  static VZ gather(const Stage& s, const Eigen::VectorXd& x, int nz) {
+    if (s.var0 >= 0) return x.template segment<NZ>(s.var0, nz);
+    VZ z(nz);
+    for (int a = 0; a < nz; ++a) z(a) = x(s.var[a]);
+    return z;
+  }
+
+  // g_k and p_k from the right-hand side (x: primal then rows) and p_{k+1}; as in factor(), locals
+  // stored into the stage at the end
+  static void backward(Stage& s, const Stage* next, const Eigen::VectorXd& x, int n) {
+    const int nx = size<NX>(s.nx), nu = size<NU>(s.nu), nz = size<NZ>(s.nz), ns = size<NS>(s.ns);
     const double* b = x.data() + n;
-    Eigen::Map<VZ> g(s.g.data(), nz);
-    for (int a = 0; a < nz; ++a) g(a) = x(s.var[a]);
+    VZ g = gather(s, x, nz);
     for (int j = 0; j < static_cast<int>(s.path.size()); ++j)
       g.noalias() += (b[s.path[j]] * s.w(j)) * Eigen::Map<const VZ>(s.Ct.col(j).data(), nz);
-    (void)dy;
     if constexpr (NS != 0) if (ns > 0) {
-      Eigen::Map<VS> ps(s.ps.data(), ns), rn(s.lam.data(), ns);
+      VS ps(ns), rn(ns);
       for (int i = 0; i < ns; ++i) {
         ps(i) = next->p(s.comp[i]);
-        rn(i) = b[s.dyn[i]] / s.e(i);
+        rn(i) = b[s.dyn[i]] * s.einv(i);
       }
       // p~ - P~ r
-      const Eigen::Map<const VS> sq(s.sq.data(), ns);
-      const Eigen::Map<const MS> L(s.Ls.data(), ns, ns), W(s.W.data(), ns, ns), Pt(s.Pt.data(), ns, ns);
-      const Eigen::Map<const MS> Ginv(s.W.data(), ns, ns);
-      VS q = (Ginv * ps).cwiseQuotient(sq.cwiseAbs2());  // p~ = (I + P D)^{-1} p = D^{-1} G^{-1} p
+      const Eigen::Map<const VS> dinv(s.dinv.data(), ns);
+      const Eigen::Map<const MS> Ginv(s.W.data(), ns, ns), Pt(s.Pt.data(), ns, ns);
+      VS q = (Ginv * ps).cwiseProduct(dinv);  // p~ = (I + P D)^{-1} p = D^{-1} G^{-1} p
       q.noalias() -= Pt * rn;
       g.noalias() += Eigen::Map<const MSZ>(s.F.data(), ns, nz).transpose() * q;
+      Eigen::Map<VS>(s.ps.data(), ns) = ps;
+      Eigen::Map<VS>(s.lam.data(), ns) = rn;
     }
-    Eigen::Map<VX> p(s.p.data(), nx);
-    p = g.template segment<NX>(0, nx);
+    VX p = g.template segment<NX>(0, nx);
     if constexpr (NU != 0) if (nu > 0) {
-      Eigen::Map<VU> tu(s.tu.data(), nu);
-      tu.noalias() = Eigen::Map<const MU>(s.Muinv.data(), nu, nu) * g.template segment<NU>(nx, nu);
+      const VU tu = Eigen::Map<const MU>(s.Muinv.data(), nu, nu) * g.template segment<NU>(nx, nu);
       p.noalias() -= Eigen::Map<const MZ>(s.M.data(), nz, nz).template block<NU, NX>(nx, 0, nu, nx).transpose() * tu;
+      Eigen::Map<VU>(s.tu.data(), nu) = tu;
     }
+    Eigen::Map<VX>(s.p.data(), nx) = p;
   }
 
   // y += the stage's part of K x (its z and row entries, and the dynamics' term in x_{k+1})
   static void multiply(const Stage& s, const Stage* next, const Eigen::VectorXd& dx, const Eigen::VectorXd& dy,
                        const Eigen::VectorXd& x, Eigen::VectorXd& y, int n) {
-    const int nz = s.nz, ns = s.ns;
-    VZ z(nz), yz(nz);
-    for (int a = 0; a < nz; ++a) z(a) = x(s.var[a]);
-    yz.noalias() = Eigen::Map<const MZ>(s.H.data(), nz, nz) * z;
+    const int nz = size<NZ>(s.nz), ns = size<NS>(s.ns);
+    const VZ z = gather(s, x, nz);
+    VZ yz(nz);
+    // lazy products: with a depth of 9 Eigen would call its generic matrix-vector kernel
+    yz.noalias() = Eigen::Map<const MZ>(s.H.data(), nz, nz).lazyProduct(z);
     for (int j = 0; j < static_cast<int>(s.path.size()); ++j) {
       const int row = s.path[j];
       const Eigen::Map<const VZ> c(s.Ct.col(j).data(), nz);
@@ -360,7 +458,7 @@ struct RiccatiStageKernel {
         el(i) = s.e(i) * x(n + s.dyn[i]);
         xn(i) = x(next->var[s.comp[i]]);
       }
-      const VS Fz = F * z;
+      const VS Fz = F.lazyProduct(z);
       for (int i = 0; i < ns; ++i) {
         y(n + s.dyn[i]) = s.e(i) * (xn(i) - Fz(i)) - dy(s.dyn[i]) * x(n + s.dyn[i]);
         y(next->var[s.comp[i]]) += el(i);
@@ -375,14 +473,16 @@ struct RiccatiStageKernel {
 
   // z_k from x_k, the multipliers of the stage's rows, and x_{k+1}
   static void forward(Stage& s, Stage* next, Eigen::VectorXd& x, int n, const Eigen::VectorXd& dy) {
-    const int nx = s.nx, nu = s.nu, nz = s.nz, ns = s.ns;
-    Eigen::Map<VZ> z(s.z.data(), nz);
+    const int nx = size<NX>(s.nx), nu = size<NU>(s.nu), nz = size<NZ>(s.nz), ns = size<NS>(s.ns);
+    VZ z = Eigen::Map<const VZ>(s.z.data(), nz);
     if constexpr (NU != 0) if (nu > 0) {
-      auto zu = z.template segment<NU>(nx, nu);
-      zu = Eigen::Map<const VU>(s.tu.data(), nu);
+      VU zu = Eigen::Map<const VU>(s.tu.data(), nu);
       zu.noalias() -= Eigen::Map<const MUX>(s.K.data(), nu, nx) * z.template segment<NX>(0, nx);
+      z.template segment<NU>(nx, nu) = zu;
     }
-    for (int a = 0; a < nz; ++a) x(s.var[a]) = z(a);
+    if (s.var0 >= 0) x.template segment<NZ>(s.var0, nz) = z;
+    else
+      for (int a = 0; a < nz; ++a) x(s.var[a]) = z(a);
     for (int j = 0; j < static_cast<int>(s.path.size()); ++j) {
       const int row = s.path[j];
       x(n + row) = (Eigen::Map<const VZ>(s.Ct.col(j).data(), nz).dot(z) - x(n + row)) / dy(row);
@@ -391,17 +491,17 @@ struct RiccatiStageKernel {
     next->z.head(next->nx) = next->p;  // the components without dynamics are fixed: P's row is the unit row
     if constexpr (NS != 0) if (ns > 0) {
       // x_{k+1} = (I + D P)^{-1} (F z + r + D p),  (I + D P)^{-1} = G^{-1} D^{-1}
-      const Eigen::Map<const VS> sq(s.sq.data(), ns), ps(s.ps.data(), ns), rn(s.lam.data(), ns);
-      const Eigen::Map<const MS> L(s.Ls.data(), ns, ns), Ps(s.Ps.data(), ns, ns);
+      const Eigen::Map<const VS> dinv(s.dinv.data(), ns), ps(s.ps.data(), ns), rn(s.lam.data(), ns);
+      const Eigen::Map<const MS> Ps(s.Ps.data(), ns, ns);
       VS v = rn;
-      v.noalias() += Eigen::Map<const MSZ>(s.F.data(), ns, nz) * z;
+      v.noalias() += Eigen::Map<const MSZ>(s.F.data(), ns, nz).lazyProduct(z);
       // x_{k+1} = G^{-1} (D^{-1} (F z + r) + p)
-      const VS xs = Eigen::Map<const MS>(s.W.data(), ns, ns) * (v.cwiseQuotient(sq.cwiseAbs2()) + ps);
+      const VS xs = Eigen::Map<const MS>(s.W.data(), ns, ns) * (v.cwiseProduct(dinv) + ps);
       VS lam = ps;
       lam.noalias() -= Ps * xs;
       for (int i = 0; i < ns; ++i) {
         next->z(s.comp[i]) = xs(i);
-        x(n + s.dyn[i]) = lam(i) / s.e(i);
+        x(n + s.dyn[i]) = lam(i) * s.einv(i);
       }
     }
   }
@@ -438,13 +538,14 @@ bool RiccatiKkt::factor(const Eigen::VectorXd& dx, const Eigen::VectorXd& dy, In
                                   : KernelDyn::factor(s, next, dx, dy);
     if (r == 2) return false;
     if (r == 1) return report(false);
-    track_pivots(s.Ls);
-    track_pivots(s.Luu);
+    track_pivots(s.lg);
+    track_pivots(s.Luu.diagonal());
   }
   if (N > 0) {
     Stage& s0 = st_[0];
-    if (!cholesky_into(s0.P, s0.L0)) return report(false);
-    track_pivots(s0.L0);
+    s0.L0 = s0.P;
+    if (!riccati_llt_in_place(s0.L0)) return report(false);
+    track_pivots(s0.L0.diagonal());
   }
   const int ne = num_extra_rows();
   if (ne > 0) {
@@ -469,14 +570,16 @@ void RiccatiKkt::solve_stages(Vec& x) {
   for (int k = N - 1; k >= 0; --k) {
     Stage& s = st_[k];
     const Stage* next = k + 1 < N ? &st_[k + 1] : nullptr;
-    if (s.kernel == 1) Kernel1::backward(s, next, x, n_, dy_);
-    else if (s.kernel == 2) Kernel2::backward(s, next, x, n_, dy_);
-    else KernelDyn::backward(s, next, x, n_, dy_);
+    if (s.kernel == 1) Kernel1::backward(s, next, x, n_);
+    else if (s.kernel == 2) Kernel2::backward(s, next, x, n_);
+    else KernelDyn::backward(s, next, x, n_);
   }
   if (N == 0) return;
   Stage& s0 = st_[0];
   s0.z.head(s0.nx) = s0.p;
-  llt_solve_in_place(s0.L0, s0.z.head(s0.nx));
+  auto z0 = s0.z.head(s0.nx);  // x_0 = P_0^{-1} p_0
+  riccati_lower_solve(s0.L0, z0);
+  riccati_lower_transpose_solve(s0.L0, z0);
   for (int k = 0; k < N; ++k) {
     Stage& s = st_[k];
     Stage* next = k + 1 < N ? &st_[k + 1] : nullptr;
@@ -489,17 +592,20 @@ void RiccatiKkt::solve_stages(Vec& x) {
 void RiccatiKkt::solve(Eigen::VectorXd& x) {
   ScopedTimer t(seconds_);
   ++solves_;
-  v0_ = x;
+  // the right-hand side's entries read after the stage solve: extra rows, then free rows
+  const int ne = num_extra_rows(), nf = static_cast<int>(free_rows_.size());
+  v0_.resize(ne + nf);
+  for (int q = 0; q < ne; ++q) v0_(q) = x(n_ + extra_[q]);
+  for (int f = 0; f < nf; ++f) v0_(ne + f) = x(n_ + free_rows_[f]);
   solve_stages(x);
-  const int ne = num_extra_rows();
   if (ne > 0) {
     Vec r(ne);
-    for (int q = 0; q < ne; ++q) r(q) = E_.row(q).dot(x.head(n_)) - v0_(n_ + extra_[q]);
+    for (int q = 0; q < ne; ++q) r(q) = E_.row(q).dot(x.head(n_)) - v0_(q);
     const Vec nu = Le_.solve(r);
     x.noalias() -= X_ * nu;
     for (int q = 0; q < ne; ++q) x(n_ + extra_[q]) = nu(q);
   }
-  for (int j : free_rows_) x(n_ + j) = -v0_(n_ + j);
+  for (int f = 0; f < nf; ++f) x(n_ + free_rows_[f]) = -v0_(ne + f);
 }
 
 void RiccatiKkt::multiply(const Eigen::VectorXd& dx, const Eigen::VectorXd& dy, const Eigen::VectorXd& x,
