@@ -767,11 +767,19 @@ class Report:
             def stop_dist(r):
                 return float(r[2]["x_b"][-1] - r[2]["x_b"][r[3]])
 
+            def executable(r):
+                e = r[0].executable
+                return "not run" if math.isnan(e) else ("yes" if e else "no")
+
+            # The finding is about motions a robot performs: said on plans not executable in MuJoCo, it says so.
+            ok = rel_dist(s2) > rel_dist(s1) and abs(stop_dist(s2)) < abs(stop_dist(s1))
+            both = executable(s1) == "yes" and executable(s2) == "yes"
             rows.append([f"C{c}: S2 (rho = 1000) releases farther from the goal and stops in a shorter base "
                          "distance than S1",
                          f"release distance to the goal S1 {rel_dist(s1):.3f} m, S2 {rel_dist(s2):.3f} m; base "
-                         f"stopping distance S1 {stop_dist(s1):.3f} m, S2 {stop_dist(s2):.3f} m",
-                         verdict(rel_dist(s2) > rel_dist(s1) and abs(stop_dist(s2)) < abs(stop_dist(s1)))])
+                         f"stopping distance S1 {stop_dist(s1):.3f} m, S2 {stop_dist(s2):.3f} m; plans executable "
+                         f"(MuJoCo, closed loop): S1 {executable(s1)}, S2 {executable(s2)}",
+                         verdict(ok) + ("" if both else " (plans not both executable)")])
         savings = getattr(self, "savings", [])
         if savings:
             rows.append(["warm-starting from a neighbouring goal cuts solve time (the paper: 4×)",
