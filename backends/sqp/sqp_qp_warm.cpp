@@ -21,6 +21,24 @@ void warm_pair(double mu_w, double& t, double& z) {
   z = std::max(z, mu_w / t);
 }
 
+struct WarmValue {
+  double x, z_l, z_u;
+};
+
+// A value v between its bounds l (where has_l) and u (where has_u) with the multipliers z_l, z_u, each pair
+// shifted by warm_pair: the value moved inside by the shifted slacks (the midpoint where the two bounds
+// leave no room), the multipliers raised to mu_w over the new slacks.
+WarmValue warm_within(double mu_w, double v, double l, double u, bool has_l, bool has_u, double z_l, double z_u) {
+  double t_l = has_l ? v - l : kInf, t_u = has_u ? u - v : kInf;
+  if (has_l) warm_pair(mu_w, t_l, z_l);
+  if (has_u) warm_pair(mu_w, t_u, z_u);
+  double x = v;
+  if (has_l) x = std::max(x, l + t_l);
+  if (has_u) x = std::min(x, u - t_u);
+  if (has_l && has_u && !(x > l && x < u)) x = 0.5 * (l + u);
+  return {x, has_l ? std::max(z_l, mu_w / (x - l)) : 0.0, has_u ? std::max(z_u, mu_w / (u - x)) : 0.0};
+}
+
 }  // namespace
 
 void InteriorPointQp::warm_point() {
@@ -32,17 +50,11 @@ void InteriorPointQp::warm_point() {
   x.set_zero(n, m);
   for (int i = 0; i < n; ++i) {
     if (fixed_[i]) continue;
-    double zl = qp.z_l0.size() == n ? qp.z_l0(i) : 0.0, zu = qp.z_u0.size() == n ? qp.z_u0(i) : 0.0;
-    double tl = hl_[i] ? -qp.d_l(i) : kInf, tu = hu_[i] ? qp.d_u(i) : kInf;
-    if (hl_[i]) warm_pair(mu_w, tl, zl);
-    if (hu_[i]) warm_pair(mu_w, tu, zu);
-    double d = 0;
-    if (hl_[i]) d = std::max(d, qp.d_l(i) + tl);
-    if (hu_[i]) d = std::min(d, qp.d_u(i) - tu);
-    if (hl_[i] && hu_[i] && !(d > qp.d_l(i) && d < qp.d_u(i))) d = 0.5 * (qp.d_l(i) + qp.d_u(i));
-    x.d(i) = d;
-    if (hl_[i]) x.zl(i) = std::max(zl, mu_w / (d - qp.d_l(i)));
-    if (hu_[i]) x.zu(i) = std::max(zu, mu_w / (qp.d_u(i) - d));
+    const WarmValue w = warm_within(mu_w, 0.0, qp.d_l(i), qp.d_u(i), hl_[i], hu_[i],
+                                    qp.z_l0.size() == n ? qp.z_l0(i) : 0.0, qp.z_u0.size() == n ? qp.z_u0(i) : 0.0);
+    x.d(i) = w.x;
+    if (hl_[i]) x.zl(i) = w.z_l;
+    if (hu_[i]) x.zu(i) = w.z_u;
   }
   matvec_a(x.d, r_.Ad);
   for (int j = 0; j < m; ++j) {
@@ -54,18 +66,11 @@ void InteriorPointQp::warm_point() {
     x.q(j) = mu_w / x.zq(j);
     if (eq_[j]) continue;
     // the row's slack at its linearized value, its multipliers from y = z_su - z_sl
-    const double v = qp.c(j) + r_.Ad(j);
-    double zsl = std::max(0.0, -x.y(j)), zsu = std::max(0.0, x.y(j));
-    double tl = sl_[j] ? v - qp.r_l(j) : kInf, tu = su_[j] ? qp.r_u(j) - v : kInf;
-    if (sl_[j]) warm_pair(mu_w, tl, zsl);
-    if (su_[j]) warm_pair(mu_w, tu, zsu);
-    double s = v;
-    if (sl_[j]) s = std::max(s, qp.r_l(j) + tl);
-    if (su_[j]) s = std::min(s, qp.r_u(j) - tu);
-    if (sl_[j] && su_[j] && !(s > qp.r_l(j) && s < qp.r_u(j))) s = 0.5 * (qp.r_l(j) + qp.r_u(j));
-    x.s(j) = s;
-    if (sl_[j]) x.zsl(j) = std::max(zsl, mu_w / (s - qp.r_l(j)));
-    if (su_[j]) x.zsu(j) = std::max(zsu, mu_w / (qp.r_u(j) - s));
+    const WarmValue w = warm_within(mu_w, qp.c(j) + r_.Ad(j), qp.r_l(j), qp.r_u(j), sl_[j], su_[j],
+                                    std::max(0.0, -x.y(j)), std::max(0.0, x.y(j)));
+    x.s(j) = w.x;
+    if (sl_[j]) x.zsl(j) = w.z_l;
+    if (su_[j]) x.zsu(j) = w.z_u;
   }
   dir_.resize(n, m);
   aff_.resize(n, m);
