@@ -94,7 +94,8 @@ void time_solves(benchmark::State& st, const Scenario& s, const RunConfig& c) {
   st.counters["N"] = f.scenario.N_t() + f.scenario.N_s();
   st.counters["objective"] = sum.objective;
   st.counters["verified"] = verified ? 1 : 0;
-  std::string label = to_string(sum.status) + (verified ? ", verified" : ", NOT verified");
+  // the solver's own status, then the project's verdict on the returned point (README "Verdicts")
+  std::string label = "solver says " + to_string(sum.status) + (verified ? ", nlp_solved" : ", NOT nlp_solved");
   if (c.backend == "sqp")  // which Newton solver the QP used (the LDL where the NLP offers no stage view)
     label += sum.message.find("Riccati") != std::string::npos ? ", riccati" : ", ldl";
   st.SetLabel(label);
