@@ -49,8 +49,8 @@ void add_discretization_flags(CLI::App& app, DiscretizationFlags& f) {
        app.add_option("--atol", f.atol, "CVODES absolute tolerance > 0 (default: the scenario's, else 1e-10)")},
       {"constraints_at_interval_end",
        app.add_option("--constraints-at-interval-end", f.at_end,
-                      "on: the balance rows also at each interval's end under its input (needs balance); off: at "
-                      "the knots only (default: the scenario's)")
+                      "on: the balance rows also at each interval's integrated end state under its input (needs "
+                      "balance); off: at the knots only (default: the scenario's)")
            ->check(CLI::IsMember({"on", "off"}))},
       {"constraints_at_subpoints",
        app.add_option("--constraints-at-subpoints", f.subpoints,

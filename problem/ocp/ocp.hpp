@@ -44,11 +44,13 @@ struct OcpSpec {
 
   OcpBounds bounds;                 ///< applied at every knot (state) and interval (input)
   bool balance = true;              ///< b(x_i, u_i) >= 0 at i = 0..N-1
-  /// With balance on, also b(x_{i+1}, u_i) >= 0 with interval i's model at i = 0..N-1: the balance rows
-  /// (eqs. 10-13) at each interval's end under its own input. Without it b holds at the knots only and
-  /// the support force leaks negative inside the interval (u_i is held while the state moves, and at
-  /// x_{i+1} the next interval's input and, at release, its model differ). The state bounds need no
-  /// end rows: x_{i+1} is the interval's end state once its defect holds, and it is boxed as a variable.
+  /// With balance on, also b(Phi_i(x_i, u_i), u_i) >= 0 with interval i's model at i = 0..N-1: the balance
+  /// rows (eqs. 10-13) at each interval's end under its own input, at the interval's integrated end state
+  /// (x_{i+1} once the defect holds; as a function of (x_i, u_i) alone the rows stay inside stage i). Without
+  /// it b holds at the knots only and the support force leaks negative inside the interval (u_i is held
+  /// while the state moves, and at x_{i+1} the next interval's input and, at release, its model differ).
+  /// The state bounds need no end rows: x_{i+1} is the interval's end state once its defect holds, and it
+  /// is boxed as a variable.
   bool constraints_at_interval_end = false;
   /// P >= 0 sub-points inside each interval at which the velocity bounds (28b: every velocity component
   /// with a finite bound) and, with balance on, b >= 0 (eqs. 10-13) also hold: the states
@@ -84,7 +86,7 @@ struct OcpStage {
   double delta = 0;     ///< interval length [s]
   bool loaded = true;   ///< dynamics and balance with the payload (loaded_before_release)
   bool balance = true;  ///< path constraint b(x_i, u_i) >= 0 imposed on this stage (eq. 11)
-  bool balance_end = false;  ///< also b(x_{i+1}, u_i) >= 0 with this stage's model (constraints_at_interval_end)
+  bool balance_end = false;  ///< also b(Phi_i(x_i, u_i), u_i) >= 0 with this stage's model (constraints_at_interval_end)
   int subpoints = 0;  ///< box (and, with balance, b) rows at P interior sub-points (constraints_at_subpoints)
 };
 

@@ -64,7 +64,8 @@ void check_size(const Scenario& s, const std::string& where);
 ///     T_s = 1.25                   # stopping time [s]
 ///     delta = 0.025                # interval length [s]; must divide T_t and T_s (within 1e-9 s)
 ///     rho = 5.0                    # base-position weight of (22), (24), (26) (>= 0)
-///     constraints_at_interval_end = false  # optional: with balance on, b(x_{i+1}, u_i) >= 0 too (default false)
+///     constraints_at_interval_end = false  # optional: with balance on, b(Phi_i(x_i, u_i), u_i) >= 0 too
+///                                  #   (at each interval's integrated end state; default false)
 ///     constraints_at_subpoints = 0 # optional: P interior sub-points per interval with the velocity bounds and
 ///                                  #   (with balance) b >= 0, integer in [0, 64] (default 0)
 ///     rk4_substeps = 1             # optional: RK4 substeps per interval, integer >= 1 (default 1)

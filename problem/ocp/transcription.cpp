@@ -33,41 +33,29 @@ struct IntervalCache {
   bool jac_ok = false;   // jac holds [dPhi/dx, dPhi/du](z)
   bool b_ok = false;     // b holds b(z)
   bool bjac_ok = false;  // bjac holds db/dz(z)
+  bool be_ok = false;    // be holds b(Phi_i(z), u_i): the interval-end rows
+  bool bejac_ok = false; // bejac holds db/d(s, u) at (Phi_i(z), u_i), before the chain rule
   Vec6 phi;
   Mat69 jac;
-  Vec2 b;
-  Mat29 bjac;
+  Vec2 b, be;
+  Mat29 bjac, bejac;
   std::vector<SubPointCache> sub;  // the interval's sub-points j = 1..P
 
   // Forgets everything unless z is the cached key.
   void key(const Vec9& znew) {
     if (znew == z) return;
     z = znew;
-    phi_ok = jac_ok = b_ok = bjac_ok = false;
+    phi_ok = jac_ok = b_ok = bjac_ok = be_ok = bejac_ok = false;
     for (SubPointCache& c : sub) c.s_ok = c.jac_ok = c.b_ok = c.bjac_ok = false;
   }
 };
 
-// The interval-end balance rows b(x_{i+1}, u_i), keyed by their own variables in (x, u) order.
-struct EndBalanceCache {
-  Vec9 z;
-  bool b_ok = false, bjac_ok = false;
-  Vec2 b;
-  Mat29 bjac;
-
-  void key(const Vec9& znew) {
-    if (znew == z) return;
-    z = znew;
-    b_ok = bjac_ok = false;
-  }
-};
-
-// (x_{i+1}, u_i) in the (x, u) order of the balance functions, from w's (u_i, x_{i+1}) at u_index(i).
-Vec9 end_point(CVecRef w, int u0) {
-  Vec9 z;
-  z.head<6>() = w.segment<6>(u0 + 3);
-  z.tail<3>() = w.segment<3>(u0);
-  return z;
+// ---- the balance rows at a point s(z) of interval i's flow (a sub-point s_ij, or the end Phi_i) ----
+// d b(s(z), u)/dz = db/ds ds/dz + [0 db/du] (chain rule), from b's own derivative at (s, u).
+Mat29 flow_balance_jacobian(const Mat29& bjac, const Mat69& sjac) {
+  Mat29 D = bjac.leftCols<6>() * sjac;
+  D.rightCols<3>() += bjac.rightCols<3>();
+  return D;
 }
 
 std::string spec_label(const OcpSpec& s) { return "OcpSpec " + (s.name.empty() ? std::string("(unnamed)") : s.name); }
@@ -168,6 +156,21 @@ struct MultipleShootingNlp::Impl {
     balance_eval.forward(loaded_model ? balance_loaded : balance_unloaded, z.data());
     balance_eval.add_hessian(l.data(), 1.0, H);
   }
+  // The second derivative in z of l^T b(s(z), u) at a point s of the interval's flow is
+  // (db/ds^T l)^T s'' + J^T (l^T b'') J with J = d(s, u)/dz = [ds/dz; 0 I]. This adds the second term to H;
+  // the first is the integrator's step_hessian with the weights db/ds^T l, which the caller combines with
+  // whatever else weighs the same flow (the box rows of a sub-point, the defect of the interval's end).
+  void add_flow_balance_curvature(const RobotParams& p, bool loaded_model, const Vec6& s, const Mat69& sjac,
+                                  const Vec3& u, const Vec2& l, Mat9& H) {
+    Mat9 Hb = Mat9::Zero();
+    Vec9 zs;
+    zs << s, u;
+    add_balance_hessian(p, loaded_model, zs, l, Hb);
+    Mat9 J = Mat9::Zero();
+    J.topRows<6>() = sjac;
+    J.bottomRightCorner<3, 3>().setIdentity();
+    H.noalias() += J.transpose() * Hb * J;
+  }
 
   std::vector<OcpStage> stage;              // interval i: delta, model, balance rows
   std::vector<const RobotDynamics*> model;  // model of interval i (and of the balance check at knot i)
@@ -185,10 +188,8 @@ struct MultipleShootingNlp::Impl {
   double rho2 = 0;
 
   Sparsity jac, hess;
-  StageLayout layout;          // the stage view (empty when not offered)
-  bool has_layout = false;
+  StageLayout layout;  // the stage view
   std::vector<IntervalCache> cache;
-  std::vector<EndBalanceCache> end_cache;
   Eigen::VectorXd guess;  // start point proposed by initial_point()
 
   int row_defect(int i) const { return row0[i]; }
@@ -268,7 +269,6 @@ MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
 
   d.cache.resize(N_);
   for (int i = 0; i < N_; ++i) d.cache[i].sub.resize(d.stage[i].subpoints);
-  d.end_cache.resize(N_);
   invalidate_cache();  // NaN keys: never equal, so empty
 
   // ---- Jacobian pattern, row by row with ascending columns (CSR-friendly) ----
@@ -291,9 +291,9 @@ MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
     if (d.stage[i].balance)
       for (int r = 0; r < 2; ++r)
         for (int c = 0; c < 9; ++c) add_j(d.row_balance(i) + r, x_index(i) + c);
-    if (d.stage[i].balance_end)  // b(x_{i+1}, u_i): the 9 contiguous columns u_i, x_{i+1}
+    if (d.stage[i].balance_end)  // b(Phi_i(x_i, u_i), u_i): dense in (x_i, u_i)
       for (int r = 0; r < 2; ++r)
-        for (int c = 0; c < 9; ++c) add_j(d.row_balance_end(i) + r, u_index(i) + c);
+        for (int c = 0; c < 9; ++c) add_j(d.row_balance_end(i) + r, x_index(i) + c);
     for (int j = 1; j <= d.stage[i].subpoints; ++j)  // s_ij and b(s_ij, u_i): dense in (x_i, u_i)
       for (int r = 0; r < d.subpoint_rows(i); ++r)
         for (int c = 0; c < 9; ++c) add_j(d.row_subpoint(i, j) + r, x_index(i) + c);
@@ -303,53 +303,45 @@ MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
   if (d.row_final_velocity >= 0)
     for (int r = 0; r < 3; ++r) add_j(d.row_final_velocity + r, x_index(N_) + 3 + r);
 
-  // ---- Hessian pattern: block diagonal (x_{i+1} enters the defects linearly), lower triangle of a
-  // dense 9x9 block per knot i < N and a 6x6 block at knot N, column by column; an interval-end balance
-  // row couples u_i with x_{i+1}, which adds the 6x3 block (rows x_{i+1}, columns u_i) below knot i's
-  // block, each u_i column's entries after its in-block ones (so the pattern stays column-sorted) ----
+  // ---- Hessian pattern: block diagonal (x_{i+1} enters the defects linearly, every other row depends
+  // on one knot's variables), lower triangle of a dense 9x9 block per knot i < N and a 6x6 block at
+  // knot N, column by column ----
   auto& H = d.hess;
-  H.rows.reserve(45 * N_ + 21 + 18 * N_);
-  H.cols.reserve(45 * N_ + 21 + 18 * N_);
+  H.rows.reserve(45 * N_ + 21);
+  H.cols.reserve(45 * N_ + 21);
   for (int i = 0; i <= N_; ++i) {
     const int b = i < N_ ? 9 : 6;
-    for (int c = 0; c < b; ++c) {
+    for (int c = 0; c < b; ++c)
       for (int r = c; r < b; ++r) {
         H.rows.push_back(x_index(i) + r);
         H.cols.push_back(x_index(i) + c);
       }
-      if (i < N_ && c >= 6 && d.stage[i].balance_end)
-        for (int r = 0; r < 6; ++r) {
-          H.rows.push_back(x_index(i + 1) + r);
-          H.cols.push_back(x_index(i) + c);
-        }
-    }
   }
 
   // ---- stage view over the same rows: interval i's defects, then its own rows as path rows ----
-  d.has_layout = std::none_of(d.stage.begin(), d.stage.end(), [](const OcpStage& st) { return st.balance_end; });
-  if (d.has_layout) {
-    d.layout.stages.resize(N_ + 1);
-    for (int i = 0; i <= N_; ++i) {
-      StageLayout::Stage& st = d.layout.stages[i];
-      st.x = x_index(i);
-      st.nx = 6;
-      if (i == N_) {
-        st.u = d.n;
-        continue;
-      }
-      st.u = u_index(i);
-      st.nu = 3;
-      st.dyn = d.row_defect(i);
-      st.ndyn = 6;
-      const int own = (d.stage[i].balance ? 2 : 0) + d.stage[i].subpoints * d.subpoint_rows(i);
-      for (int r = 0; r < own; ++r) st.path.push_back(d.row_defect(i) + 6 + r);
+  d.layout.stages.resize(N_ + 1);
+  for (int i = 0; i <= N_; ++i) {
+    StageLayout::Stage& st = d.layout.stages[i];
+    st.x = x_index(i);
+    st.nx = 6;
+    if (i == N_) {
+      st.u = d.n;
+      continue;
     }
-    // the event rows depend on one knot each: path rows of its stage (a bordered extra row would leave the
-    // stage recursion blind to the curvature they remove, backends/sqp/sqp_riccati.hpp)
-    if (d.row_ballistic >= 0) d.layout.stages[d.k].path.push_back(d.row_ballistic);
-    if (d.row_final_velocity >= 0)
-      for (int r = 0; r < 3; ++r) d.layout.stages[N_].path.push_back(d.row_final_velocity + r);
+    st.u = u_index(i);
+    st.nu = 3;
+    st.dyn = d.row_defect(i);
+    st.ndyn = 6;
+    // the balance, end and sub-point rows, contiguous after the defects: all functions of (x_i, u_i)
+    const int own = (d.stage[i].balance ? 2 : 0) + (d.stage[i].balance_end ? 2 : 0) +
+                    d.stage[i].subpoints * d.subpoint_rows(i);
+    for (int r = 0; r < own; ++r) st.path.push_back(d.row_defect(i) + 6 + r);
   }
+  // the event rows depend on one knot each: path rows of its stage (a bordered extra row would leave the
+  // stage recursion blind to the curvature they remove, backends/sqp/sqp_riccati.hpp)
+  if (d.row_ballistic >= 0) d.layout.stages[d.k].path.push_back(d.row_ballistic);
+  if (d.row_final_velocity >= 0)
+    for (int r = 0; r < 3; ++r) d.layout.stages[N_].path.push_back(d.row_final_velocity + r);
 
   // ---- default start point: x_init (else x_final, else the box midpoint) held at rest, u = 0, clipped
   // into the variable bounds (which also puts the fixed knots at their values) ----
@@ -436,7 +428,7 @@ void MultipleShootingNlp::set_initial_guess(const Eigen::VectorXd& w0) {
 const Sparsity& MultipleShootingNlp::jacobian_sparsity() const { return impl_->jac; }
 const Sparsity& MultipleShootingNlp::hessian_sparsity() const { return impl_->hess; }
 bool MultipleShootingNlp::has_exact_hessian() const { return integrator_.has_second_derivatives(); }
-const StageLayout* MultipleShootingNlp::stage_layout() const { return impl_->has_layout ? &impl_->layout : nullptr; }
+const StageLayout* MultipleShootingNlp::stage_layout() const { return &impl_->layout; }
 
 void MultipleShootingNlp::set_reference_derivatives(bool on) {
   impl_->reference_derivatives = on;
@@ -445,7 +437,6 @@ void MultipleShootingNlp::set_reference_derivatives(bool on) {
 
 void MultipleShootingNlp::invalidate_cache() {
   for (auto& c : impl_->cache) c.z.setConstant(std::numeric_limits<double>::quiet_NaN());
-  for (auto& c : impl_->end_cache) c.z.setConstant(std::numeric_limits<double>::quiet_NaN());
 }
 
 // The cost of spec section 7 (stage_cost, terminal_cost), read off w.
@@ -493,15 +484,12 @@ void MultipleShootingNlp::constraints(CVecRef w, VecRef c) {
       c.segment<2>(d.row_balance(i)) = ic.b;
     }
     if (d.stage[i].balance_end) {
-      EndBalanceCache& ec = d.end_cache[i];
-      ec.key(end_point(w, u_index(i)));
-      if (!ec.b_ok) {
-        const Vec6 x = ec.z.head<6>();
-        const Vec3 u = ec.z.tail<3>();
-        ec.b = d.balance_value(p, d.model[i]->loaded(), x, u);  // (26i, j) at x_{i+1} under u_i
-        ec.b_ok = true;
+      if (!ic.be_ok) {
+        const Vec3 u = ic.z.tail<3>();
+        ic.be = d.balance_value(p, d.model[i]->loaded(), ic.phi, u);  // (26i, j) at Phi_i(x_i, u_i) under u_i
+        ic.be_ok = true;
       }
-      c.segment<2>(d.row_balance_end(i)) = ec.b;
+      c.segment<2>(d.row_balance_end(i)) = ic.be;
     }
     for (int j = 1; j <= d.stage[i].subpoints; ++j) {
       SubPointCache& sc = ic.sub[j - 1];
@@ -536,11 +524,7 @@ void MultipleShootingNlp::jacobian_values(CVecRef w, VecRef values) {
   for (int i = 0; i < N_; ++i) {
     IntervalCache& ic = d.cache[i];
     ic.key(w.segment<9>(x_index(i)));
-    if (!ic.jac_ok) {
-      ic.phi_ok = false;  // step() may leave phi half written if it throws
-      integrator_.step(*d.model[i], ic.z.head<6>(), ic.z.tail<3>(), d.stage[i].delta, ic.phi, &ic.jac);
-      ic.phi_ok = ic.jac_ok = true;
-    }
+    flow_derivatives(i);
     for (int r = 0; r < 6; ++r) {
       for (int c = 0; c < 9; ++c) values(e++) = -ic.jac(r, c);
       values(e++) = 1.0;
@@ -554,16 +538,10 @@ void MultipleShootingNlp::jacobian_values(CVecRef w, VecRef values) {
         for (int c = 0; c < 9; ++c) values(e++) = ic.bjac(r, c);
     }
     if (d.stage[i].balance_end) {
-      EndBalanceCache& ec = d.end_cache[i];
-      ec.key(end_point(w, u_index(i)));
-      if (!ec.bjac_ok) {
-        d.balance_jacobian(p, d.model[i]->loaded(), ec.z, ec.b, ec.bjac);
-        ec.b_ok = ec.bjac_ok = true;
-      }
-      for (int r = 0; r < 2; ++r) {  // columns u_i, then x_{i+1}
-        for (int c = 6; c < 9; ++c) values(e++) = ec.bjac(r, c);
-        for (int c = 0; c < 6; ++c) values(e++) = ec.bjac(r, c);
-      }
+      end_derivatives(i);
+      const Mat29 D = flow_balance_jacobian(ic.bejac, ic.jac);
+      for (int r = 0; r < 2; ++r)
+        for (int c = 0; c < 9; ++c) values(e++) = D(r, c);
     }
     for (int j = 1; j <= d.stage[i].subpoints; ++j) {
       subpoint_derivatives(i, j);
@@ -571,9 +549,7 @@ void MultipleShootingNlp::jacobian_values(CVecRef w, VecRef values) {
       for (int a : d.boxed)
         for (int c = 0; c < 9; ++c) values(e++) = sc.jac(a, c);
       if (d.stage[i].balance) {
-        // d b(s(z), u)/dz = db/ds ds/dz + [0 db/du] (chain rule)
-        Mat29 D = sc.bjac.leftCols<6>() * sc.jac;
-        D.rightCols<3>() += sc.bjac.rightCols<3>();
+        const Mat29 D = flow_balance_jacobian(sc.bjac, sc.jac);
         for (int r = 0; r < 2; ++r)
           for (int c = 0; c < 9; ++c) values(e++) = D(r, c);
       }
@@ -611,20 +587,27 @@ void MultipleShootingNlp::hessian_values(CVecRef w, double sigma, CVecRef lambda
   }
 
   int e = 0;
-  Mat9 H, Hphi, Hend;
-  Mat6 carry = Mat6::Zero();  // the x_{i+1} x_{i+1} block of interval i's end rows, added to knot i+1's block
+  Mat9 H, Hphi;
   for (int i = 0; i < N_; ++i) {
     const int xi = x_index(i);
     H.setZero();
-    H.topLeftCorner<6, 6>() = carry;
-    carry.setZero();
-    H(0, 0) += sigma * d.rho2;
-    H.block<3, 3>(3, 3) += sigma * d.W2;
+    H(0, 0) = sigma * d.rho2;
+    H.block<3, 3>(3, 3) = sigma * d.W2;
     H.block<3, 3>(6, 6) = sigma * d.R2;
     const Vec9 z = w.segment<9>(xi);
-    if (d.stage[i].subpoints > 0) d.cache[i].key(z);
-    // Defect x_{i+1} - Phi_i: its second derivative is -Phi_i'' (x_{i+1} enters linearly).
-    const Vec6 mu = lambda.segment<6>(d.row_defect(i));
+    const bool end_rows = d.stage[i].balance_end;
+    if (d.stage[i].subpoints > 0 || end_rows) d.cache[i].key(z);
+    // Defect x_{i+1} - Phi_i: its second derivative is -Phi_i'' (x_{i+1} enters linearly). The end rows
+    // l_e^T b(Phi_i(z), u_i) weigh the same flow with db/ds^T l_e (add_flow_balance_curvature): one
+    // step_hessian with the combined weights mu - db/ds^T l_e serves both.
+    Vec6 mu = lambda.segment<6>(d.row_defect(i));
+    const Vec2 le = end_rows ? Vec2(lambda.segment<2>(d.row_balance_end(i))) : Vec2::Zero();
+    if (!le.isZero(0.0)) {
+      end_derivatives(i);
+      const IntervalCache& ic = d.cache[i];
+      mu.noalias() -= ic.bejac.leftCols<6>().transpose() * le;
+      d.add_flow_balance_curvature(p, d.model[i]->loaded(), ic.phi, ic.jac, z.tail<3>(), le, H);
+    }
     if (!mu.isZero(0.0)) {
       integrator_.step_hessian(*d.model[i], z.head<6>(), z.tail<3>(), d.stage[i].delta, mu, Hphi);
       H -= Hphi;
@@ -633,26 +616,13 @@ void MultipleShootingNlp::hessian_values(CVecRef w, double sigma, CVecRef lambda
       const Vec2 lb = lambda.segment<2>(d.row_balance(i));
       if (!lb.isZero(0.0)) d.add_balance_hessian(p, d.model[i]->loaded(), z, lb, H);
     }
-    // End rows b(x_{i+1}, u_i): l^T b'' in (x_{i+1}, u_i) order, split over knot i+1's block (x x),
-    // knot i's block (u u; zero, b is affine in u) and the coupling block (x_{i+1} rows, u_i columns).
-    const bool end_rows = d.stage[i].balance_end;
-    Hend.setZero();
-    if (end_rows) {
-      const Vec2 le = lambda.segment<2>(d.row_balance_end(i));
-      if (!le.isZero(0.0)) d.add_balance_hessian(p, d.model[i]->loaded(), end_point(w, u_index(i)), le, Hend);
-      H.bottomRightCorner<3, 3>() += Hend.bottomRightCorner<3, 3>();
-      carry = Hend.topLeftCorner<6, 6>();
-    }
     for (int j = 1; j <= d.stage[i].subpoints; ++j) add_subpoint_hessian(i, j, lambda, H);
     if (i == d.k) H.topLeftCorner<6, 6>() += Hg;
-    for (int c = 0; c < 9; ++c) {
+    for (int c = 0; c < 9; ++c)
       for (int r = c; r < 9; ++r) values(e++) = H(r, c);
-      if (end_rows && c >= 6)
-        for (int r = 0; r < 6; ++r) values(e++) = Hend(r, c);
-    }
   }
-  Mat6 HN = carry;
-  HN.block<3, 3>(3, 3) += sigma * d.W2;
+  Mat6 HN = Mat6::Zero();
+  HN.block<3, 3>(3, 3) = sigma * d.W2;
   if (d.k == N_) HN += Hg;
   for (int c = 0; c < 6; ++c)
     for (int r = c; r < 6; ++r) values(e++) = HN(r, c);
@@ -698,15 +668,31 @@ void MultipleShootingNlp::add_subpoint_hessian(int i, int j, CVecRef lambda, Mat
     integrator_.step_hessian(*d.model[i], z.head<6>(), z.tail<3>(), d.tau(i, j), mu, Hs);
     H += Hs;
   }
-  if (!lb.isZero(0.0)) {
-    Mat9 Hb = Mat9::Zero();
+  if (!lb.isZero(0.0))
+    d.add_flow_balance_curvature(spec_.robot, d.model[i]->loaded(), sc.s, sc.jac, z.tail<3>(), lb, H);
+}
+
+// Phi_i and dPhi_i/dz_i for the cached z_i (key() called): the defect's integration, which the end rows share.
+void MultipleShootingNlp::flow_derivatives(int i) {
+  Impl& d = *impl_;
+  IntervalCache& ic = d.cache[i];
+  if (ic.jac_ok) return;
+  ic.phi_ok = false;  // step() may leave phi half written if it throws
+  integrator_.step(*d.model[i], ic.z.head<6>(), ic.z.tail<3>(), d.stage[i].delta, ic.phi, &ic.jac);
+  ic.phi_ok = ic.jac_ok = true;
+}
+
+// Phi_i, dPhi_i/dz_i and db/d(s, u) at (Phi_i, u_i) for the end rows, for the cached z_i (key() called):
+// the defect's own integration, no other.
+void MultipleShootingNlp::end_derivatives(int i) {
+  Impl& d = *impl_;
+  IntervalCache& ic = d.cache[i];
+  flow_derivatives(i);
+  if (!ic.bejac_ok) {
     Vec9 zs;
-    zs << sc.s, z.tail<3>();
-    d.add_balance_hessian(spec_.robot, d.model[i]->loaded(), zs, lb, Hb);
-    Mat9 J = Mat9::Zero();
-    J.topRows<6>() = sc.jac;
-    J.bottomRightCorner<3, 3>().setIdentity();
-    H.noalias() += J.transpose() * Hb * J;
+    zs << ic.phi, ic.z.tail<3>();
+    d.balance_jacobian(spec_.robot, d.model[i]->loaded(), zs, ic.be, ic.bejac);
+    ic.be_ok = ic.bejac_ok = true;
   }
 }
 

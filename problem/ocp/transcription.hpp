@@ -18,7 +18,8 @@ namespace tb {
 /// Constraint order (documented so that tests and reports can address rows):
 ///   for each interval i = 0..N-1: the defect x_{i+1} - Phi_i(x_i, u_i) = 0 (6 rows), then, if balance
 ///   is on at stage i, b(x_i, u_i) >= 0 (2 rows: mu_r, mu_f), then, if balance_end is on at stage i
-///   (OcpSpec::constraints_at_interval_end), b(x_{i+1}, u_i) >= 0 with interval i's model (2 rows), then
+///   (OcpSpec::constraints_at_interval_end), b(Phi_i(x_i, u_i), u_i) >= 0 with interval i's model (2 rows:
+///   the balance at the interval's own integrated end state, which is x_{i+1} where the defect vanishes), then
 ///   for each sub-point j = 1..P (OcpSpec::constraints_at_subpoints) x_min <= s_ij <= x_max on the n_box
 ///   velocity components (3..5) with a finite bound, in component order (n_box rows), and, if balance is on at
 ///   stage i, b(s_ij, u_i) >= 0 (2 rows), where s_ij = Phi_i(x_i, u_i; j delta_i / (P + 1));
@@ -28,27 +29,26 @@ namespace tb {
 /// a fixed value wins over the state box where it lies outside it.
 ///
 /// Jacobian pattern (row by row, ascending columns): per defect row the 9 entries of -dPhi_i/d(x_i, u_i)
-/// then the 1 of x_{i+1}; per balance row 9 entries in (x_i, u_i); per end row 9 entries in (u_i, x_{i+1});
-/// per sub-point row 9 entries in (x_i, u_i) (s_ij depends on them only);
+/// then the 1 of x_{i+1}; per balance row 9 entries in (x_i, u_i); per end row 9 entries in (x_i, u_i)
+/// (Phi_i depends on them only); per sub-point row 9 entries in (x_i, u_i) (s_ij likewise);
 /// the ballistic row 6 entries in x_k; the final-velocity rows 1 entry each:
 /// nnz = 60 N + 18 [per balance stage] + 18 [per end-row stage] + 9 P (n_box + 2 [with balance]) [per
 /// stage] + 6 [ballistic] + 3 [qd_N].
 /// Hessian pattern: the lower triangle of a dense 9x9 block on (x_i, u_i) per knot i < N and of a 6x6
-/// block on x_N, each column by column (x_{i+1} enters the defects linearly; the sub-point rows add no
-/// entry, their second derivatives lie in knot i's block); a stage with end rows adds
-/// the 6x3 block (rows x_{i+1}, columns u_i), each u_i column's rows after its in-block ones (the pattern
-/// stays column-sorted): nnz = 45 N + 21 + 18 [per end-row stage].
+/// block on x_N, each column by column (x_{i+1} enters the defects linearly; the end and sub-point rows
+/// add no entry, their second derivatives lie in knot i's block): nnz = 45 N + 21.
 ///
-/// Stage view (stage_layout(), backends/nlp/stage_view.hpp): stage i < N is (x_i, u_i) with the 6 defect
-/// rows of interval i as its dynamics and its balance and sub-point rows as path rows; stage N is x_N
-/// alone; the ballistic row g(x_k) is a path row of stage k, the final-velocity rows of stage N (each
-/// depends on one knot); there are no extra rows. It is offered only when no stage has
-/// interval-end balance rows (they couple u_i with x_{i+1}, outside the stage form): nullptr then.
+/// Stage view (stage_layout(), backends/nlp/stage_view.hpp), offered for every spec: stage i < N is
+/// (x_i, u_i) with the 6 defect rows of interval i as its dynamics and its balance, end and sub-point rows
+/// as path rows; stage N is x_N alone; the ballistic row g(x_k) is a path row of stage k, the
+/// final-velocity rows of stage N (each depends on one knot); there are no extra rows.
 ///
-/// Phi_i, b(x_i, u_i) and the sub-points (and their first derivatives) are cached per interval, keyed by
-/// (x_i, u_i), the end rows keyed by (x_{i+1}, u_i). Each sub-point costs one more integration of its
-/// interval (over tau_j) with first and, in hessian_values(), second derivatives:
-/// constraints() and jacobian_values() at the same w integrate each interval once.
+/// Phi_i, b(x_i, u_i), b(Phi_i, u_i) and the sub-points (and their first derivatives) are cached per
+/// interval, keyed by (x_i, u_i). The end rows cost no integration of their own: they read the defect's
+/// Phi_i and dPhi_i/dz_i, and in hessian_values() their Phi_i'' term joins the defect's in one
+/// step_hessian (weights mu_i - db/ds^T l_e). Each sub-point costs one more integration of its interval
+/// (over tau_j) with first and, in hessian_values(), second derivatives: constraints() and
+/// jacobian_values() at the same w integrate each interval once.
 class MultipleShootingNlp final : public Nlp {
  public:
   /// The integrator is borrowed (it must outlive the NLP); exact Hessians need
@@ -105,6 +105,10 @@ class MultipleShootingNlp final : public Nlp {
   void subpoint_derivatives(int i, int j);
   // H += second derivative of lambda^T (interval i's sub-point j rows) in z_i.
   void add_subpoint_hessian(int i, int j, CVecRef lambda, Mat9& H);
+  // Interval i's flow (its cache keyed at w): fills Phi_i and dPhi_i/dz_i.
+  void flow_derivatives(int i);
+  // Interval i's end rows (its cache keyed at w): fills Phi_i, dPhi_i/dz_i and db/d(s, u) at (Phi_i, u_i).
+  void end_derivatives(int i);
 };
 
 }  // namespace tb

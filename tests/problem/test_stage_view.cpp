@@ -66,10 +66,25 @@ TEST(StageView, SubpointRowsArePathRows) {
   EXPECT_EQ(l->stages[0].path.size(), 7u);
 }
 
-TEST(StageView, NotOfferedWithIntervalEndRows) {
-  Rk4Integrator rk4;
-  const MultipleShootingNlp nlp(make_ocp_26(coarse("paper-a2-torque70", 0.25)), rk4);
-  EXPECT_EQ(nlp.stage_layout(), nullptr);
+// The interval-end rows b(Phi_i(x_i, u_i), u_i) are functions of (x_i, u_i): path rows of stage i, so the
+// scenarios that have them (at their own discretization) get a stage view too.
+TEST(StageView, IntervalEndRowsArePathRows) {
+  for (const char* name : {"paper-a2-torque70", "aggressive-c1-s2", "aggressive-c2-s2", "aggressive-c3-s2"}) {
+    SCOPED_TRACE(name);
+    const Scenario sc = load_scenario(name);
+    ASSERT_TRUE(sc.constraints_at_interval_end);
+    Rk4Integrator rk4;
+    const MultipleShootingNlp nlp(make_ocp_26(sc), rk4);
+    const StageLayout* l = nlp.stage_layout();
+    ASSERT_NE(l, nullptr);
+    EXPECT_EQ(check(nlp, *l), "");
+    ASSERT_EQ(l->num_stages(), nlp.num_intervals() + 1);
+    EXPECT_TRUE(l->extra_rows.empty());
+    // stage 0: balance (2), end rows (2), P sub-points of the 3 boxed velocities and balance (2)
+    const int P = sc.constraints_at_subpoints;
+    EXPECT_EQ(l->stages[0].path.size(), static_cast<size_t>(2 + 2 + 5 * P));
+    EXPECT_EQ(l->stages[0].path[2], 8);  // the end rows follow the 6 defects and the 2 knot balance rows
+  }
 }
 
 TEST(StageView, CheckNamesTheFirstViolation) {

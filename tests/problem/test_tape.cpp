@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <string>
 
 #include "integrators/rk4.hpp"
 #include "problem/model/model.hpp"
@@ -172,41 +173,47 @@ TEST(ModelTape, Rk4StepEqualsForwardAdAndCentralDifferences) {
   }
 }
 
-// The whole NLP (26) of paper-a2 on a coarse grid (delta = 0.25 s, with balance, end and sub-point rows
-// where the scenario has them), near its guess: tape against the reference.
+// The whole NLP (26) on a coarse grid (delta = 0.25 s, with balance, end and sub-point rows where the
+// scenario has them: paper-a2 the knot rows only, aggressive-c1-s2 also the interval-end rows at Phi_i and 7
+// sub-points, 2 RK4 substeps), near its guess: tape against the reference.
 TEST(ModelTape, NlpJacobianAndHessianEqualTheReference) {
-  Scenario s = load_scenario("paper-a2");
-  s.delta = 0.25;
-  Rk4Integrator fast, ref(1, Rk4Derivatives::forward_ad);
-  MultipleShootingNlp a(make_ocp_26(s), fast), b(make_ocp_26(s), ref);
-  b.set_reference_derivatives(true);
-  const int m = a.num_constraints();
-  for (unsigned seed : {4u, 8u}) {
-    const VectorXd w = test_points::near_guess(a, seed);
-    VectorXd ca(m), cb(m), ja(a.jacobian_sparsity().nnz()), jb(ja.size()), ha(a.hessian_sparsity().nnz()),
-        hb(ha.size());
-    a.constraints(w, ca);
-    b.constraints(w, cb);
-    a.jacobian_values(w, ja);
-    b.jacobian_values(w, jb);
-    std::mt19937 gen(seed);
-    std::uniform_real_distribution<double> U(-2.0, 2.0);
-    VectorXd lambda(m);
-    for (int i = 0; i < m; ++i) lambda(i) = U(gen);
-    a.hessian_values(w, 0.8, lambda, ha);
-    b.hessian_values(w, 0.8, lambda, hb);
-    EXPECT_LT(relative_difference(ca, cb), kTol);
-    // entry by entry, each relative to the largest entry of its block row is what relative_difference does
-    // for a whole vector; the Jacobian's rows are of very different sizes, so judge each entry by itself
-    double worst_j = 0, worst_h = 0;
-    for (int e = 0; e < ja.size(); ++e)
-      worst_j = std::max(worst_j, std::abs(ja(e) - jb(e)) / std::max(std::abs(jb(e)), 1e-9));
-    for (int e = 0; e < ha.size(); ++e)
-      worst_h = std::max(worst_h, std::abs(ha(e) - hb(e)) / std::max(std::abs(hb(e)), 1e-9));
-    EXPECT_LT(worst_j, 1e-10);
-    EXPECT_LT(relative_difference(ja, jb), kTol);
-    EXPECT_LT(relative_difference(ha, hb), kTol);
-    std::printf("seed %u: J worst entry-relative %.2e, H %.2e\n", seed, worst_j, worst_h);
+  for (const char* name : {"paper-a2", "aggressive-c1-s2"}) {
+    SCOPED_TRACE(name);
+    Scenario s = load_scenario(name);
+    s.delta = 0.25;
+    EXPECT_EQ(s.constraints_at_interval_end, std::string(name) == "aggressive-c1-s2");
+    const int substeps = s.integrator_options.rk4_substeps;
+    Rk4Integrator fast(substeps), ref(substeps, Rk4Derivatives::forward_ad);
+    MultipleShootingNlp a(make_ocp_26(s), fast), b(make_ocp_26(s), ref);
+    b.set_reference_derivatives(true);
+    const int m = a.num_constraints();
+    for (unsigned seed : {4u, 8u}) {
+      const VectorXd w = test_points::near_guess(a, seed);
+      VectorXd ca(m), cb(m), ja(a.jacobian_sparsity().nnz()), jb(ja.size()), ha(a.hessian_sparsity().nnz()),
+          hb(ha.size());
+      a.constraints(w, ca);
+      b.constraints(w, cb);
+      a.jacobian_values(w, ja);
+      b.jacobian_values(w, jb);
+      std::mt19937 gen(seed);
+      std::uniform_real_distribution<double> U(-2.0, 2.0);
+      VectorXd lambda(m);
+      for (int i = 0; i < m; ++i) lambda(i) = U(gen);
+      a.hessian_values(w, 0.8, lambda, ha);
+      b.hessian_values(w, 0.8, lambda, hb);
+      EXPECT_LT(relative_difference(ca, cb), kTol);
+      // entry by entry, each relative to the largest entry of its block row is what relative_difference does
+      // for a whole vector; the Jacobian's rows are of very different sizes, so judge each entry by itself
+      double worst_j = 0, worst_h = 0;
+      for (int e = 0; e < ja.size(); ++e)
+        worst_j = std::max(worst_j, std::abs(ja(e) - jb(e)) / std::max(std::abs(jb(e)), 1e-9));
+      for (int e = 0; e < ha.size(); ++e)
+        worst_h = std::max(worst_h, std::abs(ha(e) - hb(e)) / std::max(std::abs(hb(e)), 1e-9));
+      EXPECT_LT(worst_j, 1e-10);
+      EXPECT_LT(relative_difference(ja, jb), kTol);
+      EXPECT_LT(relative_difference(ha, hb), kTol);
+      std::printf("%s seed %u: J worst entry-relative %.2e, H %.2e\n", name, seed, worst_j, worst_h);
+    }
   }
 }
 

@@ -456,26 +456,35 @@ TEST(Transcription, SmallHorizonsExhaustiveDerivatives) {
   }
 }
 
-// b(x_{i+1}, u_i) >= 0 with interval i's model: rows, values, bounds and patterns (constraints_at_interval_end).
+// b(Phi_i(x_i, u_i), u_i) >= 0 with interval i's model: rows, values, bounds and patterns
+// (constraints_at_interval_end).
 TEST(Transcription, BalanceAtIntervalEnds) {
   OcpSpec s = paper_a2(3, 3, 11.0);
   s.constraints_at_interval_end = true;
   Rk4Integrator rk4;
   MultipleShootingNlp nlp(s, rk4);
-  // Per interval 6 defect + 2 balance + 2 end rows; the pattern grows by 18 Jacobian and 18 Hessian entries each.
+  // Per interval 6 defect + 2 balance + 2 end rows; the Jacobian grows by 18 entries each, the Hessian not
+  // (the end rows' second derivatives lie in knot i's block).
   EXPECT_EQ(nlp.num_constraints(), 6 * 10 + 1 + 3);
   EXPECT_EQ(nlp.num_variables(), 60);
   EXPECT_EQ(nlp.jacobian_sparsity().nnz(), 6 * (78 + 18) + 9);
-  EXPECT_EQ(nlp.hessian_sparsity().nnz(), 6 * 45 + 21 + 6 * 18);
+  EXPECT_EQ(nlp.hessian_sparsity().nnz(), 6 * 45 + 21);
   const VectorXd w = near_guess(nlp, 21);
   const VectorXd c = eval_c(nlp, w);
+  // The value from the integrator's own step and the model's balance function, independently of the NLP.
+  Rk4Integrator ref;
+  const RobotDynamics loaded(s.robot, true), unloaded(s.robot, false);
   for (int i = 0; i < 6; ++i) {
-    const Vec6 x1 = w.segment<6>(nlp.x_index(i + 1));
+    const Vec6 x = w.segment<6>(nlp.x_index(i)), x1 = w.segment<6>(nlp.x_index(i + 1));
     const Vec3 u = w.segment<3>(nlp.u_index(i));
     const bool is_loaded = i < 3;  // interval 2 ends at the release knot 3, still with the ball
-    const Vec2 b = balance_margins<double>(s.robot, x1, u, is_loaded);
+    Vec6 phi;
+    ref.step(is_loaded ? loaded : unloaded, x, u, 0.025, phi, nullptr);
+    const Vec2 b = balance_margins<double>(s.robot, phi, u, is_loaded);
     EXPECT_LT((c.segment<2>(10 * i + 8) - b).norm(), 1e-12) << "interval " << i;
-    EXPECT_GT((b - balance_margins<double>(s.robot, x1, u, !is_loaded)).norm(), 0.1);
+    EXPECT_GT((b - balance_margins<double>(s.robot, phi, u, !is_loaded)).norm(), 0.1);
+    // near the guess the defects do not vanish: the rows are at Phi_i, not at the knot x_{i+1}
+    EXPECT_GT((b - balance_margins<double>(s.robot, x1, u, is_loaded)).norm(), 1e-3) << "interval " << i;
     // not the next knot's row (its input and, at release, its model differ)
     if (i < 5) {
       EXPECT_GT((c.segment<2>(10 * (i + 1) + 6) - b).norm(), 1e-3) << "interval " << i;
@@ -488,13 +497,16 @@ TEST(Transcription, BalanceAtIntervalEnds) {
       EXPECT_EQ(gl(10 * i + r), 0.0);
       EXPECT_EQ(gu(10 * i + r), kInf);
     }
-  // The end rows read (u_i, x_{i+1}) only; the Hessian stays lower and column-sorted (CSC order).
+  // The end rows read (x_i, u_i) only, all 9 of them; the Hessian stays lower and column-sorted (CSC order).
   const Sparsity& J = nlp.jacobian_sparsity();
+  int end_entries = 0;
   for (int e = 0; e < J.nnz(); ++e)
     if (J.rows[e] == 10 * 4 + 8) {
-      EXPECT_GE(J.cols[e], nlp.u_index(4));
-      EXPECT_LT(J.cols[e], nlp.x_index(5) + 6);
+      EXPECT_GE(J.cols[e], nlp.x_index(4));
+      EXPECT_LT(J.cols[e], nlp.u_index(4) + 3);
+      ++end_entries;
     }
+  EXPECT_EQ(end_entries, 9);
   const Sparsity& H = nlp.hessian_sparsity();
   EXPECT_EQ(pattern_set(H, false).size(), static_cast<size_t>(H.nnz()));
   for (int e = 0; e < H.nnz(); ++e) {
@@ -507,6 +519,37 @@ TEST(Transcription, BalanceAtIntervalEnds) {
   s.balance = false;
   EXPECT_EQ(MultipleShootingNlp(s, rk4).num_constraints(), 6 * 6 + 1 + 3);
   EXPECT_FALSE(stages(s)[0].balance_end);
+}
+
+// At a point where the defects vanish (x_{i+1} = Phi_i(x_i, u_i), knots by forward simulation) the end rows
+// are b(x_{i+1}, u_i): the balance at the next knot under the interval's input, the rows' former definition.
+TEST(Transcription, EndRowsAtAFeasiblePointAreTheBalanceAtTheNextKnot) {
+  OcpSpec s = paper_a2(3, 3, 11.0);
+  s.constraints_at_interval_end = true;
+  Rk4Integrator rk4, ref;
+  MultipleShootingNlp nlp(s, rk4);
+  VectorXd w = near_guess(nlp, 24);
+  const RobotDynamics loaded(s.robot, true), unloaded(s.robot, false);
+  for (int i = 0; i < 6; ++i) {
+    Vec6 phi;
+    ref.step(i < 3 ? loaded : unloaded, w.segment<6>(nlp.x_index(i)), w.segment<3>(nlp.u_index(i)), 0.025, phi,
+             nullptr);
+    w.segment<6>(nlp.x_index(i + 1)) = phi;
+  }
+  const VectorXd c = eval_c(nlp, w);
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_LT(c.segment<6>(10 * i).norm(), 1e-14) << "defect " << i;
+    const Vec6 x1 = w.segment<6>(nlp.x_index(i + 1));
+    const Vec3 u = w.segment<3>(nlp.u_index(i));
+    const Vec2 b = balance_margins<double>(s.robot, x1, u, i < 3);
+    EXPECT_LT((c.segment<2>(10 * i + 8) - b).norm(), 1e-12 * (1 + b.norm())) << "interval " << i;
+    EXPECT_GT(b.norm(), 1.0);  // a real margin, not a vanishing one
+  }
+  // and the knots moved off the flow move the end rows' value not (they read Phi_i, not x_{i+1})
+  VectorXd w2 = w;
+  w2.segment<6>(nlp.x_index(3)) += random_vector(6, 25, 0.05);
+  const VectorXd c2 = eval_c(nlp, w2);
+  EXPECT_EQ(c2.segment<2>(10 * 2 + 8), c.segment<2>(10 * 2 + 8));
 }
 
 // With end rows the knot rows keep their values and the NLP keeps its other rows: the option only adds.
