@@ -92,8 +92,8 @@ function(_throwbench_test_executable target set labels sources)
   endif()
   if(THROWBENCH_SANITIZE)
     # The test files themselves unoptimized under the sanitizers: they are half the test build's compile
-    # time, while the time the tests run is spent in the (-Og) libraries. -Og would compile them no
-    # faster than -O0 (docs/decisions.md, "The test build's time").
+    # time, while the time the tests run is spent in the libraries (-Og, the model -O1). -Og would compile
+    # them no faster than -O0 (docs/decisions.md, "The test build's time").
     target_compile_options(${target} PRIVATE -O0)
   endif()
   _throwbench_test_suites(${target} "${labels}" 900)
