@@ -1,7 +1,9 @@
-// The SQP backends on paper-scale NLPs (optimized build only): (26) of paper-a2 (816 variables, RK4)
-// by the custom sparse SQP and by NLopt's dense SLSQP against Ipopt's objective, and (26) of an
-// aggressive manoeuvre (T_t = 2 s, 1176 variables) by the custom SQP. Every point is judged by the same
-// KKT measure (least-squares multipliers), never by the solver's own word.
+// The SQP backends on large NLPs (optimized build only): (26) of paper-a2 (816 variables, RK4) by the
+// custom sparse SQP against Ipopt's objective, (26) of paper-a2 at delta = 0.0625 (330 variables) by NLopt's
+// dense SLSQP against Ipopt's on the same NLP, and (26) of an aggressive manoeuvre (T_t = 2 s, 1176
+// variables) by the custom SQP. Every point is judged by the same KKT measure (least-squares multipliers),
+// never by the solver's own word. Dense SLSQP at paper scale (816 variables, about 100 s) is measured in
+// bench/, not here: the paper matrix (bench/matrices/paper.toml) and BM_Solve_paper_a2/slsqp/cold.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -58,12 +60,23 @@ TEST_F(PaperA2Sparse, SparseSqpReachesIpoptsObjective) {
   EXPECT_LT(s.iterations, 100);
 }
 
-TEST_F(PaperA2Sparse, DenseSlsqpReachesIpoptsMinimumWithCurvatureScaledRestarts) {
-  // Dense SLSQP, a second or more per iteration at n = 816. Its first run stops by its step test at a
-  // scaled stationarity of 4.2e-4 (23 iterations). Fresh-BFGS restarts with B0 = I stalled at 1.4e-5
-  // (verified; 33 iterations); with B0 = gamma I, gamma = s^T H s / s^T s of the last step (about 2 at the
-  // first restart), the returned point passes the verified rule (6e-8, 38 iterations).
-  const double f_ipopt = ipopt_objective();
+// Dense SLSQP costs O(n^2 m) an iteration: at paper scale (816 variables) about 2.5 s, 39 iterations. At
+// delta = 0.0625 (36 intervals, 330 variables) the same mechanism is at work in 3-5 s: its first run stops by
+// its step test short of the verified rule (3.8e-4 without restarts), and fresh-BFGS restarts with
+// B0 = gamma I (gamma = s^T H s / s^T s of the last step, the default) bring the returned point to Ipopt's
+// minimum of the same NLP, verified (1.5e-6). At this size restarts with B0 = I pass too (8.4e-6); at 816
+// variables they stall at 1.4e-5 and only the scaled ones pass (6e-8; bench/, above).
+TEST(PaperA2Dense, SlsqpReachesIpoptsMinimumWithCurvatureScaledRestarts) {
+  Scenario sc = load_scenario("paper-a2");
+  sc.delta = 0.0625;
+  Rk4Integrator rk4;
+  MultipleShootingNlp nlp{make_ocp_26(sc), rk4};
+  ASSERT_EQ(nlp.num_variables(), 330);
+  SolverOptions options;
+  options.time_limit_s = 300;
+  const SolveSummary ip = solve("ipopt", nlp, options);
+  ASSERT_EQ(ip.status, Termination::kSuccess);
+  const double f_ipopt = ip.objective;
   const SolveSummary s = solve("slsqp", nlp, options);
   ASSERT_EQ(s.status, Termination::kSuccess) << s.FullReport();
   EXPECT_NEAR(s.objective, f_ipopt, 1e-4 * std::abs(f_ipopt)) << "another local minimum?";
