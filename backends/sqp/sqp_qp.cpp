@@ -29,6 +29,12 @@ void InteriorPointQp::analyze(int n, int m, const Sparsity& h_pattern, const Spa
   h_mul_.build(h_pattern, n, GatherProduct::Kind::kSymmetric);
   a_mul_.build(a_pattern, m, GatherProduct::Kind::kRows);
   at_mul_.build(a_pattern, n, GatherProduct::Kind::kColumns);
+  // the interior point's workspace: its sizes are the NLP's, fixed here for every QP of it
+  dir_.resize(n, m);
+  aff_.resize(n, m);
+  r_.resize(n, m);
+  nd_.resize(n, m);
+  rhs_.resize(n + m);
   dx_.setZero(n);
   dy_.setZero(m);
   dx_true_.setZero(n);

@@ -60,11 +60,6 @@ void InteriorPointQp::initial_point() {
       if (su_[j]) x.zsu(j) = std::max(1.0, x.y(j));
     }
   }
-  dir_.resize(n, m);
-  aff_.resize(n, m);
-  r_.resize(n, m);
-  nd_.resize(n, m);
-  rhs_.resize(n + m);
 }
 
 // Starting point after Mehrotra (1992), from the affine direction dir_ at the initial guess: take the

@@ -72,11 +72,6 @@ void InteriorPointQp::warm_point() {
     if (sl_[j]) x.zsl(j) = w.z_l;
     if (su_[j]) x.zsu(j) = w.z_u;
   }
-  dir_.resize(n, m);
-  aff_.resize(n, m);
-  r_.resize(n, m);
-  nd_.resize(n, m);
-  rhs_.resize(n + m);
 }
 
 }  // namespace tb::sqp

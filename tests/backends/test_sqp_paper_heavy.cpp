@@ -37,19 +37,13 @@ struct PaperA2Sparse : ::testing::Test {
   MultipleShootingNlp nlp{make_ocp_26(load_scenario("paper-a2")), rk4};
   SolverOptions options;
   PaperA2Sparse() { options.time_limit_s = 300; }
-  double ipopt_objective() {
-    static const double f = [this] {
-      const SolveSummary s = solve("ipopt", nlp, options);
-      EXPECT_EQ(s.status, Termination::kSuccess);
-      return s.objective;
-    }();
-    return f;
-  }
 };
 
 TEST_F(PaperA2Sparse, SparseSqpReachesIpoptsObjective) {
   ASSERT_EQ(nlp.num_variables(), 816);
-  const double f_ipopt = ipopt_objective();
+  const SolveSummary ip = solve("ipopt", nlp, options);
+  ASSERT_EQ(ip.status, Termination::kSuccess);
+  const double f_ipopt = ip.objective;
   const SolveSummary s = solve("sqp", nlp, options);
   ASSERT_EQ(s.status, Termination::kSuccess) << s.FullReport();
   EXPECT_NEAR(s.objective, f_ipopt, 1e-4 * std::abs(f_ipopt));
