@@ -249,7 +249,7 @@ void InteriorPointQp::finish(QpResult& res, const Eigen::VectorXd* p, const Eige
     const double t = qp.c(j) + Ad(j);
     if (t < qp.r_l(j)) viol += qp.r_l(j) - t;
     if (t > qp.r_u(j)) viol += t - qp.r_u(j);
-    if (p && q) res.elastic(j) = (*p)(j) + (*q)(j);
+    if (p && q && std::abs(res.y(j)) >= 0.5 * qp.nu) res.elastic(j) = (*p)(j) + (*q)(j);
     emax = std::max(emax, res.elastic(j));
     esum += res.elastic(j);
   }

@@ -107,11 +107,15 @@ struct QpResult {
   double qp_objective = 0;   ///< g^T d + 1/2 d^T (H + delta I) d (unscaled by sigma)
   double dHd = 0;            ///< d^T (H + delta I) d
   double lin_infeasibility = 0;  ///< l1 violation of the linearized rows at d
-  double max_elastic = 0;    ///< max_j (p_j + n_j)
-  /// sum_j (p_j + n_j): the l1 violation the QP itself accepts. Unlike lin_infeasibility it does not
+  double max_elastic = 0;    ///< max_j elastic(j)
+  /// sum_j elastic(j): the l1 violation the QP itself accepts. Unlike lin_infeasibility it does not
   /// include the residual the interior point leaves in each row (up to tol (1 + ||c||) a row).
   double elastic_l1 = 0;
-  Eigen::VectorXd elastic;   ///< p_j + n_j of every row (0 on free rows)
+  /// p_j + n_j of every row whose multiplier has reached the elastic weight, |y_j| >= nu / 2; 0 on the
+  /// other rows and on free rows. Elsewhere both elastic multipliers nu -+ y_j exceed nu / 2, so p_j + n_j
+  /// <= 4 mu / nu is the interior point's complementarity remainder, not a violation the QP chose: summed
+  /// over thousands of rows it reached the SQP's steering threshold (1e-9) on consistent linearizations.
+  Eigen::VectorXd elastic;
   bool predicted = false;    ///< solved on the predicted active set (iterations: the factorizations, 1 unless repaired)
 };
 

@@ -98,8 +98,12 @@ TEST(SqpQp, ConsistentRowsLeaveTheElasticVariablesAtZero) {
   SmallQp s;
   const QpResult r = s.solve();
   ASSERT_EQ(r.elastic.size(), 2);
-  EXPECT_LE(r.elastic.maxCoeff(), 1e-10);
-  EXPECT_LE(r.elastic_l1, 1e-10);
+  // exactly zero: the interior point leaves p_j + n_j ~ mu / nu > 0 in every row, but no row's multiplier
+  // comes near the elastic weight, so none of it is a violation the QP chose (QpResult::elastic)
+  ASSERT_GT(r.y.cwiseAbs().maxCoeff(), 1.0);
+  EXPECT_LT(r.y.cwiseAbs().maxCoeff(), 0.5 * s.qp.nu);
+  EXPECT_EQ(r.elastic.maxCoeff(), 0.0);
+  EXPECT_EQ(r.elastic_l1, 0.0);
   EXPECT_LE(r.lin_infeasibility, 1e-8);
 }
 
@@ -111,7 +115,7 @@ TEST(SqpQp, InconsistentRowsAreMetByTheElasticVariables) {
   EXPECT_NEAR(r.elastic_l1, 2.0, 1e-6);
   EXPECT_NEAR(r.lin_infeasibility, 2.0, 1e-6);
   EXPECT_NEAR(r.elastic(0) + r.elastic(2), 2.0, 1e-6);
-  EXPECT_LE(r.elastic(1), 1e-9);
+  EXPECT_EQ(r.elastic(1), 0.0);  // met, its multiplier away from +-nu
 }
 
 TEST(SqpQp, TheRightPredictedActiveSetIsOneFactorization) {
