@@ -15,7 +15,8 @@
 //     sparse LDL^T factorizations (SuiteSparse LDL, CAMD ordering computed once per NLP).
 //     The elastic weight is nu_qp = max(nu_qp_factor * max(1, ||grad f||_inf), 10 ||lambda||_inf),
 //     so the elastic variables stay at zero wherever the linearized constraints can be met. Where
-//     they cannot (steering, after Byrd, Nocedal & Waltz 2008): the best achievable linearized
+//     they cannot and the step leaves more than steering_fraction (0.1) of theta in the elastic
+//     variables (steering, after Byrd, Nocedal & Waltz 2008): the best achievable linearized
 //     violation m_inf is computed (the QP of the violation alone with a proximal term), nu_qp is
 //     raised x10 (up to 3 times) until the step achieves a tenth of the reduction theta - m_inf, and
 //     failing that the feasibility step is taken. m_inf = theta > max(primal_tol, 1e-12) means a
@@ -69,6 +70,11 @@ struct SqpOptions {
   bool second_order_correction = true;  ///< try a second-order correction when the full step is rejected
   double nu_qp_factor = 1e3;       ///< elastic weight floor relative to max(1, ||grad f||_inf)
   bool steering = true;            ///< raise the elastic weight where the linearization is not met (see above)
+  /// steering starts only where the QP's step leaves more than this fraction of theta in its elastic
+  /// variables; a step below it already achieves (1 - fraction) of any reduction the linearization allows,
+  /// which is the steering's own goal (0: steer wherever a row is elastic, Byrd, Nocedal & Waltz's first
+  /// rule; docs/decisions.md "Steering only where the step keeps a tenth of theta")
+  double steering_fraction = 0.1;
   // filter line search (Ipopt's names and defaults)
   double gamma_theta = 1e-5;       ///< sufficient decrease of theta
   double gamma_phi = 1e-8;         ///< sufficient decrease of f against theta

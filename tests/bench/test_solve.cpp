@@ -201,6 +201,32 @@ TEST(Pipeline, WarmStartFromItsOwnSolutionTakesFewIterations) {
   EXPECT_THROW(run_pipeline(s, bad), std::invalid_argument);
 }
 
+// The count in the SQP's message "... steering N, ..." (backends/sqp/sqp_run.cpp).
+int steering_count(const SolveSummary& s) {
+  const std::size_t at = s.message.find("steering ");
+  return at == std::string::npos ? -1 : std::stoi(s.message.substr(at + 9));
+}
+
+TEST(Pipeline, SqpSteersOnlyWhereTheStepLeavesMoreThanATenthOfThetaElastic) {
+  // paper-a2-torque70 at delta 0.125: five of the SQP's QPs leave rows elastic, four of them with at most a
+  // tenth of theta; steering (a feasibility QP, then the QP again with ten times the weight) runs on those
+  // four only with steering_fraction = 0. The run ends at the same optimum either way.
+  Scenario s = load_scenario("paper-a2-torque70");
+  s.delta = 0.125;
+  RunConfig every;
+  every.backend = "sqp";
+  every.solver.backend = {{"steering_fraction", "0"}};
+  RunConfig tenth;
+  tenth.backend = "sqp";
+  const PipelineResult a = run_pipeline(s, every), b = run_pipeline(s, tenth);
+  ASSERT_EQ(a.status, Termination::kSuccess) << human_summary(a);
+  ASSERT_EQ(b.status, Termination::kSuccess) << human_summary(b);
+  const SolveSummary &sa = a.nlps[0].summary, &sb = b.nlps[0].summary;
+  EXPECT_EQ(steering_count(sa), 5) << sa.message;
+  EXPECT_EQ(steering_count(sb), 1) << sb.message;
+  EXPECT_NEAR(sb.objective, sa.objective, 1e-8 * sa.objective);
+}
+
 TEST(Pipeline, BadConfigurationThrowsAndFailedSolvesAreStatuses) {
   const Scenario s = coarse("paper-a2", 11.5);
   RunConfig c;
