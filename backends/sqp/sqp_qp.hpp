@@ -112,8 +112,8 @@ struct QpResult {
   /// include the residual the interior point leaves in each row (up to tol (1 + ||c||) a row).
   double elastic_l1 = 0;
   /// p_j + n_j of every row whose multiplier has reached the elastic weight, |y_j| >= nu / 2; 0 on the
-  /// other rows and on free rows. Elsewhere both elastic multipliers nu -+ y_j exceed nu / 2, so p_j + n_j
-  /// <= 4 mu / nu is the interior point's complementarity remainder, not a violation the QP chose: summed
+  /// other rows and on free rows. Elsewhere both elastic multipliers nu -+ y_j exceed nu / 2 (up to the dual
+  /// residuals), so p_j + n_j <= 4 mu_max / nu is the interior point's complementarity remainder, not a violation the QP chose: summed
   /// over thousands of rows it reached the SQP's steering threshold (1e-9) on consistent linearizations.
   Eigen::VectorXd elastic;
   bool predicted = false;    ///< solved on the predicted active set (iterations: the factorizations, 1 unless repaired)

@@ -85,12 +85,13 @@ bool SqpRun::compute_step(SolveSummary& s, double theta, QpResult& res, double& 
   nu_qp = std::min(kPenaltyRange * nu_ref, std::max(nu_ref, 10 * it_.lambda.lpNorm<Eigen::Infinity>()));
   res = step_.solve_qp(it_, nu_qp, nu_ref);
   if (qp_failed(res, so_.time_limit_s, s)) return false;
-  // A step that leaves at most steering_fraction of theta elastic is taken as it is: it achieves
-  // (1 - fraction) of any reduction the linearization allows, the second steering rule, and it is no
-  // sign of inconsistency (the true m_inf is below fraction theta < theta / 2).
+  // A step that leaves at most max(elastic_tol, steering_fraction theta) elastic is taken as it is: it
+  // achieves (1 - fraction) of any reduction the linearization allows, the second steering rule, and it
+  // is no sign of inconsistency (m_inf <= elastic_l1 < kInconsistentFraction theta).
   const bool enough = res.elastic_l1 <= std::max(elastic_tol, o_.steering_fraction * theta);
   if (enough) inconsistent_ = 0;
-  // Whether the step leaves the linearized rows violated is read from the elastic variables, not
+  // Whether the step leaves the linearized rows violated is read from the elastic variables (of the rows
+  // whose multiplier has reached the weight, QpResult::elastic), not
   // from the rows' residuals: those also hold the interior point's own error, up to the QP
   // tolerance in every row, which summed over hundreds of rows exceeds elastic_tol on a consistent
   // linearization (docs/decisions.md, "SQP iteration").

@@ -23,6 +23,10 @@ namespace tb::sqp {
 inline constexpr double kPenaltyRange = 1e10;
 /// A steered iteration whose best linearized violation m_inf exceeds this fraction of theta is inconsistent.
 inline constexpr double kInconsistentFraction = 0.5;
+/// The largest SqpOptions::steering_fraction: a step left unsteered must be no sign of inconsistency
+/// (its m_inf <= elastic_l1 <= fraction theta stays below kInconsistentFraction theta).
+inline constexpr double kSteeringFractionMax = 0.4;
+static_assert(kSteeringFractionMax < kInconsistentFraction);
 /// This many consecutive inconsistent iterations start the restoration.
 inline constexpr int kInconsistentIterations = 3;
 
@@ -49,8 +53,8 @@ class SqpRun {
   /// One iteration after the iterate's record: step, line search, acceptance or restoration.
   /// false ends the solve (the status is in s).
   bool iterate(SolveSummary& s);
-  /// The QP step at the iterate (violation theta) with its elastic weight nu_qp, steered where the
-  /// linearization is not met; false ends the solve.
+  /// The QP step at the iterate (violation theta) with its elastic weight nu_qp, steered where it leaves
+  /// more than SqpOptions::steering_fraction of theta elastic; false ends the solve.
   bool compute_step(SolveSummary& s, double theta, QpResult& res, double& nu_qp);
   /// Steering (sqp_restoration.cpp): raises nu_qp, or takes the feasibility step, until res reduces
   /// the linearized violation enough; false ends the solve.

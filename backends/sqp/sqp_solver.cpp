@@ -24,7 +24,7 @@ void visit_sqp_options(SqpOptions& o, F&& f) {
   f("second_order_correction", o.second_order_correction, 0, 0, "try a second-order correction when the full step is rejected");
   f("nu_qp_factor", o.nu_qp_factor, 1.0, 1e12, "elastic weight floor relative to max(1, ||grad f||_inf)");
   f("steering", o.steering, 0, 0, "raise the elastic weight where the linearization is not met");
-  f("steering_fraction", o.steering_fraction, 0.0, 0.4, "steer only where the step leaves more than this fraction of theta elastic (0: wherever a row is elastic)");
+  f("steering_fraction", o.steering_fraction, 0.0, sqp::kSteeringFractionMax, "steer only where the step leaves more than this fraction of theta elastic (0: wherever a row is elastic)");
   f("gamma_theta", o.gamma_theta, 1e-12, 0.5, "filter: sufficient decrease of theta");
   f("gamma_phi", o.gamma_phi, 1e-12, 0.5, "filter: sufficient decrease of f against theta");
   f("eta_phi", o.eta_phi, 1e-12, 0.5, "Armijo fraction for f-steps");

@@ -23,7 +23,8 @@
 //     stationary point of the infeasibility: kInfeasible. nu_qp <= 1e10 nu_ref (kPenaltyRange); three
 //     steered iterations in a row with m_inf > theta / 2, or a weight at that bound, start the
 //     restoration (4.), which decides between a feasible point and kInfeasible. Whether a row is violated by the step is read from its elastic
-//     variables, not from the linearized row's value, which also holds the interior point's residual.
+//     variables where its multiplier has reached the weight (|y_j| >= nu_qp / 2, QpResult::elastic), not from
+//     the linearized row's value, which also holds the interior point's residual.
 //     Each QP is first tried on the active set its initial multipliers (the last QP's) predict: one
 //     factorization, kept only when it passes the QP's own optimality test (QpOptions::predict_active_set).
 //     In a solve given start multipliers (a warm start from a neighbouring solution) a rejected face is
@@ -71,9 +72,10 @@ struct SqpOptions {
   double nu_qp_factor = 1e3;       ///< elastic weight floor relative to max(1, ||grad f||_inf)
   bool steering = true;            ///< raise the elastic weight where the linearization is not met (see above)
   /// steering starts only where the QP's step leaves more than this fraction of theta in its elastic
-  /// variables; a step below it already achieves (1 - fraction) of any reduction the linearization allows,
-  /// which is the steering's own goal (0: steer wherever a row is elastic, Byrd, Nocedal & Waltz's first
-  /// rule; docs/decisions.md "Steering only where the step keeps a tenth of theta")
+  /// variables (QpResult::elastic_l1); a step below it already achieves (1 - fraction) of any reduction the
+  /// linearization allows, which is the steering's own goal. 0: steer wherever elastic_l1 exceeds
+  /// 1e-9 max(1, theta) (Byrd, Nocedal & Waltz's first rule). At most sqp::kSteeringFractionMax
+  /// (docs/decisions.md "Elastic rows and steering: the interior point's remainder is no violation")
   double steering_fraction = 0.1;
   // filter line search (Ipopt's names and defaults)
   double gamma_theta = 1e-5;       ///< sufficient decrease of theta

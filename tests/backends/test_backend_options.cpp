@@ -44,6 +44,9 @@ TEST(BackendOptions, DeclaredOptionsRefuseUnknownNamesAndBadValuesByName) {
   EXPECT_EQ(e, "sqp.qp_max_iter: must be an integer in [1, 10000] (got '1.5')");
   e = refusal("sqp", {{"steering", "maybe"}});
   EXPECT_EQ(e, "sqp.steering: must be true or false (got 'maybe')");
+  // above 0.4 an unsteered step could be a sign of inconsistency (sqp::kSteeringFractionMax)
+  e = refusal("sqp", {{"steering_fraction", "0.5"}});
+  EXPECT_EQ(e, "sqp.steering_fraction: must be a number in [0, 0.4] (got '0.5')");
   e = refusal("slsqp", {{"restart_scaling", "bb"}});
   EXPECT_EQ(e, "slsqp.restart_scaling: must be one of off, rayleigh, shanno_phua (got 'bb')");
   e = refusal("slsqp", {{"ftol", "nan"}});
