@@ -348,32 +348,8 @@ TEST(SqpRiccati, SqpSolvesPaperA2AlikeWithEitherLinearSolver) {
   EXPECT_THROW((void)create_solver("sqp")->check_options({{"qp_linear_solver", "lu"}}), std::invalid_argument);
 }
 
-// The transcription with its stage view hidden: every other answer forwarded.
-class WithoutStageView final : public Nlp {
- public:
-  explicit WithoutStageView(Nlp& inner) : inner_(inner) {}
-  std::string name() const override { return inner_.name(); }
-  int num_variables() const override { return inner_.num_variables(); }
-  int num_constraints() const override { return inner_.num_constraints(); }
-  void bounds(VecRef wl, VecRef wu, VecRef gl, VecRef gu) const override { inner_.bounds(wl, wu, gl, gu); }
-  void initial_point(VecRef w0) const override { inner_.initial_point(w0); }
-  const Sparsity& jacobian_sparsity() const override { return inner_.jacobian_sparsity(); }
-  const Sparsity& hessian_sparsity() const override { return inner_.hessian_sparsity(); }
-  bool has_exact_hessian() const override { return inner_.has_exact_hessian(); }
-  double objective(CVecRef w) override { return inner_.objective(w); }
-  void gradient(CVecRef w, VecRef g) override { inner_.gradient(w, g); }
-  void constraints(CVecRef w, VecRef c) override { inner_.constraints(w, c); }
-  void jacobian_values(CVecRef w, VecRef v) override { inner_.jacobian_values(w, v); }
-  void hessian_values(CVecRef w, double sigma, CVecRef lambda, VecRef v) override {
-    inner_.hessian_values(w, sigma, lambda, v);
-  }
-
- private:
-  Nlp& inner_;
-};
-
 // With interval-end rows (at Phi_i, path rows of their stage) the SQP takes the Riccati recursion; the same
-// NLP without its stage view falls back to the LDL. Both take the same iterations to the same point.
+// NLP with qp_linear_solver = ldl takes the sparse LDL. Both take the same iterations to the same point.
 TEST(SqpRiccati, IntervalEndRowsTakeTheRiccatiRecursion) {
   Scenario sc = load_scenario("paper-a2-torque70");
   ASSERT_TRUE(sc.constraints_at_interval_end);
@@ -381,11 +357,11 @@ TEST(SqpRiccati, IntervalEndRowsTakeTheRiccatiRecursion) {
   Rk4Integrator rk4;
   MultipleShootingNlp nlp(make_ocp_26(sc), rk4);
   ASSERT_NE(nlp.stage_layout(), nullptr);
-  WithoutStageView hidden(nlp);
-  SolverOptions o;
+  SolverOptions o, o_ldl;
   o.backend = {{"qp_linear_solver", "riccati"}};
+  o_ldl.backend = {{"qp_linear_solver", "ldl"}};
   const SolveSummary r = create_solver("sqp")->solve(nlp, o);
-  const SolveSummary l = create_solver("sqp")->solve(hidden, o);
+  const SolveSummary l = create_solver("sqp")->solve(nlp, o_ldl);
   ASSERT_EQ(r.status, Termination::kSuccess) << r.message;
   ASSERT_EQ(l.status, Termination::kSuccess) << l.message;
   EXPECT_NE(r.message.find("Riccati 19 stages, 0 extra rows"), std::string::npos) << r.message;
