@@ -230,6 +230,25 @@ void InteriorPointQp::classify(const QpData& qp) {
     sl_[j] = !freerow_[j] && !eq_[j] && std::isfinite(qp.r_l(j));
     su_[j] = !freerow_[j] && !eq_[j] && std::isfinite(qp.r_u(j));
   }
+  // the slacks' floors of take_step(), -inf / +inf where the bound is missing
+  auto floor_at = [](double b) { return b + kTinySlack * std::max(1.0, std::abs(b)); };
+  d_lo_.setConstant(n, -kInf), d_hi_.setConstant(n, kInf), s_lo_.setConstant(m, -kInf), s_hi_.setConstant(m, kInf);
+  for (int i = 0; i < n; ++i) {
+    if (hl_[i]) d_lo_(i) = floor_at(qp.d_l(i));
+    if (hu_[i]) d_hi_(i) = -floor_at(-qp.d_u(i));
+  }
+  row_ineq_.setZero(m), row_eq_.setZero(m);
+  for (int j = 0; j < m; ++j) {
+    if (sl_[j]) s_lo_(j) = floor_at(qp.r_l(j));
+    if (su_[j]) s_hi_(j) = -floor_at(-qp.r_u(j));
+    if (eq_[j]) row_eq_(j) = qp.r_l(j);
+    if (!freerow_[j] && !eq_[j]) row_ineq_(j) = 1;
+  }
+  fixed_idx_.clear(), free_idx_.clear();
+  for (int i = 0; i < n; ++i)
+    if (fixed_[i]) fixed_idx_.push_back(i);
+  for (int j = 0; j < m; ++j)
+    if (freerow_[j]) free_idx_.push_back(j);
   npairs_ = 0;
   for (int i = 0; i < n; ++i) npairs_ += hl_[i] + hu_[i];
   for (int j = 0; j < m; ++j) npairs_ += freerow_[j] ? 0 : 2 + sl_[j] + su_[j];

@@ -184,6 +184,8 @@ class InteriorPointQp {
   template <bool kCorrector>
   void reduced_rhs_for(const QpTargets& target);
   void back_substitute(const QpTargets& target, double tau, double* ap, double* ad);
+  template <bool kCorrector>
+  void back_substitute_for(const QpTargets& target, double tau, double* ap, double* ad);
   void print_step_limits(double tau) const;
   void update_slacks();
   double affine_complementarity(double ap, double ad) const;
@@ -199,6 +201,9 @@ class InteriorPointQp {
   bool repair_face(QpPredictedFace& f) const;
 
   std::vector<char> fixed_, hl_, hu_, eq_, freerow_, sl_, su_;  // classification of the current QP
+  std::vector<int> fixed_idx_, free_idx_;  // the fixed variables and free rows
+  Eigen::VectorXd d_lo_, d_hi_, s_lo_, s_hi_;  // take_step()'s floors of d and s (-inf / +inf: no bound)
+  Eigen::VectorXd row_ineq_, row_eq_;  // per row: 1 on inequality rows (else 0); the bound of equality rows (else 0)
 
   QpOptions opt_;
   SparseKkt ldl_;
@@ -210,8 +215,12 @@ class InteriorPointQp {
   double gnorm_ = 0, cnorm_ = 0;  // sigma |g|_inf and |c|_inf of the current QP
   QpIterate x_, dir_, aff_, best_;  // iterate, Newton direction, affine direction, best iterate
   // slacks of x_ (update_slacks(), with the residuals): d - d_l, d_u - d, s - r_l, r_u - s where the bound
-  // exists, +inf elsewhere (so that the step lengths need no test of the bound's existence)
+  // exists, +inf elsewhere (so that the step lengths need no test of the bound's existence); their
+  // reciprocals (0 where the bound is missing) and those of the elastic variables p, q: the Newton
+  // steps multiply by them, one division per pair and iterate instead of several per direction
   Eigen::VectorXd wl_, wu_, wsl_, wsu_;
+  Eigen::VectorXd wl_inv_, wu_inv_, wsl_inv_, wsu_inv_, p_inv_, q_inv_;
+  QpIterate z_inv_;  // the multipliers' reciprocals (zl, zu, zsl, zsu, zp, zq; finite where the pair is missing)
   int npairs_ = 0;  // complementarity pairs of the current QP
   GatherProduct h_mul_, a_mul_, at_mul_;
   QpResiduals r_;

@@ -36,7 +36,7 @@ void QpResiduals::resize(int n, int m) {
 
 void QpNewtonDiagonals::resize(int n, int m) {
   Sd.resize(n);
-  for (Eigen::VectorXd* v : {&Ss, &Sp, &Sq}) v->resize(m);
+  for (Eigen::VectorXd* v : {&Ss_inv, &Sp_inv, &Sq_inv}) v->resize(m);
 }
 
 }  // namespace tb::sqp

@@ -35,11 +35,12 @@ struct QpResiduals {
   void resize(int n, int m);
 };
 
-/// Sigma = Z W^{-1} of each complementarity pair, which eliminates slacks and elastic variables from
-/// the Newton system (K's (1,1) block gets Sd, its (2,2) block -D with D = 1/Sp + 1/Sq + 1/Ss).
+/// Sigma = Z W^{-1} of the complementarity pairs, which eliminates slacks and elastic variables from
+/// the Newton system: K's (1,1) block gets Sd, its (2,2) block -D with D = 1/Sp + 1/Sq + 1/Ss. The rows
+/// keep the inverses, which the right-hand side and the back substitution multiply by.
 struct QpNewtonDiagonals {
-  Eigen::VectorXd Sd;          // size n
-  Eigen::VectorXd Ss, Sp, Sq;  // size m
+  Eigen::VectorXd Sd;                      // size n
+  Eigen::VectorXd Ss_inv, Sp_inv, Sq_inv;  // size m; Ss_inv 0 on equality rows
 
   void resize(int n, int m);
 };

@@ -9,33 +9,26 @@
 
 namespace tb::sqp {
 
-// Sigma of every complementarity pair and the (2,2) block D of the reduced Newton matrix.
+// Sigma of every complementarity pair and the (2,2) block D of the reduced Newton matrix. A missing
+// bound has z = 0 and 1 / w = 0: it adds nothing.
 void InteriorPointQp::newton_diagonals() {
   const QpIterate& x = x_;
   QpNewtonDiagonals& nd = nd_;
-  for (int i = 0; i < n_; ++i) {
-    double S = 0;
-    if (hl_[i]) S += x.zl(i) / wl_(i);
-    if (hu_[i]) S += x.zu(i) / wu_(i);
-    nd.Sd(i) = S;
-  }
+  nd.Sd = x.zl.cwiseProduct(wl_inv_) + x.zu.cwiseProduct(wu_inv_);
   for (int j = 0; j < m_; ++j) {
     if (freerow_[j]) {
-      nd.Sp(j) = nd.Sq(j) = nd.Ss(j) = 1;
+      nd.Sp_inv(j) = nd.Sq_inv(j) = nd.Ss_inv(j) = 1;
       dy_true_(j) = dy_(j) = 1;
       continue;
     }
-    nd.Sp(j) = x.zp(j) / x.p(j);
-    nd.Sq(j) = x.zq(j) / x.q(j);
-    double D = 1 / nd.Sp(j) + 1 / nd.Sq(j);
+    nd.Sp_inv(j) = x.p(j) * z_inv_.zp(j);
+    nd.Sq_inv(j) = x.q(j) * z_inv_.zq(j);
+    double D = nd.Sp_inv(j) + nd.Sq_inv(j);
     if (!eq_[j]) {
-      double S = 0;
-      if (sl_[j]) S += x.zsl(j) / wsl_(j);
-      if (su_[j]) S += x.zsu(j) / wsu_(j);
-      nd.Ss(j) = S;
-      D += 1 / S;
+      nd.Ss_inv(j) = 1 / (x.zsl(j) * wsl_inv_(j) + x.zsu(j) * wsu_inv_(j));
+      D += nd.Ss_inv(j);
     } else {
-      nd.Ss(j) = 1;
+      nd.Ss_inv(j) = 0;
     }
     dy_true_(j) = D;
     dy_(j) = std::max(D, opt_.static_reg);
@@ -107,24 +100,6 @@ bool InteriorPointQp::direction(const QpTargets& target, bool refine, double tau
   return true;
 }
 
-namespace {
-
-// min(a, -tau w / dw) where dw < 0 (the fraction to the boundary of one pair, tau in (0, 1]), dividing
-// only where the quotient can be below a: for dw < 0, fl(x / dw) < a implies x > a dw exactly, hence
-// x > thr = fl(fl(fl(a dw) c) - 1e-300) <= a dw (c > 1 covers the rounding of a dw; the 1e-300 that of
-// subnormal products). A missing bound (w = +inf) never limits.
-inline double step_limit(double a, double tau, double w, double dw) {
-  constexpr double c = 1 + 1e-9;
-  const double x = -tau * w;
-  if (dw < 0 && x > a * dw * c - 1e-300) {
-    const double r = x / dw;
-    if (r < a) return r;
-  }
-  return a;
-}
-
-}  // namespace
-
 // Right-hand side of the reduced system; keeps r-hat of the slacks and elastic variables in dir_.s,
 // dir_.p, dir_.q for the back substitution.
 void InteriorPointQp::reduced_rhs(const QpTargets& target) {
@@ -132,136 +107,92 @@ void InteriorPointQp::reduced_rhs(const QpTargets& target) {
   else reduced_rhs_for<false>(target);
 }
 
-// For the predictor (targets 0) the terms t / w are 0 / w = +0 (w > 0) and are left out: z - 0 is z.
+// For the predictor (targets 0) the terms t / w are 0 / w = +0 (w > 0) and are left out: z - 0 is z. A
+// missing bound has z = 0 and 1 / w = 0, so its terms vanish without a test (an equality row's slack
+// terms too: r_s = 0 there); fixed variables and free rows get 0 afterwards.
 template <bool kCorrector>
 void InteriorPointQp::reduced_rhs_for(const QpTargets& target) {
-  const QpData& qp = *qp_;
-  const double nu = qp.nu;
+  const double nu = qp_->nu;
   const QpIterate& x = x_;
   const QpResiduals& r = r_;
   const QpNewtonDiagonals& nd = nd_;
   QpIterate& dir = dir_;
-  const int n = n_;
-  for (int i = 0; i < n; ++i) {
-    if (fixed_[i]) {
-      rhs_(i) = 0;
-      continue;
-    }
-    double ri = r.rd(i);
-    if (hl_[i]) {
-      if constexpr (kCorrector) ri += x.zl(i) - target(QpPair::kDLower, i) / wl_(i);
-      else ri += x.zl(i);
-    }
-    if (hu_[i]) {
-      if constexpr (kCorrector) ri += -x.zu(i) + target(QpPair::kDUpper, i) / wu_(i);
-      else ri += -x.zu(i);
-    }
-    rhs_(i) = -ri;
+  auto head = rhs_.head(n_).array();
+  auto tail = rhs_.tail(m_).array();
+  if constexpr (kCorrector) {
+    const QpIterate& a = *target.aff;
+    const double smu = target.smu;
+    head = -(r.rd.array() + x.zl.array() - x.zu.array() + (smu + a.d.array() * a.zu.array()) * wu_inv_.array() -
+             (smu - a.d.array() * a.zl.array()) * wl_inv_.array());
+    dir.p.array() = nu + x.y.array() - (smu - a.p.array() * a.zp.array()) * p_inv_.array();
+    dir.q.array() = nu - x.y.array() - (smu - a.q.array() * a.zq.array()) * q_inv_.array();
+    dir.s.array() = r.rs.array() + x.zsl.array() - x.zsu.array() +
+                    (smu + a.s.array() * a.zsu.array()) * wsu_inv_.array() -
+                    (smu - a.s.array() * a.zsl.array()) * wsl_inv_.array();
+  } else {
+    head = -(r.rd.array() + x.zl.array() - x.zu.array());
+    dir.p.array() = nu + x.y.array();
+    dir.q.array() = nu - x.y.array();
+    dir.s.array() = r.rs.array() + x.zsl.array() - x.zsu.array();
   }
-  for (int j = 0; j < m_; ++j) {
-    if (freerow_[j]) {
-      rhs_(n + j) = 0;
-      continue;
-    }
-    double rph = nu + x.y(j), rqh = nu - x.y(j);
-    if constexpr (kCorrector) {
-      rph -= target(QpPair::kP, j) / x.p(j);
-      rqh -= target(QpPair::kQ, j) / x.q(j);
-    }
-    double rj = r.ry(j) - rph / nd.Sp(j) + rqh / nd.Sq(j);
-    if (!eq_[j]) {
-      double rsh = r.rs(j);
-      if (sl_[j]) {
-        if constexpr (kCorrector) rsh += x.zsl(j) - target(QpPair::kSLower, j) / wsl_(j);
-        else rsh += x.zsl(j);
-      }
-      if (su_[j]) {
-        if constexpr (kCorrector) rsh += -x.zsu(j) + target(QpPair::kSUpper, j) / wsu_(j);
-        else rsh += -x.zsu(j);
-      }
-      rj += rsh / nd.Ss(j);
-      dir.s(j) = rsh;
-    }
-    dir.p(j) = rph;
-    dir.q(j) = rqh;
-    rhs_(n + j) = -rj;
-  }
+  tail = -(r.ry.array() - dir.p.array() * nd.Sp_inv.array() + dir.q.array() * nd.Sq_inv.array() +
+           dir.s.array() * nd.Ss_inv.array());
+  for (int i : fixed_idx_) rhs_(i) = 0;
+  for (int j : free_idx_) rhs_(n_ + j) = 0;
+}
+
+namespace {
+
+// One kind of complementarity pair (w, z) in the back substitution: dz = (t - w z - z dw) / w, computed
+// as (t - z dw) / w - z by the reciprocal, with the corrector's targets t = smu - dw_aff dz_aff (0 for the
+// predictor); *g_p and *g_d get the largest -dw / w and -dz / z. A missing pair has 1 / w = 0, z = 0 and a
+// finite 1 / z (and finite dw): dz = 0, and it does not limit.
+template <bool kCorrector, class Dw, class DwAff>
+void pair_step(const Dw& dw, const DwAff& dw_aff, const Eigen::VectorXd& dz_aff, double smu, const Eigen::VectorXd& z,
+               const Eigen::VectorXd& w_inv, const Eigen::VectorXd& z_inv, Eigen::VectorXd& dz, double* g_p,
+               double* g_d) {
+  if constexpr (kCorrector)
+    dz.array() = (smu - dw_aff * dz_aff.array() - z.array() * dw) * w_inv.array() - z.array();
+  else
+    dz.array() = -(z.array() * dw) * w_inv.array() - z.array();
+  *g_p = std::max(*g_p, (-dw * w_inv.array()).maxCoeff());
+  *g_d = std::max(*g_d, (-dz.array() * z_inv.array()).maxCoeff());
+}
+
+}  // namespace
+
+void InteriorPointQp::back_substitute(const QpTargets& target, double tau, double* ap, double* ad) {
+  if (target.aff) back_substitute_for<true>(target, tau, ap, ad);
+  else back_substitute_for<false>(target, tau, ap, ad);
 }
 
 // The eliminated components of dir_ from the reduced system's solution rhs_ = [dd; dy], and the largest
-// steps along it (*ap, *ad) keeping the primal slacks and the duals at least (1 - tau) of their value.
-// Every pair is tested: a missing bound has slack +inf, and the multipliers of missing bounds and free
-// rows and the elastic variables of free rows are zero with zero steps, so they do not limit.
-void InteriorPointQp::back_substitute(const QpTargets& target, double tau, double* ap, double* ad) {
+// steps along it (*ap, *ad) keeping the primal slacks and the duals at least (1 - tau) of their value:
+// tau / max(-dw / w) and tau / max(-dz / z) over every pair, by the reciprocals, without a test.
+template <bool kCorrector>
+void InteriorPointQp::back_substitute_for(const QpTargets& target, double tau, double* ap, double* ad) {
   const QpIterate& x = x_;
   const QpNewtonDiagonals& nd = nd_;
   QpIterate& dir = dir_;
+  const QpIterate& a = kCorrector ? *target.aff : x_;  // the affine direction (unused by the predictor)
+  const double smu = target.smu;
   dir.d = rhs_.head(n_);
   dir.y = rhs_.tail(m_);
-  double a_p = 1, a_d = 1;
-  for (int i = 0; i < n_; ++i) {
-    if (fixed_[i]) {
-      dir.d(i) = dir.zl(i) = dir.zu(i) = 0;
-      continue;
-    }
-    if (hl_[i]) {
-      const double w = wl_(i), t = target(QpPair::kDLower, i);
-      dir.zl(i) = (t - w * x.zl(i) - x.zl(i) * dir.d(i)) / w;
-    } else {
-      dir.zl(i) = 0;
-    }
-    if (hu_[i]) {
-      const double w = wu_(i), t = target(QpPair::kDUpper, i);
-      dir.zu(i) = (t - w * x.zu(i) + x.zu(i) * dir.d(i)) / w;
-    } else {
-      dir.zu(i) = 0;
-    }
-    a_p = step_limit(a_p, tau, wl_(i), dir.d(i));
-    a_p = step_limit(a_p, tau, wu_(i), -dir.d(i));
-    a_d = step_limit(a_d, tau, x.zl(i), dir.zl(i));
-    a_d = step_limit(a_d, tau, x.zu(i), dir.zu(i));
-  }
-  for (int j = 0; j < m_; ++j) {
-    if (freerow_[j]) {
-      dir.y(j) = dir.s(j) = dir.p(j) = dir.q(j) = dir.zsl(j) = dir.zsu(j) = dir.zp(j) = dir.zq(j) = 0;
-      continue;
-    }
-    const double dp = -(dir.y(j) + dir.p(j)) / nd.Sp(j);
-    const double dq = (dir.y(j) - dir.q(j)) / nd.Sq(j);
-    const double tp = target(QpPair::kP, j), tq = target(QpPair::kQ, j);
-    dir.p(j) = dp;
-    dir.q(j) = dq;
-    dir.zp(j) = (tp - x.p(j) * x.zp(j) - x.zp(j) * dp) / x.p(j);
-    dir.zq(j) = (tq - x.q(j) * x.zq(j) - x.zq(j) * dq) / x.q(j);
-    if (!eq_[j]) {
-      const double ds = (dir.y(j) - dir.s(j)) / nd.Ss(j);
-      dir.s(j) = ds;
-      if (sl_[j]) {
-        const double w = wsl_(j), t = target(QpPair::kSLower, j);
-        dir.zsl(j) = (t - w * x.zsl(j) - x.zsl(j) * ds) / w;
-      } else {
-        dir.zsl(j) = 0;
-      }
-      if (su_[j]) {
-        const double w = wsu_(j), t = target(QpPair::kSUpper, j);
-        dir.zsu(j) = (t - w * x.zsu(j) + x.zsu(j) * ds) / w;
-      } else {
-        dir.zsu(j) = 0;
-      }
-    } else {
-      dir.s(j) = dir.zsl(j) = dir.zsu(j) = 0;
-    }
-    a_p = step_limit(a_p, tau, x.p(j), dir.p(j));
-    a_p = step_limit(a_p, tau, x.q(j), dir.q(j));
-    a_p = step_limit(a_p, tau, wsl_(j), dir.s(j));
-    a_p = step_limit(a_p, tau, wsu_(j), -dir.s(j));
-    a_d = step_limit(a_d, tau, x.zp(j), dir.zp(j));
-    a_d = step_limit(a_d, tau, x.zq(j), dir.zq(j));
-    a_d = step_limit(a_d, tau, x.zsl(j), dir.zsl(j));
-    a_d = step_limit(a_d, tau, x.zsu(j), dir.zsu(j));
-  }
-  *ap = a_p;
-  *ad = a_d;
+  for (int i : fixed_idx_) dir.d(i) = 0;
+  for (int j : free_idx_) dir.y(j) = 0;
+  dir.p.array() = -(dir.y.array() + dir.p.array()) * nd.Sp_inv.array();
+  dir.q.array() = (dir.y.array() - dir.q.array()) * nd.Sq_inv.array();
+  dir.s.array() = (dir.y.array() - dir.s.array()) * nd.Ss_inv.array();  // 0 on equality rows
+  for (int j : free_idx_) dir.p(j) = dir.q(j) = dir.s(j) = 0;
+  double g_p = 0, g_d = 0;
+  pair_step<kCorrector>(dir.d.array(), a.d.array(), a.zl, smu, x.zl, wl_inv_, z_inv_.zl, dir.zl, &g_p, &g_d);
+  pair_step<kCorrector>(-dir.d.array(), -a.d.array(), a.zu, smu, x.zu, wu_inv_, z_inv_.zu, dir.zu, &g_p, &g_d);
+  pair_step<kCorrector>(dir.s.array(), a.s.array(), a.zsl, smu, x.zsl, wsl_inv_, z_inv_.zsl, dir.zsl, &g_p, &g_d);
+  pair_step<kCorrector>(-dir.s.array(), -a.s.array(), a.zsu, smu, x.zsu, wsu_inv_, z_inv_.zsu, dir.zsu, &g_p, &g_d);
+  pair_step<kCorrector>(dir.p.array(), a.p.array(), a.zp, smu, x.zp, p_inv_, z_inv_.zp, dir.zp, &g_p, &g_d);
+  pair_step<kCorrector>(dir.q.array(), a.q.array(), a.zq, smu, x.zq, q_inv_, z_inv_.zq, dir.zq, &g_p, &g_d);
+  *ap = g_p > tau ? tau / g_p : 1.0;
+  *ad = g_d > tau ? tau / g_d : 1.0;
 }
 
 // Which pair limits each step length (diagnostics: the kind, 0..5 as QpPair, and the index).
@@ -287,41 +218,14 @@ void InteriorPointQp::print_step_limits(double tau) const {
   std::printf("        limit p: kind %d idx %d   d: kind %d idx %d\n", kp, ip, kd, id);
 }
 
-// Mean complementarity after the affine steps ap (primal) and ad (dual) along dir_.
-double InteriorPointQp::affine_complementarity(double ap, double ad) const {
-  const QpIterate& x = x_;
-  const QpIterate& dir = dir_;
-  double mu_aff = 0;
-  auto acc = [&](double w, double dw, double z, double dz) { mu_aff += (w + ap * dw) * (z + ad * dz); };
-  for (int i = 0; i < n_; ++i) {
-    if (hl_[i]) acc(wl_(i), dir.d(i), x.zl(i), dir.zl(i));
-    if (hu_[i]) acc(wu_(i), -dir.d(i), x.zu(i), dir.zu(i));
-  }
-  for (int j = 0; j < m_; ++j) {
-    if (freerow_[j]) continue;
-    acc(x.p(j), dir.p(j), x.zp(j), dir.zp(j));
-    acc(x.q(j), dir.q(j), x.zq(j), dir.zq(j));
-    if (sl_[j]) acc(wsl_(j), dir.s(j), x.zsl(j), dir.zsl(j));
-    if (su_[j]) acc(wsu_(j), -dir.s(j), x.zsu(j), dir.zsu(j));
-  }
-  return npairs_ > 0 ? mu_aff / npairs_ : 0;
-}
-
 void InteriorPointQp::take_step(double a) {
-  const QpData& qp = *qp_;
   QpIterate& x = x_;
   x.add_scaled(a, dir_);
   // Keep every slack representable: d - d_l computed in floating point must stay positive.
-  for (int i = 0; i < n_; ++i) {
-    if (hl_[i]) x.d(i) = std::max(x.d(i), qp.d_l(i) + kTinySlack * std::max(1.0, std::abs(qp.d_l(i))));
-    if (hu_[i]) x.d(i) = std::min(x.d(i), qp.d_u(i) - kTinySlack * std::max(1.0, std::abs(qp.d_u(i))));
-  }
-  for (int j = 0; j < m_; ++j) {
-    if (sl_[j]) x.s(j) = std::max(x.s(j), qp.r_l(j) + kTinySlack * std::max(1.0, std::abs(qp.r_l(j))));
-    if (su_[j]) x.s(j) = std::min(x.s(j), qp.r_u(j) - kTinySlack * std::max(1.0, std::abs(qp.r_u(j))));
-    x.p(j) = std::max(x.p(j), 1e-300);
-    x.q(j) = std::max(x.q(j), 1e-300);
-  }
+  x.d = x.d.cwiseMax(d_lo_).cwiseMin(d_hi_);
+  x.s = x.s.cwiseMax(s_lo_).cwiseMin(s_hi_);
+  x.p = x.p.cwiseMax(1e-300);
+  x.q = x.q.cwiseMax(1e-300);
 }
 
 }  // namespace tb::sqp

@@ -2,6 +2,7 @@
 // the attainable accuracy of a stalled iteration, the iteration and time limits.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 
 #include "backends/sqp/sqp_qp.hpp"
@@ -20,6 +21,18 @@ void InteriorPointQp::update_slacks() {
     wsl_(j) = sl_[j] ? x.s(j) - qp.r_l(j) : kInf;
     wsu_(j) = su_[j] ? qp.r_u(j) - x.s(j) : kInf;
   }
+  // 1 / +inf = +0: a missing bound drops out of every product with its reciprocal
+  wl_inv_ = wl_.cwiseInverse(), wu_inv_ = wu_.cwiseInverse();
+  wsl_inv_ = wsl_.cwiseInverse(), wsu_inv_ = wsu_.cwiseInverse();
+  p_inv_ = x.p.cwiseInverse(), q_inv_ = x.q.cwiseInverse();
+  for (int j : free_idx_) p_inv_(j) = q_inv_(j) = 0;  // free rows have no elastic pair
+  // A missing pair's multiplier is 0: through max(z, DBL_MIN) its reciprocal is finite, and it multiplies
+  // only that pair's step, which is 0.
+  auto inv = [](const Eigen::VectorXd& z, Eigen::VectorXd& zi) {
+    zi = z.cwiseMax(std::numeric_limits<double>::min()).cwiseInverse();
+  };
+  inv(x.zl, z_inv_.zl), inv(x.zu, z_inv_.zu), inv(x.zsl, z_inv_.zsl), inv(x.zsu, z_inv_.zsu);
+  inv(x.zp, z_inv_.zp), inv(x.zq, z_inv_.zq);
 }
 
 // The residuals at x_ (and its slacks, which the rest of the iteration reads from here on).
@@ -33,41 +46,54 @@ void InteriorPointQp::compute_residuals(double delta) {
   matvec_at(x.y, r.Aty);
   matvec_a(x.d, r.Ad);
   r.rd = sigma * (r.Hd + delta * x.d + qp.g) + r.Aty - x.zl + x.zu;
-  for (int i = 0; i < n_; ++i)
-    if (fixed_[i]) r.rd(i) = 0;
-  for (int j = 0; j < m_; ++j) {
-    if (freerow_[j]) {
-      r.ry(j) = r.rs(j) = r.rp(j) = r.rq(j) = 0;
-      continue;
-    }
-    r.ry(j) = qp.c(j) + r.Ad(j) + x.p(j) - x.q(j) - (eq_[j] ? qp.r_l(j) : x.s(j));
-    r.rs(j) = eq_[j] ? 0.0 : -x.y(j) - x.zsl(j) + x.zsu(j);
-    r.rp(j) = nu + x.y(j) - x.zp(j);
-    r.rq(j) = nu - x.y(j) - x.zq(j);
-  }
+  // an equality row's slack is its bound (row_eq_), an inequality row's is s (row_ineq_ = 1)
+  r.ry = qp.c + r.Ad + x.p - x.q - row_ineq_.cwiseProduct(x.s) - row_eq_;
+  r.rs = row_ineq_.cwiseProduct(x.zsu - x.y - x.zsl);
+  r.rp = (nu + x.y.array() - x.zp.array()).matrix();
+  r.rq = (nu - x.y.array() - x.zq.array()).matrix();
+  for (int i : fixed_idx_) r.rd(i) = 0;
+  for (int j : free_idx_) r.ry(j) = r.rs(j) = r.rp(j) = r.rq(j) = 0;
 }
+
+namespace {
+
+// A slack with a missing bound's +inf as the largest finite number: its products with that pair's
+// multiplier (0) and step (0) are 0, as a missing pair contributes nothing.
+auto finite_slack(const Eigen::VectorXd& w) { return w.array().min(std::numeric_limits<double>::max()); }
+
+}  // namespace
 
 // Mean of the complementarity products w z over every pair; *mu_max gets the largest.
 double InteriorPointQp::complementarity(double* mu_max) const {
   const QpIterate& x = x_;
   double sum = 0, mx = 0;
-  auto add = [&](double v) {
-    sum += v;
-    mx = std::max(mx, v);
+  auto add = [&](const auto& wz) {
+    sum += wz.sum();
+    mx = std::max(mx, wz.maxCoeff());
   };
-  for (int i = 0; i < n_; ++i) {
-    if (hl_[i]) add(wl_(i) * x.zl(i));
-    if (hu_[i]) add(wu_(i) * x.zu(i));
-  }
-  for (int j = 0; j < m_; ++j) {
-    if (freerow_[j]) continue;
-    add(x.p(j) * x.zp(j));
-    add(x.q(j) * x.zq(j));
-    if (sl_[j]) add(wsl_(j) * x.zsl(j));
-    if (su_[j]) add(wsu_(j) * x.zsu(j));
-  }
+  add(finite_slack(wl_) * x.zl.array());
+  add(finite_slack(wu_) * x.zu.array());
+  add(x.p.array() * x.zp.array());  // free rows: z_p = z_q = 0
+  add(x.q.array() * x.zq.array());
+  add(finite_slack(wsl_) * x.zsl.array());
+  add(finite_slack(wsu_) * x.zsu.array());
   if (mu_max) *mu_max = mx;
   return npairs_ > 0 ? sum / npairs_ : 0.0;
+}
+
+// Mean complementarity after the affine steps ap (primal) and ad (dual) along dir_.
+double InteriorPointQp::affine_complementarity(double ap, double ad) const {
+  const QpIterate& x = x_;
+  const QpIterate& dir = dir_;
+  auto sum = [&](const auto& w, const auto& dw, const Eigen::VectorXd& z, const Eigen::VectorXd& dz) {
+    return ((w + ap * dw) * (z.array() + ad * dz.array())).sum();
+  };
+  const double mu_aff = sum(finite_slack(wl_), dir.d.array(), x.zl, dir.zl) +
+                        sum(finite_slack(wu_), -dir.d.array(), x.zu, dir.zu) +
+                        sum(x.p.array(), dir.p.array(), x.zp, dir.zp) + sum(x.q.array(), dir.q.array(), x.zq, dir.zq) +
+                        sum(finite_slack(wsl_), dir.s.array(), x.zsl, dir.zsl) +
+                        sum(finite_slack(wsu_), -dir.s.array(), x.zsu, dir.zsu);
+  return npairs_ > 0 ? mu_aff / npairs_ : 0;
 }
 
 QpErrors InteriorPointQp::measure() const {
@@ -82,8 +108,8 @@ QpErrors InteriorPointQp::measure() const {
   // test); the rows' dual residuals (slacks, elastic variables) to the scale of nu and y.
   e.scale_d = 1 + gnorm_;
   const double scale_e = 1 + std::max(nu, e.ynorm);
-  double err_e = 0;
-  for (int j = 0; j < m_; ++j) err_e = std::max({err_e, std::abs(r.rs(j)), std::abs(r.rp(j)), std::abs(r.rq(j))});
+  const double err_e = std::max({r.rs.lpNorm<Eigen::Infinity>(), r.rp.lpNorm<Eigen::Infinity>(),
+                                 r.rq.lpNorm<Eigen::Infinity>(), 0.0});
   e.err_d = std::max(r.rd.lpNorm<Eigen::Infinity>(), err_e * e.scale_d / scale_e);
   e.err_p = r.ry.lpNorm<Eigen::Infinity>();
   // ... but never below what rounding leaves of the sums that make up the residuals
