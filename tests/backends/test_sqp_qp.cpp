@@ -206,5 +206,84 @@ TEST(SqpQp, GatheredProductsEqualTheTripletLoopsBitForBit) {
   }
 }
 
+// Every kind of missing complementarity pair at once: a free variable, one-sided bounds, a fixed
+// variable, one-sided inequality rows and a free row. The interior point treats a missing pair through
+// zero reciprocals and fixed variables and free rows afterwards (backends/sqp/sqp_qp_newton.cpp); its
+// answer must meet the QP's optimality conditions, checked here on the dense data, with the missing
+// pairs' multipliers exactly zero.
+TEST(SqpQp, MissingBoundsFixedVariablesAndFreeRowsMeetTheOptimalityConditions) {
+  constexpr int n = 5, m = 4;
+  Sparsity h, a;
+  h.rows = {0, 1, 2, 3, 4, 4};  // H = diag(1, 2, 1, 1, 3) with H(4, 0) = 0.5 (lower triangle)
+  h.cols = {0, 1, 2, 3, 4, 0};
+  std::vector<double> hv = {1, 2, 1, 1, 3, 0.5};
+  // rows: d0 + d1 + d4 = 0.5 - 0.1;  d1 - d2 >= 0.3;  d0 + d4 <= 0.2 + 0.05;  d0 + d2 + d3 free
+  a.rows = {0, 0, 0, 1, 1, 2, 2, 3, 3, 3};
+  a.cols = {0, 1, 4, 1, 2, 0, 4, 0, 2, 3};
+  std::vector<double> av = {1, 1, 1, 1, -1, 1, 1, 1, 1, 1};
+  QpData qp;
+  qp.n = n;
+  qp.m = m;
+  qp.h_values = hv.data();
+  qp.a_values = av.data();
+  qp.h_pattern = &h;
+  qp.a_pattern = &a;
+  qp.g = VectorXd{{-1.0, 0.5, -2.0, 0.7, 1.0}};
+  qp.c = VectorXd{{0.1, 0.0, -0.05, 0.3}};
+  qp.r_l = VectorXd{{0.5, 0.3, -kInfty, -kInfty}};
+  qp.r_u = VectorXd{{0.5, kInfty, 0.2, kInfty}};
+  qp.d_l = VectorXd{{-kInfty, -0.2, -kInfty, -1.0, -1.0}};
+  qp.d_u = VectorXd{{kInfty, kInfty, 0.1, 1.0, 1.0}};
+  qp.var_fixed = {0, 0, 0, 1, 0};
+  qp.row_free = {0, 0, 0, 1};
+  InteriorPointQp solver;
+  solver.analyze(n, m, h, a, qp.var_fixed, qp.row_free, sqp::KktOrdering::kDualFirst, QpOptions{});
+  double delta_last = 0;
+  const QpResult r = solver.solve(qp, &delta_last, std::chrono::steady_clock::time_point::max());
+  ASSERT_EQ(r.status, sqp::QpStatus::kOptimal) << r.message;
+  EXPECT_EQ(r.d(3), 0.0);  // fixed
+  EXPECT_EQ(r.y(3), 0.0);  // free row
+  for (double z : {r.z_l(0), r.z_u(0), r.z_u(1), r.z_l(2), r.z_l(3), r.z_u(3)}) EXPECT_EQ(z, 0.0);
+  EXPECT_LE(r.elastic_l1, 1e-9);
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n), A = Eigen::MatrixXd::Zero(m, n);
+  for (std::size_t k = 0; k < hv.size(); ++k) {
+    H(h.rows[k], h.cols[k]) += hv[k];
+    if (h.rows[k] != h.cols[k]) H(h.cols[k], h.rows[k]) += hv[k];
+  }
+  for (std::size_t k = 0; k < av.size(); ++k) A(a.rows[k], a.cols[k]) += av[k];
+  // stationarity (Ipopt's signs: H d + g + A^T y - z_l + z_u = 0) on the free components
+  const VectorXd st = H * r.d + qp.g + A.transpose() * r.y - r.z_l + r.z_u;
+  for (int i = 0; i < n; ++i) {
+    if (i != 3) {
+      EXPECT_NEAR(st(i), 0.0, 1e-7) << "component " << i;
+    }
+  }
+  // feasibility and complementarity of the bounds
+  for (int i = 0; i < n; ++i) {
+    EXPECT_GE(r.z_l(i), 0.0);
+    EXPECT_GE(r.z_u(i), 0.0);
+    EXPECT_GE(r.d(i), qp.d_l(i) - 1e-10);
+    EXPECT_LE(r.d(i), qp.d_u(i) + 1e-10);
+    if (std::isfinite(qp.d_l(i))) {
+      EXPECT_LE(r.z_l(i) * (r.d(i) - qp.d_l(i)), 1e-7) << "lower bound " << i;
+    }
+    if (std::isfinite(qp.d_u(i))) {
+      EXPECT_LE(r.z_u(i) * (qp.d_u(i) - r.d(i)), 1e-7) << "upper bound " << i;
+    }
+  }
+  // the rows: the equality met, the lower-sided row with y <= 0, the upper-sided one with y >= 0
+  const VectorXd row = qp.c + A * r.d;
+  EXPECT_NEAR(row(0), 0.5, 1e-8);
+  EXPECT_GE(row(1), 0.3 - 1e-8);
+  EXPECT_LE(r.y(1), 1e-8);
+  EXPECT_LE(std::abs(r.y(1) * (row(1) - 0.3)), 1e-7);
+  EXPECT_LE(row(2), 0.2 + 1e-8);
+  EXPECT_GE(r.y(2), -1e-8);
+  EXPECT_LE(std::abs(r.y(2) * (0.2 - row(2))), 1e-7);
+  // not the unconstrained minimizer: some inequality holds the answer
+  const double active = r.z_l.sum() + r.z_u.sum() + std::abs(r.y(1)) + std::abs(r.y(2));
+  EXPECT_GT(active, 1e-3);
+}
+
 }  // namespace test_sqp_qp
 }  // namespace tb
