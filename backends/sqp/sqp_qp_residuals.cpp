@@ -2,8 +2,8 @@
 // the attainable accuracy of a stalled iteration, the iteration and time limits.
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <cstdio>
+#include <limits>
 
 #include "backends/sqp/sqp_qp.hpp"
 
