@@ -49,23 +49,10 @@ struct QpNewtonDiagonals {
 enum class QpPair { kDLower, kDUpper, kSLower, kSUpper, kP, kQ };
 
 /// Targets of the complementarity products in a Newton step: 0 for the affine (predictor) direction,
-/// sigma mu - dw_aff dz_aff for Mehrotra's corrector.
+/// sigma mu - dw_aff dz_aff for Mehrotra's corrector (corrector_target() in sqp_qp_newton.cpp).
 struct QpTargets {
   const QpIterate* aff = nullptr;  ///< affine direction; nullptr: the predictor
   double smu = 0;                  ///< centering target sigma mu
-  double operator()(QpPair pair, int idx) const {
-    if (!aff) return 0.0;
-    const QpIterate& a = *aff;
-    switch (pair) {
-      case QpPair::kDLower: return smu - a.d(idx) * a.zl(idx);
-      case QpPair::kDUpper: return smu + a.d(idx) * a.zu(idx);
-      case QpPair::kSLower: return smu - a.s(idx) * a.zsl(idx);
-      case QpPair::kSUpper: return smu + a.s(idx) * a.zsu(idx);
-      case QpPair::kP: return smu - a.p(idx) * a.zp(idx);
-      case QpPair::kQ: break;
-    }
-    return smu - a.q(idx) * a.zq(idx);
-  }
 };
 
 /// The measures of the termination test at one iterate.

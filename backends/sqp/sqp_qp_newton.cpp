@@ -100,6 +100,16 @@ bool InteriorPointQp::direction(const QpTargets& target, bool refine, double tau
   return true;
 }
 
+namespace {
+
+// The corrector's target of one kind of pair, t = smu - dw_aff dz_aff (Mehrotra), over all its entries.
+template <class DwAff>
+auto corrector_target(double smu, const DwAff& dw_aff, const Eigen::VectorXd& dz_aff) {
+  return smu - dw_aff * dz_aff.array();
+}
+
+}  // namespace
+
 // Right-hand side of the reduced system; keeps r-hat of the slacks and elastic variables in dir_.s,
 // dir_.p, dir_.q for the back substitution.
 void InteriorPointQp::reduced_rhs(const QpTargets& target) {
@@ -122,13 +132,13 @@ void InteriorPointQp::reduced_rhs_for(const QpTargets& target) {
   if constexpr (kCorrector) {
     const QpIterate& a = *target.aff;
     const double smu = target.smu;
-    head = -(r.rd.array() + x.zl.array() - x.zu.array() + (smu + a.d.array() * a.zu.array()) * wu_inv_.array() -
-             (smu - a.d.array() * a.zl.array()) * wl_inv_.array());
-    dir.p.array() = nu + x.y.array() - (smu - a.p.array() * a.zp.array()) * p_inv_.array();
-    dir.q.array() = nu - x.y.array() - (smu - a.q.array() * a.zq.array()) * q_inv_.array();
+    head = -(r.rd.array() + x.zl.array() - x.zu.array() + corrector_target(smu, -a.d.array(), a.zu) * wu_inv_.array() -
+             corrector_target(smu, a.d.array(), a.zl) * wl_inv_.array());
+    dir.p.array() = nu + x.y.array() - corrector_target(smu, a.p.array(), a.zp) * p_inv_.array();
+    dir.q.array() = nu - x.y.array() - corrector_target(smu, a.q.array(), a.zq) * q_inv_.array();
     dir.s.array() = r.rs.array() + x.zsl.array() - x.zsu.array() +
-                    (smu + a.s.array() * a.zsu.array()) * wsu_inv_.array() -
-                    (smu - a.s.array() * a.zsl.array()) * wsl_inv_.array();
+                    corrector_target(smu, -a.s.array(), a.zsu) * wsu_inv_.array() -
+                    corrector_target(smu, a.s.array(), a.zsl) * wsl_inv_.array();
   } else {
     head = -(r.rd.array() + x.zl.array() - x.zu.array());
     dir.p.array() = nu + x.y.array();
@@ -152,7 +162,7 @@ void pair_step(const Dw& dw, const DwAff& dw_aff, const Eigen::VectorXd& dz_aff,
                const Eigen::VectorXd& w_inv, const Eigen::VectorXd& z_inv, Eigen::VectorXd& dz, double* g_p,
                double* g_d) {
   if constexpr (kCorrector)
-    dz.array() = (smu - dw_aff * dz_aff.array() - z.array() * dw) * w_inv.array() - z.array();
+    dz.array() = (corrector_target(smu, dw_aff, dz_aff) - z.array() * dw) * w_inv.array() - z.array();
   else
     dz.array() = -(z.array() * dw) * w_inv.array() - z.array();
   *g_p = std::max(*g_p, (-dw * w_inv.array()).maxCoeff());
