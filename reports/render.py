@@ -134,7 +134,8 @@ class Report:
                  "least-squares multipliers on the ε-active set (one code for every backend) are both at most "
                  "10 × the run's tolerance. The solver's own verdict is `solver_says_success`.\n"
                  "- `plan_consistent`: from each planned knot with its input, the exact flow of its interval "
-                 "(CVODES, checked against a second tolerance) on a fine grid that includes the interval's end: "
+                 "(CVODES, checked against a second tolerance) on a fine grid that includes the interval's end, the "
+                 "extrema searched between its points: "
                  f"the defect to the next knot at most {t('defect')} (max norm), state and input bounds violated "
                  f"by at most {t('bound')} relative to the bound, balance margins min(μ_r, μ_f) ≥ −{t('margin')} "
                  "N m and λ_z > 0 on every point (whether or not the scenario constrains balance), the exact "
@@ -177,8 +178,8 @@ class Report:
             return
         self.add("## Verdicts per run\n")
         self.add("One row per run (overall rows). The measures behind `plan_consistent`: the largest defect of an "
-                 "interval's exact flow to its next knot, the largest bound violation relative to the bound on "
-                 "the fine grid, the smallest balance margin and λ_z there, the landing error of the exact "
+                 "interval's exact flow to its next knot, the largest bound violation relative to the bound "
+                 "along the flows, the smallest balance margin and λ_z there, the landing error of the exact "
                  "release state, the intervals and the knots outside the support, and the re-simulation's own "
                  "accuracy (largest state difference between the two tolerances). `why not` names the first "
                  "failed check. The open-loop replay's landing error (the inputs replayed from x_0 without the "

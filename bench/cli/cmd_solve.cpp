@@ -35,9 +35,10 @@ int run_solve(const std::vector<std::string>& args) {
       "trajectory.csv, summary.json and history.csv into --out and prints a summary.\n"
       "Verdicts (README \"Verdicts\"): nlp_solved = the verified KKT rule at every NLP's returned point;\n"
       "plan_consistent = from each knot, its interval's exact flow meets the defect, bound, balance (fine grid\n"
-      "with interval ends), landing (<= 2 cm) and rest tolerances; executable = the solved plan executed closed\n"
-      "loop in MuJoCo with contacts (--execute; `throwbench execute DIR` for the details) lands within 2 cm,\n"
-      "keeps every support loaded, ends at rest, with the plan's torques within their bounds.\n"
+      "with interval ends, extrema searched between its points), landing (<= 2 cm) and rest tolerances;\n"
+      "executable = the solved plan executed closed loop in MuJoCo with contacts (--execute; `throwbench\n"
+      "execute DIR` for the details) lands within 2 cm, keeps every support loaded, ends at rest, with the\n"
+      "plan's torques within their bounds.\n"
       "Exit status: 0 success (nlp_solved and plan_consistent), 1 not solved, 3 solved but the plan not\n"
       "consistent (files written in both cases), 2 bad input (also an --out folder that already holds\n"
       "something: add --force to replace the earlier run's files).",

@@ -76,6 +76,98 @@ std::vector<Vec6> interval_flow(Integrator& integ, const ContinuousDynamics& f, 
   return xs;
 }
 
+// A sampled local extremum of one figure g on an interval's fine grid, to be searched between its neighbours.
+// Figures are minimized (a maximum enters as -g). `bound` estimates how far the true extremum may lie below
+// the sample: half the second difference at the nearest interior point, four times the under-read of the
+// parabola through the three samples (at most their second difference / 8).
+struct Candidate {
+  int interval = 0;
+  double value = 0, bound = 0;
+  Vec6 x_a;               // the grid state where the search starts (the sample's left neighbour, or itself at j = 0)
+  double span = 0;        // the search's length: to the right neighbour [s]
+  double g_a = 0, g_b = 0;  // the figure at the search's ends
+  int tag = -1;           // what the figure names at the sample (the bound violation: its variable)
+};
+
+// Each sampled local minimum of g_0..g_kFine (ends included, one-sided) of interval i, grid xs with step h.
+void local_minima(int interval, const std::vector<double>& g, const std::vector<Vec6>& xs, double h,
+                  std::vector<Candidate>& out, const std::vector<int>* tags = nullptr) {
+  for (int j = 0; j <= kFine; ++j) {
+    if ((j > 0 && g[j] > g[j - 1]) || (j < kFine && g[j] > g[j + 1])) continue;
+    const int c = std::clamp(j, 1, kFine - 1);
+    const double second = g[c - 1] - 2 * g[c] + g[c + 1];
+    const int a = std::max(j - 1, 0), b = std::min(j + 1, kFine);
+    if (!std::isfinite(second) || !std::isfinite(g[a]) || !std::isfinite(g[j]) || !std::isfinite(g[b])) continue;
+    out.push_back({interval, g[j], 0.5 * std::abs(second), xs[static_cast<std::size_t>(a)], (b - a) * h, g[a], g[b],
+                   tags ? (*tags)[static_cast<std::size_t>(j)] : -1});
+  }
+}
+
+// The smallest value of g(flow(x_a, t)) over t in [0, span], the flow under u from x_a at t = 0, by a
+// golden-section search (the figures are smooth within an interval; the model is continuous there). g_a and
+// g_b are the sampled end values; the result is never above them.
+template <class G>
+double flow_min(Integrator& integ, const ContinuousDynamics& f, const Vec6& x_a, const Vec3& u, double span,
+                double g_a, double g_b, const G& g) {
+  constexpr int kEvals = 24;  // the bracket shrinks to 0.618^22 ~ 2.5e-5 of the span
+  constexpr double kR = 0.6180339887498949;
+  auto at = [&](double t) {
+    Vec6 x;
+    integ.step(f, x_a, u, t, x, nullptr);
+    return g(x);
+  };
+  double a = 0, b = span;
+  double c = b - kR * (b - a), d = a + kR * (b - a);
+  double gc = at(c), gd = at(d);
+  double best = std::min({g_a, g_b, gc, gd});
+  for (int e = 2; e < kEvals; ++e) {
+    if (gc <= gd) {
+      b = d, d = c, gd = gc;
+      c = b - kR * (b - a);
+      gc = at(c);
+      best = std::min(best, gc);
+    } else {
+      a = c, c = d, gc = gd;
+      d = a + kR * (b - a);
+      gd = at(d);
+      best = std::min(best, gd);
+    }
+  }
+  return best;
+}
+
+// The smallest value of a figure g(i, x) over all intervals, from the sampled local minima `cand`: each
+// searched by flow_min where it may matter, i.e. where its bound reaches below the smallest value found so
+// far while that is below `floor` (the figure; a figure's values at or above its floor are not reported), or
+// below `limit` in an interval not yet known to be below it (the support test; *per_interval, sampled on
+// entry, holds each interval's minimum). Candidates are taken in the order of value - bound, so the search
+// stops at the first that can change neither. Returns the smallest value and the candidate where it is.
+struct RefinedMin {
+  double value = kInfD;
+  const Candidate* at = nullptr;
+};
+template <class G, class Model>
+RefinedMin refined_min(std::vector<Candidate>& cand, double floor, double limit, std::vector<double>& per_interval,
+                       Integrator& integ, const Model& model, const std::vector<Vec3>& u, const G& g) {
+  std::sort(cand.begin(), cand.end(),
+            [](const Candidate& a, const Candidate& b) { return a.value - a.bound < b.value - b.bound; });
+  RefinedMin best;
+  for (const Candidate& c : cand)
+    if (c.value < best.value) best = {c.value, &c};
+  for (const Candidate& c : cand) {
+    const double lo = c.value - c.bound;
+    const std::size_t i = static_cast<std::size_t>(c.interval);
+    const bool figure = lo < best.value && lo < floor;
+    if (!figure && lo >= limit) break;
+    if (!figure && per_interval[i] < limit) continue;  // the support test is decided for this interval
+    const double r = flow_min(integ, model(i), c.x_a, u[i], c.span, c.g_a, c.g_b,
+                              [&](const Vec6& x) { return g(i, x); });
+    per_interval[i] = std::min(per_interval[i], r);
+    if (r < best.value) best = {r, &c};
+  }
+  return best;
+}
+
 }  // namespace
 
 Validation nan_validation() {
@@ -135,6 +227,12 @@ Validation validate_plan(const Scenario& s, const Trajectory& traj, int release_
       throw ValidationTimeLimit(std::string("time limit reached in the plan's validation (") + part + ", interval " +
                                 std::to_string(i) + " of " + std::to_string(N) + ")");
   };
+  // The sampled local extrema of the margin, lambda_z and the relative bound violation (as its negative), and
+  // each interval's sampled minima: refined below, between the grid points, where they may decide a figure.
+  std::vector<Candidate> margin_cand, lambda_cand, bound_cand;
+  std::vector<double> interval_margin(static_cast<std::size_t>(N), kInfD), interval_lz(static_cast<std::size_t>(N), kInfD);
+  std::vector<double> gm(kFine + 1), gl(kFine + 1), gb(kFine + 1);
+  std::vector<int> bound_var(kFine + 1);
   for (int i = 0; i < N; ++i) {
     check_time(i, "each interval's flow");
     const std::size_t si = static_cast<std::size_t>(i);
@@ -142,21 +240,21 @@ Validation validate_plan(const Scenario& s, const Trajectory& traj, int release_
     const std::vector<Vec6> xs = interval_flow(resim, model(si), traj.x[si], u, stage[si].delta);
     std::vector<Vec6> xc;
     if (check) xc = interval_flow(*check, model(si), traj.x[si], u, stage[si].delta);
-    double interval_min = kInfD, interval_lz = kInfD;
     for (int j = 0; j <= kFine; ++j) {
       const Vec6& x = xs[static_cast<std::size_t>(j)];
       const Contact c = contact_at(p, x, u, stage[si].loaded);
-      margin_int.add(c.margin);
-      lambda_int.add(c.lambda_z);
       zmp_int.add(c.zmp);
-      interval_min = std::min(interval_min, c.margin);
-      interval_lz = std::min(interval_lz, c.lambda_z);
+      gm[j] = c.margin;
+      gl[j] = c.lambda_z;
+      interval_margin[si] = std::min(interval_margin[si], c.margin);
+      interval_lz[si] = std::min(interval_lz[si], c.lambda_z);
       Eigen::Index var = 0;
-      const double b = rel_violations(s, x, u).maxCoeff(&var);
-      if (b > bound_int) {
-        bound_int = b;
+      gb[j] = -rel_violations(s, x, u).maxCoeff(&var);
+      bound_var[j] = static_cast<int>(var);
+      if (-gb[j] > bound_int) {
+        bound_int = -gb[j];
         v.bound_violation_interval = i;
-        v.bound_violation_variable = static_cast<int>(var);
+        v.bound_violation_variable = bound_var[j];
       }
       if (check) {
         const Vec6& y = xc[static_cast<std::size_t>(j)];
@@ -164,17 +262,41 @@ Validation validate_plan(const Scenario& s, const Trajectory& traj, int release_
         margin_diff = std::max(margin_diff, std::abs(c.margin - contact_at(p, y, u, stage[si].loaded).margin));
       }
     }
+    const double h = stage[si].delta / kFine;
+    local_minima(i, gm, xs, h, margin_cand);
+    local_minima(i, gl, xs, h, lambda_cand);
+    local_minima(i, gb, xs, h, bound_cand, &bound_var);
     const double d = (xs.back() - traj.x[si + 1]).cwiseAbs().maxCoeff();
     if (d > defect) {
       defect = d;
       v.max_defect_interval = i;
     }
-    if (!(interval_min >= -margin_tol) || !(interval_lz > 0)) v.intervals_outside_support.push_back(i);
     if (i + 1 == k) {
       release_exact = xs.back();
       if (check) release_check = xc.back();
     }
     if (i + 1 == N) end_exact = xs.back();
+  }
+  // Between the grid points: the margin's and lambda_z's minima where they may set the figure or cross the
+  // support test's limit, the bound violation's maximum where it may set the figure and is a violation.
+  check_time(N, "the extrema between the grid points");
+  auto margin_of = [&](std::size_t i, const Vec6& x) { return contact_at(p, x, traj.u[i], stage[i].loaded).margin; };
+  auto lambda_of = [&](std::size_t i, const Vec6& x) { return contact_at(p, x, traj.u[i], stage[i].loaded).lambda_z; };
+  auto bound_of = [&](std::size_t i, const Vec6& x) { return -rel_violations(s, x, traj.u[i]).maxCoeff(); };
+  std::vector<double> no_test(static_cast<std::size_t>(N), -kInfD);
+  const RefinedMin m = refined_min(margin_cand, kInfD, -margin_tol, interval_margin, resim, model, traj.u, margin_of);
+  const RefinedMin l = refined_min(lambda_cand, kInfD, 0.0, interval_lz, resim, model, traj.u, lambda_of);
+  if (m.at) margin_int.add(m.value);
+  if (l.at) lambda_int.add(l.value);
+  const RefinedMin b = refined_min(bound_cand, 0.0, -kInfD, no_test, resim, model, traj.u, bound_of);
+  if (b.at && -b.value > bound_int) {
+    bound_int = -b.value;
+    v.bound_violation_interval = b.at->interval;
+    v.bound_violation_variable = b.at->tag;
+  }
+  for (int i = 0; i < N; ++i) {
+    const std::size_t si = static_cast<std::size_t>(i);
+    if (!(interval_margin[si] >= -margin_tol) || !(interval_lz[si] > 0)) v.intervals_outside_support.push_back(i);
   }
   const double land_exact = ballistic<double>(p, release_exact).x_land;
   v.max_defect = defect;

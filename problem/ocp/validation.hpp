@@ -1,7 +1,8 @@
 // Physical validation of a plan (issue: landing, balance, bounds, final rest), in two parts:
 // - plan consistency: from EACH planned knot x_i with its input u_i, the exact flow of its interval only
-//   (a tight integrator, checked by a second tolerance) on a fine grid that includes the interval's end;
-//   the verdict plan_consistent (PlanTolerances) is decided on these figures alone;
+//   (a tight integrator, checked by a second tolerance) on a fine grid that includes the interval's end, the
+//   margin's, lambda_z's and the bound violation's extrema searched between its points where they may decide
+//   a figure; the verdict plan_consistent (PlanTolerances) is decided on these figures alone;
 // - open-loop replay: the inputs (zero-order hold) replayed from x_0 without ever resetting to the knots,
 //   what an open-loop execution would do. These figures describe execution; they decide no verdict.
 #pragma once
@@ -23,11 +24,11 @@ struct PlanTolerances {
   /// Max over intervals of ||flow_i(x_i, u_i) - x_{i+1}||_inf: the transcription's own error per interval
   /// (values met and missed: docs/decisions.md "Verdicts").
   double defect = 1e-3;
-  /// Largest violation of the state bounds on the fine grid and of the input bounds at the knots, relative to
+  /// Largest violation of the state bounds along each interval's flow and of the input bounds at the knots, relative to
   /// the bound (max_rel_bound_violation_interval): 1% of a limit. Relative, because a zero-order-hold plan
   /// overshoots between knots the bounds it meets at the knots, by an amount that scales with the limit.
   double bound = 1e-2;
-  /// min(mu_r, mu_f) >= -margin on the fine grid of every interval (eqs. 10-11); lambda_z > 0 too. The model
+  /// min(mu_r, mu_f) >= -margin along every interval's flow (eqs. 10-11); lambda_z > 0 too. The model
   /// (a base standing on its supports) holds only there, so this is required whether or not the scenario
   /// constrains balance. A balance-constrained knot meets b >= 0 to the solver's tolerance only.
   double margin = 1e-2;
@@ -42,7 +43,10 @@ struct PlanTolerances {
 };
 
 /// Fine-grid points per interval: t_i + j delta_i / kFinePerInterval, j = 0..kFinePerInterval (the last one
-/// is the interval's end under its own input and model).
+/// is the interval's end under its own input and model). Where a figure that decides plan_consistent has a
+/// sampled local extremum that may set it (or cross its tolerance), the flow between the sample's neighbours
+/// is searched for the true extremum (golden section, 24 evaluations: to ~1e-5 of the span); the grid alone
+/// under-read aggressive-c3-s2's margin dip by 30 % (docs/decisions.md, "Extrema between the grid points").
 inline constexpr int kFinePerInterval = 10;
 
 /// What a plan promises, measured. "Knots" are the planned knots i = 0..N-1 (they carry an input), with
@@ -52,10 +56,10 @@ struct Validation {
   // --- plan consistency: each interval's exact flow from its own knot (decides plan_consistent) ---
   double max_defect = 0;             ///< max_i ||flow_i(x_i, u_i) - x_{i+1}||_inf
   int max_defect_interval = -1;      ///< the interval i of max_defect
-  double min_margin_interval = 0;    ///< min(mu_r, mu_f) over every interval's fine grid, ends included [N m]
-  double min_lambda_z_interval = 0;  ///< min lambda_z on the same grid [N] (eq. 6)
-  double zmp_min_interval = 0, zmp_max_interval = 0;  ///< ZMP range on the same grid [m] (eq. 13)
-  /// Largest bound violation, state bounds on the same grid and input bounds at the knots, each divided by
+  double min_margin_interval = 0;    ///< min(mu_r, mu_f) along every interval's flow, ends included [N m]
+  double min_lambda_z_interval = 0;  ///< min lambda_z along the same flows [N] (eq. 6)
+  double zmp_min_interval = 0, zmp_max_interval = 0;  ///< ZMP range on the fine grids' points [m] (eq. 13)
+  /// Largest bound violation, state bounds along the same flows and input bounds at the knots, each divided by
   /// max(1, |the violated bound|) (0 when none).
   double max_rel_bound_violation_interval = 0;
   /// Where max_rel_bound_violation_interval is: the interval and the variable (0..5 the state x_b .. q2_dot,
@@ -66,7 +70,7 @@ struct Validation {
   /// Max difference between the re-simulation and the second-tolerance one: states on the fine grid
   /// (max norm), margins [N m], landing [m]. NaN when no second integrator was given.
   double resim_state_diff = 0, resim_margin_diff = 0, resim_landing_diff = 0;
-  /// Intervals i whose fine grid leaves the support: min(mu_r, mu_f) < -PlanTolerances::margin or lambda_z <= 0.
+  /// Intervals i whose flow leaves the support: min(mu_r, mu_f) < -PlanTolerances::margin or lambda_z <= 0.
   std::vector<int> intervals_outside_support;
 
   // --- planned knots ---

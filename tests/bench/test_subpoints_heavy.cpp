@@ -106,9 +106,9 @@ TEST(SubpointsHeavy, ManyActiveRowsStillVerifiedAtTheSolversPoint) {
 // better local optimum (f 9.91e6 against 11.7e6 cold) whose balance constraint is active on the last throwing
 // intervals. With the paper's rows at the knots and one sub-point (the old defaults), the rear margin falls
 // through each of intervals 72-79 to its end under the interval's own input (-4.74 N m, measured) and jumps
-// back at the next knot under the next input. The file's end rows and 7 sub-points hold it (-0.0037 N m on the
-// fine grid: the dip at 0.925 of interval 79 before its active end row); the SQP (its cold optimum, the balance
-// inactive) stays nlp_solved and consistent with them.
+// back at the next knot under the next input. The file's end rows and 7 sub-points hold it (-0.0050 N m at the
+// dip, 0.925 of interval 79, before its active end row); the SQP (its cold optimum, the balance inactive) stays
+// nlp_solved and consistent with them.
 TEST(SubpointsHeavy, AggressiveC1S2WarmOptimumNeedsTheFilesEndRowsAndSubpoints) {
   const Scenario file = load_scenario("aggressive-c1-s2");
   EXPECT_TRUE(file.constraints_at_interval_end);
@@ -147,8 +147,10 @@ TEST(SubpointsHeavy, AggressiveC1S2WarmOptimumNeedsTheFilesEndRowsAndSubpoints) 
   ASSERT_FALSE(a.intervals_outside_support.empty());
   EXPECT_EQ(a.intervals_outside_support.back(), old_ipopt.release_index - 1);
   EXPECT_FALSE(old_ipopt.plan_consistent);
-  // The file's defaults: the same optimum, restricted; the margin within the tolerance.
-  EXPECT_GT(ipopt.validation.min_margin_interval, -0.5 * PlanTolerances{}.margin);
+  // The file's defaults: the same optimum, restricted; the margin within the tolerance, read at the dip's
+  // minimum (-0.0050 N m at 0.925 of interval 79; the fine grid's samples alone: -0.0037).
+  EXPECT_GT(ipopt.validation.min_margin_interval, -PlanTolerances{}.margin);
+  EXPECT_LT(ipopt.validation.min_margin_interval, -0.0045);
   EXPECT_TRUE(ipopt.plan_consistent) << ipopt.plan_check;
   const double f_old = old_ipopt.nlps.front().summary.objective, f = ipopt.nlps.front().summary.objective;
   EXPECT_GT(f, f_old);

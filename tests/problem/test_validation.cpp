@@ -1,7 +1,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <functional>
+#include <memory>
 #include <stdexcept>
 
 #include "integrators/integrator.hpp"
@@ -176,7 +179,32 @@ TEST_F(Validate, TheRelativeBoundViolationNamesItsVariable) {
   EXPECT_EQ(v.bound_violation_interval, 3);
 }
 
-// The verdict on given figures: each tolerance decides on its own, NaN fails.
+// CVODES at rtol 1e-12: the tests' own exact flow.
+std::unique_ptr<Integrator> tight_flow() {
+  IntegratorOptions tight;
+  tight.rtol = 1e-12;
+  tight.atol = 1e-14;
+  return create_integrator("cvodes", tight);
+}
+
+// A plan whose knots are the exact flow of its inputs u_i = input(i, x_i): N intervals of d from x0, loaded
+// before knot k.
+Trajectory exact_flow_plan(const RobotParams& p, const Vec6& x0, int N, int k, double d, Integrator& flow,
+                           const std::function<Vec3(int, const Vec6&)>& input) {
+  Trajectory t;
+  t.t.push_back(0.0);
+  t.x.push_back(x0);
+  for (int i = 0; i < N; ++i) {
+    const Vec3 u = input(i, t.x.back());
+    Vec6 next;
+    flow.step(RobotDynamics(p, i < k), t.x.back(), u, d, next, nullptr);
+    t.u.push_back(u);
+    t.x.push_back(next);
+    t.t.push_back((i + 1) * d);
+  }
+  return t;
+}
+
 // A moving plan whose knots are the exact flow of their inputs (CVODES at rtol 1e-12): 12 intervals on
 // paper-a2's robot, the ball released at knot 6, the arm swung by inputs around the holding torques. From
 // each knot the validation's flow reaches the next knot, so there is no defect and no drift; the ball lands
@@ -187,22 +215,10 @@ TEST(ValidateExactFlow, KnotsOfTheExactFlowHaveNoDefectAndTheFineGridsOwnMargins
   const RobotParams& p = s.robot;
   const int N = 12, k = 6;
   const double d = 0.025;
-  IntegratorOptions tight;
-  tight.rtol = 1e-12;
-  tight.atol = 1e-14;
-  auto flow = create_integrator("cvodes", tight);
-  Trajectory t;
-  t.t.push_back(0.0);
-  t.x.push_back(s.x_init);
-  for (int i = 0; i < N; ++i) {
-    const bool loaded = i < k;
-    const Vec3 u = holding_torques(p, t.x.back(), loaded) + Vec3(0.2, 3.0 * std::cos(0.5 * i), -2.0);
-    Vec6 next;
-    flow->step(RobotDynamics(p, loaded), t.x.back(), u, d, next, nullptr);
-    t.u.push_back(u);
-    t.x.push_back(next);
-    t.t.push_back((i + 1) * d);
-  }
+  auto flow = tight_flow();
+  const Trajectory t = exact_flow_plan(p, s.x_init, N, k, d, *flow, [&](int i, const Vec6& x) -> Vec3 {
+    return holding_torques(p, x, i < k) + Vec3(0.2, 3.0 * std::cos(0.5 * i), -2.0);
+  });
   s.goal = ballistic<double>(p, t.x[k]).x_land;
 
   IntegratorOptions resim_o, check_o;
@@ -242,6 +258,109 @@ TEST(ValidateExactFlow, KnotsOfTheExactFlowHaveNoDefectAndTheFineGridsOwnMargins
   EXPECT_EQ(plan_inconsistency(v).rfind("final speed", 0), 0u) << plan_inconsistency(v);
 }
 
+// Between the grid points. A plan of 8 long intervals (0.1 s; the fine grid's step is 10 ms) whose knots are
+// the exact flow of an input too weak to hold the arm, which falls and swings through, so that the margin,
+// lambda_z and q1_dot have extrema inside the grid's steps (the base tips; the validation measures it all the
+// same). The test's own reference is each interval's flow on a grid 20 times finer, refined again around its
+// smallest sample (CVODES at rtol 1e-12): the validation's minima and maxima are those of the continuous
+// flow, below (above) what its own grid samples; a bound that only the flow between two grid points crosses
+// is found, with its interval and variable; and the support test decides on the same minima.
+TEST(ValidateBetweenGridPoints, ExtremaAreTheFlowsNotTheGrids) {
+  Scenario s = load_scenario("paper-a2");
+  const RobotParams& p = s.robot;
+  const int N = 8, k = 8;  // loaded throughout (no release inside the plan)
+  const double d = 0.1;
+  auto flow = tight_flow();
+  // the arm held by 30 % of its holding torques at x_init: it falls and swings through
+  const Trajectory t = exact_flow_plan(p, s.x_init, N, k, d, *flow,
+                                       [&](int, const Vec6&) -> Vec3 { return 0.3 * holding_torques(p, s.x_init, true); });
+  s.goal = ee_position<double>(p, t.x[N].head<3>().eval())(0);
+
+  // The reference: margins, lambda_z and q1_dot (as -q1_dot, so that all three are minima) on the fine grid,
+  // and on one 20 times finer: per interval and figure its smallest sample, where, and the state before it.
+  constexpr int kDense = 20 * kFinePerInterval, kFigures = 3;
+  auto figures = [&](const Vec6& x, const Vec3& u) -> std::array<double, kFigures> {
+    return {balance_margins<double>(p, x, u, true).minCoeff(), ground_dynamics<double>(p, x, u, true).lambda(0), -x(4)};
+  };
+  struct DenseMin {
+    double value = INFINITY;
+    int j = 0;
+    Vec6 x_before;
+  };
+  std::vector<std::array<DenseMin, kFigures>> dense(static_cast<std::size_t>(N));
+  std::array<double, kFigures> grid;
+  grid.fill(INFINITY);
+  for (int i = 0; i < N; ++i) {
+    const std::size_t ii = static_cast<std::size_t>(i);
+    Vec6 x = t.x[ii], prev = x;
+    for (int j = 0; j <= kDense; ++j) {
+      if (j > 0) prev = x, flow->step(RobotDynamics(p, true), prev, t.u[ii], d / kDense, x, nullptr);
+      const std::array<double, kFigures> f = figures(x, t.u[ii]);
+      for (int q = 0; q < kFigures; ++q) {
+        if (f[q] < dense[ii][q].value) dense[ii][q] = {f[q], j, prev};
+        if (j % (kDense / kFinePerInterval) == 0) grid[q] = std::min(grid[q], f[q]);
+      }
+    }
+  }
+  // Figure q's minimum over the intervals: its smallest dense sample, then the smallest of a grid 200 times
+  // finer again between that sample's neighbours (at a sharp minimum the dense grid alone is 1e-4 off).
+  auto reference = [&](int q, int* where) {
+    std::size_t ib = 0;
+    for (std::size_t i = 0; i < dense.size(); ++i)
+      if (dense[i][q].value < dense[ib][q].value) ib = i;
+    *where = static_cast<int>(ib);
+    const DenseMin& m = dense[ib][q];
+    double best = m.value;
+    if (m.j == 0) return best;
+    constexpr int kLocal = 400;  // over two dense steps
+    Vec6 y = m.x_before;
+    for (int j = 1; j <= kLocal && m.j - 1 + 2.0 * j / kLocal <= kDense; ++j) {
+      flow->step(RobotDynamics(p, true), Vec6(y), t.u[ib], 2 * d / kDense / kLocal, y, nullptr);
+      best = std::min(best, figures(y, t.u[ib])[q]);
+    }
+    return best;
+  };
+  int where = -1, dense_qd1_interval = -1;
+  const double dense_margin = reference(0, &where), dense_lz = reference(1, &where);
+  const double dense_qd1 = -reference(2, &dense_qd1_interval);
+  const double grid_margin = grid[0], grid_lz = grid[1], grid_qd1 = -grid[2];
+  // The grid alone under-reads each of them (else this plan would not test the search between its points):
+  // by about 15 N m, 0.3 N and 1 rad/s.
+  ASSERT_GT(grid_margin - dense_margin, 1.0);
+  ASSERT_GT(grid_lz - dense_lz, 0.1);
+  ASSERT_GT(dense_qd1 - grid_qd1, 0.1);
+
+  IntegratorOptions resim_o;
+  resim_o.rtol = 1e-10;
+  resim_o.atol = 1e-12;
+  auto resim = create_integrator("cvodes", resim_o);
+  // q1_dot's upper bound at the grid's largest sample: only the flow between two grid points crosses it.
+  // (every other state bound out of reach)
+  s.bounds.x_min.setConstant(-1e3);
+  s.bounds.x_max.setConstant(1e3);
+  s.bounds.x_max(4) = grid_qd1;
+  const Validation v = validate_plan(s, t, k, *resim);
+  EXPECT_NEAR(v.min_margin_interval, dense_margin, 1e-5);  // N m, of margins ~100 N m
+  EXPECT_NEAR(v.min_lambda_z_interval, dense_lz, 1e-5);    // N, of ~400 N
+  EXPECT_NEAR(v.max_rel_bound_violation_interval, (dense_qd1 - grid_qd1) / std::max(1.0, std::abs(grid_qd1)), 1e-8);
+  EXPECT_EQ(v.bound_violation_variable, 4);
+  EXPECT_EQ(v.bound_violation_interval, dense_qd1_interval);
+  // The support test decides on the same minima: with the margin's tolerance just above the flow's minimum
+  // and below the grid's, the interval counts as outside the support.
+  const double tol_between = -0.5 * (dense_margin + grid_margin);
+  ASSERT_GT(tol_between, 0.0);  // the margins dip below zero (the base tips)
+  const Validation w = validate_plan(s, t, k, *resim, nullptr, tol_between);
+  std::vector<int> dense_outside;  // the intervals whose dense minimum is below -tol_between (each far from it)
+  for (int i = 0; i < N; ++i) {
+    const double m = dense[static_cast<std::size_t>(i)][0].value;
+    ASSERT_GT(std::abs(m + tol_between), 1.0) << "interval " << i;
+    if (m < -tol_between) dense_outside.push_back(i);
+  }
+  ASSERT_FALSE(dense_outside.empty());
+  EXPECT_EQ(w.intervals_outside_support, dense_outside);
+}
+
+// The verdict on given figures: each tolerance decides on its own, NaN fails.
 TEST(PlanConsistent, EachToleranceDecides) {
   Validation good;  // zeros, margins and lambda_z positive
   good.min_margin_interval = 5.0;
