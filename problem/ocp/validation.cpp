@@ -136,34 +136,35 @@ double flow_min(Integrator& integ, const ContinuousDynamics& f, const Vec6& x_a,
   return best;
 }
 
-// The smallest value of a figure g(i, x) over all intervals, from the sampled local minima `cand`: each
-// searched by flow_min where it may matter, i.e. where its bound reaches below the smallest value found so
-// far while that is below `floor` (the figure; a figure's values at or above its floor are not reported), or
-// below `limit` in an interval not yet known to be below it (the support test; *per_interval, sampled on
-// entry, holds each interval's minimum). Candidates are taken in the order of value - bound, so the search
-// stops at the first that can change neither. Returns the smallest value and the candidate where it is.
+// The smallest value of a figure g(i, x) over all intervals, from the sampled local minima `cand` (in grid
+// order): each searched by flow_min where it may matter, i.e. where its bound reaches below the smallest value
+// found so far while that is below `floor` (the figure; a figure's values at or above its floor are not
+// reported), or, given `per_interval` (each interval's minimum, sampled on entry), below `limit` in an interval
+// not yet known to be below it (the support test). Candidates are taken in the order of value - bound, so the
+// search stops at the first that can change neither. Returns the smallest value and the interval and tag of
+// the candidate where it is (interval -1: no candidate); of equal samples the first in grid order.
 struct RefinedMin {
   double value = kInfD;
-  const Candidate* at = nullptr;
+  int interval = -1, tag = -1;
 };
 template <class G, class Model>
-RefinedMin refined_min(std::vector<Candidate>& cand, double floor, double limit, std::vector<double>& per_interval,
+RefinedMin refined_min(std::vector<Candidate>& cand, double floor, double limit, std::vector<double>* per_interval,
                        Integrator& integ, const Model& model, const std::vector<Vec3>& u, const G& g) {
-  std::sort(cand.begin(), cand.end(),
-            [](const Candidate& a, const Candidate& b) { return a.value - a.bound < b.value - b.bound; });
   RefinedMin best;
   for (const Candidate& c : cand)
-    if (c.value < best.value) best = {c.value, &c};
+    if (c.value < best.value) best = {c.value, c.interval, c.tag};
+  std::sort(cand.begin(), cand.end(),
+            [](const Candidate& a, const Candidate& b) { return a.value - a.bound < b.value - b.bound; });
   for (const Candidate& c : cand) {
     const double lo = c.value - c.bound;
     const std::size_t i = static_cast<std::size_t>(c.interval);
     const bool figure = lo < best.value && lo < floor;
-    if (!figure && lo >= limit) break;
-    if (!figure && per_interval[i] < limit) continue;  // the support test is decided for this interval
+    if (!figure && (!per_interval || lo >= limit)) break;
+    if (!figure && (*per_interval)[i] < limit) continue;  // the support test is decided for this interval
     const double r = flow_min(integ, model(i), c.x_a, u[i], c.span, c.g_a, c.g_b,
                               [&](const Vec6& x) { return g(i, x); });
-    per_interval[i] = std::min(per_interval[i], r);
-    if (r < best.value) best = {r, &c};
+    if (per_interval) (*per_interval)[i] = std::min((*per_interval)[i], r);
+    if (r < best.value) best = {r, c.interval, c.tag};
   }
   return best;
 }
@@ -219,7 +220,7 @@ Validation validate_plan(const Scenario& s, const Trajectory& traj, int release_
   v.max_bound_violation = bound_violation;
 
   // Plan consistency: each interval's own flow from its knot, on the fine grid with its end.
-  Range margin_int, lambda_int, zmp_int;
+  Range zmp_int;
   double defect = N > 0 ? 0.0 : kNaN, bound_int = 0, state_diff = 0, margin_diff = 0;
   Vec6 release_exact = traj.x.front(), release_check = traj.x.front(), end_exact = traj.x.back();
   auto check_time = [&](int i, const char* part) {
@@ -251,11 +252,6 @@ Validation validate_plan(const Scenario& s, const Trajectory& traj, int release_
       Eigen::Index var = 0;
       gb[j] = -rel_violations(s, x, u).maxCoeff(&var);
       bound_var[j] = static_cast<int>(var);
-      if (-gb[j] > bound_int) {
-        bound_int = -gb[j];
-        v.bound_violation_interval = i;
-        v.bound_violation_variable = bound_var[j];
-      }
       if (check) {
         const Vec6& y = xc[static_cast<std::size_t>(j)];
         state_diff = std::max(state_diff, (x - y).cwiseAbs().maxCoeff());
@@ -283,16 +279,13 @@ Validation validate_plan(const Scenario& s, const Trajectory& traj, int release_
   auto margin_of = [&](std::size_t i, const Vec6& x) { return contact_at(p, x, traj.u[i], stage[i].loaded).margin; };
   auto lambda_of = [&](std::size_t i, const Vec6& x) { return contact_at(p, x, traj.u[i], stage[i].loaded).lambda_z; };
   auto bound_of = [&](std::size_t i, const Vec6& x) { return -rel_violations(s, x, traj.u[i]).maxCoeff(); };
-  std::vector<double> no_test(static_cast<std::size_t>(N), -kInfD);
-  const RefinedMin m = refined_min(margin_cand, kInfD, -margin_tol, interval_margin, resim, model, traj.u, margin_of);
-  const RefinedMin l = refined_min(lambda_cand, kInfD, 0.0, interval_lz, resim, model, traj.u, lambda_of);
-  if (m.at) margin_int.add(m.value);
-  if (l.at) lambda_int.add(l.value);
-  const RefinedMin b = refined_min(bound_cand, 0.0, -kInfD, no_test, resim, model, traj.u, bound_of);
-  if (b.at && -b.value > bound_int) {
+  const RefinedMin m = refined_min(margin_cand, kInfD, -margin_tol, &interval_margin, resim, model, traj.u, margin_of);
+  const RefinedMin l = refined_min(lambda_cand, kInfD, 0.0, &interval_lz, resim, model, traj.u, lambda_of);
+  const RefinedMin b = refined_min(bound_cand, 0.0, -kInfD, nullptr, resim, model, traj.u, bound_of);
+  if (-b.value > 0) {  // a violation (the figure is 0 without one)
     bound_int = -b.value;
-    v.bound_violation_interval = b.at->interval;
-    v.bound_violation_variable = b.at->tag;
+    v.bound_violation_interval = b.interval;
+    v.bound_violation_variable = b.tag;
   }
   for (int i = 0; i < N; ++i) {
     const std::size_t si = static_cast<std::size_t>(i);
@@ -300,8 +293,8 @@ Validation validate_plan(const Scenario& s, const Trajectory& traj, int release_
   }
   const double land_exact = ballistic<double>(p, release_exact).x_land;
   v.max_defect = defect;
-  v.min_margin_interval = margin_int.min();
-  v.min_lambda_z_interval = lambda_int.min();
+  v.min_margin_interval = m.interval >= 0 ? m.value : kNaN;
+  v.min_lambda_z_interval = l.interval >= 0 ? l.value : kNaN;
   v.zmp_min_interval = zmp_int.min();
   v.zmp_max_interval = zmp_int.max();
   v.max_rel_bound_violation_interval = N > 0 ? bound_int : kNaN;
