@@ -351,7 +351,7 @@ class Report:
     def time_split(self):
         """Issue 12's split per backend: evaluations, linear algebra, the rest of the solver. All three parts and
         the total are the steady wall clock (t_eval_s: the counting wrapper's ScopedTimer; t_linalg_s: Ipopt's
-        TimingStatistics wall clock of MUMPS, the SQP's KKT factorizations and solves, SLSQP's time inside
+        TimingStatistics wall clock of its augmented-system solves, the SQP's KKT factorizations and solves, SLSQP's time inside
         nlopt_optimize outside the callbacks), so they are split against wall_s."""
         per_backend, per_run = {}, []
         for s in self.solvers:
@@ -389,8 +389,9 @@ class Report:
                  "run's first repetition). **Which clock:** the three parts are wall-clock seconds of the steady "
                  "clock, the clock of `wall_s`, and are shares of it: `t_eval_s` is measured around every call of "
                  "the NLP (f, ∇f, c, J, H, the integrator inside them) by the counting wrapper every backend shares; "
-                 "`t_linalg_s` is Ipopt's own wall-clock timing of MUMPS (symbolic and numeric factorizations, "
-                 "back solves), the SQP's sparse KKT factorizations and solves, and for SLSQP the time inside "
+                 "`t_linalg_s` is Ipopt's own wall-clock timing of its augmented-system solves "
+                 "(`StdAugSystemSolverMultiSolve`: the KKT matrix handed to MUMPS, its analysis, numeric "
+                 "factorizations and back solves), the SQP's sparse KKT factorizations and solves, and for SLSQP the time inside "
                  "NLopt outside the callbacks (its dense least-squares subproblems and BFGS updates: all of "
                  "SLSQP's own work); the rest is the solver's remaining work (Ipopt's and the SQP's vector "
                  "algebra, line searches, bookkeeping). There is no CPU-time split: on a busy machine each part "

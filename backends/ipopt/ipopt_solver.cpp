@@ -517,14 +517,13 @@ void collect(Ipopt::IpoptApplication& app, Ipopt::ApplicationReturnStatus st, Tn
     s.iterations = s.history.back().iter;
   }
 
-  // Ipopt 3.11 always times its linear solver (the timing_statistics switch came later):
-  // symbolic and numerical factorization plus back solves of the KKT systems (MUMPS).
+  // Ipopt 3.11 always times its linear algebra (the timing_statistics switch came later). Its MUMPS
+  // interface leaves the numeric factorization outside LinearSystemFactorization (0 s on every solve), so
+  // the sum of the LinearSystem* timers misses about half of it; StdAugSystemSolverMultiSolve encloses
+  // every solve of the augmented KKT system: the matrix handed to MUMPS, analysis, numeric factorizations
+  // with their inertia, back solves (and, with a limited-memory Hessian, the low-rank update's solves).
   Ipopt::SmartPtr<Ipopt::IpoptData> data = app.IpoptDataObject();
-  if (Ipopt::IsValid(data)) {
-    Ipopt::TimingStatistics& t = data->TimingStats();
-    s.t_linalg_s = t.LinearSystemSymbolicFactorization().TotalWallclockTime() +
-                   t.LinearSystemFactorization().TotalWallclockTime() + t.LinearSystemBackSolve().TotalWallclockTime();
-  }
+  if (Ipopt::IsValid(data)) s.t_linalg_s = data->TimingStats().StdAugSystemSolverMultiSolve().TotalWallclockTime();
 }
 
 /// One Ipopt solve on the counting NLP (the options already passed SolverOptions::IsValid).

@@ -75,7 +75,7 @@ const std::vector<ColumnDoc>& runs_column_docs() {
       {"max_bound_violation", "mixed", "per NLP: the verified variable-bound violation; overall row: the largest state / input bound violation of the plan, in the bound's own unit"},
       {"final_qdot_norm", "mixed", "||qdot|| at the end of the open-loop replay, Euclidean over (x_b_dot [m/s], q1_dot, q2_dot [rad/s]) (overall row)"},
       {"t_eval_s", "s", "time inside NLP evaluations (f, grad f, c, J, H, the integrator included)"},
-      {"t_linalg_s", "s", "the solver's linear algebra where it can be timed"},
+      {"t_linalg_s", "s", "the solver's linear algebra: Ipopt's augmented-system solves (MUMPS), the SQP's KKT factorizations and solves, SLSQP's time in NLopt outside the callbacks"},
       {"rhs_evals", "count", "the integrator's right-hand side evaluations"},
       {"sens_evals", "count", "the integrator's sensitivity evaluations (CVODES)"},
       {"objective_gap", "", "|f - f_best| / max(1, |f_best|), f_best the smallest objective among nlp_solved rows of the same scenario, goal, nlp and integrator; filled when the suite ends"},

@@ -101,7 +101,7 @@ TEST(Ipopt, Hs071) {
   EXPECT_LT(s.z_u.lpNorm<Eigen::Infinity>(), 1e-6);
   EXPECT_LT(s.lambda(0), 0);  // >= constraint active: lambda <= 0 in Ipopt's convention
   EXPECT_LT(stationarity(*p, s), 1e-6);
-  // Ipopt 3.11 times MUMPS' factorizations and solves.
+  // Ipopt 3.11 times its augmented-system solves (MUMPS).
   EXPECT_GT(s.t_linalg_s, 0);
   EXPECT_LE(s.t_linalg_s, s.wall_s);
 }
