@@ -391,10 +391,11 @@ class Report:
                  "the NLP (f, ∇f, c, J, H, the integrator inside them) by the counting wrapper every backend shares; "
                  "`t_linalg_s` is Ipopt's own wall-clock timing of its augmented-system solves "
                  "(`StdAugSystemSolverMultiSolve`: the KKT matrix handed to MUMPS, its analysis, numeric "
-                 "factorizations and back solves), the SQP's sparse KKT factorizations and solves, and for SLSQP the time inside "
-                 "NLopt outside the callbacks (its dense least-squares subproblems and BFGS updates: all of "
-                 "SLSQP's own work); the rest is the solver's remaining work (Ipopt's and the SQP's vector "
-                 "algebra, line searches, bookkeeping). There is no CPU-time split: on a busy machine each part "
+                 "factorizations and back solves), the SQP's KKT factorizations and solves (the Riccati "
+                 "recursion or the sparse LDL), and for SLSQP the time inside NLopt outside the callbacks (its "
+                 "dense least-squares subproblems and BFGS updates: all of SLSQP's own work); the rest is the "
+                 "solver's remaining work (Ipopt's and the SQP's vector algebra, the SQP's interior-point QP "
+                 "iterations apart from their factorizations and solves, line searches, bookkeeping). There is no CPU-time split: on a busy machine each part "
                  "includes its share of waiting (compare the CPU column with the wall column).\n")
 
     def convergence(self):
