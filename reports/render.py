@@ -351,8 +351,8 @@ class Report:
     def time_split(self):
         """Issue 12's split per backend: evaluations, linear algebra, the rest of the solver. All three parts and
         the total are the steady wall clock (t_eval_s: the counting wrapper's ScopedTimer; t_linalg_s: Ipopt's
-        TimingStatistics wall clock of its augmented-system solves, the SQP's KKT factorizations and solves, SLSQP's time inside
-        nlopt_optimize outside the callbacks), so they are split against wall_s."""
+        TimingStatistics wall clock of its augmented-system solves, the SQP's KKT factorizations and solves,
+        SLSQP's time inside nlopt_optimize outside the callbacks), so they are split against wall_s."""
         per_backend, per_run = {}, []
         for s in self.solvers:
             runs = [r for r in self.s.all if r.solver == s and r.status not in FAILED_TO_FINISH
@@ -395,8 +395,9 @@ class Report:
                  "recursion or the sparse LDL), and for SLSQP the time inside NLopt outside the callbacks (its "
                  "dense least-squares subproblems and BFGS updates: all of SLSQP's own work); the rest is the "
                  "solver's remaining work (Ipopt's and the SQP's vector algebra, the SQP's interior-point QP "
-                 "iterations apart from their factorizations and solves, line searches, bookkeeping). There is no CPU-time split: on a busy machine each part "
-                 "includes its share of waiting (compare the CPU column with the wall column).\n")
+                 "iterations apart from their factorizations and solves, line searches, bookkeeping). There is "
+                 "no CPU-time split: on a busy machine each part includes its share of waiting (compare the CPU "
+                 "column with the wall column).\n")
 
     def convergence(self):
         """One figure per transcribed problem (scenario and variant, goal, integrator): every backend and setting

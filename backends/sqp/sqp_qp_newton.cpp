@@ -205,25 +205,32 @@ void InteriorPointQp::back_substitute_for(const QpTargets& target, double tau, d
   *ad = g_d > tau ? tau / g_d : 1.0;
 }
 
-// Which pair limits each step length (diagnostics: the kind, 0..5 as QpPair, and the index).
+// Which pair limits each step length (diagnostics: the kind as QpPair's number, and the index).
 void InteriorPointQp::print_step_limits(double tau) const {
   const QpIterate& x = x_;
   const QpIterate& dir = dir_;
   double a_p = 1, a_d = 1;
   int kp = -1, kd = -1, ip = -1, id = -1;
-  auto lim = [tau](double& a, double w, double dw, int& kk, int& ii, int k, int i) {
-    if (dw < 0 && -tau * w / dw < a) a = -tau * w / dw, kk = k, ii = i;
+  auto lim = [tau](double& a, double w, double dw, int& kk, int& ii, QpPair k, int i) {
+    if (dw < 0 && -tau * w / dw < a) a = -tau * w / dw, kk = static_cast<int>(k), ii = i;
   };
+  using P = QpPair;
   for (int i = 0; i < n_; ++i) {
-    if (hl_[i]) lim(a_p, wl_(i), dir.d(i), kp, ip, 0, i), lim(a_d, x.zl(i), dir.zl(i), kd, id, 0, i);
-    if (hu_[i]) lim(a_p, wu_(i), -dir.d(i), kp, ip, 1, i), lim(a_d, x.zu(i), dir.zu(i), kd, id, 1, i);
+    if (hl_[i]) lim(a_p, wl_(i), dir.d(i), kp, ip, P::kDLower, i), lim(a_d, x.zl(i), dir.zl(i), kd, id, P::kDLower, i);
+    if (hu_[i]) lim(a_p, wu_(i), -dir.d(i), kp, ip, P::kDUpper, i), lim(a_d, x.zu(i), dir.zu(i), kd, id, P::kDUpper, i);
   }
   for (int j = 0; j < m_; ++j) {
     if (freerow_[j]) continue;
-    lim(a_p, x.p(j), dir.p(j), kp, ip, 4, j), lim(a_d, x.zp(j), dir.zp(j), kd, id, 4, j);
-    lim(a_p, x.q(j), dir.q(j), kp, ip, 5, j), lim(a_d, x.zq(j), dir.zq(j), kd, id, 5, j);
-    if (sl_[j]) lim(a_p, wsl_(j), dir.s(j), kp, ip, 2, j), lim(a_d, x.zsl(j), dir.zsl(j), kd, id, 2, j);
-    if (su_[j]) lim(a_p, wsu_(j), -dir.s(j), kp, ip, 3, j), lim(a_d, x.zsu(j), dir.zsu(j), kd, id, 3, j);
+    lim(a_p, x.p(j), dir.p(j), kp, ip, P::kP, j), lim(a_d, x.zp(j), dir.zp(j), kd, id, P::kP, j);
+    lim(a_p, x.q(j), dir.q(j), kp, ip, P::kQ, j), lim(a_d, x.zq(j), dir.zq(j), kd, id, P::kQ, j);
+    if (sl_[j]) {
+      lim(a_p, wsl_(j), dir.s(j), kp, ip, P::kSLower, j);
+      lim(a_d, x.zsl(j), dir.zsl(j), kd, id, P::kSLower, j);
+    }
+    if (su_[j]) {
+      lim(a_p, wsu_(j), -dir.s(j), kp, ip, P::kSUpper, j);
+      lim(a_d, x.zsu(j), dir.zsu(j), kd, id, P::kSUpper, j);
+    }
   }
   std::printf("        limit p: kind %d idx %d   d: kind %d idx %d\n", kp, ip, kd, id);
 }
