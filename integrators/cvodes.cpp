@@ -16,7 +16,6 @@
 #include <stdexcept>
 #include <string>
 
-#include "problem/common/clock.hpp"
 
 namespace tb {
 
@@ -199,7 +198,6 @@ void CvodesIntegrator::step(const ContinuousDynamics& f, const Vec6& x, const Ve
                             Mat69* jac) {
   if (!(delta > 0) || !std::isfinite(delta))
     throw std::invalid_argument("cvodes: delta must be positive and finite (got " + std::to_string(delta) + ")");
-  ScopedTimer timer(stats_.time_s);
   Impl& d = *impl_;
   d.f = &f;
   d.u = u;

@@ -14,7 +14,6 @@ namespace tb {
 struct IntegratorStats {
   long rhs_evals = 0;   ///< evaluations of phi(x, u) in double
   long sens_evals = 0;  ///< evaluations that produced first (or second) derivatives
-  double time_s = 0;    ///< wall time spent inside the integrator
 };
 
 /// Options shared by the integrators, with documented defaults.

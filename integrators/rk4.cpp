@@ -3,7 +3,6 @@
 #include <stdexcept>
 #include <string>
 
-#include "problem/common/clock.hpp"
 
 namespace tb {
 
@@ -94,7 +93,6 @@ void Rk4Integrator::tape_forward(const Tape& tape, const Vec6& x, const Vec3& u,
 
 void Rk4Integrator::step(const ContinuousDynamics& f, const Vec6& x, const Vec3& u, double delta, Vec6& x_next,
                          Mat69* jac) {
-  ScopedTimer timer(stats_.time_s);
   if (!jac && derivatives_ == Rk4Derivatives::tape && f.tape()) {
     // on the tape too, so that the value equals the one the Jacobian comes with to the bit
     tape_value(*f.tape(), x, u, delta, x_next);
@@ -124,7 +122,6 @@ void Rk4Integrator::step(const ContinuousDynamics& f, const Vec6& x, const Vec3&
 
 void Rk4Integrator::step_hessian(const ContinuousDynamics& f, const Vec6& x, const Vec3& u, double delta,
                                  const Vec6& mu, Mat9& H) {
-  ScopedTimer timer(stats_.time_s);
   if (derivatives_ == Rk4Derivatives::tape && f.tape()) {
     const Tape& tape = *f.tape();
     Vec6 x_next;

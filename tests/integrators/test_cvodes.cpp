@@ -149,7 +149,6 @@ TEST(Cvodes, StepWithoutJacobianComputesNoSensitivitiesAndCallsAreIndependent) {
   EXPECT_EQ(b, d);
   EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-6);
   EXPECT_EQ(cv.stats().sens_evals, 2);
-  EXPECT_GT(cv.stats().time_s, 0.0);
 }
 
 TEST(Cvodes, HasNoSecondDerivatives) {

@@ -163,7 +163,6 @@ TEST(Rk4, StatsCountEvaluations) {
   rk4.step(robot, test::robot_state(), test::robot_input(), kDelta, xn, &J);
   rk4.step_hessian(robot, test::robot_state(), test::robot_input(), kDelta, Vec6::Ones(), H);
   EXPECT_EQ(rk4.stats().sens_evals, 2);
-  EXPECT_GT(rk4.stats().time_s, 0.0);
   rk4.reset_stats();
   EXPECT_EQ(rk4.stats().rhs_evals, 0);
 }
