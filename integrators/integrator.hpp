@@ -39,6 +39,14 @@ class Integrator {
   virtual void step(const ContinuousDynamics& f, const Vec6& x, const Vec3& u, double delta, Vec6& x_next,
                     Mat69* jac) = 0;
 
+  /// x_next[p] = Phi(x[p], u[p]) for p < count, one f and delta for all: the values of `count` step()s
+  /// without derivatives, to the bit (a batch lets an integrator share work across the steps; this default
+  /// takes them one by one).
+  virtual void step_values(const ContinuousDynamics& f, int count, const Vec6* x, const Vec3* u, double delta,
+                           Vec6* x_next) {
+    for (int p = 0; p < count; ++p) step(f, x[p], u[p], delta, x_next[p], nullptr);
+  }
+
   /// H = second derivative of mu^T Phi(x, u) with respect to z = (x, u) (9x9, symmetric).
   /// Throws std::logic_error when has_second_derivatives() is false.
   virtual void step_hessian(const ContinuousDynamics& f, const Vec6& x, const Vec3& u, double delta,

@@ -1,5 +1,6 @@
 #include "integrators/rk4.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
 
@@ -41,6 +42,43 @@ void Rk4Integrator::tape_value(const Tape& tape, const Vec6& x, const Vec3& u, d
     for (int s = 0; s < 4; ++s) xc += (kB[s] * h) * k[s];
   }
   x_next = xc;
+}
+
+void Rk4Integrator::step_values(const ContinuousDynamics& f, int count, const Vec6* x, const Vec3* u, double delta,
+                                Vec6* x_next) {
+  if (derivatives_ != Rk4Derivatives::tape || !f.tape()) {
+    Integrator::step_values(f, count, x, u, delta, x_next);
+    return;
+  }
+  const Tape& tape = *f.tape();
+  constexpr int kChunk = TapeEval::kBatchChunk;
+  const double h = delta / substeps_;
+  Zb_.resize(kNz * kChunk);
+  for (auto& k : Kb_) k.resize(kNx * kChunk);
+  xb_.resize(kChunk);
+  for (int p0 = 0; p0 < count; p0 += kChunk) {
+    const int B = std::min(kChunk, count - p0);
+    for (int p = 0; p < B; ++p) xb_[p] = x[p0 + p];
+    for (int sub = 0; sub < substeps_; ++sub) {
+      for (int s = 0; s < 4; ++s) {
+        // Y = (xc + c_s h k_{s-1}, u), as tape_value() forms it
+        const double ch = kC[s] * h;
+        for (int p = 0; p < B; ++p) {
+          for (int i = 0; i < kNx; ++i)
+            Zb_[i * B + p] = s == 0 ? xb_[p](i) : xb_[p](i) + ch * Kb_[s - 1][i * B + p];
+          for (int i = 0; i < kNu; ++i) Zb_[(kNx + i) * B + p] = u[p0 + p](i);
+        }
+        eval_[0].values_batch(tape, Zb_.data(), B, Kb_[s].data());
+      }
+      for (int s = 0; s < 4; ++s) {
+        const double bh = kB[s] * h;
+        for (int p = 0; p < B; ++p)
+          for (int i = 0; i < kNx; ++i) xb_[p](i) += bh * Kb_[s][i * B + p];
+      }
+    }
+    for (int p = 0; p < B; ++p) x_next[p0 + p] = xb_[p];
+  }
+  stats_.rhs_evals += 4L * substeps_ * count;
 }
 
 void Rk4Integrator::tape_forward(const Tape& tape, const Vec6& x, const Vec3& u, double delta, Vec6& x_next,

@@ -50,6 +50,10 @@ class Rk4Integrator final : public Integrator {
             Mat69* jac) override;
   void step_hessian(const ContinuousDynamics& f, const Vec6& x, const Vec3& u, double delta, const Vec6& mu,
                     Mat9& H) override;
+  /// On f's tape: each stage of all the steps in one pass of the tape (TapeEval::values_batch), the same
+  /// operations per step as step(), so the same values to the bit.
+  void step_values(const ContinuousDynamics& f, int count, const Vec6* x, const Vec3* u, double delta,
+                   Vec6* x_next) override;
   int substeps() const { return substeps_; }
   Rk4Derivatives derivatives() const { return derivatives_; }
 
@@ -63,6 +67,9 @@ class Rk4Integrator final : public Integrator {
   std::vector<Vec9> Y_;
   std::vector<Mat9> dY_;
   std::vector<Mat69> F_;
+  // step_values(): the stages' arguments and values of a chunk of steps, input- / output-major
+  std::vector<double> Zb_, Kb_[4];
+  std::vector<Vec6> xb_;
   // The step's value on the tape (the same operations as tape_forward's).
   void tape_value(const Tape& tape, const Vec6& x, const Vec3& u, double delta, Vec6& x_next);
   // The forward sweep of the tape method: x_next and, if jac, dPhi/dz.

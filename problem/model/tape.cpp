@@ -396,6 +396,88 @@ void TapeEval::values(const Tape& T, const double* z) {
   }
 }
 
+void TapeEval::values_batch(const Tape& T, const double* Z, int count, double* out) {
+  const int n = T.num_nodes();
+  const std::size_t B = static_cast<std::size_t>(count);
+  if (vb_.size() < B * n) {
+    vb_.resize(B * n);
+    d1b_.resize(B * n);
+  }
+  const Tape::Op* op = T.op_.data();
+  const int* A = T.a_.data();
+  const int* Bn = T.b_.data();
+  const double* C = T.c_.data();
+  double* v = vb_.data();
+  double* d1 = d1b_.data();
+  for (int k = 0; k < n; ++k) {
+    double* __restrict vk = v + B * k;
+    // operands' rows, taken only where the node has them (a unary node's b is no node)
+    const auto row = [&](const double* base, int node) { return base + B * static_cast<std::size_t>(node); };
+    switch (op[k]) {
+      case Op::Input: std::copy_n(Z + B * static_cast<std::size_t>(A[k]), B, vk); break;
+      case Op::Const: std::fill_n(vk, B, C[k]); break;
+      case Op::Add: {
+        const double *va = row(v, A[k]), *vb = row(v, Bn[k]);
+        for (std::size_t p = 0; p < B; ++p) vk[p] = va[p] + vb[p];
+        break;
+      }
+      case Op::Sub: {
+        const double *va = row(v, A[k]), *vb = row(v, Bn[k]);
+        for (std::size_t p = 0; p < B; ++p) vk[p] = va[p] - vb[p];
+        break;
+      }
+      case Op::Mul: {
+        const double *va = row(v, A[k]), *vb = row(v, Bn[k]);
+        for (std::size_t p = 0; p < B; ++p) vk[p] = va[p] * vb[p];
+        break;
+      }
+      case Op::AddC: {
+        const double* va = row(v, A[k]);
+        const double c = C[k];
+        for (std::size_t p = 0; p < B; ++p) vk[p] = va[p] + c;
+        break;
+      }
+      case Op::MulC: {
+        const double* va = row(v, A[k]);
+        const double c = C[k];
+        for (std::size_t p = 0; p < B; ++p) vk[p] = c * va[p];
+        break;
+      }
+      // sin keeps cos in d1 for its CosOfSin partner; cos keeps -sin for SinOfCos (as in values())
+      case Op::Sin: {
+        const double* va = row(v, A[k]);
+        double* __restrict dk = d1 + B * k;
+        for (std::size_t p = 0; p < B; ++p) vk[p] = std::sin(va[p]), dk[p] = std::cos(va[p]);
+        break;
+      }
+      case Op::Cos: {
+        const double* va = row(v, A[k]);
+        double* __restrict dk = d1 + B * k;
+        for (std::size_t p = 0; p < B; ++p) vk[p] = std::cos(va[p]), dk[p] = -std::sin(va[p]);
+        break;
+      }
+      case Op::SinOfCos: {
+        const double* db = row(d1, Bn[k]);
+        for (std::size_t p = 0; p < B; ++p) vk[p] = -db[p];
+        break;
+      }
+      case Op::CosOfSin: std::copy_n(row(d1, Bn[k]), B, vk); break;
+      case Op::Sqrt: {
+        const double* va = row(v, A[k]);
+        for (std::size_t p = 0; p < B; ++p) vk[p] = std::sqrt(va[p]);
+        break;
+      }
+      default: {  // 1/x
+        const double* va = row(v, A[k]);
+        for (std::size_t p = 0; p < B; ++p) vk[p] = 1.0 / va[p];
+        break;
+      }
+    }
+  }
+  for (int o = 0; o < T.num_outputs(); ++o)
+    std::copy_n(v + B * static_cast<std::size_t>(T.out_[o]), B, out + B * static_cast<std::size_t>(o));
+}
+
 void TapeEval::lane_hessian(const double* w, double* W) {
   const Tape& T = *tape_;
   const int n = T.num_nodes();

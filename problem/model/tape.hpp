@@ -105,6 +105,13 @@ class TapeEval {
   void forward(const Tape& tape, const double* z);
   /// Values only (the same operations as forward(), so the same values to the bit).
   void values(const Tape& tape, const double* z);
+  /// Values only at `count` points at once, the same operations per point as values() (the same values to the
+  /// bit): input i of point p at Z[i * count + p], output o of point p written to out[o * count + p]. One pass
+  /// per node over the points, so the node's dispatch is paid once per batch and its loop vectorizes.
+  void values_batch(const Tape& tape, const double* Z, int count, double* out);
+  /// A batch size whose values (a tape of ~250 nodes) stay in the first-level cache: callers split longer
+  /// batches into chunks of this many points.
+  static constexpr int kBatchChunk = 16;
   double value(int o) const { return v_[tape_->out_[o]]; }
   /// J = df/dz (num_outputs() x num_inputs()) at the last forward() point.
   template <class Mat>
@@ -137,6 +144,7 @@ class TapeEval {
   const Tape* tape_ = nullptr;
   std::uint64_t zeros_of_ = 0;  // the tape whose lanes past each node's span t_ holds as zeros (0: none)
   std::vector<double> v_, t_, d1_, d2_, ab_;  // values, tangents, f' and f'' of unary nodes, adjoints
+  std::vector<double> vb_, d1b_;  // values_batch(): values and d1 per node and point
 };
 
 }  // namespace tb

@@ -191,6 +191,68 @@ struct MultipleShootingNlp::Impl {
   StageLayout layout;  // the stage view
   std::vector<IntervalCache> cache;
   Eigen::VectorXd guess;  // start point proposed by initial_point()
+  // flows() scratch: a batch of intervals with one model and delta, their knots and flows
+  std::vector<int> batch;
+  std::vector<Vec6> batch_x, batch_phi;
+  std::vector<Vec3> batch_u;
+
+  // The defects' flows Phi_i(z_i) of the (keyed) intervals whose cache does not hold them, with one
+  // Integrator::step_values() per run of intervals that share a model and delta (the same values as
+  // step() one by one): the model's tape is interpreted once per batch instead of once per interval.
+  void flows(Integrator& integrator) {
+    batch.clear();
+    for (int i = 0; i < static_cast<int>(cache.size()); ++i)
+      if (!cache[i].phi_ok) batch.push_back(i);
+    for (std::size_t a = 0; a < batch.size();) {
+      const int i0 = batch[a];
+      std::size_t e = a;
+      while (e < batch.size() && model[batch[e]] == model[i0] && stage[batch[e]].delta == stage[i0].delta) ++e;
+      const int count = static_cast<int>(e - a);
+      batch_x.resize(count);
+      batch_u.resize(count);
+      batch_phi.resize(count);
+      for (int q = 0; q < count; ++q) {
+        batch_x[q] = cache[batch[a + q]].z.head<6>();
+        batch_u[q] = cache[batch[a + q]].z.tail<3>();
+      }
+      integrator.step_values(*model[i0], count, batch_x.data(), batch_u.data(), stage[i0].delta, batch_phi.data());
+      for (int q = 0; q < count; ++q) {
+        IntervalCache& ic = cache[batch[a + q]];
+        ic.phi = batch_phi[q];
+        ic.phi_ok = true;
+      }
+      a = e;
+    }
+  }
+
+  // The balance rows b(x_i, u_i) of the (keyed) intervals with balance rows whose cache does not hold
+  // them, batched per model like flows() (TapeEval::values_batch: the same values as balance_value()).
+  void balances(const RobotParams& p) {
+    constexpr int kChunk = TapeEval::kBatchChunk;
+    batch.clear();
+    for (int i = 0; i < static_cast<int>(cache.size()); ++i)
+      if (stage[i].balance && !cache[i].b_ok) batch.push_back(i);
+    for (std::size_t a = 0; a < batch.size();) {
+      const bool lm = model[batch[a]]->loaded();
+      std::size_t e = a;
+      while (e < batch.size() && e - a < kChunk && model[batch[e]]->loaded() == lm) ++e;
+      const int count = static_cast<int>(e - a);
+      if (reference_derivatives) {
+        for (int q = 0; q < count; ++q) {
+          IntervalCache& ic = cache[batch[a + q]];
+          ic.b = balance_value(p, lm, ic.z.head<6>(), ic.z.tail<3>());
+        }
+      } else {
+        double Z[kNz * kChunk], out[2 * kChunk];
+        for (int q = 0; q < count; ++q)
+          for (int r = 0; r < kNz; ++r) Z[r * count + q] = cache[batch[a + q]].z(r);
+        balance_eval.values_batch(lm ? balance_loaded : balance_unloaded, Z, count, out);
+        for (int q = 0; q < count; ++q) cache[batch[a + q]].b = Vec2(out[q], out[count + q]);
+      }
+      for (int q = 0; q < count; ++q) cache[batch[a + q]].b_ok = true;
+      a = e;
+    }
+  }
 
   int row_defect(int i) const { return row0[i]; }
   int row_balance(int i) const { return row0[i] + 6; }
@@ -466,13 +528,11 @@ void MultipleShootingNlp::constraints(CVecRef w, VecRef c) {
   Impl& d = *impl_;
   assert(w.size() == d.n && c.size() == d.m);
   const RobotParams& p = spec_.robot;
+  for (int i = 0; i < N_; ++i) d.cache[i].key(w.segment<9>(x_index(i)));
+  d.flows(integrator_);
+  d.balances(p);
   for (int i = 0; i < N_; ++i) {
     IntervalCache& ic = d.cache[i];
-    ic.key(w.segment<9>(x_index(i)));
-    if (!ic.phi_ok) {
-      integrator_.step(*d.model[i], ic.z.head<6>(), ic.z.tail<3>(), d.stage[i].delta, ic.phi, nullptr);
-      ic.phi_ok = true;
-    }
     c.segment<6>(d.row_defect(i)) = w.segment<6>(x_index(i + 1)) - ic.phi;  // (26b, c)
     if (d.stage[i].balance) {
       if (!ic.b_ok) {

@@ -2,7 +2,8 @@
 // (AD1, the second-order HyperDual AD2): phi's and the balance margins' Jacobians and weighted Hessians, the RK4
 // step's Jacobian and Hessian (Rk4Derivatives::tape against forward_ad), and the NLP's J and Lagrangian Hessian
 // (tape against set_reference_derivatives + forward_ad), all to 1e-12 relative; the tape RK4 step also against
-// central differences. And the structure the tape finds: x_b dead, xd_b linear in phi, 7 lanes.
+// central differences. The batched value sweeps (TapeEval::values_batch, Rk4Integrator::step_values) equal the
+// single ones to the bit. And the structure the tape finds: x_b dead, xd_b linear in phi, 7 lanes.
 #include <gtest/gtest.h>
 
 #include <random>
@@ -118,6 +119,49 @@ TEST(ModelTape, PhiAndBalanceDerivativesEqualForwardAd) {
         EXPECT_EQ((Ht.bottomRightCorner<3, 3>().cwiseAbs().maxCoeff()), 0.0);
       }
     }
+}
+
+// The batched sweeps take the same operations per point as the single ones: equal to the bit, at batch sizes
+// below, at and above the RK4 batch's chunk of 16 steps.
+TEST(ModelTape, ValuesBatchEqualsValuesToTheBit) {
+  TapeEval ev, evb;
+  for (const RobotParams& p : robots())
+    for (bool loaded : {true, false})
+      for (const Tape& tape : {record_state_derivative_tape(p, loaded), record_balance_tape(p, loaded)})
+        for (int count : {1, 7, 40}) {
+          const std::vector<Vec9> zs = random_stages(100 + count, count);
+          std::vector<double> Z(kNz * count), out(tape.num_outputs() * count);
+          for (int q = 0; q < count; ++q)
+            for (int i = 0; i < kNz; ++i) Z[i * count + q] = zs[q](i);
+          evb.values_batch(tape, Z.data(), count, out.data());
+          for (int q = 0; q < count; ++q) {
+            ev.values(tape, zs[q].data());
+            for (int o = 0; o < tape.num_outputs(); ++o) EXPECT_EQ(out[o * count + q], ev.value(o)) << q << " " << o;
+          }
+        }
+}
+
+TEST(ModelTape, Rk4StepValuesEqualStepToTheBit) {
+  const RobotParams p = paper_robot();
+  for (bool loaded : {true, false}) {
+    const RobotDynamics f(p, loaded);
+    for (int M : {1, 3})
+      for (Rk4Derivatives how : {Rk4Derivatives::tape, Rk4Derivatives::forward_ad})
+        for (int count : {1, 16, 37}) {
+          Rk4Integrator batched(M, how), single(M, how);
+          const std::vector<Vec9> zs = random_stages(200 + count, count);
+          std::vector<Vec6> x(count), xn(count);
+          std::vector<Vec3> u(count);
+          for (int q = 0; q < count; ++q) x[q] = zs[q].head<6>(), u[q] = zs[q].tail<3>();
+          batched.step_values(f, count, x.data(), u.data(), 0.025, xn.data());
+          for (int q = 0; q < count; ++q) {
+            Vec6 one;
+            single.step(f, x[q], u[q], 0.025, one, nullptr);
+            for (int i = 0; i < kNx; ++i) EXPECT_EQ(xn[q](i), one(i)) << "M " << M << " step " << q << " row " << i;
+          }
+          EXPECT_EQ(batched.stats().rhs_evals, single.stats().rhs_evals);
+        }
+  }
 }
 
 TEST(ModelTape, Rk4StepEqualsForwardAdAndCentralDifferences) {
