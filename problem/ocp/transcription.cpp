@@ -191,67 +191,105 @@ struct MultipleShootingNlp::Impl {
   StageLayout layout;  // the stage view
   std::vector<IntervalCache> cache;
   Eigen::VectorXd guess;  // start point proposed by initial_point()
-  // flows() scratch: a batch of intervals with one model and delta, their knots and flows
-  std::vector<int> batch;
+  // The constraints' flows and balance rows of the (keyed) intervals whose caches miss them, evaluated in
+  // batches (Integrator::step_values, TapeEval::values_batch: the same values as one by one, to the bit), so
+  // that a model's tape is interpreted once per batch instead of once per point. A job names its interval,
+  // its argument and where the value goes; a batch is a run of jobs with one model (and one delta).
+  struct FlowJob {
+    int i;
+    double delta;
+    Vec6* out;
+    bool* ok;
+  };
+  struct BalanceJob {
+    int i;
+    const double* x;  // the point's 6 states: the knot's (z_i's head), Phi_i or a sub-point s_ij (u: u_i)
+    Vec2* out;
+    bool* ok;
+  };
+  std::vector<FlowJob> flow_jobs;
+  std::vector<BalanceJob> balance_jobs;
   std::vector<Vec6> batch_x, batch_phi;
   std::vector<Vec3> batch_u;
 
-  // The defects' flows Phi_i(z_i) of the (keyed) intervals whose cache does not hold them, with one
-  // Integrator::step_values() per run of intervals that share a model and delta (the same values as
-  // step() one by one): the model's tape is interpreted once per batch instead of once per interval.
-  void flows(Integrator& integrator) {
-    batch.clear();
-    for (int i = 0; i < static_cast<int>(cache.size()); ++i)
-      if (!cache[i].phi_ok) batch.push_back(i);
-    for (std::size_t a = 0; a < batch.size();) {
-      const int i0 = batch[a];
+  void run_flow_jobs(Integrator& integrator) {
+    for (std::size_t a = 0; a < flow_jobs.size();) {
+      const FlowJob& j0 = flow_jobs[a];
       std::size_t e = a;
-      while (e < batch.size() && model[batch[e]] == model[i0] && stage[batch[e]].delta == stage[i0].delta) ++e;
+      while (e < flow_jobs.size() && model[flow_jobs[e].i] == model[j0.i] && flow_jobs[e].delta == j0.delta) ++e;
       const int count = static_cast<int>(e - a);
       batch_x.resize(count);
       batch_u.resize(count);
       batch_phi.resize(count);
       for (int q = 0; q < count; ++q) {
-        batch_x[q] = cache[batch[a + q]].z.head<6>();
-        batch_u[q] = cache[batch[a + q]].z.tail<3>();
+        batch_x[q] = cache[flow_jobs[a + q].i].z.head<6>();
+        batch_u[q] = cache[flow_jobs[a + q].i].z.tail<3>();
       }
-      integrator.step_values(*model[i0], count, batch_x.data(), batch_u.data(), stage[i0].delta, batch_phi.data());
+      integrator.step_values(*model[j0.i], count, batch_x.data(), batch_u.data(), j0.delta, batch_phi.data());
       for (int q = 0; q < count; ++q) {
-        IntervalCache& ic = cache[batch[a + q]];
-        ic.phi = batch_phi[q];
-        ic.phi_ok = true;
+        *flow_jobs[a + q].out = batch_phi[q];
+        *flow_jobs[a + q].ok = true;
       }
       a = e;
     }
+    flow_jobs.clear();
   }
 
-  // The balance rows b(x_i, u_i) of the (keyed) intervals with balance rows whose cache does not hold
-  // them, batched per model like flows() (TapeEval::values_batch: the same values as balance_value()).
-  void balances(const RobotParams& p) {
+  void run_balance_jobs(const RobotParams& p) {
     constexpr int kChunk = TapeEval::kBatchChunk;
-    batch.clear();
-    for (int i = 0; i < static_cast<int>(cache.size()); ++i)
-      if (stage[i].balance && !cache[i].b_ok) batch.push_back(i);
-    for (std::size_t a = 0; a < batch.size();) {
-      const bool lm = model[batch[a]]->loaded();
+    for (std::size_t a = 0; a < balance_jobs.size();) {
+      const bool lm = model[balance_jobs[a].i]->loaded();
       std::size_t e = a;
-      while (e < batch.size() && e - a < kChunk && model[batch[e]]->loaded() == lm) ++e;
+      while (e < balance_jobs.size() && e - a < kChunk && model[balance_jobs[e].i]->loaded() == lm) ++e;
       const int count = static_cast<int>(e - a);
       if (reference_derivatives) {
         for (int q = 0; q < count; ++q) {
-          IntervalCache& ic = cache[batch[a + q]];
-          ic.b = balance_value(p, lm, ic.z.head<6>(), ic.z.tail<3>());
+          const BalanceJob& j = balance_jobs[a + q];
+          *j.out = balance_value(p, lm, Eigen::Map<const Vec6>(j.x), cache[j.i].z.tail<3>());
         }
       } else {
         double Z[kNz * kChunk], out[2 * kChunk];
-        for (int q = 0; q < count; ++q)
-          for (int r = 0; r < kNz; ++r) Z[r * count + q] = cache[batch[a + q]].z(r);
+        for (int q = 0; q < count; ++q) {
+          const BalanceJob& j = balance_jobs[a + q];
+          for (int r = 0; r < kNx; ++r) Z[r * count + q] = j.x[r];
+          for (int r = 0; r < kNu; ++r) Z[(kNx + r) * count + q] = cache[j.i].z(kNx + r);
+        }
         balance_eval.values_batch(lm ? balance_loaded : balance_unloaded, Z, count, out);
-        for (int q = 0; q < count; ++q) cache[batch[a + q]].b = Vec2(out[q], out[count + q]);
+        for (int q = 0; q < count; ++q) *balance_jobs[a + q].out = Vec2(out[q], out[count + q]);
       }
-      for (int q = 0; q < count; ++q) cache[batch[a + q]].b_ok = true;
+      for (int q = 0; q < count; ++q) *balance_jobs[a + q].ok = true;
       a = e;
     }
+    balance_jobs.clear();
+  }
+
+  // Everything constraints() reads from the caches: the flows Phi_i, then the sub-points s_ij (ordered by j,
+  // so that the intervals of one delta share tau_ij), then the balance rows at the knots, the interval ends
+  // and the sub-points.
+  void fill_value_caches(Integrator& integrator, const RobotParams& p) {
+    const int N = static_cast<int>(cache.size());
+    int P = 0;
+    for (int i = 0; i < N; ++i) {
+      IntervalCache& ic = cache[i];
+      if (!ic.phi_ok) flow_jobs.push_back({i, stage[i].delta, &ic.phi, &ic.phi_ok});
+      P = std::max(P, stage[i].subpoints);
+    }
+    for (int j = 1; j <= P; ++j)
+      for (int i = 0; i < N; ++i) {
+        if (j > stage[i].subpoints) continue;
+        SubPointCache& sc = cache[i].sub[j - 1];
+        if (!sc.s_ok) flow_jobs.push_back({i, tau(i, j), &sc.s, &sc.s_ok});
+      }
+    run_flow_jobs(integrator);
+    for (int i = 0; i < N; ++i) {
+      IntervalCache& ic = cache[i];
+      if (stage[i].balance && !ic.b_ok) balance_jobs.push_back({i, ic.z.data(), &ic.b, &ic.b_ok});
+      if (stage[i].balance_end && !ic.be_ok) balance_jobs.push_back({i, ic.phi.data(), &ic.be, &ic.be_ok});
+      if (stage[i].balance)
+        for (SubPointCache& sc : ic.sub)
+          if (!sc.b_ok) balance_jobs.push_back({i, sc.s.data(), &sc.b, &sc.b_ok});
+    }
+    run_balance_jobs(p);
   }
 
   int row_defect(int i) const { return row0[i]; }
@@ -529,44 +567,17 @@ void MultipleShootingNlp::constraints(CVecRef w, VecRef c) {
   assert(w.size() == d.n && c.size() == d.m);
   const RobotParams& p = spec_.robot;
   for (int i = 0; i < N_; ++i) d.cache[i].key(w.segment<9>(x_index(i)));
-  d.flows(integrator_);
-  d.balances(p);
+  d.fill_value_caches(integrator_, p);  // every value below is now in the caches
   for (int i = 0; i < N_; ++i) {
-    IntervalCache& ic = d.cache[i];
+    const IntervalCache& ic = d.cache[i];
     c.segment<6>(d.row_defect(i)) = w.segment<6>(x_index(i + 1)) - ic.phi;  // (26b, c)
-    if (d.stage[i].balance) {
-      if (!ic.b_ok) {
-        const Vec6 x = ic.z.head<6>();
-        const Vec3 u = ic.z.tail<3>();
-        ic.b = d.balance_value(p, d.model[i]->loaded(), x, u);  // (26i, j)
-        ic.b_ok = true;
-      }
-      c.segment<2>(d.row_balance(i)) = ic.b;
-    }
-    if (d.stage[i].balance_end) {
-      if (!ic.be_ok) {
-        const Vec3 u = ic.z.tail<3>();
-        ic.be = d.balance_value(p, d.model[i]->loaded(), ic.phi, u);  // (26i, j) at Phi_i(x_i, u_i) under u_i
-        ic.be_ok = true;
-      }
-      c.segment<2>(d.row_balance_end(i)) = ic.be;
-    }
+    if (d.stage[i].balance) c.segment<2>(d.row_balance(i)) = ic.b;          // (26i, j)
+    if (d.stage[i].balance_end) c.segment<2>(d.row_balance_end(i)) = ic.be;  // (26i, j) at Phi_i(x_i, u_i) under u_i
     for (int j = 1; j <= d.stage[i].subpoints; ++j) {
-      SubPointCache& sc = ic.sub[j - 1];
-      if (!sc.s_ok) {
-        integrator_.step(*d.model[i], ic.z.head<6>(), ic.z.tail<3>(), d.tau(i, j), sc.s, nullptr);
-        sc.s_ok = true;
-      }
+      const SubPointCache& sc = ic.sub[j - 1];
       const int r0 = d.row_subpoint(i, j);
       for (std::size_t a = 0; a < d.boxed.size(); ++a) c(r0 + static_cast<int>(a)) = sc.s(d.boxed[a]);
-      if (d.stage[i].balance) {
-        if (!sc.b_ok) {
-          const Vec3 u = ic.z.tail<3>();
-          sc.b = d.balance_value(p, d.model[i]->loaded(), sc.s, u);  // (26i, j) at s_ij under u_i
-          sc.b_ok = true;
-        }
-        c.segment<2>(r0 + static_cast<int>(d.boxed.size())) = sc.b;
-      }
+      if (d.stage[i].balance) c.segment<2>(r0 + static_cast<int>(d.boxed.size())) = sc.b;  // (26i, j) at s_ij
     }
   }
   if (d.row_ballistic >= 0) {
