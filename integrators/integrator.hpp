@@ -47,6 +47,13 @@ class Integrator {
     for (int p = 0; p < count; ++p) step(f, x[p], u[p], delta, x_next[p], nullptr);
   }
 
+  /// x_next[p] and jac[p] = [dPhi/dx, dPhi/du] at (x[p], u[p]) for p < count: `count` step()s with their
+  /// Jacobians, to the bit (default: one by one).
+  virtual void step_jacobians(const ContinuousDynamics& f, int count, const Vec6* x, const Vec3* u, double delta,
+                              Vec6* x_next, Mat69* jac) {
+    for (int p = 0; p < count; ++p) step(f, x[p], u[p], delta, x_next[p], &jac[p]);
+  }
+
   /// H = second derivative of mu^T Phi(x, u) with respect to z = (x, u) (9x9, symmetric).
   /// Throws std::logic_error when has_second_derivatives() is false.
   virtual void step_hessian(const ContinuousDynamics& f, const Vec6& x, const Vec3& u, double delta,

@@ -21,6 +21,30 @@ Rk4Integrator::Rk4Integrator(int substeps, Rk4Derivatives derivatives) : substep
 namespace {
 constexpr const double (&kC)[4] = kRk4C;
 constexpr const double (&kB)[4] = kRk4B;
+
+// dY_s/dz of stage s: [X + c_s h K_{s-1}; 0 I] (X = dx_c/dz; s = 0: [X; 0 I]).
+void stage_argument_jacobian(int s, double h, const Mat69& X, const Mat69* K_prev, Mat9& dY) {
+  dY.bottomRows<3>().setZero();
+  dY.bottomRightCorner<3, 3>().setIdentity();
+  if (s == 0)
+    dY.topRows<6>() = X;
+  else
+    dY.topRows<6>() = X + (kC[s] * h) * *K_prev;
+}
+
+// dk_s/dz = F dY over F's nonzero columns only: the lanes and the linear inputs' constant entries.
+void stage_jacobian(const Tape& tape, const Mat69& F, const Mat9& dY, Mat69& K) {
+  const int L = tape.num_lanes();
+  Eigen::Matrix<double, kNx, Tape::kMaxLanes> FL = Eigen::Matrix<double, kNx, Tape::kMaxLanes>::Zero();
+  Eigen::Matrix<double, Tape::kMaxLanes, kNz> YL = Eigen::Matrix<double, Tape::kMaxLanes, kNz>::Zero();
+  for (int l = 0; l < L; ++l) {
+    FL.col(l) = F.col(tape.lane_input(l));
+    YL.row(l) = dY.row(tape.lane_input(l));
+  }
+  K.noalias() = FL.lazyProduct(YL);  // fixed sizes: coefficient-wise, not Eigen's blocked GEMM
+  for (int i = 0; i < kNz; ++i)
+    if (tape.input_class(i) == Tape::InputClass::Linear) K.noalias() += F.col(i) * dY.row(i);
+}
 }  // namespace
 
 void Rk4Integrator::tape_value(const Tape& tape, const Vec6& x, const Vec3& u, double delta, Vec6& x_next) {
@@ -81,6 +105,62 @@ void Rk4Integrator::step_values(const ContinuousDynamics& f, int count, const Ve
   stats_.rhs_evals += 4L * substeps_ * count;
 }
 
+void Rk4Integrator::step_jacobians(const ContinuousDynamics& f, int count, const Vec6* x, const Vec3* u,
+                                   double delta, Vec6* x_next, Mat69* jac) {
+  if (derivatives_ != Rk4Derivatives::tape || !f.tape()) {
+    Integrator::step_jacobians(f, count, x, u, delta, x_next, jac);
+    return;
+  }
+  const Tape& tape = *f.tape();
+  constexpr int kChunk = TapeEval::kBatchChunk;
+  const double h = delta / substeps_;
+  Zb_.resize(kNz * kChunk);
+  for (auto& k : Kb_) k.resize(kNx * kChunk);
+  xb_.resize(kChunk);
+  Xb_.resize(kChunk);
+  for (auto& K : KJb_) K.resize(kChunk);
+  TapeEval& ev = eval_[0];
+  Mat9 dY;
+  Mat69 F;
+  for (int p0 = 0; p0 < count; p0 += kChunk) {
+    const int B = std::min(kChunk, count - p0);
+    for (int p = 0; p < B; ++p) {
+      xb_[p] = x[p0 + p];
+      Xb_[p].setZero();
+      Xb_[p].leftCols<6>().setIdentity();
+    }
+    for (int sub = 0; sub < substeps_; ++sub) {
+      for (int s = 0; s < 4; ++s) {
+        const double ch = kC[s] * h;
+        for (int p = 0; p < B; ++p) {
+          for (int i = 0; i < kNx; ++i)
+            Zb_[i * B + p] = s == 0 ? xb_[p](i) : xb_[p](i) + ch * Kb_[s - 1][i * B + p];
+          for (int i = 0; i < kNu; ++i) Zb_[(kNx + i) * B + p] = u[p0 + p](i);
+        }
+        ev.forward_batch(tape, Zb_.data(), B);
+        for (int p = 0; p < B; ++p) {
+          for (int i = 0; i < kNx; ++i) Kb_[s][i * B + p] = ev.batch_value(i, p);
+          stage_argument_jacobian(s, h, Xb_[p], s > 0 ? &KJb_[s - 1][p] : nullptr, dY);
+          ev.batch_jacobian(p, F);
+          stage_jacobian(tape, F, dY, KJb_[s][p]);
+        }
+      }
+      for (int s = 0; s < 4; ++s) {
+        const double bh = kB[s] * h;
+        for (int p = 0; p < B; ++p) {
+          for (int i = 0; i < kNx; ++i) xb_[p](i) += bh * Kb_[s][i * B + p];
+          Xb_[p] += bh * KJb_[s][p];
+        }
+      }
+    }
+    for (int p = 0; p < B; ++p) {
+      x_next[p0 + p] = xb_[p];
+      jac[p0 + p] = Xb_[p];
+    }
+  }
+  stats_.sens_evals += count;
+}
+
 void Rk4Integrator::tape_forward(const Tape& tape, const Vec6& x, const Vec3& u, double delta, Vec6& x_next,
                                  Mat69* jac) {
   const double h = delta / substeps_;
@@ -95,30 +175,16 @@ void Rk4Integrator::tape_forward(const Tape& tape, const Vec6& x, const Vec3& u,
       Vec9& Y = Y_[e];
       Mat9& dY = dY_[e];
       Y.tail<3>() = u;
-      dY.bottomRows<3>().setZero();
-      dY.bottomRightCorner<3, 3>().setIdentity();
-      if (s == 0) {
+      if (s == 0)
         Y.head<6>() = xc;
-        dY.topRows<6>() = X;
-      } else {
+      else
         Y.head<6>() = xc + (kC[s] * h) * k[s - 1];
-        dY.topRows<6>() = X + (kC[s] * h) * K[s - 1];
-      }
+      stage_argument_jacobian(s, h, X, s > 0 ? &K[s - 1] : nullptr, dY);
       TapeEval& ev = eval_[eval_.size() > 1 ? e : 0];
       ev.forward(tape, Y.data());
       for (int i = 0; i < kNx; ++i) k[s](i) = ev.value(i);
       ev.jacobian(F_[e]);
-      // dk/dz = F dY over F's nonzero columns only: the lanes and the linear inputs' constant entries
-      const int L = tape.num_lanes();
-      Eigen::Matrix<double, kNx, Tape::kMaxLanes> FL = Eigen::Matrix<double, kNx, Tape::kMaxLanes>::Zero();
-      Eigen::Matrix<double, Tape::kMaxLanes, kNz> YL = Eigen::Matrix<double, Tape::kMaxLanes, kNz>::Zero();
-      for (int l = 0; l < L; ++l) {
-        FL.col(l) = F_[e].col(tape.lane_input(l));
-        YL.row(l) = dY.row(tape.lane_input(l));
-      }
-      K[s].noalias() = FL.lazyProduct(YL);  // fixed sizes: coefficient-wise, not Eigen's blocked GEMM
-      for (int i = 0; i < kNz; ++i)
-        if (tape.input_class(i) == Tape::InputClass::Linear) K[s].noalias() += F_[e].col(i) * dY.row(i);
+      stage_jacobian(tape, F_[e], dY, K[s]);
     }
     for (int s = 0; s < 4; ++s) {
       xc += (kB[s] * h) * k[s];

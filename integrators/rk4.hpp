@@ -54,6 +54,10 @@ class Rk4Integrator final : public Integrator {
   /// operations per step as step(), so the same values to the bit.
   void step_values(const ContinuousDynamics& f, int count, const Vec6* x, const Vec3* u, double delta,
                    Vec6* x_next) override;
+  /// On f's tape: each stage's values and tangents of a chunk of steps in one pass (TapeEval::forward_batch),
+  /// the chain through the stages per step as in step(): the same values and Jacobians to the bit.
+  void step_jacobians(const ContinuousDynamics& f, int count, const Vec6* x, const Vec3* u, double delta,
+                      Vec6* x_next, Mat69* jac) override;
   int substeps() const { return substeps_; }
   Rk4Derivatives derivatives() const { return derivatives_; }
 
@@ -70,6 +74,7 @@ class Rk4Integrator final : public Integrator {
   // step_values(): the stages' arguments and values of a chunk of steps, input- / output-major
   std::vector<double> Zb_, Kb_[4];
   std::vector<Vec6> xb_;
+  std::vector<Mat69> Xb_, KJb_[4];  // step_jacobians(): d x_c / dz and dk_s / dz per step of a chunk
   // The step's value on the tape (the same operations as tape_forward's).
   void tape_value(const Tape& tape, const Vec6& x, const Vec3& u, double delta, Vec6& x_next);
   // The forward sweep of the tape method: x_next and, if jac, dPhi/dz.

@@ -478,6 +478,112 @@ void TapeEval::values_batch(const Tape& T, const double* Z, int count, double* o
     std::copy_n(v + B * static_cast<std::size_t>(T.out_[o]), B, out + B * static_cast<std::size_t>(o));
 }
 
+void TapeEval::forward_batch(const Tape& T, const double* Z, int count) {
+  constexpr std::size_t S = kBatchChunk;
+  if (count < 1 || count > kBatchChunk)
+    throw std::invalid_argument("TapeEval::forward_batch: count must be in [1, " + std::to_string(kBatchChunk) +
+                                "] (got " + std::to_string(count) + ")");
+  tape_ = &T;
+  const int n = T.num_nodes();
+  const std::size_t P = static_cast<std::size_t>(count);
+  if (vf_.size() < S * n) {
+    vf_.resize(S * n);
+    d1f_.resize(S * n);
+    tf_.assign(S * kL * n, 0.0);
+    zeros_batch_of_ = 0;
+  }
+  if (zeros_batch_of_ != T.id_) {  // another tape's tangents may be past this one's spans
+    std::fill(tf_.begin(), tf_.end(), 0.0);
+    zeros_batch_of_ = T.id_;
+  }
+  const Op* op = T.op_.data();
+  const int* A = T.a_.data();
+  const int* Bn = T.b_.data();
+  const double* C = T.c_.data();
+  const std::uint8_t* span = T.span_.data();
+  double* v = vf_.data();
+  double* d1 = d1f_.data();
+  double* t = tf_.data();
+  const auto vrow = [&](double* base, int node) { return base + S * static_cast<std::size_t>(node); };
+  const auto trow = [&](int node, int l) { return t + S * (static_cast<std::size_t>(kL) * node + l); };
+  for (int k = 0; k < n; ++k) {
+    double* __restrict vk = vrow(v, k);
+    const int L = span[k];
+    switch (op[k]) {
+      case Op::Input:
+        std::copy_n(Z + P * static_cast<std::size_t>(A[k]), P, vk);
+        if (T.lane_of_node_[k] >= 0) std::fill_n(trow(k, T.lane_of_node_[k]), P, 1.0);  // the others hold zeros
+        break;
+      case Op::Const: std::fill_n(vk, P, C[k]); break;
+      case Op::Add:
+      case Op::Sub: {
+        const double *va = vrow(v, A[k]), *vb = vrow(v, Bn[k]);
+        const bool add = op[k] == Op::Add;
+        for (std::size_t p = 0; p < P; ++p) vk[p] = add ? va[p] + vb[p] : va[p] - vb[p];
+        for (int l = 0; l < L; ++l) {
+          double* __restrict tk = trow(k, l);
+          const double *ta = trow(A[k], l), *tb = trow(Bn[k], l);
+          for (std::size_t p = 0; p < P; ++p) tk[p] = add ? ta[p] + tb[p] : ta[p] - tb[p];
+        }
+        break;
+      }
+      case Op::AddC: {
+        const double* va = vrow(v, A[k]);
+        const double c = C[k];
+        for (std::size_t p = 0; p < P; ++p) vk[p] = va[p] + c;
+        for (int l = 0; l < L; ++l) std::copy_n(trow(A[k], l), P, trow(k, l));
+        break;
+      }
+      case Op::MulC: {
+        const double* va = vrow(v, A[k]);
+        const double c = C[k];
+        for (std::size_t p = 0; p < P; ++p) vk[p] = c * va[p];
+        for (int l = 0; l < L; ++l) {
+          double* __restrict tk = trow(k, l);
+          const double* ta = trow(A[k], l);
+          for (std::size_t p = 0; p < P; ++p) tk[p] = c * ta[p];
+        }
+        break;
+      }
+      case Op::Mul: {
+        const double *va = vrow(v, A[k]), *vb = vrow(v, Bn[k]);
+        for (std::size_t p = 0; p < P; ++p) vk[p] = va[p] * vb[p];
+        for (int l = 0; l < L; ++l) {
+          double* __restrict tk = trow(k, l);
+          const double *ta = trow(A[k], l), *tb = trow(Bn[k], l);
+          for (std::size_t p = 0; p < P; ++p) tk[p] = va[p] * tb[p] + vb[p] * ta[p];
+        }
+        break;
+      }
+      default: {  // unary: f0 = f(a), f1 = f'(a), as forward() computes them
+        const double* va = vrow(v, A[k]);
+        double* __restrict dk = vrow(d1, k);
+        const Op o = op[k];
+        for (std::size_t p = 0; p < P; ++p) {
+          const double x = va[p];
+          double f0, f1;
+          switch (o) {
+            case Op::Sin: f0 = std::sin(x); f1 = std::cos(x); break;
+            case Op::Cos: f0 = std::cos(x); f1 = -std::sin(x); break;
+            case Op::SinOfCos: f0 = -vrow(d1, Bn[k])[p]; f1 = vrow(v, Bn[k])[p]; break;  // b: cos, d1 = -sin
+            case Op::CosOfSin: f0 = vrow(d1, Bn[k])[p]; f1 = -vrow(v, Bn[k])[p]; break;  // b: sin, d1 = cos
+            case Op::Sqrt: f0 = std::sqrt(x); f1 = 0.5 / f0; break;
+            default: f0 = 1.0 / x; f1 = -f0 * f0; break;  // 1/x
+          }
+          vk[p] = f0;
+          dk[p] = f1;
+        }
+        for (int l = 0; l < L; ++l) {
+          double* __restrict tk = trow(k, l);
+          const double* ta = trow(A[k], l);
+          for (std::size_t p = 0; p < P; ++p) tk[p] = dk[p] * ta[p];
+        }
+        break;
+      }
+    }
+  }
+}
+
 void TapeEval::lane_hessian(const double* w, double* W) {
   const Tape& T = *tape_;
   const int n = T.num_nodes();

@@ -112,6 +112,19 @@ class TapeEval {
   /// A batch size whose values (a tape of ~250 nodes) stay in the first-level cache: callers split longer
   /// batches into chunks of this many points.
   static constexpr int kBatchChunk = 16;
+  /// Values and tangents at `count` <= kBatchChunk points at once (Z as in values_batch()), the same operations
+  /// per point as forward(): read them with batch_value() and batch_jacobian() (the Hessian needs forward()).
+  void forward_batch(const Tape& tape, const double* Z, int count);
+  double batch_value(int o, int p) const { return vf_[kBatchChunk * tape_->out_[o] + p]; }
+  /// J = df/dz at point p of the last forward_batch(), as jacobian() gives it after forward().
+  template <class Mat>
+  void batch_jacobian(int p, Mat& J) const {
+    J.setZero();
+    for (const Tape::Entry& c : tape_->const_jac_) J(c.row, c.col) = c.value;
+    for (int o = 0; o < tape_->num_outputs(); ++o)
+      for (int l = 0; l < tape_->num_lanes(); ++l)
+        J(o, tape_->lane_input_[l]) = tf_[(static_cast<std::size_t>(kL) * tape_->out_[o] + l) * kBatchChunk + p];
+  }
   double value(int o) const { return v_[tape_->out_[o]]; }
   /// J = df/dz (num_outputs() x num_inputs()) at the last forward() point.
   template <class Mat>
@@ -145,6 +158,10 @@ class TapeEval {
   std::uint64_t zeros_of_ = 0;  // the tape whose lanes past each node's span t_ holds as zeros (0: none)
   std::vector<double> v_, t_, d1_, d2_, ab_;  // values, tangents, f' and f'' of unary nodes, adjoints
   std::vector<double> vb_, d1b_;  // values_batch(): values and d1 per node and point
+  // forward_batch(): values, d1 and tangents (node, lane, point) at the stride kBatchChunk; the lanes past a
+  // node's span hold zeros for the tape zeros_batch_of_ (0: none)
+  std::vector<double> vf_, d1f_, tf_;
+  std::uint64_t zeros_batch_of_ = 0;
 };
 
 }  // namespace tb

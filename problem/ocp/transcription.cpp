@@ -200,6 +200,8 @@ struct MultipleShootingNlp::Impl {
     double delta;
     Vec6* out;
     bool* ok;
+    Mat69* jac = nullptr;  // the Jacobian too, where not null
+    bool* jac_ok = nullptr;
   };
   struct BalanceJob {
     int i;
@@ -211,12 +213,16 @@ struct MultipleShootingNlp::Impl {
   std::vector<BalanceJob> balance_jobs;
   std::vector<Vec6> batch_x, batch_phi;
   std::vector<Vec3> batch_u;
+  std::vector<Mat69> batch_jac;
 
   void run_flow_jobs(Integrator& integrator) {
     for (std::size_t a = 0; a < flow_jobs.size();) {
       const FlowJob& j0 = flow_jobs[a];
+      const bool with_jac = j0.jac != nullptr;
       std::size_t e = a;
-      while (e < flow_jobs.size() && model[flow_jobs[e].i] == model[j0.i] && flow_jobs[e].delta == j0.delta) ++e;
+      while (e < flow_jobs.size() && model[flow_jobs[e].i] == model[j0.i] && flow_jobs[e].delta == j0.delta &&
+             (flow_jobs[e].jac != nullptr) == with_jac)
+        ++e;
       const int count = static_cast<int>(e - a);
       batch_x.resize(count);
       batch_u.resize(count);
@@ -225,10 +231,21 @@ struct MultipleShootingNlp::Impl {
         batch_x[q] = cache[flow_jobs[a + q].i].z.head<6>();
         batch_u[q] = cache[flow_jobs[a + q].i].z.tail<3>();
       }
-      integrator.step_values(*model[j0.i], count, batch_x.data(), batch_u.data(), j0.delta, batch_phi.data());
+      if (with_jac) {
+        batch_jac.resize(count);
+        integrator.step_jacobians(*model[j0.i], count, batch_x.data(), batch_u.data(), j0.delta, batch_phi.data(),
+                                  batch_jac.data());
+      } else {
+        integrator.step_values(*model[j0.i], count, batch_x.data(), batch_u.data(), j0.delta, batch_phi.data());
+      }
       for (int q = 0; q < count; ++q) {
-        *flow_jobs[a + q].out = batch_phi[q];
-        *flow_jobs[a + q].ok = true;
+        const FlowJob& j = flow_jobs[a + q];
+        *j.out = batch_phi[q];
+        *j.ok = true;
+        if (with_jac) {
+          *j.jac = batch_jac[q];
+          *j.jac_ok = true;
+        }
       }
       a = e;
     }
@@ -261,6 +278,24 @@ struct MultipleShootingNlp::Impl {
       a = e;
     }
     balance_jobs.clear();
+  }
+
+  // The flows' and sub-points' Jacobians (with their values) that jacobian_values() reads from the caches.
+  void fill_jacobian_caches(Integrator& integrator) {
+    const int N = static_cast<int>(cache.size());
+    int P = 0;
+    for (int i = 0; i < N; ++i) {
+      IntervalCache& ic = cache[i];
+      if (!ic.jac_ok) flow_jobs.push_back({i, stage[i].delta, &ic.phi, &ic.phi_ok, &ic.jac, &ic.jac_ok});
+      P = std::max(P, stage[i].subpoints);
+    }
+    for (int j = 1; j <= P; ++j)
+      for (int i = 0; i < N; ++i) {
+        if (j > stage[i].subpoints) continue;
+        SubPointCache& sc = cache[i].sub[j - 1];
+        if (!sc.jac_ok) flow_jobs.push_back({i, tau(i, j), &sc.s, &sc.s_ok, &sc.jac, &sc.jac_ok});
+      }
+    run_flow_jobs(integrator);
   }
 
   // Everything constraints() reads from the caches: the flows Phi_i, then the sub-points s_ij (ordered by j,
@@ -592,10 +627,11 @@ void MultipleShootingNlp::jacobian_values(CVecRef w, VecRef values) {
   assert(w.size() == d.n && values.size() == d.jac.nnz());
   const RobotParams& p = spec_.robot;
   int e = 0;
+  for (int i = 0; i < N_; ++i) d.cache[i].key(w.segment<9>(x_index(i)));
+  d.fill_jacobian_caches(integrator_);
   for (int i = 0; i < N_; ++i) {
     IntervalCache& ic = d.cache[i];
-    ic.key(w.segment<9>(x_index(i)));
-    flow_derivatives(i);
+    flow_derivatives(i);  // a cache hit: filled above
     for (int r = 0; r < 6; ++r) {
       for (int c = 0; c < 9; ++c) values(e++) = -ic.jac(r, c);
       values(e++) = 1.0;

@@ -6,7 +6,9 @@
 // single ones to the bit. And the structure the tape finds: x_b dead, xd_b linear in phi, 7 lanes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
+#include <stdexcept>
 #include <string>
 
 #include "integrators/rk4.hpp"
@@ -122,8 +124,10 @@ TEST(ModelTape, PhiAndBalanceDerivativesEqualForwardAd) {
 }
 
 // The batched sweeps take the same operations per point as the single ones: equal to the bit, at batch sizes
-// below, at and above the RK4 batch's chunk of 16 steps.
-TEST(ModelTape, ValuesBatchEqualsValuesToTheBit) {
+// below, at and above the batches' chunk of 16 points.
+TEST(ModelTape, BatchedSweepsEqualSingleSweepsToTheBit) {
+  EXPECT_THROW(TapeEval().forward_batch(record_balance_tape(paper_robot(), true), nullptr, TapeEval::kBatchChunk + 1),
+               std::invalid_argument);
   TapeEval ev, evb;
   for (const RobotParams& p : robots())
     for (bool loaded : {true, false})
@@ -138,10 +142,26 @@ TEST(ModelTape, ValuesBatchEqualsValuesToTheBit) {
             ev.values(tape, zs[q].data());
             for (int o = 0; o < tape.num_outputs(); ++o) EXPECT_EQ(out[o * count + q], ev.value(o)) << q << " " << o;
           }
+          // values and Jacobians of forward_batch (at most kBatchChunk points) against forward()
+          const int fc = std::min(count, TapeEval::kBatchChunk);
+          std::vector<double> Zf(kNz * fc);
+          for (int q = 0; q < fc; ++q)
+            for (int i = 0; i < kNz; ++i) Zf[i * fc + q] = zs[q](i);
+          evb.forward_batch(tape, Zf.data(), fc);
+          for (int q = 0; q < fc; ++q) {
+            ev.forward(tape, zs[q].data());
+            MatrixXd Jb(tape.num_outputs(), kNz), Js(tape.num_outputs(), kNz);
+            evb.batch_jacobian(q, Jb);
+            ev.jacobian(Js);
+            for (int o = 0; o < tape.num_outputs(); ++o) {
+              EXPECT_EQ(evb.batch_value(o, q), ev.value(o)) << q << " " << o;
+              for (int c = 0; c < kNz; ++c) EXPECT_EQ(Jb(o, c), Js(o, c)) << q << " " << o << " " << c;
+            }
+          }
         }
 }
 
-TEST(ModelTape, Rk4StepValuesEqualStepToTheBit) {
+TEST(ModelTape, Rk4BatchedStepsEqualStepToTheBit) {
   const RobotParams p = paper_robot();
   for (bool loaded : {true, false}) {
     const RobotDynamics f(p, loaded);
@@ -154,12 +174,22 @@ TEST(ModelTape, Rk4StepValuesEqualStepToTheBit) {
           std::vector<Vec3> u(count);
           for (int q = 0; q < count; ++q) x[q] = zs[q].head<6>(), u[q] = zs[q].tail<3>();
           batched.step_values(f, count, x.data(), u.data(), 0.025, xn.data());
+          std::vector<Vec6> xj(count);
+          std::vector<Mat69> J(count);
+          batched.step_jacobians(f, count, x.data(), u.data(), 0.025, xj.data(), J.data());
           for (int q = 0; q < count; ++q) {
-            Vec6 one;
+            Vec6 one, onej;
+            Mat69 Jone;
             single.step(f, x[q], u[q], 0.025, one, nullptr);
-            for (int i = 0; i < kNx; ++i) EXPECT_EQ(xn[q](i), one(i)) << "M " << M << " step " << q << " row " << i;
+            single.step(f, x[q], u[q], 0.025, onej, &Jone);
+            for (int i = 0; i < kNx; ++i) {
+              EXPECT_EQ(xn[q](i), one(i)) << "M " << M << " step " << q << " row " << i;
+              EXPECT_EQ(xj[q](i), onej(i)) << "M " << M << " step " << q << " row " << i;
+              for (int c = 0; c < kNz; ++c) EXPECT_EQ(J[q](i, c), Jone(i, c)) << "M " << M << " step " << q;
+            }
           }
           EXPECT_EQ(batched.stats().rhs_evals, single.stats().rhs_evals);
+          EXPECT_EQ(batched.stats().sens_evals, single.stats().sens_evals);
         }
   }
 }
