@@ -68,6 +68,24 @@ void Rk4Integrator::tape_value(const Tape& tape, const Vec6& x, const Vec3& u, d
   x_next = xc;
 }
 
+void Rk4Integrator::batch_workspace() {
+  constexpr int kChunk = TapeEval::kBatchChunk;
+  Zb_.resize(kNz * kChunk);
+  for (auto& k : Kb_) k.resize(kNx * kChunk);
+  xb_.resize(kChunk);
+  Xb_.resize(kChunk);
+  for (auto& K : KJb_) K.resize(kChunk);
+}
+
+void Rk4Integrator::batch_stage_arguments(int s, double h, int B, const Vec3* u) {
+  // Y = (xc + c_s h k_{s-1}, u), as tape_value() and tape_forward() form it
+  const double ch = kC[s] * h;
+  for (int p = 0; p < B; ++p) {
+    for (int i = 0; i < kNx; ++i) Zb_[i * B + p] = s == 0 ? xb_[p](i) : xb_[p](i) + ch * Kb_[s - 1][i * B + p];
+    for (int i = 0; i < kNu; ++i) Zb_[(kNx + i) * B + p] = u[p](i);
+  }
+}
+
 void Rk4Integrator::step_values(const ContinuousDynamics& f, int count, const Vec6* x, const Vec3* u, double delta,
                                 Vec6* x_next) {
   if (derivatives_ != Rk4Derivatives::tape || !f.tape()) {
@@ -77,21 +95,13 @@ void Rk4Integrator::step_values(const ContinuousDynamics& f, int count, const Ve
   const Tape& tape = *f.tape();
   constexpr int kChunk = TapeEval::kBatchChunk;
   const double h = delta / substeps_;
-  Zb_.resize(kNz * kChunk);
-  for (auto& k : Kb_) k.resize(kNx * kChunk);
-  xb_.resize(kChunk);
+  batch_workspace();
   for (int p0 = 0; p0 < count; p0 += kChunk) {
     const int B = std::min(kChunk, count - p0);
     for (int p = 0; p < B; ++p) xb_[p] = x[p0 + p];
     for (int sub = 0; sub < substeps_; ++sub) {
       for (int s = 0; s < 4; ++s) {
-        // Y = (xc + c_s h k_{s-1}, u), as tape_value() forms it
-        const double ch = kC[s] * h;
-        for (int p = 0; p < B; ++p) {
-          for (int i = 0; i < kNx; ++i)
-            Zb_[i * B + p] = s == 0 ? xb_[p](i) : xb_[p](i) + ch * Kb_[s - 1][i * B + p];
-          for (int i = 0; i < kNu; ++i) Zb_[(kNx + i) * B + p] = u[p0 + p](i);
-        }
+        batch_stage_arguments(s, h, B, u + p0);
         eval_[0].values_batch(tape, Zb_.data(), B, Kb_[s].data());
       }
       for (int s = 0; s < 4; ++s) {
@@ -114,11 +124,7 @@ void Rk4Integrator::step_jacobians(const ContinuousDynamics& f, int count, const
   const Tape& tape = *f.tape();
   constexpr int kChunk = TapeEval::kBatchChunk;
   const double h = delta / substeps_;
-  Zb_.resize(kNz * kChunk);
-  for (auto& k : Kb_) k.resize(kNx * kChunk);
-  xb_.resize(kChunk);
-  Xb_.resize(kChunk);
-  for (auto& K : KJb_) K.resize(kChunk);
+  batch_workspace();
   TapeEval& ev = eval_[0];
   Mat9 dY;
   Mat69 F;
@@ -131,12 +137,7 @@ void Rk4Integrator::step_jacobians(const ContinuousDynamics& f, int count, const
     }
     for (int sub = 0; sub < substeps_; ++sub) {
       for (int s = 0; s < 4; ++s) {
-        const double ch = kC[s] * h;
-        for (int p = 0; p < B; ++p) {
-          for (int i = 0; i < kNx; ++i)
-            Zb_[i * B + p] = s == 0 ? xb_[p](i) : xb_[p](i) + ch * Kb_[s - 1][i * B + p];
-          for (int i = 0; i < kNu; ++i) Zb_[(kNx + i) * B + p] = u[p0 + p](i);
-        }
+        batch_stage_arguments(s, h, B, u + p0);
         ev.forward_batch(tape, Zb_.data(), B);
         for (int p = 0; p < B; ++p) {
           for (int i = 0; i < kNx; ++i) Kb_[s][i * B + p] = ev.batch_value(i, p);

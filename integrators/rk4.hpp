@@ -75,6 +75,9 @@ class Rk4Integrator final : public Integrator {
   std::vector<double> Zb_, Kb_[4];
   std::vector<Vec6> xb_;
   std::vector<Mat69> Xb_, KJb_[4];  // step_jacobians(): d x_c / dz and dk_s / dz per step of a chunk
+  void batch_workspace();  // the batch arrays sized for a chunk of TapeEval::kBatchChunk steps
+  // Zb_ = the stage-s arguments (x_c + c_s h k_{s-1}, u) of the chunk's B steps (u: the chunk's inputs)
+  void batch_stage_arguments(int s, double h, int B, const Vec3* u);
   // The step's value on the tape (the same operations as tape_forward's).
   void tape_value(const Tape& tape, const Vec6& x, const Vec3& u, double delta, Vec6& x_next);
   // The forward sweep of the tape method: x_next and, if jac, dPhi/dz.
