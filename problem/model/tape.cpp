@@ -397,104 +397,48 @@ void TapeEval::values(const Tape& T, const double* z) {
 }
 
 void TapeEval::values_batch(const Tape& T, const double* Z, int count, double* out) {
-  const int n = T.num_nodes();
+  // chunks of kBatchChunk points through the batch sweep, each chunk's inputs gathered at the chunk's stride
   const std::size_t B = static_cast<std::size_t>(count);
-  if (vb_.size() < B * n) {
-    vb_.resize(B * n);
-    d1b_.resize(B * n);
+  zb_.resize(static_cast<std::size_t>(T.num_inputs()) * kBatchChunk);
+  for (int p0 = 0; p0 < count; p0 += kBatchChunk) {
+    const int c = std::min(kBatchChunk, count - p0);
+    for (int i = 0; i < T.num_inputs(); ++i)
+      std::copy_n(Z + B * static_cast<std::size_t>(i) + p0, c, zb_.data() + static_cast<std::size_t>(i) * c);
+    sweep_batch<false>(T, zb_.data(), c);
+    for (int o = 0; o < T.num_outputs(); ++o)
+      std::copy_n(vf_.data() + static_cast<std::size_t>(kBatchChunk) * T.out_[o], c,
+                  out + B * static_cast<std::size_t>(o) + p0);
   }
-  const Tape::Op* op = T.op_.data();
-  const int* A = T.a_.data();
-  const int* Bn = T.b_.data();
-  const double* C = T.c_.data();
-  double* v = vb_.data();
-  double* d1 = d1b_.data();
-  for (int k = 0; k < n; ++k) {
-    double* __restrict vk = v + B * k;
-    // operands' rows, taken only where the node has them (a unary node's b is no node)
-    const auto row = [&](const double* base, int node) { return base + B * static_cast<std::size_t>(node); };
-    switch (op[k]) {
-      case Op::Input: std::copy_n(Z + B * static_cast<std::size_t>(A[k]), B, vk); break;
-      case Op::Const: std::fill_n(vk, B, C[k]); break;
-      case Op::Add: {
-        const double *va = row(v, A[k]), *vb = row(v, Bn[k]);
-        for (std::size_t p = 0; p < B; ++p) vk[p] = va[p] + vb[p];
-        break;
-      }
-      case Op::Sub: {
-        const double *va = row(v, A[k]), *vb = row(v, Bn[k]);
-        for (std::size_t p = 0; p < B; ++p) vk[p] = va[p] - vb[p];
-        break;
-      }
-      case Op::Mul: {
-        const double *va = row(v, A[k]), *vb = row(v, Bn[k]);
-        for (std::size_t p = 0; p < B; ++p) vk[p] = va[p] * vb[p];
-        break;
-      }
-      case Op::AddC: {
-        const double* va = row(v, A[k]);
-        const double c = C[k];
-        for (std::size_t p = 0; p < B; ++p) vk[p] = va[p] + c;
-        break;
-      }
-      case Op::MulC: {
-        const double* va = row(v, A[k]);
-        const double c = C[k];
-        for (std::size_t p = 0; p < B; ++p) vk[p] = c * va[p];
-        break;
-      }
-      // sin keeps cos in d1 for its CosOfSin partner; cos keeps -sin for SinOfCos (as in values())
-      case Op::Sin: {
-        const double* va = row(v, A[k]);
-        double* __restrict dk = d1 + B * k;
-        for (std::size_t p = 0; p < B; ++p) vk[p] = std::sin(va[p]), dk[p] = std::cos(va[p]);
-        break;
-      }
-      case Op::Cos: {
-        const double* va = row(v, A[k]);
-        double* __restrict dk = d1 + B * k;
-        for (std::size_t p = 0; p < B; ++p) vk[p] = std::cos(va[p]), dk[p] = -std::sin(va[p]);
-        break;
-      }
-      case Op::SinOfCos: {
-        const double* db = row(d1, Bn[k]);
-        for (std::size_t p = 0; p < B; ++p) vk[p] = -db[p];
-        break;
-      }
-      case Op::CosOfSin: std::copy_n(row(d1, Bn[k]), B, vk); break;
-      case Op::Sqrt: {
-        const double* va = row(v, A[k]);
-        for (std::size_t p = 0; p < B; ++p) vk[p] = std::sqrt(va[p]);
-        break;
-      }
-      default: {  // 1/x
-        const double* va = row(v, A[k]);
-        for (std::size_t p = 0; p < B; ++p) vk[p] = 1.0 / va[p];
-        break;
-      }
-    }
-  }
-  for (int o = 0; o < T.num_outputs(); ++o)
-    std::copy_n(v + B * static_cast<std::size_t>(T.out_[o]), B, out + B * static_cast<std::size_t>(o));
 }
 
 void TapeEval::forward_batch(const Tape& T, const double* Z, int count) {
-  constexpr std::size_t S = kBatchChunk;
   if (count < 1 || count > kBatchChunk)
     throw std::invalid_argument("TapeEval::forward_batch: count must be in [1, " + std::to_string(kBatchChunk) +
                                 "] (got " + std::to_string(count) + ")");
-  tape_ = &T;
+  sweep_batch<true>(T, Z, count);
+}
+
+// Values (and, with kTangents, tangents) of count <= kBatchChunk points, node by node: the operations per
+// point of values() and forward(), so the same results to the bit.
+template <bool kTangents>
+void TapeEval::sweep_batch(const Tape& T, const double* Z, int count) {
+  constexpr std::size_t S = kBatchChunk;
+  batch_tape_ = &T;
   const int n = T.num_nodes();
   const std::size_t P = static_cast<std::size_t>(count);
   if (vf_.size() < S * n) {
     vf_.resize(S * n);
     d1f_.resize(S * n);
-    tf_.assign(S * kL * n, 0.0);
-    zeros_batch_of_ = 0;
   }
-  if (zeros_batch_of_ != T.id_) {  // another tape's tangents may be past this one's spans
-    std::fill(tf_.begin(), tf_.end(), 0.0);
-    zeros_batch_of_ = T.id_;
+  if constexpr (kTangents) {
+    if (tf_.size() < S * kL * n) {
+      tf_.assign(S * kL * n, 0.0);
+      zeros_batch_of_ = 0;
+    }
+    if (zeros_batch_of_ != T.id_) {  // another tape's tangents may be past this one's spans
+      std::fill(tf_.begin(), tf_.end(), 0.0);
+      zeros_batch_of_ = T.id_;
+    }
   }
   const Op* op = T.op_.data();
   const int* A = T.a_.data();
@@ -504,15 +448,17 @@ void TapeEval::forward_batch(const Tape& T, const double* Z, int count) {
   double* v = vf_.data();
   double* d1 = d1f_.data();
   double* t = tf_.data();
+  // operands' rows, taken only where the node has them (a unary node's b is no node)
   const auto vrow = [&](double* base, int node) { return base + S * static_cast<std::size_t>(node); };
   const auto trow = [&](int node, int l) { return t + S * (static_cast<std::size_t>(kL) * node + l); };
   for (int k = 0; k < n; ++k) {
     double* __restrict vk = vrow(v, k);
-    const int L = span[k];
+    const int L = kTangents ? span[k] : 0;
     switch (op[k]) {
       case Op::Input:
         std::copy_n(Z + P * static_cast<std::size_t>(A[k]), P, vk);
-        if (T.lane_of_node_[k] >= 0) std::fill_n(trow(k, T.lane_of_node_[k]), P, 1.0);  // the others hold zeros
+        if (kTangents && T.lane_of_node_[k] >= 0)
+          std::fill_n(trow(k, T.lane_of_node_[k]), P, 1.0);  // the others hold zeros
         break;
       case Op::Const: std::fill_n(vk, P, C[k]); break;
       case Op::Add:
@@ -555,7 +501,8 @@ void TapeEval::forward_batch(const Tape& T, const double* Z, int count) {
         }
         break;
       }
-      default: {  // unary: f0 = f(a), f1 = f'(a), as forward() computes them
+      default: {  // unary: f0 = f(a), f1 = f'(a), as forward() computes them; sin's d1 (cos) and cos's (-sin)
+                  // serve their CosOfSin / SinOfCos partners
         const double* va = vrow(v, A[k]);
         double* __restrict dk = vrow(d1, k);
         const Op o = op[k];

@@ -107,23 +107,24 @@ class TapeEval {
   void values(const Tape& tape, const double* z);
   /// Values only at `count` points at once, the same operations per point as values() (the same values to the
   /// bit): input i of point p at Z[i * count + p], output o of point p written to out[o * count + p]. One pass
-  /// per node over the points, so the node's dispatch is paid once per batch and its loop vectorizes.
+  /// per node over a chunk of kBatchChunk points, so the node's dispatch is paid once per chunk and its loop
+  /// vectorizes.
   void values_batch(const Tape& tape, const double* Z, int count, double* out);
-  /// A batch size whose values (a tape of ~250 nodes) stay in the first-level cache: callers split longer
-  /// batches into chunks of this many points.
+  /// A batch size whose values (a tape of ~250 nodes) stay in the first-level cache.
   static constexpr int kBatchChunk = 16;
   /// Values and tangents at `count` <= kBatchChunk points at once (Z as in values_batch()), the same operations
   /// per point as forward(): read them with batch_value() and batch_jacobian() (the Hessian needs forward()).
   void forward_batch(const Tape& tape, const double* Z, int count);
-  double batch_value(int o, int p) const { return vf_[kBatchChunk * tape_->out_[o] + p]; }
+  double batch_value(int o, int p) const { return vf_[kBatchChunk * batch_tape_->out_[o] + p]; }
   /// J = df/dz at point p of the last forward_batch(), as jacobian() gives it after forward().
   template <class Mat>
   void batch_jacobian(int p, Mat& J) const {
+    const Tape& T = *batch_tape_;
     J.setZero();
-    for (const Tape::Entry& c : tape_->const_jac_) J(c.row, c.col) = c.value;
-    for (int o = 0; o < tape_->num_outputs(); ++o)
-      for (int l = 0; l < tape_->num_lanes(); ++l)
-        J(o, tape_->lane_input_[l]) = tf_[(static_cast<std::size_t>(kL) * tape_->out_[o] + l) * kBatchChunk + p];
+    for (const Tape::Entry& c : T.const_jac_) J(c.row, c.col) = c.value;
+    for (int o = 0; o < T.num_outputs(); ++o)
+      for (int l = 0; l < T.num_lanes(); ++l)
+        J(o, T.lane_input_[l]) = tf_[(static_cast<std::size_t>(kL) * T.out_[o] + l) * kBatchChunk + p];
   }
   double value(int o) const { return v_[tape_->out_[o]]; }
   /// J = df/dz (num_outputs() x num_inputs()) at the last forward() point.
@@ -157,10 +158,13 @@ class TapeEval {
   const Tape* tape_ = nullptr;
   std::uint64_t zeros_of_ = 0;  // the tape whose lanes past each node's span t_ holds as zeros (0: none)
   std::vector<double> v_, t_, d1_, d2_, ab_;  // values, tangents, f' and f'' of unary nodes, adjoints
-  std::vector<double> vb_, d1b_;  // values_batch(): values and d1 per node and point
-  // forward_batch(): values, d1 and tangents (node, lane, point) at the stride kBatchChunk; the lanes past a
-  // node's span hold zeros for the tape zeros_batch_of_ (0: none)
-  std::vector<double> vf_, d1f_, tf_;
+  // The batch sweeps (values_batch, forward_batch): the tape, values, d1 and tangents (node, lane, point) at the
+  // stride kBatchChunk, and values_batch's chunk of inputs. The lanes past a node's span hold zeros for the tape
+  // zeros_batch_of_ (0: none). Apart from forward()'s state, which jacobian() and lane_hessian() read.
+  template <bool kTangents>
+  void sweep_batch(const Tape& tape, const double* Z, int count);
+  const Tape* batch_tape_ = nullptr;
+  std::vector<double> vf_, d1f_, tf_, zb_;
   std::uint64_t zeros_batch_of_ = 0;
 };
 

@@ -280,41 +280,39 @@ struct MultipleShootingNlp::Impl {
     balance_jobs.clear();
   }
 
-  // The flows' and sub-points' Jacobians (with their values) that jacobian_values() reads from the caches.
-  void fill_jacobian_caches(Integrator& integrator) {
+  // Queues the flows Phi_i and the sub-points s_ij (ordered by j, so that the intervals of one delta share
+  // tau_ij) whose caches miss their values or, with_jacobians, their Jacobians (then with their values).
+  void queue_flows(bool with_jacobians) {
     const int N = static_cast<int>(cache.size());
     int P = 0;
     for (int i = 0; i < N; ++i) {
       IntervalCache& ic = cache[i];
-      if (!ic.jac_ok) flow_jobs.push_back({i, stage[i].delta, &ic.phi, &ic.phi_ok, &ic.jac, &ic.jac_ok});
+      if (with_jacobians ? !ic.jac_ok : !ic.phi_ok)
+        flow_jobs.push_back({i, stage[i].delta, &ic.phi, &ic.phi_ok, with_jacobians ? &ic.jac : nullptr,
+                             with_jacobians ? &ic.jac_ok : nullptr});
       P = std::max(P, stage[i].subpoints);
     }
     for (int j = 1; j <= P; ++j)
       for (int i = 0; i < N; ++i) {
         if (j > stage[i].subpoints) continue;
         SubPointCache& sc = cache[i].sub[j - 1];
-        if (!sc.jac_ok) flow_jobs.push_back({i, tau(i, j), &sc.s, &sc.s_ok, &sc.jac, &sc.jac_ok});
+        if (with_jacobians ? !sc.jac_ok : !sc.s_ok)
+          flow_jobs.push_back({i, tau(i, j), &sc.s, &sc.s_ok, with_jacobians ? &sc.jac : nullptr,
+                               with_jacobians ? &sc.jac_ok : nullptr});
       }
+  }
+
+  // The flows' and sub-points' Jacobians (with their values) that jacobian_values() reads from the caches.
+  void fill_jacobian_caches(Integrator& integrator) {
+    queue_flows(true);
     run_flow_jobs(integrator);
   }
 
-  // Everything constraints() reads from the caches: the flows Phi_i, then the sub-points s_ij (ordered by j,
-  // so that the intervals of one delta share tau_ij), then the balance rows at the knots, the interval ends
-  // and the sub-points.
+  // Everything constraints() reads from the caches: the flows and sub-points, then the balance rows at the
+  // knots, the interval ends and the sub-points.
   void fill_value_caches(Integrator& integrator, const RobotParams& p) {
     const int N = static_cast<int>(cache.size());
-    int P = 0;
-    for (int i = 0; i < N; ++i) {
-      IntervalCache& ic = cache[i];
-      if (!ic.phi_ok) flow_jobs.push_back({i, stage[i].delta, &ic.phi, &ic.phi_ok});
-      P = std::max(P, stage[i].subpoints);
-    }
-    for (int j = 1; j <= P; ++j)
-      for (int i = 0; i < N; ++i) {
-        if (j > stage[i].subpoints) continue;
-        SubPointCache& sc = cache[i].sub[j - 1];
-        if (!sc.s_ok) flow_jobs.push_back({i, tau(i, j), &sc.s, &sc.s_ok});
-      }
+    queue_flows(false);
     run_flow_jobs(integrator);
     for (int i = 0; i < N; ++i) {
       IntervalCache& ic = cache[i];
