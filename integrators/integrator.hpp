@@ -59,6 +59,13 @@ class Integrator {
   virtual void step_hessian(const ContinuousDynamics& f, const Vec6& x, const Vec3& u, double delta,
                             const Vec6& mu, Mat9& H) = 0;
 
+  /// H[p] = second derivative of mu[p]^T Phi(x[p], u[p]) in z (9x9) for p < count: `count` step_hessian()s, to
+  /// the bit (default: one by one).
+  virtual void step_hessians(const ContinuousDynamics& f, int count, const Vec6* x, const Vec3* u, double delta,
+                             const Vec6* mu, Mat9* H) {
+    for (int p = 0; p < count; ++p) step_hessian(f, x[p], u[p], delta, mu[p], H[p]);
+  }
+
   const IntegratorStats& stats() const { return stats_; }
   void reset_stats() { stats_ = IntegratorStats{}; }
 

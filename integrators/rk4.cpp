@@ -115,48 +115,118 @@ void Rk4Integrator::step_values(const ContinuousDynamics& f, int count, const Ve
   stats_.rhs_evals += 4L * substeps_ * count;
 }
 
+void Rk4Integrator::batch_forward(const Tape& tape, double h, int B, const Vec3* u, bool keep) {
+  constexpr int kChunk = TapeEval::kBatchChunk;
+  Mat9 dY;
+  Mat69 F;
+  for (int p = 0; p < B; ++p) {
+    Xb_[p].setZero();
+    Xb_[p].leftCols<6>().setIdentity();
+  }
+  for (int sub = 0; sub < substeps_; ++sub) {
+    for (int s = 0; s < 4; ++s) {
+      const int e = 4 * sub + s;
+      batch_stage_arguments(s, h, B, u);
+      TapeEval& ev = eval_[keep && eval_.size() > 1 ? e : 0];
+      if (keep && eval_.size() == 1) std::copy_n(Zb_.data(), kNz * B, Zs_.data() + static_cast<std::size_t>(e) * kNz * kChunk);
+      ev.forward_batch(tape, Zb_.data(), B);
+      for (int p = 0; p < B; ++p) {
+        Mat9& dYp = keep ? dYb_[e * kChunk + p] : dY;
+        Mat69& Fp = keep ? Fb_[e * kChunk + p] : F;
+        for (int i = 0; i < kNx; ++i) Kb_[s][i * B + p] = ev.batch_value(i, p);
+        stage_argument_jacobian(s, h, Xb_[p], s > 0 ? &KJb_[s - 1][p] : nullptr, dYp);
+        ev.batch_jacobian(p, Fp);
+        stage_jacobian(tape, Fp, dYp, KJb_[s][p]);
+      }
+    }
+    for (int s = 0; s < 4; ++s) {
+      const double bh = kB[s] * h;
+      for (int p = 0; p < B; ++p) {
+        for (int i = 0; i < kNx; ++i) xb_[p](i) += bh * Kb_[s][i * B + p];
+        Xb_[p] += bh * KJb_[s][p];
+      }
+    }
+  }
+}
+
 void Rk4Integrator::step_jacobians(const ContinuousDynamics& f, int count, const Vec6* x, const Vec3* u,
                                    double delta, Vec6* x_next, Mat69* jac) {
   if (derivatives_ != Rk4Derivatives::tape || !f.tape()) {
     Integrator::step_jacobians(f, count, x, u, delta, x_next, jac);
     return;
   }
-  const Tape& tape = *f.tape();
   constexpr int kChunk = TapeEval::kBatchChunk;
-  const double h = delta / substeps_;
   batch_workspace();
-  TapeEval& ev = eval_[0];
-  Mat9 dY;
-  Mat69 F;
   for (int p0 = 0; p0 < count; p0 += kChunk) {
     const int B = std::min(kChunk, count - p0);
-    for (int p = 0; p < B; ++p) {
-      xb_[p] = x[p0 + p];
-      Xb_[p].setZero();
-      Xb_[p].leftCols<6>().setIdentity();
-    }
-    for (int sub = 0; sub < substeps_; ++sub) {
-      for (int s = 0; s < 4; ++s) {
-        batch_stage_arguments(s, h, B, u + p0);
-        ev.forward_batch(tape, Zb_.data(), B);
-        for (int p = 0; p < B; ++p) {
-          for (int i = 0; i < kNx; ++i) Kb_[s][i * B + p] = ev.batch_value(i, p);
-          stage_argument_jacobian(s, h, Xb_[p], s > 0 ? &KJb_[s - 1][p] : nullptr, dY);
-          ev.batch_jacobian(p, F);
-          stage_jacobian(tape, F, dY, KJb_[s][p]);
-        }
-      }
-      for (int s = 0; s < 4; ++s) {
-        const double bh = kB[s] * h;
-        for (int p = 0; p < B; ++p) {
-          for (int i = 0; i < kNx; ++i) xb_[p](i) += bh * Kb_[s][i * B + p];
-          Xb_[p] += bh * KJb_[s][p];
-        }
-      }
-    }
+    for (int p = 0; p < B; ++p) xb_[p] = x[p0 + p];
+    batch_forward(*f.tape(), delta / substeps_, B, u + p0, false);
     for (int p = 0; p < B; ++p) {
       x_next[p0 + p] = xb_[p];
       jac[p0 + p] = Xb_[p];
+    }
+  }
+  stats_.sens_evals += count;
+}
+
+void Rk4Integrator::step_hessians(const ContinuousDynamics& f, int count, const Vec6* x, const Vec3* u, double delta,
+                                  const Vec6* mu, Mat9* H) {
+  if (derivatives_ != Rk4Derivatives::tape || !f.tape()) {
+    Integrator::step_hessians(f, count, x, u, delta, mu, H);
+    return;
+  }
+  const Tape& tape = *f.tape();
+  constexpr int kChunk = TapeEval::kBatchChunk;
+  constexpr int kL = Tape::kMaxLanes;
+  const int E = 4 * substeps_, L = tape.num_lanes();
+  const double h = delta / substeps_;
+  batch_workspace();
+  Fb_.resize(static_cast<std::size_t>(E) * kChunk);
+  dYb_.resize(static_cast<std::size_t>(E) * kChunk);
+  if (eval_.size() == 1) Zs_.resize(static_cast<std::size_t>(E) * kNz * kChunk);
+  ab_.resize(kNx * kChunk);
+  Wb_.resize(kL * kL * kChunk);
+  Vec6 a[4][kChunk], xbar[kChunk], xstart[kChunk];
+  Eigen::Matrix<double, kL, kNz> P = Eigen::Matrix<double, kL, kNz>::Zero(), WP;
+  for (int p0 = 0; p0 < count; p0 += kChunk) {
+    const int B = std::min(kChunk, count - p0);
+    for (int p = 0; p < B; ++p) xb_[p] = x[p0 + p];
+    batch_forward(tape, h, B, u + p0, true);
+    // step_hessian()'s reverse sweep, each stage's lane Hessians for the chunk's B steps at once
+    for (int p = 0; p < B; ++p) {
+      xbar[p] = mu[p0 + p];
+      H[p0 + p].setZero();
+    }
+    for (int sub = substeps_ - 1; sub >= 0; --sub) {
+      for (int p = 0; p < B; ++p) {
+        for (int s = 0; s < 4; ++s) a[s][p] = (kB[s] * h) * xbar[p];
+        xstart[p] = xbar[p];
+      }
+      for (int s = 3; s >= 0; --s) {
+        const int e = 4 * sub + s;
+        for (int p = 0; p < B; ++p) {
+          const Vec6 ybar = Fb_[e * kChunk + p].leftCols<6>().transpose() * a[s][p];
+          xstart[p] += ybar;
+          if (s > 0) a[s - 1][p] += (kC[s] * h) * ybar;
+          for (int o = 0; o < kNx; ++o) ab_[o * B + p] = a[s][p](o);
+        }
+        TapeEval& ev = eval_[eval_.size() > 1 ? e : 0];
+        if (eval_.size() == 1) ev.forward_batch(tape, Zs_.data() + static_cast<std::size_t>(e) * kNz * kChunk, B);
+        ev.lane_hessian_batch(ab_.data(), Wb_.data());
+        for (int p = 0; p < B; ++p) {
+          const Eigen::Map<const Eigen::Matrix<double, kL, kL, Eigen::RowMajor>> W(Wb_.data() + p * kL * kL);
+          Mat9& Hp = H[p0 + p];
+          if (e == 0) {  // Y_0 = z: P selects the lanes
+            for (int r = 0; r < L; ++r)
+              for (int q = 0; q < L; ++q) Hp(tape.lane_input(r), tape.lane_input(q)) += W(r, q);
+            continue;
+          }
+          for (int r = 0; r < L; ++r) P.row(r) = dYb_[e * kChunk + p].row(tape.lane_input(r));
+          WP.noalias() = W.lazyProduct(P);
+          Hp.noalias() += P.transpose().lazyProduct(WP);
+        }
+      }
+      for (int p = 0; p < B; ++p) xbar[p] = xstart[p];
     }
   }
   stats_.sens_evals += count;

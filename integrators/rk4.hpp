@@ -58,6 +58,11 @@ class Rk4Integrator final : public Integrator {
   /// the chain through the stages per step as in step(): the same values and Jacobians to the bit.
   void step_jacobians(const ContinuousDynamics& f, int count, const Vec6* x, const Vec3* u, double delta,
                       Vec6* x_next, Mat69* jac) override;
+  /// On f's tape: step_jacobians()'s forward pass, keeping each stage's sweep, then the reverse over the stages
+  /// with each stage's weighted Hessian of a chunk of steps in one pass (TapeEval::lane_hessian_batch): the
+  /// operations per step of step_hessian(), so the same Hessians to the bit.
+  void step_hessians(const ContinuousDynamics& f, int count, const Vec6* x, const Vec3* u, double delta,
+                     const Vec6* mu, Mat9* H) override;
   int substeps() const { return substeps_; }
   Rk4Derivatives derivatives() const { return derivatives_; }
 
@@ -75,9 +80,18 @@ class Rk4Integrator final : public Integrator {
   std::vector<double> Zb_, Kb_[4];
   std::vector<Vec6> xb_;
   std::vector<Mat69> Xb_, KJb_[4];  // step_jacobians(): d x_c / dz and dk_s / dz per step of a chunk
+  // step_hessians(): per stage e of a chunk's steps, df/dY and dY_e/dz (index e * kBatchChunk + p), the stage
+  // arguments (where the stage's sweep is not kept, to sweep it again), the weights and the lane Hessians
+  std::vector<Mat69> Fb_;
+  std::vector<Mat9> dYb_;
+  std::vector<double> Zs_, ab_, Wb_;
   void batch_workspace();  // the batch arrays sized for a chunk of TapeEval::kBatchChunk steps
   // Zb_ = the stage-s arguments (x_c + c_s h k_{s-1}, u) of the chunk's B steps (u: the chunk's inputs)
   void batch_stage_arguments(int s, double h, int B, const Vec3* u);
+  // The forward pass of a chunk of B steps from xb_ (their starts; u: their inputs), as tape_forward() for one
+  // step: xb_ and Xb_ end as the steps' values and Jacobians. keep: each stage's sweep stays in eval_[e] (or its
+  // arguments in Zs_ where eval_ keeps one), its df/dY and dY/dz in Fb_ and dYb_, for step_hessians().
+  void batch_forward(const Tape& tape, double h, int B, const Vec3* u, bool keep);
   // The step's value on the tape (the same operations as tape_forward's).
   void tape_value(const Tape& tape, const Vec6& x, const Vec3& u, double delta, Vec6& x_next);
   // The forward sweep of the tape method: x_next and, if jac, dPhi/dz.

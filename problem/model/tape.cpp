@@ -416,6 +416,7 @@ void TapeEval::forward_batch(const Tape& T, const double* Z, int count) {
     throw std::invalid_argument("TapeEval::forward_batch: count must be in [1, " + std::to_string(kBatchChunk) +
                                 "] (got " + std::to_string(count) + ")");
   sweep_batch<true>(T, Z, count);
+  batch_count_ = count;
 }
 
 // Values (and, with kTangents, tangents) of count <= kBatchChunk points, node by node: the operations per
@@ -533,13 +534,7 @@ void TapeEval::sweep_batch(const Tape& T, const double* Z, int count) {
 
 void TapeEval::lane_hessian(const double* w, double* W) {
   const Tape& T = *tape_;
-  const int n = T.num_nodes();
-  const Op* op = T.op_.data();
-  const int* A = T.a_.data();
-  const int* B = T.b_.data();
-  const double* C = T.c_.data();
-  const std::uint8_t* lanes = T.lanes_.data();
-  const std::uint8_t* span = T.span_.data();
+  const auto [n, op, A, B, C, lanes, span] = T.program();
   const double* v = v_.data();
   const double* t = t_.data();
   double* ab = ab_.data();
@@ -599,6 +594,101 @@ void TapeEval::lane_hessian(const double* w, double* W) {
   for (int l = 0; l < kL * kL; ++l) W[l] = 0.0;
   for (int r = 0; r < L; ++r)
     for (int c = 0; c <= r; ++c) W[kL * r + c] = W[kL * c + r] = M[kL * r + c] + M[kL * c + r];
+}
+
+void TapeEval::lane_hessian_batch(const double* w, double* W) {
+  // lane_hessian()'s reverse sweep with every quantity a row over the points (stride kBatchChunk). Where
+  // lane_hessian() skips a second-order term because its factor s is zero, the point adds s x y = +-0.0 instead
+  // (finite tangents), which leaves its sum as it is to the bit: a sum that starts at +0.0 is never -0.0. So
+  // every point's sums are those of lane_hessian(), and the loops over the points have no branch.
+  constexpr std::size_t S = kBatchChunk;
+  const Tape& T = *batch_tape_;
+  const auto [n, op, A, B, C, lanes, span] = T.program();
+  const std::size_t P = static_cast<std::size_t>(batch_count_);
+  abf_.assign(S * n, 0.0);
+  mf_.assign(S * kL * kL, 0.0);
+  const double* v = vf_.data();
+  const double* d1 = d1f_.data();
+  const double* t = tf_.data();
+  double* ab = abf_.data();
+  double* M = mf_.data();
+  const auto row = [&](const double* base, int node) { return base + S * static_cast<std::size_t>(node); };
+  const auto trow = [&](int node, int l) { return t + S * (static_cast<std::size_t>(kL) * node + l); };
+  for (int o = 0; o < T.num_outputs(); ++o) {
+    double* ao = ab + S * static_cast<std::size_t>(T.out_[o]);
+    for (std::size_t p = 0; p < P; ++p) ao[p] += w[o * P + p];
+  }
+  // M(r, l) += s x_r y_l (lane_hessian's add_outer, there only where s != 0)
+  const auto add_outer = [&](const double* s, int row_node, int col_node) {
+    const int Sc = span[col_node] == 2 ? 2 : span[col_node] == 4 ? 4 : kL;  // add_outer's three loop lengths
+    for (unsigned m = lanes[row_node]; m != 0; m &= m - 1) {
+      const int r = __builtin_ctz(m);
+      const double* x = trow(row_node, r);
+      double sr[S];
+      for (std::size_t p = 0; p < P; ++p) sr[p] = s[p] * x[p];
+      for (int l = 0; l < Sc; ++l) {
+        double* __restrict Mrl = M + S * (static_cast<std::size_t>(kL) * r + l);
+        const double* y = trow(col_node, l);
+        for (std::size_t p = 0; p < P; ++p) Mrl[p] += sr[p] * y[p];
+      }
+    }
+  };
+  double h[S];
+  for (int k = n - 1; k >= 0; --k) {
+    const double* g = row(ab, k);
+    const int a = A[k], b = B[k];
+    switch (op[k]) {
+      case Op::Input:
+      case Op::Const: break;
+      case Op::Add:
+      case Op::Sub: {
+        double *aa = ab + S * a, *abb = ab + S * b;
+        const bool add = op[k] == Op::Add;
+        for (std::size_t p = 0; p < P; ++p) aa[p] += g[p];
+        for (std::size_t p = 0; p < P; ++p) abb[p] = add ? abb[p] + g[p] : abb[p] - g[p];
+        break;
+      }
+      case Op::AddC: {
+        double* aa = ab + S * a;
+        for (std::size_t p = 0; p < P; ++p) aa[p] += g[p];
+        break;
+      }
+      case Op::MulC: {
+        double* aa = ab + S * a;
+        const double c = C[k];
+        for (std::size_t p = 0; p < P; ++p) aa[p] += c * g[p];
+        break;
+      }
+      case Op::Mul: {
+        double *aa = ab + S * a, *abb = ab + S * b;
+        const double *va = row(v, a), *vb = row(v, b);
+        for (std::size_t p = 0; p < P; ++p) aa[p] += g[p] * vb[p];
+        for (std::size_t p = 0; p < P; ++p) abb[p] += g[p] * va[p];
+        add_outer(g, a, b);
+        break;
+      }
+      default: {  // f(a): f'' from the forward sweep's f0 = v_k, f1 = d1_k and x = v_a, as forward() computes it
+        double* aa = ab + S * a;
+        const double *vk = row(v, k), *dk = row(d1, k), *va = row(v, a);
+        const Op o = op[k];
+        for (std::size_t p = 0; p < P; ++p) {
+          aa[p] += g[p] * dk[p];
+          const double f2 = o == Op::Sqrt ? -0.25 / (vk[p] * va[p]) : o == Op::Recip ? -2.0 * dk[p] * vk[p] : -vk[p];
+          h[p] = 0.5 * g[p] * f2;
+        }
+        add_outer(h, a, a);
+        break;
+      }
+    }
+  }
+  const int L = T.num_lanes();
+  for (std::size_t p = 0; p < P; ++p) {
+    double* Wp = W + p * kL * kL;
+    for (int l = 0; l < kL * kL; ++l) Wp[l] = 0.0;
+    for (int r = 0; r < L; ++r)
+      for (int c = 0; c <= r; ++c)
+        Wp[kL * r + c] = Wp[kL * c + r] = M[S * (kL * r + c) + p] + M[S * (kL * c + r) + p];
+  }
 }
 
 }  // namespace tb

@@ -95,6 +95,17 @@ class Tape {
     double value;
   };
   std::vector<Entry> const_jac_;  // the Jacobian's nonzero entries in the linear inputs' columns
+  // The program's arrays for the evaluation loops: auto [n, op, a, b, c, lanes, span] = tape.program().
+  struct Program {
+    int n;
+    const Op* op;
+    const int *a, *b;
+    const double* c;
+    const std::uint8_t *lanes, *span;
+  };
+  Program program() const {
+    return {num_nodes(), op_.data(), a_.data(), b_.data(), c_.data(), lanes_.data(), span_.data()};
+  }
 };
 
 /// Evaluation workspace (grown to the largest tape seen, then reused without allocating; not thread safe).
@@ -115,6 +126,10 @@ class TapeEval {
   /// Values and tangents at `count` <= kBatchChunk points at once (Z as in values_batch()), the same operations
   /// per point as forward(): read them with batch_value() and batch_jacobian() (the Hessian needs forward()).
   void forward_batch(const Tape& tape, const double* Z, int count);
+  /// W_p = Hessian of w_p^T f in the lanes at each point p of the last forward_batch(), as lane_hessian() gives it
+  /// after forward() (the same operations per point, so the same values): weight o of point p at w[o * count + p],
+  /// W_p at W + p * Tape::kMaxLanes^2 (row-major, stride Tape::kMaxLanes). One reverse pass per node for all the points.
+  void lane_hessian_batch(const double* w, double* W);
   double batch_value(int o, int p) const { return vf_[kBatchChunk * batch_tape_->out_[o] + p]; }
   /// J = df/dz at point p of the last forward_batch(), as jacobian() gives it after forward().
   template <class Mat>
@@ -165,6 +180,8 @@ class TapeEval {
   void sweep_batch(const Tape& tape, const double* Z, int count);
   const Tape* batch_tape_ = nullptr;
   std::vector<double> vf_, d1f_, tf_, zb_;
+  std::vector<double> abf_, mf_;  // lane_hessian_batch(): adjoints (node, point) and the half sums (lane, lane, point)
+  int batch_count_ = 0;           // the points of the last forward_batch()
   std::uint64_t zeros_batch_of_ = 0;
 };
 

@@ -150,22 +150,12 @@ struct MultipleShootingNlp::Impl {
     b << balance_eval.value(0), balance_eval.value(1);
     balance_eval.jacobian(db);
   }
-  // H += l^T b''(z).
-  void add_balance_hessian(const RobotParams& p, bool loaded_model, const Vec9& z, const Vec2& l, Mat9& H) {
-    if (reference_derivatives) return add_balance_hessian_ad(p, loaded_model, z, l, H);
-    balance_eval.forward(loaded_model ? balance_loaded : balance_unloaded, z.data());
-    balance_eval.add_hessian(l.data(), 1.0, H);
-  }
   // The second derivative in z of l^T b(s(z), u) at a point s of the interval's flow is
-  // (db/ds^T l)^T s'' + J^T (l^T b'') J with J = d(s, u)/dz = [ds/dz; 0 I]. This adds the second term to H;
-  // the first is the integrator's step_hessian with the weights db/ds^T l, which the caller combines with
-  // whatever else weighs the same flow (the box rows of a sub-point, the defect of the interval's end).
-  void add_flow_balance_curvature(const RobotParams& p, bool loaded_model, const Vec6& s, const Mat69& sjac,
-                                  const Vec3& u, const Vec2& l, Mat9& H) {
-    Mat9 Hb = Mat9::Zero();
-    Vec9 zs;
-    zs << s, u;
-    add_balance_hessian(p, loaded_model, zs, l, Hb);
+  // (db/ds^T l)^T s'' + J^T (l^T b'') J with J = d(s, u)/dz = [ds/dz; 0 I]. This adds the second term to H,
+  // given Hb = l^T b'' at (s, u); the first is the flow's Hessian with the weights db/ds^T l, which
+  // hessian_values() combines with whatever else weighs the same flow (the box rows of a sub-point, the defect
+  // of the interval's end).
+  static void add_flow_balance_curvature(const Mat69& sjac, const Mat9& Hb, Mat9& H) {
     Mat9 J = Mat9::Zero();
     J.topRows<6>() = sjac;
     J.bottomRightCorner<3, 3>().setIdentity();
@@ -278,6 +268,107 @@ struct MultipleShootingNlp::Impl {
       a = e;
     }
     balance_jobs.clear();
+  }
+
+  // The Hessian's parts of interval i that hessian_values() evaluates in batches before it sums them in z_i's
+  // block (in the order of the terms there): mu^T Phi_i'' with the defect's and end rows' weights, l^T b'' at the
+  // knot and at the end, and per sub-point j its flow's mu^T s_ij'' and l^T b'' at (s_ij, u_i). A flag says the
+  // part is there (its weights not all zero).
+  struct IntervalHessian {
+    Mat9 flow, balance, end_balance;
+    bool has_flow = false, has_balance = false, has_end_balance = false;
+    std::vector<Mat9> sub_flow, sub_balance;
+    std::vector<char> has_sub_flow, has_sub_balance;
+  };
+  std::vector<IntervalHessian> hess_parts;
+  struct FlowHessianJob {
+    int i;
+    double delta;
+    Vec9 z;     // z_i (the cache is keyed only for intervals with end rows or sub-points)
+    Vec6 mu;
+    Mat9* out;  // mu^T d^2 Phi(z_i; delta) / dz^2
+  };
+  struct BalanceHessianJob {
+    int i;      // the model's interval
+    Vec9 z;
+    Vec2 l;
+    Mat9* out;  // l^T b''(z)
+  };
+  std::vector<FlowHessianJob> flow_hessian_jobs;
+  std::vector<BalanceHessianJob> balance_hessian_jobs;
+  std::vector<Vec6> batch_mu;
+  std::vector<Mat9> batch_hess;
+  std::vector<double> batch_w, batch_W;
+
+  // The flow Hessians in runs of one model and delta (Integrator::step_hessians: to the bit those of step_hessian).
+  void run_flow_hessian_jobs(Integrator& integrator) {
+    std::stable_sort(flow_hessian_jobs.begin(), flow_hessian_jobs.end(),
+                     [&](const FlowHessianJob& a, const FlowHessianJob& b) {
+                       if (model[a.i] != model[b.i]) return model[a.i]->loaded() && !model[b.i]->loaded();
+                       return a.delta < b.delta;
+                     });
+    for (std::size_t a = 0; a < flow_hessian_jobs.size();) {
+      const FlowHessianJob& j0 = flow_hessian_jobs[a];
+      std::size_t e = a;
+      while (e < flow_hessian_jobs.size() && model[flow_hessian_jobs[e].i] == model[j0.i] &&
+             flow_hessian_jobs[e].delta == j0.delta)
+        ++e;
+      const int count = static_cast<int>(e - a);
+      batch_x.resize(count);
+      batch_u.resize(count);
+      batch_mu.resize(count);
+      batch_hess.resize(count);
+      for (int q = 0; q < count; ++q) {
+        const FlowHessianJob& j = flow_hessian_jobs[a + q];
+        batch_x[q] = j.z.head<6>();
+        batch_u[q] = j.z.tail<3>();
+        batch_mu[q] = j.mu;
+      }
+      integrator.step_hessians(*model[j0.i], count, batch_x.data(), batch_u.data(), j0.delta, batch_mu.data(),
+                               batch_hess.data());
+      for (int q = 0; q < count; ++q) *flow_hessian_jobs[a + q].out = batch_hess[q];
+      a = e;
+    }
+    flow_hessian_jobs.clear();
+  }
+
+  // The balance Hessians in chunks of one model (TapeEval::lane_hessian_batch: to the bit those of add_hessian).
+  void run_balance_hessian_jobs(const RobotParams& p) {
+    constexpr int kChunk = TapeEval::kBatchChunk, kL = Tape::kMaxLanes;
+    for (std::size_t a = 0; a < balance_hessian_jobs.size();) {
+      const bool lm = model[balance_hessian_jobs[a].i]->loaded();
+      std::size_t e = a;
+      while (e < balance_hessian_jobs.size() && e - a < kChunk && model[balance_hessian_jobs[e].i]->loaded() == lm) ++e;
+      const int count = static_cast<int>(e - a);
+      for (int q = 0; q < count; ++q) balance_hessian_jobs[a + q].out->setZero();
+      if (reference_derivatives) {
+        for (int q = 0; q < count; ++q) {
+          const BalanceHessianJob& j = balance_hessian_jobs[a + q];
+          add_balance_hessian_ad(p, lm, j.z, j.l, *j.out);
+        }
+      } else {
+        const Tape& tape = lm ? balance_loaded : balance_unloaded;
+        double Z[kNz * kChunk];
+        batch_w.resize(2 * count);
+        batch_W.resize(kL * kL * count);
+        for (int q = 0; q < count; ++q) {
+          const BalanceHessianJob& j = balance_hessian_jobs[a + q];
+          for (int r = 0; r < kNz; ++r) Z[r * count + q] = j.z(r);
+          for (int r = 0; r < 2; ++r) batch_w[r * count + q] = j.l(r);
+        }
+        balance_eval.forward_batch(tape, Z, count);
+        balance_eval.lane_hessian_batch(batch_w.data(), batch_W.data());
+        const int L = tape.num_lanes();
+        for (int q = 0; q < count; ++q) {  // as TapeEval::add_hessian scatters W (scale 1)
+          Mat9& H = *balance_hessian_jobs[a + q].out;
+          const double* W = batch_W.data() + q * kL * kL;
+          for (int r = 0; r < L; ++r)
+            for (int c = 0; c < L; ++c) H(tape.lane_input(r), tape.lane_input(c)) += 1.0 * W[kL * r + c];
+        }
+      }
+      a = e;
+    }
+    balance_hessian_jobs.clear();
   }
 
   // Queues the flows Phi_i and the sub-points s_ij (ordered by j, so that the intervals of one delta share
@@ -402,6 +493,14 @@ MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
 
   d.cache.resize(N_);
   for (int i = 0; i < N_; ++i) d.cache[i].sub.resize(d.stage[i].subpoints);
+  d.hess_parts.resize(N_);
+  for (int i = 0; i < N_; ++i) {
+    Impl::IntervalHessian& hp = d.hess_parts[i];
+    hp.sub_flow.resize(d.stage[i].subpoints);
+    hp.sub_balance.resize(d.stage[i].subpoints);
+    hp.has_sub_flow.resize(d.stage[i].subpoints);
+    hp.has_sub_balance.resize(d.stage[i].subpoints);
+  }
   invalidate_cache();  // NaN keys: never equal, so empty
 
   // ---- Jacobian pattern, row by row with ascending columns (CSR-friendly) ----
@@ -691,37 +790,52 @@ void MultipleShootingNlp::hessian_values(CVecRef w, double sigma, CVecRef lambda
     Hg = lg * hessian_of(g).topLeftCorner<6, 6>();
   }
 
-  int e = 0;
-  Mat9 H, Hphi;
+  // The second derivatives of the flows and balance rows, queued per interval and evaluated in batches, then
+  // summed into each z_i's block in a fixed order.
   for (int i = 0; i < N_; ++i) {
-    const int xi = x_index(i);
-    H.setZero();
-    H(0, 0) = sigma * d.rho2;
-    H.block<3, 3>(3, 3) = sigma * d.W2;
-    H.block<3, 3>(6, 6) = sigma * d.R2;
-    const Vec9 z = w.segment<9>(xi);
+    Impl::IntervalHessian& hp = d.hess_parts[i];
+    const Vec9 z = w.segment<9>(x_index(i));
     const bool end_rows = d.stage[i].balance_end;
     if (d.stage[i].subpoints > 0 || end_rows) d.cache[i].key(z);
     // Defect x_{i+1} - Phi_i: its second derivative is -Phi_i'' (x_{i+1} enters linearly). The end rows
     // l_e^T b(Phi_i(z), u_i) weigh the same flow with db/ds^T l_e (add_flow_balance_curvature): one
-    // step_hessian with the combined weights mu - db/ds^T l_e serves both.
+    // flow Hessian with the combined weights mu - db/ds^T l_e serves both.
     Vec6 mu = lambda.segment<6>(d.row_defect(i));
     const Vec2 le = end_rows ? Vec2(lambda.segment<2>(d.row_balance_end(i))) : Vec2::Zero();
-    if (!le.isZero(0.0)) {
+    hp.has_end_balance = !le.isZero(0.0);
+    if (hp.has_end_balance) {
       end_derivatives(i);
       const IntervalCache& ic = d.cache[i];
       mu.noalias() -= ic.bejac.leftCols<6>().transpose() * le;
-      d.add_flow_balance_curvature(p, d.model[i]->loaded(), ic.phi, ic.jac, z.tail<3>(), le, H);
+      Vec9 zs;
+      zs << ic.phi, z.tail<3>();
+      d.balance_hessian_jobs.push_back({i, zs, le, &hp.end_balance});
     }
-    if (!mu.isZero(0.0)) {
-      integrator_.step_hessian(*d.model[i], z.head<6>(), z.tail<3>(), d.stage[i].delta, mu, Hphi);
-      H -= Hphi;
+    hp.has_flow = !mu.isZero(0.0);
+    if (hp.has_flow) d.flow_hessian_jobs.push_back({i, d.stage[i].delta, z, mu, &hp.flow});
+    const Vec2 lb = d.stage[i].balance ? Vec2(lambda.segment<2>(d.row_balance(i))) : Vec2::Zero();
+    hp.has_balance = !lb.isZero(0.0);
+    if (hp.has_balance) d.balance_hessian_jobs.push_back({i, z, lb, &hp.balance});
+    for (int j = 1; j <= d.stage[i].subpoints; ++j) queue_subpoint_hessian(i, j, lambda);
+  }
+  d.run_flow_hessian_jobs(integrator_);
+  d.run_balance_hessian_jobs(p);
+
+  int e = 0;
+  Mat9 H;
+  for (int i = 0; i < N_; ++i) {
+    const Impl::IntervalHessian& hp = d.hess_parts[i];
+    H.setZero();
+    H(0, 0) = sigma * d.rho2;
+    H.block<3, 3>(3, 3) = sigma * d.W2;
+    H.block<3, 3>(6, 6) = sigma * d.R2;
+    if (hp.has_end_balance) Impl::add_flow_balance_curvature(d.cache[i].jac, hp.end_balance, H);
+    if (hp.has_flow) H -= hp.flow;
+    if (hp.has_balance) H += hp.balance;
+    for (int j = 0; j < d.stage[i].subpoints; ++j) {
+      if (hp.has_sub_flow[j]) H += hp.sub_flow[j];
+      if (hp.has_sub_balance[j]) Impl::add_flow_balance_curvature(d.cache[i].sub[j].jac, hp.sub_balance[j], H);
     }
-    if (d.stage[i].balance) {
-      const Vec2 lb = lambda.segment<2>(d.row_balance(i));
-      if (!lb.isZero(0.0)) d.add_balance_hessian(p, d.model[i]->loaded(), z, lb, H);
-    }
-    for (int j = 1; j <= d.stage[i].subpoints; ++j) add_subpoint_hessian(i, j, lambda, H);
     if (i == d.k) H.topLeftCorner<6, 6>() += Hg;
     for (int c = 0; c < 9; ++c)
       for (int r = c; r < 9; ++r) values(e++) = H(r, c);
@@ -752,11 +866,13 @@ void MultipleShootingNlp::subpoint_derivatives(int i, int j) {
   }
 }
 
-// Adds the second derivative of the sub-point rows' l^T [s_ij(z)_boxed; b(s_ij(z), u_i)] to H (9x9 in z_i):
-// with mu = l_box (scattered on the boxed components) + db/ds^T l_b, it is mu^T s'' (the integrator's
-// step_hessian over tau_j) + J^T (l_b^T b'') J, where J = d(s, u)/dz = [ds/dz; 0 I].
-void MultipleShootingNlp::add_subpoint_hessian(int i, int j, CVecRef lambda, Mat9& H) {
+// Queues the second derivative of the sub-point rows' l^T [s_ij(z)_boxed; b(s_ij(z), u_i)] in z_i: with
+// mu = l_box (scattered on the boxed components) + db/ds^T l_b, it is mu^T s'' (the flow's Hessian over tau_j)
+// + J^T (l_b^T b'') J, where J = d(s, u)/dz = [ds/dz; 0 I] (hessian_values() adds the chain).
+void MultipleShootingNlp::queue_subpoint_hessian(int i, int j, CVecRef lambda) {
   Impl& d = *impl_;
+  Impl::IntervalHessian& hp = d.hess_parts[i];
+  hp.has_sub_flow[j - 1] = hp.has_sub_balance[j - 1] = 0;
   const int r0 = d.row_subpoint(i, j);
   const int nb = static_cast<int>(d.boxed.size());
   const bool bal = d.stage[i].balance;
@@ -769,12 +885,15 @@ void MultipleShootingNlp::add_subpoint_hessian(int i, int j, CVecRef lambda, Mat
   const Vec9& z = d.cache[i].z;
   if (bal) mu += sc.bjac.leftCols<6>().transpose() * lb;
   if (!mu.isZero(0.0)) {
-    Mat9 Hs;
-    integrator_.step_hessian(*d.model[i], z.head<6>(), z.tail<3>(), d.tau(i, j), mu, Hs);
-    H += Hs;
+    hp.has_sub_flow[j - 1] = 1;
+    d.flow_hessian_jobs.push_back({i, d.tau(i, j), z, mu, &hp.sub_flow[j - 1]});
   }
-  if (!lb.isZero(0.0))
-    d.add_flow_balance_curvature(spec_.robot, d.model[i]->loaded(), sc.s, sc.jac, z.tail<3>(), lb, H);
+  if (!lb.isZero(0.0)) {
+    hp.has_sub_balance[j - 1] = 1;
+    Vec9 zs;
+    zs << sc.s, z.tail<3>();
+    d.balance_hessian_jobs.push_back({i, zs, lb, &hp.sub_balance[j - 1]});
+  }
 }
 
 // Phi_i and dPhi_i/dz_i for the cached z_i (key() called): the defect's integration, which the end rows share.

@@ -103,8 +103,8 @@ class MultipleShootingNlp final : public Nlp {
 
   // Sub-point j of interval i (interval i's cache keyed at w): fills s_ij, ds_ij/dz_i and db/d(s, u).
   void subpoint_derivatives(int i, int j);
-  // H += second derivative of lambda^T (interval i's sub-point j rows) in z_i.
-  void add_subpoint_hessian(int i, int j, CVecRef lambda, Mat9& H);
+  // Queues the second derivatives of lambda^T (interval i's sub-point j rows) in z_i (hessian_values()).
+  void queue_subpoint_hessian(int i, int j, CVecRef lambda);
   // Interval i's flow (its cache keyed at w): fills Phi_i and dPhi_i/dz_i.
   void flow_derivatives(int i);
   // Interval i's end rows (its cache keyed at w): fills Phi_i, dPhi_i/dz_i and db/d(s, u) at (Phi_i, u_i).

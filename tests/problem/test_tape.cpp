@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -148,6 +149,16 @@ TEST(ModelTape, BatchedSweepsEqualSingleSweepsToTheBit) {
           for (int q = 0; q < fc; ++q)
             for (int i = 0; i < kNz; ++i) Zf[i * fc + q] = zs[q](i);
           evb.forward_batch(tape, Zf.data(), fc);
+          // lane Hessians of forward_batch's points against lane_hessian(): random weights, with point 0's all
+          // zero and every third point's first weight zero (the terms lane_hessian() skips)
+          constexpr int kL = Tape::kMaxLanes;
+          std::mt19937 gen(300 + count);
+          std::uniform_real_distribution<double> U(-2.0, 2.0);
+          const int no = tape.num_outputs();
+          std::vector<double> wts(no * fc), Wb(kL * kL * fc);
+          for (int q = 0; q < fc; ++q)
+            for (int o = 0; o < no; ++o) wts[o * fc + q] = q == 0 || (o == 0 && q % 3 == 1) ? 0.0 : U(gen);
+          evb.lane_hessian_batch(wts.data(), Wb.data());
           for (int q = 0; q < fc; ++q) {
             ev.forward(tape, zs[q].data());
             MatrixXd Jb(tape.num_outputs(), kNz), Js(tape.num_outputs(), kNz);
@@ -157,6 +168,17 @@ TEST(ModelTape, BatchedSweepsEqualSingleSweepsToTheBit) {
               EXPECT_EQ(evb.batch_value(o, q), ev.value(o)) << q << " " << o;
               for (int c = 0; c < kNz; ++c) EXPECT_EQ(Jb(o, c), Js(o, c)) << q << " " << o << " " << c;
             }
+            std::vector<double> wq(no), Ws(kL * kL);
+            for (int o = 0; o < no; ++o) wq[o] = wts[o * fc + q];
+            ev.lane_hessian(wq.data(), Ws.data());
+            double largest = 0;
+            for (int l = 0; l < kL * kL; ++l) {
+              EXPECT_EQ(Wb[q * kL * kL + l], Ws[l]) << "point " << q << " entry " << l;
+              largest = std::max(largest, std::abs(Ws[l]));
+            }
+            if (q > 0) {  // a real Hessian, not zeros on both sides
+              EXPECT_GT(largest, 0.0) << "point " << q;
+            }
           }
         }
 }
@@ -165,7 +187,7 @@ TEST(ModelTape, Rk4BatchedStepsEqualStepToTheBit) {
   const RobotParams p = paper_robot();
   for (bool loaded : {true, false}) {
     const RobotDynamics f(p, loaded);
-    for (int M : {1, 3})
+    for (int M : {1, 2, 3})  // 2: the largest M whose stages' sweeps are all kept; 3: swept again
       for (Rk4Derivatives how : {Rk4Derivatives::tape, Rk4Derivatives::forward_ad})
         for (int count : {1, 16, 37}) {
           Rk4Integrator batched(M, how), single(M, how);
@@ -186,6 +208,23 @@ TEST(ModelTape, Rk4BatchedStepsEqualStepToTheBit) {
               EXPECT_EQ(xn[q](i), one(i)) << "M " << M << " step " << q << " row " << i;
               EXPECT_EQ(xj[q](i), onej(i)) << "M " << M << " step " << q << " row " << i;
               for (int c = 0; c < kNz; ++c) EXPECT_EQ(J[q](i, c), Jone(i, c)) << "M " << M << " step " << q;
+            }
+          }
+          // the weighted Hessians, step 1's weights zero
+          std::vector<Vec6> mu(count);
+          std::vector<Mat9> Hb(count);
+          std::mt19937 gen(400 + count);
+          std::uniform_real_distribution<double> U(-2.0, 2.0);
+          for (int q = 0; q < count; ++q)
+            for (int i = 0; i < kNx; ++i) mu[q](i) = q == 1 ? 0.0 : U(gen);
+          batched.step_hessians(f, count, x.data(), u.data(), 0.025, mu.data(), Hb.data());
+          for (int q = 0; q < count; ++q) {
+            Mat9 Hs;
+            single.step_hessian(f, x[q], u[q], 0.025, mu[q], Hs);
+            for (int r = 0; r < kNz; ++r)
+              for (int c = 0; c < kNz; ++c) EXPECT_EQ(Hb[q](r, c), Hs(r, c)) << "M " << M << " step " << q;
+            if (q != 1) {
+              EXPECT_GT(Hs.cwiseAbs().maxCoeff(), 0.0) << "M " << M << " step " << q;
             }
           }
           EXPECT_EQ(batched.stats().rhs_evals, single.stats().rhs_evals);
