@@ -11,7 +11,8 @@ Rk4Integrator::Rk4Integrator(int substeps, Rk4Derivatives derivatives) : substep
   if (substeps < 1) throw std::invalid_argument("rk4 substeps: must be >= 1 (got " + std::to_string(substeps) + ")");
   // Each stage's evaluation is kept for the reverse sweep when there are few (the paper's one step: 4);
   // with many substeps one is reused and the reverse sweep evaluates its stage again (memory: a tape
-  // evaluation holds ~20 doubles per node).
+  // evaluation holds ~20 doubles per node for one point, ~180 for a batch of TapeEval::kBatchChunk points:
+  // about 0.2 MB for f's tape, 1.8 MB for the kKeptStages).
   eval_.resize(4 * substeps <= kKeptStages ? 4 * substeps : 1);
   Y_.resize(4 * substeps);
   dY_.resize(4 * substeps);

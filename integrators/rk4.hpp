@@ -69,8 +69,8 @@ class Rk4Integrator final : public Integrator {
  private:
   int substeps_;
   Rk4Derivatives derivatives_;
-  // Per stage of the last tape step: the tape's evaluation (kept for up to kKeptStages stages), the stage's
-  // argument Y_s, dY_s/dz (9x9) and df/dY (6x9).
+  // Per stage of the last tape step: the tape's evaluation (kept for up to kKeptStages stages; also the batch
+  // sweeps of step_hessians()' chunk), the stage's argument Y_s, dY_s/dz (9x9) and df/dY (6x9).
   static constexpr int kKeptStages = 8;
   std::vector<TapeEval> eval_;
   std::vector<Vec9> Y_;

@@ -124,7 +124,8 @@ class TapeEval {
   /// A batch size whose values (a tape of ~250 nodes) stay in the first-level cache.
   static constexpr int kBatchChunk = 16;
   /// Values and tangents at `count` <= kBatchChunk points at once (Z as in values_batch()), the same operations
-  /// per point as forward(): read them with batch_value() and batch_jacobian() (the Hessian needs forward()).
+  /// per point as forward(): read them with batch_value() and batch_jacobian(), the Hessians with lane_hessian_batch() (a values_batch() on
+  /// the same evaluator in between replaces that state).
   void forward_batch(const Tape& tape, const double* Z, int count);
   /// W_p = Hessian of w_p^T f in the lanes at each point p of the last forward_batch(), as lane_hessian() gives it
   /// after forward() (the same operations per point, so the same values): weight o of point p at w[o * count + p],

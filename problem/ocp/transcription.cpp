@@ -374,6 +374,7 @@ struct MultipleShootingNlp::Impl {
   // Queues the flows Phi_i and the sub-points s_ij (ordered by j, so that the intervals of one delta share
   // tau_ij) whose caches miss their values or, with_jacobians, their Jacobians (then with their values).
   void queue_flows(bool with_jacobians) {
+    flow_jobs.clear();  // an earlier call's, left queued where an evaluation threw
     const int N = static_cast<int>(cache.size());
     int P = 0;
     for (int i = 0; i < N; ++i) {
@@ -403,6 +404,7 @@ struct MultipleShootingNlp::Impl {
   // knots, the interval ends and the sub-points.
   void fill_value_caches(Integrator& integrator, const RobotParams& p) {
     const int N = static_cast<int>(cache.size());
+    balance_jobs.clear();  // as in queue_flows()
     queue_flows(false);
     run_flow_jobs(integrator);
     for (int i = 0; i < N; ++i) {
@@ -778,6 +780,9 @@ void MultipleShootingNlp::hessian_values(CVecRef w, double sigma, CVecRef lambda
     throw std::logic_error("MultipleShootingNlp::hessian_values: integrator '" + integrator_.name() +
                            "' gives no second derivatives (use a quasi-Newton Hessian)");
   const RobotParams& p = spec_.robot;
+  // jobs an earlier call left queued when an evaluation threw: they must not add into this call's blocks
+  d.flow_hessian_jobs.clear();
+  d.balance_hessian_jobs.clear();
 
   // Ballistic term lambda_g g''(x_k) (6x6), added to knot k's block below.
   Mat6 Hg = Mat6::Zero();

@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <random>
 #include <stdexcept>
@@ -43,6 +45,9 @@ double relative_difference(const MatrixXd& A, const MatrixXd& B) {
 constexpr double kTol = 1e-12;
 
 // Random stages z = (x, u) within the paper's ranges (angles within a turn, rates of a throw, torques).
+// A double's bits: equal bits, not only equal values (+0.0 == -0.0).
+std::uint64_t bits(double v) { return std::bit_cast<std::uint64_t>(v); }
+
 std::vector<Vec9> random_stages(unsigned seed, int count) {
   std::mt19937 gen(seed);
   std::uniform_real_distribution<double> U(-1.0, 1.0);
@@ -173,7 +178,7 @@ TEST(ModelTape, BatchedSweepsEqualSingleSweepsToTheBit) {
             ev.lane_hessian(wq.data(), Ws.data());
             double largest = 0;
             for (int l = 0; l < kL * kL; ++l) {
-              EXPECT_EQ(Wb[q * kL * kL + l], Ws[l]) << "point " << q << " entry " << l;
+              EXPECT_EQ(bits(Wb[q * kL * kL + l]), bits(Ws[l])) << "point " << q << " entry " << l;
               largest = std::max(largest, std::abs(Ws[l]));
             }
             if (q > 0) {  // a real Hessian, not zeros on both sides
@@ -222,7 +227,7 @@ TEST(ModelTape, Rk4BatchedStepsEqualStepToTheBit) {
             Mat9 Hs;
             single.step_hessian(f, x[q], u[q], 0.025, mu[q], Hs);
             for (int r = 0; r < kNz; ++r)
-              for (int c = 0; c < kNz; ++c) EXPECT_EQ(Hb[q](r, c), Hs(r, c)) << "M " << M << " step " << q;
+              for (int c = 0; c < kNz; ++c) EXPECT_EQ(bits(Hb[q](r, c)), bits(Hs(r, c))) << "M " << M << " step " << q;
             if (q != 1) {
               EXPECT_GT(Hs.cwiseAbs().maxCoeff(), 0.0) << "M " << M << " step " << q;
             }

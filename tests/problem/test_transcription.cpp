@@ -386,6 +386,7 @@ TEST(Transcription, PaperA2HessianAlongRandomDirections) {
   EXPECT_NEAR(Hc(3, 4), 0.0, 1e-9);
 }
 
+
 // Small horizons, every entry of J and H against finite differences, for the NLP shapes of the pipelines.
 struct SmallCase {
   std::string name;
@@ -754,6 +755,7 @@ class FailingRk4 final : public Integrator {
   }
   void step_hessian(const ContinuousDynamics& f, const Vec6& x, const Vec3& u, double delta, const Vec6& mu,
                     Mat9& H) override {
+    if (fail) throw std::runtime_error("failing-rk4: integration failed");
     inner_.step_hessian(f, x, u, delta, mu, H);
   }
 
@@ -771,6 +773,26 @@ TEST(Transcription, FailedIntegrationLeavesNoStaleCache) {
   EXPECT_THROW(nlp.jacobian_values(w, v), std::runtime_error);
   integ.fail = false;
   EXPECT_EQ(eval_c(nlp, w), c);
+}
+
+TEST(Transcription, HessianAfterAFailedEvaluationEqualsAFreshNlps) {
+  // hessian_values() queues the intervals' parts and then evaluates them: a call that throws on the way must
+  // leave nothing that the next call adds into its blocks (the knots' balance parts are queued before the
+  // flows' Hessians, which fail here). One phase of 4 intervals: a stale balance job and the new one of the
+  // same knot would share a batch.
+  FailingRk4 failing;
+  Rk4Integrator rk4;
+  MultipleShootingNlp nlp(paper_a2(4, 0), failing), fresh(paper_a2(4, 0), rk4);
+  const VectorXd w1 = near_guess(nlp, 4), w2 = near_guess(nlp, 7);
+  const VectorXd lambda = random_vector(nlp.num_constraints(), 5, 2.0);
+  VectorXd v(nlp.hessian_sparsity().nnz()), vf(v.size());
+  failing.fail = true;
+  EXPECT_THROW(nlp.hessian_values(w1, 0.5, lambda, v), std::runtime_error);
+  failing.fail = false;
+  nlp.hessian_values(w2, 0.5, lambda, v);
+  fresh.hessian_values(w2, 0.5, lambda, vf);
+  EXPECT_EQ((v - vf).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_GT(vf.cwiseAbs().maxCoeff(), 1.0);
 }
 
 TEST(Transcription, NoExactHessianWithoutSecondDerivatives) {
