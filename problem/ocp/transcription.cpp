@@ -198,6 +198,8 @@ struct MultipleShootingNlp::Impl {
     const double* x;  // the point's 6 states: the knot's (z_i's head), Phi_i or a sub-point s_ij (u: u_i)
     Vec2* out;
     bool* ok;
+    Mat29* jac = nullptr;  // db/d(s, u) too, where not null
+    bool* jac_ok = nullptr;
   };
   std::vector<FlowJob> flow_jobs;
   std::vector<BalanceJob> balance_jobs;
@@ -242,29 +244,50 @@ struct MultipleShootingNlp::Impl {
     flow_jobs.clear();
   }
 
+  // The balance rows' values (and, for the jobs that ask, Jacobians) in chunks of one model: the same values and
+  // Jacobians as balance_value() and balance_jacobian() one by one, to the bit.
   void run_balance_jobs(const RobotParams& p) {
     constexpr int kChunk = TapeEval::kBatchChunk;
     for (std::size_t a = 0; a < balance_jobs.size();) {
       const bool lm = model[balance_jobs[a].i]->loaded();
+      const bool with_jac = balance_jobs[a].jac != nullptr;
       std::size_t e = a;
-      while (e < balance_jobs.size() && e - a < kChunk && model[balance_jobs[e].i]->loaded() == lm) ++e;
+      while (e < balance_jobs.size() && e - a < kChunk && model[balance_jobs[e].i]->loaded() == lm &&
+             (balance_jobs[e].jac != nullptr) == with_jac)
+        ++e;
       const int count = static_cast<int>(e - a);
       if (reference_derivatives) {
         for (int q = 0; q < count; ++q) {
           const BalanceJob& j = balance_jobs[a + q];
-          *j.out = balance_value(p, lm, Eigen::Map<const Vec6>(j.x), cache[j.i].z.tail<3>());
+          Vec9 z;
+          z << Eigen::Map<const Vec6>(j.x), cache[j.i].z.tail<3>();
+          if (with_jac) balance_jacobian(p, lm, z, *j.out, *j.jac);
+          else *j.out = balance_value(p, lm, z.head<6>(), z.tail<3>());
         }
       } else {
+        const Tape& tape = lm ? balance_loaded : balance_unloaded;
         double Z[kNz * kChunk], out[2 * kChunk];
         for (int q = 0; q < count; ++q) {
           const BalanceJob& j = balance_jobs[a + q];
           for (int r = 0; r < kNx; ++r) Z[r * count + q] = j.x[r];
           for (int r = 0; r < kNu; ++r) Z[(kNx + r) * count + q] = cache[j.i].z(kNx + r);
         }
-        balance_eval.values_batch(lm ? balance_loaded : balance_unloaded, Z, count, out);
-        for (int q = 0; q < count; ++q) *balance_jobs[a + q].out = Vec2(out[q], out[count + q]);
+        if (with_jac) {
+          balance_eval.forward_batch(tape, Z, count);
+          for (int q = 0; q < count; ++q) {
+            const BalanceJob& j = balance_jobs[a + q];
+            *j.out = Vec2(balance_eval.batch_value(0, q), balance_eval.batch_value(1, q));
+            balance_eval.batch_jacobian(q, *j.jac);
+          }
+        } else {
+          balance_eval.values_batch(tape, Z, count, out);
+          for (int q = 0; q < count; ++q) *balance_jobs[a + q].out = Vec2(out[q], out[count + q]);
+        }
       }
-      for (int q = 0; q < count; ++q) *balance_jobs[a + q].ok = true;
+      for (int q = 0; q < count; ++q) {
+        *balance_jobs[a + q].ok = true;
+        if (with_jac) *balance_jobs[a + q].jac_ok = true;
+      }
       a = e;
     }
     balance_jobs.clear();
@@ -394,10 +417,23 @@ struct MultipleShootingNlp::Impl {
       }
   }
 
-  // The flows' and sub-points' Jacobians (with their values) that jacobian_values() reads from the caches.
-  void fill_jacobian_caches(Integrator& integrator) {
+  // The flows' and sub-points' Jacobians (with their values) that jacobian_values() reads from the caches, then
+  // the balance rows' at the knots, the interval ends and the sub-points.
+  void fill_jacobian_caches(Integrator& integrator, const RobotParams& p) {
     queue_flows(true);
     run_flow_jobs(integrator);
+    balance_jobs.clear();  // as in queue_flows()
+    for (std::size_t i = 0; i < cache.size(); ++i) {
+      IntervalCache& ic = cache[i];
+      const int k = static_cast<int>(i);
+      if (stage[i].balance && !ic.bjac_ok) balance_jobs.push_back({k, ic.z.data(), &ic.b, &ic.b_ok, &ic.bjac, &ic.bjac_ok});
+      if (stage[i].balance_end && !ic.bejac_ok)
+        balance_jobs.push_back({k, ic.phi.data(), &ic.be, &ic.be_ok, &ic.bejac, &ic.bejac_ok});
+      if (stage[i].balance)
+        for (SubPointCache& sc : ic.sub)
+          if (!sc.bjac_ok) balance_jobs.push_back({k, sc.s.data(), &sc.b, &sc.b_ok, &sc.bjac, &sc.bjac_ok});
+    }
+    run_balance_jobs(p);
   }
 
   // Everything constraints() reads from the caches: the flows and sub-points, then the balance rows at the
@@ -727,7 +763,7 @@ void MultipleShootingNlp::jacobian_values(CVecRef w, VecRef values) {
   const RobotParams& p = spec_.robot;
   int e = 0;
   for (int i = 0; i < N_; ++i) d.cache[i].key(w.segment<9>(x_index(i)));
-  d.fill_jacobian_caches(integrator_);
+  d.fill_jacobian_caches(integrator_, p);
   for (int i = 0; i < N_; ++i) {
     IntervalCache& ic = d.cache[i];
     flow_derivatives(i);  // a cache hit: filled above
