@@ -46,6 +46,23 @@ void stage_jacobian(const Tape& tape, const Mat69& F, const Mat9& dY, Mat69& K) 
   for (int i = 0; i < kNz; ++i)
     if (tape.input_class(i) == Tape::InputClass::Linear) K.noalias() += F.col(i) * dY.row(i);
 }
+
+// H += P^T W P: stage e's Hessian of a^T f in its lanes (W, row-major, stride Tape::kMaxLanes) carried to z,
+// P the lane rows of dY_e/dz (rows past the lanes zero); stage 0's argument is z itself, so P selects the lanes.
+void add_stage_hessian(const Tape& tape, int e, const double* W, const Mat9& dY, Mat9& H) {
+  constexpr int kL = Tape::kMaxLanes;
+  if (e == 0) {
+    TapeEval::add_lane_hessian(tape, W, 1.0, H);
+    return;
+  }
+  const Eigen::Map<const Eigen::Matrix<double, kL, kL, Eigen::RowMajor>> Wm(W);
+  const int L = tape.num_lanes();
+  Eigen::Matrix<double, kL, kNz> P, WP;
+  for (int r = 0; r < L; ++r) P.row(r) = dY.row(tape.lane_input(r));
+  P.bottomRows(kL - L).setZero();
+  WP.noalias() = Wm.lazyProduct(P);
+  H.noalias() += P.transpose().lazyProduct(WP);
+}
 }  // namespace
 
 void Rk4Integrator::tape_value(const Tape& tape, const Vec6& x, const Vec3& u, double delta, Vec6& x_next) {
@@ -179,7 +196,7 @@ void Rk4Integrator::step_hessians(const ContinuousDynamics& f, int count, const 
   const Tape& tape = *f.tape();
   constexpr int kChunk = TapeEval::kBatchChunk;
   constexpr int kL = Tape::kMaxLanes;
-  const int E = 4 * substeps_, L = tape.num_lanes();
+  const int E = 4 * substeps_;
   const double h = delta / substeps_;
   batch_workspace();
   Fb_.resize(static_cast<std::size_t>(E) * kChunk);
@@ -188,7 +205,6 @@ void Rk4Integrator::step_hessians(const ContinuousDynamics& f, int count, const 
   ab_.resize(kNx * kChunk);
   Wb_.resize(kL * kL * kChunk);
   Vec6 a[4][kChunk], xbar[kChunk], xstart[kChunk];
-  Eigen::Matrix<double, kL, kNz> P = Eigen::Matrix<double, kL, kNz>::Zero(), WP;
   for (int p0 = 0; p0 < count; p0 += kChunk) {
     const int B = std::min(kChunk, count - p0);
     for (int p = 0; p < B; ++p) xb_[p] = x[p0 + p];
@@ -214,18 +230,7 @@ void Rk4Integrator::step_hessians(const ContinuousDynamics& f, int count, const 
         TapeEval& ev = eval_[eval_.size() > 1 ? e : 0];
         if (eval_.size() == 1) ev.forward_batch(tape, Zs_.data() + static_cast<std::size_t>(e) * kNz * kChunk, B);
         ev.lane_hessian_batch(ab_.data(), Wb_.data());
-        for (int p = 0; p < B; ++p) {
-          const Eigen::Map<const Eigen::Matrix<double, kL, kL, Eigen::RowMajor>> W(Wb_.data() + p * kL * kL);
-          Mat9& Hp = H[p0 + p];
-          if (e == 0) {  // Y_0 = z: P selects the lanes
-            for (int r = 0; r < L; ++r)
-              for (int q = 0; q < L; ++q) Hp(tape.lane_input(r), tape.lane_input(q)) += W(r, q);
-            continue;
-          }
-          for (int r = 0; r < L; ++r) P.row(r) = dYb_[e * kChunk + p].row(tape.lane_input(r));
-          WP.noalias() = W.lazyProduct(P);
-          Hp.noalias() += P.transpose().lazyProduct(WP);
-        }
+        for (int p = 0; p < B; ++p) add_stage_hessian(tape, e, Wb_.data() + p * kL * kL, dYb_[e * kChunk + p], H[p0 + p]);
       }
       for (int p = 0; p < B; ++p) xbar[p] = xstart[p];
     }
@@ -303,10 +308,7 @@ void Rk4Integrator::step_hessian(const ContinuousDynamics& f, const Vec6& x, con
     Vec6 x_next;
     tape_forward(tape, x, u, delta, x_next, nullptr);
     const double h = delta / substeps_;
-    const int L = tape.num_lanes();
-    constexpr int kL = Tape::kMaxLanes;
-    Eigen::Matrix<double, kL, kL, Eigen::RowMajor> W;
-    Eigen::Matrix<double, kL, kNz> P = Eigen::Matrix<double, kL, kNz>::Zero(), WP;
+    double W[Tape::kMaxLanes * Tape::kMaxLanes];
     H.setZero();
     Vec6 xbar = mu;  // adjoint of the substep's end state
     for (int sub = substeps_ - 1; sub >= 0; --sub) {
@@ -318,18 +320,10 @@ void Rk4Integrator::step_hessian(const ContinuousDynamics& f, const Vec6& x, con
         const Vec6 ybar = F_[e].leftCols<6>().transpose() * a[s];
         xstart += ybar;
         if (s > 0) a[s - 1] += (kC[s] * h) * ybar;
-        // H += P^T W P with P the lane rows of dY_s/dz (rows past the lanes zero)
         TapeEval& ev = eval_[eval_.size() > 1 ? e : 0];
         if (eval_.size() == 1) ev.forward(tape, Y_[e].data());
-        ev.lane_hessian(a[s].data(), W.data());
-        if (e == 0) {  // Y_0 = z: P selects the lanes
-          for (int r = 0; r < L; ++r)
-            for (int q = 0; q < L; ++q) H(tape.lane_input(r), tape.lane_input(q)) += W(r, q);
-          continue;
-        }
-        for (int r = 0; r < L; ++r) P.row(r) = dY_[e].row(tape.lane_input(r));
-        WP.noalias() = W.lazyProduct(P);
-        H.noalias() += P.transpose().lazyProduct(WP);
+        ev.lane_hessian(a[s].data(), W);
+        add_stage_hessian(tape, e, W, dY_[e], H);
       }
       xbar = xstart;
     }

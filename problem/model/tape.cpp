@@ -293,6 +293,12 @@ inline void set_span(int S, double* tk, const F& x) {
     default: for (int l = 0; l < Tape::kMaxLanes; ++l) tk[l] = x(l); break;
   }
 }
+
+// f'' of a unary node from its value f0 = f(x), f1 = f'(x) and x: -f for sin and cos (and their partners), for
+// sqrt -1/4 x^{-3/2} = -0.25 / (f0 x), for 1/x 2 / x^3 = -2 f1 f0. One formula for forward() and the batch.
+inline double unary_second(Op o, double f0, double f1, double x) {
+  return o == Op::Sqrt ? -0.25 / (f0 * x) : o == Op::Recip ? -2.0 * f1 * f0 : -f0;
+}
 }  // namespace
 
 void TapeEval::forward(const Tape& T, const double* z) {
@@ -347,18 +353,18 @@ void TapeEval::forward(const Tape& T, const double* z) {
       }
       default: {
         const double x = v[a];
-        double f0, f1, f2;
+        double f0, f1;
         switch (op[k]) {
-          case Op::Sin: f0 = std::sin(x); f1 = std::cos(x); f2 = -f0; break;
-          case Op::Cos: f0 = std::cos(x); f1 = -std::sin(x); f2 = -f0; break;
-          case Op::SinOfCos: f0 = -d1_[b]; f1 = v[b]; f2 = -f0; break;  // b: cos, d1 = -sin
-          case Op::CosOfSin: f0 = d1_[b]; f1 = -v[b]; f2 = -f0; break;  // b: sin, d1 = cos
-          case Op::Sqrt: f0 = std::sqrt(x); f1 = 0.5 / f0; f2 = -0.25 / (f0 * x); break;
-          default: f0 = 1.0 / x; f1 = -f0 * f0; f2 = -2.0 * f1 * f0; break;  // 1/x
+          case Op::Sin: f0 = std::sin(x); f1 = std::cos(x); break;
+          case Op::Cos: f0 = std::cos(x); f1 = -std::sin(x); break;
+          case Op::SinOfCos: f0 = -d1_[b]; f1 = v[b]; break;  // b: cos, d1 = -sin
+          case Op::CosOfSin: f0 = d1_[b]; f1 = -v[b]; break;  // b: sin, d1 = cos
+          case Op::Sqrt: f0 = std::sqrt(x); f1 = 0.5 / f0; break;
+          default: f0 = 1.0 / x; f1 = -f0 * f0; break;  // 1/x
         }
         v[k] = f0;
         d1_[k] = f1;
-        d2_[k] = f2;
+        d2_[k] = unary_second(op[k], f0, f1, x);
         set_span(S, tk, [&](int l) { return f1 * ta[l]; });
         break;
       }
@@ -667,14 +673,13 @@ void TapeEval::lane_hessian_batch(const double* w, double* W) {
         add_outer(g, a, b);
         break;
       }
-      default: {  // f(a): f'' from the forward sweep's f0 = v_k, f1 = d1_k and x = v_a, as forward() computes it
+      default: {  // f(a): f'' from the forward sweep's f0 = v_k, f1 = d1_k and x = v_a
         double* aa = ab + S * a;
         const double *vk = row(v, k), *dk = row(d1, k), *va = row(v, a);
         const Op o = op[k];
         for (std::size_t p = 0; p < P; ++p) {
           aa[p] += g[p] * dk[p];
-          const double f2 = o == Op::Sqrt ? -0.25 / (vk[p] * va[p]) : o == Op::Recip ? -2.0 * dk[p] * vk[p] : -vk[p];
-          h[p] = 0.5 * g[p] * f2;
+          h[p] = 0.5 * g[p] * unary_second(o, vk[p], dk[p], va[p]);
         }
         add_outer(h, a, a);
         break;

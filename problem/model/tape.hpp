@@ -124,8 +124,8 @@ class TapeEval {
   /// A batch size whose values (a tape of ~250 nodes) stay in the first-level cache.
   static constexpr int kBatchChunk = 16;
   /// Values and tangents at `count` <= kBatchChunk points at once (Z as in values_batch()), the same operations
-  /// per point as forward(): read them with batch_value() and batch_jacobian(), the Hessians with lane_hessian_batch() (a values_batch() on
-  /// the same evaluator in between replaces that state).
+  /// per point as forward(): read them with batch_value() and batch_jacobian(), the Hessians with
+  /// lane_hessian_batch() (a values_batch() on the same evaluator in between replaces that state).
   void forward_batch(const Tape& tape, const double* Z, int count);
   /// W_p = Hessian of w_p^T f in the lanes at each point p of the last forward_batch(), as lane_hessian() gives it
   /// after forward() (the same operations per point, so the same values): weight o of point p at w[o * count + p],
@@ -161,9 +161,15 @@ class TapeEval {
   void add_hessian(const double* w, double scale, Mat& H) {
     double W[kL * kL];
     lane_hessian(w, W);
-    const int L = tape_->num_lanes();
+    add_lane_hessian(*tape_, W, scale, H);
+  }
+  /// H(lane_input(a), lane_input(b)) += scale * W(a, b): a lane Hessian (lane_hessian(), lane_hessian_batch())
+  /// carried to the tape's inputs.
+  template <class Mat>
+  static void add_lane_hessian(const Tape& tape, const double* W, double scale, Mat& H) {
+    const int L = tape.num_lanes();
     for (int a = 0; a < L; ++a)
-      for (int b = 0; b < L; ++b) H(tape_->lane_input_[a], tape_->lane_input_[b]) += scale * W[kL * a + b];
+      for (int b = 0; b < L; ++b) H(tape.lane_input_[a], tape.lane_input_[b]) += scale * W[kL * a + b];
   }
   const Tape& tape() const { return *tape_; }
 

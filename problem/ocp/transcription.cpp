@@ -207,14 +207,25 @@ struct MultipleShootingNlp::Impl {
   std::vector<Vec3> batch_u;
   std::vector<Mat69> batch_jac;
 
+  // Calls run(a, e) for each run [a, e) of jobs that same(first, job) groups with the run's first job, at most
+  // max_len long (0: no limit): the batches of every queue below.
+  template <class Job, class Same, class Run>
+  static void for_each_run(const std::vector<Job>& jobs, std::size_t max_len, const Same& same, const Run& run) {
+    for (std::size_t a = 0; a < jobs.size();) {
+      std::size_t e = a + 1;
+      while (e < jobs.size() && (max_len == 0 || e - a < max_len) && same(jobs[a], jobs[e])) ++e;
+      run(a, e);
+      a = e;
+    }
+  }
+
   void run_flow_jobs(Integrator& integrator) {
-    for (std::size_t a = 0; a < flow_jobs.size();) {
+    const auto same = [&](const FlowJob& f, const FlowJob& j) {
+      return model[j.i] == model[f.i] && j.delta == f.delta && (j.jac != nullptr) == (f.jac != nullptr);
+    };
+    for_each_run(flow_jobs, 0, same, [&](std::size_t a, std::size_t e) {
       const FlowJob& j0 = flow_jobs[a];
       const bool with_jac = j0.jac != nullptr;
-      std::size_t e = a;
-      while (e < flow_jobs.size() && model[flow_jobs[e].i] == model[j0.i] && flow_jobs[e].delta == j0.delta &&
-             (flow_jobs[e].jac != nullptr) == with_jac)
-        ++e;
       const int count = static_cast<int>(e - a);
       batch_x.resize(count);
       batch_u.resize(count);
@@ -239,8 +250,7 @@ struct MultipleShootingNlp::Impl {
           *j.jac_ok = true;
         }
       }
-      a = e;
-    }
+    });
     flow_jobs.clear();
   }
 
@@ -248,13 +258,12 @@ struct MultipleShootingNlp::Impl {
   // Jacobians as balance_value() and balance_jacobian() one by one, to the bit.
   void run_balance_jobs(const RobotParams& p) {
     constexpr int kChunk = TapeEval::kBatchChunk;
-    for (std::size_t a = 0; a < balance_jobs.size();) {
+    const auto same = [&](const BalanceJob& f, const BalanceJob& j) {
+      return model[j.i]->loaded() == model[f.i]->loaded() && (j.jac != nullptr) == (f.jac != nullptr);
+    };
+    for_each_run(balance_jobs, kChunk, same, [&](std::size_t a, std::size_t e) {
       const bool lm = model[balance_jobs[a].i]->loaded();
       const bool with_jac = balance_jobs[a].jac != nullptr;
-      std::size_t e = a;
-      while (e < balance_jobs.size() && e - a < kChunk && model[balance_jobs[e].i]->loaded() == lm &&
-             (balance_jobs[e].jac != nullptr) == with_jac)
-        ++e;
       const int count = static_cast<int>(e - a);
       if (reference_derivatives) {
         for (int q = 0; q < count; ++q) {
@@ -266,7 +275,7 @@ struct MultipleShootingNlp::Impl {
         }
       } else {
         const Tape& tape = lm ? balance_loaded : balance_unloaded;
-        double Z[kNz * kChunk], out[2 * kChunk];
+        double Z[kNz * kChunk] = {}, out[2 * kChunk];  // zeroed: only count columns are read, which GCC cannot tell
         for (int q = 0; q < count; ++q) {
           const BalanceJob& j = balance_jobs[a + q];
           for (int r = 0; r < kNx; ++r) Z[r * count + q] = j.x[r];
@@ -288,8 +297,7 @@ struct MultipleShootingNlp::Impl {
         *balance_jobs[a + q].ok = true;
         if (with_jac) *balance_jobs[a + q].jac_ok = true;
       }
-      a = e;
-    }
+    });
     balance_jobs.clear();
   }
 
@@ -330,12 +338,11 @@ struct MultipleShootingNlp::Impl {
                        if (model[a.i] != model[b.i]) return model[a.i]->loaded() && !model[b.i]->loaded();
                        return a.delta < b.delta;
                      });
-    for (std::size_t a = 0; a < flow_hessian_jobs.size();) {
+    const auto same = [&](const FlowHessianJob& f, const FlowHessianJob& j) {
+      return model[j.i] == model[f.i] && j.delta == f.delta;
+    };
+    for_each_run(flow_hessian_jobs, 0, same, [&](std::size_t a, std::size_t e) {
       const FlowHessianJob& j0 = flow_hessian_jobs[a];
-      std::size_t e = a;
-      while (e < flow_hessian_jobs.size() && model[flow_hessian_jobs[e].i] == model[j0.i] &&
-             flow_hessian_jobs[e].delta == j0.delta)
-        ++e;
       const int count = static_cast<int>(e - a);
       batch_x.resize(count);
       batch_u.resize(count);
@@ -350,18 +357,18 @@ struct MultipleShootingNlp::Impl {
       integrator.step_hessians(*model[j0.i], count, batch_x.data(), batch_u.data(), j0.delta, batch_mu.data(),
                                batch_hess.data());
       for (int q = 0; q < count; ++q) *flow_hessian_jobs[a + q].out = batch_hess[q];
-      a = e;
-    }
+    });
     flow_hessian_jobs.clear();
   }
 
   // The balance Hessians in chunks of one model (TapeEval::lane_hessian_batch: to the bit those of add_hessian).
   void run_balance_hessian_jobs(const RobotParams& p) {
     constexpr int kChunk = TapeEval::kBatchChunk, kL = Tape::kMaxLanes;
-    for (std::size_t a = 0; a < balance_hessian_jobs.size();) {
+    const auto same = [&](const BalanceHessianJob& f, const BalanceHessianJob& j) {
+      return model[j.i]->loaded() == model[f.i]->loaded();
+    };
+    for_each_run(balance_hessian_jobs, kChunk, same, [&](std::size_t a, std::size_t e) {
       const bool lm = model[balance_hessian_jobs[a].i]->loaded();
-      std::size_t e = a;
-      while (e < balance_hessian_jobs.size() && e - a < kChunk && model[balance_hessian_jobs[e].i]->loaded() == lm) ++e;
       const int count = static_cast<int>(e - a);
       for (int q = 0; q < count; ++q) balance_hessian_jobs[a + q].out->setZero();
       if (reference_derivatives) {
@@ -381,16 +388,10 @@ struct MultipleShootingNlp::Impl {
         }
         balance_eval.forward_batch(tape, Z, count);
         balance_eval.lane_hessian_batch(batch_w.data(), batch_W.data());
-        const int L = tape.num_lanes();
-        for (int q = 0; q < count; ++q) {  // as TapeEval::add_hessian scatters W (scale 1)
-          Mat9& H = *balance_hessian_jobs[a + q].out;
-          const double* W = batch_W.data() + q * kL * kL;
-          for (int r = 0; r < L; ++r)
-            for (int c = 0; c < L; ++c) H(tape.lane_input(r), tape.lane_input(c)) += 1.0 * W[kL * r + c];
-        }
+        for (int q = 0; q < count; ++q)
+          TapeEval::add_lane_hessian(tape, batch_W.data() + q * kL * kL, 1.0, *balance_hessian_jobs[a + q].out);
       }
-      a = e;
-    }
+    });
     balance_hessian_jobs.clear();
   }
 
@@ -417,40 +418,39 @@ struct MultipleShootingNlp::Impl {
       }
   }
 
+  // Queues the balance rows at the knots, the interval ends (at Phi_i) and the sub-points (at s_ij) whose caches
+  // miss their values or, with_jacobians, their Jacobians (then with their values); the flows must be in the caches.
+  void queue_balance(bool with_jacobians) {
+    balance_jobs.clear();  // as in queue_flows()
+    // x: the point's 6 states in the cache (the job keeps the pointer)
+    const auto queue = [&](int i, const double* x, Vec2& b, bool& b_ok, Mat29& jac, bool& jac_ok) {
+      if (with_jacobians ? !jac_ok : !b_ok)
+        balance_jobs.push_back({i, x, &b, &b_ok, with_jacobians ? &jac : nullptr, with_jacobians ? &jac_ok : nullptr});
+    };
+    for (int i = 0; i < static_cast<int>(cache.size()); ++i) {
+      IntervalCache& ic = cache[i];
+      if (stage[i].balance) queue(i, ic.z.data(), ic.b, ic.b_ok, ic.bjac, ic.bjac_ok);
+      if (stage[i].balance_end) queue(i, ic.phi.data(), ic.be, ic.be_ok, ic.bejac, ic.bejac_ok);
+      if (stage[i].balance)
+        for (SubPointCache& sc : ic.sub) queue(i, sc.s.data(), sc.b, sc.b_ok, sc.bjac, sc.bjac_ok);
+    }
+  }
+
   // The flows' and sub-points' Jacobians (with their values) that jacobian_values() reads from the caches, then
   // the balance rows' at the knots, the interval ends and the sub-points.
   void fill_jacobian_caches(Integrator& integrator, const RobotParams& p) {
     queue_flows(true);
     run_flow_jobs(integrator);
-    balance_jobs.clear();  // as in queue_flows()
-    for (std::size_t i = 0; i < cache.size(); ++i) {
-      IntervalCache& ic = cache[i];
-      const int k = static_cast<int>(i);
-      if (stage[i].balance && !ic.bjac_ok) balance_jobs.push_back({k, ic.z.data(), &ic.b, &ic.b_ok, &ic.bjac, &ic.bjac_ok});
-      if (stage[i].balance_end && !ic.bejac_ok)
-        balance_jobs.push_back({k, ic.phi.data(), &ic.be, &ic.be_ok, &ic.bejac, &ic.bejac_ok});
-      if (stage[i].balance)
-        for (SubPointCache& sc : ic.sub)
-          if (!sc.bjac_ok) balance_jobs.push_back({k, sc.s.data(), &sc.b, &sc.b_ok, &sc.bjac, &sc.bjac_ok});
-    }
+    queue_balance(true);
     run_balance_jobs(p);
   }
 
   // Everything constraints() reads from the caches: the flows and sub-points, then the balance rows at the
   // knots, the interval ends and the sub-points.
   void fill_value_caches(Integrator& integrator, const RobotParams& p) {
-    const int N = static_cast<int>(cache.size());
-    balance_jobs.clear();  // as in queue_flows()
     queue_flows(false);
     run_flow_jobs(integrator);
-    for (int i = 0; i < N; ++i) {
-      IntervalCache& ic = cache[i];
-      if (stage[i].balance && !ic.b_ok) balance_jobs.push_back({i, ic.z.data(), &ic.b, &ic.b_ok});
-      if (stage[i].balance_end && !ic.be_ok) balance_jobs.push_back({i, ic.phi.data(), &ic.be, &ic.be_ok});
-      if (stage[i].balance)
-        for (SubPointCache& sc : ic.sub)
-          if (!sc.b_ok) balance_jobs.push_back({i, sc.s.data(), &sc.b, &sc.b_ok});
-    }
+    queue_balance(false);
     run_balance_jobs(p);
   }
 
