@@ -67,230 +67,18 @@
 #include "backends/nlp/kkt.hpp"
 #include "backends/nlp/nlp_scaling.hpp"
 #include "backends/nlp/run_solve.hpp"
+#include "backends/slsqp/slsqp_problem.hpp"
 #include "backends/slsqp/slsqp_solver.hpp"
 
 namespace tb {
 namespace {
 
 using Vec = Eigen::VectorXd;
-// Why we stopped NLopt ourselves (NLOPT_FORCED_STOP).
-enum class ForcedReason { kNone, kIterationLimit, kEvaluationError };
-
-// Everything NLopt's callbacks need. NLopt evaluates the objective and then each constraint block at the
-// same point; values are evaluated once per point and shared.
-struct Problem {
-  CountingNlp* nlp = nullptr;
-  const Stopwatch* clock = nullptr;  // the solve's (run_solve), for the records' times
-  nlopt_opt opt = nullptr;
-  int n = 0, m = 0;
-  Vec w_l, w_u, g_l, g_u;
-  std::vector<int> eq_rows;          // rows with g_l == g_u: c_j - g_l_j = 0
-  std::vector<int> ineq_rows;        // inequality sides, in order: ...
-  std::vector<double> ineq_sign;     // +1: c_j - g_u_j <= 0, -1: g_l_j - c_j <= 0
-  // per Jacobian nonzero: its position in the equality block / in up to two inequality sides (or -1)
-  std::vector<int> nz_eq, nz_up, nz_lo;
-  const Sparsity* jac_sp = nullptr;
-  // SLSQP iterates on the gradient-scaled NLP (nlp_scaling.hpp, the rule of Ipopt and the sparse SQP):
-  // the callbacks hand it s_f f and s_j (c_j - bound); the cache, the history and the result stay unscaled.
-  double sf = 1;
-  Vec sc;
-  int max_iter = 0;
-  int print_level = 0;
-  const std::function<void(const IterationRecord&)>* on_iteration = nullptr;  // SolverOptions::on_iteration
-
-  // cache at one point
-  Vec x;
-  bool have_x = false, have_f = false, have_c = false, have_d = false;
-  double f = 0;
-  Vec grad, c, jac;
-
-  // bookkeeping of iterates. SLSQP asks for gradients (1) at the start, (2) at the full step of each
-  // line search (NLopt's mode -2, a trial point that may be rejected) and (3) at the point a
-  // backtracking line search accepted (already evaluated). So a gradient point is an accepted iterate
-  // when its gradient is asked again at it (3), or when the next gradient request comes at a new point
-  // with no function-only evaluation in between (the full step was accepted and the next QP solved).
-  // A point with a non-finite value is never an iterate (NLopt then asks for gradients at every trial).
-  int accepted = -1;                 // index of the last accepted iterate
-  Vec x_accepted;                    // the last accepted iterate
-  Vec x_prev_accepted;               // the one before it (its step gives the restart's curvature scale)
-  double f_accepted = 0, viol_accepted = 0;
-  Vec x_gp;                          // the last gradient point
-  double f_gp = 0, viol_gp = 0;
-  bool gp_valid = false, gp_recorded = false, evaluated_since_gp = false;
-  std::vector<IterationRecord> history;
-  ForcedReason forced = ForcedReason::kNone;
-  int restarts = 0;                  // SLSQP runs after the first (fresh BFGS matrix each)
-  std::string error;
-  double t_callbacks = 0;
-
-  void force_stop(ForcedReason why, const std::string& msg) {
-    if (forced == ForcedReason::kNone) forced = why, error = msg;
-    nlopt_force_stop(opt);
-  }
-
-  bool at(const double* xp) const {
-    return have_x && std::memcmp(x.data(), xp, sizeof(double) * static_cast<size_t>(n)) == 0;
-  }
-  void move_to(const double* xp) {
-    if (at(xp)) return;
-    std::memcpy(x.data(), xp, sizeof(double) * static_cast<size_t>(n));
-    have_x = true;
-    have_f = have_c = have_d = false;
-  }
-
-  // f and c together: NLopt asks for c right after every finite f. A non-finite value is reported to
-  // SLSQP as f = +inf, which its line search treats as a rejected trial point.
-  void values() {
-    if (!have_f) {
-      f = nlp->objective(x);
-      have_f = true;
-    }
-    if (!have_c && m > 0 && std::isfinite(f)) {
-      nlp->constraints(x, c);
-      have_c = true;
-    }
-    if (!std::isfinite(f) || (m > 0 && !c.allFinite())) f = std::numeric_limits<double>::infinity();
-  }
-
-  void derivatives() {
-    if (have_d) return;
-    nlp->gradient(x, grad);
-    if (m > 0) nlp->jacobian_values(x, jac);
-    have_d = true;
-    if (!grad.allFinite() || !jac.allFinite())
-      throw std::runtime_error("the gradient or the constraint Jacobian is not finite where SLSQP needs them");
-  }
-
-  double violation() const {
-    double v = 0;
-    for (int i = 0; i < n; ++i) v = std::max({v, w_l(i) - x(i), x(i) - w_u(i)});
-    if (m > 0 && have_c)
-      for (int j = 0; j < m; ++j) v = std::max({v, g_l(j) - c(j), c(j) - g_u(j)});
-    return v;
-  }
-
-  void record(const Vec& xr, double fr, double viol) {
-    ++accepted;
-    IterationRecord r;
-    r.iter = accepted;
-    r.objective = fr;
-    r.primal_inf = viol;
-    r.dual_inf = std::numeric_limits<double>::quiet_NaN();
-    r.step_norm = accepted == 0 ? 0.0 : (xr - x_accepted).lpNorm<Eigen::Infinity>();  // NLopt reports no alpha
-    r.qp_iterations = 0;
-    // Stamped when SLSQP has moved on from the point (accept_pending): one trial evaluation after it.
-    stamp_iteration(r, *clock, xr.data(), xr.size());
-    if (on_iteration && *on_iteration) (*on_iteration)(r);
-    history.push_back(std::move(r));
-    if (accepted > 0) x_prev_accepted = x_accepted;
-    x_accepted = xr, f_accepted = fr, viol_accepted = viol;
-    if (print_level > 0)
-      std::printf("slsqp %5d  f = %.10e  primal_inf = %.3e  step = %.3e\n", r.iter, r.objective, r.primal_inf,
-                  r.step_norm);
-  }
-
-  /// Records the last gradient point if SLSQP has moved on from it without rejecting it.
-  void accept_pending() {
-    if (gp_valid && !gp_recorded && !evaluated_since_gp && std::isfinite(f_gp)) {
-      record(x_gp, f_gp, viol_gp);
-      gp_recorded = true;
-    }
-  }
-};
-
-double objective_cb(unsigned /*n*/, const double* x, double* grad, void* data) {
-  Problem& p = *static_cast<Problem*>(data);
-  ScopedTimer timer(p.t_callbacks);
-  try {
-    const bool seen = p.at(x);
-    if (grad && !seen) p.accept_pending();
-    // After iterate max_iter was accepted and NLopt's own test did not stop, any further request
-    // belongs to iteration max_iter + 1.
-    if (p.accepted >= p.max_iter) {
-      p.force_stop(ForcedReason::kIterationLimit, "");
-      return std::numeric_limits<double>::infinity();
-    }
-    p.move_to(x);
-    p.values();
-    if (!grad) {
-      p.evaluated_since_gp = true;
-      return p.sf * p.f;
-    }
-    p.derivatives();
-    Eigen::Map<Vec>(grad, p.n) = p.sf * p.grad;
-    const bool already = p.gp_valid && p.gp_recorded && p.x_gp == p.x;
-    if (!already) {
-      p.x_gp = p.x, p.f_gp = p.f, p.viol_gp = p.violation();
-      p.gp_valid = true, p.gp_recorded = false, p.evaluated_since_gp = false;
-      if (p.accepted < 0 || (seen && std::isfinite(p.f))) {  // the start, or an accepted backtracking step
-        p.record(p.x_gp, p.f_gp, p.viol_gp);
-        p.gp_recorded = true;
-      }
-    }
-    return p.sf * p.f;
-  } catch (const std::exception& e) {
-    p.force_stop(ForcedReason::kEvaluationError, std::string("evaluation failed: ") + e.what());
-  } catch (...) {
-    p.force_stop(ForcedReason::kEvaluationError, "evaluation failed: unknown exception");
-  }
-  return std::numeric_limits<double>::infinity();
-}
-
-// Dense row-major Jacobian blocks (NLopt's layout: grad[i * n + j] = d result_i / d x_j).
-void equality_cb(unsigned meq, double* result, unsigned n, const double* x, double* grad, void* data) {
-  Problem& p = *static_cast<Problem*>(data);
-  ScopedTimer timer(p.t_callbacks);
-  try {
-    p.move_to(x);
-    p.values();
-    for (unsigned i = 0; i < meq; ++i) {
-      const int j = p.eq_rows[i];
-      result[i] = p.sc(j) * (p.c(j) - p.g_l(j));
-    }
-    if (grad) {
-      p.derivatives();
-      std::fill(grad, grad + static_cast<size_t>(meq) * n, 0.0);
-      for (int k = 0; k < p.jac_sp->nnz(); ++k)
-        if (p.nz_eq[k] >= 0)
-          grad[static_cast<size_t>(p.nz_eq[k]) * n + p.jac_sp->cols[k]] += p.sc(p.jac_sp->rows[k]) * p.jac(k);
-    }
-    return;
-  } catch (const std::exception& e) {
-    p.force_stop(ForcedReason::kEvaluationError, std::string("evaluation failed: ") + e.what());
-  } catch (...) {
-    p.force_stop(ForcedReason::kEvaluationError, "evaluation failed: unknown exception");
-  }
-  std::fill(result, result + meq, 0.0);
-}
-
-void inequality_cb(unsigned mineq, double* result, unsigned n, const double* x, double* grad, void* data) {
-  Problem& p = *static_cast<Problem*>(data);
-  ScopedTimer timer(p.t_callbacks);
-  try {
-    p.move_to(x);
-    p.values();
-    for (unsigned i = 0; i < mineq; ++i) {
-      const int j = p.ineq_rows[i];
-      result[i] = p.sc(j) * (p.ineq_sign[i] > 0 ? p.c(j) - p.g_u(j) : p.g_l(j) - p.c(j));
-    }
-    if (grad) {
-      p.derivatives();
-      std::fill(grad, grad + static_cast<size_t>(mineq) * n, 0.0);
-      for (int k = 0; k < p.jac_sp->nnz(); ++k) {
-        const int col = p.jac_sp->cols[k];
-        const double v = p.sc(p.jac_sp->rows[k]) * p.jac(k);
-        if (p.nz_up[k] >= 0) grad[static_cast<size_t>(p.nz_up[k]) * n + col] += v;
-        if (p.nz_lo[k] >= 0) grad[static_cast<size_t>(p.nz_lo[k]) * n + col] -= v;
-      }
-    }
-    return;
-  } catch (const std::exception& e) {
-    p.force_stop(ForcedReason::kEvaluationError, std::string("evaluation failed: ") + e.what());
-  } catch (...) {
-    p.force_stop(ForcedReason::kEvaluationError, "evaluation failed: unknown exception");
-  }
-  std::fill(result, result + mineq, 0.0);
-}
+using slsqp_detail::ForcedReason;
+using slsqp_detail::Problem;
+using slsqp_detail::equality_cb;
+using slsqp_detail::inequality_cb;
+using slsqp_detail::objective_cb;
 
 // The curvature scale gamma of the unscaled Lagrangian along s = w1 - w0, the multipliers lambda held
 // fixed (bounds are linear and drop out of y), by y = Hess L(w1) s (the gradient difference when the NLP
@@ -434,48 +222,11 @@ std::string SlsqpRun::set_up_problem() {
   if (!x_.allFinite()) return "slsqp: the start point has non-finite entries";
   x_ = x_.cwiseMax(p.w_l).cwiseMin(p.w_u);  // NLopt rejects a start outside the bounds
 
-  // constraint blocks
-  std::vector<int> up_pos(p.m, -1), lo_pos(p.m, -1), eq_pos(p.m, -1);
-  for (int j = 0; j < p.m; ++j) {
-    if (p.g_l(j) == p.g_u(j)) {
-      eq_pos[j] = static_cast<int>(p.eq_rows.size());
-      p.eq_rows.push_back(j);
-      continue;
-    }
-    if (std::isfinite(p.g_u(j))) {
-      up_pos[j] = static_cast<int>(p.ineq_rows.size());
-      p.ineq_rows.push_back(j), p.ineq_sign.push_back(1);
-    }
-    if (std::isfinite(p.g_l(j))) {
-      lo_pos[j] = static_cast<int>(p.ineq_rows.size());
-      p.ineq_rows.push_back(j), p.ineq_sign.push_back(-1);
-    }
-  }
-  p.jac_sp = &nlp_.jacobian_sparsity();
-  const int nnz = p.jac_sp->nnz();
-  p.nz_eq.assign(nnz, -1), p.nz_up.assign(nnz, -1), p.nz_lo.assign(nnz, -1);
-  for (int k = 0; k < nnz; ++k) {
-    const int row = p.jac_sp->rows[k], col = p.jac_sp->cols[k];
-    if (row < 0 || row >= p.m || col < 0 || col >= p.n)
-      return "slsqp: NLP '" + nlp_.name() + "': Jacobian entry " + std::to_string(k) + " is out of range";
-    p.nz_eq[k] = eq_pos[row], p.nz_up[k] = up_pos[row], p.nz_lo[k] = lo_pos[row];
-  }
-  p.x = Vec::Zero(p.n);
-  p.grad = Vec::Zero(p.n);
-  p.c = Vec::Zero(p.m);
-  p.jac = Vec::Zero(nnz);
+  if (std::string why = p.set_up_rows(); !why.empty()) return why;
   p.max_iter = so_.max_iter;
   p.print_level = so_.print_level;
   p.on_iteration = &so_.on_iteration;
-  // scaling from the derivatives at the start (cached: SLSQP's first gradient request reuses them)
-  p.sc = Vec::Ones(p.m);
-  p.move_to(x_.data());
-  p.derivatives();
-  std::vector<char> fixed(static_cast<size_t>(p.n));
-  for (int i = 0; i < p.n; ++i) fixed[static_cast<size_t>(i)] = p.w_l(i) == p.w_u(i);
-  const NlpScaling scaling = gradient_based_scaling(p.grad, p.jac, *p.jac_sp, p.m, fixed);
-  p.sf = scaling.s_f;
-  p.sc = scaling.s_c;
+  p.scale_at(x_.data());
   return "";
 }
 

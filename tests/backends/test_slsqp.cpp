@@ -8,9 +8,11 @@
 
 #include "backends/factory/factory.hpp"
 #include "backends/nlp/kkt.hpp"
+#include "backends/slsqp/slsqp_problem.hpp"
 #include "backends/slsqp/slsqp_solver.hpp"
 #include "backends/nlp/solver.hpp"
 #include "tests/backends/classic_problems.hpp"
+#include "tests/derivative_check.hpp"
 
 namespace tb {
 namespace test_slsqp {
@@ -324,6 +326,99 @@ TEST(Slsqp, BadInputIsAStatus) {
   const SolveSummary b = solve(*p);
   EXPECT_EQ(b.status, Termination::kInvalidInput);
   EXPECT_NE(b.message.find("w[2]"), std::string::npos);
+}
+
+// NLopt's view of an NLP with every kind of row (an equality, a two-sided row, an upper-only and a lower-only
+// row, a free row): the callbacks' values are the scaled rows with their signs, and their dense Jacobians and
+// the scaled gradient match finite differences of those values.
+TEST(SlsqpCallbacks, RowsSignsAndScaledDerivativesMatchFiniteDifferences) {
+  namespace dc = derivative_check;
+  const double inf = std::numeric_limits<double>::infinity();
+  DenseNlp nlp;
+  nlp.label = "every_row";
+  nlp.n = 3;
+  nlp.m = 5;
+  nlp.w_l = Vec::Constant(3, -5);
+  nlp.w_u = Vec::Constant(3, 5);
+  nlp.g_l = Vec(5), nlp.g_u = Vec(5);
+  nlp.g_l << 1.0, -1.0, -inf, 0.5, -inf;
+  nlp.g_u << 1.0, 2.0, 3.0, inf, inf;
+  nlp.w0 = Vec(3);
+  nlp.w0 << 0.3, -0.7, 1.1;
+  nlp.f = [](const Vec& x) { return 400 * x(0) * x(0) + std::exp(x(1)) * x(2); };
+  nlp.grad_f = [](const Vec& x) {
+    Vec g(3);
+    g << 800 * x(0), std::exp(x(1)) * x(2), std::exp(x(1));
+    return g;
+  };
+  nlp.c = [](const Vec& x) {
+    Vec c(5);
+    c << x(0) * x(1) + x(2), 300 * std::sin(x(0)) + x(2) * x(2), x(1) * x(1) * x(2), 0.1 * x(0) - 2 * x(2),
+        x.squaredNorm();
+    return c;
+  };
+  nlp.jac_c = [](const Vec& x) {
+    Eigen::MatrixXd J(5, 3);
+    J << x(1), x(0), 1, 300 * std::cos(x(0)), 0, 2 * x(2), 0, 2 * x(1) * x(2), x(1) * x(1), 0.1, 0, -2, 2 * x(0),
+        2 * x(1), 2 * x(2);
+    return J;
+  };
+  CountingNlp counting(nlp);
+  slsqp_detail::Problem p;
+  p.nlp = &counting;
+  p.n = nlp.n, p.m = nlp.m;
+  p.w_l = nlp.w_l, p.w_u = nlp.w_u, p.g_l = nlp.g_l, p.g_u = nlp.g_u;
+  ASSERT_EQ(p.set_up_rows(), "");
+  EXPECT_EQ(p.eq_rows, (std::vector<int>{0}));
+  EXPECT_EQ(p.ineq_rows, (std::vector<int>{1, 1, 2, 3}));  // the two-sided row's upper side, then its lower
+  EXPECT_EQ(p.ineq_sign, (std::vector<double>{1, -1, 1, -1}));
+  p.scale_at(nlp.w0.data());
+  // Ipopt's rule, min(1, 100 / max |gradient|): |grad f| = 240 and row 1's 287 at the start are scaled down
+  EXPECT_NEAR(p.sf, 100.0 / 240.0, 1e-12);
+  EXPECT_NEAR(p.sc(1), 100.0 / (300 * std::cos(0.3)), 1e-12);
+  EXPECT_EQ(p.sc(0), 1.0);
+  const Stopwatch clock;
+  p.clock = &clock;
+  p.max_iter = 100;
+
+  const unsigned n = 3, meq = 1, mineq = 4;
+  auto eq = [&](const Vec& x) {
+    Vec r(meq);
+    slsqp_detail::equality_cb(meq, r.data(), n, x.data(), nullptr, &p);
+    return r;
+  };
+  auto ineq = [&](const Vec& x) {
+    Vec r(mineq);
+    slsqp_detail::inequality_cb(mineq, r.data(), n, x.data(), nullptr, &p);
+    return r;
+  };
+  auto obj = [&](const Vec& x) { return Vec::Constant(1, slsqp_detail::objective_cb(n, x.data(), nullptr, &p)); };
+  auto all = [](int, int) { return true; };
+  for (const Vec& x : {Vec(nlp.w0), Vec(Vec::LinSpaced(3, -0.4, 0.9))}) {
+    SCOPED_TRACE(x.transpose());
+    // the values: scaled rows, upper sides c - g_u, lower sides g_l - c
+    const Vec c = nlp.c(x);
+    EXPECT_NEAR(eq(x)(0), p.sc(0) * (c(0) - 1.0), 1e-14);
+    const Vec r = ineq(x);
+    EXPECT_NEAR(r(0), p.sc(1) * (c(1) - 2.0), 1e-13);
+    EXPECT_NEAR(r(1), p.sc(1) * (-1.0 - c(1)), 1e-13);
+    EXPECT_NEAR(r(2), p.sc(2) * (c(2) - 3.0), 1e-13);
+    EXPECT_NEAR(r(3), p.sc(3) * (0.5 - c(3)), 1e-13);
+    EXPECT_NEAR(obj(x)(0), p.sf * nlp.f(x), 1e-13);
+    // the derivatives, in NLopt's row-major layout
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> Je(meq, n), Ji(mineq, n);
+    Vec re(meq), ri(mineq), g(n);
+    slsqp_detail::equality_cb(meq, re.data(), n, x.data(), Je.data(), &p);
+    slsqp_detail::inequality_cb(mineq, ri.data(), n, x.data(), Ji.data(), &p);
+    slsqp_detail::objective_cb(n, x.data(), g.data(), &p);
+    const dc::Report rep = dc::check_dense(eq, x, Je, all), rin = dc::check_dense(ineq, x, Ji, all),
+                     rg = dc::check_dense(obj, x, g.transpose(), all);
+    EXPECT_LT(rep.worst, 1e-8) << rep.describe();
+    EXPECT_LT(rin.worst, 1e-8) << rin.describe();
+    EXPECT_LT(rg.worst, 1e-8) << rg.describe();
+    EXPECT_EQ(rin.checked, 12);
+  }
+  EXPECT_EQ(p.forced, slsqp_detail::ForcedReason::kNone) << p.error;
 }
 
 }  // namespace test_slsqp

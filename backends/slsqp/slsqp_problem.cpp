@@ -1,0 +1,159 @@
+// The SLSQP problem's row set-up, scaling and NLopt callbacks (declared in slsqp_problem.hpp).
+#include "backends/slsqp/slsqp_problem.hpp"
+
+#include <nlopt.h>
+
+#include <algorithm>
+#include <exception>
+
+#include "backends/nlp/nlp_scaling.hpp"
+#include "problem/common/clock.hpp"
+
+namespace tb::slsqp_detail {
+
+void Problem::force_stop(ForcedReason why, const std::string& msg) {
+  if (forced == ForcedReason::kNone) forced = why, error = msg;
+  nlopt_force_stop(opt);
+}
+
+std::string Problem::set_up_rows() {
+  Problem& p = *this;
+  std::vector<int> up_pos(p.m, -1), lo_pos(p.m, -1), eq_pos(p.m, -1);
+  for (int j = 0; j < p.m; ++j) {
+    if (p.g_l(j) == p.g_u(j)) {
+      eq_pos[j] = static_cast<int>(p.eq_rows.size());
+      p.eq_rows.push_back(j);
+      continue;
+    }
+    if (std::isfinite(p.g_u(j))) {
+      up_pos[j] = static_cast<int>(p.ineq_rows.size());
+      p.ineq_rows.push_back(j), p.ineq_sign.push_back(1);
+    }
+    if (std::isfinite(p.g_l(j))) {
+      lo_pos[j] = static_cast<int>(p.ineq_rows.size());
+      p.ineq_rows.push_back(j), p.ineq_sign.push_back(-1);
+    }
+  }
+  p.jac_sp = &nlp->jacobian_sparsity();
+  const int nnz = p.jac_sp->nnz();
+  p.nz_eq.assign(nnz, -1), p.nz_up.assign(nnz, -1), p.nz_lo.assign(nnz, -1);
+  for (int k = 0; k < nnz; ++k) {
+    const int row = p.jac_sp->rows[k], col = p.jac_sp->cols[k];
+    if (row < 0 || row >= p.m || col < 0 || col >= p.n)
+      return "slsqp: NLP '" + nlp->name() + "': Jacobian entry " + std::to_string(k) + " is out of range";
+    p.nz_eq[k] = eq_pos[row], p.nz_up[k] = up_pos[row], p.nz_lo[k] = lo_pos[row];
+  }
+  p.x = Vec::Zero(p.n);
+  p.grad = Vec::Zero(p.n);
+  p.c = Vec::Zero(p.m);
+  p.jac = Vec::Zero(nnz);
+  return "";
+}
+
+void Problem::scale_at(const double* x0) {
+  Problem& p = *this;
+  p.sc = Vec::Ones(p.m);
+  p.move_to(x0);
+  p.derivatives();
+  std::vector<char> fixed(static_cast<size_t>(p.n));
+  for (int i = 0; i < p.n; ++i) fixed[static_cast<size_t>(i)] = p.w_l(i) == p.w_u(i);
+  const NlpScaling scaling = gradient_based_scaling(p.grad, p.jac, *p.jac_sp, p.m, fixed);
+  p.sf = scaling.s_f;
+  p.sc = scaling.s_c;
+}
+
+double objective_cb(unsigned /*n*/, const double* x, double* grad, void* data) {
+  Problem& p = *static_cast<Problem*>(data);
+  ScopedTimer timer(p.t_callbacks);
+  try {
+    const bool seen = p.at(x);
+    if (grad && !seen) p.accept_pending();
+    // After iterate max_iter was accepted and NLopt's own test did not stop, any further request
+    // belongs to iteration max_iter + 1.
+    if (p.accepted >= p.max_iter) {
+      p.force_stop(ForcedReason::kIterationLimit, "");
+      return std::numeric_limits<double>::infinity();
+    }
+    p.move_to(x);
+    p.values();
+    if (!grad) {
+      p.evaluated_since_gp = true;
+      return p.sf * p.f;
+    }
+    p.derivatives();
+    Eigen::Map<Vec>(grad, p.n) = p.sf * p.grad;
+    const bool already = p.gp_valid && p.gp_recorded && p.x_gp == p.x;
+    if (!already) {
+      p.x_gp = p.x, p.f_gp = p.f, p.viol_gp = p.violation();
+      p.gp_valid = true, p.gp_recorded = false, p.evaluated_since_gp = false;
+      if (p.accepted < 0 || (seen && std::isfinite(p.f))) {  // the start, or an accepted backtracking step
+        p.record(p.x_gp, p.f_gp, p.viol_gp);
+        p.gp_recorded = true;
+      }
+    }
+    return p.sf * p.f;
+  } catch (const std::exception& e) {
+    p.force_stop(ForcedReason::kEvaluationError, std::string("evaluation failed: ") + e.what());
+  } catch (...) {
+    p.force_stop(ForcedReason::kEvaluationError, "evaluation failed: unknown exception");
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
+// Dense row-major Jacobian blocks (NLopt's layout: grad[i * n + j] = d result_i / d x_j).
+void equality_cb(unsigned meq, double* result, unsigned n, const double* x, double* grad, void* data) {
+  Problem& p = *static_cast<Problem*>(data);
+  ScopedTimer timer(p.t_callbacks);
+  try {
+    p.move_to(x);
+    p.values();
+    for (unsigned i = 0; i < meq; ++i) {
+      const int j = p.eq_rows[i];
+      result[i] = p.sc(j) * (p.c(j) - p.g_l(j));
+    }
+    if (grad) {
+      p.derivatives();
+      std::fill(grad, grad + static_cast<size_t>(meq) * n, 0.0);
+      for (int k = 0; k < p.jac_sp->nnz(); ++k)
+        if (p.nz_eq[k] >= 0)
+          grad[static_cast<size_t>(p.nz_eq[k]) * n + p.jac_sp->cols[k]] += p.sc(p.jac_sp->rows[k]) * p.jac(k);
+    }
+    return;
+  } catch (const std::exception& e) {
+    p.force_stop(ForcedReason::kEvaluationError, std::string("evaluation failed: ") + e.what());
+  } catch (...) {
+    p.force_stop(ForcedReason::kEvaluationError, "evaluation failed: unknown exception");
+  }
+  std::fill(result, result + meq, 0.0);
+}
+
+void inequality_cb(unsigned mineq, double* result, unsigned n, const double* x, double* grad, void* data) {
+  Problem& p = *static_cast<Problem*>(data);
+  ScopedTimer timer(p.t_callbacks);
+  try {
+    p.move_to(x);
+    p.values();
+    for (unsigned i = 0; i < mineq; ++i) {
+      const int j = p.ineq_rows[i];
+      result[i] = p.sc(j) * (p.ineq_sign[i] > 0 ? p.c(j) - p.g_u(j) : p.g_l(j) - p.c(j));
+    }
+    if (grad) {
+      p.derivatives();
+      std::fill(grad, grad + static_cast<size_t>(mineq) * n, 0.0);
+      for (int k = 0; k < p.jac_sp->nnz(); ++k) {
+        const int col = p.jac_sp->cols[k];
+        const double v = p.sc(p.jac_sp->rows[k]) * p.jac(k);
+        if (p.nz_up[k] >= 0) grad[static_cast<size_t>(p.nz_up[k]) * n + col] += v;
+        if (p.nz_lo[k] >= 0) grad[static_cast<size_t>(p.nz_lo[k]) * n + col] -= v;
+      }
+    }
+    return;
+  } catch (const std::exception& e) {
+    p.force_stop(ForcedReason::kEvaluationError, std::string("evaluation failed: ") + e.what());
+  } catch (...) {
+    p.force_stop(ForcedReason::kEvaluationError, "evaluation failed: unknown exception");
+  }
+  std::fill(result, result + mineq, 0.0);
+}
+
+}  // namespace tb::slsqp_detail
