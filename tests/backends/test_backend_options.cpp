@@ -108,7 +108,12 @@ TEST(BackendOptions, SqpOptionTakesEffect) {
   SolverOptions o;
   EXPECT_EQ(create_solver("sqp")->solve(*p, o).status, Termination::kSuccess);
   o.backend = {{"qp_max_iter", "1"}, {"qp_predict_active_set", "false"}};
-  EXPECT_NE(create_solver("sqp")->solve(*p, o).status, Termination::kSuccess);
+  const SolveSummary s = create_solver("sqp")->solve(*p, o);
+  // the QP stops at its one iteration (and at each of its 3 retries): the step cannot be computed
+  EXPECT_EQ(s.status, Termination::kNumericalTrouble) << s.message;
+  EXPECT_EQ(s.native_status, "qp_failure");
+  EXPECT_EQ(s.message.rfind("QP subproblem: iteration_limit, QP iteration limit;", 0), 0u) << s.message;
+  EXPECT_NE(s.message.find("qp iterations 4,"), std::string::npos) << s.message;
 }
 
 // Every iteration record goes to SolverOptions::on_iteration as well as to the history.

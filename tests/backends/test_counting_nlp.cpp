@@ -89,8 +89,8 @@ TEST(CountingNlpWrapper, CountsEachKindOfCallAndForwardsValues) {
   EXPECT_EQ(n.con, 1);
   EXPECT_EQ(n.jac, 4);
   EXPECT_EQ(n.hess, 1);
-  // Time inside the evaluations only: measured, non-negative and finite.
-  EXPECT_GE(nlp.eval_seconds(), 0.0);
+  // Time inside the evaluations only: measured (eleven evaluations on a nanosecond clock) and finite.
+  EXPECT_GT(nlp.eval_seconds(), 0.0);
   EXPECT_TRUE(std::isfinite(nlp.eval_seconds()));
 }
 

@@ -49,9 +49,9 @@ TEST(SolveWrapper, CountsAndTimesTheBody) {
   EXPECT_EQ(s.evals.hess, 0);
   EXPECT_NEAR(s.objective, p->f(p->w0), 1e-12);
   // The evaluations' time is measured inside the body's: nested intervals of one steady clock.
-  EXPECT_GE(s.t_eval_s, 0.0);
+  EXPECT_GT(s.t_eval_s, 0.0);  // five evaluations took time (nanosecond clocks)
   EXPECT_LE(s.t_eval_s, s.wall_s);
-  EXPECT_GE(s.cpu_s, 0.0);
+  EXPECT_GT(s.cpu_s, 0.0);
 
   // Work outside the evaluations is not evaluation time: a body that evaluates nothing has none at all.
   const SolveSummary idle = run_solve("test", *p, quick(), [](CountingNlp&, const Stopwatch&, SolveSummary& out) {

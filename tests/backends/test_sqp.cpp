@@ -223,14 +223,19 @@ TEST(Sqp, BadWarmStartIsRejected) {
   EXPECT_NE(s.message.find("w0"), std::string::npos);
 }
 
+// The KKT matrix's two orderings factor the same matrix: the same iterates up to rounding, so the same
+// iteration count and point.
 TEST(Sqp, BothOrderingsAgree) {
+  std::vector<SolveSummary> s;
   for (auto ord : {sqp::KktOrdering::kDualFirst, sqp::KktOrdering::kAmd}) {
     auto p = testing::hs071();
     SqpOptions so;
     so.ordering = ord;
-    const SolveSummary s = make_sqp_solver(so)->solve(*p, SolverOptions{});
-    expect_solved(*p, s);
+    s.push_back(make_sqp_solver(so)->solve(*p, SolverOptions{}));
+    expect_solved(*p, s.back());
   }
+  EXPECT_EQ(s[0].iterations, s[1].iterations);
+  EXPECT_LT((s[0].w - s[1].w).lpNorm<Eigen::Infinity>(), 1e-10);
 }
 
 }  // namespace test_sqp

@@ -6,9 +6,11 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "backends/factory/factory.hpp"
 #include "tests/backends/classic_problems.hpp"
+#include "tests/backends/nlp_derivative_check.hpp"
 
 namespace tb {
 namespace test_sqp_infeasibility {
@@ -82,6 +84,18 @@ std::unique_ptr<DenseNlp> two_circles(double a, double x0, double y0) {
   };
   p->f_star = std::nan("");
   return p;
+}
+
+// The fixtures' hand-written derivatives against finite differences of their values.
+TEST(SqpInfeasibility, FixtureDerivativesMatchFiniteDifferences) {
+  std::vector<std::unique_ptr<DenseNlp>> fixtures;
+  fixtures.push_back(square_plus_one());
+  fixtures.push_back(two_circles(3.0, 0.5, 0.5));
+  fixtures.push_back(two_circles(1.9, 1.0, 1e-3));
+  for (const auto& p : fixtures) {
+    testing::expect_nlp_derivatives(*p, p->w0, 1);
+    testing::expect_nlp_derivatives(*p, testing::near_start(*p, 2), 2);
+  }
 }
 
 TEST(SqpInfeasibility, SquarePlusOneIsInfeasibleAtItsStationaryPoint) {

@@ -309,6 +309,7 @@ TEST(SqpRiccati, PaperA2TranscriptionMatchesTheSparseLdl) {
   SparseKkt l;
   l.analyze(n, m, nlp.hessian_sparsity(), nlp.jacobian_sparsity(), fixed, free_row);
   // raise delta until the LDL's inertia is right (as the QP does), then both must agree on it
+  int compared = 0;
   for (double delta : {0.0, 1e-4, 1e-2, 1.0, 1e2}) {
     r.set_values(hv.data(), 1.0, jv.data());
     l.set_values(hv.data(), 1.0, jv.data());
@@ -322,7 +323,9 @@ TEST(SqpRiccati, PaperA2TranscriptionMatchesTheSparseLdl) {
     const VectorXd b = random_rhs(n + m, 23);
     const VectorXd xr = refined_solve(r, dxd, dy, b), xl = refined_solve(l, dxd, dy, b);
     EXPECT_LE((xr - xl).norm(), 1e-9 * xl.norm()) << "delta " << delta;
+    ++compared;
   }
+  EXPECT_GE(compared, 1);  // at the largest delta at least the Newton matrix has the QP's inertia
 }
 
 // The whole SQP on paper-a2 (coarse grid) with either linear solver, chosen by the backend option: the

@@ -136,10 +136,24 @@ TEST(CliVersion, CommitTakenAtBuildTimeOrUnknown) {
   fs::remove_all(d);
   fs::create_directories(d / "tarball");
   EXPECT_EQ(version_of(d / "tarball", d / "v1.cpp"), "throwbench 9.8.7 (commit unknown)");
-  if (fs::exists(fs::path(THROWBENCH_SOURCE_DIR) / ".git")) {
-    const std::string v = version_of(THROWBENCH_SOURCE_DIR, d / "v2.cpp");
-    EXPECT_TRUE(std::regex_match(v, std::regex(R"(throwbench 9\.8\.7 \(commit [0-9a-f]{40}(\+changes)?\))"))) << v;
-  }
+  // A checkout of its own (git is a dependency, scripts/deps.sh): its exact commit, "+changes" once a
+  // tracked file differs from it, and an untracked file does not count.
+  const fs::path repo = d / "checkout";
+  fs::create_directories(repo);
+  std::ofstream(repo / "a.txt") << "one\n";
+  const std::string git = "git -C '" + repo.string() + "' ";
+  ASSERT_EQ(std::system((git + "init -q && " + git + "add a.txt && " + git +
+                         "-c user.name=t -c user.email=t@t commit -q -m one > /dev/null 2>&1").c_str()),
+            0);
+  const fs::path head_file = d / "head.txt";
+  ASSERT_EQ(std::system((git + "rev-parse HEAD > '" + head_file.string() + "'").c_str()), 0);
+  std::string head;
+  std::ifstream(head_file) >> head;
+  ASSERT_TRUE(std::regex_match(head, std::regex("[0-9a-f]{40}"))) << head;
+  std::ofstream(repo / "untracked.txt") << "x\n";
+  EXPECT_EQ(version_of(repo, d / "v2.cpp"), "throwbench 9.8.7 (commit " + head + ")");
+  std::ofstream(repo / "a.txt") << "two\n";
+  EXPECT_EQ(version_of(repo, d / "v3.cpp"), "throwbench 9.8.7 (commit " + head + "+changes)");
   fs::remove_all(d);
 }
 

@@ -116,25 +116,28 @@ TEST(Execute, SupportForcesAlongAMotionMatchTheModelsLambda) {
   EXPECT_EQ(r.warnings, 0);
 }
 
-// ||d x_land / d x_0|| from the product of interval Jacobians equals central differences of the landing
-// point through the composed flow from knot 0.
+// ||d x_land / d x_i|| from the product of interval Jacobians equals central differences of the landing
+// point through the composed flow from knot i, at every knot up to the release (5).
 TEST(Execute, LandingSensitivityMatchesFiniteDifferencesThroughTheFlow) {
   const Plan p = synthetic_plan(5, 5, Vec3(2.0, 10.0, 5.0));
   const std::vector<double> s = landing_sensitivities(p);
   ASSERT_EQ(s.size(), 6u);
-  auto land = [&](Vec6 x) {
-    for (int i = 0; i < 5; ++i) x = flow(p.robot, x, p.motion.u[i], 0.025, true);
-    return ballistic<double>(p.robot, x).x_land;
-  };
-  Eigen::Matrix<double, 1, 6> g;
-  for (int j = 0; j < 6; ++j) {
-    Vec6 a = p.motion.x[0], b = p.motion.x[0];
-    const double h = 1e-5 * (1 + std::abs(a(j)));
-    a(j) += h;
-    b(j) -= h;
-    g(j) = (land(a) - land(b)) / (2 * h);
+  for (int i = 0; i <= 5; ++i) {
+    SCOPED_TRACE(i);
+    auto land = [&](Vec6 x) {
+      for (int k = i; k < 5; ++k) x = flow(p.robot, x, p.motion.u[k], 0.025, true);
+      return ballistic<double>(p.robot, x).x_land;
+    };
+    Eigen::Matrix<double, 1, 6> g;
+    for (int j = 0; j < 6; ++j) {
+      Vec6 a = p.motion.x[i], b = p.motion.x[i];
+      const double h = 1e-5 * (1 + std::abs(a(j)));
+      a(j) += h;
+      b(j) -= h;
+      g(j) = (land(a) - land(b)) / (2 * h);
+    }
+    EXPECT_NEAR(s[i], g.norm(), 1e-5 * g.norm());
   }
-  EXPECT_NEAR(s[0], g.norm(), 1e-5 * g.norm());
   EXPECT_GT(s[0], 1.0);
 }
 

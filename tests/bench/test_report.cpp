@@ -178,12 +178,27 @@ TEST(Report, ConvergenceFigureDrawsALineWithoutFinitePoints) {
           "    return dict(label='slsqp ' + marker, solver='slsqp', nlp='(26)', marker=marker, it=it, cpu=0.1 * (it + 1),\n"
           "                primal=np.exp(-it), dual=dual, verified=False, tol=1e-6, restoration_gaps=0, run=None)\n"
           "series = [s('o', np.full(9, np.nan)), s('s', np.exp(-np.arange(9.0)))]\n"
-          "conv.figure(series, sys.argv[2], 'two settings, one line without finite points')\n";
+          "import matplotlib.pyplot as plt\n"
+          "drawn = []\n"
+          "close = plt.close\n"
+          "plt.close = lambda f=None: (drawn.append(f), close(f))\n"
+          "conv.figure(series, sys.argv[2], 'two settings, one line without finite points')\n"
+          "axes = [f for f in drawn if hasattr(f, 'axes')][-1].axes\n"
+          "def line(ax, label):\n"
+          "    return [l for l in ax.get_lines() if l.get_label() == label][0]\n"
+          "# against iterations: both settings' primal lines finite; the dual line of 'o' drawn, with no finite point\n"
+          "for marker in 'os':\n"
+          "    assert np.allclose(line(axes[0], 'slsqp ' + marker).get_ydata(), np.exp(-np.arange(9.0))), marker\n"
+          "assert np.isnan(line(axes[2], 'slsqp o').get_ydata()).all()\n"
+          "assert np.allclose(line(axes[2], 'slsqp s').get_ydata(), np.exp(-np.arange(9.0)))\n"
+          "assert line(axes[2], 'slsqp o').get_marker() == 'o' and line(axes[2], 'slsqp s').get_marker() == 's'\n"
+          "print('checked')\n";
   }
   const std::string cmd = "MPLBACKEND=Agg /usr/bin/python3 " + (dir / "draw.py").string() + " " +
                           std::string(THROWBENCH_SOURCE_DIR) + "/reports " + (dir / "c.png").string() + " > " +
                           (dir / "draw.log").string() + " 2>&1";
   EXPECT_EQ(std::system(cmd.c_str()), 0) << read(dir / "draw.log");
+  EXPECT_EQ(read(dir / "draw.log"), "checked\n");
   EXPECT_GT(fs::file_size(dir / "c.png"), 1000u);
   fs::remove_all(dir);
 }

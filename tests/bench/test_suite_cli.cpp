@@ -271,7 +271,8 @@ TEST(DiscretizationCliSubpoints, FlagReachesTheNlp) {
                        {"--scenario", "paper-a2", "--goal", "11.5", "--delta", "0.125", "--backend", "sqp",
                         "--execute", "off", "--constraints-at-subpoints", "1", "--out", (d / "sub").string()},
                        err);
-  EXPECT_TRUE(rc == 0 || rc == 1 || rc == 3) << rc << ": " << err;
+  // Solved, but on this coarse grid the exact flow from a knot misses its defect: plan not consistent, 3.
+  EXPECT_EQ(rc, 3) << err;
   const nlohmann::json s = summary_of(d / "sub");
   // 18 intervals: 6 defect + 2 balance rows, and one sub-point with 3 velocity + 2 balance rows each
   EXPECT_EQ(s["nlps"][0]["num_constraints"], 18 * (8 + 5) + 4);

@@ -166,11 +166,12 @@ TEST(SuiteResume, ADifferentMatrixIsRefusedNamingTheDifference) {
 }
 
 // The command line: the last line says how many runs are done and the command that resumes; that command,
-// run as given, completes the folder. A real (coarse, 9-interval) paper-a2 by the SQP, twice.
+// run as given, completes the folder. A real (coarse, 9-interval) paper-a2 by the SQP, six times: the signal
+// comes when the first run's folder appears, long before the sixth run could end.
 TEST(SuiteInterruptCli, TheLastLineGivesTheExactResumeCommand) {
   const fs::path d = fresh_dir("cli"), out = d / "out", err_file = d / "stderr.txt";
   const std::string matrix = (d / "tiny.toml").string();
-  std::ofstream(matrix) << "scenarios = [\"paper-a2\"]\nbackends = [\"sqp\"]\nexecute = false\nrepeat = 2\n";
+  std::ofstream(matrix) << "scenarios = [\"paper-a2\"]\nbackends = [\"sqp\"]\nexecute = false\nrepeat = 6\n";
   const std::vector<std::string> args = {"--matrix", matrix, "--out", out.string(), "--delta", "0.25", "--quiet"};
   const pid_t suite = ::fork();
   if (suite == 0) {
@@ -187,11 +188,10 @@ TEST(SuiteInterruptCli, TheLastLineGivesTheExactResumeCommand) {
   ASSERT_EQ(::waitpid(suite, &status, 0), suite);
   ASSERT_TRUE(WIFEXITED(status));
   const std::string err = read_text(err_file);
-  if (WEXITSTATUS(status) == 0) GTEST_SKIP() << "the suite ended before the signal reached it";
-  EXPECT_EQ(WEXITSTATUS(status), 128 + SIGTERM) << err;
+  ASSERT_EQ(WEXITSTATUS(status), 128 + SIGTERM) << err;
   const size_t done = overall_ids(out).size();
   const std::string expected = "throwbench suite: interrupted by SIGTERM: " + std::to_string(done) +
-                               " of 2 runs done (in " + out.string() + "/runs.csv); resume with: throwbench suite "
+                               " of 6 runs done (in " + out.string() + "/runs.csv); resume with: throwbench suite "
                                "--matrix " + matrix + " --out " + out.string() + " --delta 0.25 --quiet --resume\n";
   ASSERT_GE(err.size(), expected.size()) << err;
   EXPECT_EQ(err.substr(err.size() - expected.size()), expected);
@@ -206,8 +206,10 @@ TEST(SuiteInterruptCli, TheLastLineGivesTheExactResumeCommand) {
   EXPECT_EQ(tb::cli::run_suite(std::vector<std::string>(resume.begin() + 2, resume.end())), 0);
   testing::internal::GetCapturedStdout();
   const std::vector<std::string> ids = overall_ids(out);
-  EXPECT_EQ(ids, (std::vector<std::string>{"paper-a2+delta0.25_sqp_rk4_exact_default_cold_r1",
-                                           "paper-a2+delta0.25_sqp_rk4_exact_default_cold_r2"}));
+  std::vector<std::string> all;
+  for (int r = 1; r <= 6; ++r) all.push_back("paper-a2+delta0.25_sqp_rk4_exact_default_cold_r" + std::to_string(r));
+  EXPECT_LT(done, all.size());
+  EXPECT_EQ(ids, all);
   fs::remove_all(d);
 }
 

@@ -57,6 +57,7 @@ TEST(IntegratorFactory, CreatesCvodesWithItsTolerances) {
   lin.exact(test::robot_state(), test::robot_input(), 0.025, exact, J_exact);
   integ->step(lin, test::robot_state(), test::robot_input(), 0.025, xn, &J);
   EXPECT_LT(test::rel_err(xn, exact), 1e-7);
+  EXPECT_LT(test::rel_err(J, J_exact), 1e-6);  // the sensitivities at the options' tolerances too
 }
 
 TEST(IntegratorFactory, UnknownNameThrowsNamingIt) {

@@ -353,34 +353,42 @@ TEST(Model, BallisticLandingPoint) {
   EXPECT_NEAR(b.x_land, 9.0 + p.a3 * std::cos(p.psi) + p.h1 + p.h2 + 0.8 * std::sqrt(2 * z0 / p.g), 1e-13);
 }
 
-// The paper's own figures (spec, "reported results"): Approach 2 releases at (4.6793, 0.3393) m/s, flies
-// 0.6439 s and throws 3.0130 m. Eq. (1) with that velocity and flight time puts the release at
-// z0 = g t_f^2 / 2 - zdot0 t_f; a state of the default robot whose end effector is there with that velocity must
-// give back the paper's flight time and range, to the table's four decimals (the inputs are rounded to them).
-TEST(Model, BallisticReproducesThePapersApproach2Throw) {
+// ballistic() against the paper's own figures (spec, "reported results"): each approach's release velocity
+// and flight time put its release, by eq. (1), at z0 = g t_f^2 / 2 - zdot0 t_f. A state of the default robot
+// with its end effector there and that velocity must give back the flight time (the root of eq. (1)'s
+// quadratic) and the table's range, within what rounding the table's inputs to four decimals allows.
+// Approach 0's release (z0 = 1.99 m) is above the default robot's reach (the paper's robot is its own).
+TEST(Model, BallisticGivesThePapersFlightTimesAndRanges) {
   const RobotParams p = paper_robot();
-  const double vx = 4.6793, vz = 0.3393, tf = 0.6439, range = 3.0130;
-  const double z0 = p.g * tf * tf / 2 - vz * tf;
-  // q1 by bisection so that the end effector of the stretched arm (q2 = 0) is at height z0.
-  auto height = [&](double q1) { return ee_position<double>(p, Vec3(9.3647, q1, 0.0))(1) - z0; };
-  double lo = 0.0, hi = 1.5707963267948966;
-  ASSERT_LT(height(lo) * height(hi), 0.0) << "z0 = " << z0 << " m is out of the arm's reach";
-  for (int it = 0; it < 200; ++it) {
-    const double mid = 0.5 * (lo + hi);
-    (height(lo) * height(mid) <= 0 ? hi : lo) = mid;
+  struct Row {
+    const char* approach;
+    double vx, vz, tf, range;
+  };
+  for (const Row& row : {Row{"A1", 4.8297, 0.1100, 0.6174, 2.9817}, Row{"A2", 4.6793, 0.3393, 0.6439, 3.0130}}) {
+    SCOPED_TRACE(row.approach);
+    const double z0 = p.g * row.tf * row.tf / 2 - row.vz * row.tf;
+    // q1 by bisection so that the end effector of the stretched arm (q2 = 0) is at height z0.
+    auto height = [&](double q1) { return ee_position<double>(p, Vec3(9.3647, q1, 0.0))(1) - z0; };
+    double lo = 0.0, hi = 1.5707963267948966;
+    ASSERT_LT(height(lo) * height(hi), 0.0) << "z0 = " << z0 << " m is out of the arm's reach";
+    for (int it = 0; it < 200; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (height(lo) * height(mid) <= 0 ? hi : lo) = mid;
+    }
+    const Vec3 q(9.3647, 0.5 * (lo + hi), 0.0);
+    // Base and shoulder rates giving the release velocity (the stretched arm's q1 and q2 columns are
+    // parallel): J(q)[:, 0:1] (xd_b, q1d) = v, q2d = 0.
+    const M23<double> J = ee_jacobian<double>(p, q);
+    const Eigen::Vector2d qd = J.leftCols<2>().fullPivLu().solve(Eigen::Vector2d(row.vx, row.vz));
+    Vec6 x;
+    x << q, qd, 0.0;
+    ASSERT_LT((ee_velocity<double>(p, x) - Eigen::Vector2d(row.vx, row.vz)).norm(), 1e-12);
+    const auto b = ballistic<double>(p, x);
+    EXPECT_NEAR(b.p0(1), z0, 1e-12);
+    EXPECT_NEAR(b.t_f, row.tf, 1e-12);
+    // range = vx t_f; the table rounds vx, t_f and the range each to 5e-5
+    EXPECT_NEAR(b.x_land - b.p0(0), row.range, 5e-5 * (1 + row.vx + row.tf));
   }
-  const Vec3 q(9.3647, 0.5 * (lo + hi), 0.0);
-  // Base and shoulder rates giving the paper's release velocity (the stretched arm's q1 and q2 columns are
-  // parallel): J(q)[:, 0:1] (xd_b, q1d) = v, q2d = 0.
-  const M23<double> J = ee_jacobian<double>(p, q);
-  const Eigen::Vector2d qd = J.leftCols<2>().fullPivLu().solve(Eigen::Vector2d(vx, vz));
-  Vec6 x;
-  x << q, qd, 0.0;
-  ASSERT_LT((ee_velocity<double>(p, x) - Eigen::Vector2d(vx, vz)).norm(), 1e-12);
-  const auto b = ballistic<double>(p, x);
-  EXPECT_NEAR(b.p0(1), z0, 1e-12);
-  EXPECT_NEAR(b.t_f, tf, 1e-4);
-  EXPECT_NEAR(b.x_land - b.p0(0), range, 1e-4);
 }
 
 }  // namespace

@@ -328,6 +328,7 @@ TEST(ModelTape, NlpJacobianAndHessianEqualTheReference) {
       for (int e = 0; e < ha.size(); ++e)
         worst_h = std::max(worst_h, std::abs(ha(e) - hb(e)) / std::max(std::abs(hb(e)), 1e-9));
       EXPECT_LT(worst_j, 1e-10);
+      EXPECT_LT(worst_h, 1e-10);
       EXPECT_LT(relative_difference(ja, jb), kTol);
       EXPECT_LT(relative_difference(ha, hb), kTol);
       std::printf("%s seed %u: J worst entry-relative %.2e, H %.2e\n", name, seed, worst_j, worst_h);
