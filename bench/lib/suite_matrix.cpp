@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -20,10 +21,15 @@
 namespace tb::suite {
 namespace {
 
-std::string number_text(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
+// The shortest text that reads back as v: distinct numbers give distinct run ids and labels.
+std::string number_text(double v) { return format_number(v); }
+
+// exclude.tol's value as the tolerance's name: a tier as it is, a number as the tol array names it
+// ("1e-8" and "1e-08" are one tolerance).
+std::string tol_name(const std::string& s) {
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  return !s.empty() && end == s.c_str() + s.size() && std::isfinite(v) ? number_text(v) : s;
 }
 
 void check_in(const std::vector<std::string>& values, const std::vector<std::string>& known, const TomlReader& r,
@@ -179,6 +185,14 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
   if (top.has("description")) m.description = top.string("description");
   if (!top.has("scenarios")) top.fail("scenarios", "missing (an array of scenario names or files)");
   m.scenarios = top.strings("scenarios");
+  // Run ids name a scenario file by its stem: two different files of one stem would share their runs.
+  for (size_t i = 0; i < m.scenarios.size(); ++i)
+    for (size_t j = 0; j < i; ++j)
+      if (m.scenarios[i] != m.scenarios[j] && std::filesystem::path(m.scenarios[i]).stem() ==
+                                                   std::filesystem::path(m.scenarios[j]).stem())
+        top.fail("scenarios", "'" + m.scenarios[j] + "' and '" + m.scenarios[i] + "' have the same name '" +
+                                  std::filesystem::path(m.scenarios[i]).stem().string() +
+                                  "' (run ids use it): rename one");
   if (!top.has("backends")) top.fail("backends", "missing (an array of ipopt, slsqp, sqp)");
   m.backends = top.strings("backends");
   check_in(m.backends, solver_names(), top, "backends");
@@ -204,9 +218,7 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
       } else {
         const double v = top.as_number(e, "tol");
         check_tolerance(v, source + ": tol");
-        char buf[32];
-        std::snprintf(buf, sizeof buf, "%.0e", v);
-        m.tols.push_back(TolTier{buf, v});
+        m.tols.push_back(TolTier{number_text(v), v});
       }
     }
   }
@@ -291,7 +303,7 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
         else if (key == "backend") ex.backend = s;
         else if (key == "integrator") ex.integrator = s;
         else if (key == "hessian") ex.hessian = s;
-        else if (key == "tol") ex.tol = s;
+        else if (key == "tol") ex.tol = tol_name(s);
         else if (key == "warm_start") ex.warm_start = s;
         else entry.fail(key, "unknown key (known: " + joined(exclude_keys()) + ")");
       }

@@ -451,6 +451,29 @@ TEST(SuiteMatrix, ExpansionInterleavesRepeatsAndNormalisesHessians) {
   EXPECT_EQ(expand_runs(m, 1).size(), runs.size() / 2);  // --repeat overrides
 }
 
+// Distinct numbers are distinct runs: tolerances and goals are named by their shortest text, not rounded
+// (2e-8 and 2.4e-8 were one run "2e-08"); exclude.tol takes a number as written; two scenario files of one
+// stem are refused (their runs would share ids).
+TEST(SuiteMatrix, DistinctNumbersAndFilesAreDistinctRuns) {
+  const std::string base = "scenarios = [\"paper-a2\"]\nbackends = [\"sqp\"]\n";
+  const Matrix m = parse_matrix(base + "tol = [2e-8, 2.4e-8, 2.5e-7]\ngoals = [12.9512345, 12.9512346]\n", "m.toml");
+  std::vector<std::string> ids;
+  for (const RunSpec& r : expand_runs(m)) ids.push_back(r.run_id);
+  EXPECT_EQ(ids, (std::vector<std::string>{
+                     "paper-a2+g12.9512345_sqp_rk4_exact_2e-08_cold_r1", "paper-a2+g12.9512345_sqp_rk4_exact_2.4e-08_cold_r1",
+                     "paper-a2+g12.9512345_sqp_rk4_exact_2.5e-07_cold_r1", "paper-a2+g12.9512346_sqp_rk4_exact_2e-08_cold_r1",
+                     "paper-a2+g12.9512346_sqp_rk4_exact_2.4e-08_cold_r1", "paper-a2+g12.9512346_sqp_rk4_exact_2.5e-07_cold_r1"}));
+  const Matrix ex = parse_matrix(base + "tol = [1e-8, 2.4e-8]\n[[exclude]]\ntol = \"1e-8\"\n", "m.toml");
+  const std::vector<RunSpec> left = expand_runs(ex);
+  ASSERT_EQ(left.size(), 1u);
+  EXPECT_EQ(left[0].tol.tol, 2.4e-8);
+  EXPECT_EQ(error_of(base + "tol = [1e-8]\n[[exclude]]\ntol = \"3e-8\"\n"),
+            "bad.toml: exclude.tol: unknown value '3e-08' (known: 1e-08)");
+  EXPECT_EQ(error_of("scenarios = [\"a/far-goal.toml\", \"b/far-goal.toml\"]\nbackends = [\"sqp\"]\n"),
+            "bad.toml: scenarios: 'a/far-goal.toml' and 'b/far-goal.toml' have the same name 'far-goal' (run ids use "
+            "it): rename one");
+}
+
 TEST(SuiteRunner, ASweepValueEqualToTheScenariosOwnIsNoVariant) {
   const fs::path out = fresh_dir("variant");
   const Matrix m = parse_matrix(
