@@ -49,7 +49,7 @@ std::string to_string(HessianMode h) { return h == HessianMode::kExact ? "exact"
 
 HessianMode parse_hessian_mode(const std::string& s) {
   if (s == "exact") return HessianMode::kExact;
-  if (s == "quasi-newton" || s == "qn" || s == "lbfgs" || s == "bfgs") return HessianMode::kQuasiNewton;
+  if (s == "quasi-newton") return HessianMode::kQuasiNewton;
   throw std::invalid_argument("--hessian: unknown value '" + s + "' (expected exact or quasi-newton)");
 }
 

@@ -115,18 +115,28 @@ int run_execute(const std::vector<std::string>& args) {
       "throwbench execute"};
   app.add_option("RUN_DIR", dir, "run folder of throwbench solve (summary.json, trajectory.csv)")->required();
   app.add_flag("--open-loop", open_loop, "planned torques only, no tracking controller");
-  app.add_option("--omega", o.omega, "tracking bandwidth [rad/s] (Kp = omega^2, Kd = 2 zeta omega)")
-      ->check(CLI::PositiveNumber)
+  app.add_option("--omega", o.omega, "tracking bandwidth [rad/s] (Kp = omega^2, Kd = 2 zeta omega), in [0.01, 1000]")
       ->capture_default_str();
-  app.add_option("--zeta", o.zeta, "tracking damping ratio")->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--max-timestep", o.max_timestep, "largest MuJoCo step [s] (the step divides the plan's delta)")
-      ->check(CLI::PositiveNumber)
+  app.add_option("--zeta", o.zeta, "tracking damping ratio, in [0.01, 100]")->capture_default_str();
+  app.add_option("--max-timestep", o.max_timestep,
+                 "largest MuJoCo step [s] (the step divides the plan's delta), in [1e-6, half the contacts' time "
+                 "constant]")
       ->capture_default_str();
-  app.add_option("--landing-tol", o.landing_tol, "landing tolerance [m]")->check(CLI::PositiveNumber)->capture_default_str();
-  app.add_option("--rest-tol", o.rest_tol, "end-speed tolerance")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--landing-tol", o.landing_tol, "landing tolerance [m], in [1e-9, 1e3]")->capture_default_str();
+  app.add_option("--rest-tol", o.rest_tol, "end-speed tolerance, in [1e-9, 1e3]")->capture_default_str();
   app.add_flag("--quiet", quiet, "print the one line only");
   if (const std::optional<int> rc = parse_args(app, args, "throwbench execute")) return *rc;
   o.tracking = !open_loop;
+  try {
+    check_range(o.omega, 0.01, 1000, "--omega");
+    check_range(o.zeta, 0.01, 100, "--zeta");
+    check_range(o.max_timestep, 1e-6, 1, "--max-timestep");
+    check_range(o.landing_tol, 1e-9, 1e3, "--landing-tol");
+    check_range(o.rest_tol, 1e-9, 1e3, "--rest-tol");
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "throwbench execute: %s\n", e.what());
+    return 2;
+  }
   if (o.mjcf.solref_timeconst < 2 * o.max_timestep) {
     std::fprintf(stderr, "throwbench execute: --max-timestep: must be at most half the contact time constant %g s\n",
                  o.mjcf.solref_timeconst);

@@ -64,18 +64,21 @@ int run_max_range(const std::vector<std::string>& args) {
   app.add_option("--scenario", scenario_arg, "scenario name (problem/scenarios/) or file")->required();
   app.add_option("--backend", backend, "ipopt, slsqp or sqp")->capture_default_str();
   app.add_option("--integrator", integrator, "rk4 or cvodes")->capture_default_str();
-  app.add_option("--hessian", hessian, "exact or quasi-newton")->capture_default_str();
-  app.add_option("--step", step, "goal increment [m]")->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--hessian", hessian, "exact or quasi-newton")
+      ->check(CLI::IsMember({"exact", "quasi-newton"}))
+      ->capture_default_str();
+  app.add_option("--step", step, "goal increment [m], in [1e-6, 1e3]")->capture_default_str();
   app.add_option("--start", start, "first goal [m] (default: the scenario's goal - 1 m)");
   app.add_option("--stop", stop, "last goal tried [m] (default: start + 5 m)");
   app.add_option("--warm-start", warm, "on: also solve each goal from the previous goal's solution; off: cold only")
       ->capture_default_str()
       ->check(CLI::IsMember({"on", "off"}));
-  app.add_option("--tol", tol, "solver tolerance (and of the verified success), in [1e-12, 1e-3]")->capture_default_str()->check(
-      CLI::PositiveNumber);
-  app.add_option("--max-iter", max_iter, "iteration limit per NLP")->capture_default_str();
-  app.add_option("--timeout", timeout, "hard wall-clock limit of one solve [s]")->capture_default_str()->check(
-      CLI::PositiveNumber);
+  app.add_option("--tol", tol, "solver tolerance (and of the verified success), in [1e-12, 1e-3]")->capture_default_str();
+  app.add_option("--max-iter", max_iter, "iteration limit per NLP, in [1, 1e6]")->capture_default_str();
+  app.add_option("--timeout", timeout,
+                 "wall-clock limit of one goal's solve [s], in [1e-3, 1e7]: its solvers stop there (a time_limit "
+                 "row); the hard kill comes at 1.25 S + 10 s")
+      ->capture_default_str();
   app.add_option("--out", out_arg,
                  "CSV file (default reports/results/max_range/<scenario>_<backend>_<integrator>.csv; put it in a "
                  "suite folder's max_range/ to have its report show it); refused when it exists and is not empty, "
@@ -100,7 +103,7 @@ int run_max_range(const std::vector<std::string>& args) {
     check_tolerance(tol, "--tol");
     if (app.count("--out") && out_arg.empty()) throw std::invalid_argument("--out: must not be empty");
     check_range(timeout, 1e-3, 1e7, "--timeout");
-    check_range(max_iter, 0, 1e6, "--max-iter");
+    check_range(max_iter, 1, 1e6, "--max-iter");
     check_range(step, 1e-6, 1e3, "--step");
     p.scenario = load_scenario(scenario_arg);
     apply_discretization_flags(disc, p.scenario);

@@ -58,13 +58,11 @@ int run_solve(const std::vector<std::string>& args) {
   app.add_option("--tol", tol,
                  "KKT tolerance (primal and scaled dual infeasibility), in [1e-12, 1e-3]; the verified rule "
                  "allows 10 x tol, never above 1e-3")
-      ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  app.add_option("--max-iter", max_iter, "iteration limit per NLP")->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--max-iter", max_iter, "iteration limit per NLP, in [1, 1e6]")->capture_default_str();
   app.add_option("--time-limit", time_limit,
                  "wall-clock limit of the whole run [s], reading and set-up, the solves (each NLP gets what is left) "
-                 "and the plan's checks; a run that reaches it has status time_limit")
-      ->check(CLI::PositiveNumber)
+                 "and the plan's checks, in [1e-3, 1e7]; a run that reaches it has status time_limit")
       ->capture_default_str();
   app.add_option("--out", out,
                  "output folder (default: reports/results/solve-<scenario>-<backend>-<integrator>); refused when it "
@@ -73,7 +71,8 @@ int run_solve(const std::vector<std::string>& args) {
   app.add_flag("--force", force,
                "replace the results of an earlier run in --out (its trajectory.csv, summary.json, history.csv and "
                "execution files; other files stay)");
-  app.add_option("--print-level", print_level, "backend's own log on stdout (0 = silent)")->capture_default_str();
+  app.add_option("--print-level", print_level, "backend's own log on stdout, in [0, 12] (0 = silent)")
+      ->capture_default_str();
   bool quiet = false;
   app.add_flag("--quiet", quiet,
                "no heartbeat on stderr (otherwise a solve longer than 2 s prints, every 2 s, its NLP, iteration, "
@@ -101,7 +100,8 @@ int run_solve(const std::vector<std::string>& args) {
     check_tolerance(tol, "--tol");
     if (app.count("--out") && out.empty()) throw std::invalid_argument("--out: must not be empty");
     check_range(time_limit, 1e-3, 1e7, "--time-limit");
-    check_range(max_iter, 0, 1e6, "--max-iter");
+    check_range(max_iter, 1, 1e6, "--max-iter");
+    check_range(print_level, 0, 12, "--print-level");
     Scenario scenario = load_scenario(scenario_arg);
     apply_discretization_flags(disc, scenario);
     RunConfig config = make_run_config(backend, integrator, hessian, tol, max_iter, time_limit, print_level);

@@ -103,9 +103,8 @@ int run_suite(const std::vector<std::string>& args) {
       ->type_name("K")
       ->check(CLI::Range(1, 1000));
   app.add_option("--timeout", timeout, "wall-clock limit of one run's solves [s] (a time_limit row); the hard kill comes at 1.25 S + 10 s "
-                 "(default: the matrix's timeout_s)")
-      ->type_name("S")
-      ->check(CLI::PositiveNumber);
+                 "(default: the matrix's timeout_s), in [1e-3, 1e7]")
+      ->type_name("S");
   app.add_flag("--resume", resume, "continue DIR: skip the runs already in its runs.csv");
   std::string shard_arg, pin_arg;
   int jobs = 1;

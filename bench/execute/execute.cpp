@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "bench/execute/mj_sim.hpp"
+#include "problem/common/text.hpp"
 #include "problem/model/model.hpp"
 
 namespace tb {
@@ -167,7 +168,11 @@ ExecutionResult execute_plan(const Plan& p, const ExecuteOptions& o) {
   const auto& mo = p.motion;
   const int N = static_cast<int>(mo.u.size()), k = p.release_index;
   const double delta = mo.t[1] - mo.t[0];
-  const int n_sub = std::max(1, static_cast<int>(std::ceil(delta / o.max_timestep - 1e-9)));
+  const double steps = std::ceil(delta / o.max_timestep - 1e-9);  // MuJoCo steps per interval
+  if (!(steps <= 1e6))
+    throw std::invalid_argument("max_timestep: " + format_number(o.max_timestep) + " s would take more than 1e6 MuJoCo "
+                                "steps per interval of " + format_number(delta) + " s");
+  const int n_sub = std::max(1, static_cast<int>(steps));
   const double dt = delta / n_sub;
   MjcfOptions mjcf = o.mjcf;
   mjcf.timestep = dt;
