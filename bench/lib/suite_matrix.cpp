@@ -93,6 +93,7 @@ const char* kSweepKeys = "delta, T_t, rk4_substeps, rtol, atol, constraints_at_i
 // scenario's, set_discretization in scenario_for).
 void set_axis(Variant& v, const std::string& key, double value, const std::string& where) {
   auto fail = [&where](const std::string& reason) { throw std::invalid_argument(where + ": " + reason); };
+  v.origin[key] = where;
   if (key == "constraints_at_interval_end") {
     v.constraints_at_interval_end = value != 0;
     return;

@@ -59,6 +59,8 @@ struct Variant {
   std::optional<double> rtol, atol;  ///< CVODES tolerances
   std::optional<bool> constraints_at_interval_end;
   std::optional<int> constraints_at_subpoints;
+  /// Where each given axis's value came from, for errors: "m.toml: sweep.delta" or a flag ("--delta").
+  std::map<std::string, std::string> origin;
   bool empty() const {
     return !delta && !T_t && !rk4_substeps && !rtol && !atol && !constraints_at_interval_end &&
            !constraints_at_subpoints;

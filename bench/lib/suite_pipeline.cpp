@@ -18,18 +18,22 @@ using Json = nlohmann::json;
 Scenario scenario_for(const RunSpec& run) {
   Scenario s = load_scenario(run.scenario);
   const Variant& v = run.variant;
+  // an error names where the value came from (the matrix's sweep or a flag) and the scenario it fails for
+  auto where = [&](const std::string& key) {
+    const auto o = v.origin.find(key);
+    return (o != v.origin.end() ? o->second : "sweep." + key) + ": " + s.name;
+  };
   if (v.T_t) s.T_t = *v.T_t;
   // delta must divide the (possibly swept) horizon into at most kMaxIntervals: the scenario file's one rule.
-  if (v.delta || v.T_t)
-    set_discretization(s, "delta", v.delta.value_or(s.delta), s.name + (v.delta ? ": sweep.delta" : ": sweep.T_t"));
-  if (v.rk4_substeps) set_discretization(s, "rk4_substeps", *v.rk4_substeps, s.name + ": sweep.rk4_substeps");
-  if (v.rtol) set_discretization(s, "rtol", *v.rtol, s.name + ": sweep.rtol");
-  if (v.atol) set_discretization(s, "atol", *v.atol, s.name + ": sweep.atol");
+  if (v.delta || v.T_t) set_discretization(s, "delta", v.delta.value_or(s.delta), where(v.delta ? "delta" : "T_t"));
+  if (v.rk4_substeps) set_discretization(s, "rk4_substeps", *v.rk4_substeps, where("rk4_substeps"));
+  if (v.rtol) set_discretization(s, "rtol", *v.rtol, where("rtol"));
+  if (v.atol) set_discretization(s, "atol", *v.atol, where("atol"));
   if (v.constraints_at_subpoints)
-    set_discretization(s, "constraints_at_subpoints", *v.constraints_at_subpoints, s.name + ": sweep.constraints_at_subpoints");
+    set_discretization(s, "constraints_at_subpoints", *v.constraints_at_subpoints, where("constraints_at_subpoints"));
   if (v.constraints_at_interval_end) {
     if (*v.constraints_at_interval_end && !s.balance)
-      throw std::invalid_argument(s.name + ": sweep.constraints_at_interval_end: needs the scenario's balance = true");
+      throw std::invalid_argument(where("constraints_at_interval_end") + ": needs the scenario's balance = true");
     s.constraints_at_interval_end = *v.constraints_at_interval_end;
   }
   check_size(s, s.name + ": sweep");

@@ -49,7 +49,7 @@ TEST(SuiteCli, MalformedMatrixIsRejectedNamingTheKey) {
   testing::internal::CaptureStderr();
   EXPECT_EQ(tb::cli::run_suite({"--matrix", m, "--out", (d / "out").string()}), 2);
   const std::string err3 = testing::internal::GetCapturedStderr();
-  EXPECT_NE(err3.find("sweep.delta"), std::string::npos) << err3;
+  EXPECT_EQ(err3, "throwbench suite: " + m + ": sweep.delta: paper-a2: 0.03 does not divide T_t = 1 (within 1e-9 s)\n");
 
   testing::internal::CaptureStderr();
   EXPECT_EQ(tb::cli::run_suite({"--out", (d / "out").string()}), 2);
@@ -217,7 +217,7 @@ TEST(DiscretizationCli, BadValuesAreRefusedNamingTheOption) {
   EXPECT_EQ(quiet(run_suite, {"--matrix", "quick", "--out", (d / "out").string(), "--rk4-substeps", "1.5"}, err), 2);
   EXPECT_EQ(err, "throwbench suite: --rk4-substeps: each value must be an integer >= 1 (got 1.5)\n");
   EXPECT_EQ(quiet(run_suite, {"--matrix", "quick", "--out", (d / "out").string(), "--delta", "0.03"}, err), 2);
-  EXPECT_NE(err.find("sweep.delta: 0.03 does not divide T_t = 1"), std::string::npos) << err;
+  EXPECT_EQ(err, "throwbench suite: --delta: paper-a2: 0.03 does not divide T_t = 1 (within 1e-9 s)\n");
   EXPECT_FALSE(fs::exists(d / "out" / "runs.csv"));
   fs::remove_all(d);
 }
