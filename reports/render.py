@@ -869,6 +869,8 @@ def main():
     ap.add_argument("--shift", type=float, default=0.1,
                     help="shift of the shifted geometric mean of times [s] (default 0.1)")
     a = ap.parse_args()
+    if not 0 <= a.shift <= 1e3:  # also NaN
+        raise SystemExit(f"render: --shift: must be a number in [0, 1000] s (got {a.shift:g})")
     rep = Report(a.folder, a.shift)
     path = rep.render()
     print(f"report: {path} ({len(rep.figures)} figures and {len(rep.animations)} animations in {rep.fig_dir})")

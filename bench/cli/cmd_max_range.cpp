@@ -28,7 +28,7 @@ constexpr int kMaxGoals = 1000;  // goals of one search (start to stop in steps)
 std::string goal_text(double g) {
   char b[32];
   std::snprintf(b, sizeof b, "%.4g", g);
-  return std::isnan(g) ? std::string("none") : std::string(b);
+  return std::isnan(g) ? std::string("none") : std::string(b) + " m";
 }
 
 void print_solve(const GoalSolve& g) {
@@ -38,10 +38,10 @@ void print_solve(const GoalSolve& g) {
 }
 
 void print_result(const MaxRangeParams& p, const MaxRangeResult& res) {
-  std::printf("max-range %s (%s, %s): largest goal reached cold %s m", p.scenario.name.c_str(), p.config.backend.c_str(),
+  std::printf("max-range %s (%s, %s): largest goal reached cold %s", p.scenario.name.c_str(), p.config.backend.c_str(),
               p.config.integrator.c_str(), goal_text(res.max_cold).c_str());
   if (p.warm) {
-    std::printf(", warm %s m\n", goal_text(res.max_warm).c_str());
+    std::printf(", warm %s\n", goal_text(res.max_warm).c_str());
     std::printf("warm start over %d goals reached both ways: %.3f s cold vs %.3f s warm, saving %.2fx (median per goal "
                 "%.2fx; the paper: 4x)\n",
                 res.both, res.total_cold_s, res.total_warm_s, res.saving(), res.median_ratio);

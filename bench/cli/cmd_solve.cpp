@@ -65,8 +65,8 @@ int run_solve(const std::vector<std::string>& args) {
                  "and the plan's checks, in [1e-3, 1e7]; a run that reaches it has status time_limit")
       ->capture_default_str();
   app.add_option("--out", out,
-                 "output folder (default: reports/results/solve-<scenario>-<backend>-<integrator>); refused when it "
-                 "already holds something, unless --force");
+                 "output folder (default: reports/results/solve-<scenario>-<backend>-<integrator> of the source tree); "
+                 "refused when it already holds something, unless --force");
   bool force = false;
   app.add_flag("--force", force,
                "replace the results of an earlier run in --out (its trajectory.csv, summary.json, history.csv and "
@@ -115,7 +115,7 @@ int run_solve(const std::vector<std::string>& args) {
       check_goal(scenario, goal, "--goal");
       config.goal = goal;
     }
-    dir = out.empty() ? "reports/results/solve-" + scenario.name + "-" + backend + "-" + integrator : out;
+    dir = out.empty() ? source_dir() + "/reports/results/solve-" + scenario.name + "-" + backend + "-" + integrator : out;
     // Earlier results are not overwritten by accident: checked before any work.
     require_kind(dir, true, "--out");
     if (!force) refuse_earlier_results(dir, "--out", kForceAdvice);

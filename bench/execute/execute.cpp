@@ -20,7 +20,8 @@ void check_plan(const Plan& p) {
   if (m.u.empty() || m.x.size() != m.u.size() + 1 || m.t.size() != m.x.size())
     throw std::invalid_argument("plan: expected N >= 1 inputs, N + 1 states and N + 1 knot times");
   if (p.release_index < 1 || p.release_index > static_cast<int>(m.u.size()))
-    throw std::invalid_argument("plan: release knot " + std::to_string(p.release_index) + " outside 1..N");
+    throw std::invalid_argument("plan: release knot " + std::to_string(p.release_index) + " outside 1.." +
+                                std::to_string(m.u.size()) + " (N, the plan's intervals)");
   const double delta = m.t[1] - m.t[0];
   for (std::size_t i = 0; i + 1 < m.t.size(); ++i)
     if (!(std::abs(m.t[i + 1] - m.t[i] - delta) <= 1e-9 * std::max(1.0, delta * 1e3)))

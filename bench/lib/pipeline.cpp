@@ -411,9 +411,9 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
 }
 
 PipelineResult run_pipeline_refined(const Scenario& scenario, const RunConfig& config, int max_levels) {
-  if (max_levels < 1) throw std::invalid_argument("refine: needs at least 1 level (got " + std::to_string(max_levels) + ")");
+  if (max_levels < 1) throw std::invalid_argument("--refine: needs at least 1 level (got " + std::to_string(max_levels) + ")");
   if (max_levels > 1 && config.integrator != "rk4")
-    throw std::invalid_argument("refine: doubles rk4_substeps, so needs --integrator rk4 (got " + config.integrator + ")");
+    throw std::invalid_argument("--refine: doubles rk4_substeps, so needs --integrator rk4 (got " + config.integrator + ")");
   Scenario s = scenario;
   RunConfig c = config;
   if (!c.budget_start) c.budget_start = std::chrono::steady_clock::now();  // the levels share one budget

@@ -71,10 +71,10 @@ RobotParams parse_robot(std::string_view toml_text, const std::string& source) {
     if (!std::isfinite(v)) r.fail(f.name, "must be finite");
     switch (f.kind) {
       case Field::kPositive:
-        if (!(v > 0)) r.fail(f.name, "must be > 0 (got " + std::to_string(v) + ")");
+        if (!(v > 0)) r.fail(f.name, "must be > 0 (got " + format_number(v) + ")");
         break;
       case Field::kNonNegative:
-        if (!(v >= 0)) r.fail(f.name, "must be >= 0 (got " + std::to_string(v) + ")");
+        if (!(v >= 0)) r.fail(f.name, "must be >= 0 (got " + format_number(v) + ")");
         break;
       default:
         break;

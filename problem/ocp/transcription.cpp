@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "problem/common/text.hpp"
 #include "problem/model/model.hpp"
 
 namespace tb {
@@ -473,7 +474,7 @@ MultipleShootingNlp::MultipleShootingNlp(OcpSpec spec, Integrator& integrator)
   for (const auto& ph : s.phases) {
     if (ph.intervals < 0) bad_spec(s, "phases." + ph.name + ".intervals", "must be >= 0 (got " + std::to_string(ph.intervals) + ")");
     if (ph.intervals > 0 && !(ph.delta > 0 && std::isfinite(ph.delta)))
-      bad_spec(s, "phases." + ph.name + ".delta", "must be finite and > 0 (got " + std::to_string(ph.delta) + ")");
+      bad_spec(s, "phases." + ph.name + ".delta", "must be finite and > 0 (got " + format_number(ph.delta) + ")");
     // The payload is released once (spec section 7): loaded phases first, so that loaded iff i < k.
     if (ph.intervals > 0 && ph.loaded && unloaded_before)
       bad_spec(s, "phases." + ph.name + ".loaded",

@@ -8,6 +8,9 @@ from collections import defaultdict
 
 import numpy as np
 
+# runs.csv's columns the report cannot do without (a file without them is refused in one line).
+REQUIRED = ("run_id", "nlp", "scenario", "goal_m", "backend", "integrator", "hessian", "tol", "warm_start",
+            "status")
 # runs.csv's numeric columns (their units and meanings: the folder's COLUMNS.md, bench/lib/suite_csv.cpp).
 NUMERIC = {"delta_s", "T_t_s", "rk4_substeps", "rtol", "atol", "constraints_at_interval_end",
            "constraints_at_subpoints", "approach", "n", "m", "nnz_jac", "nnz_hess", "goal_m", "tol", "repeat",
@@ -87,6 +90,11 @@ class Suite:
         with open(path, newline="") as f:
             reader = csv.DictReader(f)
             self.columns = reader.fieldnames or []
+            # the columns every runs.csv since the first milestone has (older verdicts: `success`)
+            for need in REQUIRED + (() if "success" in self.columns else ("nlp_solved",)):
+                if need not in self.columns:
+                    raise SystemExit(f"render: {path} has no column {need} (written by another version of "
+                                     f"throwbench?)")
             self.rows = [Run(r) for r in reader]
         self.all = [r for r in self.rows if r.nlp == "all"]
         self.nlp_rows = [r for r in self.rows if r.nlp != "all"]

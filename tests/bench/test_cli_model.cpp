@@ -256,7 +256,7 @@ TEST(CliModel, BadRobotFileExitsWithStatus2NamingFileAndKey) {
   std::filesystem::remove(path);
   EXPECT_EQ(r.status, 2);
   EXPECT_EQ(r.out, "");
-  EXPECT_EQ(r.err, "throwbench model: --robot: " + path + ": m1: must be > 0 (got -3.000000)\n");
+  EXPECT_EQ(r.err, "throwbench model: --robot: " + path + ": m1: must be > 0 (got -3)\n");
 }
 
 }  // namespace test_cli_model

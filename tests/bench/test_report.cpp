@@ -162,6 +162,33 @@ TEST(Report, RendersFromTheFixtureFolder) {
   fs::remove_all(dir);
 }
 
+// A runs.csv of another version and a --shift out of range: one line naming the file's missing column or the
+// flag, a non-zero exit, no report.
+TEST(Report, RefusesAForeignRunsCsvAndABadShiftInOneLine) {
+  const fs::path dir = fs::temp_directory_path() / ("tb_test_report_bad_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::copy(fs::path(THROWBENCH_SOURCE_DIR) / "tests/fixtures/bad/summary-bad", dir, fs::copy_options::recursive);
+  auto render = [&](const std::string& extra) {
+    const std::string cmd = std::string(THROWBENCH_SOURCE_DIR) + "/reports/render.sh " + dir.string() + extra +
+                            " > " + (dir / "log.txt").string() + " 2>&1";
+    const int rc = std::system(cmd.c_str());
+    return std::make_pair(rc, read(dir / "log.txt"));
+  };
+  const auto [rc, log] = render("");
+  EXPECT_NE(rc, 0);
+  EXPECT_EQ(log, "render: " + (dir / "runs.csv").string() +
+                     " has no column run_id (written by another version of throwbench?)\n");
+  fs::copy(fs::path(THROWBENCH_SOURCE_DIR) / "tests/fixtures/suite-small/runs.csv", dir / "runs.csv",
+           fs::copy_options::overwrite_existing);
+  for (const char* shift : {"nan", "-1"}) {
+    const auto [rc2, log2] = render(std::string(" --shift ") + shift);
+    EXPECT_NE(rc2, 0);
+    EXPECT_EQ(log2, std::string("render: --shift: must be a number in [0, 1000] s (got ") + shift + ")\n");
+  }
+  EXPECT_FALSE(fs::exists(dir / "report.md"));
+  fs::remove_all(dir);
+}
+
 // The convergence figure of a backend that ran in two settings (a marker each) with a line that has no finite
 // point: SLSQP past its budget, drawn in its own figures, which have no dual infeasibility (the paper matrix).
 TEST(Report, ConvergenceFigureDrawsALineWithoutFinitePoints) {

@@ -287,7 +287,7 @@ TEST(RefineCli, DoublesTheSubstepsAndRecordsTheLevels) {
   EXPECT_EQ(quiet(tb::cli::run_solve, {"--scenario", "paper-a2", "--refine", "0"}, err), 2);
   EXPECT_NE(err.find("--refine"), std::string::npos) << err;
   EXPECT_EQ(quiet(tb::cli::run_solve, {"--scenario", "paper-a2", "--integrator", "cvodes", "--refine", "2"}, err), 2);
-  EXPECT_NE(err.find("refine: doubles rk4_substeps, so needs --integrator rk4"), std::string::npos) << err;
+  EXPECT_NE(err.find("throwbench solve: --refine: doubles rk4_substeps, so needs --integrator rk4"), std::string::npos) << err;
   const fs::path d = fresh_dir("refine");
   const int rc = quiet(tb::cli::run_solve,
                        {"--scenario", "paper-a2", "--goal", "11.5", "--delta", "0.125", "--backend", "sqp", "--execute",

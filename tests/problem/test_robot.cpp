@@ -52,9 +52,9 @@ TEST(Robot, RejectsMissingUnknownAndInvalidKeys) {
   missing.replace(missing.find("m_b = "), 4, "#m_b");
   EXPECT_EQ(error_of(missing), "bad.toml: m_b: missing");
   EXPECT_EQ(error_of(good + "foo = 1\n"), "bad.toml: foo: unknown key (expected one of the spec's symbols: r_w, m_b, ..., m_p, g)");
-  EXPECT_EQ(error_of(with_value("m1", "-3.0")), "bad.toml: m1: must be > 0 (got -3.000000)");
-  EXPECT_EQ(error_of(with_value("h2", "0")), "bad.toml: h2: must be > 0 (got 0.000000)");
-  EXPECT_EQ(error_of(with_value("I_b", "-1")), "bad.toml: I_b: must be >= 0 (got -1.000000)");
+  EXPECT_EQ(error_of(with_value("m1", "-3.0")), "bad.toml: m1: must be > 0 (got -3)");
+  EXPECT_EQ(error_of(with_value("h2", "0")), "bad.toml: h2: must be > 0 (got 0)");
+  EXPECT_EQ(error_of(with_value("I_b", "-1")), "bad.toml: I_b: must be >= 0 (got -1)");
   EXPECT_EQ(error_of(with_value("p_r", "0.3")), "bad.toml: p_r: rear caster must lie behind the front one (p_r < p_f)");
   EXPECT_EQ(error_of(with_value("r_w", "\"big\"")), "bad.toml: r_w: must be a number");
   EXPECT_EQ(error_of(with_value("m2", "nan")), "bad.toml: m2: must be finite");

@@ -711,7 +711,7 @@ TEST(Transcription, RejectsInconsistentSpecs) {
   EXPECT_EQ(spec_error(s), "OcpSpec (26): bounds.x[1]: need x_min <= x_max");
   s = paper_a2(3, 3);
   s.phases[1].delta = 0;
-  EXPECT_EQ(spec_error(s), "OcpSpec (26): phases.stopping.delta: must be finite and > 0 (got 0.000000)");
+  EXPECT_EQ(spec_error(s), "OcpSpec (26): phases.stopping.delta: must be finite and > 0 (got 0)");
   s = paper_a2(3, 3);
   std::swap(s.phases[0], s.phases[1]);
   EXPECT_EQ(spec_error(s),
