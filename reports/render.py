@@ -12,6 +12,8 @@ import subprocess
 import sys
 from collections import Counter, defaultdict
 
+import numpy as np
+
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from tbreport import convergence as conv  # noqa: E402
@@ -164,13 +166,41 @@ class Report:
                        [(b, v.get("solver", "—"), v.get("linear_solver", "—"), v.get("blas", "—"),
                          ", ".join(v.get("hessian", [])) or "—", f"`{v['options']}`" if v.get("options") else "none")
                         for b, v in backends.items()]))
-        rows = [(b, f"`{d['option']}`", f"`{d['value']}`", f"`{d['default']}`", d.get("set_by", "—"))
+        def shown(text):  # a number to 6 digits (100 x 1e-6 is 9.999999999999999e-05 in binary)
+            try:
+                return f"{float(text):.6g}"
+            except ValueError:
+                return text
+
+        rows = [(b, f"`{d['option']}`", f"`{shown(d['value'])}`", f"`{shown(d['default'])}`", d.get("set_by", "—"))
                 for b, v in backends.items() for d in v.get("non_default", [])]
         self.add("Every setting that differs from the solver's own default (`throwbench`: how the backend maps the "
                  "common tolerance, iteration limit and Hessian mode and its own choices; `user`: a matrix's "
                  "`[options.<backend>]` or `--option`; values of several tolerances or Hessian modes joined by "
                  "`|`):\n")
         self.add(table(["backend", "option", "value", "default", "set by"], rows) if rows else "none\n")
+        if "sqp" in backends:
+            self.add("The sparse SQP is this project's own, so its defaults are its settings (docs/matrices.md, "
+                     "`options.sqp`); like SLSQP, it iterates on the NLP scaled by Ipopt's gradient rule, and "
+                     "every backend's point is judged by the one `nlp_solved` rule.\n")
+
+    def charged_note(self, compared, problems, limit):
+        """How much of each SGM is the time-limit charge: the problems charged, and the SGM over the problems every
+        compared backend solved, where no charge enters."""
+        if len(compared) < 2 or not problems:
+            return
+        charged = {s: sum(self.table[p][s].charged_time(limit) == limit for p in problems) for s in compared}
+        if not any(charged.values()):
+            return
+        solved = [p for p in problems if all(self.table[p][s].charged_time(limit) < limit for s in compared)]
+        part = {s: stats.sgm([self.table[p][s].charged_time(limit) for p in solved], self.shift) for s in compared}
+        best = min(part.values()) if solved else math.nan
+        self.add("The time-limit charge weighs heavily in a small set: "
+                 + ", ".join(f"{s} {charged[s]} of {len(problems)} problems charged" for s in compared)
+                 + (f". Over the {len(solved)} problems every compared backend solved (no charge), the SGM CPU time "
+                    "over the best is " + ", ".join(f"{s} {part[s] / best:.2f}" for s in compared)
+                    if solved and best > 0 else ". No problem was solved by every compared backend")
+                 + ".\n")
 
     def verdicts(self):
         runs = [r for r in self.s.all]
@@ -182,7 +212,8 @@ class Report:
                  "along the flows, the smallest balance margin and λ_z there, the landing error of the exact "
                  "release state, the intervals and the knots outside the support, and the re-simulation's own "
                  "accuracy (largest state difference between the two tolerances). `why not` names the first "
-                 "failed check. The open-loop replay's landing error (the inputs replayed from x_0 without the "
+                 "failed check of the plan and, for a plan executed and not executable, what failed in MuJoCo "
+                 "(runs.csv's `plan_check` and `exec_check`). The open-loop replay's landing error (the inputs replayed from x_0 without the "
                  "knots) describes open-loop execution and decides nothing.\n")
 
         def yn(v):
@@ -191,6 +222,9 @@ class Report:
         rows = []
         for r in sorted(runs, key=lambda r: (r.scenario, r.goal_m, BACKEND_ORDER.get(r.backend, 9), r.run_id)):
             why = getattr(r, "plan_check", "") or ""
+            exec_why = r.raw.get("exec_check", "") or ""
+            if r.executable == 0 and exec_why:
+                why = (why + "; " if why else "") + "execution: " + exec_why
             rows.append([r.run_id, yn(r.nlp_solved if "nlp_solved" in r.raw else r.success),
                          yn(r.plan_consistent), yn(r.executable) if not math.isnan(r.executable) else "not run",
                          fmt(r.max_defect, ".1e"), fmt(r.max_rel_bound_violation_interval, ".1e"),
@@ -202,8 +236,11 @@ class Report:
                         "min margin [N m]", "min λ_z [N]", "landing, exact release [m]",
                         "intervals / knots outside", "resim accuracy", "open-loop landing [m]", "why not"], rows))
         n = len(runs)
+        executed = [r for r in runs if not math.isnan(r.executable)]
         self.add(f"{sum(r.ok for r in runs)}/{n} runs nlp_solved, {sum(r.consistent for r in runs)}/{n} "
-                 f"plan_consistent, {sum(r.ok and r.consistent for r in runs)}/{n} success.\n")
+                 f"plan_consistent, {sum(r.ok and r.consistent for r in runs)}/{n} success; "
+                 f"{sum(r.executable == 1 for r in executed)}/{len(executed)} of the plans executed are "
+                 f"executable.\n")
 
     def backend_summary(self):
         self.add("## Backends at a glance\n")
@@ -254,6 +291,7 @@ class Report:
                  "not CPU time (both are single-threaded runs)."
                  + (f" Left out of the means and the profile: {', '.join(f'{s} ({count[s]} problems)' for s in left_out)}."
                     if left_out else "") + "\n")
+        self.charged_note(compared, problems, limit)
         self.problem_summary()
         with open(os.path.join(self.folder, "backend_summary.csv"), "w", newline="") as f:
             w = csv.writer(f)
@@ -435,6 +473,17 @@ class Report:
                          "backend's own figures, in its own scaling.)\n")
             elif gaps:
                 self.add(f"{gaps} iterates without a verified measure (restoration phase).\n")
+            # A line that stops short of its NLP's last iterate would hide how long that solve ran.
+            cut = []
+            for s in series:
+                drawn = np.isfinite(s["primal"]) | np.isfinite(s["dual"])
+                if len(s["it"]) and drawn.any() and not drawn[-1]:
+                    last = int(np.nonzero(drawn)[0][-1])
+                    cut.append(f"{s['label']}: drawn to its iterate {last} of {len(s['it']) - 1}, its last "
+                               f"{len(s['it']) - 1 - last} without a verified measure (CPU "
+                               f"{fmt(float(np.nanmax(s['cpu'])) - float(s['cpu'][0]), '.3g')} s in all)")
+            if cut:
+                self.add("Lines that end before their solve did: " + "; ".join(cut) + ".\n")
 
     def solution_distance(self):
         rows = []
@@ -493,13 +542,16 @@ class Report:
             if not any(len(v) >= 2 for v in points.values()):
                 continue
             if not done:
-                self.add("## Scaling with the horizon\n")
+                self.add("## Scaling with the problem size\n")
                 done = True
             name = f"scaling_{safe(key[0])}_{safe(key[2])}.png"
             slopes = figures.scaling(points, self.fig(name), figures.MIN_SCALING_SIZES)
-            self.add(f"{key[0]} (goal {fmt(key[1], 'g')}, {key[2]}, tol {fmt(key[3], 'g')}, {key[4]}), horizon "
-                     f"variants {', '.join(sorted(labels))}:\n")
-            self.image(name, "scaling: median CPU time against the number of variables, with the fitted power law")
+            self.add(f"{key[0]} (goal {fmt(key[1], 'g')}, {key[2]}, tol {fmt(key[3], 'g')}, {key[4]}), its "
+                     f"discretization variants (interval length, horizon, substeps: the number of variables) "
+                     f"{', '.join(sorted(labels))}:\n")
+            fitted = any(len({p[0] for p in v}) >= figures.MIN_SCALING_SIZES for v in points.values())
+            self.image(name, "scaling: median CPU time against the number of variables"
+                       + (", with the fitted power law" if fitted else " (too few sizes for a fit)"))
             self.add(table(["backend", "sizes", "fitted log-log slope k (CPU time ~ n^k)"],
                            [[s, len({p[0] for p in points[s]}),
                              fmt(slopes.get(s), ".2f") if s in slopes else
@@ -535,8 +587,8 @@ class Report:
                              fmt(stats.median([r.landing_error_m for r in g]), ".2e"),
                              fmt(min(stats.finite([r.min_margin_knots_Nm for r in g]), default=math.nan), ".4g"),
                              fmt(min(stats.finite([r.min_margin_fine_Nm for r in g]), default=math.nan), ".4g")])
-            self.add(table(["goal", "backend", "integrator", "hessian", "tol", "start", "status", "nlp_solved",
-                            "plan_consistent", "iterations", "CPU [s]", "wall [s]", "objective", "primal inf", "dual inf", "landing error [m]",
+            self.add(table(["goal", "backend", "integrator", "hessian", "tol", "start", "solver's status",
+                            "nlp_solved", "plan_consistent", "iterations", "CPU [s]", "wall [s]", "objective", "primal inf", "dual inf", "landing error [m]",
                             "min margin knots [N m]", "min margin fine [N m]"], rows))
             nl = [r for r in self.s.nlp_rows if r.scenario == lab]
             if len({r.nlp for r in nl}) > 1:
@@ -551,7 +603,9 @@ class Report:
                                  fmt(stats.median([r.wall_s for r in v]), ".4g"),
                                  fmt(stats.median([r.objective for r in v]), ".8g")]
                                 for k, v in sorted(per.items())]))
-        self.add("Medians over repetitions (iterations, CPU and wall time of the solves, objective, landing error), maxima of the verified "
+        self.add("`solver's status` is the backend's own word for its last NLP (the most frequent over repetitions); "
+                 "the verdicts are the `nlp_solved` and `plan_consistent` counts beside it (\"Verdicts per run\"). "
+                 "Medians over repetitions (iterations, CPU and wall time of the solves, objective, landing error), maxima of the verified "
                  "infeasibilities, minima of the balance margins ('fine': the open-loop replay at 10× the knot "
                  "rate). The landing error and 'fine' margin are the open-loop replay's (they decide nothing; "
                  "the plan's own figures are in \"Verdicts per run\"). The objective of an overall row is the "

@@ -465,6 +465,20 @@ class SlsqpSolver final : public Solver {
     return "NLopt SLSQP's dense least-squares QP (Householder, LSQ; no BLAS)";
   }
 
+  // What this backend sets against NLopt's own defaults (NLopt stops by none of these tests unless asked, and
+  // neither scales nor restarts), then the options a user gave.
+  std::vector<OptionSetting> non_default_settings(const SolverOptions& options) const override {
+    const SlsqpOptions o = with_slsqp_options(o_, check_options(options.backend));
+    std::vector<OptionSetting> out = {
+        {"xtol_rel = xtol_abs", format_number(o.xtol_factor * options.tol), "0 (off)", "throwbench"},
+        {"ftol_rel = ftol_abs", format_number(o.ftol), "0 (off)", "throwbench"},
+        {"constraint tolerance (per row, scaled units)", format_number(options.primal_tol()), "0", "throwbench"},
+        {"scaling", "objective and rows by Ipopt's gradient rule (100 / max gradient)", "none", "throwbench"},
+        {"restarts (fresh BFGS) short of the KKT tolerance", std::to_string(o.max_restarts), "none", "throwbench"}};
+    for (OptionSetting& s : Solver::non_default_settings(options)) out.push_back(std::move(s));
+    return out;
+  }
+
   SolveSummary solve(Nlp& raw, const SolverOptions& options) override {
     KktOptions ko;  // how every backend's point is judged
     ko.active_tol = std::max(ko.active_tol, options.primal_tol());

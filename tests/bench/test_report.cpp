@@ -40,7 +40,7 @@ TEST(Report, RendersFromTheFixtureFolder) {
        {"# Benchmark report: suite-small", "## The paper's results beside ours", "## Backends at a glance",
         "### Performance profile", "## Maximum reachable goal (max-range)", "## Results per scenario",
         "### paper-a2-torque70-nobalance", "## Time per run over repetitions", "## Where the time goes",
-        "## Convergence", "## How far apart the backends' solutions are", "## Scaling with the horizon",
+        "## Convergence", "## How far apart the backends' solutions are", "## Scaling with the problem size",
         "## Solved scenarios: the motions", "### Balance constraint on and off",
         "### Approach 1 and Approach 2: paper-a1 vs paper-a2 (paper Fig. 8)"})
     EXPECT_NE(md.find(heading), std::string::npos) << heading;
