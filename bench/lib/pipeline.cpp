@@ -48,7 +48,9 @@ class Runner {
 
   const Stopwatch started;  // the heartbeat's elapsed time counts from here
 
-  // Solves one NLP and records it; returns whether the backend reported success.
+  // Solves one NLP and records it; returns whether its point is verified solved (the nlp_solved rule), which
+  // decides whether the next NLP of the approach is built from it: the chain follows the one rule, not the
+  // backend's own word.
   // `start_state`: when given, the NLP's start point holds this state at every knot, at rest
   // (used for (14), whose transcription default would be the middle of its bounds).
   bool run(OcpSpec spec, const std::optional<Vec6>& start_state = std::nullopt) {
@@ -124,8 +126,9 @@ class Runner {
     run.check_cpu_s = check.cpu_s();
     r_.wall_s += run.summary.wall_s;
     r_.cpu_s += run.summary.cpu_s;
-    const bool ok = run.summary.status == Termination::kSuccess;
-    if (!ok && r_.status == Termination::kSuccess) r_.status = run.summary.status;
+    const bool ok = run.success;
+    if (run.summary.status != Termination::kSuccess && r_.status == Termination::kSuccess)
+      r_.status = run.summary.status;
     r_.nlps.push_back(std::move(run));
     return ok;
   }
@@ -334,7 +337,8 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
   const std::vector<ApproachNlp>& pipeline = approach_nlps(s.approach);
   for (std::size_t i = 0; i < pipeline.size(); ++i) {
     const ApproachNlp& a = pipeline[i];
-    // Built from its predecessor's result, so attempted only after that one succeeded (the loop breaks).
+    // Built from its predecessor's result, so attempted only after that one was verified solved (the loop
+    // breaks).
     const Vec6 previous_end = i == 0 ? s.x_init : runner.last().x.back();
     const std::optional<Vec6> start = a.start_at_x_init ? std::optional<Vec6>(s.x_init) : std::nullopt;
     const bool ok = runner.run(a.make(s, previous_end), start);

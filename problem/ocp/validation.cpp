@@ -58,7 +58,10 @@ Eigen::Matrix<double, 9, 1> rel_violations(const Scenario& s, const Vec6& x, con
   z << x, u;
   for (int j = 0; j < 9; ++j) {
     const double below = lo(j) - z(j), above = z(j) - hi(j);
-    v(j) = below > above ? below / std::max(1.0, std::abs(lo(j))) : above / std::max(1.0, std::abs(hi(j)));
+    // a variable without bounds (x_b may have none) is never violated; -inf/inf would be NaN, and a NaN
+    // entry would hide every other variable's violation from maxCoeff
+    if (std::isinf(lo(j)) && std::isinf(hi(j))) v(j) = -std::numeric_limits<double>::infinity();
+    else v(j) = below > above ? below / std::max(1.0, std::abs(lo(j))) : above / std::max(1.0, std::abs(hi(j)));
   }
   return v;
 }
@@ -201,6 +204,14 @@ Validation validate_plan(const Scenario& s, const Trajectory& traj, int release_
     return stage[i].loaded ? static_cast<const ContinuousDynamics&>(loaded) : unloaded;
   };
 
+  // A knot or input that is not finite: nothing to measure (a NaN would drop out of every max and min below).
+  for (int i = 0; i <= N; ++i)
+    if (!traj.x[static_cast<std::size_t>(i)].allFinite() || (i < N && !traj.u[static_cast<std::size_t>(i)].allFinite())) {
+      Validation bad = nan_validation();
+      bad.nonfinite_knot = i;
+      return bad;
+    }
+
   Validation v;
   Range margin_knots, zmp_knots, margin_fine, zmp_fine;
 
@@ -342,6 +353,8 @@ std::string plan_inconsistency(const Validation& v, const PlanTolerances& tol) {
     std::snprintf(buf, sizeof buf, "%s %.2e %s %.0e", what, value, op, limit);
     return std::string(buf);
   };
+  if (v.nonfinite_knot >= 0)
+    return "knot " + std::to_string(v.nonfinite_knot) + " of the plan is not finite (its state or input)";
   // !(a <= b) so that NaN fails.
   if (!(v.max_defect <= tol.defect))
     return fail("max defect", v.max_defect, ">", tol.defect) + " (interval " + std::to_string(v.max_defect_interval) +

@@ -72,6 +72,9 @@ struct Validation {
   double resim_state_diff = 0, resim_margin_diff = 0, resim_landing_diff = 0;
   /// Intervals i whose flow leaves the support: min(mu_r, mu_f) < -PlanTolerances::margin or lambda_z <= 0.
   std::vector<int> intervals_outside_support;
+  /// The first knot i whose state x_i (or input u_i, i < N) is not finite; -1 when every one is. Such a plan is
+  /// not measured (every figure NaN) and is not consistent.
+  int nonfinite_knot = -1;
 
   // --- planned knots ---
   double min_margin_knots = 0;     ///< min over knots i < N of min(mu_r, mu_f) [N m], planned states (eqs. 10-11)

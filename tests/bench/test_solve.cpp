@@ -167,6 +167,30 @@ TEST(Pipeline, Approach1HandsTheReleaseStateToTheStoppingPhase) {
   EXPECT_NEAR(r.release.x_land, 11.5, 1e-6);
 }
 
+// The next NLP of an approach follows the one verified rule, not the backend's word: the SQP stopped at its
+// iteration limit on (22) at a point the rule calls solved (tol 1e-5: 10 iterations reach 6.5e-07 / 1.8e-06,
+// within 10 x tol), so (24) is solved from it and the run is nlp_solved; its status stays the backend's word.
+// Stopped earlier (6 iterations, not solved), (24) is not attempted.
+TEST(Pipeline, TheNextNlpFollowsTheVerifiedRuleNotTheSolversWord) {
+  RunConfig c;
+  c.backend = "sqp";
+  c.execute = false;
+  c.solver.tol = 1e-5;
+  c.solver.max_iter = 10;
+  const PipelineResult r = run_pipeline(coarse("paper-a1", 11.5), c);
+  ASSERT_EQ(r.nlps.size(), 2u) << human_summary(r);
+  EXPECT_EQ(r.nlps[0].summary.status, Termination::kIterationLimit);
+  EXPECT_TRUE(r.nlps[0].success);
+  EXPECT_TRUE(r.nlps[1].success) << human_summary(r);
+  EXPECT_TRUE(r.nlp_solved);
+  EXPECT_EQ(r.status, Termination::kIterationLimit);
+  c.solver.max_iter = 6;
+  const PipelineResult early = run_pipeline(coarse("paper-a1", 11.5), c);
+  ASSERT_EQ(early.nlps.size(), 1u) << human_summary(early);
+  EXPECT_FALSE(early.nlps[0].success);
+  EXPECT_FALSE(early.nlp_solved);
+}
+
 TEST(Pipeline, Approach0SolvesThreeNlps) {
   // Approach 0 is fragile (the paper's point): (14)'s kinematic release state ignores the dynamics, and
   // (18) cannot reach every such state in T_t. On this coarse grid 11.1 m is infeasible for (18), 11.2 to

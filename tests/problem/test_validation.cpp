@@ -4,8 +4,10 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <stdexcept>
+#include <string>
 
 #include "integrators/integrator.hpp"
 #include "integrators/rk4.hpp"
@@ -177,6 +179,38 @@ TEST_F(Validate, TheRelativeBoundViolationNamesItsVariable) {
   EXPECT_DOUBLE_EQ(v.max_rel_bound_violation_interval, 2.5 / 39.0);
   EXPECT_EQ(v.bound_violation_variable, 7);
   EXPECT_EQ(v.bound_violation_interval, 3);
+}
+
+// A base without bounds (x_b in (-inf, inf), which scenario files allow) leaves the other variables' violations
+// measured: its relative violation is -inf, not -inf / inf = NaN, which hid every other variable's.
+TEST_F(Validate, AnUnboundedBaseHidesNoOtherViolation) {
+  traj.u[3](1) = 39.0 + 2.5;
+  s.bounds.x_min(0) = -std::numeric_limits<double>::infinity();
+  s.bounds.x_max(0) = std::numeric_limits<double>::infinity();
+  const Validation v = validate_plan(s, traj, s.N_t(), rk4);
+  EXPECT_DOUBLE_EQ(v.max_rel_bound_violation_interval, 2.5 / 39.0);
+  EXPECT_EQ(v.bound_violation_variable, 7);
+  EXPECT_NE(plan_inconsistency(v), "");
+}
+
+// A knot or input that is not finite is no consistent plan (a NaN last knot dropped out of the defect's max).
+TEST_F(Validate, ANonFiniteKnotOrInputIsNotConsistent) {
+  const int N = static_cast<int>(traj.u.size());
+  for (const int knot : {N, 0, 7}) {
+    SCOPED_TRACE(knot);
+    Trajectory t = traj;
+    t.x[static_cast<std::size_t>(knot)](3) = std::nan("");
+    const Validation v = validate_plan(s, t, s.N_t(), rk4);
+    EXPECT_EQ(v.nonfinite_knot, knot);
+    EXPECT_EQ(plan_inconsistency(v), "knot " + std::to_string(knot) + " of the plan is not finite (its state or input)");
+    EXPECT_TRUE(std::isnan(v.max_defect));
+  }
+  Trajectory t = traj;
+  t.u[5](2) = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(plan_inconsistency(validate_plan(s, t, s.N_t(), rk4)),
+            "knot 5 of the plan is not finite (its state or input)");
+  Rk4Integrator second{2};
+  EXPECT_EQ(plan_inconsistency(validate_plan(s, traj, s.N_t(), rk4, &second)), "");  // the plan itself is consistent
 }
 
 // CVODES at rtol 1e-12: the tests' own exact flow.
