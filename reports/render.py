@@ -289,7 +289,7 @@ class Report:
                  f"charged the time limit ({fmt(limit, 'g')} s); shift {self.shift:g} s. Every comparison of this "
                  "report uses CPU time unless a column says wall: a busy machine inflates wall time by waiting, "
                  "not CPU time (both are single-threaded runs)."
-                 + (f" Left out of the means and the profile: {', '.join(f'{s} ({count[s]} problems)' for s in left_out)}."
+                 + (f" Left out of the means and the profile: {', '.join(f'{s} ({count[s]} problem' + ('' if count[s] == 1 else 's') + ')' for s in left_out)}."
                     if left_out else "") + "\n")
         self.charged_note(compared, problems, limit)
         self.problem_summary()

@@ -50,7 +50,7 @@ def performance_profiles(panels, path, title):
 def normalised_sgm(values, path, shift, what="CPU time"):
     fig, ax = plt.subplots(figsize=(5.0, 2.8))
     names = list(values)
-    ax.barh(names, [values[n] for n in names], color=[color(n) for n in names], label="backend (SGM / best)")
+    ax.barh(names, [values[n] for n in names], color=[color(n) for n in names])  # named on the axis
     for i, n in enumerate(names):
         ax.text(values[n], i, f" {values[n]:.2f}", va="center", fontsize=9)
     ax.axvline(1, color="k", lw=0.8, label="best = 1")
