@@ -95,11 +95,15 @@ class Runner {
     }
     run.integrator_stats = integrator_.stats();
     const Stopwatch check;
-    if (run.summary.w.size() != n) {
+    // A backend that returned no point has solved nothing: the start stands in for its figures and its
+    // trajectory, but is never judged solved (it could be a solution, e.g. a warm start's).
+    const bool no_point = run.summary.w.size() != n;
+    if (no_point) {
       Eigen::VectorXd w0(n);
       nlp.initial_point(w0);
       run.summary.w = w0;
       if (run.summary.status == Termination::kSuccess) run.summary.status = Termination::kNumericalTrouble;
+      r_.message += (r_.message.empty() ? "" : "; ") + std::string("the backend returned no point for ") + run.nlp;
     }
     const double tol = r_.config.solver.tol;
     // The verification is a check of the run too (a sparse least-squares solve: seconds at 18 000 intervals):
@@ -119,7 +123,7 @@ class Runner {
       run.verified = measure_kkt(nlp, run.summary.w, nullptr, verification_options(tol));
       measure_history(nlp, tol, run.summary.history);
     }
-    run.success = !out_of_time &&
+    run.success = !no_point && !out_of_time &&
                   verified_success(run.verified.primal_inf, run.verified.dual_inf, run.summary.objective, tol);
     run.trajectory = nlp.unpack(run.summary.w);
     run.check_wall_s = check.wall_s();
@@ -294,7 +298,7 @@ std::unique_ptr<Solver> checked_run(const Scenario& scenario, const RunConfig& c
     throw std::invalid_argument("warm_start: " + std::to_string(config.warm_start.size()) +
                                 " solutions given, approach " + std::to_string(s.approach) + " has " +
                                 std::to_string(num_nlps) + " NLPs");
-  std::unique_ptr<Solver> solver = create_solver(config.backend);
+  std::unique_ptr<Solver> solver = config.make_solver ? config.make_solver() : create_solver(config.backend);
   try {
     checked = solver->check_options(config.solver.backend);
   } catch (const std::invalid_argument& e) {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <chrono>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -91,6 +92,9 @@ struct RunConfig {
   /// at most one line every kHeartbeatPeriod, from the backend's iteration records. Off here; `solve` turns it
   /// on (--quiet off), and the suite's runs write it into their log.txt.
   bool heartbeat = false;
+  /// A backend of the caller's own to solve with instead of create_solver(backend), which then only names the
+  /// run (an embedder's Solver; the tests' stand-ins). Empty: the factory's backend.
+  std::function<std::unique_ptr<Solver>()> make_solver;
 };
 
 /// The heartbeat's period [s]: a run shorter than this prints none.

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -207,6 +208,29 @@ TEST(Pipeline, Approach0SolvesThreeNlps) {
   EXPECT_EQ(r.nlps[2].trajectory.x.front(), r.nlps[1].trajectory.x.back());
   EXPECT_LT((r.motion.x[8] - x_rel).norm(), 1e-9);
   EXPECT_NEAR(r.release.x_land, 11.3, 1e-6);
+}
+
+// A backend that says success and returns no point solved nothing: the run says so, the status is not
+// success, and nothing is judged solved (the start only stands in for the figures).
+TEST(Pipeline, ABackendThatReturnsNoPointSolvedNothing) {
+  struct NoPoint final : Solver {
+    std::string name() const override { return "no-point"; }
+    std::string linear_solver(const BackendOptions&) const override { return "none"; }
+    SolveSummary solve(Nlp&, const SolverOptions&) override {
+      SolveSummary s;
+      s.backend = name();
+      s.status = Termination::kSuccess;
+      return s;
+    }
+  };
+  RunConfig c;
+  c.make_solver = [] { return std::make_unique<NoPoint>(); };
+  const PipelineResult r = run_pipeline(coarse("paper-a1", 11.5), c);
+  ASSERT_EQ(r.nlps.size(), 1u);  // (24) is not built from nothing
+  EXPECT_EQ(r.nlps[0].summary.status, Termination::kNumericalTrouble);
+  EXPECT_FALSE(r.nlps[0].success);
+  EXPECT_FALSE(r.nlp_solved);
+  EXPECT_NE(r.message.find("the backend returned no point for (22)"), std::string::npos) << r.message;
 }
 
 TEST(Pipeline, WarmStartFromItsOwnSolutionTakesFewIterations) {
