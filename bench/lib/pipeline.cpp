@@ -373,7 +373,9 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
   if (r.motion.x.size() <= k) return r;
   r.release = ballistic<double>(s.robot, r.motion.x[k]);
   r.range = r.release.x_land - r.release.p0(0);
-  r.motion_cost = ocp_cost(make_ocp_26(s), r.motion);  // (26a): one figure comparable across approaches
+  // (26a): one figure comparable across approaches, of the whole motion only (a failed pipeline's motion can
+  // end at the release knot)
+  if (static_cast<int>(r.motion.u.size()) == s.N_t() + s.N_s()) r.motion_cost = ocp_cost(make_ocp_26(s), r.motion);
 
   // The run's budget bounds its checks too: a validation it cuts short decides nothing (time_limit, and
   // plan_check says where), and no execution starts past it.

@@ -220,8 +220,9 @@ std::vector<CsvRow> rows_for_run(const RunSpec& run, const RunRecord& record) {
   set_figures(all, record.total);
   if (any) set_size(all, n_sum, m_sum, jac_sum, hess_sum);
   all.set("validate_wall_s", record.validate_wall_s).set("validate_cpu_s", record.validate_cpu_s);
-  // The (26a) cost of the whole motion; the NLPs' sum where the motion has none.
-  const double objective = std::isfinite(record.motion_cost) ? record.motion_cost : record.total.objective;
+  // The (26a) cost of the whole motion; empty where a phase is missing (a sum of the NLPs' own costs would be
+  // another figure under the same name).
+  const double objective = record.motion_cost;
   const Validation& v = record.validation;
   all.set("success", record.success())
       .set("nlp_solved", record.nlp_solved)

@@ -190,6 +190,9 @@ TEST(Pipeline, TheNextNlpFollowsTheVerifiedRuleNotTheSolversWord) {
   ASSERT_EQ(early.nlps.size(), 1u) << human_summary(early);
   EXPECT_FALSE(early.nlps[0].success);
   EXPECT_FALSE(early.nlp_solved);
+  // (26a)'s cost is of the whole motion: none without the stopping phase
+  EXPECT_TRUE(std::isfinite(r.motion_cost));
+  EXPECT_TRUE(std::isnan(early.motion_cost));
 }
 
 TEST(Pipeline, Approach0SolvesThreeNlps) {
