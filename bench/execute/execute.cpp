@@ -164,6 +164,20 @@ std::vector<double> landing_sensitivities(const Plan& plan) {
   return out;
 }
 
+ExecutionResult failed_execution(const std::string& why) {
+  ExecutionResult r;
+  r.executable = false;
+  r.reasons = "execution failed: " + why;
+  r.landing_x = r.landing_error = r.planned_landing_x = kNaN;
+  r.min_f_wheel = r.min_f_rear = r.min_f_front = r.max_tilt = r.max_lift = kNaN;
+  r.du_max.setConstant(kNaN);
+  r.du_rms.setConstant(kNaN);
+  r.max_tracking_error = r.saturated_fraction = r.max_command_ratio = kNaN;
+  r.end_speed = r.sensitivity = kNaN;
+  r.end_state.setConstant(kNaN);
+  return r;
+}
+
 ExecutionResult execute_plan(const Plan& p, const ExecuteOptions& o) {
   check_plan(p);
   const auto& mo = p.motion;

@@ -92,6 +92,9 @@ struct ExecutionResult {
 /// MuJoCo's step, the model of problem/model). The grip opens at t_k (at T when k = N). After T the arm is held (tracking
 /// law to x_N) while the ball is followed to z = 0. Throws std::invalid_argument for a malformed plan.
 ExecutionResult execute_plan(const Plan& plan, const ExecuteOptions& opt = {});
+/// The result of an execution that was attempted and could not run (execute_plan threw): not executable,
+/// `reasons` "execution failed: <why>", every figure NaN (nothing was measured).
+ExecutionResult failed_execution(const std::string& why);
 
 /// ||d x_land / d x_i|| for the knots i = 0..k, the landing point's sensitivity to a state error at knot i
 /// under the plan's fixed torques: the ballistic gradient at x_k (eq. 16, central differences) times the

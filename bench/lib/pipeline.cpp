@@ -412,7 +412,9 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
       r.execution = execute_plan(make_plan(s, r.motion, r.release_index));
       r.execution->samples.clear();
     } catch (const std::exception& e) {
-      r.message += (r.message.empty() ? "" : "; ") + std::string("execution failed: ") + e.what();
+      // attempted and failed: not executable (not 'not run'), the reason in exec_check
+      r.execution = failed_execution(e.what());
+      r.message += (r.message.empty() ? "" : "; ") + r.execution->reasons;
     }
     r.exec_wall_s = executing.wall_s();
     r.exec_cpu_s = executing.cpu_s();

@@ -56,6 +56,16 @@ Plan synthetic_plan(int N, int release, const Vec3& offset) {
   return p;
 }
 
+// An execution that could not run is not executable, says why, and measured nothing (no figure reads as 0).
+TEST(Execute, AFailedExecutionIsNotExecutableAndMeasuredNothing) {
+  const ExecutionResult r = failed_execution("MuJoCo could not load the model");
+  EXPECT_FALSE(r.executable);
+  EXPECT_EQ(r.reasons, "execution failed: MuJoCo could not load the model");
+  for (const double v : {r.landing_error, r.min_f_wheel, r.min_f_rear, r.min_f_front, r.end_speed, r.sensitivity,
+                         r.max_tracking_error, r.du_max.maxCoeff()})
+    EXPECT_TRUE(std::isnan(v));
+}
+
 TEST(Execute, MjcfHasTheSpecMassesAndTheContacts) {
   const RobotParams r = paper_robot();
   const MjcfOptions o;
