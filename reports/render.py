@@ -40,7 +40,11 @@ def fmt(v, spec=".3g", dash="—"):
         return dash
     if isinstance(v, float) and math.isinf(v):
         return "inf"
-    return format(v, spec)
+    text = format(v, spec)
+    # "g" names things (goals, tolerances in labels and file names): exact, as the run ids are
+    if spec == "g" and isinstance(v, float) and float(text) != v:
+        return repr(v)
+    return text
 
 
 def table(headers, rows):
@@ -189,14 +193,18 @@ class Report:
         compared backend solved, where no charge enters."""
         if len(compared) < 2 or not problems:
             return
-        charged = {s: sum(self.table[p][s].charged_time(limit) == limit for p in problems) for s in compared}
+        def all_ok(p, s):
+            return all(r.ok for r in self.table[p][s].runs)
+
+        charged = {s: sum(not all_ok(p, s) for p in problems) for s in compared}
         if not any(charged.values()):
             return
-        solved = [p for p in problems if all(self.table[p][s].charged_time(limit) < limit for s in compared)]
+        solved = [p for p in problems if all(all_ok(p, s) for s in compared)]
         part = {s: stats.sgm([self.table[p][s].charged_time(limit) for p in solved], self.shift) for s in compared}
         best = min(part.values()) if solved else math.nan
         self.add("The time-limit charge weighs heavily in a small set: "
-                 + ", ".join(f"{s} {charged[s]} of {len(problems)} problems charged" for s in compared)
+                 + ", ".join(f"{s} {charged[s]} of {len(problems)} problems charged (a repetition not solved)"
+                             for s in compared)
                  + (f". Over the {len(solved)} problems every compared backend solved (no charge), the SGM CPU time "
                     "over the best is " + ", ".join(f"{s} {part[s] / best:.2f}" for s in compared)
                     if solved and best > 0 else ". No problem was solved by every compared backend")
@@ -238,9 +246,9 @@ class Report:
         n = len(runs)
         executed = [r for r in runs if not math.isnan(r.executable)]
         self.add(f"{sum(r.ok for r in runs)}/{n} runs nlp_solved, {sum(r.consistent for r in runs)}/{n} "
-                 f"plan_consistent, {sum(r.ok and r.consistent for r in runs)}/{n} success; "
-                 f"{sum(r.executable == 1 for r in executed)}/{len(executed)} of the plans executed are "
-                 f"executable.\n")
+                 f"plan_consistent, {sum(r.ok and r.consistent for r in runs)}/{n} success"
+                 + (f"; {sum(r.executable == 1 for r in executed)}/{len(executed)} of the plans executed are "
+                    "executable" if executed else "; no plan executed") + ".\n")
 
     def backend_summary(self):
         self.add("## Backends at a glance\n")

@@ -80,6 +80,9 @@ using slsqp_detail::equality_cb;
 using slsqp_detail::inequality_cb;
 using slsqp_detail::objective_cb;
 
+// NLopt's step test (xtol_rel = xtol_abs) for the common tolerance: the one mapping, set and reported.
+double step_tolerance(const SlsqpOptions& o, const SolverOptions& so) { return o.xtol_factor * so.tol; }
+
 // The curvature scale gamma of the unscaled Lagrangian along s = w1 - w0, the multipliers lambda held
 // fixed (bounds are linear and drop out of y), by y = Hess L(w1) s (the gradient difference when the NLP
 // has no Hessian): s^T y / s^T s or y^T y / s^T y (see SlsqpOptions::RestartScaling). NaN when s^T y <= 0
@@ -234,7 +237,7 @@ std::string SlsqpRun::set_up_problem() {
 /// reason when it rejects them.
 std::string SlsqpRun::set_up_nlopt() {
   p_.opt = opt_;
-  const double xtol = o_.xtol_factor * so_.tol;
+  const double xtol = step_tolerance(o_, so_);
   const double ftol = o_.ftol;
   // each row's tolerance in its scaled units, so that NLopt's feasibility test means primal_tol() unscaled
   std::vector<double> eq_tol, ineq_tol;
@@ -470,9 +473,10 @@ class SlsqpSolver final : public Solver {
   std::vector<OptionSetting> non_default_settings(const SolverOptions& options) const override {
     const SlsqpOptions o = with_slsqp_options(o_, check_options(options.backend));
     std::vector<OptionSetting> out = {
-        {"xtol_rel = xtol_abs", format_number(o.xtol_factor * options.tol), "0 (off)", "throwbench"},
+        {"xtol_rel = xtol_abs", format_number(step_tolerance(o, options)), "0 (off)", "throwbench"},
         {"ftol_rel = ftol_abs", format_number(o.ftol), "0 (off)", "throwbench"},
-        {"constraint tolerance (per row, scaled units)", format_number(options.primal_tol()), "0", "throwbench"},
+        {"constraint tolerance (unscaled; each row's is it times the row's scale)", format_number(options.primal_tol()),
+         "0", "throwbench"},
         {"scaling", "objective and rows by Ipopt's gradient rule (100 / max gradient)", "none", "throwbench"},
         {"restarts (fresh BFGS) short of the KKT tolerance", std::to_string(o.max_restarts), "none", "throwbench"}};
     for (OptionSetting& s : Solver::non_default_settings(options)) out.push_back(std::move(s));

@@ -363,7 +363,7 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
   r.release.v0.setConstant(kNotComputed);
   r.release.t_f = r.release.x_land = r.range = r.motion_cost = kNotComputed;
   if (throwing < 0) {
-    r.message = "no throwing phase was attempted";
+    r.message += (r.message.empty() ? "" : "; ") + std::string("no throwing phase was attempted");
     return r;
   }
   // A failed NLP's own point is kept (it is what the backend returned); later phases are missing then.
@@ -398,8 +398,8 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
     out_of_time(r.plan_check);
   } catch (const std::exception& e) {
     r.validation = nan_validation();
-    r.message = std::string("validation failed: ") + e.what();
-    r.plan_check = r.message;
+    r.plan_check = std::string("validation failed: ") + e.what();
+    r.message += (r.message.empty() ? "" : "; ") + r.plan_check;
   }
   r.validate_wall_s = validating.wall_s();
   r.validate_cpu_s = validating.cpu_s();

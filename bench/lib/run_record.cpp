@@ -183,6 +183,7 @@ Json validation_json(const Validation& v) {
   j["max_defect_interval"] = v.max_defect_interval;
   j["bound_violation_interval"] = v.bound_violation_interval;
   j["bound_violation_variable"] = v.bound_violation_variable;
+  j["nonfinite_knot"] = v.nonfinite_knot;
   j["intervals_outside_support"] = v.intervals_outside_support;
   j["knots_outside_support"] = v.knots_outside_support;
   return j;
@@ -198,6 +199,7 @@ Validation get_validation(const Json& j) {
   v.max_defect_interval = index("max_defect_interval");
   v.bound_violation_interval = index("bound_violation_interval");
   v.bound_violation_variable = index("bound_violation_variable");
+  v.nonfinite_knot = index("nonfinite_knot");
   v.intervals_outside_support = get_ints(j, "intervals_outside_support");
   v.knots_outside_support = get_ints(j, "knots_outside_support");
   return v;

@@ -21,8 +21,13 @@
 namespace tb::suite {
 namespace {
 
-// The shortest text that reads back as v: distinct numbers give distinct run ids and labels.
-std::string number_text(double v) { return format_number(v); }
+// %g where it reads back as v (the ids and labels of earlier folders), else the shortest text that does:
+// distinct numbers give distinct run ids and labels.
+std::string number_text(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return std::strtod(buf, nullptr) == v ? std::string(buf) : format_number(v);
+}
 
 // exclude.tol's value as the tolerance's name: a tier as it is, a number as the tol array names it
 // ("1e-8" and "1e-08" are one tolerance).

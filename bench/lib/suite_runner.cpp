@@ -237,7 +237,7 @@ std::vector<CsvRow> rows_for_run(const RunSpec& run, const RunRecord& record) {
       .set("intervals_outside_support", static_cast<long>(v.intervals_outside_support.size()))
       .set("knots_outside_support", static_cast<long>(v.knots_outside_support.size()))
       .set("resim_accuracy", v.resim_state_diff)
-      .set("objective", any ? objective : nan)
+      .set("objective", any && !std::isnan(objective) ? format_number(objective) : std::string())
       .set("primal_inf", any ? record.verified.primal_inf : nan)
       .set("dual_inf", any ? record.verified.dual_inf : nan)
       .set("solver_says_success", record.solver_says_success)

@@ -213,6 +213,32 @@ TEST(Pipeline, Approach0SolvesThreeNlps) {
   EXPECT_NEAR(r.release.x_land, 11.3, 1e-6);
 }
 
+// The other half of the chain rule: a backend that says success at a point the rule does not call solved (its
+// start) does not feed the next NLP.
+TEST(Pipeline, AnUnverifiedSuccessDoesNotFeedTheNextNlp) {
+  struct SaysSuccessAtTheStart final : Solver {
+    std::string name() const override { return "says-success"; }
+    std::string linear_solver(const BackendOptions&) const override { return "none"; }
+    SolveSummary solve(Nlp& nlp, const SolverOptions& o) override {
+      SolveSummary s;
+      s.backend = name();
+      s.status = Termination::kSuccess;
+      s.w.resize(nlp.num_variables());
+      if (o.w0.size() == nlp.num_variables()) s.w = o.w0;
+      else nlp.initial_point(s.w);
+      return s;
+    }
+  };
+  RunConfig c;
+  c.make_solver = [] { return std::make_unique<SaysSuccessAtTheStart>(); };
+  const PipelineResult r = run_pipeline(coarse("paper-a1", 11.5), c);
+  ASSERT_EQ(r.nlps.size(), 1u);
+  EXPECT_EQ(r.nlps[0].summary.status, Termination::kSuccess);
+  EXPECT_FALSE(r.nlps[0].success);
+  EXPECT_FALSE(r.nlp_solved);
+  EXPECT_EQ(r.status, Termination::kSuccess);  // the backend's word, beside the verdict
+}
+
 // A backend that says success and returns no point solved nothing: the run says so, the status is not
 // success, and nothing is judged solved (the start only stands in for the figures).
 TEST(Pipeline, ABackendThatReturnsNoPointSolvedNothing) {

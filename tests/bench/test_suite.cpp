@@ -463,6 +463,9 @@ TEST(SuiteMatrix, DistinctNumbersAndFilesAreDistinctRuns) {
                      "paper-a2+g12.9512345_sqp_rk4_exact_2e-08_cold_r1", "paper-a2+g12.9512345_sqp_rk4_exact_2.4e-08_cold_r1",
                      "paper-a2+g12.9512345_sqp_rk4_exact_2.5e-07_cold_r1", "paper-a2+g12.9512346_sqp_rk4_exact_2e-08_cold_r1",
                      "paper-a2+g12.9512346_sqp_rk4_exact_2.4e-08_cold_r1", "paper-a2+g12.9512346_sqp_rk4_exact_2.5e-07_cold_r1"}));
+  // %g where it reads back exactly: the ids of earlier folders (rtol 1e-4 is still "0.0001")
+  const Matrix sw = parse_matrix(base + "[sweep]\nrtol = [1e-4]\n", "m.toml");
+  EXPECT_EQ(expand_runs(sw).front().scenario_label(), "paper-a2@rtol=0.0001");
   const Matrix ex = parse_matrix(base + "tol = [1e-8, 2.4e-8]\n[[exclude]]\ntol = \"1e-8\"\n", "m.toml");
   const std::vector<RunSpec> left = expand_runs(ex);
   ASSERT_EQ(left.size(), 1u);
