@@ -62,23 +62,40 @@ void Problem::scale_at(const double* x0) {
   p.sc = scaling.s_c;
 }
 
+// Runs a callback's body; an exception of the NLP stops NLopt with an evaluation error (false), as NLopt's C
+// callbacks must not throw.
+template <class Body>
+bool guarded(Problem& p, Body&& body) {
+  try {
+    body();
+    return true;
+  } catch (const std::exception& e) {
+    p.force_stop(ForcedReason::kEvaluationError, std::string("evaluation failed: ") + e.what());
+  } catch (...) {
+    p.force_stop(ForcedReason::kEvaluationError, "evaluation failed: unknown exception");
+  }
+  return false;
+}
+
 double objective_cb(unsigned /*n*/, const double* x, double* grad, void* data) {
   Problem& p = *static_cast<Problem*>(data);
   ScopedTimer timer(p.t_callbacks);
-  try {
+  double value = std::numeric_limits<double>::infinity();  // what an exception leaves
+  guarded(p, [&] {
     const bool seen = p.at(x);
     if (grad && !seen) p.accept_pending();
     // After iterate max_iter was accepted and NLopt's own test did not stop, any further request
     // belongs to iteration max_iter + 1.
     if (p.accepted >= p.max_iter) {
       p.force_stop(ForcedReason::kIterationLimit, "");
-      return std::numeric_limits<double>::infinity();
+      return;
     }
     p.move_to(x);
     p.values();
     if (!grad) {
       p.evaluated_since_gp = true;
-      return p.sf * p.f;
+      value = p.sf * p.f;
+      return;
     }
     p.derivatives();
     Eigen::Map<Vec>(grad, p.n) = p.sf * p.grad;
@@ -91,20 +108,16 @@ double objective_cb(unsigned /*n*/, const double* x, double* grad, void* data) {
         p.gp_recorded = true;
       }
     }
-    return p.sf * p.f;
-  } catch (const std::exception& e) {
-    p.force_stop(ForcedReason::kEvaluationError, std::string("evaluation failed: ") + e.what());
-  } catch (...) {
-    p.force_stop(ForcedReason::kEvaluationError, "evaluation failed: unknown exception");
-  }
-  return std::numeric_limits<double>::infinity();
+    value = p.sf * p.f;
+  });
+  return value;
 }
 
 // Dense row-major Jacobian blocks (NLopt's layout: grad[i * n + j] = d result_i / d x_j).
 void equality_cb(unsigned meq, double* result, unsigned n, const double* x, double* grad, void* data) {
   Problem& p = *static_cast<Problem*>(data);
   ScopedTimer timer(p.t_callbacks);
-  try {
+  const bool ok = guarded(p, [&] {
     p.move_to(x);
     p.values();
     for (unsigned i = 0; i < meq; ++i) {
@@ -118,19 +131,14 @@ void equality_cb(unsigned meq, double* result, unsigned n, const double* x, doub
         if (p.nz_eq[k] >= 0)
           grad[static_cast<size_t>(p.nz_eq[k]) * n + p.jac_sp->cols[k]] += p.sc(p.jac_sp->rows[k]) * p.jac(k);
     }
-    return;
-  } catch (const std::exception& e) {
-    p.force_stop(ForcedReason::kEvaluationError, std::string("evaluation failed: ") + e.what());
-  } catch (...) {
-    p.force_stop(ForcedReason::kEvaluationError, "evaluation failed: unknown exception");
-  }
-  std::fill(result, result + meq, 0.0);
+  });
+  if (!ok) std::fill(result, result + meq, 0.0);
 }
 
 void inequality_cb(unsigned mineq, double* result, unsigned n, const double* x, double* grad, void* data) {
   Problem& p = *static_cast<Problem*>(data);
   ScopedTimer timer(p.t_callbacks);
-  try {
+  const bool ok = guarded(p, [&] {
     p.move_to(x);
     p.values();
     for (unsigned i = 0; i < mineq; ++i) {
@@ -147,13 +155,8 @@ void inequality_cb(unsigned mineq, double* result, unsigned n, const double* x, 
         if (p.nz_lo[k] >= 0) grad[static_cast<size_t>(p.nz_lo[k]) * n + col] -= v;
       }
     }
-    return;
-  } catch (const std::exception& e) {
-    p.force_stop(ForcedReason::kEvaluationError, std::string("evaluation failed: ") + e.what());
-  } catch (...) {
-    p.force_stop(ForcedReason::kEvaluationError, "evaluation failed: unknown exception");
-  }
-  std::fill(result, result + mineq, 0.0);
+  });
+  if (!ok) std::fill(result, result + mineq, 0.0);
 }
 
 }  // namespace tb::slsqp_detail

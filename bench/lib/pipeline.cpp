@@ -20,6 +20,9 @@ namespace {
 
 constexpr double kNotComputed = std::numeric_limits<double>::quiet_NaN();  // a figure of a phase that did not run
 
+// A run's message gathers every note of the run, "; " between them.
+void append(std::string& message, const std::string& note) { message += (message.empty() ? "" : "; ") + note; }
+
 // The throwing phase's knots followed by the stopping phase's, sharing the release knot.
 Trajectory concatenate(const Trajectory& throwing, const Trajectory& stopping) {
   Trajectory m = throwing;
@@ -103,7 +106,7 @@ class Runner {
       nlp.initial_point(w0);
       run.summary.w = w0;
       if (run.summary.status == Termination::kSuccess) run.summary.status = Termination::kNumericalTrouble;
-      r_.message += (r_.message.empty() ? "" : "; ") + std::string("the backend returned no point for ") + run.nlp;
+      append(r_.message, "the backend returned no point for " + run.nlp);
     }
     const double tol = r_.config.solver.tol;
     // The verification is a check of the run too (a sparse least-squares solve: seconds at 18 000 intervals):
@@ -117,7 +120,7 @@ class Runner {
       char msg[128];
       std::snprintf(msg, sizeof msg, "time limit of %g s reached before the verification of %s",
                     r_.config.run_time_limit_s, run.nlp.c_str());
-      r_.message += (r_.message.empty() ? "" : "; ") + std::string(msg);
+      append(r_.message, msg);
       for (IterationRecord& h : run.summary.history) h.w.resize(0);  // the iterates are not measured either
     } else {
       run.verified = measure_kkt(nlp, run.summary.w, nullptr, verification_options(tol));
@@ -363,7 +366,7 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
   r.release.v0.setConstant(kNotComputed);
   r.release.t_f = r.release.x_land = r.range = r.motion_cost = kNotComputed;
   if (throwing < 0) {
-    r.message += (r.message.empty() ? "" : "; ") + std::string("no throwing phase was attempted");
+    append(r.message, "no throwing phase was attempted");
     return r;
   }
   // A failed NLP's own point is kept (it is what the backend returned); later phases are missing then.
@@ -383,7 +386,7 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
   std::snprintf(budget, sizeof budget, "time limit of %g s", config.run_time_limit_s);
   auto out_of_time = [&](const std::string& what) {
     if (r.status == Termination::kSuccess) r.status = Termination::kTimeLimit;
-    r.message += (r.message.empty() ? "" : "; ") + what;
+    append(r.message, what);
   };
   // Physical validation with a tight CVODES, independent of the integrator the NLPs used.
   const Stopwatch validating;
@@ -399,7 +402,7 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
   } catch (const std::exception& e) {
     r.validation = nan_validation();
     r.plan_check = std::string("validation failed: ") + e.what();
-    r.message += (r.message.empty() ? "" : "; ") + r.plan_check;
+    append(r.message, r.plan_check);
   }
   r.validate_wall_s = validating.wall_s();
   r.validate_cpu_s = validating.cpu_s();
@@ -414,7 +417,7 @@ PipelineResult run_pipeline(const Scenario& scenario, const RunConfig& config) {
     } catch (const std::exception& e) {
       // attempted and failed: not executable (not 'not run'), the reason in exec_check
       r.execution = failed_execution(e.what());
-      r.message += (r.message.empty() ? "" : "; ") + r.execution->reasons;
+      append(r.message, r.execution->reasons);
     }
     r.exec_wall_s = executing.wall_s();
     r.exec_cpu_s = executing.cpu_s();

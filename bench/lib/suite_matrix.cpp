@@ -192,13 +192,12 @@ Matrix parse_matrix(std::string_view text, const std::string& source) {
   if (!top.has("scenarios")) top.fail("scenarios", "missing (an array of scenario names or files)");
   m.scenarios = top.strings("scenarios");
   // Run ids name a scenario file by its stem: two different files of one stem would share their runs.
+  auto stem = [](const std::string& file) { return std::filesystem::path(file).stem().string(); };
   for (size_t i = 0; i < m.scenarios.size(); ++i)
     for (size_t j = 0; j < i; ++j)
-      if (m.scenarios[i] != m.scenarios[j] && std::filesystem::path(m.scenarios[i]).stem() ==
-                                                   std::filesystem::path(m.scenarios[j]).stem())
+      if (m.scenarios[i] != m.scenarios[j] && stem(m.scenarios[i]) == stem(m.scenarios[j]))
         top.fail("scenarios", "'" + m.scenarios[j] + "' and '" + m.scenarios[i] + "' have the same name '" +
-                                  std::filesystem::path(m.scenarios[i]).stem().string() +
-                                  "' (run ids use it): rename one");
+                                  stem(m.scenarios[i]) + "' (run ids use it): rename one");
   if (!top.has("backends")) top.fail("backends", "missing (an array of ipopt, slsqp, sqp)");
   m.backends = top.strings("backends");
   check_in(m.backends, solver_names(), top, "backends");

@@ -44,7 +44,7 @@ namespace tb::suite {
 
 /// A tolerance tier: a name for tables and run ids, and the value given to SolverOptions::tol.
 struct TolTier {
-  std::string name;  ///< "low", "default", "high", or the number's shortest text (e.g. "1e-08", "2.4e-08")
+  std::string name;  ///< "low", "default", "high", or the number as %g writes it where exact, else its shortest exact text
   double tol = 1e-6;
 };
 
