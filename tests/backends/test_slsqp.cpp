@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -419,6 +420,27 @@ TEST(SlsqpCallbacks, RowsSignsAndScaledDerivativesMatchFiniteDifferences) {
     EXPECT_EQ(rin.checked, 12);
   }
   EXPECT_EQ(p.forced, slsqp_detail::ForcedReason::kNone) << p.error;
+}
+
+// The settings report names what the backend sets against NLopt's defaults, with the values it passes.
+TEST(SlsqpSettings, NameWhatTheBackendSetsAgainstNloptsDefaults) {
+  SolverOptions o;
+  o.tol = 1e-6;
+  const std::vector<OptionSetting> s = create_solver("slsqp")->non_default_settings(o);
+  auto value = [&](const std::string& name) {
+    for (const OptionSetting& x : s)
+      if (x.name == name) return x.value + " | " + x.default_value + " | " + x.set_by;
+    return std::string("missing");
+  };
+  EXPECT_EQ(value("xtol_rel = xtol_abs"), "1e-07 | 0 (off) | throwbench");  // xtol_factor 0.1 x tol
+  EXPECT_EQ(value("ftol_rel = ftol_abs"), "1e-15 | 0 (off) | throwbench");
+  EXPECT_EQ(value("constraint tolerance (unscaled; each row's is it times the row's scale)"), "1e-06 | 0 | throwbench");
+  EXPECT_EQ(value("restarts (fresh BFGS) short of the KKT tolerance"), "5 | none | throwbench");
+  o.backend = {{"max_restarts", "2"}};
+  const std::vector<OptionSetting> u = create_solver("slsqp")->non_default_settings(o);
+  EXPECT_TRUE(std::any_of(u.begin(), u.end(), [](const OptionSetting& x) {
+    return x.name == "max_restarts" && x.value == "2" && x.set_by == "user";
+  }));
 }
 
 }  // namespace test_slsqp

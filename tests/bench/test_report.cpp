@@ -162,6 +162,58 @@ TEST(Report, RendersFromTheFixtureFolder) {
   fs::remove_all(dir);
 }
 
+// What the report says about execution, the time-limit charge and lines cut short, on a copy of the fixture
+// where one plan was executed and failed, one succeeded, and Ipopt's paper-a2 run has no verified measure for
+// its last two iterates.
+TEST(Report, SaysWhyNotExecutableHowMuchTheChargeWeighsAndWhereALineEnds) {
+  const fs::path dir = fs::temp_directory_path() / ("tb_test_report_says_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::copy(fs::path(THROWBENCH_SOURCE_DIR) / "tests/fixtures/suite-small", dir, fs::copy_options::recursive);
+  fs::remove_all(dir / "figures");
+  fs::remove(dir / "report.md");
+  {
+    std::ofstream py(dir / "patch.py");
+    py << "import csv, sys\n"
+          "d = sys.argv[1]\n"
+          "def edit(name, change):\n"
+          "    rows = list(csv.DictReader(open(f'{d}/{name}', newline='')))\n"
+          "    cols = list(rows[0].keys())\n"
+          "    change(rows)\n"
+          "    with open(f'{d}/{name}', 'w', newline='') as f:\n"
+          "        w = csv.DictWriter(f, cols)\n"
+          "        w.writeheader()\n"
+          "        w.writerows(rows)\n"
+          "def runs(rows):\n"
+          "    for r in rows:\n"
+          "        if r['nlp'] != 'all': continue\n"
+          "        if r['run_id'] == 'paper-a2_ipopt_rk4_exact_default_cold_r1':\n"
+          "            r['executable'], r['exec_check'] = '0', 'wheel unloaded (min 0 N)'\n"
+          "        if r['run_id'] == 'paper-a2_sqp_rk4_exact_default_cold_r1':\n"
+          "            r['executable'] = '1'\n"
+          "def history(rows):\n"
+          "    mine = [r for r in rows if r['run_id'] == 'paper-a2_ipopt_rk4_exact_default_cold_r1']\n"
+          "    for r in mine[-2:]:\n"
+          "        r['kkt_primal_inf'] = r['kkt_dual_inf'] = ''\n"
+          "edit('runs.csv', runs)\n"
+          "edit('history.csv', history)\n";
+  }
+  ASSERT_EQ(std::system(("/usr/bin/python3 " + (dir / "patch.py").string() + " " + dir.string()).c_str()), 0);
+  const std::string cmd = std::string(THROWBENCH_SOURCE_DIR) + "/reports/render.sh " + dir.string() + " > " +
+                          (dir / "render.log").string() + " 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << read(dir / "render.log");
+  const std::string md = read(dir / "report.md");
+  EXPECT_NE(md.find("| execution: wheel unloaded (min 0 N) |"), std::string::npos);
+  EXPECT_NE(md.find("12/17 runs nlp_solved, 0/17 plan_consistent, 0/17 success; 1/2 of the plans executed are "
+                    "executable."),
+            std::string::npos);
+  EXPECT_NE(md.find("The time-limit charge weighs heavily in a small set: ipopt 0 of 4 problems charged (a repetition "
+                    "not solved), sqp 0 of 4 problems charged (a repetition not solved), slsqp 4 of 4 problems charged"),
+            std::string::npos);
+  EXPECT_NE(md.find("Lines that end before their solve did: ipopt: drawn to its iterate "), std::string::npos);
+  EXPECT_NE(md.find("its last 2 without a verified measure"), std::string::npos);
+  fs::remove_all(dir);
+}
+
 // A runs.csv of another version and a --shift out of range: one line naming the file's missing column or the
 // flag, a non-zero exit, no report.
 TEST(Report, RefusesAForeignRunsCsvAndABadShiftInOneLine) {
