@@ -119,6 +119,7 @@ EOF
 }
 
 ROWS=(old_sqp new_sqp old_ipopt new_ipopt new_sqp_warm)
+started=$SECONDS
 for ((rep = 1; rep <= REPS; rep++)); do
   for job in $(for g in "${GOAL_LIST[@]}"; do for row in "${ROWS[@]}"; do echo "$row:$g"; done; done | shuf); do
     row=${job%%:*} goal=${job#*:}
@@ -130,7 +131,8 @@ for ((rep = 1; rep <= REPS; rep++)); do
       new_sqp_warm) warm "$row" "$goal" "$rep" ;;
     esac
   done
-  echo "solve_ratio.sh: round $rep of $REPS done" >&2
+  elapsed=$((SECONDS - started))
+  echo "solve_ratio.sh: round $rep of $REPS done (${#GOAL_LIST[@]} goal(s), ${#ROWS[@]} rows each), elapsed ${elapsed} s, ETA $((elapsed * (REPS - rep) / rep)) s" >&2
 done
 
 /usr/bin/python3 - "$TSV" "$OLD" "$NEW" "$CPU" "$NEW_OPTIONS" <<'EOF'
