@@ -571,6 +571,71 @@ class Report:
                      "exactly, so they give no slope; `bench/matrices/scaling.toml` runs four). A dense method's "
                      "cubic linear algebra shows as a slope near 3; sparse methods stay near 1.\n")
 
+    def across_goals(self):
+        """Each scenario solved at three goals or more: every solver's median CPU time and iterations against the
+        goal (a figure), and per solver the spread over the goals and its ratio to the fastest at each goal
+        (table, exported as across_goals.csv: one row per scenario setting, goal and solver)."""
+        groups = defaultdict(set)  # (scenario label, integrator, tol, warm) -> goals
+        for p in self.table:
+            groups[(p[0], p[2], p[3], p[4])].add(p[1])
+        done, export = False, []
+        for key, goals in sorted(groups.items(), key=lambda kv: str(kv[0])):
+            goals = sorted(g for g in goals if not math.isnan(g))
+            if len(goals) < 3:
+                continue
+            if not done:
+                self.add("## Across goals\n")
+                self.add("One goal is one path of each solver, and the path moves with the goal (docs/decisions.md, "
+                         "\"One goal is one draw\"): here each scenario solved at three goals or more, per solver. "
+                         "Median CPU time and iterations over the verified repetitions at each goal (over the finished "
+                         "ones, hollow markers, where none is verified); \"CPU / fastest\": at each goal where the "
+                         "solver is verified, its median CPU time over the fastest verified solver's, summarised by "
+                         "the geometric mean and the range over those goals.\n")
+                done = True
+            points, ratios = defaultdict(list), defaultdict(list)
+            for g in goals:
+                row = self.table[(key[0], g, key[1], key[2], key[3])]
+                best = min([c.time() for c in row.values() if c.solved], default=math.nan)
+                for s in self.solvers:
+                    c = row.get(s)
+                    if c is None:
+                        continue
+                    runs = [r for r in c.runs if r.status not in FAILED_TO_FINISH]
+                    if not runs:
+                        continue
+                    t = c.time() if c.solved else stats.median([r.cpu_s for r in runs])
+                    it = (stats.median([r.iterations for r in c.runs if r.ok]) if c.solved
+                          else stats.median([r.iterations for r in runs]))
+                    points[s].append((g, t, it, c.solved))
+                    if c.solved and best > 0:
+                        ratios[s].append(t / best)
+                    export.append([key[0], key[1], key[2], key[3], g, s, t, it, int(c.solved),
+                                   t / best if c.solved and best > 0 else math.nan])
+            name = f"across_goals_{safe(key[0])}_{safe(key[1])}_{safe(key[3])}.png"
+            title = f"{key[0]} ({key[1]}, tol {fmt(key[2], 'g')}, {key[3]}) at {len(goals)} goals"
+            figures.across_goals(points, self.fig(name), title)
+            self.add(f"### {title}\n")
+            self.image(name, "median CPU time and iterations against the goal, per solver")
+            rows = []
+            for s in self.solvers:
+                if s not in points:
+                    continue
+                ok = [p for p in points[s] if p[3]]
+                ts, its, rs = [p[1] for p in ok], [p[2] for p in ok], ratios[s]
+                gm = math.exp(sum(math.log(r) for r in rs) / len(rs)) if rs else math.nan
+                rows.append([s, f"{len(ok)}/{len(points[s])}", fmt(stats.median(ts), ".4g"),
+                             f"{fmt(min(ts), '.4g')}–{fmt(max(ts), '.4g')}" if ts else "—",
+                             f"{fmt(min(its), 'g')}–{fmt(max(its), 'g')}" if its else "—", fmt(gm, ".2f"),
+                             f"{fmt(min(rs), '.2f')}–{fmt(max(rs), '.2f')}" if rs else "—"])
+            self.add(table(["backend", "goals verified", "median CPU [s]", "CPU range [s]", "iterations range",
+                            "CPU / fastest: geometric mean", "CPU / fastest: range"], rows))
+        if export:
+            with open(os.path.join(self.folder, "across_goals.csv"), "w", newline="") as f:
+                w = csv.writer(f, lineterminator="\n")
+                w.writerow(["scenario", "integrator", "tol", "warm_start", "goal_m", "backend", "cpu_s_median",
+                            "iterations_median", "verified", "cpu_over_fastest"])
+                w.writerows([[f"{v:.10g}" if isinstance(v, float) else v for v in r] for r in export])
+
     def scenario_tables(self):
         self.add("## Results per scenario\n")
         for lab in sorted({r.scenario for r in self.s.all}):
@@ -912,7 +977,7 @@ class Report:
         paper += self.section(self.findings)
         rest = []
         for fn in (self.verdicts, self.executions, self.scenario_tables, self.repetitions, self.time_split, self.convergence, self.solution_distance,
-                   self.scaling):
+                   self.scaling, self.across_goals):
             rest += self.section(fn)
         self.md = head + paper + summary + max_range + rest + motions
         path = os.path.join(self.folder, "report.md")

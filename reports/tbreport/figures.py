@@ -153,6 +153,31 @@ def scaling(points, path, min_sizes=MIN_SCALING_SIZES):
     return slopes
 
 
+def across_goals(points, path, title):
+    """points: {solver: [(goal, cpu_s, iterations, verified), ...]}: CPU time (log scale) and iterations against
+    the goal, a line per solver; hollow markers for a goal where the solver's runs were not verified."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+    for s, pts in points.items():
+        pts = sorted(pts)
+        g = np.array([p[0] for p in pts], dtype=float)
+        ok = np.array([p[3] for p in pts], dtype=bool)
+        for ax, col in ((axes[0], 1), (axes[1], 2)):
+            v = np.array([p[col] for p in pts], dtype=float)
+            ax.plot(g, v, "-", color=color(s), lw=1, alpha=0.6)
+            ax.plot(g[ok], v[ok], "o", color=color(s), ms=4, label=s)
+            if (~ok).any():
+                ax.plot(g[~ok], v[~ok], "o", mfc="none", color=color(s), ms=6, label=f"{s}: not verified")
+    axes[0].set_yscale("log")
+    axes[0].set_ylabel("median CPU time [s] (log scale)")
+    axes[1].set_ylabel("median iterations")
+    for ax in axes:
+        ax.set_xlabel("goal x_goal [m]")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].legend(fontsize=7)
+    fig.suptitle(title, fontsize=9)
+    save(fig, path)
+
+
 COMPONENT_STYLES = ["-", "--", ":"]
 
 

@@ -25,6 +25,28 @@ std::string read(const fs::path& p) {
   return ss.str();
 }
 
+// A fresh copy of the fixture folder in the temporary folder (its figures and report removed), patched by the
+// Python script `patch` (run with the folder as its argument) and rendered; the report's text. Fails the test
+// (empty text) where the patch or the renderer fails.
+std::string render_patched_fixture(const fs::path& dir, const std::string& patch) {
+  fs::remove_all(dir);
+  fs::copy(fs::path(THROWBENCH_SOURCE_DIR) / "tests/fixtures/suite-small", dir, fs::copy_options::recursive);
+  fs::remove_all(dir / "figures");
+  fs::remove(dir / "report.md");
+  std::ofstream(dir / "patch.py") << patch;
+  if (std::system(("/usr/bin/python3 " + (dir / "patch.py").string() + " " + dir.string()).c_str()) != 0) {
+    ADD_FAILURE() << "patch.py failed";
+    return "";
+  }
+  const std::string cmd = std::string(THROWBENCH_SOURCE_DIR) + "/reports/render.sh " + dir.string() + " > " +
+                          (dir / "render.log").string() + " 2>&1";
+  if (std::system(cmd.c_str()) != 0) {
+    ADD_FAILURE() << read(dir / "render.log");
+    return "";
+  }
+  return read(dir / "report.md");
+}
+
 // One test (ctest runs each test in its own process; rendering takes a while): render once, check all.
 TEST(Report, RendersFromTheFixtureFolder) {
   const fs::path dir = fs::temp_directory_path() / ("tb_test_report_" + std::to_string(::getpid()));
@@ -167,13 +189,8 @@ TEST(Report, RendersFromTheFixtureFolder) {
 // its last two iterates.
 TEST(Report, SaysWhyNotExecutableHowMuchTheChargeWeighsAndWhereALineEnds) {
   const fs::path dir = fs::temp_directory_path() / ("tb_test_report_says_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::copy(fs::path(THROWBENCH_SOURCE_DIR) / "tests/fixtures/suite-small", dir, fs::copy_options::recursive);
-  fs::remove_all(dir / "figures");
-  fs::remove(dir / "report.md");
-  {
-    std::ofstream py(dir / "patch.py");
-    py << "import csv, sys\n"
+  const std::string md = render_patched_fixture(dir,
+          "import csv, sys\n"
           "d = sys.argv[1]\n"
           "def edit(name, change):\n"
           "    rows = list(csv.DictReader(open(f'{d}/{name}', newline='')))\n"
@@ -195,13 +212,8 @@ TEST(Report, SaysWhyNotExecutableHowMuchTheChargeWeighsAndWhereALineEnds) {
           "    for r in mine[-2:]:\n"
           "        r['kkt_primal_inf'] = r['kkt_dual_inf'] = ''\n"
           "edit('runs.csv', runs)\n"
-          "edit('history.csv', history)\n";
-  }
-  ASSERT_EQ(std::system(("/usr/bin/python3 " + (dir / "patch.py").string() + " " + dir.string()).c_str()), 0);
-  const std::string cmd = std::string(THROWBENCH_SOURCE_DIR) + "/reports/render.sh " + dir.string() + " > " +
-                          (dir / "render.log").string() + " 2>&1";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << read(dir / "render.log");
-  const std::string md = read(dir / "report.md");
+          "edit('history.csv', history)\n");
+  ASSERT_FALSE(md.empty());
   EXPECT_NE(md.find("| execution: wheel unloaded (min 0 N) |"), std::string::npos);
   EXPECT_NE(md.find("12/17 runs nlp_solved, 0/17 plan_consistent, 0/17 success; 1/2 of the plans executed are "
                     "executable."),
@@ -279,6 +291,52 @@ TEST(Report, ConvergenceFigureDrawsALineWithoutFinitePoints) {
   EXPECT_EQ(std::system(cmd.c_str()), 0) << read(dir / "draw.log");
   EXPECT_EQ(read(dir / "draw.log"), "checked\n");
   EXPECT_GT(fs::file_size(dir / "c.png"), 1000u);
+  fs::remove_all(dir);
+}
+
+// The section "Across goals" on a copy of the fixture where paper-a2 (cold) is also solved at 12.8 m (ipopt 1.0 s,
+// sqp 0.25 s) and 12.9 m (sqp 0.5 s; ipopt 2.0 s, not verified): with the fixture's 13.0 m (ipopt 1.287 and 1.386 s,
+// sqp 0.5445 and 0.594 s, slsqp not verified) three goals, so a figure, a table and across_goals.csv.
+TEST(Report, ComparesTheSolversAcrossGoals) {
+  const fs::path dir = fs::temp_directory_path() / ("tb_test_report_goals_" + std::to_string(::getpid()));
+  const std::string md = render_patched_fixture(dir,
+          "import csv, sys\n"
+          "d = sys.argv[1]\n"
+          "rows = list(csv.DictReader(open(f'{d}/runs.csv', newline='')))\n"
+          "cols = list(rows[0].keys())\n"
+          "new = []\n"
+          "for goal, backend, cpu, its, ok in [('12.8', 'ipopt', '1.0', '30', '1'), ('12.8', 'sqp', '0.25', '20', '1'),\n"
+          "                                    ('12.9', 'ipopt', '2.0', '50', '0'), ('12.9', 'sqp', '0.5', '22', '1')]:\n"
+          "    for r in rows:\n"
+          "        if r['run_id'] == f'paper-a2_{backend}_rk4_exact_default_cold_r1':\n"
+          "            c = dict(r)\n"
+          "            c['run_id'] = f'paper-a2+g{goal}_{backend}_rk4_exact_default_cold_r1'\n"
+          "            c['goal_m'], c['cpu_s'], c['iterations'] = goal, cpu, its\n"
+          "            c['nlp_solved'] = c['success'] = ok\n"
+          "            new.append(c)\n"
+          "with open(f'{d}/runs.csv', 'w', newline='') as f:\n"
+          "    w = csv.DictWriter(f, cols)\n"
+          "    w.writeheader()\n"
+          "    w.writerows(rows + new)\n");
+  ASSERT_FALSE(md.empty());
+  EXPECT_NE(md.find("## Across goals"), std::string::npos);
+  EXPECT_NE(md.find("### paper-a2 (rk4, tol 1e-06, cold) at 3 goals"), std::string::npos) << md;
+  EXPECT_NE(md.find("(figures/across_goals_paper-a2_rk4_cold.png)"), std::string::npos);
+  EXPECT_GT(fs::file_size(dir / "figures/across_goals_paper-a2_rk4_cold.png"), 1000u);
+  // ipopt: verified at 12.8 and 13.0 m; over the fastest (sqp) 1.0 / 0.25 = 4 and 1.3365 / 0.56925 = 2.348, so a
+  // geometric mean of 3.06; its median CPU over those goals (1.0 + 1.3365) / 2 = 1.168
+  EXPECT_NE(md.find("| ipopt | 2/3 | 1.168 | 1–1.337 | 30–40 | 3.06 | 2.35–4.00 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| sqp | 3/3 | 0.5 | 0.25–0.5693 | 20–25 | 1.00 | 1.00–1.00 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| slsqp | 0/1 | — | — | — | — | — |"), std::string::npos) << md;
+  // Single-goal scenarios (paper-a1, the delta variants) have no section of their own.
+  EXPECT_EQ(md.find("### paper-a1 ("), std::string::npos);
+  const std::string csv = read(dir / "across_goals.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "scenario,integrator,tol,warm_start,goal_m,backend,cpu_s_median,iterations_median,verified,cpu_over_fastest");
+  EXPECT_NE(csv.find("paper-a2,rk4,1e-06,cold,12.8,ipopt,1,30,1,4\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("paper-a2,rk4,1e-06,cold,12.9,ipopt,2,50,0,nan\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("paper-a2,rk4,1e-06,cold,12.9,sqp,0.5,22,1,1\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("paper-a2,rk4,1e-06,cold,13,ipopt,1.3365,40,1,2.347826087\n"), std::string::npos) << csv;
   fs::remove_all(dir);
 }
 
