@@ -518,11 +518,26 @@ std::vector<PlannedRun> shard_of(const std::vector<PlannedRun>& all, int index, 
 }
 
 const std::vector<std::string>& earlier_suite_files() {
-  // The report's outputs (reports/render.py) are derived from these: stale beside new rows.
-  static const std::vector<std::string> f = {"runs.csv",          "history.csv",         "meta.json",
-                                             "COLUMNS.md",        "runs",                "report.md",
-                                             "figures",           "backend_summary.csv", "performance_profile.csv",
-                                             "performance_ratios.csv", "problem_summary.csv"};
+  // The report's outputs (reports/render.py) are derived from these: stale beside new rows. Every file the
+  // renderer writes is here (Report.ComparesTheSolversAcrossGoals checks it).
+  static const std::vector<std::string> f = {"runs.csv",
+                                             "history.csv",
+                                             "meta.json",
+                                             "COLUMNS.md",
+                                             "runs",
+                                             "report.md",
+                                             "figures",
+                                             "backend_summary.csv",
+                                             "problem_summary.csv",
+                                             "across_goals.csv",
+                                             "performance_profile.csv",
+                                             "performance_profile_wall.csv",
+                                             "performance_profile_iterations.csv",
+                                             "performance_profile_evaluations.csv",
+                                             "performance_ratios.csv",
+                                             "performance_ratios_wall.csv",
+                                             "performance_ratios_iterations.csv",
+                                             "performance_ratios_evaluations.csv"};
   return f;
 }
 

@@ -13,6 +13,7 @@
 #include <string>
 
 #include "bench/lib/suite_csv.hpp"
+#include "bench/lib/suite_runner.hpp"
 #include "bench/lib/suite_summary.hpp"
 
 namespace test_report {
@@ -337,6 +338,14 @@ TEST(Report, ComparesTheSolversAcrossGoals) {
   EXPECT_NE(csv.find("paper-a2,rk4,1e-06,cold,12.9,ipopt,2,50,0,nan\n"), std::string::npos) << csv;
   EXPECT_NE(csv.find("paper-a2,rk4,1e-06,cold,12.9,sqp,0.5,22,1,1\n"), std::string::npos) << csv;
   EXPECT_NE(csv.find("paper-a2,rk4,1e-06,cold,13,ipopt,1.3365,40,1,2.347826087\n"), std::string::npos) << csv;
+  // `suite --force` removes every file the renderer wrote (so that none is left stale beside new rows): the
+  // fixture's inputs and this test's own files aside, each entry of the folder is in its list.
+  const std::vector<std::string>& removed = tb::suite::earlier_suite_files();
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    if (name == "max_range" || name == "patch.py" || name == "render.log") continue;
+    EXPECT_NE(std::find(removed.begin(), removed.end(), name), removed.end()) << name << " is not removed by --force";
+  }
   fs::remove_all(dir);
 }
 
