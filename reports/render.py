@@ -552,7 +552,9 @@ class Report:
             if not done:
                 self.add("## Scaling with the problem size\n")
                 done = True
-            name = f"scaling_{safe(key[0])}_{safe(key[2])}.png"
+            # one figure per group: the goal, tolerance and start are in its name as in its caption
+            name = (f"scaling_{safe(key[0])}_g{safe(fmt(key[1], 'g'))}_{safe(key[2])}_tol{safe(fmt(key[3], 'g'))}"
+                    f"_{safe(key[4])}.png")
             slopes = figures.scaling(points, self.fig(name), figures.MIN_SCALING_SIZES)
             self.add(f"{key[0]} (goal {fmt(key[1], 'g')}, {key[2]}, tol {fmt(key[3], 'g')}, {key[4]}), its "
                      f"discretization variants (interval length, horizon, substeps: the number of variables) "
@@ -611,7 +613,7 @@ class Report:
                         ratios[s].append(t / best)
                     export.append([key[0], key[1], key[2], key[3], g, s, t, it, int(c.solved),
                                    t / best if c.solved and best > 0 else math.nan])
-            name = f"across_goals_{safe(key[0])}_{safe(key[1])}_{safe(key[3])}.png"
+            name = f"across_goals_{safe(key[0])}_{safe(key[1])}_tol{safe(fmt(key[2], 'g'))}_{safe(key[3])}.png"
             title = f"{key[0]} ({key[1]}, tol {fmt(key[2], 'g')}, {key[3]}) at {len(goals)} goals"
             figures.across_goals(points, self.fig(name), title)
             self.add(f"### {title}\n")

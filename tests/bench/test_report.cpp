@@ -315,6 +315,13 @@ TEST(Report, ComparesTheSolversAcrossGoals) {
           "            c['goal_m'], c['cpu_s'], c['iterations'] = goal, cpu, its\n"
           "            c['nlp_solved'] = c['success'] = ok\n"
           "            new.append(c)\n"
+          "# the horizon variants at 12.8 m too: a second scaling group, which needs a figure of its own\n"
+          "for r in rows:\n"
+          "    if r['base_scenario'] == 'paper-a2' and r['variant'] and r['goal_m'] == '13.0':\n"
+          "        c = dict(r)\n"
+          "        c['run_id'] = r['run_id'].replace('paper-a2+', 'paper-a2+g12.8+')\n"
+          "        c['goal_m'] = '12.8'\n"
+          "        new.append(c)\n"
           "with open(f'{d}/runs.csv', 'w', newline='') as f:\n"
           "    w = csv.DictWriter(f, cols)\n"
           "    w.writeheader()\n"
@@ -322,13 +329,18 @@ TEST(Report, ComparesTheSolversAcrossGoals) {
   ASSERT_FALSE(md.empty());
   EXPECT_NE(md.find("## Across goals"), std::string::npos);
   EXPECT_NE(md.find("### paper-a2 (rk4, tol 1e-06, cold) at 3 goals"), std::string::npos) << md;
-  EXPECT_NE(md.find("(figures/across_goals_paper-a2_rk4_cold.png)"), std::string::npos);
-  EXPECT_GT(fs::file_size(dir / "figures/across_goals_paper-a2_rk4_cold.png"), 1000u);
+  EXPECT_NE(md.find("(figures/across_goals_paper-a2_rk4_tol1e-06_cold.png)"), std::string::npos);
+  EXPECT_GT(fs::file_size(dir / "figures/across_goals_paper-a2_rk4_tol1e-06_cold.png"), 1000u);
   // ipopt: verified at 12.8 and 13.0 m; over the fastest (sqp) 1.0 / 0.25 = 4 and 1.3365 / 0.56925 = 2.348, so a
   // geometric mean of 3.06; its median CPU over those goals (1.0 + 1.3365) / 2 = 1.168
   EXPECT_NE(md.find("| ipopt | 2/3 | 1.168 | 1–1.337 | 30–40 | 3.06 | 2.35–4.00 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| sqp | 3/3 | 0.5 | 0.25–0.5693 | 20–25 | 1.00 | 1.00–1.00 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| slsqp | 0/1 | — | — | — | — | — |"), std::string::npos) << md;
+  // Two scaling groups (the horizon variants at 12.8 and at 13.0 m), two figures.
+  for (const char* f : {"scaling_paper-a2_g12.8_rk4_tol1e-06_cold.png", "scaling_paper-a2_g13_rk4_tol1e-06_cold.png"}) {
+    EXPECT_NE(md.find(std::string("(figures/") + f + ")"), std::string::npos) << f;
+    EXPECT_TRUE(fs::exists(dir / "figures" / f)) << f;
+  }
   // Single-goal scenarios (paper-a1, the delta variants) have no section of their own.
   EXPECT_EQ(md.find("### paper-a1 ("), std::string::npos);
   const std::string csv = read(dir / "across_goals.csv");
