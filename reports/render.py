@@ -18,7 +18,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from tbreport import convergence as conv  # noqa: E402
 from tbreport import animation, figures, provenance, stats  # noqa: E402
-from tbreport.data import Suite  # noqa: E402
+from tbreport.data import Suite, num  # noqa: E402
 
 # The paper's reported results (spec section 7): its own robot and MATLAB SQP; for comparison only.
 PAPER = [
@@ -86,9 +86,11 @@ class Report:
         self.add(f"![{alt}](figures/{name})\n")
 
     # ---------- pieces ----------
-    def representative(self, scenario_label, need_trajectory=True):
-        """The run whose motion is shown: verified, ipopt > sqp > slsqp, rk4, exact, tightest default tol, cold, r1."""
-        cands = [r for r in self.s.all if r.scenario == scenario_label and r.status not in FAILED_TO_FINISH]
+    def representative(self, scenario_label, need_trajectory=True, goal=None):
+        """The run whose motion is shown: verified, ipopt > sqp > slsqp, rk4, exact, tightest default tol, cold, r1;
+        at `goal` where one is given."""
+        cands = [r for r in self.s.all if r.scenario == scenario_label and r.status not in FAILED_TO_FINISH
+                 and (goal is None or r.goal_m == goal)]
         if need_trajectory:
             cands = [r for r in cands if self.s.trajectory(r.run_id) is not None]
         if not cands:
@@ -193,17 +195,14 @@ class Report:
         compared backend solved, where no charge enters."""
         if len(compared) < 2 or not problems:
             return
-        def all_ok(p, s):
-            return all(r.ok for r in self.table[p][s].runs)
-
-        charged = {s: sum(not all_ok(p, s) for p in problems) for s in compared}
+        charged = {s: sum(not self.table[p][s].solved for p in problems) for s in compared}
         if not any(charged.values()):
             return
-        solved = [p for p in problems if all(all_ok(p, s) for s in compared)]
+        solved = [p for p in problems if all(self.table[p][s].solved for s in compared)]
         part = {s: stats.sgm([self.table[p][s].charged_time(limit) for p in solved], self.shift) for s in compared}
         best = min(part.values()) if solved else math.nan
         self.add("The time-limit charge weighs heavily in a small set: "
-                 + ", ".join(f"{s} {charged[s]} of {len(problems)} problems charged (a repetition not solved)"
+                 + ", ".join(f"{s} {charged[s]} of {len(problems)} problems charged (not solved)"
                              for s in compared)
                  + (f". Over the {len(solved)} problems every compared backend solved (no charge), the SGM CPU time "
                     "over the best is " + ", ".join(f"{s} {part[s] / best:.2f}" for s in compared)
@@ -245,10 +244,16 @@ class Report:
                         "intervals / knots outside", "resim accuracy", "open-loop landing [m]", "why not"], rows))
         n = len(runs)
         executed = [r for r in runs if not math.isnan(r.executable)]
-        self.add(f"{sum(r.ok for r in runs)}/{n} runs nlp_solved, {sum(r.consistent for r in runs)}/{n} "
-                 f"plan_consistent, {sum(r.ok and r.consistent for r in runs)}/{n} success"
-                 + (f"; {sum(r.executable == 1 for r in executed)}/{len(executed)} of the plans executed are "
-                    "executable" if executed else "; no plan executed") + ".\n")
+        measured = [r for r in runs if not math.isnan(r.plan_consistent)]  # NaN: a runs.csv from before the verdict
+        text = f"{sum(r.ok for r in runs)}/{n} runs nlp_solved"
+        if measured:
+            m = len(measured)
+            text += (f", {sum(r.consistent for r in measured)}/{m} plan_consistent, "
+                     f"{sum(r.ok and r.consistent for r in measured)}/{m} success")
+        if len(measured) < n:
+            text += f", plan_consistent not measured on {n - len(measured)} (nor success)"
+        self.add(text + (f"; {sum(r.executable == 1 for r in executed)}/{len(executed)} of the plans executed are "
+                         "executable" if executed else "; no plan executed") + ".\n")
 
     def backend_summary(self):
         self.add("## Backends at a glance\n")
@@ -276,12 +281,15 @@ class Report:
         for s in self.solvers:
             runs = [r for r in self.s.all if r.solver == s]
             ok = sum(r.ok for r in runs)
-            correct = sum(r.ok == r.says for r in runs)
-            false_ok = sum(r.says and not r.ok for r in runs)
-            false_fail = sum(r.ok and not r.says for r in runs)
+            # the solver's own verdict where recorded (solver_says_success: NaN in a runs.csv from before it)
+            known = [r for r in runs if not math.isnan(r.solver_says_success)]
+            correct = sum(r.ok == r.says for r in known)
+            false_ok = sum(r.says and not r.ok for r in known)
+            false_fail = sum(r.ok and not r.says for r in known)
             timeouts = sum(r.status == "timeout" for r in runs)
             rows.append([s, len(runs), f"{ok}/{len(runs)} ({100 * ok / len(runs):.0f} %)",
-                         f"{100 * correct / len(runs):.0f} %", false_ok, false_fail, timeouts,
+                         f"{100 * correct / len(known):.0f} %" if known else "not recorded", false_ok, false_fail,
+                         timeouts,
                          fmt(sgm["cpu"][s], ".4g"), fmt(norm("cpu", s), ".2f"), fmt(sgm["wall"][s], ".4g"),
                          fmt(norm("wall", s), ".2f")])
             export.append([s, len(runs), ok, correct, false_ok, false_fail, timeouts, sgm["cpu"][s], norm("cpu", s),
@@ -415,7 +423,8 @@ class Report:
                     continue
                 e = 0.0 if math.isnan(r.t_eval_s) else r.t_eval_s
                 li = 0.0 if math.isnan(r.t_linalg_s) else r.t_linalg_s
-                per_run.append((f"{r.scenario} {s}", s, e, li, max(0.0, r.wall_s - e - li), r.wall_s))
+                # the problem in the label: runs of one scenario at other goals, tolerances or starts are other bars
+                per_run.append((f"{problem_text(r.problem)} {s}", s, e, li, max(0.0, r.wall_s - e - li), r.wall_s))
         if not per_backend:
             return
         self.add("## Where the time goes\n")
@@ -590,11 +599,12 @@ class Report:
                 self.add("One goal is one path of each solver, and the path moves with the goal (docs/decisions.md, "
                          "\"One goal is one draw\"): here each scenario solved at three goals or more, per solver. "
                          "Median CPU time and iterations over the verified repetitions at each goal (over the finished "
-                         "ones, hollow markers, where none is verified); \"CPU / fastest\": at each goal where the "
+                         "ones, hollow markers, where none is verified; a goal where every run timed out or crashed "
+                         "has no marker but counts in \"goals verified\"); \"CPU / fastest\": at each goal where the "
                          "solver is verified, its median CPU time over the fastest verified solver's, summarised by "
                          "the geometric mean and the range over those goals.\n")
                 done = True
-            points, ratios = defaultdict(list), defaultdict(list)
+            points, ratios, attempted = defaultdict(list), defaultdict(list), defaultdict(int)
             for g in goals:
                 row = self.table[(key[0], g, key[1], key[2], key[3])]
                 best = min([c.time() for c in row.values() if c.solved], default=math.nan)
@@ -602,8 +612,10 @@ class Report:
                     c = row.get(s)
                     if c is None:
                         continue
+                    attempted[s] += 1  # a goal where every run timed out or crashed counts, unverified
                     runs = [r for r in c.runs if r.status not in FAILED_TO_FINISH]
                     if not runs:
+                        export.append([key[0], key[1], key[2], key[3], g, s, math.nan, math.nan, 0, math.nan])
                         continue
                     t = c.time() if c.solved else stats.median([r.cpu_s for r in runs])
                     it = (stats.median([r.iterations for r in c.runs if r.ok]) if c.solved
@@ -620,12 +632,12 @@ class Report:
             self.image(name, "median CPU time and iterations against the goal, per solver")
             rows = []
             for s in self.solvers:
-                if s not in points:
+                if not attempted[s]:
                     continue
-                ok = [p for p in points[s] if p[3]]
+                ok = [p for p in points.get(s, []) if p[3]]
                 ts, its, rs = [p[1] for p in ok], [p[2] for p in ok], ratios[s]
                 gm = math.exp(sum(math.log(r) for r in rs) / len(rs)) if rs else math.nan
-                rows.append([s, f"{len(ok)}/{len(points[s])}", fmt(stats.median(ts), ".4g"),
+                rows.append([s, f"{len(ok)}/{attempted[s]}", fmt(stats.median(ts), ".4g"),
                              f"{fmt(min(ts), '.4g')}–{fmt(max(ts), '.4g')}" if ts else "—",
                              f"{fmt(min(its), 'g')}–{fmt(max(its), 'g')}" if its else "—", fmt(gm, ".2f"),
                              f"{fmt(min(rs), '.2f')}–{fmt(max(rs), '.2f')}" if rs else "—"])
@@ -651,9 +663,10 @@ class Report:
                 g = groups[key]
                 status = Counter(r.status for r in g).most_common(1)[0][0]
                 ok = sum(r.ok for r in g)
-                cons = sum(r.consistent for r in g)
+                measured = [r for r in g if not math.isnan(r.plan_consistent)]
+                cons = f"{sum(r.consistent for r in measured)}/{len(measured)}" if measured else "not measured"
                 rows.append([fmt(key[0], "g"), key[1], key[2], key[3], fmt(key[4], "g"), key[5], status,
-                             f"{ok}/{len(g)}", f"{cons}/{len(g)}", fmt(stats.median([r.iterations for r in g]), ".0f"),
+                             f"{ok}/{len(g)}", cons, fmt(stats.median([r.iterations for r in g]), ".0f"),
                              fmt(stats.median([r.cpu_s for r in g]), ".4g"),
                              fmt(stats.median([r.wall_s for r in g]), ".4g"),
                              fmt(stats.median([r.objective for r in g]), ".8g"),
@@ -686,21 +699,44 @@ class Report:
                  "the plan's own figures are in \"Verdicts per run\"). The objective of an overall row is the "
                  "(26a) cost of the whole motion.\n")
 
+    def rep_tuple(self, lab, goal=None):
+        """(run, result.json, trajectory, release index, robot) of the representative run of `lab` (at `goal`), or
+        None where there is none with a trajectory and a robot."""
+        r = self.representative(lab, goal=goal)
+        if r is None:
+            return None
+        res = self.s.result(r.run_id) or {}
+        info = res.get("scenario_info") or {}
+        robot = info.get("robot")
+        if not robot:
+            return None
+        return (r, res, self.s.trajectory(r.run_id), int(res.get("release_index", info.get("N_t", 0))), robot)
+
+    def twin_pair(self, a, b):
+        """The shown runs of two scenarios compared with each other (A1 and A2, balance on and off, S1 and S2), at
+        one goal: where the two shown runs are at different goals (a goal sweep), the other scenario's run at the
+        first one's goal, or the first's at the other's; None where they share no goal."""
+        ra, rb = self.reps.get(a), self.reps.get(b)
+        if not ra or not rb:
+            return None
+        if ra[0].goal_m == rb[0].goal_m:
+            return ra, rb
+        rb2 = self.rep_tuple(b, goal=ra[0].goal_m)
+        if rb2:
+            return ra, rb2
+        ra2 = self.rep_tuple(a, goal=rb[0].goal_m)
+        return (ra2, rb) if ra2 else None
+
     def motions(self):
         labels = sorted({r.scenario for r in self.s.all if "@" not in r.scenario})
         done = False
         for lab in labels:
-            r = self.representative(lab)
-            if r is None:
+            rep = self.rep_tuple(lab)
+            if rep is None:
                 continue
-            res = self.s.result(r.run_id) or {}
+            r, res, traj, rel, robot = rep
             info = res.get("scenario_info") or {}
-            robot = info.get("robot")
-            if not robot:
-                continue
-            traj = self.s.trajectory(r.run_id)
-            rel = int(res.get("release_index", info.get("N_t", 0)))
-            self.reps[lab] = (r, res, traj, rel, robot)
+            self.reps[lab] = rep
             if not done:
                 self.add("## Solved scenarios: the motions\n")
                 self.add("For each scenario, the verified run of the first backend in the order ipopt, sqp, slsqp "
@@ -711,11 +747,11 @@ class Report:
             title = f"{lab}: {r.backend}, {r.integrator}, goal {fmt(r.goal_m, 'g')} m"
             if not r.ok:
                 title += " (NOT nlp_solved)"
-            elif not r.consistent:
+            elif r.plan_consistent == 0:  # NaN: not measured (a runs.csv from before the verdict)
                 title += " (NOT plan_consistent)"
             self.add(f"### {lab}\n")
             rv = res.get("release_velocity") or [math.nan, math.nan]
-            verdict = ("" if r.consistent else f" (**not plan_consistent**: {getattr(r, 'plan_check', '')})") \
+            verdict = ("" if r.plan_consistent != 0 else f" (**not plan_consistent**: {getattr(r, 'plan_check', '')})") \
                 if r.ok else " (**not nlp_solved**: " + r.status + ")"
             self.add(f"Run `{r.run_id}`{verdict}: release at t = {fmt(res.get('release_time'), '.3f')} s with velocity "
                      f"({fmt(rv[0], '.4f')}, {fmt(rv[1], '.4f')}) m/s, flight time {fmt(res.get('flight_time'), '.4f')} "
@@ -733,8 +769,9 @@ class Report:
         # Balance on/off (Fig. 9): a scenario and its "-nobalance" twin.
         for lab in labels:
             twin = lab + "-nobalance"
-            if lab in self.reps and twin in self.reps:
-                a, b = self.reps[lab], self.reps[twin]
+            pair = self.twin_pair(lab, twin)
+            if pair:
+                a, b = pair
                 self.add(f"### Balance constraint on and off: {lab} vs {twin}\n")
                 name = f"balance_{safe(lab)}.png"
                 figures.balance_comparison(a[4], (a[2], a[3]), (b[2], b[3]), self.fig(name),
@@ -762,15 +799,16 @@ class Report:
             if "-a1" not in lab:
                 continue
             twin = lab.replace("-a1", "-a2", 1)
-            if lab not in self.reps or twin not in self.reps:
+            pair = self.twin_pair(lab, twin)
+            if not pair:
                 continue
-            a, b = self.reps[lab], self.reps[twin]
+            a, b = pair
             self.add(f"### Approach 1 and Approach 2: {lab} vs {twin} (paper Fig. 8)\n")
             name = f"approaches_{safe(lab)}_{safe(twin)}.png"
             bounds = ((a[1].get("scenario_info") or {}).get("bounds"))
             figures.motion(a[4], [(a[2], a[3], f"A1 ({lab})"), (b[2], b[3], f"A2 ({twin})")], bounds, self.fig(name),
-                           f"{lab} (blue) and {twin} (green): {a[0].backend} / {b[0].backend}, the runs shown above; "
-                           "line style: the component")
+                           f"{lab} (blue) and {twin} (green) at goal {fmt(a[0].goal_m, 'g')} m: {a[0].backend} / "
+                           f"{b[0].backend}; line style: the component")
             self.image(name, f"{lab} and {twin} overlaid")
 
     def max_range(self):
@@ -789,7 +827,9 @@ class Report:
             both = defaultdict(dict)
             for r in mr:
                 both[r["goal"]][r["warm_start"]] = r
-            pairs = [(float(v["cold"]["wall_s"]), float(v["warm"]["wall_s"])) for v in both.values()
+            # CPU time, the report's clock, where the CSV has it (max-range's CSVs from before cpu_s: wall time)
+            clock = "cpu_s" if all(not math.isnan(num(r.get("cpu_s"))) for r in mr) else "wall_s"
+            pairs = [(float(v["cold"][clock]), float(v["warm"][clock])) for v in both.values()
                      if "cold" in v and "warm" in v and v["cold"]["success"] == "1" and v["warm"]["success"] == "1"]
             total_c = sum(p[0] for p in pairs)
             total_w = sum(p[1] for p in pairs)
@@ -797,22 +837,26 @@ class Report:
             med = stats.median([p[0] / p[1] for p in pairs if p[1] > 0])
             if not math.isnan(saving):
                 self.savings.append((f"{scen} {mr[0].get('backend', '')}", saving))
-            self.mr.setdefault(scen, []).append(max(out["cold"], out["warm"]) if not all(
-                math.isnan(v) for v in out.values()) else math.nan)
+            # the larger of the two (max(nan, x) would be nan where cold never succeeded)
+            self.mr.setdefault(scen, []).append(max(stats.finite(out.values()), default=math.nan))
+
+            def times(v):
+                return "—" if math.isnan(v) else fmt(v, ".2f") + "×"
+
             rows.append([scen, mr[0].get("backend", ""), mr[0].get("integrator", ""), mr[0].get("first_goal_m", ""),
                          fmt(out["cold"], "g"), fmt(out["warm"], "g"), len(pairs), fmt(total_c, ".3g"),
-                         fmt(total_w, ".3g"), fmt(saving, ".2f") + "×", fmt(med, ".2f") + "×"])
-            figs.append((f"max_range_{safe(name)}.png", mr, f"{scen}, {mr[0].get('backend', '')}"))
+                         fmt(total_w, ".3g"), clock.replace("_s", ""), times(saving), times(med)])
+            figs.append((f"max_range_{safe(name)}.png", mr, f"{scen}, {mr[0].get('backend', '')}", clock))
         self.add(table(["scenario", "backend", "integrator", "first goal [m]", "max goal cold", "max goal warm",
-                        "goals solved both ways", "cold total wall [s]", "warm total wall [s]", "saving (totals)",
+                        "goals solved both ways", "cold total [s]", "warm total [s]", "clock", "saving (totals)",
                         "saving (median ratio)"], rows))
         self.add("Goals increase in fixed steps from the start goal; the search begins at the first goal solved "
                  "(lower goals that fail are kept in the CSV) and ends at the first goal after it solved neither "
                  "cold nor warm; a warm solve starts from the previous goal's solution (primal and multipliers). "
-                 "The saving counts the goals solved both ways, in wall time (max-range's CSV records no CPU time). The "
-                 "paper reports a 4× saving.\n")
-        for name, mr, title in figs:
-            figures.max_range(mr, self.fig(name), title)
+                 "The saving counts the goals solved both ways, in CPU time (`cpu_s`; the column `clock` says "
+                 "wall where a CSV from before that column has only `wall_s`). The paper reports a 4× saving.\n")
+        for name, mr, title, clock in figs:
+            figures.max_range(mr, self.fig(name), title, clock)
             self.image(name, title)
 
     def paper_table(self):
@@ -844,10 +888,6 @@ class Report:
         """The paper's qualitative findings (spec section 7), checked on this folder's runs where it has them."""
         rows = []
 
-        def rep(lab):
-            r = self.reps.get(lab) if hasattr(self, "reps") else None
-            return r
-
         def verdict(ok):
             return "yes" if ok else "**no**"
 
@@ -857,27 +897,30 @@ class Report:
             rows.append(["A0 < A1 = A2 in reach", f"max goals {reach[0]:g}, {reach[1]:g}, {reach[2]:g} m",
                          verdict(reach[0] < reach[1] and abs(reach[1] - reach[2]) < 0.05)])
 
-        def stopping_effort(lab):
-            r = rep(lab)
-            if not r:
-                return math.nan
+        def stopping_effort(r):
             traj, k = r[2], r[3]
             dt = traj["t"][1:] - traj["t"][:-1]
             u = (traj["u1"][:-1] ** 2 + traj["u2"][:-1] ** 2) * dt
             return float(u[k:].sum())
 
-        e1, e2 = stopping_effort("paper-a1"), stopping_effort("paper-a2")
-        if not math.isnan(e1) and not math.isnan(e2):
+        def at(pair):  # the goal two compared runs share
+            return f" (goal {fmt(pair[0][0].goal_m, 'g')} m)"
+
+        a12 = self.twin_pair("paper-a1", "paper-a2")
+        if a12:
+            e1, e2 = stopping_effort(a12[0]), stopping_effort(a12[1])
             rows.append(["A2 spends less stopping effort on u1, u2 than A1",
-                         f"∫(u1² + u2²) dt over the stopping phase: A1 {e1:.4g}, A2 {e2:.4g} N² m² s", verdict(e2 < e1)])
+                         f"∫(u1² + u2²) dt over the stopping phase{at(a12)}: A1 {e1:.4g}, A2 {e2:.4g} N² m² s",
+                         verdict(e2 < e1)])
         margins = [(lab, self.reps[lab][0].min_margin_knots_Nm) for lab in ("paper-a0", "paper-a1", "paper-a2")
                    if lab in getattr(self, "reps", {})]
         if margins:
             rows.append(["under (28) the balance constraint is inactive",
                          ", ".join(f"{lab}: min margin {m:.4g} N m" for lab, m in margins),
                          verdict(all(m > 1.0 for _, m in margins))])
-        on, off = rep("paper-a2-torque70"), rep("paper-a2-torque70-nobalance")
-        if on and off:
+        t70 = self.twin_pair("paper-a2-torque70", "paper-a2-torque70-nobalance")
+        if t70:
+            on, off = t70
             n_on = len((on[1].get("validation") or {}).get("knots_outside_support", []))
             n_off = len((off[1].get("validation") or {}).get("knots_outside_support", []))
             # Between knots too: the intervals' exact flows from their knots (absent in older results).
@@ -886,13 +929,14 @@ class Report:
             between = "" if i_on is None or i_off is None else \
                 f"; intervals outside the support (exact flow from each knot): {len(i_on)} with, {len(i_off)} without"
             rows.append(["under (29), dropping balance lets the ZMP leave the support; keeping it is balance-safe",
-                         f"knots outside the support: {n_on} with, {n_off} without; min margin "
+                         f"knots outside the support{at(t70)}: {n_on} with, {n_off} without; min margin "
                          f"{on[0].min_margin_knots_Nm:.4g} / {off[0].min_margin_knots_Nm:.4g} N m{between}",
                          verdict(n_on == 0 and n_off > 0 and (i_on is None or len(i_on) == 0))])
         for c in (1, 2, 3):
-            s1, s2 = rep(f"aggressive-c{c}-s1"), rep(f"aggressive-c{c}-s2")
-            if not (s1 and s2):
+            pair = self.twin_pair(f"aggressive-c{c}-s1", f"aggressive-c{c}-s2")
+            if not pair:
                 continue
+            s1, s2 = pair
 
             def rel_dist(r):
                 return r[0].goal_m - (r[1].get("release_position") or [math.nan])[0]
@@ -909,7 +953,7 @@ class Report:
             both = executable(s1) == "yes" and executable(s2) == "yes"
             rows.append([f"C{c}: S2 (rho = 1000) releases farther from the goal and stops in a shorter base "
                          "distance than S1",
-                         f"release distance to the goal S1 {rel_dist(s1):.3f} m, S2 {rel_dist(s2):.3f} m; base "
+                         f"release distance to the goal{at(pair)} S1 {rel_dist(s1):.3f} m, S2 {rel_dist(s2):.3f} m; base "
                          f"stopping distance S1 {stop_dist(s1):.3f} m, S2 {stop_dist(s2):.3f} m; plans executable "
                          f"(MuJoCo, closed loop): S1 {executable(s1)}, S2 {executable(s2)}",
                          verdict(ok) + ("" if both else " (plans not both executable)")])

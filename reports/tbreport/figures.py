@@ -102,13 +102,15 @@ def time_split(split, per_run, path):
     ax.set_title("per backend, all its runs", fontsize=10)
     ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=3, frameon=False)
     ax = axes[1]
-    labels = [p[0] for p in per_run]
+    # a bar per run at its own position (bars given as category labels would merge runs of equal labels)
+    pos = np.arange(len(per_run))
     left = np.zeros(len(per_run))
     walls = np.array([p[5] for p in per_run])
     for k, (lab, c) in enumerate(parts):
         vals = np.array([p[2 + k] for p in per_run]) / np.where(walls > 0, walls, 1) * 100
-        ax.barh(labels, vals, left=left, color=c, label=lab)
+        ax.barh(pos, vals, left=left, color=c, label=lab)
         left += vals
+    ax.set_yticks(pos, [p[0] for p in per_run])
     for i, w in enumerate(walls):
         ax.text(101, i, f"{w:.3g} s", va="center", fontsize=7)
     ax.invert_yaxis()
@@ -369,10 +371,11 @@ def balance_comparison(robot, on, off, path, labels):
     plt.close(fig)
 
 
-def max_range(rows, path, title):
+def max_range(rows, path, title, clock="cpu_s"):
+    """Each goal's solve time, cold and warm, in `clock` (a column of the max-range CSV: cpu_s or wall_s)."""
     fig, ax = plt.subplots(figsize=(6.4, 3.4))
     for mode, c in (("cold", "tab:blue"), ("warm", "tab:green")):
-        pts = [(float(r["goal"]), float(r["wall_s"]), r["success"] == "1") for r in rows if r["warm_start"] == mode]
+        pts = [(float(r["goal"]), float(r[clock]), r["success"] == "1") for r in rows if r["warm_start"] == mode]
         if not pts:
             continue
         g, t, ok = zip(*pts)
@@ -380,7 +383,7 @@ def max_range(rows, path, title):
         ax.scatter([x for x, o in zip(g, ok) if o], [y for y, o in zip(t, ok) if o], color=c, s=18)
         ax.scatter([x for x, o in zip(g, ok) if not o], [y for y, o in zip(t, ok) if not o], color=c, marker="x", s=30)
     ax.set_xlabel(r"goal $x_{goal}$ [m]")
-    ax.set_ylabel("wall time [s]")
+    ax.set_ylabel("CPU time [s]" if clock == "cpu_s" else "wall time [s]")
     ax.set_title(title + "   (x: not solved)", fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)

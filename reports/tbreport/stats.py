@@ -40,6 +40,7 @@ METRICS = {
                     lambda r: r.f_evals + r.grad_evals + r.con_evals + r.jac_evals + r.hess_evals),
 }
 DEFAULT_METRIC = "cpu"
+COUNTS = ("iterations", "evaluations")  # metrics that count (0 is a value): their ratios are taken from 1 up
 
 
 def value(run, metric=DEFAULT_METRIC):
@@ -66,8 +67,9 @@ class Cell:
         return self.time("wall")
 
     def charged_time(self, limit, metric=DEFAULT_METRIC):
-        """Median over repetitions of the metric, a failed repetition charged `limit`."""
-        return median([value(r, metric) if r.ok else limit for r in self.runs])
+        """The cell's time (time(): the median over its verified repetitions) where it is solved, else `limit`: the
+        one rule of solved and time that the profiles and problem_summary.csv use too."""
+        return self.time(metric) if self.solved else limit
 
     def walls(self):
         return [r.wall_s for r in self.runs]
@@ -106,8 +108,9 @@ def performance_profile(table, solvers, problems, metric=DEFAULT_METRIC):
             t = times[s]
             if math.isnan(t) or math.isnan(best):
                 ratios[s].append(math.inf)
-            else:  # a metric of 0 (no iteration) ties with the best
-                ratios[s].append(1.0 if t <= best else t / best)
+            else:  # a metric of 0 (no iteration) ties with the best; over a best of 0, counts from 1
+                floor = 1.0 if metric in COUNTS else 1e-12
+                ratios[s].append(1.0 if t <= best else max(t, floor) / max(best, floor))
     finite_r = [r for s in solvers for r in ratios[s] if not math.isinf(r)]
     r_max = max(finite_r + [1.0])
     taus = np.unique(np.concatenate([[1.0], np.sort(finite_r), [max(2.0, r_max * 1.5)]]))

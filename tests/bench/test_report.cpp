@@ -11,6 +11,7 @@
 #include <regex>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "bench/lib/suite_csv.hpp"
 #include "bench/lib/suite_runner.hpp"
@@ -216,11 +217,12 @@ TEST(Report, SaysWhyNotExecutableHowMuchTheChargeWeighsAndWhereALineEnds) {
           "edit('history.csv', history)\n");
   ASSERT_FALSE(md.empty());
   EXPECT_NE(md.find("| execution: wheel unloaded (min 0 N) |"), std::string::npos);
-  EXPECT_NE(md.find("12/17 runs nlp_solved, 0/17 plan_consistent, 0/17 success; 1/2 of the plans executed are "
-                    "executable."),
+  // The fixture's runs.csv has no plan_consistent values: not measured, not failed.
+  EXPECT_NE(md.find("12/17 runs nlp_solved, plan_consistent not measured on 17 (nor success); 1/2 of the plans "
+                    "executed are executable."),
             std::string::npos);
-  EXPECT_NE(md.find("The time-limit charge weighs heavily in a small set: ipopt 0 of 4 problems charged (a repetition "
-                    "not solved), sqp 0 of 4 problems charged (a repetition not solved), slsqp 4 of 4 problems charged"),
+  EXPECT_NE(md.find("The time-limit charge weighs heavily in a small set: ipopt 0 of 4 problems charged (not solved), "
+                    "sqp 0 of 4 problems charged (not solved), slsqp 4 of 4 problems charged"),
             std::string::npos);
   EXPECT_NE(md.find("Lines that end before their solve did: ipopt: drawn to its iterate "), std::string::npos);
   EXPECT_NE(md.find("its last 2 without a verified measure"), std::string::npos);
@@ -322,10 +324,40 @@ TEST(Report, ComparesTheSolversAcrossGoals) {
           "        c['run_id'] = r['run_id'].replace('paper-a2+', 'paper-a2+g12.8+')\n"
           "        c['goal_m'] = '12.8'\n"
           "        new.append(c)\n"
+          "    # slsqp timed out at 12.8 m: a goal it attempted\n"
+          "    if r['run_id'] == 'paper-a2_slsqp_rk4_qn_default_cold_r1':\n"
+          "        c = dict(r)\n"
+          "        c['run_id'] = 'paper-a2+g12.8_slsqp_rk4_qn_default_cold_r1'\n"
+          "        c['goal_m'], c['status'], c['nlp_solved'], c['success'] = '12.8', 'timeout', '0', '0'\n"
+          "        new.append(c)\n"
+          "# paper-a2's ipopt run at 12.8 m with a trajectory and first in runs.csv: the run shown for paper-a2, at\n"
+          "# another goal than paper-a1's (13.0 m)\n"
+          "import shutil\n"
+          "shutil.copytree(f'{d}/runs/paper-a2_ipopt_rk4_exact_default_cold_r1',\n"
+          "                f'{d}/runs/paper-a2+g12.8_ipopt_rk4_exact_default_cold_r1')\n"
+          "# its torques doubled: four times the stopping effort of the 13.0 m run\n"
+          "tp = f'{d}/runs/paper-a2+g12.8_ipopt_rk4_exact_default_cold_r1/trajectory.csv'\n"
+          "t = list(csv.DictReader(open(tp, newline='')))\n"
+          "for r in t:\n"
+          "    for k in ('u1', 'u2'):\n"
+          "        r[k] = str(2 * float(r[k])) if r[k] else r[k]  # the last knot has no input\n"
+          "with open(tp, 'w', newline='') as f:\n"
+          "    w = csv.DictWriter(f, list(t[0].keys()))\n"
+          "    w.writeheader()\n"
+          "    w.writerows(t)\n"
           "with open(f'{d}/runs.csv', 'w', newline='') as f:\n"
           "    w = csv.DictWriter(f, cols)\n"
           "    w.writeheader()\n"
-          "    w.writerows(rows + new)\n");
+          "    w.writerows(new + rows)\n"
+          "# max-range: no cold solve succeeded, the warm ones did up to 13.1 m\n"
+          "mr = f'{d}/max_range/paper-a2_ipopt.csv'\n"
+          "m = list(csv.DictReader(open(mr, newline='')))\n"
+          "for r in m:\n"
+          "    if r['warm_start'] == 'cold': r['success'] = '0'\n"
+          "with open(mr, 'w', newline='') as f:\n"
+          "    w = csv.DictWriter(f, list(m[0].keys()))\n"
+          "    w.writeheader()\n"
+          "    w.writerows(m)\n");
   ASSERT_FALSE(md.empty());
   EXPECT_NE(md.find("## Across goals"), std::string::npos);
   EXPECT_NE(md.find("### paper-a2 (rk4, tol 1e-06, cold) at 3 goals"), std::string::npos) << md;
@@ -335,7 +367,15 @@ TEST(Report, ComparesTheSolversAcrossGoals) {
   // geometric mean of 3.06; its median CPU over those goals (1.0 + 1.3365) / 2 = 1.168
   EXPECT_NE(md.find("| ipopt | 2/3 | 1.168 | 1–1.337 | 30–40 | 3.06 | 2.35–4.00 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| sqp | 3/3 | 0.5 | 0.25–0.5693 | 20–25 | 1.00 | 1.00–1.00 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| slsqp | 0/1 | — | — | — | — | — |"), std::string::npos) << md;
+  // slsqp attempted 12.8 m (timed out) and 13.0 m (not verified)
+  EXPECT_NE(md.find("| slsqp | 0/2 | — | — | — | — | — |"), std::string::npos) << md;
+  // The A1/A2 finding compares the two approaches at one goal: paper-a2's run at paper-a1's 13.0 m (956.5, as
+  // A1's in the fixture), not the one shown for paper-a2 (12.8 m, four times that).
+  EXPECT_NE(md.find("over the stopping phase (goal 13 m): A1 956.5, A2 956.5 N² m² s"), std::string::npos) << md;
+  // max-range: the largest goal is the warm one where no cold solve succeeded, and no saving is a dash, not "—×".
+  EXPECT_NE(md.find("| Approach 2, bounds (28) | 13 | 13.1 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| wall | — | — |"), std::string::npos) << md;
+  EXPECT_EQ(md.find("—×"), std::string::npos);
   // Two scaling groups (the horizon variants at 12.8 and at 13.0 m), two figures.
   for (const char* f : {"scaling_paper-a2_g12.8_rk4_tol1e-06_cold.png", "scaling_paper-a2_g13_rk4_tol1e-06_cold.png"}) {
     EXPECT_NE(md.find(std::string("(figures/") + f + ")"), std::string::npos) << f;
@@ -348,6 +388,7 @@ TEST(Report, ComparesTheSolversAcrossGoals) {
             "scenario,integrator,tol,warm_start,goal_m,backend,cpu_s_median,iterations_median,verified,cpu_over_fastest");
   EXPECT_NE(csv.find("paper-a2,rk4,1e-06,cold,12.8,ipopt,1,30,1,4\n"), std::string::npos) << csv;
   EXPECT_NE(csv.find("paper-a2,rk4,1e-06,cold,12.9,ipopt,2,50,0,nan\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("paper-a2,rk4,1e-06,cold,12.8,slsqp,nan,nan,0,nan\n"), std::string::npos) << csv;
   EXPECT_NE(csv.find("paper-a2,rk4,1e-06,cold,12.9,sqp,0.5,22,1,1\n"), std::string::npos) << csv;
   EXPECT_NE(csv.find("paper-a2,rk4,1e-06,cold,13,ipopt,1.3365,40,1,2.347826087\n"), std::string::npos) << csv;
   // `suite --force` removes every file the renderer wrote (so that none is left stale beside new rows): the
@@ -358,6 +399,57 @@ TEST(Report, ComparesTheSolversAcrossGoals) {
     if (name == "max_range" || name == "patch.py" || name == "render.log") continue;
     EXPECT_NE(std::find(removed.begin(), removed.end(), name), removed.end()) << name << " is not removed by --force";
   }
+  fs::remove_all(dir);
+}
+
+// The time-limit charge is the one rule of solved and time (a problem solved by at least half its repetitions
+// takes their median; only an unsolved one is charged), a count metric of 0 does not break the profiles, and
+// max-range's saving is in CPU time where its CSV has it. On a copy of the fixture where sqp's second paper-a2
+// repetition is not verified (one of two: still solved), sqp's first torque70 run took 0 iterations, and the
+// max-range CSV records CPU time (cold 1.0 s, warm 0.5 s, against wall 1.2 and 0.3 s).
+TEST(Report, ChargesOnlyUnsolvedProblemsCountsFromZeroAndSavesInCpuTime) {
+  const fs::path dir = fs::temp_directory_path() / ("tb_test_report_rules_" + std::to_string(::getpid()));
+  const std::string md = render_patched_fixture(dir,
+          "import csv, sys\n"
+          "d = sys.argv[1]\n"
+          "def edit(path, change):\n"
+          "    rows = list(csv.DictReader(open(path, newline='')))\n"
+          "    cols = change(rows) or list(rows[0].keys())\n"
+          "    with open(path, 'w', newline='') as f:\n"
+          "        w = csv.DictWriter(f, cols)\n"
+          "        w.writeheader()\n"
+          "        w.writerows(rows)\n"
+          "def runs(rows):\n"
+          "    for r in rows:\n"
+          "        if r['run_id'] == 'paper-a2_sqp_rk4_exact_default_cold_r2':\n"
+          "            r['nlp_solved'] = r['success'] = '0'\n"
+          "        if r['run_id'] == 'paper-a2-torque70_sqp_rk4_exact_default_cold_r1':\n"
+          "            r['iterations'] = '0'\n"
+          "def max_range(rows):\n"
+          "    for r in rows:\n"
+          "        r['cpu_s'] = '1.0' if r['warm_start'] == 'cold' else '0.5'\n"
+          "    return list(rows[0].keys())\n"
+          "edit(f'{d}/runs.csv', runs)\n"
+          "edit(f'{d}/max_range/paper-a2_ipopt.csv', max_range)\n");
+  ASSERT_FALSE(md.empty());
+  // sqp stays the best backend: its paper-a2 time is the verified repetition's (0.5445 s), not a median with the
+  // time limit in it (which made ipopt the best)
+  const std::string summary = read(dir / "backend_summary.csv");
+  const size_t row = summary.find("\nsqp,");
+  ASSERT_NE(row, std::string::npos) << summary;
+  std::vector<std::string> f;
+  std::stringstream line(summary.substr(row + 1, summary.find('\n', row + 1) - row - 1));
+  for (std::string v; std::getline(line, v, ',');) f.push_back(v);
+  ASSERT_GE(f.size(), 9u) << summary;
+  EXPECT_EQ(std::stod(f[8]), 1.0) << summary;  // sgm_cpu_normalised
+  EXPECT_NE(md.find("| sqp | 5 | 4/5 (80 %) | 80 % | 1 | 0 | 0 |"), std::string::npos) << md;
+  // the iteration profile exists with finite ratios (a best of 0 iterations made it divide by zero)
+  const std::string it = read(dir / "performance_ratios_iterations.csv");
+  EXPECT_FALSE(it.empty());
+  EXPECT_EQ(it.find("nan"), std::string::npos) << it;
+  // the warm-start saving in CPU time: 1.0 / 0.5 s, not the wall clock's 4x
+  EXPECT_NE(md.find("| cpu | 2.00× | 2.00× |"), std::string::npos) << md;
+  EXPECT_NE(md.find("paper-a2 ipopt: 2.00×"), std::string::npos) << md;
   fs::remove_all(dir);
 }
 
