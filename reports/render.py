@@ -54,6 +54,11 @@ def table(headers, rows):
     return "\n".join(out) + "\n"
 
 
+def times(v):
+    """A ratio as "2.00×"; a missing one as a dash alone."""
+    return "—" if math.isnan(v) else fmt(v, ".2f") + "×"
+
+
 def problem_text(p):
     scenario, goal, integ, tol, warm = p
     return f"{scenario} (goal {fmt(goal, 'g')}, {integ}, tol {fmt(tol, 'g')}, {warm})"
@@ -839,9 +844,6 @@ class Report:
                 self.savings.append((f"{scen} {mr[0].get('backend', '')}", saving))
             # the larger of the two (max(nan, x) would be nan where cold never succeeded)
             self.mr.setdefault(scen, []).append(max(stats.finite(out.values()), default=math.nan))
-
-            def times(v):
-                return "—" if math.isnan(v) else fmt(v, ".2f") + "×"
 
             rows.append([scen, mr[0].get("backend", ""), mr[0].get("integrator", ""), mr[0].get("first_goal_m", ""),
                          fmt(out["cold"], "g"), fmt(out["warm"], "g"), len(pairs), fmt(total_c, ".3g"),

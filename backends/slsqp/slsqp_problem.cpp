@@ -113,50 +113,53 @@ double objective_cb(unsigned /*n*/, const double* x, double* grad, void* data) {
   return value;
 }
 
-// Dense row-major Jacobian blocks (NLopt's layout: grad[i * n + j] = d result_i / d x_j).
-void equality_cb(unsigned meq, double* result, unsigned n, const double* x, double* grad, void* data) {
-  Problem& p = *static_cast<Problem*>(data);
+// One constraint block of NLopt (its rows `count`, dense row-major Jacobian: grad[i * n + j] = d result_i / d x_j)
+// at x: row_value(i) the value of its row i, scatter(k, v, grad) adds the Jacobian entry k, scaled to v, to its
+// row(s). A failed evaluation leaves the values at 0 (NLopt stops on the forced stop).
+template <class RowValue, class Scatter>
+void constraint_block(Problem& p, unsigned count, double* result, unsigned n, const double* x, double* grad,
+                      RowValue row_value, Scatter scatter) {
   ScopedTimer timer(p.t_callbacks);
   const bool ok = guarded(p, [&] {
     p.move_to(x);
     p.values();
-    for (unsigned i = 0; i < meq; ++i) {
-      const int j = p.eq_rows[i];
-      result[i] = p.sc(j) * (p.c(j) - p.g_l(j));
-    }
+    for (unsigned i = 0; i < count; ++i) result[i] = row_value(i);
     if (grad) {
       p.derivatives();
-      std::fill(grad, grad + static_cast<size_t>(meq) * n, 0.0);
-      for (int k = 0; k < p.jac_sp->nnz(); ++k)
-        if (p.nz_eq[k] >= 0)
-          grad[static_cast<size_t>(p.nz_eq[k]) * n + p.jac_sp->cols[k]] += p.sc(p.jac_sp->rows[k]) * p.jac(k);
+      std::fill(grad, grad + static_cast<size_t>(count) * n, 0.0);
+      for (int k = 0; k < p.jac_sp->nnz(); ++k) scatter(k, p.sc(p.jac_sp->rows[k]) * p.jac(k), grad);
     }
   });
-  if (!ok) std::fill(result, result + meq, 0.0);
+  if (!ok) std::fill(result, result + count, 0.0);
 }
 
+void equality_cb(unsigned meq, double* result, unsigned n, const double* x, double* grad, void* data) {
+  Problem& p = *static_cast<Problem*>(data);
+  constraint_block(
+      p, meq, result, n, x, grad,
+      [&](unsigned i) {
+        const int j = p.eq_rows[i];
+        return p.sc(j) * (p.c(j) - p.g_l(j));
+      },
+      [&](int k, double v, double* g) {
+        if (p.nz_eq[k] >= 0) g[static_cast<size_t>(p.nz_eq[k]) * n + p.jac_sp->cols[k]] += v;
+      });
+}
+
+// Two-sided rows are two rows of this block, the lower side's sign flipped (NLopt's c(x) <= 0).
 void inequality_cb(unsigned mineq, double* result, unsigned n, const double* x, double* grad, void* data) {
   Problem& p = *static_cast<Problem*>(data);
-  ScopedTimer timer(p.t_callbacks);
-  const bool ok = guarded(p, [&] {
-    p.move_to(x);
-    p.values();
-    for (unsigned i = 0; i < mineq; ++i) {
-      const int j = p.ineq_rows[i];
-      result[i] = p.sc(j) * (p.ineq_sign[i] > 0 ? p.c(j) - p.g_u(j) : p.g_l(j) - p.c(j));
-    }
-    if (grad) {
-      p.derivatives();
-      std::fill(grad, grad + static_cast<size_t>(mineq) * n, 0.0);
-      for (int k = 0; k < p.jac_sp->nnz(); ++k) {
-        const int col = p.jac_sp->cols[k];
-        const double v = p.sc(p.jac_sp->rows[k]) * p.jac(k);
-        if (p.nz_up[k] >= 0) grad[static_cast<size_t>(p.nz_up[k]) * n + col] += v;
-        if (p.nz_lo[k] >= 0) grad[static_cast<size_t>(p.nz_lo[k]) * n + col] -= v;
-      }
-    }
-  });
-  if (!ok) std::fill(result, result + mineq, 0.0);
+  constraint_block(
+      p, mineq, result, n, x, grad,
+      [&](unsigned i) {
+        const int j = p.ineq_rows[i];
+        return p.sc(j) * (p.ineq_sign[i] > 0 ? p.c(j) - p.g_u(j) : p.g_l(j) - p.c(j));
+      },
+      [&](int k, double v, double* g) {
+        const size_t col = p.jac_sp->cols[k];
+        if (p.nz_up[k] >= 0) g[static_cast<size_t>(p.nz_up[k]) * n + col] += v;
+        if (p.nz_lo[k] >= 0) g[static_cast<size_t>(p.nz_lo[k]) * n + col] -= v;
+      });
 }
 
 }  // namespace tb::slsqp_detail

@@ -519,7 +519,7 @@ std::vector<PlannedRun> shard_of(const std::vector<PlannedRun>& all, int index, 
 
 const std::vector<std::string>& earlier_suite_files() {
   // The report's outputs (reports/render.py) are derived from these: stale beside new rows. Every file the
-  // renderer writes is here (Report.ComparesTheSolversAcrossGoals checks it).
+  // renderer writes is here (ReportPatched.ComparesTheSolversAcrossGoals checks it).
   static const std::vector<std::string> f = {"runs.csv",
                                              "history.csv",
                                              "meta.json",

@@ -27,15 +27,28 @@ std::string read(const fs::path& p) {
   return ss.str();
 }
 
+// What every patch of render_patched_fixture starts with: d, the folder, and edit(path, change), which rewrites
+// the CSV at path after change(rows) changed its rows in place (change may return new column names).
+const char* const kPatchPrelude =
+    "import csv, shutil, sys\n"
+    "d = sys.argv[1]\n"
+    "def edit(path, change):\n"
+    "    rows = list(csv.DictReader(open(path, newline='')))\n"
+    "    cols = change(rows) or list(rows[0].keys())\n"
+    "    with open(path, 'w', newline='') as f:\n"
+    "        w = csv.DictWriter(f, cols)\n"
+    "        w.writeheader()\n"
+    "        w.writerows(rows)\n";
+
 // A fresh copy of the fixture folder in the temporary folder (its figures and report removed), patched by the
-// Python script `patch` (run with the folder as its argument) and rendered; the report's text. Fails the test
-// (empty text) where the patch or the renderer fails.
+// Python script kPatchPrelude + `patch` (run with the folder as its argument) and rendered; the report's text.
+// Fails the test (empty text) where the patch or the renderer fails.
 std::string render_patched_fixture(const fs::path& dir, const std::string& patch) {
   fs::remove_all(dir);
   fs::copy(fs::path(THROWBENCH_SOURCE_DIR) / "tests/fixtures/suite-small", dir, fs::copy_options::recursive);
   fs::remove_all(dir / "figures");
   fs::remove(dir / "report.md");
-  std::ofstream(dir / "patch.py") << patch;
+  std::ofstream(dir / "patch.py") << kPatchPrelude << patch;
   if (std::system(("/usr/bin/python3 " + (dir / "patch.py").string() + " " + dir.string()).c_str()) != 0) {
     ADD_FAILURE() << "patch.py failed";
     return "";
@@ -192,16 +205,6 @@ TEST(Report, RendersFromTheFixtureFolder) {
 TEST(Report, SaysWhyNotExecutableHowMuchTheChargeWeighsAndWhereALineEnds) {
   const fs::path dir = fs::temp_directory_path() / ("tb_test_report_says_" + std::to_string(::getpid()));
   const std::string md = render_patched_fixture(dir,
-          "import csv, sys\n"
-          "d = sys.argv[1]\n"
-          "def edit(name, change):\n"
-          "    rows = list(csv.DictReader(open(f'{d}/{name}', newline='')))\n"
-          "    cols = list(rows[0].keys())\n"
-          "    change(rows)\n"
-          "    with open(f'{d}/{name}', 'w', newline='') as f:\n"
-          "        w = csv.DictWriter(f, cols)\n"
-          "        w.writeheader()\n"
-          "        w.writerows(rows)\n"
           "def runs(rows):\n"
           "    for r in rows:\n"
           "        if r['nlp'] != 'all': continue\n"
@@ -213,8 +216,8 @@ TEST(Report, SaysWhyNotExecutableHowMuchTheChargeWeighsAndWhereALineEnds) {
           "    mine = [r for r in rows if r['run_id'] == 'paper-a2_ipopt_rk4_exact_default_cold_r1']\n"
           "    for r in mine[-2:]:\n"
           "        r['kkt_primal_inf'] = r['kkt_dual_inf'] = ''\n"
-          "edit('runs.csv', runs)\n"
-          "edit('history.csv', history)\n");
+          "edit(f'{d}/runs.csv', runs)\n"
+          "edit(f'{d}/history.csv', history)\n");
   ASSERT_FALSE(md.empty());
   EXPECT_NE(md.find("| execution: wheel unloaded (min 0 N) |"), std::string::npos);
   // The fixture's runs.csv has no plan_consistent values: not measured, not failed.
@@ -300,64 +303,49 @@ TEST(Report, ConvergenceFigureDrawsALineWithoutFinitePoints) {
 // The section "Across goals" on a copy of the fixture where paper-a2 (cold) is also solved at 12.8 m (ipopt 1.0 s,
 // sqp 0.25 s) and 12.9 m (sqp 0.5 s; ipopt 2.0 s, not verified): with the fixture's 13.0 m (ipopt 1.287 and 1.386 s,
 // sqp 0.5445 and 0.594 s, slsqp not verified) three goals, so a figure, a table and across_goals.csv.
-TEST(Report, ComparesTheSolversAcrossGoals) {
+TEST(ReportPatched, ComparesTheSolversAcrossGoals) {
   const fs::path dir = fs::temp_directory_path() / ("tb_test_report_goals_" + std::to_string(::getpid()));
   const std::string md = render_patched_fixture(dir,
-          "import csv, sys\n"
-          "d = sys.argv[1]\n"
-          "rows = list(csv.DictReader(open(f'{d}/runs.csv', newline='')))\n"
-          "cols = list(rows[0].keys())\n"
-          "new = []\n"
-          "for goal, backend, cpu, its, ok in [('12.8', 'ipopt', '1.0', '30', '1'), ('12.8', 'sqp', '0.25', '20', '1'),\n"
-          "                                    ('12.9', 'ipopt', '2.0', '50', '0'), ('12.9', 'sqp', '0.5', '22', '1')]:\n"
+          "def runs(rows):\n"
+          "    new = []\n"
+          "    for goal, backend, cpu, its, ok in [('12.8', 'ipopt', '1.0', '30', '1'), ('12.8', 'sqp', '0.25', '20', '1'),\n"
+          "                                        ('12.9', 'ipopt', '2.0', '50', '0'), ('12.9', 'sqp', '0.5', '22', '1')]:\n"
+          "        for r in rows:\n"
+          "            if r['run_id'] == f'paper-a2_{backend}_rk4_exact_default_cold_r1':\n"
+          "                c = dict(r)\n"
+          "                c['run_id'] = f'paper-a2+g{goal}_{backend}_rk4_exact_default_cold_r1'\n"
+          "                c['goal_m'], c['cpu_s'], c['iterations'] = goal, cpu, its\n"
+          "                c['nlp_solved'] = c['success'] = ok\n"
+          "                new.append(c)\n"
           "    for r in rows:\n"
-          "        if r['run_id'] == f'paper-a2_{backend}_rk4_exact_default_cold_r1':\n"
+          "        # the horizon variants at 12.8 m too: a second scaling group, which needs a figure of its own\n"
+          "        if r['base_scenario'] == 'paper-a2' and r['variant'] and r['goal_m'] == '13.0':\n"
           "            c = dict(r)\n"
-          "            c['run_id'] = f'paper-a2+g{goal}_{backend}_rk4_exact_default_cold_r1'\n"
-          "            c['goal_m'], c['cpu_s'], c['iterations'] = goal, cpu, its\n"
-          "            c['nlp_solved'] = c['success'] = ok\n"
+          "            c['run_id'] = r['run_id'].replace('paper-a2+', 'paper-a2+g12.8+')\n"
+          "            c['goal_m'] = '12.8'\n"
           "            new.append(c)\n"
-          "# the horizon variants at 12.8 m too: a second scaling group, which needs a figure of its own\n"
-          "for r in rows:\n"
-          "    if r['base_scenario'] == 'paper-a2' and r['variant'] and r['goal_m'] == '13.0':\n"
-          "        c = dict(r)\n"
-          "        c['run_id'] = r['run_id'].replace('paper-a2+', 'paper-a2+g12.8+')\n"
-          "        c['goal_m'] = '12.8'\n"
-          "        new.append(c)\n"
-          "    # slsqp timed out at 12.8 m: a goal it attempted\n"
-          "    if r['run_id'] == 'paper-a2_slsqp_rk4_qn_default_cold_r1':\n"
-          "        c = dict(r)\n"
-          "        c['run_id'] = 'paper-a2+g12.8_slsqp_rk4_qn_default_cold_r1'\n"
-          "        c['goal_m'], c['status'], c['nlp_solved'], c['success'] = '12.8', 'timeout', '0', '0'\n"
-          "        new.append(c)\n"
-          "# paper-a2's ipopt run at 12.8 m with a trajectory and first in runs.csv: the run shown for paper-a2, at\n"
-          "# another goal than paper-a1's (13.0 m)\n"
-          "import shutil\n"
+          "        # slsqp timed out at 12.8 m: a goal it attempted\n"
+          "        if r['run_id'] == 'paper-a2_slsqp_rk4_qn_default_cold_r1':\n"
+          "            c = dict(r)\n"
+          "            c['run_id'] = 'paper-a2+g12.8_slsqp_rk4_qn_default_cold_r1'\n"
+          "            c['goal_m'], c['status'], c['nlp_solved'], c['success'] = '12.8', 'timeout', '0', '0'\n"
+          "            new.append(c)\n"
+          "    rows[:0] = new  # first in runs.csv: paper-a2's ipopt run at 12.8 m is the one shown for paper-a2\n"
+          "def doubled_torques(rows):\n"
+          "    for r in rows:\n"
+          "        for k in ('u1', 'u2'):\n"
+          "            r[k] = str(2 * float(r[k])) if r[k] else r[k]  # the last knot has no input\n"
+          "def no_cold_success(rows):\n"
+          "    for r in rows:\n"
+          "        if r['warm_start'] == 'cold': r['success'] = '0'\n"
+          "edit(f'{d}/runs.csv', runs)\n"
+          "# that run at 12.8 m has a trajectory (another goal than paper-a1's 13.0 m), its torques doubled: four\n"
+          "# times the stopping effort of the 13.0 m run\n"
           "shutil.copytree(f'{d}/runs/paper-a2_ipopt_rk4_exact_default_cold_r1',\n"
           "                f'{d}/runs/paper-a2+g12.8_ipopt_rk4_exact_default_cold_r1')\n"
-          "# its torques doubled: four times the stopping effort of the 13.0 m run\n"
-          "tp = f'{d}/runs/paper-a2+g12.8_ipopt_rk4_exact_default_cold_r1/trajectory.csv'\n"
-          "t = list(csv.DictReader(open(tp, newline='')))\n"
-          "for r in t:\n"
-          "    for k in ('u1', 'u2'):\n"
-          "        r[k] = str(2 * float(r[k])) if r[k] else r[k]  # the last knot has no input\n"
-          "with open(tp, 'w', newline='') as f:\n"
-          "    w = csv.DictWriter(f, list(t[0].keys()))\n"
-          "    w.writeheader()\n"
-          "    w.writerows(t)\n"
-          "with open(f'{d}/runs.csv', 'w', newline='') as f:\n"
-          "    w = csv.DictWriter(f, cols)\n"
-          "    w.writeheader()\n"
-          "    w.writerows(new + rows)\n"
+          "edit(f'{d}/runs/paper-a2+g12.8_ipopt_rk4_exact_default_cold_r1/trajectory.csv', doubled_torques)\n"
           "# max-range: no cold solve succeeded, the warm ones did up to 13.1 m\n"
-          "mr = f'{d}/max_range/paper-a2_ipopt.csv'\n"
-          "m = list(csv.DictReader(open(mr, newline='')))\n"
-          "for r in m:\n"
-          "    if r['warm_start'] == 'cold': r['success'] = '0'\n"
-          "with open(mr, 'w', newline='') as f:\n"
-          "    w = csv.DictWriter(f, list(m[0].keys()))\n"
-          "    w.writeheader()\n"
-          "    w.writerows(m)\n");
+          "edit(f'{d}/max_range/paper-a2_ipopt.csv', no_cold_success)\n");
   ASSERT_FALSE(md.empty());
   EXPECT_NE(md.find("## Across goals"), std::string::npos);
   EXPECT_NE(md.find("### paper-a2 (rk4, tol 1e-06, cold) at 3 goals"), std::string::npos) << md;
@@ -407,18 +395,9 @@ TEST(Report, ComparesTheSolversAcrossGoals) {
 // max-range's saving is in CPU time where its CSV has it. On a copy of the fixture where sqp's second paper-a2
 // repetition is not verified (one of two: still solved), sqp's first torque70 run took 0 iterations, and the
 // max-range CSV records CPU time (cold 1.0 s, warm 0.5 s, against wall 1.2 and 0.3 s).
-TEST(Report, ChargesOnlyUnsolvedProblemsCountsFromZeroAndSavesInCpuTime) {
+TEST(ReportPatched, ChargesOnlyUnsolvedProblemsCountsFromZeroAndSavesInCpuTime) {
   const fs::path dir = fs::temp_directory_path() / ("tb_test_report_rules_" + std::to_string(::getpid()));
   const std::string md = render_patched_fixture(dir,
-          "import csv, sys\n"
-          "d = sys.argv[1]\n"
-          "def edit(path, change):\n"
-          "    rows = list(csv.DictReader(open(path, newline='')))\n"
-          "    cols = change(rows) or list(rows[0].keys())\n"
-          "    with open(path, 'w', newline='') as f:\n"
-          "        w = csv.DictWriter(f, cols)\n"
-          "        w.writeheader()\n"
-          "        w.writerows(rows)\n"
           "def runs(rows):\n"
           "    for r in rows:\n"
           "        if r['run_id'] == 'paper-a2_sqp_rk4_exact_default_cold_r2':\n"
