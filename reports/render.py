@@ -603,10 +603,10 @@ class Report:
                 self.add("## Across goals\n")
                 self.add("One goal is one path of each solver, and the path moves with the goal (docs/decisions.md, "
                          "\"One goal is one draw\"): here each scenario solved at three goals or more, per solver. "
-                         "Median CPU time and iterations over the verified repetitions at each goal (over the finished "
-                         "ones, hollow markers, where none is verified; a goal where every run timed out or crashed "
-                         "has no marker but counts in \"goals verified\"); \"CPU / fastest\": at each goal where the "
-                         "solver is verified, its median CPU time over the fastest verified solver's, summarised by "
+                         "Median CPU time and iterations over the `nlp_solved` repetitions at each goal (over the finished "
+                         "ones, hollow markers, where none is; a goal where every run timed out or crashed "
+                         "has no marker but counts in \"goals nlp_solved\"); \"CPU / fastest\": at each goal where the "
+                         "solver is nlp_solved, its median CPU time over the fastest nlp_solved solver's, summarised by "
                          "the geometric mean and the range over those goals.\n")
                 done = True
             points, ratios, attempted = defaultdict(list), defaultdict(list), defaultdict(int)
@@ -646,13 +646,13 @@ class Report:
                              f"{fmt(min(ts), '.4g')}–{fmt(max(ts), '.4g')}" if ts else "—",
                              f"{fmt(min(its), 'g')}–{fmt(max(its), 'g')}" if its else "—", fmt(gm, ".2f"),
                              f"{fmt(min(rs), '.2f')}–{fmt(max(rs), '.2f')}" if rs else "—"])
-            self.add(table(["backend", "goals verified", "median CPU [s]", "CPU range [s]", "iterations range",
+            self.add(table(["backend", "goals nlp_solved", "median CPU [s]", "CPU range [s]", "iterations range",
                             "CPU / fastest: geometric mean", "CPU / fastest: range"], rows))
         if export:
             with open(os.path.join(self.folder, "across_goals.csv"), "w", newline="") as f:
                 w = csv.writer(f, lineterminator="\n")
                 w.writerow(["scenario", "integrator", "tol", "warm_start", "goal_m", "backend", "cpu_s_median",
-                            "iterations_median", "verified", "cpu_over_fastest"])
+                            "iterations_median", "nlp_solved", "cpu_over_fastest"])
                 w.writerows([[f"{v:.10g}" if isinstance(v, float) else v for v in r] for r in export])
 
     def scenario_tables(self):

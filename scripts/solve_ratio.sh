@@ -152,7 +152,7 @@ print("# median CPU time of the solve (summary.json cpu_s) over the nlp_solved r
 ratios = {}  # ratio name -> per-goal values
 for g in goals:
     print(f"\n## {name(g)}\n")
-    print("| row | runs solved | median CPU s | min | max | iterations |")
+    print("| row | runs nlp_solved | median CPU s | min | max | iterations |")
     print("|---|---|---|---|---|---|")
     med = {}
     for row in ROWS:

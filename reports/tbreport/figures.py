@@ -168,7 +168,7 @@ def across_goals(points, path, title):
             ax.plot(g, v, "-", color=color(s), lw=1, alpha=0.6)
             ax.plot(g[ok], v[ok], "o", color=color(s), ms=4, label=s)
             if (~ok).any():
-                ax.plot(g[~ok], v[~ok], "o", mfc="none", color=color(s), ms=6, label=f"{s}: not verified")
+                ax.plot(g[~ok], v[~ok], "o", mfc="none", color=color(s), ms=6, label=f"{s}: not nlp_solved")
     axes[0].set_yscale("log")
     axes[0].set_ylabel("median CPU time [s] (log scale)")
     axes[1].set_ylabel("median iterations")

@@ -373,7 +373,7 @@ TEST(ReportPatched, ComparesTheSolversAcrossGoals) {
   EXPECT_EQ(md.find("### paper-a1 ("), std::string::npos);
   const std::string csv = read(dir / "across_goals.csv");
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
-            "scenario,integrator,tol,warm_start,goal_m,backend,cpu_s_median,iterations_median,verified,cpu_over_fastest");
+            "scenario,integrator,tol,warm_start,goal_m,backend,cpu_s_median,iterations_median,nlp_solved,cpu_over_fastest");
   EXPECT_NE(csv.find("paper-a2,rk4,1e-06,cold,12.8,ipopt,1,30,1,4\n"), std::string::npos) << csv;
   EXPECT_NE(csv.find("paper-a2,rk4,1e-06,cold,12.9,ipopt,2,50,0,nan\n"), std::string::npos) << csv;
   EXPECT_NE(csv.find("paper-a2,rk4,1e-06,cold,12.8,slsqp,nan,nan,0,nan\n"), std::string::npos) << csv;
