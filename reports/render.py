@@ -29,6 +29,7 @@ PAPER = [
 ]
 BACKEND_ORDER = {"ipopt": 0, "sqp": 1, "slsqp": 2}
 FAILED_TO_FINISH = ("timeout", "crash", "error")
+MIN_SWEEP_GOALS = 3  # a setting solved at this many goals or more is a goal sweep ("Across goals")
 
 
 def fmt(v, spec=".3g", dash="—"):
@@ -413,6 +414,7 @@ class Report:
         TimingStatistics wall clock of its augmented-system solves, the SQP's KKT factorizations and solves,
         SLSQP's time inside nlopt_optimize outside the callbacks), so they are split against wall_s."""
         per_backend, per_run = {}, []
+        sweeps = self.goal_sweeps()
         for s in self.solvers:
             runs = [r for r in self.s.all if r.solver == s and r.status not in FAILED_TO_FINISH
                     and not math.isnan(r.wall_s) and r.wall_s > 0]
@@ -423,18 +425,35 @@ class Report:
             wall = sum(r.wall_s for r in runs)
             cpu = sum(stats.finite([r.cpu_s for r in runs]))
             per_backend[s] = (ev, la, max(0.0, wall - ev - la), wall, cpu, len(runs))
+            bars = {}  # label -> [eval, linalg, rest, wall]: a run's, or a goal sweep's summed over its goals
             for r in sorted(runs, key=lambda r: (problem_text(r.problem), r.repeat)):
                 if r.repeat != 1:
                     continue
                 e = 0.0 if math.isnan(r.t_eval_s) else r.t_eval_s
                 li = 0.0 if math.isnan(r.t_linalg_s) else r.t_linalg_s
-                # the problem in the label: runs of one scenario at other goals, tolerances or starts are other bars
-                per_run.append((f"{problem_text(r.problem)} {s}", s, e, li, max(0.0, r.wall_s - e - li), r.wall_s))
+                scenario, goal, integ, tol, warm = r.problem
+                goals = sweeps.get((scenario, integ, tol, warm))
+                # the problem in the label: runs of one scenario at other goals, tolerances or starts are other
+                # bars, except a goal sweep's, one bar of its summed times (96 runs would make 96 bars)
+                sweep = bool(goals) and goal in goals
+                label = (f"{scenario} (goals {fmt(goals[0], 'g')}–{fmt(goals[-1], 'g')}, {integ}, "
+                         f"tol {fmt(tol, 'g')}, {warm}) {s}" if sweep else f"{problem_text(r.problem)} {s}")
+                b = bars.setdefault(label, [0.0, 0.0, 0.0, 0.0, 0, sweep])
+                for k, v in enumerate((e, li, max(0.0, r.wall_s - e - li), r.wall_s, 1)):
+                    b[k] += v
+            per_run += [(label, s, *b) for label, b in bars.items()]
         if not per_backend:
             return
         self.add("## Where the time goes\n")
         name = "time_split.png"
-        figures.time_split({k: v[:3] for k, v in per_backend.items()}, per_run, self.fig(name))
+        figures.time_split({k: v[:3] for k, v in per_backend.items()},
+                           [(*b[:6], f"{b[6]} run{'' if b[6] == 1 else 's'}" if b[7] else "") for b in per_run],
+                           self.fig(name))
+        with open(os.path.join(self.folder, "time_split.csv"), "w", newline="") as f:
+            w = csv.writer(f, lineterminator="\n")
+            w.writerow(["bar", "backend", "runs", "t_eval_s", "t_linalg_s", "t_rest_s", "wall_s"])
+            w.writerows([[lab, s, n, *(f"{v:.10g}" for v in (e, li, rest, wall))]
+                         for lab, s, e, li, rest, wall, n, _ in per_run])
         self.image(name, "time split per backend: evaluations, linear algebra, rest (wall clock)")
         rows = []
         for s, (ev, la, rest, wall, cpu, n) in per_backend.items():
@@ -446,9 +465,11 @@ class Report:
         self.add(table(["backend", "runs", "wall [s], summed", "CPU [s], summed", "evaluations", "linear algebra",
                         "rest"], rows))
         self.add("Sums over each backend's finished runs (every scenario it ran; the figure's right panel: each "
-                 "run's first repetition). **Which clock:** the three parts are wall-clock seconds of the steady "
-                 "clock, the clock of `wall_s`, and are shares of it: `t_eval_s` is measured around every call of "
-                 "the NLP (f, ∇f, c, J, H, the integrator inside them) by the counting wrapper every backend shares; "
+                 "run's first repetition, and one bar for a goal sweep, a setting solved at "
+                 f"{MIN_SWEEP_GOALS} goals or more, with its runs' times summed over the goals; `time_split.csv` has the bars' seconds). **Which clock:** "
+                 "the three parts are wall-clock seconds of the steady clock, the clock of `wall_s`, and are "
+                 "shares of it: `t_eval_s` is measured around every call of the NLP (f, ∇f, c, J, H, the "
+                 "integrator inside them) by the counting wrapper every backend shares; "
                  "`t_linalg_s` is Ipopt's own wall-clock timing of its augmented-system solves "
                  "(`StdAugSystemSolverMultiSolve`: the KKT matrix handed to MUMPS, its analysis, numeric "
                  "factorizations and back solves), the SQP's KKT factorizations and solves (the Riccati "
@@ -587,18 +608,21 @@ class Report:
                      "exactly, so they give no slope; `bench/matrices/scaling.toml` runs four). A dense method's "
                      "cubic linear algebra shows as a slope near 3; sparse methods stay near 1.\n")
 
+    def goal_sweeps(self):
+        """{(scenario label, integrator, tol, warm): sorted goals} of each setting solved at MIN_SWEEP_GOALS goals
+        or more: the goal sweeps, which "Across goals" draws and the time split sums per setting."""
+        groups = defaultdict(set)
+        for p in self.table:
+            if not math.isnan(p[1]):
+                groups[(p[0], p[2], p[3], p[4])].add(p[1])
+        return {k: sorted(g) for k, g in groups.items() if len(g) >= MIN_SWEEP_GOALS}
+
     def across_goals(self):
         """Each scenario solved at three goals or more: every solver's median CPU time and iterations against the
         goal (a figure), and per solver the spread over the goals and its ratio to the fastest at each goal
         (table, exported as across_goals.csv: one row per scenario setting, goal and solver)."""
-        groups = defaultdict(set)  # (scenario label, integrator, tol, warm) -> goals
-        for p in self.table:
-            groups[(p[0], p[2], p[3], p[4])].add(p[1])
         done, export = False, []
-        for key, goals in sorted(groups.items(), key=lambda kv: str(kv[0])):
-            goals = sorted(g for g in goals if not math.isnan(g))
-            if len(goals) < 3:
-                continue
+        for key, goals in sorted(self.goal_sweeps().items(), key=lambda kv: str(kv[0])):
             if not done:
                 self.add("## Across goals\n")
                 self.add("One goal is one path of each solver, and the path moves with the goal (docs/decisions.md, "

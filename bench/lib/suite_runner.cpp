@@ -530,6 +530,7 @@ const std::vector<std::string>& earlier_suite_files() {
                                              "backend_summary.csv",
                                              "problem_summary.csv",
                                              "across_goals.csv",
+                                             "time_split.csv",
                                              "performance_profile.csv",
                                              "performance_profile_wall.csv",
                                              "performance_profile_iterations.csv",

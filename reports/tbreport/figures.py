@@ -82,7 +82,8 @@ def convergence(series, path, title):
 
 def time_split(split, per_run, path):
     """split: {solver: (eval, linalg, rest)} summed wall seconds; per_run: [(label, solver, eval, linalg, rest,
-    wall)]. Left: each backend's shares of its summed wall time; right: each run's, in seconds."""
+    wall, note)], note printed after the bar's total (a goal sweep's number of runs, or empty). Left: each backend's shares of its summed wall time; right: each bar's (a run, or a goal sweep's runs
+    summed), in seconds."""
     parts = (("evaluations (f, ∇f, c, J, H)", "tab:orange"), ("linear algebra", "tab:purple"),
              ("rest of the solver", "tab:gray"))
     fig, axes = plt.subplots(1, 2, figsize=(12, 1.6 + 0.32 * max(len(split), len(per_run))),
@@ -111,13 +112,13 @@ def time_split(split, per_run, path):
         ax.barh(pos, vals, left=left, color=c, label=lab)
         left += vals
     ax.set_yticks(pos, [p[0] for p in per_run])
-    for i, w in enumerate(walls):
-        ax.text(101, i, f"{w:.3g} s", va="center", fontsize=7)
+    for i, (w, p) in enumerate(zip(walls, per_run)):
+        ax.text(101, i, f"{w:.3g} s" + (f", {p[6]}" if p[6] else ""), va="center", fontsize=7)
     ax.invert_yaxis()
-    ax.set_xlim(0, 112)
+    ax.set_xlim(0, 118)
     ax.tick_params(axis="y", labelsize=7)
     ax.set_xlabel("share of the run's wall time [%] (its total at the right)")
-    ax.set_title("per run (first repetition)", fontsize=10)
+    ax.set_title("per run (first repetition; a goal sweep summed over its goals)", fontsize=10)
     save(fig, path)
 
 
