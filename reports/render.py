@@ -93,17 +93,24 @@ class Report:
 
     # ---------- pieces ----------
     def representative(self, scenario_label, need_trajectory=True, goal=None):
-        """The run whose motion is shown: verified, ipopt > sqp > slsqp, rk4, exact, tightest default tol, cold, r1;
-        at `goal` where one is given."""
+        """The run whose motion is shown: verified, at the scenario's own goal (meta.json's scenario_goals, where a
+        goal sweep ran it at others too), ipopt > sqp > slsqp, rk4, exact, tightest default tol, cold, r1; at `goal`
+        where one is given."""
         cands = [r for r in self.s.all if r.scenario == scenario_label and r.status not in FAILED_TO_FINISH
                  and (goal is None or r.goal_m == goal)]
         if need_trajectory:
             cands = [r for r in cands if self.s.trajectory(r.run_id) is not None]
         if not cands:
             return None
+        own = self.s.meta.get("scenario_goals", {})
+
+        def elsewhere(r):  # not at its scenario's own goal (False where that goal is not recorded)
+            g = own.get(r.base_scenario)
+            return isinstance(g, (int, float)) and not abs(r.goal_m - g) <= 1e-9
+
         # verified first, then what the solver called a success, then anything that finished
-        cands.sort(key=lambda r: (not r.ok, not r.says, BACKEND_ORDER.get(r.backend, 9), r.integrator != "rk4",
-                                  r.hessian != "exact",
+        cands.sort(key=lambda r: (not r.ok, not r.says, elsewhere(r), BACKEND_ORDER.get(r.backend, 9),
+                                  r.integrator != "rk4", r.hessian != "exact",
                                   abs(math.log10(r.tol) + 6) if r.tol > 0 else 9, r.warm_start != "cold", r.repeat))
         return cands[0]
 
@@ -769,7 +776,8 @@ class Report:
             if not done:
                 self.add("## Solved scenarios: the motions\n")
                 self.add("For each scenario, the verified run of the first backend in the order ipopt, sqp, slsqp "
-                         "(RK4, exact Hessian, default tolerance, cold start, first repetition where available); "
+                         "(at the scenario's own goal, RK4, exact Hessian, default tolerance, cold start, first "
+                         "repetition where available); "
                          "when no run of a scenario is verified, the first the solver called a success, marked "
                          "as not verified.\n")
                 done = True

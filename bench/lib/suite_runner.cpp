@@ -27,6 +27,7 @@
 #include "bench/lib/run_cost.hpp"
 #include "bench/lib/suite_meta.hpp"
 #include "problem/common/clock.hpp"
+#include "problem/ocp/scenario.hpp"
 
 namespace tb::suite {
 namespace fs = std::filesystem;
@@ -422,6 +423,17 @@ void write_meta(const std::string& meta_path, const Matrix& effective, const Sui
   meta["run_ids"] = ids;
   meta["matrix_run_ids"] = all_ids;
   meta["shard"] = {{"index", options.shard_index}, {"count", options.shard_count}, {"expected_cost_s", cost}};
+  // Each scenario's own goal (its file's x_goal): a goal sweep's runs.csv says which goal each run had, not which
+  // one the scenario stands for, and the report shows a scenario's motion and paper row at it.
+  Json own_goals = Json::object();
+  for (const std::string& sc : effective.scenarios) {
+    try {
+      own_goals[sc] = load_scenario(sc).goal;
+    } catch (const std::invalid_argument&) {
+      // not a scenario file (the describer decides what the runs are): no goal of its own
+    }
+  }
+  meta["scenario_goals"] = own_goals;
   // The rule behind nlp_solved (README "Verdicts"), with the limits no tolerance loosens.
   meta["verified_rule"] = {{"factor", kVerifyFactor},
                            {"tol_range", {kTolMin, kTolMax}},

@@ -121,6 +121,8 @@ TEST(MatrixOptions, RecordedInRunsCsvAndMetaAndHeldByResume) {
   std::ifstream(out / "meta.json") >> meta;
   EXPECT_EQ(meta["run_settings"]["backend_options"]["sqp"], "backtrack=0.25");
   EXPECT_EQ(meta["run_settings"]["backend_options"]["ipopt"], "");
+  // each scenario's own goal, read from its file (paper-a2.toml: goal = 13.0), for the report
+  EXPECT_EQ(meta["scenario_goals"], Json({{"paper-a2", 13.0}})) << meta.dump();
   const Json& sqp = meta["backends"]["sqp"];
   EXPECT_EQ(sqp["options"], "backtrack=0.25");
   ASSERT_EQ(sqp["non_default"].size(), 1u);

@@ -406,7 +406,8 @@ TEST(ReportPatched, ComparesTheSolversAcrossGoals) {
 // takes their median; only an unsolved one is charged), a count metric of 0 does not break the profiles, and
 // max-range's saving is in CPU time where its CSV has it. On a copy of the fixture where sqp's second paper-a2
 // repetition is not verified (one of two: still solved), sqp's first torque70 run took 0 iterations, and the
-// max-range CSV records CPU time (cold 1.0 s, warm 0.5 s, against wall 1.2 and 0.3 s).
+// max-range CSV records CPU time (cold 1.0 s, warm 0.5 s, against wall 1.2 and 0.3 s); and the motion shown is
+// at the scenario's own goal (meta.json's scenario_goals) where another goal's run comes first.
 TEST(ReportPatched, ChargesOnlyUnsolvedProblemsCountsFromZeroAndSavesInCpuTime) {
   const fs::path dir = fs::temp_directory_path() / ("tb_test_report_rules_" + std::to_string(::getpid()));
   const std::string md = render_patched_fixture(dir,
@@ -420,9 +421,24 @@ TEST(ReportPatched, ChargesOnlyUnsolvedProblemsCountsFromZeroAndSavesInCpuTime) 
           "    for r in rows:\n"
           "        r['cpu_s'] = '1.0' if r['warm_start'] == 'cold' else '0.5'\n"
           "    return list(rows[0].keys())\n"
+          "def at_12_8(rows):\n"
+          "    new = [dict(r, run_id=r['run_id'].replace('paper-a2_', 'paper-a2+g12.8_'), goal_m='12.8') for r in rows\n"
+          "           if r['run_id'] == 'paper-a2_ipopt_rk4_exact_default_cold_r1']\n"
+          "    rows[:0] = new\n"
           "edit(f'{d}/runs.csv', runs)\n"
-          "edit(f'{d}/max_range/paper-a2_ipopt.csv', max_range)\n");
+          "edit(f'{d}/max_range/paper-a2_ipopt.csv', max_range)\n"
+          "# paper-a2's ipopt run also at 12.8 m, first in runs.csv, with a trajectory; meta.json names 13.0 m its own\n"
+          "edit(f'{d}/runs.csv', at_12_8)\n"
+          "shutil.copytree(f'{d}/runs/paper-a2_ipopt_rk4_exact_default_cold_r1',\n"
+          "                f'{d}/runs/paper-a2+g12.8_ipopt_rk4_exact_default_cold_r1')\n"
+          "import json\n"
+          "meta = json.load(open(f'{d}/meta.json'))\n"
+          "meta['scenario_goals'] = {'paper-a2': 13.0, 'paper-a1': 13.0}\n"
+          "json.dump(meta, open(f'{d}/meta.json', 'w'))\n");
   ASSERT_FALSE(md.empty());
+  // the motion shown for paper-a2 is its run at the scenario's own goal, not the first in runs.csv
+  EXPECT_NE(md.find("Run `paper-a2_ipopt_rk4_exact_default_cold_r1`"), std::string::npos) << md;
+  EXPECT_EQ(md.find("Run `paper-a2+g12.8_ipopt"), std::string::npos);
   // sqp stays the best backend: its paper-a2 time is the verified repetition's (0.5445 s), not a median with the
   // time limit in it (which made ipopt the best)
   const std::string summary = read(dir / "backend_summary.csv");
