@@ -29,7 +29,7 @@ PAPER = [
 ]
 BACKEND_ORDER = {"ipopt": 0, "sqp": 1, "slsqp": 2}
 FAILED_TO_FINISH = ("timeout", "crash", "error")
-MIN_SWEEP_GOALS = 3  # a setting solved at this many goals or more is a goal sweep ("Across goals")
+MIN_SWEEP_GOALS = 3  # a setting run at this many goals or more is a goal sweep ("Across goals")
 
 
 def fmt(v, spec=".3g", dash="—"):
@@ -432,7 +432,9 @@ class Report:
             wall = sum(r.wall_s for r in runs)
             cpu = sum(stats.finite([r.cpu_s for r in runs]))
             per_backend[s] = (ev, la, max(0.0, wall - ev - la), wall, cpu, len(runs))
-            bars = {}  # label -> [eval, linalg, rest, wall]: a run's, or a goal sweep's summed over its goals
+            # [label, eval, linalg, rest, wall, runs, the sweep's goals (0: no sweep)]: a run's, or a goal
+            # sweep's summed over its goals
+            bars = {}
             for r in sorted(runs, key=lambda r: (problem_text(r.problem), r.repeat)):
                 if r.repeat != 1:
                     continue
@@ -445,22 +447,24 @@ class Report:
                 sweep = bool(goals) and goal in goals
                 label = (f"{scenario} (goals {fmt(goals[0], 'g')}–{fmt(goals[-1], 'g')}, {integ}, "
                          f"tol {fmt(tol, 'g')}, {warm}) {s}" if sweep else f"{problem_text(r.problem)} {s}")
-                b = bars.setdefault(label, [0.0, 0.0, 0.0, 0.0, 0, sweep])
+                # a sweep's runs share a bar; any other run has its own, whatever its label
+                b = bars.setdefault(label if sweep else (label, r.run_id),
+                                    [label, 0.0, 0.0, 0.0, 0.0, 0, len(goals) if sweep else 0])
                 for k, v in enumerate((e, li, max(0.0, r.wall_s - e - li), r.wall_s, 1)):
-                    b[k] += v
-            per_run += [(label, s, *b) for label, b in bars.items()]
+                    b[1 + k] += v
+            per_run += [(b[0], s, *b[1:]) for b in bars.values()]
         if not per_backend:
             return
         self.add("## Where the time goes\n")
         name = "time_split.png"
         figures.time_split({k: v[:3] for k, v in per_backend.items()},
-                           [(*b[:6], f"{b[6]} run{'' if b[6] == 1 else 's'}" if b[7] else "") for b in per_run],
-                           self.fig(name))
+                           [(*b[:6], f"{b[6]} of {b[7]} goals" if b[7] else "") for b in per_run], self.fig(name))
         with open(os.path.join(self.folder, "time_split.csv"), "w", newline="") as f:
             w = csv.writer(f, lineterminator="\n")
-            w.writerow(["bar", "backend", "runs", "t_eval_s", "t_linalg_s", "t_rest_s", "wall_s"])
-            w.writerows([[lab, s, n, *(f"{v:.10g}" for v in (e, li, rest, wall))]
-                         for lab, s, e, li, rest, wall, n, _ in per_run])
+            # runs of a sweep's bar: the goals whose first repetition finished, of sweep_goals
+            w.writerow(["bar", "backend", "runs", "sweep_goals", "t_eval_s", "t_linalg_s", "t_rest_s", "wall_s"])
+            w.writerows([[lab, s, n, g or "", *(f"{v:.10g}" for v in (e, li, rest, wall))]
+                         for lab, s, e, li, rest, wall, n, g in per_run])
         self.image(name, "time split per backend: evaluations, linear algebra, rest (wall clock)")
         rows = []
         for s, (ev, la, rest, wall, cpu, n) in per_backend.items():
@@ -472,8 +476,10 @@ class Report:
         self.add(table(["backend", "runs", "wall [s], summed", "CPU [s], summed", "evaluations", "linear algebra",
                         "rest"], rows))
         self.add("Sums over each backend's finished runs (every scenario it ran; the figure's right panel: each "
-                 "run's first repetition, and one bar for a goal sweep, a setting solved at "
-                 f"{MIN_SWEEP_GOALS} goals or more, with its runs' times summed over the goals; `time_split.csv` has the bars' seconds). **Which clock:** "
+                 "run's first repetition, and one bar per backend for a goal sweep, a setting run at "
+                 f"{MIN_SWEEP_GOALS} goals or more, with its finished runs' times summed over the goals and the "
+                 "number of goals they cover beside the total; `time_split.csv` has the bars' seconds). "
+                 "**Which clock:** "
                  "the three parts are wall-clock seconds of the steady clock, the clock of `wall_s`, and are "
                  "shares of it: `t_eval_s` is measured around every call of the NLP (f, ∇f, c, J, H, the "
                  "integrator inside them) by the counting wrapper every backend shares; "

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -428,9 +429,10 @@ void write_meta(const std::string& meta_path, const Matrix& effective, const Sui
   Json own_goals = Json::object();
   for (const std::string& sc : effective.scenarios) {
     try {
-      own_goals[sc] = load_scenario(sc).goal;
-    } catch (const std::invalid_argument&) {
-      // not a scenario file (the describer decides what the runs are): no goal of its own
+      own_goals[fs::path(sc).stem().string()] = load_scenario(sc).goal;  // keyed as runs.csv's base_scenario
+    } catch (const std::exception&) {
+      // not a scenario file (the describer decides what the runs are; planning has read the real ones):
+      // no goal of its own, and no reason to stop a suite over a note for its report
     }
   }
   meta["scenario_goals"] = own_goals;

@@ -123,6 +123,16 @@ TEST(MatrixOptions, RecordedInRunsCsvAndMetaAndHeldByResume) {
   EXPECT_EQ(meta["run_settings"]["backend_options"]["ipopt"], "");
   // each scenario's own goal, read from its file (paper-a2.toml: goal = 13.0), for the report
   EXPECT_EQ(meta["scenario_goals"], Json({{"paper-a2", 13.0}})) << meta.dump();
+  // a scenario given by its path is keyed by its stem, as runs.csv's base_scenario names it
+  const fs::path by_path = fresh_dir("by_path");
+  const std::string file = std::string(THROWBENCH_SOURCE_DIR) + "/problem/scenarios/paper-a0.toml";
+  SuiteOptions o2 = o;
+  o2.out_dir = by_path.string();
+  run_suite_matrix(parse_matrix("scenarios = [\"" + file + "\"]\nbackends = [\"ipopt\"]\ntimeout_s = 30\n", "m.toml"), o2,
+                   fn, describe);
+  Json meta2;
+  std::ifstream(by_path / "meta.json") >> meta2;
+  EXPECT_EQ(meta2["scenario_goals"], Json({{"paper-a0", 11.9}})) << meta2.dump();
   const Json& sqp = meta["backends"]["sqp"];
   EXPECT_EQ(sqp["options"], "backtrack=0.25");
   ASSERT_EQ(sqp["non_default"].size(), 1u);

@@ -383,14 +383,15 @@ TEST(ReportPatched, ComparesTheSolversAcrossGoals) {
   // fixture's 13.0 m sqp run: wall 0.55, evaluations 0.2475, linear algebra 0.165 s, copied to 12.8 and 12.9 m),
   // ipopt's unverified run at 12.9 m among them (it finished), slsqp's timed-out one at 12.8 m not.
   const std::string split = read(dir / "time_split.csv");
-  EXPECT_EQ(split.substr(0, split.find('\n')), "bar,backend,runs,t_eval_s,t_linalg_s,t_rest_s,wall_s");
-  EXPECT_NE(split.find("\"paper-a2 (goals 12.8–13, rk4, tol 1e-06, cold) sqp\",sqp,3,0.7425,0.495,0.4125,1.65\n"),
+  EXPECT_EQ(split.substr(0, split.find('\n')), "bar,backend,runs,sweep_goals,t_eval_s,t_linalg_s,t_rest_s,wall_s");
+  EXPECT_NE(split.find("\"paper-a2 (goals 12.8–13, rk4, tol 1e-06, cold) sqp\",sqp,3,3,0.7425,0.495,0.4125,1.65\n"),
             std::string::npos) << split;
-  EXPECT_NE(split.find("\"paper-a2 (goals 12.8–13, rk4, tol 1e-06, cold) ipopt\",ipopt,3,1.755,1.365,0.78,3.9\n"),
+  EXPECT_NE(split.find("\"paper-a2 (goals 12.8–13, rk4, tol 1e-06, cold) ipopt\",ipopt,3,3,1.755,1.365,0.78,3.9\n"),
             std::string::npos) << split;
-  EXPECT_NE(split.find("\"paper-a2 (goals 12.8–13, rk4, tol 1e-06, cold) slsqp\",slsqp,1,"), std::string::npos) << split;
+  // slsqp's bar holds 1 of the 3 goals (its 12.8 m run timed out)
+  EXPECT_NE(split.find("\"paper-a2 (goals 12.8–13, rk4, tol 1e-06, cold) slsqp\",slsqp,1,3,"), std::string::npos) << split;
   // a single-goal problem keeps a bar of its own run
-  EXPECT_NE(split.find("\"paper-a1 (goal 13, rk4, tol 1e-06, cold) ipopt\",ipopt,1,"), std::string::npos) << split;
+  EXPECT_NE(split.find("\"paper-a1 (goal 13, rk4, tol 1e-06, cold) ipopt\",ipopt,1,,"), std::string::npos) << split;
   // `suite --force` removes every file the renderer wrote (so that none is left stale beside new rows): the
   // fixture's inputs and this test's own files aside, each entry of the folder is in its list.
   const std::vector<std::string>& removed = tb::suite::earlier_suite_files();
