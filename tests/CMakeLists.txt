@@ -15,6 +15,7 @@ add_custom_target(tests_heavy)
 # sanitized tests' CPU time. A test executable that is not built becomes the failing test
 # `<target>/NOT_BUILT`, so `ctest -L <folder>` reports it rather than skipping it.
 function(_throwbench_test_suites target labels timeout)
+  set(_weights "${THROWBENCH_SUITE_WEIGHTS}")
   set(_file ${CMAKE_CURRENT_BINARY_DIR}/${target}_suites.cmake)
   set(_exe $<TARGET_FILE:${target}>)
   set(_wd ${PROJECT_SOURCE_DIR})
@@ -44,11 +45,19 @@ foreach(_line IN LISTS _lines)
     math(EXPR _count_${_suite} "${_count_${_suite}} + 1")
   endif()
 endforeach()
+set(_weights [==[@_weights@]==])
 foreach(_suite IN LISTS _suites)
   add_test(@target@/${_suite} "${_exe}" "--gtest_filter=${_suite}.*")
   # COST orders a run without timings of earlier runs (a clean clone): suites with more tests start first,
-  # so that no long suite starts last.
-  set_tests_properties(@target@/${_suite} PROPERTIES ${_props} COST ${_count_${_suite}})
+  # so that no long suite starts last; a suite in THROWBENCH_SUITE_WEIGHTS counts each test that many times.
+  set(_weight 1)
+  foreach(_w IN LISTS _weights)
+    if(_w MATCHES "^${_suite}=([0-9]+)$")
+      set(_weight ${CMAKE_MATCH_1})
+    endif()
+  endforeach()
+  math(EXPR _cost "${_count_${_suite}} * ${_weight}")
+  set_tests_properties(@target@/${_suite} PROPERTIES ${_props} COST ${_cost})
 endforeach()
 ]] @ONLY)
   file(GENERATE OUTPUT ${_file} INPUT ${_file}.in)
@@ -99,6 +108,9 @@ function(_throwbench_test_executable target set labels sources)
   _throwbench_test_suites(${target} "${labels}" 900)
 endfunction()
 
+# Suites whose every test renders a report through Python (15-25 CPU-s each, more than most whole suites):
+# counted 20 times, they start first in a clean clone's ctest instead of last, when they would run on alone.
+set(THROWBENCH_SUITE_WEIGHTS "Report=20;ReportPatched=20")
 throwbench_add_tests(problem)
 throwbench_add_tests(integrators)
 throwbench_add_tests(backends)
