@@ -622,8 +622,8 @@ class Report:
                      "cubic linear algebra shows as a slope near 3; sparse methods stay near 1.\n")
 
     def goal_sweeps(self):
-        """{(scenario label, integrator, tol, warm): sorted goals} of each setting solved at MIN_SWEEP_GOALS goals
-        or more: the goal sweeps, which "Across goals" draws and the time split sums per setting."""
+        """{(scenario label, integrator, tol, warm): sorted goals} of each setting run at MIN_SWEEP_GOALS goals or
+        more (timed-out runs too): the goal sweeps, which "Across goals" draws and the time split sums."""
         groups = defaultdict(set)
         for p in self.table:
             if not math.isnan(p[1]):
@@ -631,7 +631,7 @@ class Report:
         return {k: sorted(g) for k, g in groups.items() if len(g) >= MIN_SWEEP_GOALS}
 
     def across_goals(self):
-        """Each scenario solved at three goals or more: every solver's median CPU time and iterations against the
+        """Each goal sweep (goal_sweeps()): every solver's median CPU time and iterations against the
         goal (a figure), and per solver the spread over the goals and its ratio to the fastest at each goal
         (table, exported as across_goals.csv: one row per scenario setting, goal and solver)."""
         done, export = False, []

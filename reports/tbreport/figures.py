@@ -82,8 +82,8 @@ def convergence(series, path, title):
 
 def time_split(split, per_run, path):
     """split: {solver: (eval, linalg, rest)} summed wall seconds; per_run: [(label, solver, eval, linalg, rest,
-    wall, note)], note printed after the bar's total (a goal sweep's number of runs, or empty). Left: each backend's shares of its summed wall time; right: each bar's (a run, or a goal sweep's runs
-    summed), in seconds."""
+    wall, note)], the note printed after the bar's total (a goal sweep's "k of n goals", or empty). Left: each
+    backend's shares of its summed wall time; right: each bar's (a run, or a goal sweep's runs summed)."""
     parts = (("evaluations (f, ∇f, c, J, H)", "tab:orange"), ("linear algebra", "tab:purple"),
              ("rest of the solver", "tab:gray"))
     fig, axes = plt.subplots(1, 2, figsize=(12, 1.6 + 0.32 * max(len(split), len(per_run))),
