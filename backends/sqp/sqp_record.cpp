@@ -23,7 +23,7 @@ bool qp_failed(const QpResult& r, double time_limit_s, SolveSummary& s) {
   return true;
 }
 
-void IterationLog::record(const SqpIterate& it, SolveSummary& s, double alpha, double nu_qp, int qp_its, double delta) {
+void IterationLog::record(const SqpIterate& it, SolveSummary& s, double alpha, double nu_qp, long qp_total, double delta) {
   err_ = it.measure(o_.s_max);
   IterationRecord r;
   r.iter = iter_;
@@ -35,6 +35,9 @@ void IterationLog::record(const SqpIterate& it, SolveSummary& s, double alpha, d
   before_last_w_ = last_w_;
   last_w_ = it.w;
   r.penalty = nu_qp;
+  const int qp_its = static_cast<int>(qp_total - qp_recorded_);
+  before_qp_recorded_ = qp_recorded_;
+  qp_recorded_ = qp_total;
   r.qp_iterations = qp_its;
   stamp_iteration(r, clock_, it.w.data(), it.w.size());
   if (so_.on_iteration) so_.on_iteration(r);

@@ -20,8 +20,11 @@ class IterationLog {
   IterationLog(const SolverOptions& so, const SqpOptions& o, Clock::time_point deadline, const Stopwatch& clock)
       : so_(so), o_(o), deadline_(deadline), clock_(clock) {}
   /// Measures the KKT error at the iterate and appends iteration iter() to s.history (and prints it):
-  /// alpha the step length that led here, nu_qp the QP's elastic weight, qp_its its iterations.
-  void record(const SqpIterate& it, SolveSummary& s, double alpha, double nu_qp, int qp_its, double delta);
+  /// alpha the step length that led here, nu_qp the QP's elastic weight, qp_total the interior-point
+  /// iterations of every QP solved so far (StepComputation::Stats::qp_iterations). The record's
+  /// qp_iterations are those since the previous record: the step's QP and, where the step was steered,
+  /// retried or restored, the other QPs it took, so that the history sums to every QP iteration.
+  void record(const SqpIterate& it, SolveSummary& s, double alpha, double nu_qp, long qp_total, double delta);
   /// The termination test on the last recorded KKT error (see backends/sqp/sqp_solver.hpp).
   bool converged() const;
   /// Iteration or time limit reached; the summary says which.
@@ -35,6 +38,7 @@ class IterationLog {
     s.history.pop_back();
     --iter_;
     last_w_ = before_last_w_;
+    qp_recorded_ = before_qp_recorded_;
   }
 
  private:
@@ -45,6 +49,7 @@ class IterationLog {
   int iter_ = 0;
   KktError err_;
   Eigen::VectorXd last_w_, before_last_w_;  ///< the recorded iterates (step_norm; take_back restores)
+  long qp_recorded_ = 0, before_qp_recorded_ = 0;  ///< qp_total at the last record and at the one before
 };
 
 }  // namespace tb::sqp

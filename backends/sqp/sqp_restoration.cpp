@@ -87,7 +87,6 @@ bool SqpRun::restore(SolveSummary& s, double theta, const std::string& eval_prob
   // the restoration's last point is the next iterate (its record is already in the history)
   last_nu_qp_ = kInf;
   last_alpha_ = s.history.back().step_length;
-  last_qp_iters_ = s.history.back().qp_iterations;
   log_.take_back(s);
   return true;
 }
@@ -163,7 +162,7 @@ SqpRun::Restoration SqpRun::restoration_step(SolveSummary& s, double theta_r0) {
   }
   acceptor_.accept(it_, step_, wt, ct, ft, nullptr, a * feas.d);
   log_.next();
-  log_.record(it_, s, a, kInf, feas.iterations, step_.delta_last());
+  log_.record(it_, s, a, kInf, step_.stats().qp_iterations, step_.delta_last());
   const double th = it_.violation(it_.c);
   if (ls_.filter_acceptable(th, it_.f) && th <= 0.9 * theta_r0) return Restoration::kRestored;
   return log_.at_limit(s) ? Restoration::kStop : Restoration::kContinue;

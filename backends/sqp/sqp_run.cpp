@@ -34,7 +34,7 @@ bool SqpRun::setup(SolveSummary& s) {
 void SqpRun::run(SolveSummary& s) {
   if (!setup(s)) return;
   for (;; log_.next()) {
-    log_.record(it_, s, last_alpha_, last_nu_qp_, last_qp_iters_, step_.delta_last());
+    log_.record(it_, s, last_alpha_, last_nu_qp_, step_.stats().qp_iterations, step_.delta_last());
     if (log_.converged()) {
       s.status = sqp_termination("converged");
       s.native_status = "converged";
@@ -61,7 +61,6 @@ bool SqpRun::iterate(SolveSummary& s) {
     inconsistent_ = 0;
     return restore(s, theta, "");
   }
-  last_qp_iters_ = res.iterations;
   last_nu_qp_ = nu_qp;
   acceptor_.mark_elastic(res, it_.c);
 

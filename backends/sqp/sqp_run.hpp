@@ -82,7 +82,6 @@ class SqpRun {
   IterationLog log_;
   // what the next record says of the step that led to the iterate
   double last_alpha_ = 0, last_nu_qp_;
-  int last_qp_iters_ = 0;
   long steering_ = 0, restoration_steps_ = 0, restoration_trials_ = 0;
   // consecutive steered iterations whose linearization cannot remove half the violation; set when the
   // next step is the restoration's (steering gave up); in the restoration, consecutive steps that

@@ -49,6 +49,7 @@
 // The implementation, one file per concern: backends/sqp/sqp_run.hpp.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <utility>
@@ -87,6 +88,10 @@ struct SqpOptions {
   int max_restoration_steps = 100; ///< restoration steps before giving up
   double s_max = 100;              ///< Ipopt's s_max of the KKT error scaling
   double nlp_scaling_max_gradient = 100;  ///< Ipopt's gradient-based scaling of the measured KKT error
+  /// Called before every QP solve (steering's, the feasibility QPs and the retries included) with the QP, the
+  /// inertia correction's delta_last it starts from and whether it uses the alternate start; the pointers in
+  /// QpData are valid during the call only. For observers (bench/micro's QP corpus); empty: none.
+  std::function<void(const sqp::QpData& qp, double delta_last, bool alternate_start)> on_qp;
 };
 
 /// The sqp backend with explicit options (create_solver("sqp") uses the defaults).

@@ -77,6 +77,7 @@ QpResult StepComputation::solve_qp(const SqpIterate& it, double nu_qp, double nu
   qp_.z_l0 = sig * it.zl;
   qp_.z_u0 = sig * it.zu;
   const Stopwatch tq;
+  if (o_->on_qp) o_->on_qp(qp_, delta_last_, false);
   QpResult r = qp_solver_.solve(qp_, &delta_last_, deadline_);
   stats_.qp_iterations += r.iterations;
   stats_.qp_predicted += r.predicted;
@@ -86,6 +87,7 @@ QpResult StepComputation::solve_qp(const SqpIterate& it, double nu_qp, double nu
   for (int k = 0; k < 3 && (r.status == QpStatus::kIterationLimit || r.status == QpStatus::kFailed); ++k) {
     ++stats_.qp_retries;
     qp_.delta_floor = k == 0 ? 0.0 : std::max(1.0, 100 * std::max(delta_last_, r.delta)) * (k == 2 ? 100.0 : 1.0);
+    if (o_->on_qp) o_->on_qp(qp_, delta_last_, k == 0);
     r = qp_solver_.solve(qp_, &delta_last_, deadline_, k == 0);
     stats_.qp_iterations += r.iterations;
   }

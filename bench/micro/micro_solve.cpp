@@ -11,8 +11,8 @@
 //   BM_SolveScaling_paper_a2/<sqp_riccati|sqp_ldl>/N: cold, delta = 0.05, 0.025, 0.0125, 0.00625 s
 //     (N = 45, 90, 180, 360 intervals); scripts/solve_table.sh runs both and fits the slope of the time per
 //     SQP iteration in N (scripts/solve_table.py).
-// Counters: iterations (NLP), qp_iterations (summed over the SQP's history; 0 for the others),
-// qp_iterations_all (the SQP's: every QP it solved, from its summary's message), solve_cpu_s
+// Counters: iterations (NLP), qp_iterations (summed over the SQP's history, every QP since the previous record;
+// 0 for the others), qp_iterations_all (the SQP's: every QP it solved, from its summary's message), solve_cpu_s
 // (the summary's cpu_s), eval_frac / linalg_frac / rest_frac (t_eval_s, t_linalg_s and the rest as
 // fractions of the solve's wall_s: both clocks are the steady clock's), cpu_wall (cpu_s / wall_s: the split
 // holds where it is near 1, the CPU not shared), cpu_per_iter_s, N, objective and
@@ -81,8 +81,8 @@ void time_solves(benchmark::State& st, const Scenario& s, const RunConfig& c) {
   const double wall = sum.wall_s > 0 ? sum.wall_s : 1;
   st.counters["iterations"] = sum.iterations;
   st.counters["qp_iterations"] = static_cast<double>(qp_iterations);
-  // The SQP's own total over every QP it solved (also those of steering's re-solves and the retries, which the
-  // history's one figure per iteration leaves out), from its summary's "qp iterations N".
+  // The SQP's own total over every QP it solved, from its summary's "qp iterations N": the history's sum, but
+  // for a final QP whose step was never taken.
   const std::size_t at = sum.message.find("qp iterations ");
   if (at != std::string::npos) st.counters["qp_iterations_all"] = std::atof(sum.message.c_str() + at + 14);
   st.counters["solve_cpu_s"] = sum.cpu_s;

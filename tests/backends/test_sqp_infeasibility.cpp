@@ -3,12 +3,15 @@
 // inconsistent is solved, not called infeasible.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
 
 #include "backends/factory/factory.hpp"
+#include "backends/sqp/sqp_qp.hpp"
+#include "backends/sqp/sqp_solver.hpp"
 #include "tests/backends/classic_problems.hpp"
 #include "tests/backends/nlp_derivative_check.hpp"
 
@@ -18,6 +21,18 @@ namespace test_sqp_infeasibility {
 using testing::DenseNlp;
 using Vec = Eigen::VectorXd;
 using Mat = Eigen::MatrixXd;
+
+// The QP iterations the history holds (each record: those since the previous one) and those the summary's
+// message counts over every QP the solve took ("qp iterations N"; -1 if it has none).
+long history_qp_iterations(const SolveSummary& s) {
+  long k = 0;
+  for (const IterationRecord& r : s.history) k += r.qp_iterations;
+  return k;
+}
+long message_count(const SolveSummary& s, const std::string& what) {
+  const auto at = s.message.find(what + " ");
+  return at == std::string::npos ? -1 : std::stol(s.message.substr(at + what.size() + 1));
+}
 
 SolveSummary run_sqp(Nlp& nlp) {
   SolverOptions o;
@@ -134,6 +149,48 @@ TEST(SqpInfeasibility, MeetingCirclesFromAnInconsistentStartAreSolved) {
   EXPECT_NEAR(s.w(0), 0.95, 1e-6);
   EXPECT_NEAR(s.w(1), std::sqrt(1 - 0.95 * 0.95), 1e-6) << "the upper intersection (the objective pulls to y = 1)";
   EXPECT_LE(s.primal_inf, 1e-8);
+  // The first step was steered (a feasibility QP and re-solves at a higher weight beside the step's QP):
+  // the history counts their iterations too, so that it sums to every QP iteration of the solve.
+  EXPECT_GE(message_count(s, "steering"), 1) << s.message;
+  EXPECT_EQ(history_qp_iterations(s), message_count(s, "qp iterations")) << s.message;
+}
+
+// SqpOptions::on_qp sees every QP the SQP solves (the steered step's feasibility QP and re-solves too), and each
+// QP it saw, solved again from what it was given, takes the iterations the SQP's solve took: what the QP corpus
+// of bench/micro (micro_qp_corpus.cpp) relies on.
+TEST(SqpInfeasibility, EveryQpIsObservedAndSolvesAgainAsItDid) {
+  struct Recorded {
+    sqp::QpData qp;
+    std::vector<double> h, a;
+    double delta_last;
+    bool alternate_start;
+  };
+  std::vector<Recorded> seen;
+  SqpOptions o;
+  o.on_qp = [&](const sqp::QpData& qp, double delta_last, bool alternate_start) {
+    seen.push_back({qp, std::vector<double>(qp.h_values, qp.h_values + qp.h_pattern->nnz()),
+                    std::vector<double>(qp.a_values, qp.a_values + qp.a_pattern->nnz()), delta_last, alternate_start});
+  };
+  auto p = two_circles(1.9, 0.95, 1e-3);
+  SolverOptions so;
+  so.time_limit_s = 30;
+  const SolveSummary s = make_sqp_solver(o)->solve(*p, so);
+  ASSERT_EQ(s.status, Termination::kSuccess) << s.message;
+  ASSERT_GE(message_count(s, "steering"), 1) << s.message;
+  EXPECT_EQ(static_cast<long>(seen.size()), message_count(s, "qps") + message_count(s, "qp retries")) << s.message;
+  sqp::InteriorPointQp qp_solver;
+  const sqp::QpData& q0 = seen.front().qp;
+  qp_solver.analyze(q0.n, q0.m, *q0.h_pattern, *q0.a_pattern, q0.var_fixed, q0.row_free, o.ordering, o.qp,
+                    o.qp_linear_solver, p->stage_layout());
+  long iterations = 0;
+  for (Recorded& r : seen) {
+    r.qp.h_values = r.h.data();
+    r.qp.a_values = r.a.data();
+    double delta_last = r.delta_last;
+    iterations += qp_solver.solve(r.qp, &delta_last, std::chrono::steady_clock::now() + std::chrono::seconds(30),
+                                  r.alternate_start).iterations;
+  }
+  EXPECT_EQ(iterations, message_count(s, "qp iterations")) << s.message;
 }
 
 }  // namespace test_sqp_infeasibility
