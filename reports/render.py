@@ -18,7 +18,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from tbreport import convergence as conv  # noqa: E402
 from tbreport import animation, figures, provenance, stats  # noqa: E402
-from tbreport.data import Suite, num  # noqa: E402
+from tbreport.data import H, Suite, num  # noqa: E402
 
 # The paper's reported results (spec section 7): its own robot and MATLAB SQP; for comparison only.
 PAPER = [
@@ -423,8 +423,7 @@ class Report:
         per_backend, per_run = {}, []
         sweeps = self.goal_sweeps()
         for s in self.solvers:
-            runs = [r for r in self.s.all if r.solver == s and r.status not in FAILED_TO_FINISH
-                    and not math.isnan(r.wall_s) and r.wall_s > 0]
+            runs = self.finished_runs(s)
             if not runs:
                 continue
             ev = sum(0.0 if math.isnan(r.t_eval_s) else r.t_eval_s for r in runs)
@@ -492,6 +491,54 @@ class Report:
                  "iterations apart from their factorizations and solves, line searches, bookkeeping). There is "
                  "no CPU-time split: on a busy machine each part includes its share of waiting (compare the CPU "
                  "column with the wall column).\n")
+        self.newton_steps(per_backend)
+
+    def finished_runs(self, solver):
+        """The solver's runs that finished with a solve time: those the time split and the Newton steps sum."""
+        return [r for r in self.s.all if r.solver == solver and r.status not in FAILED_TO_FINISH
+                and not math.isnan(r.wall_s) and r.wall_s > 0]
+
+    def newton_steps(self, per_backend):
+        """The SQP against the interior point in the unit both share: the Newton (KKT) systems solved. Ipopt solves
+        one per iteration; the SQP one per interior-point iteration of its QPs (history.csv's qp_iterations, which
+        sum to all of them). The other backends report none. per_backend: time_split's sums (la = [1], cpu = [4])."""
+        rows, export = [], []
+        for s, (_, la, _, _, cpu, _) in per_backend.items():
+            runs = self.finished_runs(s)
+            its = sum(stats.finite([r.iterations for r in runs]))
+            backend = runs[0].backend
+            if backend == "ipopt":
+                steps = its
+            elif backend == "sqp":
+                qp = [h[H["qp_iterations"]] for r in runs for h in self.s.history.get(r.run_id, [])]
+                steps = sum(qp) if qp and not any(math.isnan(v) for v in qp) else math.nan
+            else:
+                steps = math.nan
+            per_step = (lambda v: v / steps * 1e3) if steps and not math.isnan(steps) else (lambda v: math.nan)
+            rows.append([s, len(runs), fmt(its, ".0f"), fmt(steps, ".0f"),
+                         fmt(steps / its if its else math.nan, ".3g"), fmt(cpu / its * 1e3 if its else math.nan, ".3g"),
+                         fmt(per_step(cpu), ".3g"), fmt(per_step(la), ".3g")])
+            export.append([s, len(runs), int(its), "" if math.isnan(steps) else int(steps),
+                           *(f"{v:.10g}" for v in (cpu, la))])
+        if not any(r[3] != "—" for r in rows):
+            return
+        self.add("### Iterations and Newton steps: the SQP against the interior point\n")
+        self.add(table(["backend", "runs", "iterations, summed", "Newton steps, summed", "steps per iteration",
+                        "CPU per iteration [ms]", "CPU per Newton step [ms]", "linear algebra per Newton step [ms]"],
+                       rows))
+        self.add("The same finished runs as above. A **Newton step** is one solve of a KKT system, the unit both "
+                 "methods are made of: Ipopt takes one per iteration (its inertia corrections factor that system "
+                 "again), the SQP one per interior-point iteration of its QPs (a QP solved on its predicted active "
+                 "set counts its factorizations), summed from `history.csv`'s `qp_iterations`, which count every QP "
+                 "of the solve (steering, feasibility and restoration QPs included). One step's linear algebra is the "
+                 "factorization and solves of its KKT system (\"Solver settings\" names each backend's: the SQP's "
+                 "Riccati recursion over the stages or its sparse LDL, Ipopt's MUMPS on the whole matrix); linear "
+                 "algebra per step is `t_linalg_s` (wall clock, see above) over the steps. SLSQP has none (—): "
+                 "NLopt reports no iterations of its least-squares subproblems. `newton_steps.csv` has the sums.\n")
+        with open(os.path.join(self.folder, "newton_steps.csv"), "w", newline="") as f:
+            w = csv.writer(f, lineterminator="\n")
+            w.writerow(["backend", "runs", "iterations", "newton_steps", "cpu_s", "t_linalg_s"])
+            w.writerows(export)
 
     def convergence(self):
         """One figure per transcribed problem (scenario and variant, goal, integrator): every backend and setting

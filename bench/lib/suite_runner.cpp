@@ -545,6 +545,7 @@ const std::vector<std::string>& earlier_suite_files() {
                                              "problem_summary.csv",
                                              "across_goals.csv",
                                              "time_split.csv",
+                                             "newton_steps.csv",
                                              "performance_profile.csv",
                                              "performance_profile_wall.csv",
                                              "performance_profile_iterations.csv",

@@ -28,7 +28,7 @@ NUMERIC = {"delta_s", "T_t_s", "rk4_substeps", "rtol", "atol", "constraints_at_i
 
 # history.csv's columns as Suite.history keeps them (index = position in each row's tuple).
 HISTORY = ("nlp", "iter", "objective", "primal_inf", "dual_inf", "step_length", "step_norm", "wall_s", "cpu_s",
-           "kkt_primal_inf", "kkt_dual_inf")
+           "kkt_primal_inf", "kkt_dual_inf", "qp_iterations")
 H = {k: i for i, k in enumerate(HISTORY)}
 
 
@@ -109,7 +109,8 @@ class Suite:
             with open(hp, newline="") as f:
                 for r in csv.DictReader(f):
                     # (nlp, iter, objective, primal_inf, dual_inf, step_length, step_norm, wall_s, cpu_s,
-                    #  kkt_primal_inf, kkt_dual_inf): HISTORY's order; NaN for a column an older file lacks.
+                    #  kkt_primal_inf, kkt_dual_inf, qp_iterations): HISTORY's order; NaN for a column an older
+                    #  file lacks.
                     self.history[r["run_id"]].append(
                         (r["nlp"], int(num(r["iter"])) if r["iter"] else 0) +
                         tuple(num(r.get(k)) for k in HISTORY[2:]))

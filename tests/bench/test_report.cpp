@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <sstream>
 #include <string>
@@ -196,6 +197,45 @@ TEST(Report, RendersFromTheFixtureFolder) {
   const std::string text = tb::suite::summary_table(tb::read_csv((dir / "runs.csv").string()));
   EXPECT_EQ(text.find("nan"), std::string::npos) << text;
   EXPECT_NE(text.find("  slsqp            2        0/2          —"), std::string::npos) << text;
+
+  // Newton steps, counted here from the fixture's files: Ipopt's are its iterations, the SQP's the qp_iterations
+  // of its finished runs' history rows; SLSQP reports none.
+  const tb::CsvTable runs = tb::read_csv((dir / "runs.csv").string());
+  const tb::CsvTable hist = tb::read_csv((dir / "history.csv").string());
+  std::map<std::string, double> iterations, steps, runs_of;
+  for (const auto& r : runs.rows) {
+    const std::string st = r[runs.column("status")];
+    const std::string b = r[runs.column("backend")];
+    // a quasi-Newton run of ipopt or sqp is another row of the report (ipopt-qn, sqp-qn); SLSQP is always one
+    if (r[runs.column("nlp")] != "all" || (r[runs.column("hessian")] != "exact" && b != "slsqp") ||
+        st == "timeout" || st == "crash" || st == "error" || !(tb::read_number(r[runs.column("wall_s")]) > 0))
+      continue;
+    iterations[b] += tb::read_number(r[runs.column("iterations")]);
+    runs_of[b] += 1;
+    if (b == "ipopt") steps[b] += tb::read_number(r[runs.column("iterations")]);
+    if (b == "sqp")
+      for (const auto& h : hist.rows)
+        if (h[hist.column("run_id")] == r[runs.column("run_id")]) steps[b] += tb::read_number(h[hist.column("qp_iterations")]);
+  }
+  ASSERT_GT(steps["sqp"], iterations["sqp"]) << "the fixture's SQP takes several QP iterations a step";
+  const tb::CsvTable ns = tb::read_csv((dir / "newton_steps.csv").string());
+  ASSERT_EQ(ns.header, (std::vector<std::string>{"backend", "runs", "iterations", "newton_steps", "cpu_s", "t_linalg_s"}));
+  ASSERT_EQ(ns.rows.size(), 3u);
+  for (const auto& r : ns.rows) {
+    const std::string b = r[0];
+    SCOPED_TRACE(b);
+    EXPECT_EQ(tb::read_number(r[1]), runs_of[b]);
+    EXPECT_EQ(tb::read_number(r[2]), iterations[b]);
+    if (b == "slsqp") EXPECT_EQ(r[3], "");
+    else EXPECT_EQ(tb::read_number(r[3]), steps[b]);
+  }
+  char row[160];
+  std::snprintf(row, sizeof row, "| sqp | %.0f | %.0f | %.0f | %.3g |", runs_of["sqp"], iterations["sqp"], steps["sqp"],
+                steps["sqp"] / iterations["sqp"]);
+  EXPECT_NE(md.find(row), std::string::npos) << row;
+  std::snprintf(row, sizeof row, "| ipopt | %.0f | %.0f | %.0f | 1 |", runs_of["ipopt"], iterations["ipopt"],
+                iterations["ipopt"]);
+  EXPECT_NE(md.find(row), std::string::npos) << row;
   fs::remove_all(dir);
 }
 
