@@ -33,6 +33,13 @@ class IterationLog {
   const KktError& error() const { return err_; }
   int iter() const { return iter_; }
   void next() { ++iter_; }
+  /// At the end of a solve: the QP iterations since the last record (an iteration that ended the solve before
+  /// it reached a new iterate: a failed QP, line search or restoration, a limit, an evaluation error) added
+  /// to the last record, so that the history's rows sum to every QP iteration of the solve.
+  void settle_qp(SolveSummary& s, long qp_total) {
+    if (!s.history.empty()) s.history.back().qp_iterations += static_cast<int>(qp_total - qp_recorded_);
+    qp_recorded_ = qp_total;
+  }
   /// Removes the last record, so that its point is recorded again as the next iterate.
   void take_back(SolveSummary& s) {
     s.history.pop_back();

@@ -100,6 +100,7 @@ bool SqpRun::compute_step(SolveSummary& s, double theta, QpResult& res, double& 
 
 void SqpRun::fill(SolveSummary& s) {
   const SqpIterate& it = it_;
+  log_.settle_qp(s, step_.stats().qp_iterations);
   s.iterations = log_.iter();
   if (it.w.size() != it.n || it.g.size() != it.n || it.lambda.size() != it.m || it.jv.size() == 0 ||
       it.sc.size() != it.m)

@@ -76,8 +76,8 @@ QpResult StepComputation::solve_qp(const SqpIterate& it, double nu_qp, double nu
   qp_.y0 = sig * it.lambda;
   qp_.z_l0 = sig * it.zl;
   qp_.z_u0 = sig * it.zu;
+  if (o_->on_qp) o_->on_qp(qp_, delta_last_, false);  // before the clock: an observer's time is not the QP's
   const Stopwatch tq;
-  if (o_->on_qp) o_->on_qp(qp_, delta_last_, false);
   QpResult r = qp_solver_.solve(qp_, &delta_last_, deadline_);
   stats_.qp_iterations += r.iterations;
   stats_.qp_predicted += r.predicted;

@@ -293,7 +293,7 @@ const std::vector<ColumnDoc>& history_column_docs() {
       {"step_norm", "mixed", "||w_k - w_{k-1}||_inf, the step taken in the NLP's variables (every backend; 0 at the start point; for Ipopt empty in its restoration phase, whose iterates are not the NLP's)"},
       {"barrier_mu", "", "the barrier parameter mu (Ipopt; empty for the others)"},
       {"penalty", "", "the merit function's penalty parameter (SQP; empty for the others)"},
-      {"qp_iterations", "count", "inner QP (interior-point) iterations since the previous iterate: the step's QP and, where the SQP steered, retried or restored, its other QPs, so that a run's rows sum to all of them (SQP; 0 for the others)"},
+      {"qp_iterations", "count", "inner QP (interior-point) iterations since the previous iterate: the step's QP and, where the SQP steered, retried or restored, its other QPs; the last row also holds those of an iteration that ended the solve without a new iterate, so that a run's rows sum to all of them (SQP; 0 for the others)"},
       {"wall_s", "s", "wall time since the NLP's solve began, when the iterate was recorded (steady clock)"},
       {"cpu_s", "s", "the process's CPU time since the NLP's solve began, when the iterate was recorded"},
       {"kkt_primal_inf", "mixed", "the verified largest violation of bounds and constraints at the iterate (measure_kkt, as runs.csv's primal_inf), each row in its own unit; empty where the backend gives no iterate (Ipopt's restoration phase)"},

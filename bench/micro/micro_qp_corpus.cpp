@@ -1,11 +1,12 @@
-// throwbench-micro: the QPs of the SQP's cold solves of paper-a2 ((26), RK4, tol 1e-6) at the 16 goals of the
-// goals matrix (12.0-13.5 m), from the transcription's start point, recorded once (SqpOptions::on_qp) and solved
-// again, each from the data, the start multipliers and the delta_last its solve had, by the interior-point QP with
-// one variant of its options.
+// throwbench-micro: the QPs of the SQP's cold solves of paper-a2 ((26), RK4, tol 1e-6) at the goals of the goals
+// matrix (bench/matrices/goals.toml: 16 goals, 12.0-13.5 m), each set up as the suite sets up a run's first solve
+// (prepare_first_solve: the transcription's start point), recorded once (SqpOptions::on_qp) and solved again, each
+// from the data, the start multipliers and the delta_last its solve had, by the interior-point QP with one variant
+// of the SQP's default QP options (SqpOptions: qp, ordering, qp_linear_solver).
 // The SQP's path moves with any change of its QP (docs/decisions.md, "One goal is one draw"); on these fixed
 // QPs a variant's interior-point iterations are its own, not a path's. Argument: the variant (kVariants).
 // Counters: qps, ip_iterations (summed), not_optimal (QPs the variant does not solve), recorded_iterations
-// (the SQP's own over the same QPs, so that variant 0 checks the replay).
+// (the SQP's own over the same QPs: variant 0, the defaults, must take as many, else the benchmark reports an error).
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -16,9 +17,9 @@
 
 #include "backends/sqp/sqp_qp.hpp"
 #include "backends/sqp/sqp_solver.hpp"
-#include "integrators/rk4.hpp"
+#include "bench/lib/pipeline.hpp"
+#include "bench/lib/suite_matrix.hpp"
 #include "problem/ocp/scenario.hpp"
-#include "problem/ocp/transcription.hpp"
 
 namespace {
 using namespace tb;
@@ -32,23 +33,27 @@ struct RecordedQp {
 };
 
 struct Corpus {
-  std::vector<std::unique_ptr<Rk4Integrator>> integrators;
-  std::vector<std::unique_ptr<MultipleShootingNlp>> nlps;  // the patterns and stage layouts the QPs point to
-  std::vector<std::vector<RecordedQp>> qps;                // per NLP
+  std::vector<FirstSolve> solves;              // per goal: the NLP (patterns, stage layout) the QPs point to
+  std::vector<std::vector<RecordedQp>> qps;    // per goal
   long sqp_iterations = 0;  // the SQP's interior-point iterations over the same QPs ("qp iterations N")
 };
 
 const Corpus& corpus() {
   static const Corpus c = [] {
     Corpus c;
-    for (int k = 0; k <= 15; ++k) {
-      Scenario s = load_scenario("paper-a2");
-      s.goal = 12.0 + 0.1 * k;
-      c.integrators.push_back(std::make_unique<Rk4Integrator>());
-      c.nlps.push_back(std::make_unique<MultipleShootingNlp>(make_ocp_26(s), *c.integrators.back()));
-      MultipleShootingNlp& nlp = *c.nlps.back();
+    const Scenario s = load_scenario("paper-a2");
+    for (double goal : suite::load_matrix("goals").goals) {
+      RunConfig rc;
+      rc.backend = "sqp";
+      rc.integrator = "rk4";
+      rc.integrator_options = s.integrator_options;
+      rc.solver.tol = 1e-6;
+      rc.solver.time_limit_s = 120;
+      rc.goal = goal;
+      FirstSolve& f = c.solves.emplace_back(prepare_first_solve(s, rc));
+      const MultipleShootingNlp& nlp = *f.nlp;
       std::vector<RecordedQp>& out = c.qps.emplace_back();
-      SqpOptions o;
+      SqpOptions o;  // the defaults, as create_solver("sqp") makes them, and the observer
       o.on_qp = [&](const sqp::QpData& qp, double delta_last, bool alternate_start) {
         RecordedQp r;
         r.qp = qp;
@@ -58,16 +63,17 @@ const Corpus& corpus() {
         r.alternate_start = alternate_start;
         out.push_back(std::move(r));
       };
-      SolverOptions so;
-      so.tol = 1e-6;
-      so.time_limit_s = 120;
-      const SolveSummary sum = make_sqp_solver(o)->solve(nlp, so);
+      const SolveSummary sum = make_sqp_solver(o)->solve(*f.nlp, f.options);
       if (sum.status != Termination::kSuccess)
-        throw std::runtime_error("micro_qp_corpus: the SQP did not solve paper-a2 at goal " + std::to_string(s.goal));
+        throw std::runtime_error("micro_qp_corpus: the SQP did not solve paper-a2 at goal " + std::to_string(goal));
       const std::size_t at = sum.message.find("qp iterations ");
       if (at == std::string::npos) throw std::runtime_error("micro_qp_corpus: no QP iteration count in the summary");
       c.sqp_iterations += std::stol(sum.message.substr(at + 14));
+      // QpData's pointers are valid during the call only: the patterns are the NLP's (exact Hessian), the values
+      // the copies
       for (RecordedQp& r : out) {
+        r.qp.h_pattern = &nlp.hessian_sparsity();
+        r.qp.a_pattern = &nlp.jacobian_sparsity();
         r.qp.h_values = r.h.data();
         r.qp.a_values = r.a.data();
       }
@@ -103,18 +109,19 @@ constexpr int kVariantCount = sizeof kVariants / sizeof kVariants[0];
 void BM_SqpQpCorpus_paper_a2(benchmark::State& st) {
   const Corpus& c = corpus();
   const Variant& v = kVariants[st.range(0)];
-  sqp::QpOptions options;  // the SQP's defaults (SqpOptions::qp)
+  const SqpOptions defaults;
+  sqp::QpOptions options = defaults.qp;
   v.apply(options);
   long qps = 0, iterations = 0, not_optimal = 0;
   for (auto _ : st) {
     qps = iterations = not_optimal = 0;
-    for (std::size_t k = 0; k < c.nlps.size(); ++k) {
-      const MultipleShootingNlp& nlp = *c.nlps[k];
+    for (std::size_t k = 0; k < c.solves.size(); ++k) {
+      const MultipleShootingNlp& nlp = *c.solves[k].nlp;
       if (c.qps[k].empty()) continue;
       const sqp::QpData& q0 = c.qps[k].front().qp;
       sqp::InteriorPointQp solver;
       solver.analyze(q0.n, q0.m, nlp.hessian_sparsity(), nlp.jacobian_sparsity(), q0.var_fixed, q0.row_free,
-                     sqp::KktOrdering::kDualFirst, options, sqp::QpLinearSolver::kRiccati, nlp.stage_layout());
+                     defaults.ordering, options, defaults.qp_linear_solver, nlp.stage_layout());
       for (const RecordedQp& r : c.qps[k]) {
         double delta_last = r.delta_last;
         sqp::QpData qp = r.qp;
@@ -127,6 +134,8 @@ void BM_SqpQpCorpus_paper_a2(benchmark::State& st) {
       }
     }
   }
+  if (st.range(0) == 0 && iterations != c.sqp_iterations)
+    st.SkipWithError("the defaults' replay does not take the SQP's own interior-point iterations");
   st.counters["qps"] = static_cast<double>(qps);
   st.counters["ip_iterations"] = static_cast<double>(iterations);
   st.counters["not_optimal"] = static_cast<double>(not_optimal);

@@ -81,8 +81,8 @@ void time_solves(benchmark::State& st, const Scenario& s, const RunConfig& c) {
   const double wall = sum.wall_s > 0 ? sum.wall_s : 1;
   st.counters["iterations"] = sum.iterations;
   st.counters["qp_iterations"] = static_cast<double>(qp_iterations);
-  // The SQP's own total over every QP it solved, from its summary's "qp iterations N": the history's sum, but
-  // for a final QP whose step was never taken.
+  // The SQP's own total over every QP it solved, from its summary's "qp iterations N": the history's sum,
+  // counted apart (a check of it).
   const std::size_t at = sum.message.find("qp iterations ");
   if (at != std::string::npos) st.counters["qp_iterations_all"] = std::atof(sum.message.c_str() + at + 14);
   st.counters["solve_cpu_s"] = sum.cpu_s;

@@ -125,6 +125,8 @@ TEST(SqpInfeasibility, SquarePlusOneIsInfeasibleAtItsStationaryPoint) {
   EXPECT_NEAR(s.primal_inf, 1.0, 2.5e-3);
   EXPECT_NE(s.message.find("restoration"), std::string::npos) << s.message;
   EXPECT_LT(s.iterations, 30);
+  // the QPs of the iteration that ended the solve (no new iterate) are in the last record
+  EXPECT_EQ(history_qp_iterations(s), message_count(s, "qp iterations")) << s.message;
   std::printf("%s: %s\n  %s\n", p->label.c_str(), s.BriefReport().c_str(), s.message.c_str());
 }
 
@@ -138,6 +140,8 @@ TEST(SqpInfeasibility, DisjointCirclesAreInfeasibleBetweenThem) {
   EXPECT_NEAR(s.primal_inf, 1.25, 1e-3) << "each circle's row is violated by 1.25 at (1.5, 0)";
   EXPECT_NE(s.message.find("restoration"), std::string::npos) << s.message;
   EXPECT_LT(s.iterations, 30);
+  // the QPs of the iteration that ended the solve (no new iterate) are in the last record
+  EXPECT_EQ(history_qp_iterations(s), message_count(s, "qp iterations")) << s.message;
   std::printf("%s: %s\n  %s\n", p->label.c_str(), s.BriefReport().c_str(), s.message.c_str());
 }
 
@@ -178,12 +182,15 @@ TEST(SqpInfeasibility, EveryQpIsObservedAndSolvesAgainAsItDid) {
   ASSERT_EQ(s.status, Termination::kSuccess) << s.message;
   ASSERT_GE(message_count(s, "steering"), 1) << s.message;
   EXPECT_EQ(static_cast<long>(seen.size()), message_count(s, "qps") + message_count(s, "qp retries")) << s.message;
+  // QpData's pointers are valid during the call only: the patterns are the NLP's (exact Hessian), the values the copies
   sqp::InteriorPointQp qp_solver;
   const sqp::QpData& q0 = seen.front().qp;
-  qp_solver.analyze(q0.n, q0.m, *q0.h_pattern, *q0.a_pattern, q0.var_fixed, q0.row_free, o.ordering, o.qp,
-                    o.qp_linear_solver, p->stage_layout());
+  qp_solver.analyze(q0.n, q0.m, p->hessian_sparsity(), p->jacobian_sparsity(), q0.var_fixed, q0.row_free, o.ordering,
+                    o.qp, o.qp_linear_solver, p->stage_layout());
   long iterations = 0;
   for (Recorded& r : seen) {
+    r.qp.h_pattern = &p->hessian_sparsity();
+    r.qp.a_pattern = &p->jacobian_sparsity();
     r.qp.h_values = r.h.data();
     r.qp.a_values = r.a.data();
     double delta_last = r.delta_last;
