@@ -501,8 +501,10 @@ class Report:
     def newton_steps(self, per_backend):
         """The SQP against the interior point in the unit both share: the Newton (KKT) systems solved. Ipopt solves
         one per iteration; the SQP one per interior-point iteration of its QPs (history.csv's qp_iterations, which
-        sum to all of them). The other backends report none. per_backend: time_split's sums (la = [1], cpu = [4])."""
+        sum to all of them where meta.json says history_qp_iterations; in an older folder a lower bound). The other backends report none. per_backend: time_split's sums (la = [1], cpu = [4])."""
         rows, export = [], []
+        # before this key, history.csv's qp_iterations held the taken step's QP alone: a lower bound of the steps
+        every_qp = self.s.meta.get("history_qp_iterations") == "since_previous_row"
         for s, (_, la, _, _, cpu, _) in per_backend.items():
             runs = self.finished_runs(s)
             its = sum(stats.finite([r.iterations for r in runs]))
@@ -514,11 +516,15 @@ class Report:
                 steps = sum(qp) if qp and not any(math.isnan(v) for v in qp) else math.nan
             else:
                 steps = math.nan
-            per_step = (lambda v: v / steps * 1e3) if steps and not math.isnan(steps) else (lambda v: math.nan)
-            rows.append([s, len(runs), fmt(its, ".0f"), fmt(steps, ".0f"),
-                         fmt(steps / its if its else math.nan, ".3g"), fmt(cpu / its * 1e3 if its else math.nan, ".3g"),
+            lower_bound = backend == "sqp" and not every_qp and not math.isnan(steps)
+            per_step = ((lambda v: v / steps * 1e3) if steps and not math.isnan(steps) and not lower_bound
+                        else (lambda v: math.nan))
+            at_least = "≥ " if lower_bound else ""
+            rows.append([s, len(runs), fmt(its, ".0f"), at_least + fmt(steps, ".0f"),
+                         at_least + fmt(steps / its if its else math.nan, ".3g"),
+                         fmt(cpu / its * 1e3 if its else math.nan, ".3g"),
                          fmt(per_step(cpu), ".3g"), fmt(per_step(la), ".3g")])
-            export.append([s, len(runs), int(its), "" if math.isnan(steps) else int(steps),
+            export.append([s, len(runs), int(its), "" if math.isnan(steps) or lower_bound else int(steps),
                            *(f"{v:.10g}" for v in (cpu, la))])
         if not any(r[3] != "—" for r in rows):
             return
@@ -535,6 +541,10 @@ class Report:
                  "Riccati recursion over the stages or its sparse LDL, Ipopt's MUMPS on the whole matrix); linear "
                  "algebra per step is `t_linalg_s` (wall clock, see above) over the steps. SLSQP has none (—): "
                  "NLopt reports no iterations of its least-squares subproblems. `newton_steps.csv` has the sums.\n")
+        if any(r[3].startswith("≥") for r in rows):
+            self.add("**This folder was written before `history.csv` counted every QP** (its `meta.json` has no "
+                     "`history_qp_iterations`): its SQP rows hold only the QPs whose steps were taken, so the SQP's "
+                     "Newton steps are a lower bound (≥; per step: —, and empty in `newton_steps.csv`).\n")
         with open(os.path.join(self.folder, "newton_steps.csv"), "w", newline="") as f:
             w = csv.writer(f, lineterminator="\n")
             w.writerow(["backend", "runs", "iterations", "newton_steps", "cpu_s", "t_linalg_s"])

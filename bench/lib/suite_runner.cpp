@@ -436,6 +436,9 @@ void write_meta(const std::string& meta_path, const Matrix& effective, const Sui
     }
   }
   meta["scenario_goals"] = own_goals;
+  // What history.csv's qp_iterations count (the report reads a folder without the key as the older rule: the
+  // taken steps' QPs only, so its SQP Newton steps are a lower bound)
+  meta["history_qp_iterations"] = "since_previous_row";
   // The rule behind nlp_solved (README "Verdicts"), with the limits no tolerance loosens.
   meta["verified_rule"] = {{"factor", kVerifyFactor},
                            {"tol_range", {kTolMin, kTolMax}},

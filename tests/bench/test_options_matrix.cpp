@@ -123,6 +123,7 @@ TEST(MatrixOptions, RecordedInRunsCsvAndMetaAndHeldByResume) {
   EXPECT_EQ(meta["run_settings"]["backend_options"]["ipopt"], "");
   // each scenario's own goal, read from its file (paper-a2.toml: goal = 13.0), for the report
   EXPECT_EQ(meta["scenario_goals"], Json({{"paper-a2", 13.0}})) << meta.dump();
+  EXPECT_EQ(meta["history_qp_iterations"], "since_previous_row") << "what history.csv's qp_iterations count";
   // a scenario given by its path is keyed by its stem, as runs.csv's base_scenario names it
   const fs::path by_path = fresh_dir("by_path");
   const std::string file = std::string(THROWBENCH_SOURCE_DIR) + "/problem/scenarios/paper-a0.toml";

@@ -239,9 +239,10 @@ TEST(Report, RendersFromTheFixtureFolder) {
   fs::remove_all(dir);
 }
 
-// What the report says about execution, the time-limit charge and lines cut short, on a copy of the fixture
-// where one plan was executed and failed, one succeeded, and Ipopt's paper-a2 run has no verified measure for
-// its last two iterates.
+// What the report says about execution, the time-limit charge, lines cut short and an older folder's QP counts, on
+// a copy of the fixture where one plan was executed and failed, one succeeded, Ipopt's paper-a2 run has no verified
+// measure for its last two iterates, and meta.json has no history_qp_iterations (a folder of before history.csv
+// counted every QP).
 TEST(Report, SaysWhyNotExecutableHowMuchTheChargeWeighsAndWhereALineEnds) {
   const fs::path dir = fs::temp_directory_path() / ("tb_test_report_says_" + std::to_string(::getpid()));
   const std::string md = render_patched_fixture(dir,
@@ -257,9 +258,28 @@ TEST(Report, SaysWhyNotExecutableHowMuchTheChargeWeighsAndWhereALineEnds) {
           "    for r in mine[-2:]:\n"
           "        r['kkt_primal_inf'] = r['kkt_dual_inf'] = ''\n"
           "edit(f'{d}/runs.csv', runs)\n"
-          "edit(f'{d}/history.csv', history)\n");
+          "edit(f'{d}/history.csv', history)\n"
+          "import json\n"
+          "meta = json.load(open(f'{d}/meta.json'))\n"
+          "del meta['history_qp_iterations']\n"
+          "json.dump(meta, open(f'{d}/meta.json', 'w'))\n");
   ASSERT_FALSE(md.empty());
   EXPECT_NE(md.find("| execution: wheel unloaded (min 0 N) |"), std::string::npos);
+  // the SQP's Newton steps of an older folder: a lower bound, said so, and not exported as a count
+  const std::size_t sqp_row = md.find("\n| sqp | ", md.find("### Iterations and Newton steps"));
+  ASSERT_NE(sqp_row, std::string::npos) << md;
+  const std::string row = md.substr(sqp_row + 1, md.find('\n', sqp_row + 1) - sqp_row - 1);
+  EXPECT_NE(row.find(" | ≥ "), std::string::npos) << row;
+  EXPECT_NE(md.find("**This folder was written before `history.csv` counted every QP**"), std::string::npos);
+  const tb::CsvTable ns = tb::read_csv((dir / "newton_steps.csv").string());
+  for (const auto& r : ns.rows) {
+    if (r[0] == "sqp") {
+      EXPECT_EQ(r[3], "") << "a lower bound is no count";
+    }
+    if (r[0] == "ipopt") {
+      EXPECT_NE(r[3], "") << "Ipopt's steps are its iterations, whatever the folder's age";
+    }
+  }
   // The fixture's runs.csv has no plan_consistent values: not measured, not failed.
   EXPECT_NE(md.find("12/17 runs nlp_solved, plan_consistent not measured on 17 (nor success); 1/2 of the plans "
                     "executed are executable."),
