@@ -202,7 +202,7 @@ TEST(Report, RendersFromTheFixtureFolder) {
   // of its finished runs' history rows; SLSQP reports none.
   const tb::CsvTable runs = tb::read_csv((dir / "runs.csv").string());
   const tb::CsvTable hist = tb::read_csv((dir / "history.csv").string());
-  std::map<std::string, double> iterations, steps, runs_of;
+  std::map<std::string, double> iterations, steps, runs_of, cpu, linalg;
   for (const auto& r : runs.rows) {
     const std::string st = r[runs.column("status")];
     const std::string b = r[runs.column("backend")];
@@ -212,6 +212,8 @@ TEST(Report, RendersFromTheFixtureFolder) {
       continue;
     iterations[b] += tb::read_number(r[runs.column("iterations")]);
     runs_of[b] += 1;
+    cpu[b] += tb::read_number(r[runs.column("cpu_s")]);
+    linalg[b] += tb::read_number(r[runs.column("t_linalg_s")]);
     if (b == "ipopt") steps[b] += tb::read_number(r[runs.column("iterations")]);
     if (b == "sqp")
       for (const auto& h : hist.rows)
@@ -228,10 +230,14 @@ TEST(Report, RendersFromTheFixtureFolder) {
     EXPECT_EQ(tb::read_number(r[2]), iterations[b]);
     if (b == "slsqp") EXPECT_EQ(r[3], "");
     else EXPECT_EQ(tb::read_number(r[3]), steps[b]);
+    EXPECT_NEAR(tb::read_number(r[4]), cpu[b], 1e-9 * cpu[b]);
+    EXPECT_NEAR(tb::read_number(r[5]), linalg[b], 1e-9 * linalg[b]);
   }
-  char row[160];
-  std::snprintf(row, sizeof row, "| sqp | %.0f | %.0f | %.0f | %.3g |", runs_of["sqp"], iterations["sqp"], steps["sqp"],
-                steps["sqp"] / iterations["sqp"]);
+  // the whole row: CPU per iteration, CPU and linear algebra per Newton step in ms
+  char row[240];
+  std::snprintf(row, sizeof row, "| sqp | %.0f | %.0f | %.0f | %.3g | %.3g | %.3g | %.3g |", runs_of["sqp"],
+                iterations["sqp"], steps["sqp"], steps["sqp"] / iterations["sqp"], cpu["sqp"] / iterations["sqp"] * 1e3,
+                cpu["sqp"] / steps["sqp"] * 1e3, linalg["sqp"] / steps["sqp"] * 1e3);
   EXPECT_NE(md.find(row), std::string::npos) << row;
   std::snprintf(row, sizeof row, "| ipopt | %.0f | %.0f | %.0f | 1 |", runs_of["ipopt"], iterations["ipopt"],
                 iterations["ipopt"]);
