@@ -501,7 +501,8 @@ class Report:
     def newton_steps(self, per_backend):
         """The SQP against the interior point in the unit both share: the Newton (KKT) systems solved. Ipopt solves
         one per iteration; the SQP one per interior-point iteration of its QPs (history.csv's qp_iterations, which
-        sum to all of them where meta.json says history_qp_iterations; in an older folder a lower bound). The other backends report none. per_backend: time_split's sums (la = [1], cpu = [4])."""
+        sum to all of them where meta.json says history_qp_iterations; in an older folder a lower bound). The
+        other backends report none. per_backend: time_split's sums (la = [1], cpu = [4])."""
         rows, export = [], []
         # before this key, history.csv's qp_iterations held the taken step's QP alone: a lower bound of the steps
         every_qp = self.s.meta.get("history_qp_iterations") == "since_previous_row"

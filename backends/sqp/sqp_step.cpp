@@ -76,10 +76,16 @@ QpResult StepComputation::solve_qp(const SqpIterate& it, double nu_qp, double nu
   qp_.y0 = sig * it.lambda;
   qp_.z_l0 = sig * it.zl;
   qp_.z_u0 = sig * it.zu;
-  if (o_->on_qp) o_->on_qp(qp_, delta_last_, false);  // before the clock: an observer's time is not the QP's
-  const Stopwatch tq;
-  QpResult r = qp_solver_.solve(qp_, &delta_last_, deadline_);
-  stats_.qp_iterations += r.iterations;
+  // every solve of this QP: shown to the observer (outside the QP's clock), timed and counted
+  auto solve = [&](bool alternate_start) {
+    if (o_->on_qp) o_->on_qp(qp_, delta_last_, alternate_start);
+    const Stopwatch tq;
+    QpResult q = qp_solver_.solve(qp_, &delta_last_, deadline_, alternate_start);
+    stats_.t_qp += tq.wall_s();
+    stats_.qp_iterations += q.iterations;
+    return q;
+  };
+  QpResult r = solve(false);
   stats_.qp_predicted += r.predicted;
   ++stats_.qp_solves;
   // Fallbacks for a QP the interior-point method does not solve: the other starting point, then a
@@ -87,12 +93,9 @@ QpResult StepComputation::solve_qp(const SqpIterate& it, double nu_qp, double nu
   for (int k = 0; k < 3 && (r.status == QpStatus::kIterationLimit || r.status == QpStatus::kFailed); ++k) {
     ++stats_.qp_retries;
     qp_.delta_floor = k == 0 ? 0.0 : std::max(1.0, 100 * std::max(delta_last_, r.delta)) * (k == 2 ? 100.0 : 1.0);
-    if (o_->on_qp) o_->on_qp(qp_, delta_last_, k == 0);
-    r = qp_solver_.solve(qp_, &delta_last_, deadline_, k == 0);
-    stats_.qp_iterations += r.iterations;
+    r = solve(k == 0);
   }
   qp_.delta_floor = 0;
-  stats_.t_qp += tq.wall_s();
   r.y /= sig;
   r.z_l /= sig;
   r.z_u /= sig;

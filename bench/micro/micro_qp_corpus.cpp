@@ -107,7 +107,14 @@ const Variant kVariants[] = {
 constexpr int kVariantCount = sizeof kVariants / sizeof kVariants[0];
 
 void BM_SqpQpCorpus_paper_a2(benchmark::State& st) {
-  const Corpus& c = corpus();
+  const Corpus* corpus_or_null = nullptr;
+  try {
+    corpus_or_null = &corpus();
+  } catch (const std::exception& e) {  // the recording failed: said in the benchmark's row, the others still run
+    st.SkipWithError(e.what());
+    return;
+  }
+  const Corpus& c = *corpus_or_null;
   const Variant& v = kVariants[st.range(0)];
   const SqpOptions defaults;
   sqp::QpOptions options = defaults.qp;

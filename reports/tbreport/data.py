@@ -108,9 +108,7 @@ class Suite:
         if os.path.exists(hp):
             with open(hp, newline="") as f:
                 for r in csv.DictReader(f):
-                    # (nlp, iter, objective, primal_inf, dual_inf, step_length, step_norm, wall_s, cpu_s,
-                    #  kkt_primal_inf, kkt_dual_inf, qp_iterations): HISTORY's order; NaN for a column an older
-                    #  file lacks.
+                    # a tuple in HISTORY's order; NaN for a column an older file lacks
                     self.history[r["run_id"]].append(
                         (r["nlp"], int(num(r["iter"])) if r["iter"] else 0) +
                         tuple(num(r.get(k)) for k in HISTORY[2:]))
