@@ -80,8 +80,8 @@ def main(argv):
           f"{ctx.get('num_cpus', '?')} CPUs; medians over the repetitions; CPU = process CPU time of the solve")
     print()
     print("| benchmark | reps | CPU ms | solve_cpu_s ms | NLP it | QP it (history) | QP it (all) | CPU ms / it | eval | "
-          "linalg | rest | cpu/wall | label |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          "linalg | rest | cpu/wall | faults | label |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     scaling = {}
     for name, entries in sorted(repetitions(doc).items(), key=lambda kv: order(kv[0])):
         good = [e for e in entries if not e.get("error_occurred") and e.get("verified", 1) == 1]
@@ -89,7 +89,7 @@ def main(argv):
         reps = f"{len(good)}" + (f" (+{bad} failed)" if bad else "")
         if not good:
             msg = next((e.get("error_message", "") for e in entries if e.get("error_occurred")), "not verified")
-            print(f"| {name} | {reps} | | | | | | | | | | | {msg} |")
+            print(f"| {name} | {reps} | | | | | | | | | | | | {msg} |")
             continue
         cpu = statistics.median([cpu_ms(e) for e in good])
         per_it = statistics.median([cpu_ms(e) / e["iterations"] for e in good if e.get("iterations", 0) > 0] or [math.nan])
@@ -98,7 +98,7 @@ def main(argv):
               f"{median(good, 'iterations'):g} | {median(good, 'qp_iterations'):g} | {fmt(median(good, 'qp_iterations_all'))} | "
               f"{per_it:.3f} | "
               f"{median(good, 'eval_frac'):.2f} | {median(good, 'linalg_frac'):.2f} | {median(good, 'rest_frac'):.2f} | "
-              f"{fmt(median(good, 'cpu_wall'), '.2f')} | "
+              f"{fmt(median(good, 'cpu_wall'), '.2f')} | {fmt(median(good, 'minor_faults'), '.0f')} | "
               f"{'; '.join(labels)} |")
         m = re.match(r"BM_SolveScaling_paper_a2/([^/]+)/N:(\d+)$", name)
         if m and math.isfinite(per_it):

@@ -15,9 +15,12 @@
 // 0 for the others), qp_iterations_all (the SQP's: every QP it solved, from its summary's message), solve_cpu_s
 // (the summary's cpu_s), eval_frac / linalg_frac / rest_frac (t_eval_s, t_linalg_s and the rest as
 // fractions of the solve's wall_s: both clocks are the steady clock's), cpu_wall (cpu_s / wall_s: the split
-// holds where it is near 1, the CPU not shared), cpu_per_iter_s, N, objective and
-// verified (1 when nlp_solved's rule holds at the returned point).
+// holds where it is near 1, the CPU not shared), cpu_per_iter_s, N, objective,
+// verified (1 when nlp_solved's rule holds at the returned point) and minor_faults (the process's minor page
+// faults during the solve: first touches of memory, which cost about 8 µs each on the development machine and
+// make a fresh process's solve slower than a later one; docs/decisions.md, "A page fault costs 8 µs here").
 #include <benchmark/benchmark.h>
+#include <sys/resource.h>
 
 #include <cstdlib>
 #include <map>
@@ -63,16 +66,25 @@ const suite::WarmStart& warm_source(const std::string& row, const Scenario& s, c
   return it->second;
 }
 
+long minor_faults() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_minflt;
+}
+
 // Times the solves of `s` with `c` and sets the counters.
 void time_solves(benchmark::State& st, const Scenario& s, const RunConfig& c) {
   FirstSolve f;
   SolveSummary sum;
+  long faults = 0;
   for (auto _ : st) {
     st.PauseTiming();
     f.nlp.reset();  // before the integrator it refers to
     f = prepare_first_solve(s, c);
     st.ResumeTiming();
+    const long faults0 = minor_faults();
     sum = f.solver->solve(*f.nlp, f.options);  // a virtual call with effects: nothing to keep from the optimizer
+    faults = minor_faults() - faults0;
   }
   const KktMeasure k = measure_kkt(*f.nlp, sum.w, nullptr, verification_options(c.solver.tol));
   const bool verified = verified_success(k.primal_inf, k.dual_inf, sum.objective, c.solver.tol);
@@ -94,6 +106,7 @@ void time_solves(benchmark::State& st, const Scenario& s, const RunConfig& c) {
   st.counters["N"] = f.scenario.N_t() + f.scenario.N_s();
   st.counters["objective"] = sum.objective;
   st.counters["verified"] = verified ? 1 : 0;
+  st.counters["minor_faults"] = static_cast<double>(faults);
   // the solver's own status, then the project's verdict on the returned point (README "Verdicts")
   std::string label = "solver says " + to_string(sum.status) + (verified ? ", nlp_solved" : ", NOT nlp_solved");
   if (c.backend == "sqp")  // which Newton solver the QP used (the LDL where the NLP offers no stage view)
