@@ -420,12 +420,13 @@ class Report:
         the total are the steady wall clock (t_eval_s: the counting wrapper's ScopedTimer; t_linalg_s: Ipopt's
         TimingStatistics wall clock of its augmented-system solves, the SQP's KKT factorizations and solves,
         SLSQP's time inside nlopt_optimize outside the callbacks), so they are split against wall_s."""
-        per_backend, per_run = {}, []
+        per_backend, per_run, finished = {}, [], {}
         sweeps = self.goal_sweeps()
         for s in self.solvers:
             runs = self.finished_runs(s)
             if not runs:
                 continue
+            finished[s] = runs
             ev = sum(0.0 if math.isnan(r.t_eval_s) else r.t_eval_s for r in runs)
             la = sum(0.0 if math.isnan(r.t_linalg_s) else r.t_linalg_s for r in runs)
             wall = sum(r.wall_s for r in runs)
@@ -491,23 +492,23 @@ class Report:
                  "iterations apart from their factorizations and solves, line searches, bookkeeping). There is "
                  "no CPU-time split: on a busy machine each part includes its share of waiting (compare the CPU "
                  "column with the wall column).\n")
-        self.newton_steps(per_backend)
+        self.newton_steps(per_backend, finished)
 
     def finished_runs(self, solver):
         """The solver's runs that finished with a solve time: those the time split and the Newton steps sum."""
         return [r for r in self.s.all if r.solver == solver and r.status not in FAILED_TO_FINISH
                 and not math.isnan(r.wall_s) and r.wall_s > 0]
 
-    def newton_steps(self, per_backend):
+    def newton_steps(self, per_backend, finished):
         """The SQP against the interior point in the unit both share: the Newton (KKT) systems solved. Ipopt solves
         one per iteration; the SQP one per interior-point iteration of its QPs (history.csv's qp_iterations, which
         sum to all of them where meta.json says history_qp_iterations; in an older folder a lower bound). The
-        other backends report none. per_backend: time_split's sums (la = [1], cpu = [4])."""
+        other backends report none. per_backend: time_split's sums (la = [1], cpu = [4]) over the runs of finished."""
         rows, export = [], []
         # before this key, history.csv's qp_iterations held the taken step's QP alone: a lower bound of the steps
         every_qp = self.s.meta.get("history_qp_iterations") == "since_previous_row"
         for s, (_, la, _, _, cpu, _) in per_backend.items():
-            runs = self.finished_runs(s)
+            runs = finished[s]
             its = sum(stats.finite([r.iterations for r in runs]))
             backend = runs[0].backend
             if backend == "ipopt":

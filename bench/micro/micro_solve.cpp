@@ -81,8 +81,8 @@ void time_solves(benchmark::State& st, const Scenario& s, const RunConfig& c) {
     st.PauseTiming();
     f.nlp.reset();  // before the integrator it refers to
     f = prepare_first_solve(s, c);
-    st.ResumeTiming();
     const long faults0 = minor_faults();
+    st.ResumeTiming();
     sum = f.solver->solve(*f.nlp, f.options);  // a virtual call with effects: nothing to keep from the optimizer
     faults = minor_faults() - faults0;
   }
