@@ -39,7 +39,6 @@ void InteriorPointQp::analyze(int n, int m, const Sparsity& h_pattern, const Spa
   dy_.setZero(m);
   dx_true_.setZero(n);
   dy_true_.setZero(m);
-  sol_.setZero(n + m);
   res_.setZero(n + m);
   rhs_copy_.setZero(n + m);
   have_factor_ = false;
@@ -98,11 +97,10 @@ void InteriorPointQp::matvec_at(const Eigen::VectorXd& x, Eigen::VectorXd& y) co
 // Solves with the regularized factorization and refines against the true diagonals (dx_true_, dy_true_).
 bool InteriorPointQp::solve_refined(Eigen::VectorXd& rhs) {
   rhs_copy_ = rhs;
-  sol_ = rhs;
-  lin().solve(sol_);
+  lin().solve(rhs);
   const double bnorm = rhs_copy_.lpNorm<Eigen::Infinity>();
   for (int it = 0; it < opt_.refinement_steps; ++it) {
-    lin().multiply(dx_true_, dy_true_, sol_, res_);
+    lin().multiply(dx_true_, dy_true_, rhs, res_);
     res_ = rhs_copy_ - res_;
     const double r = res_.lpNorm<Eigen::Infinity>();
     if (!std::isfinite(r)) return false;
@@ -110,10 +108,9 @@ bool InteriorPointQp::solve_refined(Eigen::VectorXd& rhs) {
       std::printf("          refine %d  |r| %.2e  |b| %.2e  pivot ratio %.2e\n", it, r, bnorm, lin().min_pivot_ratio());
     if (r <= opt_.refinement_factor * opt_.tol * (1 + bnorm)) break;
     lin().solve(res_);
-    sol_ += res_;
+    rhs += res_;
   }
-  rhs = sol_;
-  return sol_.allFinite();
+  return rhs.allFinite();
 }
 
 QpResult InteriorPointQp::solve(const QpData& qp, double* delta_last, std::chrono::steady_clock::time_point deadline,
@@ -236,6 +233,15 @@ void InteriorPointQp::classify(const QpData& qp) {
   for (int i = 0; i < n; ++i) {
     if (hl_[i]) d_lo_(i) = floor_at(qp.d_l(i));
     if (hu_[i]) d_hi_(i) = -floor_at(-qp.d_u(i));
+  }
+  b_dl_.setConstant(n, -kInf), b_du_.setConstant(n, kInf), b_rl_.setConstant(m, -kInf), b_ru_.setConstant(m, kInf);
+  for (int i = 0; i < n; ++i) {
+    if (hl_[i]) b_dl_(i) = qp.d_l(i);
+    if (hu_[i]) b_du_(i) = qp.d_u(i);
+  }
+  for (int j = 0; j < m; ++j) {
+    if (sl_[j]) b_rl_(j) = qp.r_l(j);
+    if (su_[j]) b_ru_(j) = qp.r_u(j);
   }
   row_ineq_.setZero(m), row_eq_.setZero(m);
   for (int j = 0; j < m; ++j) {

@@ -203,6 +203,7 @@ class InteriorPointQp {
   std::vector<char> fixed_, hl_, hu_, eq_, freerow_, sl_, su_;  // classification of the current QP
   std::vector<int> fixed_idx_, free_idx_;  // the fixed variables and free rows
   Eigen::VectorXd d_lo_, d_hi_, s_lo_, s_hi_;  // take_step()'s floors of d and s (-inf / +inf: no bound)
+  Eigen::VectorXd b_dl_, b_du_, b_rl_, b_ru_;  // the bounds d_l, d_u, r_l, r_u where they exist, else -inf / +inf
   Eigen::VectorXd row_ineq_, row_eq_;  // per row: 1 on inequality rows (else 0); the bound of equality rows (else 0)
 
   QpOptions opt_;
@@ -226,7 +227,7 @@ class InteriorPointQp {
   QpResiduals r_;
   QpNewtonDiagonals nd_;
   Eigen::VectorXd rhs_;  // reduced Newton system's right-hand side and solution
-  Eigen::VectorXd dx_, dy_, dy_true_, dx_true_, sol_, res_, rhs_copy_;
+  Eigen::VectorXd dx_, dy_, dy_true_, dx_true_, res_, rhs_copy_;
   bool have_factor_ = false;
   bool warm_ = false;  // this QP is warm (QpData::warm)
 };

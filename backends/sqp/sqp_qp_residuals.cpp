@@ -10,17 +10,10 @@
 namespace tb::sqp {
 
 void InteriorPointQp::update_slacks() {
-  const QpData& qp = *qp_;
   const QpIterate& x = x_;
-  wl_.resize(n_), wu_.resize(n_), wsl_.resize(m_), wsu_.resize(m_);
-  for (int i = 0; i < n_; ++i) {
-    wl_(i) = hl_[i] ? x.d(i) - qp.d_l(i) : kInf;
-    wu_(i) = hu_[i] ? qp.d_u(i) - x.d(i) : kInf;
-  }
-  for (int j = 0; j < m_; ++j) {
-    wsl_(j) = sl_[j] ? x.s(j) - qp.r_l(j) : kInf;
-    wsu_(j) = su_[j] ? qp.r_u(j) - x.s(j) : kInf;
-  }
+  // the bounds as classify() masked them (-inf / +inf where missing): a missing bound's slack is +inf
+  wl_ = x.d - b_dl_, wu_ = b_du_ - x.d;
+  wsl_ = x.s - b_rl_, wsu_ = b_ru_ - x.s;
   // 1 / +inf = +0: a missing bound drops out of every product with its reciprocal
   wl_inv_ = wl_.cwiseInverse(), wu_inv_ = wu_.cwiseInverse();
   wsl_inv_ = wsl_.cwiseInverse(), wsu_inv_ = wsu_.cwiseInverse();

@@ -117,6 +117,9 @@ bool RiccatiKkt::analyze(int n, int m, const Sparsity& hess, const Sparsity& jac
     const int ns = static_cast<int>(s.dyn.size()), np = static_cast<int>(s.path.size());
     s.ns = ns;
     s.kernel = s.nx == 6 && s.nu == 3 && ns == 6 ? 1 : s.nx == 6 && s.nu == 0 && ns == 0 ? 2 : 0;
+    s.comp_all = k + 1 < N && ns == st_[k + 1].nx;
+    for (int i = 0; i < ns; ++i)
+      if (s.comp[i] != i) s.comp_all = false;
     s.var0 = s.nz > 0 ? s.var[0] : -1;
     for (int a = 0; a < s.nz; ++a)
       if (s.var[a] != s.var[0] + a) s.var0 = -1;
@@ -325,8 +328,10 @@ struct RiccatiStageKernel {
       for (int i = 0; i < ns; ++i) {
         if (!(s.e(i) != 0) || !std::isfinite(s.e(i))) return 2;
         sq(i) = std::sqrt(dy(s.dyn[i])) / std::abs(s.e(i));
-        for (int j = 0; j < ns; ++j) Ps(i, j) = next->P(s.comp[i], s.comp[j]);
+        if (!s.comp_all)
+          for (int j = 0; j < ns; ++j) Ps(i, j) = next->P(s.comp[i], s.comp[j]);
       }
+      if (s.comp_all) Ps = Eigen::Map<const MS>(next->P.data(), ns, ns);
       // G = P + D^{-1}, the pivot of x_{k+1}
       const VS dinv = sq.cwiseAbs2().cwiseInverse();
       MS L = Ps;
@@ -414,10 +419,10 @@ struct RiccatiStageKernel {
       g.noalias() += (b[s.path[j]] * s.w(j)) * Eigen::Map<const VZ>(s.Ct.col(j).data(), nz);
     if constexpr (NS != 0) if (ns > 0) {
       VS ps(ns), rn(ns);
-      for (int i = 0; i < ns; ++i) {
-        ps(i) = next->p(s.comp[i]);
-        rn(i) = b[s.dyn[i]] * s.einv(i);
-      }
+      for (int i = 0; i < ns; ++i) rn(i) = b[s.dyn[i]] * s.einv(i);
+      if (s.comp_all) ps = Eigen::Map<const VS>(next->p.data(), ns);
+      else
+        for (int i = 0; i < ns; ++i) ps(i) = next->p(s.comp[i]);
       // p~ - P~ r
       const Eigen::Map<const VS> dinv(s.dinv.data(), ns);
       const Eigen::Map<const MS> Ginv(s.W.data(), ns, ns), Pt(s.Pt.data(), ns, ns);
@@ -488,7 +493,7 @@ struct RiccatiStageKernel {
       x(n + row) = (Eigen::Map<const VZ>(s.Ct.col(j).data(), nz).dot(z) - x(n + row)) / dy(row);
     }
     if (!next) return;
-    next->z.head(next->nx) = next->p;  // the components without dynamics are fixed: P's row is the unit row
+    if (!s.comp_all) next->z.head(next->nx) = next->p;  // the components without dynamics are fixed: P's row is the unit row
     if constexpr (NS != 0) if (ns > 0) {
       // x_{k+1} = (I + D P)^{-1} (F z + r + D p),  (I + D P)^{-1} = G^{-1} D^{-1}
       const Eigen::Map<const VS> dinv(s.dinv.data(), ns), ps(s.ps.data(), ns), rn(s.lam.data(), ns);
@@ -499,10 +504,10 @@ struct RiccatiStageKernel {
       const VS xs = Eigen::Map<const MS>(s.W.data(), ns, ns) * (v.cwiseProduct(dinv) + ps);
       VS lam = ps;
       lam.noalias() -= Ps * xs;
-      for (int i = 0; i < ns; ++i) {
-        next->z(s.comp[i]) = xs(i);
-        x(n + s.dyn[i]) = lam(i) * s.einv(i);
-      }
+      if (s.comp_all) Eigen::Map<VS>(next->z.data(), ns) = xs;
+      else
+        for (int i = 0; i < ns; ++i) next->z(s.comp[i]) = xs(i);
+      for (int i = 0; i < ns; ++i) x(n + s.dyn[i]) = lam(i) * s.einv(i);
     }
   }
 };

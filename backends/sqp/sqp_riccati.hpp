@@ -78,6 +78,7 @@ class RiccatiKkt final : public KktSolver {
     int var0 = -1;            // var[0] where var is contiguous (var[a] = var0 + a), else -1
     std::vector<int> dyn;     // dynamics rows kept (their x_{k+1} component not fixed)
     std::vector<int> comp;    // their component of x_{k+1}
+    bool comp_all = false;    // comp is 0, 1, ..., nx_{k+1} - 1 (every component kept, in order)
     std::vector<int> path;    // path rows (not free), with the dynamics rows of fixed components
     std::vector<char> fixed;  // per z entry
     // values
