@@ -2,7 +2,8 @@
 # Every experiment of the paper: the `paper` matrix (every scenario x backend, cold and warm), the
 # maximum-goal search per approach (max-range, cold and warm-started), and the report.
 #   scripts/paper.sh [DIR]        (default reports/results/paper; add RESUME=1 to continue an interrupted run)
-# Long: expect tens of minutes on 2 cores (dense SLSQP on the T_t = 2 s scenarios dominates).
+# Long: about an hour for the matrix alone, one run at a time (`throwbench suite --matrix paper --plan`: 3711 s
+# of expected cost, dense SLSQP on the T_t = 2 s scenarios dominating), then the max-range searches.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 DIR=${1:-reports/results/paper}

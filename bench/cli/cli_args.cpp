@@ -117,6 +117,16 @@ BackendOptions options_for_backend(const OptionsByBackend& given, const std::str
   return it == given.end() ? BackendOptions{} : it->second;
 }
 
+Scenario load_scenario_flag(const std::string& arg) {
+  std::string path;
+  try {
+    path = resolve_scenario_path(arg);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("--scenario: ") + e.what());
+  }
+  return load_scenario(path);  // a file's own errors name the file and its key
+}
+
 void check_range(double v, double lo, double hi, const std::string& option) {
   if (v >= lo && v <= hi) return;
   char buf[160];

@@ -48,6 +48,10 @@ OptionsByBackend parse_option_flags(const std::vector<std::string>& values);
 /// The options of `backend`, the only backend a solve runs: an --option for another one is refused by name.
 BackendOptions options_for_backend(const OptionsByBackend& given, const std::string& backend);
 
+/// The scenario `--scenario` names (a built-in name or a file): "--scenario: NAME: no such ..." when it names
+/// neither; a file's errors name the file and key.
+Scenario load_scenario_flag(const std::string& arg);
+
 /// Throws std::invalid_argument("<option>: must be a number in [lo, hi] (got v)") unless lo <= v <= hi
 /// (NaN and infinities never are: CLI11's PositiveNumber and Range let NaN through).
 void check_range(double v, double lo, double hi, const std::string& option);

@@ -68,8 +68,10 @@ int run_max_range(const std::vector<std::string>& args) {
       ->check(CLI::IsMember({"exact", "quasi-newton"}))
       ->capture_default_str();
   app.add_option("--step", step, "goal increment [m], in [1e-6, 1e3]")->capture_default_str();
-  app.add_option("--start", start, "first goal [m] (default: the scenario's goal - 1 m)");
-  app.add_option("--stop", stop, "last goal tried [m] (default: start + 5 m)");
+  app.add_option("--start", start, "first goal [m], finite and ahead of the end effector's initial x (default: the "
+                 "scenario's goal - 1 m)");
+  app.add_option("--stop", stop, "last goal tried [m], finite, ahead of the end effector and not below --start, at "
+                 "most 1000 goals of --step from it (default: start + 5 m)");
   app.add_option("--warm-start", warm, "on: also solve each goal from the previous goal's solution; off: cold only")
       ->capture_default_str()
       ->check(CLI::IsMember({"on", "off"}));
@@ -105,7 +107,7 @@ int run_max_range(const std::vector<std::string>& args) {
     check_range(timeout, 1e-3, 1e7, "--timeout");
     check_range(max_iter, 1, 1e6, "--max-iter");
     check_range(step, 1e-6, 1e3, "--step");
-    p.scenario = load_scenario(scenario_arg);
+    p.scenario = load_scenario_flag(scenario_arg);
     apply_discretization_flags(disc, p.scenario);
     // Given goals are checked as the scenario's own (finite, ahead of the robot); a NaN is no default.
     if (app.count("--start")) check_goal(p.scenario, start, "--start");

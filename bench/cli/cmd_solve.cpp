@@ -102,7 +102,7 @@ int run_solve(const std::vector<std::string>& args) {
     check_range(time_limit, 1e-3, 1e7, "--time-limit");
     check_range(max_iter, 1, 1e6, "--max-iter");
     check_range(print_level, 0, 12, "--print-level");
-    Scenario scenario = load_scenario(scenario_arg);
+    Scenario scenario = load_scenario_flag(scenario_arg);
     apply_discretization_flags(disc, scenario);
     RunConfig config = make_run_config(backend, integrator, hessian, tol, max_iter, time_limit, print_level);
     config.solver.backend = options_for_backend(parse_option_flags(option_flags), backend);

@@ -102,8 +102,9 @@ int run_suite(const std::vector<std::string>& args) {
   app.add_option("--repeat", repeat, "repetitions of every run, interleaved (default: the matrix's repeat)")
       ->type_name("K")
       ->check(CLI::Range(1, 1000));
-  app.add_option("--timeout", timeout, "wall-clock limit of one run's solves [s] (a time_limit row); the hard kill comes at 1.25 S + 10 s "
-                 "(default: the matrix's timeout_s), in [1e-3, 1e7]")
+  app.add_option("--timeout", timeout, "wall-clock budget of one run [s] from its start, set-up, solves and checks (a "
+                 "time_limit row); the hard kill comes at 1.25 S + 10 s, for a warm run 2.5 S + 10 s (default: the "
+                 "matrix's timeout_s), in [1e-3, 1e7]")
       ->type_name("S");
   app.add_flag("--resume", resume, "continue DIR: skip the runs already in its runs.csv");
   std::string shard_arg, pin_arg;

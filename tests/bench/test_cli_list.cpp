@@ -83,9 +83,12 @@ TEST(CliList, UnknownNamesListTheKnownOnes) {
 
   const Output s = run(cli::run_solve, {"--scenario", "nosuch"});
   EXPECT_EQ(s.rc, 2);
-  EXPECT_NE(s.err.find("nosuch: no such scenario file or built-in scenario (built-in: aggressive-c1-s1,"),
+  EXPECT_NE(s.err.find("--scenario: nosuch: no such scenario file or built-in scenario (built-in: aggressive-c1-s1,"),
             std::string::npos)
       << s.err;
+  const Output ms = run(cli::run_max_range, {"--scenario", "nosuch"});
+  EXPECT_EQ(ms.rc, 2);
+  EXPECT_NE(ms.err.find("--scenario: nosuch: no such scenario file"), std::string::npos) << ms.err;
 
   const Output r = run(cli::run_model, {"--x", "9.3647,1.4062,1.57,0,0,0", "--u", "hold", "--robot", "nosuch"});
   EXPECT_EQ(r.rc, 2);
