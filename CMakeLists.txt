@@ -22,15 +22,12 @@ option(THROWBENCH_HEAVY_TESTS "Also define the heavy (paper-scale) tests; off in
 # compiles every file alone and catches a file that relies on another's includes.
 option(THROWBENCH_UNITY_BUILD "Compile the tests and every layer a few files per translation unit" OFF)
 
-# Code tuned for the CPU that builds it (-march=native): not portable to another CPU, so off by default and in
-# CI; meta.json's "build" says when it was on, so that a report shows what it buys.
+# Code tuned for the CPU that builds it (-march=native), the same as THROWBENCH_ISA=native (cmake/Isa.cmake:
+# the instruction set, by default x86-64-v3 where the configuring machine runs it).
 option(THROWBENCH_NATIVE "Compile with -march=native (recorded in meta.json's build)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
-if(THROWBENCH_NATIVE)
-  add_compile_options(-march=native)
-  add_compile_definitions(THROWBENCH_NATIVE=1)
-endif()
+include(cmake/Isa.cmake)
 if(THROWBENCH_WERROR)
   add_compile_options(-Werror)
 endif()

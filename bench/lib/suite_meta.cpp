@@ -182,8 +182,8 @@ Json collect_meta(const Matrix& matrix, const std::string& command_line) {
 #if defined(__SANITIZE_ADDRESS__)
   m["build"] = m["build"].get<std::string>() + ", AddressSanitizer";
 #endif
-#if defined(THROWBENCH_NATIVE)
-  m["build"] = m["build"].get<std::string>() + ", -march=native (THROWBENCH_NATIVE)";
+#if defined(THROWBENCH_ISA_NAME)
+  m["build"] = m["build"].get<std::string>() + ", instruction set " + THROWBENCH_ISA_NAME;
 #endif
   int nl_major = 0, nl_minor = 0, nl_bugfix = 0;
   nlopt_version(&nl_major, &nl_minor, &nl_bugfix);

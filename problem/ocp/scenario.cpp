@@ -201,8 +201,10 @@ Scenario parse_scenario(std::string_view toml_text, const std::string& source) {
     if (!(qd_max(j) > 0)) b.fail("qd_max", std::string(kQdNames[j]) + ": must be > 0");
     if (!(u_max(j) > 0)) b.fail("u_max", std::string(kUNames[j]) + ": must be > 0");
   }
-  s.bounds.x_min << q_min, -qd_max;
-  s.bounds.x_max << q_max, qd_max;
+  // fixed-size halves rather than the comma initializer, whose run-time-sized blocks GCC 12 reports as
+  // reading past a Vec3 when it compiles them for AVX (-Warray-bounds on a branch never taken)
+  s.bounds.x_min.head<3>() = q_min, s.bounds.x_min.tail<3>() = -qd_max;
+  s.bounds.x_max.head<3>() = q_max, s.bounds.x_max.tail<3>() = qd_max;
   s.bounds.u_min = -u_max;
   s.bounds.u_max = u_max;
 
@@ -210,7 +212,7 @@ Scenario parse_scenario(std::string_view toml_text, const std::string& source) {
   const TomlReader in = top.table("initial");
   in.only({"q", "qd"});
   const Vec3 q0 = vec3(in, "q"), qd0 = vec3(in, "qd");
-  s.x_init << q0, qd0;
+  s.x_init.head<3>() = q0, s.x_init.tail<3>() = qd0;
   for (int j = 0; j < 6; ++j) {
     const std::string key = j < 3 ? "q" : "qd";
     const std::string comp = j < 3 ? kQNames[j] : kQdNames[j - 3];
