@@ -381,7 +381,7 @@ TEST(Model, BallisticGivesThePapersFlightTimesAndRanges) {
     const M23<double> J = ee_jacobian<double>(p, q);
     const Eigen::Vector2d qd = J.leftCols<2>().fullPivLu().solve(Eigen::Vector2d(row.vx, row.vz));
     Vec6 x;
-    x << q, qd, 0.0;
+    x.head<3>() = q, x.segment<2>(3) = qd, x(5) = 0.0;  // not `x << q, qd, 0.0`: GCC 12's -Warray-bounds on its AVX copy
     ASSERT_LT((ee_velocity<double>(p, x) - Eigen::Vector2d(row.vx, row.vz)).norm(), 1e-12);
     const auto b = ballistic<double>(p, x);
     EXPECT_NEAR(b.p0(1), z0, 1e-12);
