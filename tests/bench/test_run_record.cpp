@@ -283,6 +283,20 @@ TEST(SuiteMetaJson, MetaCarriesTheMachineTheBuildAndTheMatrix) {
                         "debian_packages", "git", "matrix"})
     EXPECT_TRUE(j.contains(k)) << k;
   EXPECT_EQ(j["command"], "throwbench suite meta-test.toml");
+  // The build names its instruction set (cmake/Isa.cmake), and it is the one this code was compiled for.
+  const std::string build = j["build"].get<std::string>();
+  const std::size_t at = build.find(", instruction set ");
+  ASSERT_NE(at, std::string::npos) << build;
+  const std::string isa = build.substr(at + 18);
+  EXPECT_TRUE(isa == "baseline" || isa == "x86-64-v3" || isa == "native") << build;
+#if defined(__AVX2__) && defined(__FMA__)
+  const bool compiled_for_v3 = true;
+#else
+  const bool compiled_for_v3 = false;
+#endif
+  if (isa != "native") {
+    EXPECT_EQ(compiled_for_v3, isa == "x86-64-v3") << build;
+  }
   EXPECT_GE(j["cores"].get<int>(), 1);
   EXPECT_EQ(j["date"].get<std::string>().size(), 20u) << j["date"];  // 2026-01-02T03:04:05Z
   EXPECT_EQ(j["date"].get<std::string>().back(), 'Z');
