@@ -227,26 +227,18 @@ void InteriorPointQp::classify(const QpData& qp) {
     sl_[j] = !freerow_[j] && !eq_[j] && std::isfinite(qp.r_l(j));
     su_[j] = !freerow_[j] && !eq_[j] && std::isfinite(qp.r_u(j));
   }
-  // the slacks' floors of take_step(), -inf / +inf where the bound is missing
+  // the bounds that exist (update_slacks()) and the slacks' floors of take_step(); -inf / +inf where missing
   auto floor_at = [](double b) { return b + kTinySlack * std::max(1.0, std::abs(b)); };
+  b_dl_.setConstant(n, -kInf), b_du_.setConstant(n, kInf), b_rl_.setConstant(m, -kInf), b_ru_.setConstant(m, kInf);
   d_lo_.setConstant(n, -kInf), d_hi_.setConstant(n, kInf), s_lo_.setConstant(m, -kInf), s_hi_.setConstant(m, kInf);
   for (int i = 0; i < n; ++i) {
-    if (hl_[i]) d_lo_(i) = floor_at(qp.d_l(i));
-    if (hu_[i]) d_hi_(i) = -floor_at(-qp.d_u(i));
-  }
-  b_dl_.setConstant(n, -kInf), b_du_.setConstant(n, kInf), b_rl_.setConstant(m, -kInf), b_ru_.setConstant(m, kInf);
-  for (int i = 0; i < n; ++i) {
-    if (hl_[i]) b_dl_(i) = qp.d_l(i);
-    if (hu_[i]) b_du_(i) = qp.d_u(i);
-  }
-  for (int j = 0; j < m; ++j) {
-    if (sl_[j]) b_rl_(j) = qp.r_l(j);
-    if (su_[j]) b_ru_(j) = qp.r_u(j);
+    if (hl_[i]) b_dl_(i) = qp.d_l(i), d_lo_(i) = floor_at(qp.d_l(i));
+    if (hu_[i]) b_du_(i) = qp.d_u(i), d_hi_(i) = -floor_at(-qp.d_u(i));
   }
   row_ineq_.setZero(m), row_eq_.setZero(m);
   for (int j = 0; j < m; ++j) {
-    if (sl_[j]) s_lo_(j) = floor_at(qp.r_l(j));
-    if (su_[j]) s_hi_(j) = -floor_at(-qp.r_u(j));
+    if (sl_[j]) b_rl_(j) = qp.r_l(j), s_lo_(j) = floor_at(qp.r_l(j));
+    if (su_[j]) b_ru_(j) = qp.r_u(j), s_hi_(j) = -floor_at(-qp.r_u(j));
     if (eq_[j]) row_eq_(j) = qp.r_l(j);
     if (!freerow_[j] && !eq_[j]) row_ineq_(j) = 1;
   }
